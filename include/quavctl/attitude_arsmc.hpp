@@ -1,0 +1,213 @@
+// quavctl/attitude_arsmc.hpp - the adaptive recursive sliding-mode attitude loop (ARSMC).
+//
+// Per axis i in (phi, theta, psi), with e, e_dot of eq. (8):
+//   eps_i     = e + lambda sig^alpha(e_dot)                                   (9)
+//   s_i       = eps_i + omega sigma_i,   sigma_i' = sig^beta(eps_i)            (11), (12)
+//   sigma_i(0) = -eps_i(0) / omega, so s_i(0) = 0                            (13)
+//   U_eq      = J/(lambda alpha) [-sig^(2-alpha)(e_dot) - g(e_dot) omega sig^beta(eps)]
+//               - sd k_i d i_dot + J i_dd_d                                  (18)
+//   U_sw      = -J/(lambda alpha) g(e_dot) (k1 s + k2 sig^nu(s))
+//               - J (b0_hat + b1_hat |e| + b2_hat |e_dot|) sign(s)           (19)
+//   b0_hat' = eta0 |s|, b1_hat' = eta1 |e| |s|, b2_hat' = eta2 |e_dot| |s|   (20)
+//   U_i = U_eq + U_sw                                                        (21)
+// where g(e_dot) = max(|e_dot|, delta)^(1 - alpha). Departures from the printed paper
+// (each selectable through PrintedForms, see docs/paper-errata.md):
+//  - (9) prints lambda |e|^alpha sign(e_dot) (ntsm_e_power); (14) and (17) need |e_dot|^alpha;
+//  - (14) divides eps(0) by omega, which with (13) gives s(0) != 0 (sigma0_stray_omega);
+//  - (18) prints +d k_i i_dot, which cancels the drag only for a damping plant; we
+//    cancel the model's own sign sd (eq18_drag_plus selects the printed term);
+//  - (19) prints +(b...) sign(s), positive feedback (eq19_plus_sign), not scaled by J
+//    although the bound (7) is in rad/s^2 (eq19_no_inertia);
+//  - |e_dot|^(1-alpha) is singular at e_dot = 0: |e_dot|^(1-alpha) e_dot is written as the
+//    regular sig^(2-alpha)(e_dot); every other factor uses the floor delta (default 1e-3 rad/s).
+// sigma and b_hat integrate with forward Euler over the dt given to step().
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "quavctl/attitude_types.hpp"
+#include "quavctl/flags.hpp"
+#include "quavctl/math.hpp"
+#include "quavctl/plant.hpp"
+#include "quavctl/printed_forms.hpp"
+#include "quavctl/validation.hpp"
+#include "quavctl/vehicle_params.hpp"
+
+namespace quavctl {
+
+template <class T>
+struct ArsmcAxisParams {
+  T lam = T(0.5);          ///< lambda of (9) (> 0)
+  T alpha = T(1.4);        ///< alpha of (9), in (1, 2)
+  T beta = T(0.5);         ///< beta of (12), in (0, 1)
+  T omega = T(0.5);        ///< omega of (11) (> 0)
+  T k1 = T(0.5);           ///< linear reaching gain of (19) (> 0)
+  T k2 = T(0.5);           ///< power reaching gain of (19) (> 0)
+  T nu = T(0.8);           ///< reaching exponent v of (19), in (0, 1)
+  T eta0 = T(0.5), eta1 = T(0.5), eta2 = T(0.5);  ///< adaptation rates of (20) (>= 0)
+
+  ValidationReport validate(const char* prefix) const noexcept {
+    ValidationReport r;
+    r.positive(prefix, "lam", lam);
+    r.open_interval(prefix, "alpha", alpha, T(1), T(2), "(1, 2)");
+    r.open_interval(prefix, "beta", beta, T(0), T(1), "(0, 1)");
+    r.positive(prefix, "omega", omega);
+    r.positive(prefix, "k1", k1);
+    r.positive(prefix, "k2", k2);
+    r.open_interval(prefix, "nu", nu, T(0), T(1), "(0, 1)");
+    r.nonnegative(prefix, "eta0", eta0);
+    r.nonnegative(prefix, "eta1", eta1);
+    r.nonnegative(prefix, "eta2", eta2);
+    return r;
+  }
+};
+
+template <class T>
+struct ArsmcParams {
+  ArsmcAxisParams<T> axis[3] = {
+      {T(0.5), T(1.4), T(0.5), T(0.5), T(0.5), T(0.5), T(0.8), T(0.5), T(0.5), T(0.5)},  // phi
+      {T(0.5), T(1.4), T(0.5), T(0.5), T(0.5), T(0.5), T(0.8), T(0.5), T(0.5), T(0.5)},  // theta
+      {T(0.9), T(1.4), T(0.1), T(0.1), T(0.5), T(0.5), T(0.8), T(0.1), T(0.1), T(0.1)},  // psi
+  };  ///< Table 2
+  T e_dot_floor = T(1e-3);  ///< delta [rad/s] of the |e_dot|^(1-alpha) floor (> 0)
+
+  ValidationReport validate(const char* prefix = "arsmc") const noexcept {
+    static const char* names[3] = {"phi", "theta", "psi"};
+    ValidationReport r;
+    char buf[ParamIssue::kNameLen];
+    for (int i = 0; i < 3; ++i) {
+      // "<prefix>.<axis>"
+      std::size_t n = 0;
+      for (const char* c = prefix; *c && n + 8 < sizeof(buf); ++c) buf[n++] = *c;
+      buf[n++] = '.';
+      for (const char* c = names[i]; *c; ++c) buf[n++] = *c;
+      buf[n] = '\0';
+      r.merge(axis[i].validate(buf));
+    }
+    r.positive(prefix, "e_dot_floor", e_dot_floor);
+    return r;
+  }
+};
+
+template <class T>
+class AttitudeArsmc {
+ public:
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using State = typename Plant<T>::State;
+
+  AttitudeArsmc() { reset(); }
+
+  /// Set gains, nominal vehicle (J, d, drag and its sign) and printed-form switches.
+  /// Invalid input keeps the old parameters and returns the issues.
+  ValidationReport set_params(const ArsmcParams<T>& p, const VehicleParams<T>& model = {},
+                              const PrintedForms& f = {}) noexcept {
+    ValidationReport r = p.validate();
+    r.merge(model.validate());
+    if (r.ok()) {
+      p_ = p;
+      model_ = model;
+      f_ = f;
+      reset();
+    }
+    return r;
+  }
+  const ArsmcParams<T>& params() const noexcept { return p_; }
+
+  /// b_hat to zero; sigma is set by eq. (13) on the next step.
+  void reset() noexcept {
+    sigma_.setZero();
+    b_hat_.setZero();
+    initialized_ = false;
+  }
+  /// b_hat to the given values (rows phi, theta, psi; columns b0, b1, b2).
+  void reset(const Mat3& b_hat0) noexcept {
+    reset();
+    b_hat_ = b_hat0;
+  }
+  const Vec3& sigma() const noexcept { return sigma_; }
+  const Mat3& b_hat() const noexcept { return b_hat_; }
+
+  /// Torques U2..U4 for the measured state and the desired attitude.
+  AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) noexcept {
+    AttitudeOutput<T> out;
+    out.flags = input_faults(x, ref, dt);
+    out.sigma = sigma_;
+    out.b_hat = b_hat_;
+    if (out.flags) return out;  // zero torque, state untouched
+
+    const Vec3 ang = x.template segment<3>(idx::att);
+    const Vec3 rate = x.template segment<3>(idx::rate);
+    out.e = ang - ref.angle;
+    out.e_dot = rate - ref.rate;
+    for (int i = 0; i < 3; ++i) out.eps[i] = surface(i, out.e[i], out.e_dot[i]);
+    const Vec3 sigma_before = sigma_;
+    if (!initialized_) {  // eq. (13); (14) as printed divides by omega once more
+      for (int i = 0; i < 3; ++i) {
+        const T w = p_.axis[i].omega;
+        sigma_[i] = -out.eps[i] / (f_.sigma0_stray_omega ? w * w : w);
+      }
+      out.sigma = sigma_;
+    }
+
+    const Vec3 kd = model_.rot_drag_gain();
+    Vec3 sigma_dot;
+    Mat3 b_dot;
+    for (int i = 0; i < 3; ++i) {
+      const ArsmcAxisParams<T>& a = p_.axis[i];
+      const T J = model_.inertia[i];
+      const T e = out.e[i], ed = out.e_dot[i], eps = out.eps[i];
+      const T s = eps + a.omega * sigma_[i];
+      out.s[i] = s;
+      sigma_dot[i] = sig(eps, a.beta);
+      const T la = a.lam * a.alpha;
+      const T aed = std::abs(ed);
+      if (aed < p_.e_dot_floor) out.flags |= (flag::kEdotFloorPhi << i);
+      const T gfl = std::pow(std::max(aed, p_.e_dot_floor), T(1) - a.alpha);  // floored |e_dot|^(1-alpha)
+      const T drag = f_.eq18_drag_plus ? model_.arm_length * model_.rot_drag[i] * rate[i] : -kd[i] * rate[i];
+      const T u_eq = J / la * (-sig(ed, T(2) - a.alpha) - gfl * a.omega * sigma_dot[i]) + drag + J * ref.accel[i];
+      const T bound = b_hat_(i, 0) + b_hat_(i, 1) * std::abs(e) + b_hat_(i, 2) * aed;
+      const T adapt = (f_.eq19_plus_sign ? T(1) : T(-1)) * (f_.eq19_no_inertia ? T(1) : J) * bound * sgn(s);
+      const T u_sw = -J / la * gfl * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
+      out.torque[i] = u_eq + u_sw;
+      const T as = std::abs(s);
+      b_dot(i, 0) = a.eta0 * as;
+      b_dot(i, 1) = a.eta1 * std::abs(e) * as;
+      b_dot(i, 2) = a.eta2 * aed * as;
+    }
+    if (!out.torque.allFinite()) {
+      out.flags |= flag::kNonFiniteOutput;
+      out.torque.setZero();
+      sigma_ = sigma_before;
+      return out;
+    }
+    initialized_ = true;
+    sigma_ += dt * sigma_dot;
+    b_hat_ += dt * b_dot;
+    return out;
+  }
+
+  /// The NTSM surface eps of eq. (9) (or its printed form) for axis i.
+  T surface(int i, T e, T ed) const noexcept {
+    const ArsmcAxisParams<T>& a = p_.axis[i];
+    return f_.ntsm_e_power ? e + a.lam * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lam * sig(ed, a.alpha);
+  }
+
+ private:
+  ArsmcParams<T> p_{};
+  VehicleParams<T> model_{};
+  PrintedForms f_{};
+  Vec3 sigma_ = Vec3::Zero();
+  Mat3 b_hat_ = Mat3::Zero();
+  bool initialized_ = false;
+};
+
+using ArsmcParamsd = ArsmcParams<double>;
+using ArsmcParamsf = ArsmcParams<float>;
+using AttitudeArsmcd = AttitudeArsmc<double>;
+using AttitudeArsmcf = AttitudeArsmc<float>;
+
+}  // namespace quavctl

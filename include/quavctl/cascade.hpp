@@ -1,0 +1,208 @@
+// quavctl/cascade.hpp - the cascaded controller of Fig. 1: reference -> TD -> ASMC
+// -> desired attitude (eq. 3) -> TD -> attitude loop -> U1..U4.
+//
+// One object integrates every internal state (TDs of eq. 5, the ASMC estimates of
+// eq. 38, sigma of eq. 12 and b_hat of eq. 20) over the dt given to step().
+// Signal flow, one way:
+//   position reference (analytic derivatives, or through a TD when td_on_position)
+//   -> PositionAsmc (36)-(40), (48)            : U_x, U_y, U_z
+//   -> desired_attitude (3), measured psi      : phi_d, theta_d, U1
+//   -> a TD per commanded angle (5)            : (angle, rate, accel) references
+//      (psi_d from the reference, or through a TD when td_on_yaw)
+//   -> attitude law: ARSMC (9)-(21), or the comparison SMC / backstepping SMC
+//   -> U2, U3, U4.
+// TDs follow "use, then advance": the reference used at time t is the TD state at
+// t, and the TD then integrates its input over [t, t + dt]. A TD starts at its
+// input's first value with zero derivatives.
+// Faults: a non-finite state or reference, or dt <= 0, returns the safe output
+// (U1 = m_hat g, zero torques) with the fault flags and leaves every internal state
+// as it was; so does a step whose laws overflow to a non-finite output.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "quavctl/attitude_arsmc.hpp"
+#include "quavctl/attitude_bsmc.hpp"
+#include "quavctl/attitude_smc.hpp"
+#include "quavctl/attitude_types.hpp"
+#include "quavctl/desired_attitude.hpp"
+#include "quavctl/flags.hpp"
+#include "quavctl/plant.hpp"
+#include "quavctl/position_asmc.hpp"
+#include "quavctl/printed_forms.hpp"
+#include "quavctl/tracking_differentiator.hpp"
+#include "quavctl/validation.hpp"
+#include "quavctl/vehicle_params.hpp"
+
+namespace quavctl {
+
+/// Which law closes the attitude loop.
+enum class AttitudeLaw : int { kArsmc = 0, kSmc = 1, kBsmc = 2 };
+
+template <class T>
+struct CascadeParams {
+  VehicleParams<T> model{};   ///< the vehicle the controller assumes (nominal)
+  AsmcParams<T> asmc{};
+  ArsmcParams<T> arsmc{};
+  SmcParams<T> smc{};
+  BsmcParams<T> bsmc{};
+  TdParams<T> td{};
+  PrintedForms printed{};     ///< all false: the consistent forms
+  AttitudeLaw attitude_law = AttitudeLaw::kArsmc;
+  bool td_on_position = false;  ///< derive p_d's derivatives with TDs instead of taking them
+  bool td_on_yaw = false;       ///< derive psi_d's derivatives with a TD
+  T uz_min = T(0.1);            ///< floor of the commanded vertical force U_z [N] (> 0)
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r = model.validate("model");
+    r.merge(asmc.validate());
+    r.merge(arsmc.validate());
+    r.merge(smc.validate());
+    r.merge(bsmc.validate());
+    r.merge(td.validate());
+    r.positive("", "uz_min", uz_min);
+    const int law = int(attitude_law);
+    if (law < 0 || law > 2) r.add("", "attitude_law", "{0 arsmc, 1 smc, 2 bsmc}", double(law));
+    return r;
+  }
+};
+
+/// Position and yaw reference with derivatives (position loop input).
+template <class T>
+struct Reference {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
+  T psi = T(0), psi_dot = T(0), psi_ddot = T(0);
+  bool finite() const noexcept {
+    return p.allFinite() && v.allFinite() && a.allFinite() && std::isfinite(psi) && std::isfinite(psi_dot) &&
+           std::isfinite(psi_ddot);
+  }
+};
+
+template <class T>
+struct CascadeOutput {
+  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  Vec4 u = Vec4::Zero();                 ///< U1 [N], U2, U3, U4 [N m]
+  PositionReference<T> position_ref{};   ///< position reference used (TD outputs if td_on_position)
+  AsmcOutput<T> position{};              ///< s_x,s_y,s_z, U_x,U_y,U_z, m_hat, Delta_hat
+  DesiredAttitude<T> command{};          ///< eq. (3): commanded phi_d, theta_d and U1
+  AttitudeReference<T> attitude_ref{};   ///< TD outputs the attitude law tracked
+  AttitudeOutput<T> attitude{};          ///< e, e_dot, eps, s, sigma, b_hat
+  std::uint32_t flags = 0;               ///< OR of every stage's flags (quavctl::flag)
+  bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
+};
+
+template <class T>
+class CascadeController {
+ public:
+  using State = typename Plant<T>::State;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;
+
+  CascadeController() { apply(CascadeParams<T>{}); }
+
+  /// Validate and apply; invalid parameters leave the controller as it was.
+  ValidationReport set_params(const CascadeParams<T>& p) noexcept {
+    ValidationReport r = p.validate();
+    if (r.ok()) apply(p);
+    return r;
+  }
+  const CascadeParams<T>& params() const noexcept { return p_; }
+
+  /// Back to the initial estimates; TDs and sigma re-initialize on the next step.
+  void reset() noexcept {
+    asmc_.reset();
+    arsmc_.reset();
+    for (auto& td : td_pos_) td.reset();
+    for (auto& td : td_att_) td.reset();
+  }
+
+  T m_hat() const noexcept { return asmc_.m_hat(); }
+
+  CascadeOutput<T> step(const State& x, const Reference<T>& ref, T dt) noexcept {
+    CascadeOutput<T> out;
+    out.flags = input_faults(x, ref, dt);
+    if (out.flags) return safe(out);
+    const CascadeController backup = *this;  // internal state is restored on overflow
+
+    PositionReference<T>& pr = out.position_ref;
+    pr.p = ref.p;
+    pr.v = ref.v;
+    pr.a = ref.a;
+    if (p_.td_on_position)
+      for (int i = 0; i < 3; ++i) use_then_advance(td_pos_[i], ref.p[i], dt, pr.p[i], pr.v[i], pr.a[i]);
+    out.position = asmc_.step(x, pr, dt);
+
+    const Vec3& f = out.position.force;
+    out.command = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min,
+                                   p_.printed.eq3_measured_theta);
+
+    AttitudeReference<T>& ar = out.attitude_ref;
+    use_then_advance(td_att_[0], out.command.phi_d, dt, ar.angle[0], ar.rate[0], ar.accel[0]);
+    use_then_advance(td_att_[1], out.command.theta_d, dt, ar.angle[1], ar.rate[1], ar.accel[1]);
+    if (p_.td_on_yaw) {
+      use_then_advance(td_att_[2], ref.psi, dt, ar.angle[2], ar.rate[2], ar.accel[2]);
+    } else {
+      ar.angle[2] = ref.psi;
+      ar.rate[2] = ref.psi_dot;
+      ar.accel[2] = ref.psi_ddot;
+    }
+
+    switch (p_.attitude_law) {
+      case AttitudeLaw::kSmc: out.attitude = smc_.step(x, ar, dt); break;
+      case AttitudeLaw::kBsmc: out.attitude = bsmc_.step(x, ar, dt); break;
+      default: out.attitude = arsmc_.step(x, ar, dt); break;
+    }
+    out.flags |= out.position.flags | out.command.flags | out.attitude.flags;
+    out.u << out.command.u1, out.attitude.torque;
+    if (!out.u.allFinite() || out.fault()) {
+      *this = backup;
+      out.flags |= flag::kNonFiniteOutput;
+      return safe(out);
+    }
+    return out;
+  }
+
+ private:
+  void apply(const CascadeParams<T>& p) noexcept {
+    p_ = p;
+    asmc_.set_params(p.asmc, p.model, p.printed);
+    arsmc_.set_params(p.arsmc, p.model, p.printed);
+    smc_.set_params(p.smc, p.model);
+    bsmc_.set_params(p.bsmc, p.model);
+    for (auto& td : td_pos_) td.set_params(p.td, p.printed);
+    for (auto& td : td_att_) td.set_params(p.td, p.printed);
+    reset();
+  }
+
+  static void use_then_advance(TrackingDifferentiator<T>& td, T v, T dt, T& y, T& yd, T& ydd) noexcept {
+    if (!td.initialized()) td.reset(v);
+    y = td.value();
+    yd = td.rate();
+    ydd = td.accel();
+    td.step(v, dt);
+  }
+
+  CascadeOutput<T>& safe(CascadeOutput<T>& out) const noexcept {
+    out.u << asmc_.m_hat() * p_.model.gravity, T(0), T(0), T(0);
+    return out;
+  }
+
+  CascadeParams<T> p_{};
+  PositionAsmc<T> asmc_{};
+  AttitudeArsmc<T> arsmc_{};
+  AttitudeSmc<T> smc_{};
+  AttitudeBsmc<T> bsmc_{};
+  TrackingDifferentiator<T> td_pos_[3];
+  TrackingDifferentiator<T> td_att_[3];
+};
+
+using CascadeParamsd = CascadeParams<double>;
+using CascadeParamsf = CascadeParams<float>;
+using CascadeControllerd = CascadeController<double>;
+using CascadeControllerf = CascadeController<float>;
+using Referenced = Reference<double>;
+using Referencef = Reference<float>;
+
+}  // namespace quavctl

@@ -1,0 +1,43 @@
+// quavctl/desired_attitude.hpp - eq. (3): commanded force and yaw -> theta_d, phi_d, U1.
+//
+//   theta_d = atan((U_x cos psi + U_y sin psi) / U_z)
+//   phi_d   = atan(cos(theta_d) (U_x sin psi - U_y cos psi) / U_z)
+//   U1      = U_z / (cos theta_d cos phi_d)
+// which inverts eq. (2) exactly. Departures: the paper prints cos(theta) (the
+// measured pitch) in phi_d (PrintedForms::eq3_measured_theta selects it); and a
+// U_z below uz_min (a demand for more than free fall, which a rotor cannot
+// produce) is raised to uz_min and flagged instead of being divided through.
+// Since theta_d, phi_d lie in (-pi/2, pi/2), the cosines in U1 are positive.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "quavctl/flags.hpp"
+
+namespace quavctl {
+
+template <class T>
+struct DesiredAttitude {
+  T phi_d = T(0), theta_d = T(0), u1 = T(0);
+  std::uint32_t flags = 0;
+};
+
+/// Eq. (3). `psi` is the measured yaw; `theta` the measured pitch (printed form only).
+template <class T>
+DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
+                                    bool printed_measured_theta = false) noexcept {
+  DesiredAttitude<T> d;
+  if (!(uz >= uz_min)) {
+    uz = uz_min;
+    d.flags |= flag::kUzGuard;
+  }
+  const T c = std::cos(psi), s = std::sin(psi);
+  d.theta_d = std::atan((ux * c + uy * s) / uz);
+  const T cth = printed_measured_theta ? std::cos(theta) : std::cos(d.theta_d);
+  d.phi_d = std::atan(cth * (ux * s - uy * c) / uz);
+  d.u1 = uz / (std::cos(d.theta_d) * std::cos(d.phi_d));
+  return d;
+}
+
+}  // namespace quavctl

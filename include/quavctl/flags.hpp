@@ -1,0 +1,34 @@
+// quavctl/flags.hpp - diagnostic and fault flags reported by every step().
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace quavctl {
+
+/// Bit flags in the `flags` field of every controller output.
+namespace flag {
+constexpr std::uint32_t kNonFiniteState = 1u << 0;      ///< state had NaN/inf: step rejected
+constexpr std::uint32_t kNonFiniteReference = 1u << 1;  ///< reference had NaN/inf: step rejected
+constexpr std::uint32_t kBadDt = 1u << 2;               ///< dt <= 0 or not finite: step rejected
+constexpr std::uint32_t kUzGuard = 1u << 3;             ///< eq. (3): U_z below uz_min, raised to it
+constexpr std::uint32_t kEdotFloorPhi = 1u << 4;        ///< |e_dot| < delta: floor of eqs. (18)-(19) active
+constexpr std::uint32_t kEdotFloorTheta = 1u << 5;
+constexpr std::uint32_t kEdotFloorPsi = 1u << 6;
+constexpr std::uint32_t kNonFiniteOutput = 1u << 7;     ///< a law produced NaN/inf: safe output sent
+/// Any flag that means the step was rejected and the safe output was returned.
+constexpr std::uint32_t kFaultMask = kNonFiniteState | kNonFiniteReference | kBadDt | kNonFiniteOutput;
+}  // namespace flag
+
+/// Fault flags for a step's inputs: a state with allFinite(), a reference with
+/// finite(), and the step dt (finite and > 0). Zero means the inputs are usable.
+template <class State, class Reference, class T>
+inline std::uint32_t input_faults(const State& x, const Reference& ref, T dt) noexcept {
+  std::uint32_t f = 0;
+  if (!x.allFinite()) f |= flag::kNonFiniteState;
+  if (!ref.finite()) f |= flag::kNonFiniteReference;
+  if (!(std::isfinite(dt) && dt > T(0))) f |= flag::kBadDt;
+  return f;
+}
+
+}  // namespace quavctl

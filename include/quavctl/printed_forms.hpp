@@ -1,0 +1,35 @@
+// quavctl/printed_forms.hpp - switches that select the paper's printed (wrong) forms.
+//
+// Every field defaults to false: the library's consistent form (docs/paper-errata.md).
+// Setting a field to true makes the corresponding law behave exactly as printed,
+// so its effect can be seen in isolation; all_as_printed() sets them all.
+#pragma once
+
+namespace quavctl {
+
+struct PrintedForms {
+  bool td_eps_cubed = false;        ///< eq. (5): 4 sig^(3/5)(eps^3 x3) instead of eps^2
+  bool ntsm_e_power = false;        ///< eq. (9): lambda |e|^alpha sign(e_dot) instead of lambda sig^alpha(e_dot)
+  bool sigma0_stray_omega = false;  ///< eqs. (13)/(14): eps(0) divided by omega twice, so s(0) != 0
+  bool eq18_drag_plus = false;      ///< eq. (18): +d k_i i_dot regardless of the plant's drag sign
+  bool eq19_plus_sign = false;      ///< eq. (19): +(b0+b1|e|+b2|e_dot|) sign(s) (positive feedback)
+  bool eq19_no_inertia = false;     ///< eq. (19): adaptive term not scaled by J_i
+  bool eq38_abs_s = false;          ///< eq. (38): Delta_hat_dot = beta_1 |s| (grows forever)
+  bool eq38_xy_swap = false;        ///< eq. (38): Delta_x driven by s_y and Delta_y by s_x
+  bool asmc_k_for_r = false;        ///< eqs. (38)-(40), (48): drag k_x,k_y,k_z where the gains r_x,r_y,r_z belong
+  bool eq3_measured_theta = false;  ///< eq. (3): cos(theta) (measured) in phi_d instead of cos(theta_d)
+
+  static constexpr PrintedForms all_as_printed() noexcept {
+    PrintedForms p;
+    p.td_eps_cubed = p.ntsm_e_power = p.sigma0_stray_omega = p.eq18_drag_plus = true;
+    p.eq19_plus_sign = p.eq19_no_inertia = p.eq38_abs_s = p.eq38_xy_swap = true;
+    p.asmc_k_for_r = p.eq3_measured_theta = true;
+    return p;
+  }
+  bool any() const noexcept {
+    return td_eps_cubed || ntsm_e_power || sigma0_stray_omega || eq18_drag_plus || eq19_plus_sign ||
+           eq19_no_inertia || eq38_abs_s || eq38_xy_swap || asmc_k_for_r || eq3_measured_theta;
+  }
+};
+
+}  // namespace quavctl
