@@ -53,9 +53,12 @@ class ValidationReport {
   void add_elem(const char* prefix, const char* name, int i, const char* range, double value) noexcept {
     char buf[ParamIssue::kNameLen];
     std::size_t n = 0;
-    for (const char* c = name; *c && n + 5 < sizeof(buf); ++c) buf[n++] = *c;
+    for (const char* c = name; *c && n + 8 < sizeof(buf); ++c) buf[n++] = *c;
     buf[n++] = '[';
-    buf[n++] = char('0' + (i % 10));
+    if (i < 0) i = 0;
+    if (i >= 100) buf[n++] = char('0' + (i / 100) % 10);
+    if (i >= 10) buf[n++] = char('0' + (i / 10) % 10);
+    buf[n++] = char('0' + i % 10);
     buf[n++] = ']';
     buf[n] = '\0';
     add(prefix, buf, range, value);

@@ -1,0 +1,240 @@
+// quavctl/sim/simulator.hpp - closed-loop simulation of Section IV: the plant of eq. (4)
+// under the cascade of Fig. 1, with a time-varying mass and disturbances.
+//
+// The plant integrates with fixed-step RK4 (default dt = 1e-4 s; mass and
+// disturbance sampled at the RK4 stages). The controller runs every
+// `control_every` plant steps with dt_c = control_every * dt and its output is held
+// between runs (zero-order hold). Every `record_interval` (1 ms by default, a whole
+// multiple of dt) one row of `columns()` is recorded. The run stops early, with
+// `diverged` set and the time and reason recorded, when the state is not finite,
+// the position error exceeds max_pos_err, |phi| or |theta| exceeds max_tilt, or a
+// rate exceeds max_rate. This is simulation code: it allocates its result buffer
+// once per run, before the loop.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "quavctl/cascade.hpp"
+#include "quavctl/plant.hpp"
+#include "quavctl/sim/disturbance.hpp"
+#include "quavctl/sim/mass_profile.hpp"
+#include "quavctl/sim/trajectory.hpp"
+#include "quavctl/validation.hpp"
+#include "quavctl/vehicle_params.hpp"
+
+namespace quavctl {
+namespace sim {
+
+template <class T>
+struct DivergenceLimits {
+  T max_pos_err = T(10);    ///< [m], any axis
+  T max_tilt = T(1.5);      ///< [rad], |phi| or |theta|
+  T max_rate = T(100);      ///< [rad/s], any body rate
+
+  ValidationReport validate(const char* prefix = "limits") const noexcept {
+    ValidationReport r;
+    r.positive(prefix, "max_pos_err", max_pos_err);
+    r.positive(prefix, "max_tilt", max_tilt);
+    r.positive(prefix, "max_rate", max_rate);
+    return r;
+  }
+};
+
+template <class T>
+struct SimConfig {
+  using State = typename Plant<T>::State;
+  VehicleParams<T> plant{};          ///< the true vehicle (its mass is replaced by `mass`)
+  CascadeParams<T> controller{};     ///< controller gains, nominal model and printed forms
+  Trajectory<T> trajectory = Trajectory<T>::case1();
+  MassProfile<T> mass = MassProfile<T>::case1();
+  Disturbance<T> disturbance = Disturbance<T>::sines();
+  T dt = T(1e-4);                    ///< plant step [s]
+  int control_every = 1;             ///< controller period in plant steps (>= 1)
+  T duration = T(30);                ///< [s]
+  T record_interval = T(1e-3);       ///< [s], a whole multiple of dt
+  bool x0_at_reference = true;       ///< start at rest at p_d(0), level, psi = 0
+  State x0 = State::Zero();          ///< used when x0_at_reference is false
+  DivergenceLimits<T> limits{};
+
+  int record_every() const noexcept { return int(std::lround(record_interval / dt)); }
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r = plant.validate("plant");
+    r.merge(controller.validate());
+    r.merge(trajectory.validate());
+    r.merge(mass.validate());
+    r.merge(disturbance.validate());
+    r.merge(limits.validate());
+    if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
+    if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
+    if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
+      r.add("", "duration", "(0, 36000]", double(duration));
+    if (std::isfinite(dt) && dt > T(0)) {
+      const T ratio = record_interval / dt;
+      if (!(std::isfinite(record_interval) && record_interval >= dt &&
+            std::abs(ratio - std::round(ratio)) < T(1e-6) * ratio))
+        r.add("", "record_interval", "a whole multiple of dt", double(record_interval));
+    }
+    if (!x0_at_reference) r.finite_each("", "x0", x0);
+    return r;
+  }
+};
+
+/// Names of the recorded columns, in order.
+inline const char* const* column_names(std::size_t& n) noexcept {
+  static const char* const names[] = {
+      "t",
+      "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
+      "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d", "ax_d", "ay_d", "az_d", "psi_d",
+      "phi_cmd", "theta_cmd",
+      "phi_ref", "theta_ref", "psi_ref", "phi_ref_dot", "theta_ref_dot", "psi_ref_dot",
+      "U1", "U2", "U3", "U4", "Ux", "Uy", "Uz",
+      "m", "m_hat", "dhat_x", "dhat_y", "dhat_z",
+      "s_x", "s_y", "s_z",
+      "e_phi", "e_theta", "e_psi", "edot_phi", "edot_theta", "edot_psi",
+      "eps_phi", "eps_theta", "eps_psi", "s_phi", "s_theta", "s_psi",
+      "sigma_phi", "sigma_theta", "sigma_psi",
+      "b0_phi", "b1_phi", "b2_phi", "b0_theta", "b1_theta", "b2_theta", "b0_psi", "b1_psi", "b2_psi",
+      "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
+      "flags"};
+  n = sizeof(names) / sizeof(names[0]);
+  return names;
+}
+
+template <class T>
+struct SimResult {
+  std::vector<T> data;              ///< row-major, rows() x cols()
+  std::size_t n_cols = 0;
+  bool diverged = false;
+  T divergence_time = T(-1);        ///< [s], -1 when not diverged
+  const char* divergence_reason = "";
+  std::size_t fault_steps = 0;      ///< controller steps that returned the safe output
+  std::uint32_t flags_seen = 0;     ///< OR of every controller step's flags
+
+  std::size_t rows() const noexcept { return n_cols ? data.size() / n_cols : 0; }
+};
+
+template <class T>
+class Simulator {
+ public:
+  using State = typename Plant<T>::State;
+  using Input = typename Plant<T>::Input;
+  using Dist = typename Plant<T>::Disturbance;
+
+  /// Validate the configuration; nothing runs on invalid input.
+  ValidationReport configure(const SimConfig<T>& cfg) {
+    ValidationReport r = cfg.validate();
+    if (r.ok()) cfg_ = cfg;
+    configured_ = r.ok();
+    return r;
+  }
+  const SimConfig<T>& config() const noexcept { return cfg_; }
+
+  /// Run the configured flight. Requires a successful configure().
+  SimResult<T> run() const {
+    SimResult<T> res;
+    std::size_t ncols = 0;
+    column_names(ncols);
+    res.n_cols = ncols;
+    if (!configured_) {
+      res.diverged = true;
+      res.divergence_reason = "not configured";
+      return res;
+    }
+    const SimConfig<T>& c = cfg_;
+    Plant<T> plant(c.plant);
+    CascadeController<T> ctl;
+    ctl.set_params(c.controller);
+
+    const long n_steps = long(std::lround(c.duration / c.dt));
+    const int rec_every = c.record_every();
+    res.data.reserve(std::size_t(n_steps / rec_every + 2) * ncols);
+
+    State x = c.x0;
+    if (c.x0_at_reference) {
+      const Reference<T> r0 = c.trajectory(T(0));
+      x.setZero();
+      x.template segment<3>(idx::pos) = r0.p;
+    }
+    auto env = [&](T tt, T& m, Dist& d) {
+      m = c.mass(tt);
+      d = c.disturbance(tt);
+    };
+    const T dtc = T(c.control_every) * c.dt;
+    CascadeOutput<T> out;
+    for (long k = 0; k <= n_steps; ++k) {
+      const T t = T(k) * c.dt;
+      const Reference<T> ref = c.trajectory(t);
+      if (k % c.control_every == 0) {
+        out = ctl.step(x, ref, dtc);
+        if (out.fault()) ++res.fault_steps;
+        res.flags_seen |= out.flags;
+      }
+      const char* why = check(x, ref, c.limits);
+      if (why) {
+        res.diverged = true;
+        res.divergence_time = t;
+        res.divergence_reason = why;
+        record(res, t, x, ref, out, c);
+        break;
+      }
+      if (k % rec_every == 0 || k == n_steps) record(res, t, x, ref, out, c);
+      if (k == n_steps) break;
+      x = plant.rk4_step(x, out.u, t, c.dt, env);
+    }
+    return res;
+  }
+
+ private:
+  static const char* check(const State& x, const Reference<T>& ref, const DivergenceLimits<T>& lim) noexcept {
+    if (!x.allFinite()) return "non-finite state";
+    if (((x.template segment<3>(idx::pos) - ref.p).cwiseAbs().array() > lim.max_pos_err).any())
+      return "position error above limits.max_pos_err";
+    if (std::abs(x[idx::phi]) > lim.max_tilt || std::abs(x[idx::theta]) > lim.max_tilt)
+      return "tilt above limits.max_tilt";
+    if ((x.template segment<3>(idx::rate).cwiseAbs().array() > lim.max_rate).any())
+      return "body rate above limits.max_rate";
+    return nullptr;
+  }
+
+  static void record(SimResult<T>& res, T t, const State& x, const Reference<T>& ref, const CascadeOutput<T>& o,
+                     const SimConfig<T>& c) {
+    std::vector<T>& d = res.data;
+    d.push_back(t);
+    for (int i = 0; i < 12; ++i) d.push_back(x[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(ref.p[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(ref.v[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(ref.a[i]);
+    d.push_back(ref.psi);
+    d.push_back(o.command.phi_d);
+    d.push_back(o.command.theta_d);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude_ref.angle[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude_ref.rate[i]);
+    for (int i = 0; i < 4; ++i) d.push_back(o.u[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.position.force[i]);
+    d.push_back(c.mass(t));
+    d.push_back(o.position.m_hat);
+    for (int i = 0; i < 3; ++i) d.push_back(o.position.delta_hat[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.position.s[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude.e[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude.e_dot[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude.eps[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude.s[i]);
+    for (int i = 0; i < 3; ++i) d.push_back(o.attitude.sigma[i]);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) d.push_back(o.attitude.b_hat(i, j));
+    const Dist dist = c.disturbance(t);
+    for (int i = 0; i < 6; ++i) d.push_back(dist[i]);
+    d.push_back(T(o.flags));
+  }
+
+  SimConfig<T> cfg_{};
+  bool configured_ = false;
+};
+
+}  // namespace sim
+}  // namespace quavctl
