@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Runs every test of quavctl: the C++ tests (ctest) and the Python tests (pytest),
+# installing what is missing first (scripts/setup.sh).
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$repo"
+bash scripts/setup.sh
+
+jobs="$(nproc 2>/dev/null || echo 2)"
+echo "== C++ tests =="
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j"$jobs"
+ctest --test-dir build --output-on-failure -j"$jobs"
+
+echo "== Python tests =="
+.venv/bin/python -m pytest tests/python -q
