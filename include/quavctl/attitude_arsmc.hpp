@@ -20,7 +20,10 @@
 //    although the bound (7) is in rad/s^2 (eq19_no_inertia);
 //  - |e_dot|^(1-alpha) is singular at e_dot = 0: |e_dot|^(1-alpha) e_dot is written as the
 //    regular sig^(2-alpha)(e_dot); every other factor uses the floor delta (default 1e-3 rad/s).
-// sigma and b_hat integrate with forward Euler over the dt given to step().
+// Beyond the paper: projection of b_hat into [0, b_hat_max], optional leakage and a
+// per-axis anti-windup scale (integrate()); the law (20) alone only ever grows.
+// sigma and b_hat integrate with forward Euler over the dt given to step();
+// compute() + integrate() split the step for the cascade's anti-windup.
 #pragma once
 
 #include <Eigen/Core>
@@ -73,6 +76,9 @@ struct ArsmcParams {
       {T(0.9), T(1.4), T(0.1), T(0.1), T(0.5), T(0.5), T(0.8), T(0.1), T(0.1), T(0.1)},  // psi
   };  ///< Table 2
   T e_dot_floor = T(1e-3);  ///< delta [rad/s] of the |e_dot|^(1-alpha) floor (> 0)
+  // Bounded adaptation (not in the paper; the defaults never bind in its cases).
+  T b_hat_max = T(1000);    ///< projection of every b_hat into [0, b_hat_max]
+  T leak_b = T(0);          ///< sigma-modification: -leak_b b_hat [1/s]
 
   ValidationReport validate(const char* prefix = "arsmc") const noexcept {
     static const char* names[3] = {"phi", "theta", "psi"};
@@ -88,6 +94,8 @@ struct ArsmcParams {
       r.merge(axis[i].validate(buf));
     }
     r.positive(prefix, "e_dot_floor", e_dot_floor);
+    r.positive(prefix, "b_hat_max", b_hat_max);
+    r.nonnegative(prefix, "leak_b", leak_b);
     return r;
   }
 };
@@ -131,62 +139,93 @@ class AttitudeArsmc {
   const Vec3& sigma() const noexcept { return sigma_; }
   const Mat3& b_hat() const noexcept { return b_hat_; }
 
-  /// Torques U2..U4 for the measured state and the desired attitude.
-  AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) noexcept {
+  /// Rates of the internal states, from compute(), applied by integrate().
+  struct Rates {
+    Vec3 sigma = Vec3::Zero();      ///< sigma used by this step (eq. 13 on the first step)
+    Vec3 sigma_dot = Vec3::Zero();  ///< (12)
+    Mat3 b_hat_dot = Mat3::Zero();  ///< (20), minus leakage
+  };
+
+  /// Torques U2..U4 for the measured state and the desired attitude; fills the rates.
+  /// Changes nothing. Faulty input gives zero torque and the fault flags.
+  AttitudeOutput<T> compute(const State& x, const AttitudeReference<T>& ref, T dt, Rates& rates) const noexcept {
     AttitudeOutput<T> out;
     out.flags = input_faults(x, ref, dt);
     out.sigma = sigma_;
     out.b_hat = b_hat_;
-    if (out.flags) return out;  // zero torque, state untouched
+    rates = Rates{};
+    rates.sigma = sigma_;
+    if (out.flags) return out;
 
     const Vec3 ang = x.template segment<3>(idx::att);
     const Vec3 rate = x.template segment<3>(idx::rate);
     out.e = ang - ref.angle;
     out.e_dot = rate - ref.rate;
     for (int i = 0; i < 3; ++i) out.eps[i] = surface(i, out.e[i], out.e_dot[i]);
-    const Vec3 sigma_before = sigma_;
     if (!initialized_) {  // eq. (13); (14) as printed divides by omega once more
       for (int i = 0; i < 3; ++i) {
         const T w = p_.axis[i].omega;
-        sigma_[i] = -out.eps[i] / (f_.sigma0_stray_omega ? w * w : w);
+        rates.sigma[i] = -out.eps[i] / (f_.sigma0_stray_omega ? w * w : w);
       }
-      out.sigma = sigma_;
+      out.sigma = rates.sigma;
     }
 
     const Vec3 kd = model_.rot_drag_gain();
-    Vec3 sigma_dot;
-    Mat3 b_dot;
     for (int i = 0; i < 3; ++i) {
       const ArsmcAxisParams<T>& a = p_.axis[i];
       const T J = model_.inertia[i];
       const T e = out.e[i], ed = out.e_dot[i], eps = out.eps[i];
-      const T s = eps + a.omega * sigma_[i];
+      const T s = eps + a.omega * rates.sigma[i];
       out.s[i] = s;
-      sigma_dot[i] = sig(eps, a.beta);
+      rates.sigma_dot[i] = sig(eps, a.beta);
       const T la = a.lam * a.alpha;
       const T aed = std::abs(ed);
       if (aed < p_.e_dot_floor) out.flags |= (flag::kEdotFloorPhi << i);
       const T gfl = std::pow(std::max(aed, p_.e_dot_floor), T(1) - a.alpha);  // floored |e_dot|^(1-alpha)
       const T drag = f_.eq18_drag_plus ? model_.arm_length * model_.rot_drag[i] * rate[i] : -kd[i] * rate[i];
-      const T u_eq = J / la * (-sig(ed, T(2) - a.alpha) - gfl * a.omega * sigma_dot[i]) + drag + J * ref.accel[i];
+      const T u_eq =
+          J / la * (-sig(ed, T(2) - a.alpha) - gfl * a.omega * rates.sigma_dot[i]) + drag + J * ref.accel[i];
       const T bound = b_hat_(i, 0) + b_hat_(i, 1) * std::abs(e) + b_hat_(i, 2) * aed;
       const T adapt = (f_.eq19_plus_sign ? T(1) : T(-1)) * (f_.eq19_no_inertia ? T(1) : J) * bound * sgn(s);
       const T u_sw = -J / la * gfl * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
       out.torque[i] = u_eq + u_sw;
       const T as = std::abs(s);
-      b_dot(i, 0) = a.eta0 * as;
-      b_dot(i, 1) = a.eta1 * std::abs(e) * as;
-      b_dot(i, 2) = a.eta2 * aed * as;
+      rates.b_hat_dot(i, 0) = a.eta0 * as;
+      rates.b_hat_dot(i, 1) = a.eta1 * std::abs(e) * as;
+      rates.b_hat_dot(i, 2) = a.eta2 * aed * as;
     }
+    rates.b_hat_dot -= p_.leak_b * b_hat_;
     if (!out.torque.allFinite()) {
       out.flags |= flag::kNonFiniteOutput;
       out.torque.setZero();
-      sigma_ = sigma_before;
-      return out;
     }
+    return out;
+  }
+
+  /// Euler step of sigma and b_hat over dt. `adapt_scale` (per axis, in [0, 1])
+  /// scales the b_hat rates: the anti-windup of the cascade (0 freezes). b_hat is
+  /// projected into [0, b_hat_max]; returns kAdaptClamp when a bound was hit.
+  std::uint32_t integrate(const Rates& rates, T dt, const Vec3& adapt_scale = Vec3::Ones()) noexcept {
+    std::uint32_t fl = 0;
+    sigma_ = rates.sigma + dt * rates.sigma_dot;
     initialized_ = true;
-    sigma_ += dt * sigma_dot;
-    b_hat_ += dt * b_dot;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        T b = b_hat_(i, j) + adapt_scale[i] * dt * rates.b_hat_dot(i, j);
+        if (b < T(0) || b > p_.b_hat_max) {
+          b = sat(b, T(0), p_.b_hat_max);
+          fl |= flag::kAdaptClamp;
+        }
+        b_hat_(i, j) = b;
+      }
+    return fl;
+  }
+
+  /// compute() and, unless it faulted, integrate() over dt.
+  AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) noexcept {
+    Rates rates;
+    AttitudeOutput<T> out = compute(x, ref, dt, rates);
+    if (!(out.flags & flag::kFaultMask)) out.flags |= integrate(rates, dt);
     return out;
   }
 

@@ -13,21 +13,32 @@
 //   -> U2, U3, U4.
 // TDs follow "use, then advance": the reference used at time t is the TD state at
 // t, and the TD then integrates its input over [t, t + dt]. A TD starts at its
-// input's first value with zero derivatives.
+// input's first value with zero derivatives. The attitude TDs take the commanded
+// angles after the tilt limit.
+// Beyond the paper (Section V leaves saturation to future work): a tilt limit on
+// phi_d, theta_d; collective-thrust and torque limits; an X-configuration motor
+// mixer with per-motor limits (motor_mixer.hpp); and anti-windup: while U1 is
+// limited or the tilt limit binds, the ASMC estimates move at `windup_scale` of
+// their rate, and while an axis torque is limited, that axis's b_hat does.
+// All limits are off by default (the paper's unlimited actuator).
+// Each step computes every stage first and commits internal states (TDs, ASMC
+// estimates, sigma, b_hat) only when the whole output is finite.
 // Faults: a non-finite state or reference, or dt <= 0, returns the safe output
-// (U1 = m_hat g, zero torques) with the fault flags and leaves every internal state
-// as it was; so does a step whose laws overflow to a non-finite output.
+// (U1 = m_hat g, within the thrust limits; zero torques) with the fault flags and
+// leaves every internal state as it was; so does a step whose laws overflow.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "quavctl/actuator_limits.hpp"
 #include "quavctl/attitude_arsmc.hpp"
 #include "quavctl/attitude_bsmc.hpp"
 #include "quavctl/attitude_smc.hpp"
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/desired_attitude.hpp"
 #include "quavctl/flags.hpp"
+#include "quavctl/motor_mixer.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/position_asmc.hpp"
 #include "quavctl/printed_forms.hpp"
@@ -53,6 +64,9 @@ struct CascadeParams {
   bool td_on_position = false;  ///< derive p_d's derivatives with TDs instead of taking them
   bool td_on_yaw = false;       ///< derive psi_d's derivatives with a TD
   T uz_min = T(0.1);            ///< floor of the commanded vertical force U_z [N] (> 0)
+  ActuatorLimits<T> actuator{}; ///< thrust, torque and tilt limits (off by default)
+  MixerParams<T> mixer{};       ///< motor mixing with per-motor limits (off by default)
+  T windup_scale = T(0);        ///< adaptation rate factor while saturated, in [0, 1] (0 freezes)
 
   ValidationReport validate() const noexcept {
     ValidationReport r = model.validate("model");
@@ -62,6 +76,9 @@ struct CascadeParams {
     r.merge(bsmc.validate());
     r.merge(td.validate());
     r.positive("", "uz_min", uz_min);
+    r.merge(actuator.validate());
+    r.merge(mixer.validate());
+    if (!(windup_scale >= T(0) && windup_scale <= T(1))) r.add("", "windup_scale", "[0, 1]", double(windup_scale));
     const int law = int(attitude_law);
     if (law < 0 || law > 2) r.add("", "attitude_law", "{0 arsmc, 1 smc, 2 bsmc}", double(law));
     return r;
@@ -89,6 +106,8 @@ struct CascadeOutput {
   DesiredAttitude<T> command{};          ///< eq. (3): commanded phi_d, theta_d and U1
   AttitudeReference<T> attitude_ref{};   ///< TD outputs the attitude law tracked
   AttitudeOutput<T> attitude{};          ///< e, e_dot, eps, s, sigma, b_hat
+  Vec4 u_unlimited = Vec4::Zero();       ///< U1..U4 before limits and mixing
+  Vec4 motor_thrust = Vec4::Zero();      ///< per-motor thrusts [N] when the mixer is enabled
   std::uint32_t flags = 0;               ///< OR of every stage's flags (quavctl::flag)
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
@@ -124,43 +143,70 @@ class CascadeController {
     CascadeOutput<T> out;
     out.flags = input_faults(x, ref, dt);
     if (out.flags) return safe(out);
-    const CascadeController backup = *this;  // internal state is restored on overflow
 
+    // position reference: analytic, or the current TD states
     PositionReference<T>& pr = out.position_ref;
     pr.p = ref.p;
     pr.v = ref.v;
     pr.a = ref.a;
     if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) use_then_advance(td_pos_[i], ref.p[i], dt, pr.p[i], pr.v[i], pr.a[i]);
-    out.position = asmc_.step(x, pr, dt);
+      for (int i = 0; i < 3; ++i) current(td_pos_[i], ref.p[i], pr.p[i], pr.v[i], pr.a[i]);
+    typename PositionAsmc<T>::Rates pos_rates;
+    out.position = asmc_.compute(x, pr, dt, pos_rates);
 
+    // eq. (3), then the tilt limit
     const Vec3& f = out.position.force;
     out.command = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min,
                                    p_.printed.eq3_measured_theta);
+    std::uint32_t tilt = 0;
+    out.command.phi_d = p_.actuator.limit_tilt(out.command.phi_d, tilt);
+    out.command.theta_d = p_.actuator.limit_tilt(out.command.theta_d, tilt);
+    if (tilt) out.command.u1 = f[2] / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
+    out.command.flags |= tilt;
 
+    // attitude reference: the current TD states
     AttitudeReference<T>& ar = out.attitude_ref;
-    use_then_advance(td_att_[0], out.command.phi_d, dt, ar.angle[0], ar.rate[0], ar.accel[0]);
-    use_then_advance(td_att_[1], out.command.theta_d, dt, ar.angle[1], ar.rate[1], ar.accel[1]);
+    current(td_att_[0], out.command.phi_d, ar.angle[0], ar.rate[0], ar.accel[0]);
+    current(td_att_[1], out.command.theta_d, ar.angle[1], ar.rate[1], ar.accel[1]);
     if (p_.td_on_yaw) {
-      use_then_advance(td_att_[2], ref.psi, dt, ar.angle[2], ar.rate[2], ar.accel[2]);
+      current(td_att_[2], ref.psi, ar.angle[2], ar.rate[2], ar.accel[2]);
     } else {
       ar.angle[2] = ref.psi;
       ar.rate[2] = ref.psi_dot;
       ar.accel[2] = ref.psi_ddot;
     }
 
+    typename AttitudeArsmc<T>::Rates att_rates;
     switch (p_.attitude_law) {
       case AttitudeLaw::kSmc: out.attitude = smc_.step(x, ar, dt); break;
       case AttitudeLaw::kBsmc: out.attitude = bsmc_.step(x, ar, dt); break;
-      default: out.attitude = arsmc_.step(x, ar, dt); break;
+      default: out.attitude = arsmc_.compute(x, ar, dt, att_rates); break;
     }
-    out.flags |= out.position.flags | out.command.flags | out.attitude.flags;
+
+    // limits and mixing
     out.u << out.command.u1, out.attitude.torque;
+    out.u_unlimited = out.u;
+    std::uint32_t sat_flags = p_.actuator.apply(out.u);
+    if (p_.mixer.enabled) sat_flags |= mixer_.mix(out.u, out.motor_thrust);
+    out.flags |= out.position.flags | out.command.flags | out.attitude.flags | sat_flags;
     if (!out.u.allFinite() || out.fault()) {
-      *this = backup;
       out.flags |= flag::kNonFiniteOutput;
       return safe(out);
     }
+
+    // commit: estimates (with anti-windup), sigma and b_hat, then the TDs
+    const bool pos_sat = (sat_flags & flag::kSatU1) || (tilt & flag::kTiltLimit);
+    out.flags |= asmc_.integrate(pos_rates, dt, pos_sat ? p_.windup_scale : T(1));
+    if (p_.attitude_law == AttitudeLaw::kArsmc) {
+      Vec3 scale;
+      for (int i = 0; i < 3; ++i) scale[i] = (sat_flags & (flag::kSatU2 << i)) ? p_.windup_scale : T(1);
+      out.flags |= arsmc_.integrate(att_rates, dt, scale);
+    }
+    if (p_.td_on_position)
+      for (int i = 0; i < 3; ++i) td_pos_[i].step(ref.p[i], dt);
+    td_att_[0].step(out.command.phi_d, dt);
+    td_att_[1].step(out.command.theta_d, dt);
+    if (p_.td_on_yaw) td_att_[2].step(ref.psi, dt);
     return out;
   }
 
@@ -171,21 +217,28 @@ class CascadeController {
     arsmc_.set_params(p.arsmc, p.model, p.printed);
     smc_.set_params(p.smc, p.model);
     bsmc_.set_params(p.bsmc, p.model);
+    mixer_.set_params(p.mixer, p.model.arm_length);
     for (auto& td : td_pos_) td.set_params(p.td, p.printed);
     for (auto& td : td_att_) td.set_params(p.td, p.printed);
     reset();
   }
 
-  static void use_then_advance(TrackingDifferentiator<T>& td, T v, T dt, T& y, T& yd, T& ydd) noexcept {
-    if (!td.initialized()) td.reset(v);
+  /// The TD's current (value, rate, accel); an uninitialized TD reads as (v, 0, 0),
+  /// the state step() will start it from.
+  static void current(const TrackingDifferentiator<T>& td, T v, T& y, T& yd, T& ydd) noexcept {
+    if (!td.initialized()) {
+      y = v;
+      yd = ydd = T(0);
+      return;
+    }
     y = td.value();
     yd = td.rate();
     ydd = td.accel();
-    td.step(v, dt);
   }
 
   CascadeOutput<T>& safe(CascadeOutput<T>& out) const noexcept {
     out.u << asmc_.m_hat() * p_.model.gravity, T(0), T(0), T(0);
+    if (p_.actuator.enabled) out.u[0] = sat(out.u[0], p_.actuator.u1_min, p_.actuator.u1_max);
     return out;
   }
 
@@ -194,6 +247,7 @@ class CascadeController {
   AttitudeArsmc<T> arsmc_{};
   AttitudeSmc<T> smc_{};
   AttitudeBsmc<T> bsmc_{};
+  MotorMixer<T> mixer_{};
   TrackingDifferentiator<T> td_pos_[3];
   TrackingDifferentiator<T> td_att_[3];
 };

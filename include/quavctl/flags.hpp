@@ -16,6 +16,14 @@ constexpr std::uint32_t kEdotFloorPhi = 1u << 4;        ///< |e_dot| < delta: fl
 constexpr std::uint32_t kEdotFloorTheta = 1u << 5;
 constexpr std::uint32_t kEdotFloorPsi = 1u << 6;
 constexpr std::uint32_t kNonFiniteOutput = 1u << 7;     ///< a law produced NaN/inf: safe output sent
+constexpr std::uint32_t kSatU1 = 1u << 8;               ///< collective thrust limited
+constexpr std::uint32_t kSatU2 = 1u << 9;               ///< roll torque limited
+constexpr std::uint32_t kSatU3 = 1u << 10;              ///< pitch torque limited
+constexpr std::uint32_t kSatU4 = 1u << 11;              ///< yaw torque limited
+constexpr std::uint32_t kTiltLimit = 1u << 12;          ///< commanded phi_d or theta_d limited
+constexpr std::uint32_t kAdaptClamp = 1u << 13;         ///< an adaptive estimate hit its projection bound
+constexpr std::uint32_t kMotorSat = 1u << 14;           ///< a motor thrust hit its limit in the mixer
+constexpr std::uint32_t kSatMask = kSatU1 | kSatU2 | kSatU3 | kSatU4;
 /// Any flag that means the step was rejected and the safe output was returned.
 constexpr std::uint32_t kFaultMask = kNonFiniteState | kNonFiniteReference | kBadDt | kNonFiniteOutput;
 }  // namespace flag

@@ -15,7 +15,11 @@
 //  - Delta_hat is the force-equivalent m * Delta (eq. 4 gives accelerations, (39)-(41)
 //    treat Delta_z as a force); one m_hat, driven by the z channel, serves all axes
 //    (beta2[0], beta2[1] of Table 2 are kept for completeness and unused).
-// The estimates integrate with forward Euler over the dt given to step().
+// Beyond the paper: projection of m_hat into [m_hat_min, m_hat_max] and of Delta_hat
+// into +-delta_hat_max, optional leakage, and an anti-windup scale (integrate()).
+// The estimates integrate with forward Euler over the dt given to step();
+// compute() + integrate() split the step for a caller (the cascade) that decides
+// the anti-windup scale between the two.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,6 +44,12 @@ struct AsmcParams {
   Vec3 beta2{T(0.25), T(0.25), T(0.25)};         ///< mass adaptation beta_x2, beta_y2, beta_z2 (z used)
   T m_hat0 = T(2);                               ///< initial mass estimate [kg]
   Vec3 delta_hat0 = Vec3::Zero();                ///< initial force-equivalent disturbance estimate [N]
+  // Bounded adaptation (not in the paper; the defaults never bind in its cases).
+  T m_hat_min = T(0.1);                          ///< projection bounds of m_hat [kg]
+  T m_hat_max = T(100);
+  Vec3 delta_hat_max{T(1000), T(1000), T(1000)}; ///< |Delta_hat_j| bound [N]
+  T leak_m = T(0);                               ///< sigma-modification: -leak_m (m_hat - m_hat0) [1/s]
+  T leak_delta = T(0);                           ///< sigma-modification: -leak_delta Delta_hat [1/s]
 
   ValidationReport validate(const char* prefix = "asmc") const noexcept {
     ValidationReport rep;
@@ -49,6 +59,12 @@ struct AsmcParams {
     rep.nonnegative_each(prefix, "beta2", beta2);
     rep.positive(prefix, "m_hat0", m_hat0);
     rep.finite_each(prefix, "delta_hat0", delta_hat0);
+    rep.positive(prefix, "m_hat_min", m_hat_min);
+    if (!(std::isfinite(m_hat_max) && m_hat_max > m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf)", double(m_hat_max));
+    if (!(m_hat0 >= m_hat_min && m_hat0 <= m_hat_max)) rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max]", double(m_hat0));
+    rep.positive_each(prefix, "delta_hat_max", delta_hat_max);
+    rep.nonnegative(prefix, "leak_m", leak_m);
+    rep.nonnegative(prefix, "leak_delta", leak_delta);
     return rep;
   }
 };
@@ -103,13 +119,19 @@ class PositionAsmc {
   T m_hat() const noexcept { return m_hat_; }
   const Vec3& delta_hat() const noexcept { return delta_hat_; }
 
-  /// Control for the current estimates, then an Euler step of the adaptive laws.
-  /// Non-finite input or dt <= 0 returns the hover force m_hat g, zero s, a fault
-  /// flag, and leaves the estimates unchanged.
-  AsmcOutput<T> step(const State& x, const PositionReference<T>& ref, T dt) noexcept {
+  /// Time derivatives of the estimates, from compute(), applied by integrate().
+  struct Rates {
+    Vec3 delta_hat_dot = Vec3::Zero();
+    T m_hat_dot = T(0);
+  };
+
+  /// Control for the current estimates; fills the adaptive-law rates. Changes nothing.
+  /// Non-finite input or dt <= 0 gives the hover force m_hat g, zero s and a fault flag.
+  AsmcOutput<T> compute(const State& x, const PositionReference<T>& ref, T dt, Rates& rates) const noexcept {
     AsmcOutput<T> out;
     out.m_hat = m_hat_;
     out.delta_hat = delta_hat_;
+    rates = Rates{};
     out.flags = input_faults(x, ref, dt);
     if (out.flags) {
       out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
@@ -132,12 +154,39 @@ class PositionAsmc {
       out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
       return out;
     }
-    // adaptive laws (38) in the form (47) requires
+    // adaptive laws (38) in the form (47) requires, with optional leakage
     Vec3 drive = s;
     if (f_.eq38_xy_swap) std::swap(drive[0], drive[1]);
     if (f_.eq38_abs_s) drive = drive.cwiseAbs();
-    delta_hat_ += dt * p_.beta1.cwiseProduct(drive);
-    m_hat_ += dt * (-p_.beta2[2] * s[2] * ubar[2]);
+    rates.delta_hat_dot = p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
+    rates.m_hat_dot = -p_.beta2[2] * s[2] * ubar[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
+    return out;
+  }
+
+  /// Euler step of the estimates over dt with the rates scaled by `scale` in [0, 1]
+  /// (anti-windup: 0 freezes), then projection into [m_hat_min, m_hat_max] and
+  /// [-delta_hat_max, delta_hat_max]. Returns kAdaptClamp when a bound was hit.
+  std::uint32_t integrate(const Rates& rates, T dt, T scale = T(1)) noexcept {
+    std::uint32_t fl = 0;
+    m_hat_ += scale * dt * rates.m_hat_dot;
+    delta_hat_ += (scale * dt) * rates.delta_hat_dot;
+    if (m_hat_ < p_.m_hat_min || m_hat_ > p_.m_hat_max) {
+      m_hat_ = sat(m_hat_, p_.m_hat_min, p_.m_hat_max);
+      fl |= flag::kAdaptClamp;
+    }
+    for (int i = 0; i < 3; ++i)
+      if (std::abs(delta_hat_[i]) > p_.delta_hat_max[i]) {
+        delta_hat_[i] = sat(delta_hat_[i], p_.delta_hat_max[i]);
+        fl |= flag::kAdaptClamp;
+      }
+    return fl;
+  }
+
+  /// compute() and, unless it faulted, integrate() over dt.
+  AsmcOutput<T> step(const State& x, const PositionReference<T>& ref, T dt) noexcept {
+    Rates rates;
+    AsmcOutput<T> out = compute(x, ref, dt, rates);
+    if (!(out.flags & flag::kFaultMask)) out.flags |= integrate(rates, dt);
     return out;
   }
 

@@ -16,4 +16,6 @@
 #include "quavctl/attitude_arsmc.hpp"
 #include "quavctl/attitude_smc.hpp"
 #include "quavctl/attitude_bsmc.hpp"
+#include "quavctl/actuator_limits.hpp"
+#include "quavctl/motor_mixer.hpp"
 #include "quavctl/cascade.hpp"

@@ -5,7 +5,8 @@
 // disturbance sampled at the RK4 stages). The controller runs every
 // `control_every` plant steps with dt_c = control_every * dt and its output is held
 // between runs (zero-order hold). Every `record_interval` (1 ms by default, a whole
-// multiple of dt) one row of `columns()` is recorded. The run stops early, with
+// multiple of dt) one row of `columns()` is recorded (the true state). The
+// controller sees the state through `measurement` (noise, delay; none by default). The run stops early, with
 // `diverged` set and the time and reason recorded, when the state is not finite,
 // the position error exceeds max_pos_err, |phi| or |theta| exceeds max_tilt, or a
 // rate exceeds max_rate. This is simulation code: it allocates its result buffer
@@ -22,6 +23,7 @@
 #include "quavctl/plant.hpp"
 #include "quavctl/sim/disturbance.hpp"
 #include "quavctl/sim/mass_profile.hpp"
+#include "quavctl/sim/measurement.hpp"
 #include "quavctl/sim/trajectory.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
@@ -59,6 +61,7 @@ struct SimConfig {
   bool x0_at_reference = true;       ///< start at rest at p_d(0), level, psi = 0
   State x0 = State::Zero();          ///< used when x0_at_reference is false
   DivergenceLimits<T> limits{};
+  MeasurementParams<T> measurement{};  ///< noise and delay of what the controller sees (none by default)
 
   int record_every() const noexcept { return int(std::lround(record_interval / dt)); }
 
@@ -69,6 +72,7 @@ struct SimConfig {
     r.merge(mass.validate());
     r.merge(disturbance.validate());
     r.merge(limits.validate());
+    r.merge(measurement.validate());
     if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
     if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
     if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
@@ -165,12 +169,13 @@ class Simulator {
       d = c.disturbance(tt);
     };
     const T dtc = T(c.control_every) * c.dt;
+    Measurement<T> sensor(c.measurement);
     CascadeOutput<T> out;
     for (long k = 0; k <= n_steps; ++k) {
       const T t = T(k) * c.dt;
       const Reference<T> ref = c.trajectory(t);
       if (k % c.control_every == 0) {
-        out = ctl.step(x, ref, dtc);
+        out = ctl.step(sensor(x), ref, dtc);
         if (out.fault()) ++res.fault_steps;
         res.flags_seen |= out.flags;
       }
