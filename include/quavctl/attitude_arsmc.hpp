@@ -147,7 +147,8 @@ class AttitudeArsmc {
   };
 
   /// Torques U2..U4 for the measured state and the desired attitude; fills the rates.
-  /// Changes nothing. Faulty input gives zero torque and the fault flags.
+  /// Changes nothing. Faulty input gives zero torque and the fault flags; so does a
+  /// step whose torque or next sigma, b_hat would overflow (kNonFiniteOutput).
   AttitudeOutput<T> compute(const State& x, const AttitudeReference<T>& ref, T dt, Rates& rates) const noexcept {
     AttitudeOutput<T> out;
     out.flags = input_faults(x, ref, dt);
@@ -195,7 +196,9 @@ class AttitudeArsmc {
       rates.b_hat_dot(i, 2) = a.eta2 * aed * as;
     }
     rates.b_hat_dot -= p_.leak_b * b_hat_;
-    if (!out.torque.allFinite()) {
+    // the step must leave finite states: overflow is a fault, not a new state
+    if (!out.torque.allFinite() || !(rates.sigma + dt * rates.sigma_dot).allFinite() ||
+        !(b_hat_ + dt * rates.b_hat_dot).allFinite()) {
       out.flags |= flag::kNonFiniteOutput;
       out.torque.setZero();
     }

@@ -23,7 +23,7 @@
 // All limits are off by default (the paper's unlimited actuator).
 // Each step computes every stage first and commits internal states (TDs, ASMC
 // estimates, sigma, b_hat) only when the whole output is finite.
-// Faults: a non-finite state or reference, or dt <= 0, returns the safe output
+// Faults: a non-finite state or reference, or dt <= 0 or > dt_max, returns the safe output
 // (U1 = m_hat g, within the thrust limits; zero torques) with the fault flags and
 // leaves every internal state as it was; so does a step whose laws overflow.
 #pragma once
@@ -67,6 +67,7 @@ struct CascadeParams {
   ActuatorLimits<T> actuator{}; ///< thrust, torque and tilt limits (off by default)
   MixerParams<T> mixer{};       ///< motor mixing with per-motor limits (off by default)
   T windup_scale = T(0);        ///< adaptation rate factor while saturated, in [0, 1] (0 freezes)
+  T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt is a fault (kBadDt)
 
   ValidationReport validate() const noexcept {
     ValidationReport r = model.validate("model");
@@ -78,6 +79,7 @@ struct CascadeParams {
     r.positive("", "uz_min", uz_min);
     r.merge(actuator.validate());
     r.merge(mixer.validate());
+    r.positive("", "dt_max", dt_max);
     if (!(windup_scale >= T(0) && windup_scale <= T(1))) r.add("", "windup_scale", "[0, 1]", double(windup_scale));
     const int law = int(attitude_law);
     if (law < 0 || law > 2) r.add("", "attitude_law", "{0 arsmc, 1 smc, 2 bsmc}", double(law));
@@ -142,6 +144,7 @@ class CascadeController {
   CascadeOutput<T> step(const State& x, const Reference<T>& ref, T dt) noexcept {
     CascadeOutput<T> out;
     out.flags = input_faults(x, ref, dt);
+    if (!(dt <= p_.dt_max)) out.flags |= flag::kBadDt;
     if (out.flags) return safe(out);
 
     // position reference: analytic, or the current TD states
@@ -194,7 +197,21 @@ class CascadeController {
       return safe(out);
     }
 
-    // commit: estimates (with anti-windup), sigma and b_hat, then the TDs
+    // the TDs' next states must be finite too; then commit everything at once
+    TrackingDifferentiator<T> td_pos_next[3] = {td_pos_[0], td_pos_[1], td_pos_[2]};
+    TrackingDifferentiator<T> td_att_next[3] = {td_att_[0], td_att_[1], td_att_[2]};
+    bool finite_next = true;
+    if (p_.td_on_position)
+      for (int i = 0; i < 3; ++i) finite_next = td_pos_next[i].step(ref.p[i], dt).allFinite() && finite_next;
+    finite_next = td_att_next[0].step(out.command.phi_d, dt).allFinite() && finite_next;
+    finite_next = td_att_next[1].step(out.command.theta_d, dt).allFinite() && finite_next;
+    if (p_.td_on_yaw) finite_next = td_att_next[2].step(ref.psi, dt).allFinite() && finite_next;
+    if (!finite_next) {
+      out.flags |= flag::kNonFiniteOutput;
+      return safe(out);
+    }
+
+    // commit: estimates (with anti-windup), sigma and b_hat, the TDs
     const bool pos_sat = (sat_flags & flag::kSatU1) || (tilt & flag::kTiltLimit);
     out.flags |= asmc_.integrate(pos_rates, dt, pos_sat ? p_.windup_scale : T(1));
     if (p_.attitude_law == AttitudeLaw::kArsmc) {
@@ -202,11 +219,10 @@ class CascadeController {
       for (int i = 0; i < 3; ++i) scale[i] = (sat_flags & (flag::kSatU2 << i)) ? p_.windup_scale : T(1);
       out.flags |= arsmc_.integrate(att_rates, dt, scale);
     }
-    if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) td_pos_[i].step(ref.p[i], dt);
-    td_att_[0].step(out.command.phi_d, dt);
-    td_att_[1].step(out.command.theta_d, dt);
-    if (p_.td_on_yaw) td_att_[2].step(ref.psi, dt);
+    for (int i = 0; i < 3; ++i) {
+      td_pos_[i] = td_pos_next[i];
+      td_att_[i] = td_att_next[i];
+    }
     return out;
   }
 

@@ -126,7 +126,8 @@ class PositionAsmc {
   };
 
   /// Control for the current estimates; fills the adaptive-law rates. Changes nothing.
-  /// Non-finite input or dt <= 0 gives the hover force m_hat g, zero s and a fault flag.
+  /// Non-finite input or dt <= 0 gives the hover force m_hat g, zero s and a fault flag;
+  /// so does a step whose output or next estimates would overflow (kNonFiniteOutput).
   AsmcOutput<T> compute(const State& x, const PositionReference<T>& ref, T dt, Rates& rates) const noexcept {
     AsmcOutput<T> out;
     out.m_hat = m_hat_;
@@ -160,6 +161,12 @@ class PositionAsmc {
     if (f_.eq38_abs_s) drive = drive.cwiseAbs();
     rates.delta_hat_dot = p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
     rates.m_hat_dot = -p_.beta2[2] * s[2] * ubar[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
+    // the step must leave finite estimates: overflow here is a fault, not a new state
+    if (!std::isfinite(m_hat_ + dt * rates.m_hat_dot) || !(delta_hat_ + dt * rates.delta_hat_dot).allFinite()) {
+      out.flags |= flag::kNonFiniteOutput;
+      out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
+      rates = Rates{};
+    }
     return out;
   }
 
