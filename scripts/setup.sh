@@ -6,7 +6,7 @@ set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 # --- system packages (Debian) ---
-debs=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev python3-dev python3-venv)
+debs=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev python3-dev python3-venv clang libclang-rt-dev)
 missing=()
 if command -v dpkg-query >/dev/null 2>&1; then
   for p in "${debs[@]}"; do

@@ -12,5 +12,7 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 
+bash scripts/sanitize.sh
+
 echo "== Python tests =="
 .venv/bin/python -m pytest tests/python -q
