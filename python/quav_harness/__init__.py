@@ -1,0 +1,40 @@
+"""quav_harness: scenario files, flights, metrics and the ``quav-harness`` command.
+
+Reproduces Section IV of the paper with the ``quavctl`` simulator:
+
+- :mod:`quav_harness.scenario`: TOML scenario files -> dataclasses -> ``quavctl.SimConfig``
+  (:func:`load_scenario`, :func:`builtin_scenario`, :class:`ScenarioError`);
+- :mod:`quav_harness.disturbances`: disturbance presets and the seeded random one;
+- :mod:`quav_harness.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
+- :mod:`quav_harness.metrics`: the flight metrics;
+- :mod:`quav_harness.cli`: ``quav-harness reproduce | run | bounds``.
+
+Importing the package does not need the compiled extension; flying does.
+"""
+
+from __future__ import annotations
+
+from quav_harness.scenario import (
+    CONTROLLERS,
+    Scenario,
+    ScenarioError,
+    builtin_scenario,
+    builtin_scenario_path,
+    load_scenario,
+    loads_scenario,
+    to_sim_config,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CONTROLLERS",
+    "Scenario",
+    "ScenarioError",
+    "builtin_scenario",
+    "builtin_scenario_path",
+    "load_scenario",
+    "loads_scenario",
+    "to_sim_config",
+    "__version__",
+]

@@ -1,0 +1,326 @@
+"""``quav-harness``: reproduce the paper's cases, run scenario files, bounds studies.
+
+    quav-harness reproduce [--case 1|2|3|all] [--out DIR] [--variant consistent|as-printed] [--dt DT]
+    quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT]
+    quav-harness bounds ...            (see quav-harness bounds --help)
+
+Exit status: 0 success (a diverging flight is a result, not a failure), 1 when
+figures or the report could not be made, 2 for a bad command line or scenario
+file (one line on stderr naming the field and what is allowed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from quav_harness.scenario import (
+    DISTURBANCE_KINDS,
+    VARIANTS,
+    Scenario,
+    ScenarioError,
+    builtin_scenario,
+    load_scenario,
+)
+
+__all__ = ["main", "build_parser", "apply_overrides"]
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error and exit status 2."""
+
+    def error(self, message: str) -> Any:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range (0, inf)")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [0, inf)")
+    return v
+
+
+def _jobs(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [1, inf)")
+    return v
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                   help="output folder (default: ./results)")
+    p.add_argument("--variant", choices=VARIANTS, default=None,
+                   help="control-law forms: 'consistent' (default of the shipped cases) or 'as-printed' "
+                        "(every printed form of the paper; diverges); overrides the file")
+    p.add_argument("--dt", type=_positive_float, default=None, metavar="DT",
+                   help="plant step [s], overrides the file (the recording stays on its grid, a whole "
+                        "multiple of DT)")
+    p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:3], default=None,
+                   help="disturbance preset, overrides the file")
+    p.add_argument("--disturbance-scale", type=_nonneg_float, default=None, metavar="K",
+                   help="factor on the disturbance, overrides the file")
+    p.add_argument("--jobs", "-j", type=_jobs, default=None, metavar="N",
+                   help="parallel flights (default: min(flights, cpu count))")
+    p.add_argument("--no-figures", action="store_true", help="write only timeseries.csv and metrics.json")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="quav-harness",
+                     description="Reproduce and explore the ASMC/ARSMC cascaded quadrotor controller.")
+    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds}", parser_class=_Parser)
+    sub.required = True
+
+    rp = sub.add_parser("reproduce", help="fly the paper's cases 1-3 (Section IV)",
+                        description="Fly the paper's cases from the shipped scenario files and write "
+                                    "DIR/case<N>/<controller>/{timeseries.csv,metrics.json}, figures and "
+                                    "the report.")
+    rp.add_argument("--case", choices=["1", "2", "3", "all"], default="all", help="which case (default: all)")
+    rp.add_argument("--case3-mass", choices=["printed", "text"], default=None,
+                    help="case 3 mass profile: eq. (53) as printed (default) or the text's reading "
+                         "(2 kg at 5 s linearly to 1 kg at 20 s)")
+    _add_common(rp)
+
+    ru = sub.add_parser("run", help="fly a scenario file",
+                        description="Fly a scenario file and write DIR/<name>/<controller>/"
+                                    "{timeseries.csv,metrics.json} and figures.")
+    ru.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
+    _add_common(ru)
+
+    sub.add_parser("bounds", help="bounds studies (quav-harness bounds --help)", add_help=False)
+    return parser
+
+
+def apply_overrides(sc: Scenario, args: argparse.Namespace) -> Scenario:
+    """The scenario with the command line's --variant, --dt, --disturbance* applied."""
+    if getattr(args, "variant", None) is not None:
+        sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, variant=args.variant))
+    if getattr(args, "dt", None) is not None:
+        sim = sc.sim
+        ratio = sim.record_interval / args.dt
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+            raise ScenarioError("--dt", f"--dt = {args.dt:g} is outside the allowed range: the recording interval "
+                                        f"sim.record_interval = {sim.record_interval:g} s must be a whole "
+                                        "multiple of it")
+        sc = dataclasses.replace(sc, sim=dataclasses.replace(sim, dt=args.dt))
+    if getattr(args, "disturbance", None) is not None:
+        sc = dataclasses.replace(sc, disturbance=dataclasses.replace(sc.disturbance, kind=args.disturbance))
+    if getattr(args, "disturbance_scale", None) is not None:
+        sc = dataclasses.replace(sc, disturbance=dataclasses.replace(sc.disturbance, scale=args.disturbance_scale))
+    return sc
+
+
+# ---------------------------------------------------------------------- output
+
+def _fmt(v: Any, spec: str = ".3g") -> str:
+    return "n/a" if v is None else format(v, spec)
+
+
+def _summary(outcome: Any) -> str:
+    m = outcome.metrics
+    if outcome.diverged:
+        t = outcome.divergence_time
+        return (f"DIVERGED at t = {_fmt(t, '.3f')} s ({outcome.divergence_reason}); "
+                f"metrics over the recorded part ({outcome.wall_time_s:.2f} s)")
+    pe = m["max_abs_pos_err_after_5s_m"]
+    ae = m["max_abs_att_err_25_30s_deg"]
+    return (f"ok in {outcome.wall_time_s:.2f} s; max |e| after 5 s = ({_fmt(pe['x'])}, {_fmt(pe['y'])}, "
+            f"{_fmt(pe['z'])}) m; max att err 25-30 s = ({_fmt(ae['phi'])}, {_fmt(ae['theta'])}, "
+            f"{_fmt(ae['psi'])}) deg")
+
+
+class _Progress:
+    """One line per finished flight (through tqdm when it is installed and stderr is a terminal)."""
+
+    def __init__(self, total: int, quiet: bool, stream: TextIO) -> None:
+        self.quiet = quiet
+        self.stream = stream
+        self.bar: Any = None
+        if not quiet and total > 1 and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, unit="flight", leave=False, file=sys.stderr)
+            except ImportError:
+                self.bar = None
+
+    def write(self, line: str) -> None:
+        if self.bar is not None:
+            self.bar.write(line, file=self.stream)
+        else:
+            print(line, file=self.stream, flush=True)
+
+    def done(self, outcome: Any, n_done: int, n_total: int) -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+        if not self.quiet or outcome.diverged:
+            self.write(f"[{n_done}/{n_total}] {outcome.flight.label}: {_summary(outcome)}")
+
+    def beat(self, running: list[str], elapsed: float) -> None:
+        if not self.quiet:
+            self.write(f"  ... {elapsed:.0f} s elapsed, still flying: {', '.join(running)}")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _err(msg: str) -> None:
+    print(f"quav-harness: error: {msg}", file=sys.stderr, flush=True)
+
+
+def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[str]]:
+    """plot_case for every case folder; (ok, messages)."""
+    try:
+        from quav_harness import figures
+    except ImportError as exc:
+        return False, [f"figures skipped: quav_harness.figures is not available ({exc})"]
+    msgs: list[str] = []
+    ok = True
+    for case_dir, case, controllers in case_dirs:
+        try:
+            paths = figures.plot_case(case_dir, case, controllers)
+            msgs.append(f"figures: {len(paths)} written in {case_dir}")
+        except Exception as exc:  # report and go on: the flights' files are written
+            ok = False
+            msgs.append(f"figures failed for {case_dir}: {type(exc).__name__}: {exc}")
+    return ok, msgs
+
+
+def _report(out_dir: Path, cases: list[int], variant: str) -> tuple[bool, str]:
+    try:
+        from quav_harness import report
+    except ImportError as exc:
+        return False, f"report skipped: quav_harness.report is not available ({exc})"
+    try:
+        path = report.write_report(out_dir, cases, variant)
+    except Exception as exc:
+        return False, f"report failed: {type(exc).__name__}: {exc}"
+    return True, f"report: {path}"
+
+
+def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace) -> list[Any]:
+    from quav_harness.runner import plan_flights, run_flights
+
+    flights = []
+    for sc, folder, case in scenarios:
+        flights.extend(plan_flights(sc, folder, case=case))
+    progress = _Progress(len(flights), args.quiet, sys.stdout)
+    try:
+        return run_flights(flights, jobs=args.jobs, progress=progress.done, heartbeat=progress.beat)
+    finally:
+        progress.close()
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    cases = [1, 2, 3] if args.case == "all" else [int(args.case)]
+    scenarios: list[tuple[Scenario, Path, int]] = []
+    for case in cases:
+        sc = apply_overrides(builtin_scenario(case), args)
+        if case == 3 and args.case3_mass is not None:
+            preset = "case3" if args.case3_mass == "printed" else "case3_text"
+            sc = dataclasses.replace(sc, mass=dataclasses.replace(sc.mass, preset=preset, points=None, value=None))
+        scenarios.append((sc, args.out / f"case{case}", case))
+    variant = scenarios[0][0].controller.variant
+    t0 = time.perf_counter()
+    outcomes = _fly(scenarios, args)
+    wall = time.perf_counter() - t0
+    n_div = sum(1 for o in outcomes if o.diverged)
+    print(f"flights: {len(outcomes)} in {wall:.2f} s wall time ({n_div} diverged); results in {args.out}",
+          flush=True)
+    status = EXIT_OK
+    if not args.no_figures:
+        ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios])
+        for m in msgs:
+            print(m, file=sys.stdout if ok else sys.stderr, flush=True)
+        ok_r, msg_r = _report(args.out, cases, variant)
+        print(msg_r, file=sys.stdout if ok_r else sys.stderr, flush=True)
+        if not (ok and ok_r):
+            status = EXIT_FAILED
+    print(f"total wall time: {time.perf_counter() - t0:.2f} s", flush=True)
+    return status
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    sc = apply_overrides(load_scenario(args.scenario), args)
+    folder = args.out / sc.name
+    t0 = time.perf_counter()
+    outcomes = _fly([(sc, folder, sc.case)], args)
+    n_div = sum(1 for o in outcomes if o.diverged)
+    print(f"flights: {len(outcomes)} in {time.perf_counter() - t0:.2f} s wall time ({n_div} diverged); "
+          f"results in {folder}", flush=True)
+    status = EXIT_OK
+    if not args.no_figures:
+        ok, msgs = _figures([(folder, 0, list(sc.controllers))])
+        for m in msgs:
+            print(m, file=sys.stdout if ok else sys.stderr, flush=True)
+        if not ok:
+            status = EXIT_FAILED
+    print(f"total wall time: {time.perf_counter() - t0:.2f} s", flush=True)
+    return status
+
+
+def _cmd_bounds(argv: list[str]) -> int:
+    try:
+        from quav_harness import bounds
+    except ImportError as exc:
+        _err(f"the bounds command is not available (quav_harness.bounds: {exc})")
+        return EXIT_FAILED
+    rc = bounds.cli_main(argv)
+    return int(rc) if rc is not None else EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list and args_list[0] == "bounds":
+        return _cmd_bounds(args_list[1:])
+    parser = build_parser()
+    args = parser.parse_args(args_list)
+    try:
+        if args.command == "reproduce":
+            return _cmd_reproduce(args)
+        if args.command == "run":
+            return _cmd_run(args)
+        parser.error(f"unknown command {args.command!r}")  # pragma: no cover
+    except ScenarioError as exc:
+        text = str(exc).splitlines()[0] if str(exc) else "invalid scenario"
+        src = str(getattr(args, "scenario", "") or "")
+        if src and not text.startswith(src):
+            text = f"{src}: {text}"
+        _err(text)
+        return EXIT_USAGE
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        _err("interrupted")
+        return 130
+    return EXIT_OK  # pragma: no cover
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,206 @@
+"""Flight metrics from the recorded columns (numpy arrays in, plain floats out).
+
+All functions take a mapping ``column name -> 1-D array`` on a common time
+grid ``t`` (the simulator's recording; see ``quavctl.SimResult.columns``).
+Errors are measured minus desired: position against ``x_d, y_d, z_d``; roll and
+pitch against the commanded angles of eq. (3) (``phi_cmd``, ``theta_cmd``);
+yaw against ``psi_d``. Angle differences are wrapped to (-pi, pi].
+
+Windows ``[a, b]`` include both ends (with a 1e-9 s tolerance). A window
+metric is ``None`` when the recording ended before the window starts (a run
+that diverged early); otherwise it is computed over the recorded part of the
+window. Means are plain averages over the recorded samples (a uniform 1 ms
+grid, except for the last row of a diverged run, which is the divergence time).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "ERROR_COLUMNS",
+    "TOL",
+    "wrap_angle",
+    "derived_errors",
+    "window_mask",
+    "max_abs_in_window",
+    "psi_rise_time",
+    "compute_metrics",
+]
+
+Array = npt.NDArray[np.float64]
+
+#: Derived error columns appended to timeseries.csv, in order.
+ERROR_COLUMNS: tuple[str, ...] = ("ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd")
+TOL = 1e-9  # [s] tolerance of window edges
+POS_AXES = ("x", "y", "z")
+ATT_AXES = ("phi", "theta", "psi")
+_ATT_ERR = {"phi": "e_phi_cmd", "theta": "e_theta_cmd", "psi": "e_psi_cmd"}
+_POS_ERR = {"x": "ex", "y": "ey", "z": "ez"}
+
+#: Windows of the windowed metrics [s].
+AFTER = 5.0
+ATT_WINDOW = (25.0, 30.0)
+Z_WINDOWS: tuple[tuple[float, float], ...] = ((10.0, 13.0), (20.0, 23.0))
+
+
+def _arr(cols: Mapping[str, Any], name: str) -> Array:
+    try:
+        a = np.asarray(cols[name], dtype=float)
+    except KeyError:
+        raise ValueError(f"column {name!r} is missing from the recording") from None
+    if a.ndim != 1:
+        raise ValueError(f"column {name!r} must be 1-D, got shape {a.shape}")
+    return a
+
+
+def wrap_angle(a: npt.ArrayLike) -> Array:
+    """Angles wrapped to (-pi, pi]."""
+    x = np.asarray(a, dtype=float)
+    w = np.mod(x + math.pi, 2.0 * math.pi) - math.pi
+    w = np.where(w == -math.pi, math.pi, w)
+    return np.asarray(w, dtype=float)
+
+
+def derived_errors(cols: Mapping[str, Any]) -> dict[str, Array]:
+    """The columns of :data:`ERROR_COLUMNS`: ex, ey, ez [m]; e_phi_cmd, e_theta_cmd, e_psi_cmd [rad]."""
+    return {
+        "ex": _arr(cols, "x") - _arr(cols, "x_d"),
+        "ey": _arr(cols, "y") - _arr(cols, "y_d"),
+        "ez": _arr(cols, "z") - _arr(cols, "z_d"),
+        "e_phi_cmd": wrap_angle(_arr(cols, "phi") - _arr(cols, "phi_cmd")),
+        "e_theta_cmd": wrap_angle(_arr(cols, "theta") - _arr(cols, "theta_cmd")),
+        "e_psi_cmd": wrap_angle(_arr(cols, "psi") - _arr(cols, "psi_d")),
+    }
+
+
+def window_mask(t: npt.ArrayLike, lo: float, hi: float = math.inf) -> npt.NDArray[np.bool_]:
+    """Samples with lo <= t <= hi (1e-9 s tolerance)."""
+    tt = np.asarray(t, dtype=float)
+    return np.asarray((tt >= lo - TOL) & (tt <= hi + TOL), dtype=bool)
+
+
+def max_abs_in_window(t: npt.ArrayLike, y: npt.ArrayLike, lo: float, hi: float = math.inf) -> float | None:
+    """max |y| over lo <= t <= hi; None when no sample lies in the window."""
+    m = window_mask(t, lo, hi)
+    if not np.any(m):
+        return None
+    return float(np.max(np.abs(np.asarray(y, dtype=float)[m])))
+
+
+def psi_rise_time(t: npt.ArrayLike, psi: npt.ArrayLike, psi_final: float, psi_start: float | None = None
+                  ) -> float | None:
+    """Yaw rise time, 10 % to 90 % of the step from ``psi_start`` (default psi[0]) to ``psi_final``.
+
+    Computed with ``control.step_info(psi - psi_start, T=t, yfinal=psi_final - psi_start,
+    RiseTimeLimits=(0.1, 0.9))``. python-control measures the levels as fractions
+    of ``yfinal`` from zero (not from the first sample) and takes the first
+    sample at or past each level; the shift by ``psi_start`` makes it a rise time of
+    the step whatever psi starts at (for Section IV, psi(0) = 0). None when the
+    response never reaches 90 % or the step is zero.
+    """
+    tt = np.asarray(t, dtype=float)
+    y = np.asarray(psi, dtype=float)
+    if tt.size < 2 or y.size != tt.size:
+        return None
+    y0 = float(y[0]) if psi_start is None else float(psi_start)
+    step = float(psi_final) - y0
+    if not math.isfinite(step) or abs(step) < 1e-12:
+        return None
+    yy = y - y0
+    if not np.any(np.sign(step) * (yy - 0.9 * step) >= 0):
+        return None  # never reached 90 %: step_info would raise IndexError
+    import control
+
+    info = control.step_info(yy, T=tt, yfinal=step, RiseTimeLimits=(0.1, 0.9))
+    rt = float(info["RiseTime"])
+    return rt if math.isfinite(rt) else None
+
+
+def _opt(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def compute_metrics(
+    cols: Mapping[str, Any],
+    *,
+    duration: float,
+    diverged: bool = False,
+    divergence_time: float | None = None,
+) -> dict[str, Any]:
+    """The metrics of one flight (see module doc and docs/scenarios.md).
+
+    ``cols`` holds at least t, x..r, x_d, y_d, z_d, psi_d, phi_cmd, theta_cmd, U1..U4,
+    m, m_hat; the error columns are derived here if absent.
+    """
+    t = _arr(cols, "t")
+    if t.size == 0:
+        raise ValueError("the recording is empty: no metrics can be computed")
+    used = ["t", *POS_AXES, *ATT_AXES, "x_d", "y_d", "z_d", "psi_d", "phi_cmd", "theta_cmd",
+            "U1", "U2", "U3", "U4", "m", "m_hat"]
+    arrays = {k: _arr(cols, k) for k in used}
+    for k, a in arrays.items():
+        if a.size != t.size:
+            raise ValueError(f"column {k!r} has {a.size} samples, t has {t.size}")
+    finite = np.all(np.isfinite(np.vstack(list(arrays.values()))), axis=0)
+    dropped = int(np.count_nonzero(~finite))
+    if dropped:
+        # a run that ended on a non-finite state: its last row(s) carry NaN/inf
+        arrays = {k: a[finite] for k, a in arrays.items()}
+        if arrays["t"].size == 0:
+            raise ValueError("the recording has no finite row: no metrics can be computed")
+    cols = arrays
+    t = arrays["t"]
+    n = t.size
+    err = derived_errors(cols)
+    t_end = float(t[-1])
+    complete = (not diverged) and t_end >= duration - 1e-6
+
+    def win_max(name: str, lo: float, hi: float = math.inf, factor: float = 1.0) -> float | None:
+        v = max_abs_in_window(t, err[name] if name in err else _arr(cols, name), lo, hi)
+        return None if v is None else v * factor
+
+    deg = 180.0 / math.pi
+    m_err = _arr(cols, "m_hat") - _arr(cols, "m")
+    psi = _arr(cols, "psi")
+    psi_d = _arr(cols, "psi_d")
+    out: dict[str, Any] = {
+        "diverged": bool(diverged),
+        "divergence_time_s": _opt(divergence_time) if diverged else None,
+        "complete": bool(complete),
+        "t_end_s": t_end,
+        "n_samples": int(n),
+        "non_finite_rows_dropped": dropped,
+        "metrics_over": (f"the recorded part [0, {t_end:g}] s: the run diverged" if diverged
+                         else f"[0, {t_end:g}] s"),
+        "max_abs_pos_err_after_5s_m": {a: win_max(_POS_ERR[a], AFTER) for a in POS_AXES},
+        "max_abs_att_err_after_5s_deg": {a: win_max(_ATT_ERR[a], AFTER, factor=deg) for a in ATT_AXES},
+        "max_abs_att_err_25_30s_deg": {a: win_max(_ATT_ERR[a], *ATT_WINDOW, factor=deg) for a in ATT_AXES},
+        "max_abs_mass_err_after_5s_kg": max_abs_in_window(t, m_err, AFTER),
+        "max_abs_mass_err_kg": float(np.max(np.abs(m_err))),
+        "max_abs_pos_err_m": {a: float(np.max(np.abs(err[_POS_ERR[a]]))) for a in POS_AXES},
+        "mean_abs_pos_err_m": {a: float(np.mean(np.abs(err[_POS_ERR[a]]))) for a in POS_AXES},
+        "mean_abs_pos_m": {a: float(np.mean(np.abs(_arr(cols, a)))) for a in POS_AXES},
+        "mean_abs_ref_pos_m": {a: float(np.mean(np.abs(_arr(cols, f"{a}_d")))) for a in POS_AXES},
+        "rms_pos_err_after_5s_m": {
+            a: (float(np.sqrt(np.mean(err[_POS_ERR[a]][window_mask(t, AFTER)] ** 2)))
+                if np.any(window_mask(t, AFTER)) else None)
+            for a in POS_AXES
+        },
+        "psi_rise_time_s": psi_rise_time(t, psi, float(psi_d[-1])),
+        "theta_max_rad": float(np.max(_arr(cols, "theta"))),
+        "theta_min_rad": float(np.min(_arr(cols, "theta"))),
+        "phi_max_rad": float(np.max(_arr(cols, "phi"))),
+        "phi_min_rad": float(np.min(_arr(cols, "phi"))),
+        "max_abs_z_err_m": {f"{lo:g}-{hi:g}": win_max("ez", lo, hi) for lo, hi in Z_WINDOWS},
+        "peak_abs_U1_N": float(np.max(np.abs(_arr(cols, "U1")))),
+        "peak_abs_U2_Nm": float(np.max(np.abs(_arr(cols, "U2")))),
+        "peak_abs_U3_Nm": float(np.max(np.abs(_arr(cols, "U3")))),
+        "peak_abs_U4_Nm": float(np.max(np.abs(_arr(cols, "U4")))),
+    }
+    return out

@@ -1,0 +1,242 @@
+"""Fly scenarios and write their results.
+
+For each (scenario, attitude law) pair, :func:`run_flight` runs
+``quavctl.simulate`` and writes into its folder
+
+- ``timeseries.csv``: a header row, then one row per recorded sample (1 ms
+  grid): every simulator column, then the derived errors of
+  :data:`quav_harness.metrics.ERROR_COLUMNS`; ``numpy.savetxt`` with ``%.9g``;
+- ``metrics.json``: :func:`quav_harness.metrics.compute_metrics` plus the run's
+  settings (case, controller, scenario, variant, printed forms, dt, ...).
+
+:func:`run_flights` flies several in parallel threads (``simulate`` releases
+the GIL) with at most ``os.cpu_count()`` workers. Configurations are built and
+validated before any flight starts, so a bad scenario fails before work begins.
+A diverging flight is not an error: it stops at the divergence limits and its
+metrics say ``diverged: true`` and when.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quav_harness import metrics as _metrics
+from quav_harness.scenario import (
+    Scenario,
+    printed_forms_used,
+    scenario_to_dict,
+    to_sim_config,
+)
+
+__all__ = [
+    "Flight",
+    "FlightOutcome",
+    "plan_flights",
+    "run_flight",
+    "run_flights",
+    "write_timeseries",
+    "write_json",
+    "default_workers",
+]
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flight: a scenario, one attitude law, and the folder its files go to."""
+
+    scenario: Scenario
+    controller: str
+    out_dir: Path
+    label: str
+    case: int = 0
+
+
+@dataclass
+class FlightOutcome:
+    flight: Flight
+    metrics: dict[str, Any]
+    timeseries_path: Path
+    metrics_path: Path
+    wall_time_s: float
+    total_time_s: float
+    diverged: bool
+    divergence_time: float | None
+    divergence_reason: str
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def default_workers(n_flights: int) -> int:
+    """Threads for n flights: at most os.cpu_count(), at least 1."""
+    return max(1, min(n_flights, os.cpu_count() or 1))
+
+
+def plan_flights(sc: Scenario, folder: Path, case: int | None = None, label_prefix: str | None = None
+                 ) -> list[Flight]:
+    """The flights of a scenario: one per controller, in ``folder/<controller>``."""
+    prefix = label_prefix if label_prefix is not None else folder.name
+    c = sc.case if case is None else case
+    return [Flight(sc, ctl, folder / ctl, f"{prefix}/{ctl}", c) for ctl in sc.controllers]
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, (np.floating, float)):
+        f = float(o)
+        return f if math.isfinite(f) else None
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.bool_,)):
+        return bool(o)
+    if isinstance(o, Path):
+        return str(o)
+    return o
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Write JSON (non-finite numbers become null), atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def write_timeseries(path: Path, columns: Sequence[str], data: np.ndarray) -> None:
+    """``numpy.savetxt`` with a header row of column names, comma separated, %.9g."""
+    arr = np.asarray(data, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != len(columns):
+        raise ValueError(f"data of shape {arr.shape} does not match {len(columns)} columns")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    np.savetxt(tmp, arr, fmt="%.9g", delimiter=",", header=",".join(columns), comments="")
+    os.replace(tmp, path)
+
+
+def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
+    import quavctl
+
+    sc = flight.scenario
+    t0 = time.perf_counter()
+    res = quavctl.simulate(cfg)
+    wall = time.perf_counter() - t0
+
+    columns = list(res.columns)
+    data = np.asarray(res.data, dtype=float)
+    if data.ndim != 2:
+        data = data.reshape(-1, len(columns))
+    cols = {name: data[:, i] for i, name in enumerate(columns)}
+    errs = _metrics.derived_errors(cols)
+    all_cols = columns + list(_metrics.ERROR_COLUMNS)
+    table = np.column_stack([data] + [errs[k] for k in _metrics.ERROR_COLUMNS]) if data.size else np.empty(
+        (0, len(all_cols)))
+
+    diverged = bool(res.diverged)
+    dtime = res.divergence_time if diverged else None
+    reason = str(res.divergence_reason) if diverged else ""
+    m = _metrics.compute_metrics({**cols, **errs}, duration=sc.sim.duration, diverged=diverged,
+                                 divergence_time=dtime)
+    d = sc.disturbance
+    meta: dict[str, Any] = {
+        "case": flight.case,
+        "controller": flight.controller,
+        "scenario": sc.name,
+        "scenario_source": sc.source,
+        "variant": sc.controller.variant,
+        "printed_forms": printed_forms_used(sc),
+        "dt": sc.sim.dt,
+        "control_every": sc.sim.control_every,
+        "record_interval_s": sc.sim.record_interval,
+        "duration_s": sc.sim.duration,
+        "mass_profile": sc.mass.preset if sc.mass.preset is not None else "points",
+        "disturbance": ({"kind": d.kind, "scale": d.scale, "seed": d.seed, "band": list(d.band),
+                         "rms": list(d.rms), "n_sines": d.n_sines} if d.kind == "random"
+                        else {"kind": d.kind, "scale": d.scale}),
+        "divergence_reason": reason,
+        "fault_steps": int(res.fault_steps),
+        "flags_seen": int(res.flags_seen),
+        "wall_time_s": wall,
+        "quavctl_version": str(getattr(quavctl, "__version__", "")),
+    }
+    metrics_doc = {**meta, **m}
+
+    flight.out_dir.mkdir(parents=True, exist_ok=True)
+    ts_path = flight.out_dir / "timeseries.csv"
+    write_timeseries(ts_path, all_cols, table)
+    total = time.perf_counter() - t0
+    metrics_doc["total_time_s"] = total
+    m_path = flight.out_dir / "metrics.json"
+    write_json(m_path, metrics_doc)
+    return FlightOutcome(flight, metrics_doc, ts_path, m_path, wall, total, diverged, dtime, reason)
+
+
+def run_flight(flight: Flight) -> FlightOutcome:
+    """Validate, fly and write one flight (raises ScenarioError on a bad scenario)."""
+    cfg = to_sim_config(flight.scenario, flight.controller)
+    return _run_configured(flight, cfg)
+
+
+ProgressFn = Callable[[FlightOutcome, int, int], None]
+HeartbeatFn = Callable[[list[str], float], None]
+
+
+def run_flights(
+    flights: Sequence[Flight],
+    jobs: int | None = None,
+    progress: ProgressFn | None = None,
+    heartbeat: HeartbeatFn | None = None,
+    heartbeat_s: float = 10.0,
+) -> list[FlightOutcome]:
+    """Fly in parallel threads; returns the outcomes in the order of ``flights``.
+
+    Every configuration is built (and validated) first, so a bad scenario raises
+    :class:`~quav_harness.scenario.ScenarioError` before any flight starts.
+    ``progress(outcome, n_done, n_total)`` is called as each flight finishes;
+    ``heartbeat(running_labels, elapsed_s)`` every ``heartbeat_s`` seconds while
+    flights are still running.
+    """
+    configs = [to_sim_config(f.scenario, f.controller) for f in flights]
+    if not flights:
+        return []
+    workers = default_workers(len(flights)) if jobs is None else max(1, min(int(jobs), len(flights)))
+    max_workers = os.cpu_count() or 1
+    workers = min(workers, max_workers)
+    for f in flights:
+        f.out_dir.mkdir(parents=True, exist_ok=True)
+    # the effective scenario (after command-line overrides), once per scenario folder
+    by_dir = {f.out_dir.parent: f.scenario for f in flights}
+    for sc_dir, sc in by_dir.items():
+        write_json(sc_dir / "scenario.json", scenario_to_dict(sc))
+    results: list[FlightOutcome | None] = [None] * len(flights)
+    t_start = time.perf_counter()
+    last_beat = t_start
+    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="flight") as pool:
+        futs = {pool.submit(_run_configured, f, c): i for i, (f, c) in enumerate(zip(flights, configs))}
+        pending = set(futs)
+        done_count = 0
+        while pending:
+            done, pending = cf.wait(pending, timeout=min(1.0, heartbeat_s), return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                i = futs[fut]
+                outcome = fut.result()
+                results[i] = outcome
+                done_count += 1
+                if progress is not None:
+                    progress(outcome, done_count, len(flights))
+            now = time.perf_counter()
+            if pending and heartbeat is not None and now - last_beat >= heartbeat_s:
+                last_beat = now
+                running = sorted(flights[futs[f]].label for f in pending)
+                heartbeat(running, now - t_start)
+    return [r for r in results if r is not None]

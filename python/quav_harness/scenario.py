@@ -1,0 +1,965 @@
+"""Scenario files: TOML -> typed dataclasses -> ``quavctl.SimConfig``.
+
+A scenario describes one flight setup (vehicle, controller gains, trajectory,
+mass profile, disturbance, initial state, step, duration) and the list of
+attitude laws to fly it with. The file format is documented in
+``docs/scenarios.md``; the shipped cases live in ``quav_harness/scenarios``.
+
+Parsing is pure Python (no extension needed): every key is checked for its
+name (unknown keys are rejected with the list of allowed ones), its type and,
+for harness-owned settings, its range. Ranges of the simulator's own parameters
+(gains, vehicle, step, ...) are checked by the C++ validation when the scenario
+is turned into a ``quavctl.SimConfig``; its messages are re-labelled with the
+scenario's dotted key path. Every problem raises :class:`ScenarioError` whose
+message starts with that path, e.g.
+``controller.arsmc.phi.alpha = 2.5 is outside the allowed range (1, 2)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Union
+
+try:
+    import tomllib
+except ImportError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = [
+    "CONTROLLERS",
+    "PRINTED_FORM_NAMES",
+    "ScenarioError",
+    "Scenario",
+    "SimSection",
+    "VehicleSection",
+    "AsmcSection",
+    "ArsmcAxisSection",
+    "ArsmcSection",
+    "SmcSection",
+    "BsmcSection",
+    "TdSection",
+    "PrintedSection",
+    "ControllerSection",
+    "SeriesSection",
+    "TrajectorySection",
+    "MassSection",
+    "DisturbanceSection",
+    "InitialSection",
+    "LimitsSection",
+    "ActuatorSection",
+    "MixerSection",
+    "MeasurementSection",
+    "parse_scenario",
+    "load_scenario",
+    "loads_scenario",
+    "builtin_scenario_path",
+    "builtin_scenario",
+    "to_sim_config",
+    "printed_forms_used",
+    "scenario_to_dict",
+    "schema_keys",
+]
+
+#: Attitude laws a scenario may fly, in the order of the paper (controllers 1, 2, 3).
+CONTROLLERS: tuple[str, ...] = ("asmc-smc", "asmc-bsmc", "asmc-arsmc")
+_LAW_NAMES = {"asmc-arsmc": "arsmc", "asmc-smc": "smc", "asmc-bsmc": "bsmc"}
+
+#: The printed-form switches (fields of quavctl.PrintedForms), in header order.
+PRINTED_FORM_NAMES: tuple[str, ...] = (
+    "td_eps_cubed",
+    "ntsm_e_power",
+    "sigma0_stray_omega",
+    "eq18_drag_plus",
+    "eq19_plus_sign",
+    "eq19_no_inertia",
+    "eq38_abs_s",
+    "eq38_xy_swap",
+    "asmc_k_for_r",
+    "eq3_measured_theta",
+)
+
+VARIANTS: tuple[str, ...] = ("consistent", "as-printed")
+MASS_PRESETS: tuple[str, ...] = ("case1", "case2", "case3", "case3_text", "constant")
+DISTURBANCE_KINDS: tuple[str, ...] = ("sines", "bias_sines", "none", "random", "custom")
+AXES6: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
+MAX_TERMS = 8  # SineSeries capacity in the simulator
+MAX_MASS_POINTS = 32  # MassProfile capacity in the simulator
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed or out of range.
+
+    ``field`` is the dotted key path (e.g. ``controller.arsmc.phi.alpha``),
+    ``str(err)`` one line that names the field and what is allowed.
+    """
+
+    def __init__(self, field_path: str, message: str) -> None:
+        self.field = field_path
+        text = f"{field_path}: {message}" if field_path and field_path not in message else message
+        super().__init__(text)
+
+
+# --------------------------------------------------------------------------------------
+# Schema. Metadata per field: "unit", "doc", optionally "choices", "len", "range"
+# (lo, hi, lo_inclusive, hi_inclusive) for harness-side checks. Ranges of simulator
+# parameters are checked by the C++ validation (see to_sim_config).
+# --------------------------------------------------------------------------------------
+
+Vec3 = tuple[float, float, float]
+Term = tuple[float, float, float]
+Point = tuple[float, float]
+
+
+def _f(default: Any = dataclasses.MISSING, *, unit: str = "", doc: str = "", **extra: Any) -> Any:
+    md = {"unit": unit, "doc": doc, **extra}
+    if isinstance(default, (list, dict)):
+        value = default
+        return field(default_factory=lambda: type(value)(value), metadata=md)
+    if dataclasses.is_dataclass(default) and isinstance(default, type):
+        return field(default_factory=default, metadata=md)
+    if callable(default) and not isinstance(default, (int, float, str, bool, tuple)):
+        return field(default_factory=default, metadata=md)
+    return field(default=default, metadata=md)
+
+
+@dataclass(frozen=True)
+class SimSection:
+    dt: float = _f(1e-4, unit="s", doc="plant (RK4) step; the controller runs every control_every steps")
+    duration: float = _f(30.0, unit="s", doc="flight length")
+    control_every: int = _f(1, unit="steps", doc="controller period in plant steps (zero-order hold between)")
+    record_interval: float = _f(1e-3, unit="s", doc="recording grid; a whole multiple of dt")
+
+
+@dataclass(frozen=True)
+class VehicleSection:
+    mass: float = _f(2.0, unit="kg", doc="nominal mass m (the true plant's mass comes from [mass])")
+    inertia: Vec3 = _f((4e-3, 4e-3, 8e-3), unit="kg m^2", doc="J_x, J_y, J_z")
+    arm_length: float = _f(0.25, unit="m", doc="arm length d")
+    trans_drag: Vec3 = _f((5e-4, 5e-4, 6e-4), unit="N s/m", doc="translational drag k_x, k_y, k_z")
+    rot_drag: Vec3 = _f((5e-4, 5e-4, 6e-4), unit="N m s/rad per m", doc="rotational drag k_phi, k_theta, k_psi")
+    gravity: float = _f(9.8, unit="m/s^2", doc="g")
+    rot_drag_sign: float = _f(-1.0, unit="", doc="-1 damping (physical), +1 as printed in eq. (4)")
+
+
+@dataclass(frozen=True)
+class AsmcSection:
+    c1: float = _f(6.0, unit="1/s", doc="reaching gain c_1 of (40), (48)")
+    r: Vec3 = _f((0.005, 0.005, 0.1), unit="1/s", doc="surface gains r_x, r_y, r_z of (36)")
+    beta1: Vec3 = _f((0.5, 0.5, 0.5), unit="", doc="disturbance adaptation beta_x1, beta_y1, beta_z1 of (38)")
+    beta2: Vec3 = _f((0.25, 0.25, 0.25), unit="", doc="mass adaptation beta_x2, beta_y2, beta_z2 (z used)")
+    m_hat0: float = _f(2.0, unit="kg", doc="initial mass estimate")
+    delta_hat0: Vec3 = _f((0.0, 0.0, 0.0), unit="N", doc="initial force-equivalent disturbance estimates")
+    # bounded adaptation (beyond the paper; None = the simulator default, which never binds in its cases)
+    m_hat_min: float | None = _f(None, unit="kg", doc="projection bound of m_hat (simulator default 0.1)")
+    m_hat_max: float | None = _f(None, unit="kg", doc="projection bound of m_hat (simulator default 100)")
+    delta_hat_max: Vec3 | None = _f(None, unit="N", doc="bound of |Delta_hat_j| (simulator default 1000 each)")
+    leak_m: float | None = _f(None, unit="1/s", doc="sigma-modification of m_hat towards m_hat0 (default 0)")
+    leak_delta: float | None = _f(None, unit="1/s", doc="sigma-modification of Delta_hat towards 0 (default 0)")
+
+
+@dataclass(frozen=True)
+class ArsmcAxisSection:
+    lam: float = _f(0.5, unit="", doc="lambda of (9)")
+    alpha: float = _f(1.4, unit="", doc="alpha of (9)")
+    beta: float = _f(0.5, unit="", doc="beta of (12)")
+    omega: float = _f(0.5, unit="", doc="omega of (11)")
+    k1: float = _f(0.5, unit="", doc="linear reaching gain of (19)")
+    k2: float = _f(0.5, unit="", doc="power reaching gain of (19)")
+    nu: float = _f(0.8, unit="", doc="reaching exponent v of (19)")
+    eta0: float = _f(0.5, unit="", doc="adaptation rate of b0_hat (20)")
+    eta1: float = _f(0.5, unit="", doc="adaptation rate of b1_hat (20)")
+    eta2: float = _f(0.5, unit="", doc="adaptation rate of b2_hat (20)")
+
+
+def _psi_axis() -> ArsmcAxisSection:
+    return ArsmcAxisSection(lam=0.9, alpha=1.4, beta=0.1, omega=0.1, k1=0.5, k2=0.5, nu=0.8,
+                            eta0=0.1, eta1=0.1, eta2=0.1)
+
+
+@dataclass(frozen=True)
+class ArsmcSection:
+    phi: ArsmcAxisSection = _f(ArsmcAxisSection, doc="roll axis gains (Table 2)")
+    theta: ArsmcAxisSection = _f(ArsmcAxisSection, doc="pitch axis gains (Table 2)")
+    psi: ArsmcAxisSection = _f(_psi_axis, doc="yaw axis gains (Table 2)")
+    e_dot_floor: float = _f(1e-3, unit="rad/s", doc="floor delta of |e_dot|^(1-alpha) in (18), (19)")
+    b_hat_max: float | None = _f(None, unit="", doc="projection of every b_hat into [0, b_hat_max] (default 1000)")
+    leak_b: float | None = _f(None, unit="1/s", doc="sigma-modification of b_hat towards 0 (default 0)")
+
+
+@dataclass(frozen=True)
+class SmcSection:
+    c: Vec3 = _f((4.0, 4.0, 2.0), unit="1/s", doc="surface slope per axis (phi, theta, psi)")
+    k: Vec3 = _f((4.0, 4.0, 2.0), unit="1/s", doc="linear reaching gain per axis")
+    eta: Vec3 = _f((1.0, 1.0, 0.5), unit="rad/s^2", doc="switching gain per axis")
+
+
+@dataclass(frozen=True)
+class BsmcSection:
+    c1: Vec3 = _f((3.0, 3.0, 1.5), unit="1/s", doc="first-step gain per axis (phi, theta, psi)")
+    c2: Vec3 = _f((3.0, 3.0, 1.5), unit="1/s", doc="second-step gain per axis")
+    eta: Vec3 = _f((1.0, 1.0, 0.5), unit="rad/s^2", doc="switching gain per axis")
+
+
+@dataclass(frozen=True)
+class TdSection:
+    eps: float = _f(0.04, unit="s", doc="time scale epsilon of the tracking differentiator (5)")
+
+
+@dataclass(frozen=True)
+class PrintedSection:
+    """Per-switch overrides of the variant; ``None`` = as the variant says."""
+
+    td_eps_cubed: bool | None = _f(None, doc="eq. (5): eps^3 in the TD's last term")
+    ntsm_e_power: bool | None = _f(None, doc="eq. (9): lambda |e|^alpha sign(e_dot)")
+    sigma0_stray_omega: bool | None = _f(None, doc="eqs. (13)/(14): extra 1/omega, s(0) != 0")
+    eq18_drag_plus: bool | None = _f(None, doc="eq. (18): +d k_i i_dot whatever the drag sign")
+    eq19_plus_sign: bool | None = _f(None, doc="eq. (19): + adaptive term (positive feedback)")
+    eq19_no_inertia: bool | None = _f(None, doc="eq. (19): adaptive term not scaled by J_i")
+    eq38_abs_s: bool | None = _f(None, doc="eq. (38): Delta_hat driven by |s|")
+    eq38_xy_swap: bool | None = _f(None, doc="eq. (38): Delta_x by s_y, Delta_y by s_x")
+    asmc_k_for_r: bool | None = _f(None, doc="eqs. (38)-(40), (48): drag k where r belongs")
+    eq3_measured_theta: bool | None = _f(None, doc="eq. (3): measured theta in phi_d")
+
+
+@dataclass(frozen=True)
+class ActuatorSection:
+    """Thrust, torque and tilt limits (beyond the paper; off unless enabled)."""
+
+    enabled: bool = _f(True, doc="apply the limits (a section that is present is on by default)")
+    u1_min: float = _f(0.0, unit="N", doc="minimum collective thrust U1")
+    u1_max: float = _f(78.4, unit="N", doc="maximum collective thrust U1")
+    torque_max: Vec3 = _f((1.0, 1.0, 0.3), unit="N m", doc="|U2|, |U3|, |U4| limits")
+    tilt_max: float = _f(1.0, unit="rad", doc="limit of the commanded |phi_d|, |theta_d|")
+
+
+@dataclass(frozen=True)
+class MixerSection:
+    """X-configuration motor mixer with per-motor thrust limits (beyond the paper)."""
+
+    enabled: bool = _f(True, doc="mix U1..U4 into motor thrusts and back (a present section is on)")
+    k_f: float = _f(1e-5, unit="N/(rad/s)^2", doc="thrust coefficient")
+    k_m: float = _f(1.6e-7, unit="N m/(rad/s)^2", doc="drag-torque coefficient")
+    f_min: float = _f(0.0, unit="N", doc="minimum thrust per motor")
+    f_max: float = _f(9.8, unit="N", doc="maximum thrust per motor")
+
+
+@dataclass(frozen=True)
+class ControllerSection:
+    variant: str = _f("consistent", doc="consistent forms, or every printed form", choices=VARIANTS)
+    td_on_position: bool = _f(False, doc="derive p_d's derivatives with TDs instead of analytically")
+    td_on_yaw: bool = _f(False, doc="pass psi_d through a TD")
+    uz_min: float = _f(0.1, unit="N", doc="floor of the commanded vertical force U_z")
+    printed: PrintedSection = _f(PrintedSection, doc="per-switch overrides of the variant")
+    model: VehicleSection | None = _f(None, doc="nominal vehicle the controller assumes (default: [vehicle])")
+    asmc: AsmcSection = _f(AsmcSection, doc="position loop (ASMC) gains")
+    arsmc: ArsmcSection = _f(ArsmcSection, doc="attitude loop (ARSMC) gains")
+    smc: SmcSection = _f(SmcSection, doc="comparison controller 1 (SMC) gains")
+    bsmc: BsmcSection = _f(BsmcSection, doc="comparison controller 2 (backstepping SMC) gains")
+    td: TdSection = _f(TdSection, doc="tracking differentiator")
+    actuator: ActuatorSection | None = _f(None, doc="actuator limits (default: none, the paper's actuator)")
+    mixer: MixerSection | None = _f(None, doc="motor mixer (default: none)")
+    windup_scale: float | None = _f(None, unit="",
+                                    doc="adaptation rate factor while saturated (simulator default 0: freeze)")
+
+
+@dataclass(frozen=True)
+class SeriesSection:
+    """f(t) = offset + rate t + sum amp sin(omega t + phase)."""
+
+    offset: float = _f(0.0, unit="signal unit", doc="constant part")
+    rate: float = _f(0.0, unit="signal unit/s", doc="linear drift")
+    terms: tuple[Term, ...] = _f((), unit="(unit, rad/s, rad)", doc="[amp, omega, phase] sine terms, at most 8",
+                                 maxlen=MAX_TERMS)
+
+
+def _psi_series() -> SeriesSection:
+    return SeriesSection(offset=math.pi / 6)
+
+
+@dataclass(frozen=True)
+class TrajectorySection:
+    x: SeriesSection = _f(SeriesSection, unit="m", doc="x_d(t)")
+    y: SeriesSection = _f(SeriesSection, unit="m", doc="y_d(t)")
+    z: SeriesSection = _f(SeriesSection, unit="m", doc="z_d(t)")
+    psi: SeriesSection = _f(_psi_series, unit="rad", doc="psi_d(t) (default pi/6)")
+
+
+@dataclass(frozen=True)
+class MassSection:
+    preset: str | None = _f(None, doc="a mass profile of Section IV, or constant (neither preset nor points: "
+                                      "constant vehicle.mass)", choices=MASS_PRESETS)
+    value: float | None = _f(None, unit="kg", doc="the mass of preset = \"constant\" (default: vehicle.mass)")
+    points: tuple[Point, ...] | None = _f(None, unit="(s, kg)", maxlen=MAX_MASS_POINTS,
+                                          doc="[t, m] breakpoints, piecewise linear; equal t = a step")
+
+
+@dataclass(frozen=True)
+class DisturbanceSection:
+    kind: str = _f("sines", doc="disturbance signals Delta_j of eq. (4)", choices=DISTURBANCE_KINDS)
+    scale: float = _f(1.0, unit="", doc="factor on every channel", range=(0.0, math.inf, True, False))
+    seed: int = _f(0, unit="", doc="random: seed of numpy.random.default_rng", range=(0, 2**63 - 1, True, True))
+    band: tuple[float, float] = _f((0.5, 5.0), unit="rad/s", doc="random: frequency band [lo, hi]")
+    rms: tuple[float, ...] = _f((0.1, 0.1, 0.1, 0.3, 0.3, 0.1), unit="m/s^2 (x,y,z), rad/s^2 (phi,theta,psi)",
+                                doc="random: RMS per channel (x, y, z, phi, theta, psi), or one number", len=6)
+    n_sines: int = _f(8, unit="", doc="random: sines per channel", range=(1, MAX_TERMS, True, True))
+    x: SeriesSection | None = _f(None, unit="m/s^2", doc="custom: channel x")
+    y: SeriesSection | None = _f(None, unit="m/s^2", doc="custom: channel y")
+    z: SeriesSection | None = _f(None, unit="m/s^2", doc="custom: channel z")
+    phi: SeriesSection | None = _f(None, unit="rad/s^2", doc="custom: channel phi")
+    theta: SeriesSection | None = _f(None, unit="rad/s^2", doc="custom: channel theta")
+    psi: SeriesSection | None = _f(None, unit="rad/s^2", doc="custom: channel psi")
+
+
+@dataclass(frozen=True)
+class InitialSection:
+    at_reference: bool = _f(True, doc="start at rest at p_d(0), level, psi = 0")
+    state: tuple[float, ...] | None = _f(None, unit="m, m/s, rad, rad/s", len=12,
+                                         doc="x y z vx vy vz phi theta psi p q r (used when at_reference = false)")
+
+
+@dataclass(frozen=True)
+class MeasurementSection:
+    """What the controller sees: the true state plus seeded Gaussian noise, delayed (beyond the paper)."""
+
+    pos_std: float = _f(0.0, unit="m", doc="position noise standard deviation")
+    vel_std: float = _f(0.0, unit="m/s", doc="velocity noise standard deviation")
+    att_std: float = _f(0.0, unit="rad", doc="attitude noise standard deviation")
+    rate_std: float = _f(0.0, unit="rad/s", doc="body-rate noise standard deviation")
+    seed: int = _f(1, unit="", doc="noise seed", range=(0, 2**64 - 1, True, True))
+    delay: int = _f(0, unit="controller periods", doc="measurement delay")
+
+
+@dataclass(frozen=True)
+class LimitsSection:
+    max_pos_err: float = _f(10.0, unit="m", doc="divergence: position error on any axis")
+    max_tilt: float = _f(1.5, unit="rad", doc="divergence: |phi| or |theta|")
+    max_rate: float = _f(100.0, unit="rad/s", doc="divergence: any body rate")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str = _f("scenario", doc="output folder name (letters, digits, . _ -)")
+    description: str = _f("", doc="free text")
+    case: int = _f(0, doc="paper case number 1-3, 0 for none", range=(0, 3, True, True))
+    controllers: tuple[str, ...] = _f(("asmc-arsmc",), doc="attitude laws to fly", choices=CONTROLLERS)
+    sim: SimSection = _f(SimSection, doc="time step and duration")
+    vehicle: VehicleSection = _f(VehicleSection, doc="the true plant (Table 1)")
+    controller: ControllerSection = _f(ControllerSection, doc="controller gains and forms")
+    trajectory: TrajectorySection = _f(TrajectorySection, doc="reference p_d(t), psi_d(t)")
+    mass: MassSection = _f(MassSection, doc="true mass m(t)")
+    disturbance: DisturbanceSection = _f(DisturbanceSection, doc="disturbances Delta_j")
+    initial: InitialSection = _f(InitialSection, doc="initial state")
+    limits: LimitsSection = _f(LimitsSection, doc="divergence limits (the run stops when exceeded)")
+    measurement: MeasurementSection | None = _f(None, doc="sensor noise and delay (default: perfect)")
+    source: str = field(default="", compare=False, repr=False, metadata={"internal": True})
+
+
+# --------------------------------------------------------------------------------------
+# Generic parsing
+# --------------------------------------------------------------------------------------
+
+_PI_RE = re.compile(
+    r"^\s*(?P<sign>[+-])?\s*(?:(?P<num>\d+(?:\.\d*)?|\.\d+)\s*\*?\s*)?pi\s*(?:/\s*(?P<den>\d+(?:\.\d*)?|\.\d+))?\s*$"
+)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _describe(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    return repr(value)
+
+
+def _type_name(value: Any) -> str:
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, int):
+        return "integer"
+    if isinstance(value, float):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, dict):
+        return "table"
+    if isinstance(value, list):
+        return "array"
+    return type(value).__name__
+
+
+def _wrong_type(path: str, value: Any, expected: str) -> ScenarioError:
+    return ScenarioError(path, f"{path} = {_describe(value)} has the wrong type ({_type_name(value)}): "
+                               f"expected {expected}")
+
+
+def _number(value: Any, path: str) -> float:
+    """A finite or infinite float from a TOML number or a 'pi' expression like "pi/6"."""
+    if isinstance(value, bool):
+        raise _wrong_type(path, value, "a number")
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        m = _PI_RE.match(value)
+        if m:
+            num = float(m.group("num")) if m.group("num") else 1.0
+            den = float(m.group("den")) if m.group("den") else 1.0
+            if den == 0.0:
+                raise ScenarioError(path, f"{path} = {value!r}: division by zero")
+            v = num * math.pi / den
+            return -v if m.group("sign") == "-" else v
+        raise ScenarioError(path, f"{path} = {value!r} has the wrong type (string): expected a number "
+                                  f"(or a multiple of pi written like \"pi/6\", \"-2*pi\", \"0.5pi/3\")")
+    raise _wrong_type(path, value, "a number")
+
+
+def _n(k: int) -> str:
+    return f"{k} element" if k == 1 else f"{k} elements"
+
+
+def _unwrap_optional(tp: Any) -> tuple[Any, bool]:
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return args[0], True
+    return tp, False
+
+
+def _check_range(path: str, v: float | int, rng: tuple[float, float, bool, bool]) -> None:
+    lo, hi, lo_in, hi_in = rng
+    ok = (v >= lo if lo_in else v > lo) and (v <= hi if hi_in else v < hi)
+    if not ok or (isinstance(v, float) and math.isnan(v)):
+        raise ScenarioError(path, f"{path} = {v:g} is outside the allowed range {_range_text(rng)}")
+
+
+def _range_text(rng: tuple[float, float, bool, bool]) -> str:
+    lo, hi, lo_in, hi_in = rng
+
+    def fmt(x: float) -> str:
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return f"{x:g}"
+
+    return f"{'[' if lo_in else '('}{fmt(lo)}, {fmt(hi)}{']' if hi_in else ')'}"
+
+
+def _convert(value: Any, tp: Any, path: str, md: typing.Mapping[str, Any]) -> Any:
+    tp, optional = _unwrap_optional(tp)
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        if not isinstance(value, dict):
+            raise _wrong_type(path, value, f"a table [{path}]")
+        return _parse_table(value, tp, path)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise _wrong_type(path, value, "true or false")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _wrong_type(path, value, "an integer")
+        if "range" in md:
+            _check_range(path, value, md["range"])
+        return value
+    if tp is float:
+        v = _number(value, path)
+        if "range" in md:
+            _check_range(path, v, md["range"])
+        return v
+    if tp is str:
+        if not isinstance(value, str):
+            raise _wrong_type(path, value, "a string")
+        choices = md.get("choices")
+        if choices and value not in choices:
+            raise ScenarioError(path, f"{path} = {value!r} is not allowed: choose one of "
+                                      + ", ".join(repr(c) for c in choices))
+        return value
+    origin = typing.get_origin(tp)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        variadic = len(args) == 2 and args[1] is Ellipsis
+        if variadic and args[0] is float and "len" in md and not isinstance(value, list):
+            # one number for every element, e.g. rms = 0.2
+            v = _number(value, path)
+            items: list[Any] = [v] * int(md["len"])
+        elif not isinstance(value, list):
+            n = md.get("len") or (None if variadic else len(args))
+            raise _wrong_type(path, value, f"an array of {n} numbers" if n else "an array")
+        else:
+            items = value
+        if variadic:
+            want = md.get("len")
+            if want is not None and len(items) != want:
+                raise ScenarioError(path, f"{path} has {_n(len(items))}: expected exactly {want}")
+            maxlen = md.get("maxlen")
+            if maxlen is not None and len(items) > maxlen:
+                raise ScenarioError(path, f"{path} has {_n(len(items))}: at most {maxlen} allowed")
+            sub_md = {k: v for k, v in md.items() if k in ("choices",)}
+            out = tuple(_convert(it, args[0], f"{path}[{i}]", sub_md) for i, it in enumerate(items))
+            choices = md.get("choices")
+            if choices and len(set(out)) != len(out):
+                raise ScenarioError(path, f"{path} lists an entry twice: {list(out)}")
+            return out
+        if len(items) != len(args):
+            raise ScenarioError(path, f"{path} has {_n(len(items))}: expected exactly {len(args)}")
+        return tuple(_convert(it, a, f"{path}[{i}]", {}) for i, (it, a) in enumerate(zip(items, args)))
+    raise TypeError(f"unsupported schema type {tp!r} at {path}")  # pragma: no cover - schema bug
+
+
+def _parse_table(data: dict[str, Any], cls: type, path: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        key = _join(path, unknown[0])
+        where = f"[{path}]" if path else "the top level"
+        raise ScenarioError(key, f"unknown key {key!r} in {where}; allowed keys: " + ", ".join(fields))
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        f = fields[name]
+        kwargs[name] = _convert(value, hints[name], _join(path, name), f.metadata)
+    return cls(**kwargs)
+
+
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+def _check_semantics(sc: Scenario) -> None:
+    """Cross-field checks owned by the harness (the simulator checks its own ranges)."""
+    if not _NAME_RE.match(sc.name) or sc.name in (".", ".."):
+        raise ScenarioError("name", f"name = {sc.name!r} is not allowed: use letters, digits, '.', '_' and '-' "
+                                    "(it names the output folder)")
+    if not sc.controllers:
+        raise ScenarioError("controllers", "controllers is empty: list at least one of "
+                                           + ", ".join(repr(c) for c in CONTROLLERS))
+    m = sc.mass
+    if m.preset is not None and m.points is not None:
+        raise ScenarioError("mass.points", "mass.points and mass.preset are exclusive: give only one")
+    if m.value is not None and m.preset != "constant":
+        raise ScenarioError("mass.value", "mass.value is only used with preset = \"constant\"")
+    if m.points is not None and len(m.points) == 0:
+        raise ScenarioError("mass.points", "mass.points is empty: give 1 to 32 [t, m] breakpoints")
+    d = sc.disturbance
+    lo, hi = d.band
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
+        raise ScenarioError("disturbance.band", f"disturbance.band = [{lo:g}, {hi:g}] is outside the allowed range "
+                                                "0 < lo < hi < inf")
+    for i, r in enumerate(d.rms):
+        if not (math.isfinite(r) and r >= 0.0):
+            raise ScenarioError(f"disturbance.rms[{i}]",
+                                f"disturbance.rms[{i}] = {r:g} is outside the allowed range [0, inf)")
+    custom = [a for a in AXES6 if getattr(d, a) is not None]
+    if custom and d.kind != "custom":
+        raise ScenarioError(f"disturbance.{custom[0]}",
+                            f"disturbance.{custom[0]} is only used with kind = \"custom\" (kind is {d.kind!r})")
+    ini = sc.initial
+    if ini.state is None and not ini.at_reference:
+        raise ScenarioError("initial.state", "initial.state is missing: initial.at_reference = false needs "
+                                             "initial.state = [12 numbers]")
+
+
+def parse_scenario(data: dict[str, Any], source: str = "") -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML document (a dict)."""
+    if not isinstance(data, dict):
+        raise ScenarioError("", "a scenario must be a TOML table")
+    # "state" given without at_reference means: start there.
+    ini = data.get("initial")
+    if isinstance(ini, dict) and "state" in ini and "at_reference" not in ini:
+        data = {**data, "initial": {**ini, "at_reference": False}}
+    sc: Scenario = _parse_table(data, Scenario, "")
+    ini_s = sc.initial
+    if ini_s.state is not None and ini_s.at_reference:
+        raise ScenarioError("initial.state", "initial.state is given but initial.at_reference = true: "
+                                             "set at_reference = false (or drop it) to use the state")
+    _check_semantics(sc)
+    return dataclasses.replace(sc, source=source)
+
+
+def loads_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Parse scenario TOML text."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("", f"{source}: TOML syntax error: {exc}") from None
+    return parse_scenario(data, source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and parse a scenario file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read scenario file {str(p)!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError("", f"scenario file {str(p)!r} is not UTF-8 text") from None
+    return loads_scenario(text, str(p))
+
+
+def builtin_scenario_path(case: int) -> Path:
+    """Path of the shipped scenario file of paper case 1, 2 or 3."""
+    if case not in (1, 2, 3):
+        raise ValueError(f"case = {case!r} is outside the allowed range {{1, 2, 3}}")
+    res = resources.files("quav_harness").joinpath("scenarios", f"case{case}.toml")
+    return Path(str(res))
+
+
+def builtin_scenario(case: int) -> Scenario:
+    """The shipped scenario of paper case 1, 2 or 3."""
+    return load_scenario(builtin_scenario_path(case))
+
+
+def scenario_to_dict(sc: Scenario) -> dict[str, Any]:
+    """The effective scenario as plain JSON-able data (None where the default applies)."""
+    d = dataclasses.asdict(sc)
+    d.pop("source", None)
+
+    def fix(o: Any) -> Any:
+        if isinstance(o, dict):
+            return {k: fix(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [fix(v) for v in o]
+        return o
+
+    out: dict[str, Any] = fix(d)
+    return out
+
+
+def schema_keys(cls: type = Scenario, path: str = "") -> list[str]:
+    """Every dotted key of the schema (for documentation checks)."""
+    keys: list[str] = []
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.metadata.get("internal"):
+            continue
+        p = _join(path, f.name)
+        tp, _ = _unwrap_optional(hints[f.name])
+        if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+            keys.extend(schema_keys(tp, p))
+        else:
+            keys.append(p)
+    return keys
+
+
+# --------------------------------------------------------------------------------------
+# Scenario -> quavctl.SimConfig
+# --------------------------------------------------------------------------------------
+
+# Top-level names of a quavctl.SimConfig -> scenario sections.
+_TOP_MAP: dict[str, str] = {
+    "plant": "vehicle",
+    "controller": "controller",
+    "trajectory": "trajectory",
+    "mass": "mass",
+    "disturbance": "disturbance",
+    "limits": "limits",
+    "measurement": "measurement",
+    "dt": "sim.dt",
+    "duration": "sim.duration",
+    "control_every": "sim.control_every",
+    "record_interval": "sim.record_interval",
+    "x0": "initial.state",
+    "x0_at_reference": "initial.at_reference",
+}
+# Names of a quavctl.CascadeParams (as they may appear without "controller.").
+_CONTROLLER_NAMES = frozenset({"model", "asmc", "arsmc", "smc", "bsmc", "td", "printed", "uz_min", "actuator",
+                               "mixer", "windup_scale", "td_on_position", "td_on_yaw", "attitude_law"})
+_ISSUE_RE = re.compile(r"^(?P<field>[A-Za-z_][\w.\[\]]*)\s*(?P<rest>(?:=|:).*)$")
+_HEAD_RE = re.compile(r"^([A-Za-z_]\w*)(.*)$")
+
+
+def _scenario_path(cxx_field: str, sc: Scenario | None = None) -> str:
+    """The scenario key path of a field name from the C++ validation."""
+    f = cxx_field.strip()
+    if f.startswith("config."):
+        f = f[len("config."):]
+    m = _HEAD_RE.match(f)
+    if not m:
+        return f
+    head, rest = m.group(1), m.group(2)
+    if head in _CONTROLLER_NAMES:
+        head, rest = "controller", "." + f
+    if head == "controller":
+        if rest.startswith(".attitude_law"):
+            return "controllers"
+        return "controller" + rest
+    mapped = _TOP_MAP.get(head, head)
+    path = mapped + rest
+    if mapped == "mass":
+        path = re.sub(r"^mass\.(?:t|m|points)\[", "mass.points[", path)
+    if mapped == "disturbance" and sc is not None and sc.disturbance.kind != "custom":
+        chan = rest.lstrip(".").split(".")[0].split("[")[0]
+        if chan in AXES6:
+            return "disturbance"
+    return path
+
+
+def _relabel(message: str, sc: Scenario | None = None) -> tuple[str, str]:
+    """A C++ validation message with the scenario's dotted path; returns (path, message)."""
+    msg = message.strip()
+    m = _ISSUE_RE.match(msg)
+    if not m:
+        return "", msg
+    path = _scenario_path(m.group("field"), sc)
+    return path, f"{path} {m.group('rest')}"
+
+
+def _quavctl() -> Any:
+    try:
+        import quavctl
+    except ImportError as exc:  # pragma: no cover - depends on the build
+        raise RuntimeError(
+            "the quavctl extension is not importable (build it with `pip install -e .` in the repository): "
+            f"{exc}") from exc
+    return quavctl
+
+
+def printed_forms_used(sc: Scenario) -> list[str]:
+    """Names of the printed-form switches that are on for this scenario."""
+    base = sc.controller.variant == "as-printed"
+    out = []
+    for name in PRINTED_FORM_NAMES:
+        override = getattr(sc.controller.printed, name)
+        on = base if override is None else override
+        if on:
+            out.append(name)
+    return out
+
+
+class _Setter:
+    """Assign attributes of quavctl objects, turning setter errors into ScenarioError."""
+
+    def __init__(self, sc: Scenario) -> None:
+        self.sc = sc
+
+    def __call__(self, obj: Any, attr: str, value: Any, path: str) -> None:
+        try:
+            setattr(obj, attr, value)
+        except AttributeError:
+            raise ScenarioError(path, f"{path} is not supported by the installed quavctl extension "
+                                      f"(no attribute {attr!r} on {type(obj).__name__})") from None
+        except (ValueError, TypeError) as exc:
+            text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            m = re.search(r"(is outside the allowed range .*|must be .*|is not .*)$", text)
+            shown = _show(value)
+            if m:
+                raise ScenarioError(path, f"{path} = {shown} {m.group(1)}") from None
+            raise ScenarioError(path, f"{path} = {shown} is not accepted: {text}") from None
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    try:
+        import numpy as np
+
+        if isinstance(value, np.ndarray):
+            return "[" + ", ".join(_show(float(v)) for v in value.ravel()) + "]"
+    except ImportError:  # pragma: no cover
+        pass
+    return str(value)
+
+
+def _vec(values: typing.Sequence[float]) -> Any:
+    import numpy as np
+
+    return np.asarray(values, dtype=float)
+
+
+def _apply_vehicle(q: Any, put: _Setter, vp: Any, v: VehicleSection, path: str) -> None:
+    put(vp, "mass", v.mass, f"{path}.mass")
+    put(vp, "inertia", _vec(v.inertia), f"{path}.inertia")
+    put(vp, "arm_length", v.arm_length, f"{path}.arm_length")
+    put(vp, "trans_drag", _vec(v.trans_drag), f"{path}.trans_drag")
+    put(vp, "rot_drag", _vec(v.rot_drag), f"{path}.rot_drag")
+    put(vp, "gravity", v.gravity, f"{path}.gravity")
+    put(vp, "rot_drag_sign", v.rot_drag_sign, f"{path}.rot_drag_sign")
+
+
+def make_series(q: Any, s: SeriesSection, path: str) -> Any:
+    """A quavctl.SineSeries from a series section."""
+    if len(s.terms) > MAX_TERMS:
+        raise ScenarioError(f"{path}.terms", f"{path}.terms has {len(s.terms)} elements: at most {MAX_TERMS} allowed")
+    for i, t in enumerate(s.terms):
+        if not all(math.isfinite(x) for x in t):
+            raise ScenarioError(f"{path}.terms[{i}]", f"{path}.terms[{i}] = {_show(list(t))} must be finite")
+    for k in ("offset", "rate"):
+        if not math.isfinite(getattr(s, k)):
+            raise ScenarioError(f"{path}.{k}", f"{path}.{k} = {getattr(s, k):g} must be finite")
+    try:
+        return q.SineSeries(offset=s.offset, rate=s.rate, terms=[tuple(t) for t in s.terms])
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(path, f"{path}: {exc}") from None
+
+
+def make_mass_profile(q: Any, sc: Scenario) -> Any:
+    m = sc.mass
+    if m.preset is None and m.points is None:
+        return q.MassProfile.constant(sc.vehicle.mass)
+    if m.preset is not None:
+        if m.preset == "constant":
+            value = sc.vehicle.mass if m.value is None else m.value
+            if not (math.isfinite(value) and value > 0):
+                raise ScenarioError("mass.value", f"mass.value = {value:g} is outside the allowed range (0, inf)")
+            return q.MassProfile.constant(value)
+        return getattr(q.MassProfile, m.preset)()
+    import numpy as np
+
+    assert m.points is not None
+    pts = np.asarray(m.points, dtype=float).reshape(-1, 2)
+    for k in range(pts.shape[0]):
+        t, mk = pts[k]
+        if not (math.isfinite(t) and t >= 0):
+            raise ScenarioError(f"mass.points[{k}]", f"mass.points[{k}] time = {t:g} is outside the allowed range [0, inf)")
+        if not (math.isfinite(mk) and mk > 0):
+            raise ScenarioError(f"mass.points[{k}]", f"mass.points[{k}] mass = {mk:g} is outside the allowed range (0, inf)")
+        if k > 0 and t < pts[k - 1, 0]:
+            raise ScenarioError(f"mass.points[{k}]", f"mass.points[{k}] time = {t:g} is before the previous point's: "
+                                                     "times must be non-decreasing")
+    prof = q.MassProfile()
+    try:
+        prof.points = pts
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError("mass.points", f"mass.points: {exc}") from None
+    return prof
+
+
+def make_disturbance(q: Any, sc: Scenario) -> Any:
+    from quav_harness import disturbances
+
+    d = sc.disturbance
+    if d.kind == "custom":
+        chans = []
+        for a in AXES6:
+            s = getattr(d, a)
+            chans.append(make_series(q, s if s is not None else SeriesSection(), f"disturbance.{a}"))
+        dist = q.Disturbance()
+        dist.channels = chans
+        dist.scale = d.scale
+        return dist
+    return disturbances.make(d.kind, scale=d.scale, seed=d.seed, band=d.band, rms=d.rms, n_sines=d.n_sines)
+
+
+def to_sim_config(sc: Scenario, controller: str) -> Any:
+    """The ``quavctl.SimConfig`` of a scenario flown with one attitude law.
+
+    Raises :class:`ScenarioError` (dotted scenario path) on any out-of-range value.
+    """
+    if controller not in CONTROLLERS:
+        raise ScenarioError("controllers", f"controller {controller!r} is not allowed: choose one of "
+                                           + ", ".join(repr(c) for c in CONTROLLERS))
+    q = _quavctl()
+    put = _Setter(sc)
+    cfg = q.SimConfig()
+
+    _apply_vehicle(q, put, cfg.plant, sc.vehicle, "vehicle")
+
+    c = sc.controller
+    cp = cfg.controller
+    model = c.model if c.model is not None else sc.vehicle
+    _apply_vehicle(q, put, cp.model, model, "controller.model" if c.model is not None else "vehicle")
+
+    a = c.asmc
+    for name in ("c1", "m_hat0"):
+        put(cp.asmc, name, getattr(a, name), f"controller.asmc.{name}")
+    for name in ("r", "beta1", "beta2", "delta_hat0"):
+        put(cp.asmc, name, _vec(getattr(a, name)), f"controller.asmc.{name}")
+    # optional bounds: m_hat_min/max before m_hat0 would be checked against them by the setters,
+    # so set the wide side first
+    for name in ("m_hat_max", "m_hat_min", "leak_m", "leak_delta"):
+        if getattr(a, name) is not None:
+            put(cp.asmc, name, getattr(a, name), f"controller.asmc.{name}")
+    if a.delta_hat_max is not None:
+        put(cp.asmc, "delta_hat_max", _vec(a.delta_hat_max), "controller.asmc.delta_hat_max")
+
+    for axis in ("phi", "theta", "psi"):
+        src: ArsmcAxisSection = getattr(c.arsmc, axis)
+        dst = getattr(cp.arsmc, axis)
+        for f in dataclasses.fields(ArsmcAxisSection):
+            put(dst, f.name, getattr(src, f.name), f"controller.arsmc.{axis}.{f.name}")
+        put(cp.arsmc, axis, dst, f"controller.arsmc.{axis}")  # harmless if returned by reference
+    put(cp.arsmc, "e_dot_floor", c.arsmc.e_dot_floor, "controller.arsmc.e_dot_floor")
+    for name in ("b_hat_max", "leak_b"):
+        if getattr(c.arsmc, name) is not None:
+            put(cp.arsmc, name, getattr(c.arsmc, name), f"controller.arsmc.{name}")
+
+    for name in ("c", "k", "eta"):
+        put(cp.smc, name, _vec(getattr(c.smc, name)), f"controller.smc.{name}")
+    for name in ("c1", "c2", "eta"):
+        put(cp.bsmc, name, _vec(getattr(c.bsmc, name)), f"controller.bsmc.{name}")
+    put(cp.td, "eps", c.td.eps, "controller.td.eps")
+
+    pf = q.PrintedForms.all_as_printed() if c.variant == "as-printed" else q.PrintedForms()
+    for name in PRINTED_FORM_NAMES:
+        override = getattr(c.printed, name)
+        if override is not None:
+            put(pf, name, bool(override), f"controller.printed.{name}")
+    cp.printed = pf
+    cp.attitude_law = getattr(q.AttitudeLaw, _LAW_NAMES[controller])
+    put(cp, "td_on_position", c.td_on_position, "controller.td_on_position")
+    put(cp, "td_on_yaw", c.td_on_yaw, "controller.td_on_yaw")
+    put(cp, "uz_min", c.uz_min, "controller.uz_min")
+    if c.windup_scale is not None:
+        put(cp, "windup_scale", c.windup_scale, "controller.windup_scale")
+    if c.actuator is not None:
+        act = cp.actuator
+        put(act, "u1_max", c.actuator.u1_max, "controller.actuator.u1_max")
+        put(act, "u1_min", c.actuator.u1_min, "controller.actuator.u1_min")
+        put(act, "torque_max", _vec(c.actuator.torque_max), "controller.actuator.torque_max")
+        put(act, "tilt_max", c.actuator.tilt_max, "controller.actuator.tilt_max")
+        put(act, "enabled", c.actuator.enabled, "controller.actuator.enabled")
+        put(cp, "actuator", act, "controller.actuator")
+    if c.mixer is not None:
+        mix = cp.mixer
+        for f in dataclasses.fields(MixerSection):
+            if f.name != "enabled":
+                put(mix, f.name, getattr(c.mixer, f.name), f"controller.mixer.{f.name}")
+        put(mix, "enabled", c.mixer.enabled, "controller.mixer.enabled")
+        put(cp, "mixer", mix, "controller.mixer")
+
+    tr = q.Trajectory()
+    for axis in ("x", "y", "z", "psi"):
+        tr_series = make_series(q, getattr(sc.trajectory, axis), f"trajectory.{axis}")
+        setattr(tr, axis, tr_series)
+    cfg.trajectory = tr
+    cfg.mass = make_mass_profile(q, sc)
+    cfg.disturbance = make_disturbance(q, sc)
+
+    s = sc.sim
+    put(cfg, "dt", s.dt, "sim.dt")
+    put(cfg, "control_every", s.control_every, "sim.control_every")
+    put(cfg, "duration", s.duration, "sim.duration")
+    put(cfg, "record_interval", s.record_interval, "sim.record_interval")
+    put(cfg, "x0_at_reference", sc.initial.at_reference, "initial.at_reference")
+    if sc.initial.state is not None:
+        put(cfg, "x0", _vec(sc.initial.state), "initial.state")
+    if sc.measurement is not None:
+        meas = cfg.measurement
+        for f in dataclasses.fields(MeasurementSection):
+            put(meas, f.name, getattr(sc.measurement, f.name), f"measurement.{f.name}")
+        put(cfg, "measurement", meas, "measurement")
+    lim = sc.limits
+    for name in ("max_pos_err", "max_tilt", "max_rate"):
+        put(cfg.limits, name, getattr(lim, name), f"limits.{name}")
+
+    issues = list(cfg.validate())
+    if issues:
+        path, msg = _relabel(str(issues[0]), sc)
+        more = f" (and {len(issues) - 1} more issue{'s' if len(issues) > 2 else ''})" if len(issues) > 1 else ""
+        raise ScenarioError(path, msg + more)
+    return cfg
