@@ -1,0 +1,513 @@
+"""Why our numbers differ from the paper's: each explanation as a prediction from the gains
+next to a measurement from the flight's own recorded columns.
+
+Every function takes a :class:`~quav_harness.series.Timeseries` (and the gains that
+flew, :class:`Gains`) and returns a small frozen dataclass of plain floats, so the
+report prints numbers computed here and never hard-coded prose numbers.
+
+Mechanisms (NOTES.md; equation numbers are the paper's):
+
+* **z error under a mass ramp.** The mass law m_hat' = -beta_z2 s_z Ubar_a with
+  Ubar_a ~ g can only follow m' if s_z ~ |m'| / (beta_z2 g); on s_z = e_z' + r_z e_z
+  the z error then settles, with the time constant 1/r_z, at
+  |m'| / (beta_z2 g r_z). Counting the disturbance estimate too (Delta_hat_z' =
+  beta_z1 s_z moves the same thrust, regressor (g, -1)) refines s_z to
+  |m'| g / (beta_z2 g^2 + beta_z1).
+* **z error after a drop.** The estimate must move by |Delta m| = beta_z2 g int s_z dt,
+  so int s_z dt = |Delta m| / (beta_z2 g), and because the adaptation settles in
+  ~1 s << 1/r_z, e_z rises by about that much before decaying with 1/r_z.
+* **Yaw rise.** With (13), s(0) = 0 and ideal sliding gives eps' = -omega sig^beta(eps),
+  reaching zero at eq. (16) t_eps = |eps0|^(1-beta) / (omega (1-beta)); e_psi follows
+  eps through the NTSM surface, so the yaw cannot settle before that.
+* **x/y errors.** e' = -r e + s: with r_x = r_y = 0.005 1/s the surface pulls an x
+  error back with a 200 s time constant; over a 30 s flight e_x is essentially the
+  running integral of s_x.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .series import FloatArray, Timeseries
+
+RAD2DEG = 180.0 / math.pi
+
+
+@dataclass(frozen=True)
+class Gains:
+    """The gains the explanations need, with where they were read from."""
+
+    g: float
+    c1: float
+    r_x: float
+    r_y: float
+    r_z: float
+    beta_z1: float
+    beta_z2: float
+    lambda_psi: float
+    alpha_psi: float
+    beta_psi: float
+    omega_psi: float
+    source: str = ""
+
+
+def _col(ts: Timeseries, name: str) -> FloatArray:
+    return ts[name]
+
+
+def _err(ts: Timeseries, axis: str) -> FloatArray:
+    got = ts.get(f"e{axis}")
+    return got if got is not None else ts[axis] - ts[f"{axis}_d"]
+
+
+def _surface(ts: Timeseries, axis: str, r: float) -> FloatArray:
+    got = ts.get(f"s_{axis}")
+    if got is not None:
+        return got
+    return (ts[f"v{axis}"] - ts[f"v{axis}_d"]) + r * _err(ts, axis)
+
+
+def _mean(a: FloatArray) -> float:
+    return float(np.mean(a)) if a.size else math.nan
+
+
+def _max_abs(a: FloatArray) -> float:
+    return float(np.max(np.abs(a))) if a.size else math.nan
+
+
+def _trapz(y: FloatArray, t: FloatArray) -> float:
+    if y.size < 2:
+        return 0.0
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def _cumtrapz(y: FloatArray, t: FloatArray) -> FloatArray:
+    out = np.zeros_like(y)
+    if y.size > 1:
+        out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Table 3: mean |x|, |y|, |z| versus mean errors
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Table3Measure:
+    t0: float
+    t1: float
+    mean_abs_ref: tuple[float, float, float]  # mean |x_d|, |y_d|, |z_d|
+    mean_abs_pos: tuple[float, float, float]  # mean |x|, |y|, |z|
+    mean_abs_err: tuple[float, float, float]  # mean |e_x|, |e_y|, |e_z|
+
+
+def table3_measure(ts: Timeseries) -> Table3Measure:
+    """Means over every recorded sample (a uniform 1 ms grid), the metrics' convention."""
+    ref = tuple(_mean(np.abs(ts[f"{a}_d"])) for a in "xyz")
+    pos = tuple(_mean(np.abs(ts[a])) for a in "xyz")
+    err = tuple(_mean(np.abs(_err(ts, a))) for a in "xyz")
+    return Table3Measure(float(ts.t[0]), float(ts.t[-1]), ref, pos, err)  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------------------
+# Mass events of the recorded true mass
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MassRamp:
+    t0: float
+    t1: float
+    m_dot: float  # [kg/s], least-squares slope of m over the ramp
+
+
+@dataclass(frozen=True)
+class MassStep:
+    t: float
+    m_before: float
+    m_after: float
+
+    @property
+    def dm(self) -> float:
+        return self.m_after - self.m_before
+
+
+STEP_KG = 0.05  # a change of the recorded mass larger than this between two samples is a step
+
+
+def mass_steps(ts: Timeseries) -> list[MassStep]:
+    m, t = ts["m"], ts.t
+    idx = np.flatnonzero(np.abs(np.diff(m)) > STEP_KG)
+    return [MassStep(float(t[i + 1]), float(m[i]), float(m[i + 1])) for i in idx]
+
+
+def mass_ramps(ts: Timeseries, min_len_s: float = 0.5) -> list[MassRamp]:
+    """Spans where the recorded mass changes steadily (no steps), with their fitted slope."""
+    m, t = ts["m"], ts.t
+    if m.size < 3:
+        return []
+    dm = np.diff(m)
+    dt = np.diff(t)
+    rate = np.divide(dm, dt, out=np.zeros_like(dm), where=dt > 0)
+    moving = (np.abs(rate) > 1e-4) & (np.abs(dm) <= STEP_KG)
+    ramps: list[MassRamp] = []
+    i, n = 0, moving.size
+    while i < n:
+        if not moving[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and moving[j + 1]:
+            j += 1
+        a, b = i, j + 1  # samples a..b lie on the ramp
+        if t[b] - t[a] >= min_len_s:
+            slope = float(np.polyfit(t[a:b + 1], m[a:b + 1], 1)[0])
+            ramps.append(MassRamp(float(t[a]), float(t[b]), slope))
+        i = j + 1
+    return ramps
+
+
+# --------------------------------------------------------------------------------------
+# z error floor under a mass ramp (case 1)
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ZRampFloor:
+    ramp: MassRamp
+    window: tuple[float, float]
+    s_z_pred: float          # |m'| / (beta_z2 g)            [m/s]
+    floor_pred: float        # |m'| / (beta_z2 g r_z)        [m]
+    s_z_pred_refined: float  # |m'| g / (beta_z2 g^2 + beta_z1)
+    floor_pred_refined: float
+    e_z_end_pred: float      # refined floor * (1 - exp(-r_z (t1 - t0))): e_z at the end of the ramp
+    s_z_mean: float          # measured mean s_z over the window
+    floor_from_s_z: float    # measured mean s_z / r_z: the level e_z is heading for
+    e_z_mean: float          # measured mean e_z over the window
+    e_z_end: float           # measured mean e_z over the last second of the ramp
+    max_abs_e_z_ramp: float  # measured max |e_z| over the ramp
+
+
+def z_ramp_floor(ts: Timeseries, gains: Gains, window: tuple[float, float] = (15.0, 25.0)) -> ZRampFloor | None:
+    ramps = mass_ramps(ts)
+    if not ramps:
+        return None
+    ramp = max(ramps, key=lambda r: r.t1 - r.t0)
+    g, bz1, bz2, rz = gains.g, gains.beta_z1, gains.beta_z2, gains.r_z
+    mdot = abs(ramp.m_dot)
+    s_pred = mdot / (bz2 * g)
+    s_ref = mdot * g / (bz2 * g * g + bz1)
+    ez = _err(ts, "z")
+    sz = _surface(ts, "z", rz)
+    w = ts.window(*window)
+    end = ts.window(ramp.t1 - 1.0, ramp.t1)
+    on = ts.window(ramp.t0, ramp.t1)
+    s_mean = _mean(sz[w])
+    return ZRampFloor(
+        ramp=ramp,
+        window=window,
+        s_z_pred=s_pred,
+        floor_pred=s_pred / rz,
+        s_z_pred_refined=s_ref,
+        floor_pred_refined=s_ref / rz,
+        e_z_end_pred=s_ref / rz * (1.0 - math.exp(-rz * (ramp.t1 - ramp.t0))),
+        s_z_mean=s_mean,
+        floor_from_s_z=s_mean / rz,
+        e_z_mean=_mean(ez[w]),
+        e_z_end=_mean(ez[end]),
+        max_abs_e_z_ramp=_max_abs(ez[on]),
+    )
+
+
+# --------------------------------------------------------------------------------------
+# z error after a mass drop (case 2)
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ZDrop:
+    step: MassStep
+    window: tuple[float, float]
+    rise_pred: float           # |dm| / (beta_z2 g)                 [m]
+    rise_pred_refined: float   # |dm| g / (beta_z2 g^2 + beta_z1)   [m]
+    int_s_z: float             # measured int s_z dt over the window [m]
+    e_z_before: float          # measured mean e_z over the second before the drop
+    e_z_peak: float            # measured e_z of largest |e_z - e_z_before| in the window
+    t_peak: float
+    rise: float                # measured e_z_peak - e_z_before
+    max_abs_e_z: float         # measured max |e_z| in the window (the metrics' number)
+
+
+def z_drops(ts: Timeseries, gains: Gains, after_s: float = 3.0) -> list[ZDrop]:
+    g, bz1, bz2, rz = gains.g, gains.beta_z1, gains.beta_z2, gains.r_z
+    ez = _err(ts, "z")
+    sz = _surface(ts, "z", rz)
+    t = ts.t
+    out: list[ZDrop] = []
+    for st in mass_steps(ts):
+        dm = abs(st.dm)
+        w = ts.window(st.t, st.t + after_s)
+        before = (t >= st.t - 1.0) & (t < st.t)
+        if not np.any(w):
+            continue
+        e_before = _mean(ez[before]) if np.any(before) else 0.0
+        dev = ez[w] - e_before
+        k = int(np.argmax(np.abs(dev)))
+        out.append(ZDrop(
+            step=st,
+            window=(st.t, st.t + after_s),
+            rise_pred=dm / (bz2 * g),
+            rise_pred_refined=dm * g / (bz2 * g * g + bz1),
+            int_s_z=_trapz(sz[w], t[w]),
+            e_z_before=e_before,
+            e_z_peak=float(ez[w][k]),
+            t_peak=float(t[w][k]),
+            rise=float(dev[k]),
+            max_abs_e_z=_max_abs(ez[w]),
+        ))
+    return out
+
+
+@dataclass(frozen=True)
+class MassRecovery:
+    step: MassStep
+    max_abs_err: float          # max |m_hat - m| over [t, t + after_s] [kg]
+    recovery_time: float | None  # first time after the step with |m_hat - m| <= frac |dm| [s after the step]
+    frac: float
+
+
+def mass_recoveries(ts: Timeseries, after_s: float = 3.0, frac: float = 0.1) -> list[MassRecovery]:
+    err = ts["m_hat"] - ts["m"]
+    t = ts.t
+    out: list[MassRecovery] = []
+    for st in mass_steps(ts):
+        w = ts.window(st.t, st.t + after_s)
+        if not np.any(w):
+            continue
+        ok = np.flatnonzero(np.abs(err[w]) <= frac * abs(st.dm))
+        rec = float(t[w][ok[0]] - st.t) if ok.size else None
+        out.append(MassRecovery(st, _max_abs(err[w]), rec, frac))
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Yaw rise time (Table 4) against eq. (16)
+# --------------------------------------------------------------------------------------
+
+
+def rise_time_10_90(t: FloatArray, y: FloatArray, y_final: float, y_start: float | None = None) -> float | None:
+    """First sample at or past 90 % minus first at or past 10 % of the step y_start -> y_final."""
+    y0 = float(y[0]) if y_start is None else y_start
+    step = y_final - y0
+    if t.size < 2 or not math.isfinite(step) or abs(step) < 1e-12:
+        return None
+    frac = (y - y0) / step
+    hi = np.flatnonzero(frac >= 0.9)
+    lo = np.flatnonzero(frac >= 0.1)
+    if hi.size == 0 or lo.size == 0:
+        return None
+    return float(t[hi[0]] - t[lo[0]])
+
+
+@dataclass(frozen=True)
+class YawRise:
+    eps0: float            # eps_psi(0) [rad] (from the CSV's eps_psi, else psi(0) - psi_d(0))
+    t_eps_pred: float      # eq. (16) [s]
+    t_e_pred: float        # corrected eq. (10): NTSM time from e0 = eps0 [s]
+    omega_for_paper: float  # omega_psi that would make eq. (16) equal the paper's t_psi
+    rise_time: float | None  # measured 10-90 % rise time [s]
+    t_90: float | None     # measured time psi first reaches 90 % of the step [s]
+    psi_err_at_5s_deg: float  # measured |psi - psi_d| at t = 5 s
+
+
+def yaw_eps0(ts: Timeseries) -> float:
+    """eps_psi(0): the CSV's eps_psi at t = 0 when the attitude law records it (non-zero),
+    else e_psi(0) = psi(0) - psi_ref(0) (eps0 = e0 when starting at rest)."""
+    eps_col = ts.get("eps_psi")
+    if eps_col is not None and eps_col.size and math.isfinite(float(eps_col[0])) and float(eps_col[0]) != 0.0:
+        return float(eps_col[0])
+    ref = ts.get("psi_ref")
+    if ref is None:
+        ref = ts["psi_d"]
+    return float(ts["psi"][0] - ref[0])
+
+
+def yaw_rise(ts: Timeseries, gains: Gains, paper_t_psi: float) -> YawRise:
+    t, psi, psi_d = ts.t, ts["psi"], ts["psi_d"]
+    eps0 = yaw_eps0(ts)
+    b, w = gains.beta_psi, gains.omega_psi
+    lam, alpha = gains.lambda_psi, gains.alpha_psi
+    t_eps = abs(eps0) ** (1.0 - b) / (w * (1.0 - b))
+    t_e = lam ** (1.0 / alpha) * abs(eps0) ** (1.0 - 1.0 / alpha) / ((alpha - 1.0) / alpha)
+    omega_paper = abs(eps0) ** (1.0 - b) / ((1.0 - b) * paper_t_psi)
+    final = float(psi_d[-1])
+    rt = rise_time_10_90(t, psi, final)
+    frac = (psi - psi[0]) / (final - psi[0]) if abs(final - psi[0]) > 1e-12 else np.zeros_like(psi)
+    hit = np.flatnonzero(frac >= 0.9)
+    i5 = int(np.argmin(np.abs(t - 5.0)))
+    return YawRise(
+        eps0=eps0,
+        t_eps_pred=t_eps,
+        t_e_pred=t_e,
+        omega_for_paper=omega_paper,
+        rise_time=rt,
+        t_90=float(t[hit[0]]) if hit.size else None,
+        psi_err_at_5s_deg=abs(float(psi[i5] - psi_d[i5])) * RAD2DEG,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# x/y errors: the 1/r time constant
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SurfacePull:
+    axis: str
+    r: float
+    tau: float                # 1 / r [s]
+    t0: float
+    t1: float
+    pull_fraction_pred: float  # 1 - exp(-r (t1 - t0)): share of an error removed over the window
+    max_abs_err: float        # measured max |e| over [t0, t1]
+    max_abs_pull: float       # measured max_t |r int_t0^t e dt|: how far the surface term moved e
+    max_abs_int_s: float      # measured max_t |int_t0^t s dt|: how far s moved e
+
+
+def surface_pull(ts: Timeseries, axis: str, r: float, t0: float = 5.0) -> SurfacePull | None:
+    """e(t) - e(t0) = int s dt - r int e dt exactly (s = e' + r e); measure both parts."""
+    w = ts.window(t0, math.inf)
+    if np.count_nonzero(w) < 2:
+        return None
+    t = ts.t[w]
+    e = _err(ts, axis)[w]
+    s = _surface(ts, axis, r)[w]
+    pull = r * _cumtrapz(e, t)
+    int_s = _cumtrapz(s, t)
+    t1 = float(t[-1])
+    return SurfacePull(
+        axis=axis,
+        r=r,
+        tau=1.0 / r,
+        t0=float(t[0]),
+        t1=t1,
+        pull_fraction_pred=1.0 - math.exp(-r * (t1 - float(t[0]))),
+        max_abs_err=_max_abs(e),
+        max_abs_pull=_max_abs(pull),
+        max_abs_int_s=_max_abs(int_s),
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Attitude error against the commanded angles: controller part and TD part
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AttitudeSplit:
+    axis: str
+    t0: float
+    max_err_cmd_deg: float   # max |angle - commanded| after t0
+    max_err_ref_deg: float   # max |angle - TD output| after t0 (what the attitude law regulates)
+    max_td_lag_deg: float    # max |TD output - commanded| after t0
+    max_cmd_rate_deg_s: float  # max |d(commanded)/dt| after t0
+    max_dist: float          # max |Delta| of the channel [rad/s^2]
+
+
+def attitude_split(ts: Timeseries, axis: str, t0: float = 5.0) -> AttitudeSplit | None:
+    cmd_name = "psi_d" if axis == "psi" else f"{axis}_cmd"
+    if cmd_name not in ts or f"{axis}_ref" not in ts:
+        return None
+    w = ts.window(t0, math.inf)
+    if np.count_nonzero(w) < 2:
+        return None
+    ang, cmd, ref = ts[axis][w], ts[cmd_name][w], ts[f"{axis}_ref"][w]
+    rate = np.gradient(cmd, ts.t[w])
+    dist = ts.get(f"dist_{axis}")
+    return AttitudeSplit(
+        axis=axis,
+        t0=t0,
+        max_err_cmd_deg=_max_abs(ang - cmd) * RAD2DEG,
+        max_err_ref_deg=_max_abs(ang - ref) * RAD2DEG,
+        max_td_lag_deg=_max_abs(ref - cmd) * RAD2DEG,
+        max_cmd_rate_deg_s=_max_abs(rate) * RAD2DEG,
+        max_dist=_max_abs(dist[w]) if dist is not None else math.nan,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Mass estimate: m_hat alone and the thrust-equivalent estimate m_hat - Delta_hat_z / g
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MassEstimate:
+    t0: float
+    max_abs_err: float        # max |m_hat - m| after t0 [kg]
+    t_max: float
+    mean_err: float           # mean (m_hat - m) after t0 [kg]
+    max_abs_err_equiv: float  # max |m_hat - dhat_z/g - m| after t0 [kg]; nan without dhat_z
+
+
+def mass_estimate(ts: Timeseries, g: float, t0: float = 5.0) -> MassEstimate | None:
+    w = ts.window(t0, math.inf)
+    if not np.any(w):
+        return None
+    err = (ts["m_hat"] - ts["m"])[w]
+    k = int(np.argmax(np.abs(err)))
+    dz = ts.get("dhat_z")
+    equiv = _max_abs(err - dz[w] / g) if dz is not None else math.nan
+    return MassEstimate(t0, float(abs(err[k])), float(ts.t[w][k]), _mean(err), equiv)
+
+
+# --------------------------------------------------------------------------------------
+# Table 4 angle extremes: what the reference needs versus what flew
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AngleExtremes:
+    axis: str
+    max: float
+    t_max: float
+    min: float
+    t_min: float
+    cmd_max: float
+    cmd_min: float
+    max_after_2s: float       # max |angle| over t >= 2 s (past the start transient)
+    ref_tilt: float           # atan(max horizontal |a_d| / g): the tilt the reference itself needs
+
+
+def angle_extremes(ts: Timeseries, axis: str, g: float) -> AngleExtremes:
+    a = ts[axis]
+    cmd = ts[f"{axis}_cmd"]
+    t = ts.t
+    imax, imin = int(np.argmax(a)), int(np.argmin(a))
+    late = ts.window(2.0, math.inf)
+    acc = 0.0
+    if "ax_d" in ts and "ay_d" in ts:
+        acc = _max_abs(np.hypot(ts["ax_d"], ts["ay_d"]))
+    return AngleExtremes(
+        axis=axis,
+        max=float(a[imax]), t_max=float(t[imax]),
+        min=float(a[imin]), t_min=float(t[imin]),
+        cmd_max=float(np.max(cmd)), cmd_min=float(np.min(cmd)),
+        max_after_2s=_max_abs(a[late]),
+        ref_tilt=math.atan(acc / g),
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Case 1: does the vehicle "return to the starting point"?
+# --------------------------------------------------------------------------------------
+
+
+def distance_start_to_end(ts: Timeseries) -> tuple[float, float]:
+    """|p(t_end) - p(0)| of the vehicle and |p_d(t_end) - p_d(0)| of the reference [m]."""
+    p = np.array([ts[a] for a in "xyz"])
+    pd = np.array([ts[f"{a}_d"] for a in "xyz"])
+    return float(np.linalg.norm(p[:, -1] - p[:, 0])), float(np.linalg.norm(pd[:, -1] - pd[:, 0]))
