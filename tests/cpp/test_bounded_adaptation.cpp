@@ -1,0 +1,144 @@
+// Tests of the bounded adaptation beyond the paper: projection, leakage, the
+// all-or-nothing commit of the cascade when a step would overflow.
+#include <quavctl/quavctl.hpp>
+
+#include "test_common.hpp"
+
+namespace {
+
+using namespace quavctl;
+using quavctl_test::loose;
+using quavctl_test::tight;
+
+template <class T>
+class BoundedAdaptationTest : public ::testing::Test {};
+QUAVCTL_TYPED_SUITE(BoundedAdaptationTest);
+
+TYPED_TEST(BoundedAdaptationTest, MassEstimateProjectedAndFlagged) {
+  using T = TypeParam;
+  AsmcParams<T> p;
+  p.m_hat_min = T(1.5);
+  p.m_hat_max = T(2.5);
+  p.beta2 = Eigen::Matrix<T, 3, 1>::Constant(T(50));  // fast, to reach the bound
+  PositionAsmc<T> a;
+  ASSERT_TRUE(a.set_params(p).ok());
+  typename PositionAsmc<T>::State x = PositionAsmc<T>::State::Zero();
+  x[idx::z] = T(-1);  // low: s_z < 0, Ubar_z > 0 -> m_hat grows
+  PositionReference<T> r;
+  std::uint32_t seen = 0;
+  for (int k = 0; k < 2000; ++k) seen |= a.step(x, r, T(1e-3)).flags;
+  EXPECT_EQ(a.m_hat(), T(2.5));
+  EXPECT_TRUE(seen & flag::kAdaptClamp);
+  x[idx::z] = T(1);  // high: m_hat falls to the lower bound
+  for (int k = 0; k < 4000; ++k) a.step(x, r, T(1e-3));
+  EXPECT_EQ(a.m_hat(), T(1.5));
+}
+
+TYPED_TEST(BoundedAdaptationTest, DisturbanceEstimateProjected) {
+  using T = TypeParam;
+  AsmcParams<T> p;
+  p.delta_hat_max = Eigen::Matrix<T, 3, 1>::Constant(T(0.3));
+  p.beta1 = Eigen::Matrix<T, 3, 1>::Constant(T(10));
+  PositionAsmc<T> a;
+  ASSERT_TRUE(a.set_params(p).ok());
+  typename PositionAsmc<T>::State x = PositionAsmc<T>::State::Zero();
+  x[idx::vx] = T(1);
+  x[idx::vy] = T(-1);
+  PositionReference<T> r;
+  for (int k = 0; k < 1000; ++k) a.step(x, r, T(1e-3));
+  EXPECT_EQ(a.delta_hat()[0], T(0.3));
+  EXPECT_EQ(a.delta_hat()[1], T(-0.3));
+}
+
+TYPED_TEST(BoundedAdaptationTest, LeakagePullsEstimatesBack) {
+  using T = TypeParam;
+  AsmcParams<T> p;
+  p.leak_m = T(2);
+  p.leak_delta = T(2);
+  p.m_hat0 = T(2);
+  PositionAsmc<T> a;
+  ASSERT_TRUE(a.set_params(p).ok());
+  typename PositionAsmc<T>::State x = PositionAsmc<T>::State::Zero();
+  PositionReference<T> r;
+  r.p[2] = T(0);
+  x[idx::z] = T(0);
+  // push m_hat away with a short error, then release: leakage brings it back to m_hat0
+  x[idx::z] = T(-1);
+  for (int k = 0; k < 200; ++k) a.step(x, r, T(1e-3));
+  const T pushed = a.m_hat();
+  EXPECT_GT(pushed, T(2));
+  x[idx::z] = T(0);
+  x[idx::vz] = T(0);
+  for (int k = 0; k < 5000; ++k) a.step(x, r, T(1e-3));
+  EXPECT_LT(std::abs(a.m_hat() - T(2)), T(0.01) * (pushed - T(2)) + loose<T>(10));
+  EXPECT_LT(a.delta_hat().norm(), T(0.01));
+}
+
+TYPED_TEST(BoundedAdaptationTest, ArsmcGainsProjected) {
+  using T = TypeParam;
+  ArsmcParams<T> p;
+  p.b_hat_max = T(0.05);
+  for (auto& ax : p.axis) ax.eta0 = ax.eta1 = ax.eta2 = T(100);
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(p).ok());
+  typename AttitudeArsmc<T>::State x = AttitudeArsmc<T>::State::Zero();
+  AttitudeReference<T> r;
+  std::uint32_t seen = 0;
+  for (int k = 0; k < 500; ++k) {
+    x[idx::phi] = T(0.2) * std::sin(T(0.01) * T(k));  // keeps s away from zero
+    x[idx::p] = T(0.5);
+    seen |= c.step(x, r, T(1e-3)).flags;
+  }
+  EXPECT_TRUE(seen & flag::kAdaptClamp);
+  EXPECT_LE(c.b_hat().maxCoeff(), T(0.05));
+  EXPECT_GE(c.b_hat().minCoeff(), T(0));
+}
+
+TYPED_TEST(BoundedAdaptationTest, BoundsValidated) {
+  using T = TypeParam;
+  AsmcParams<T> p;
+  p.m_hat_min = T(3);  // above m_hat0 = 2 and above m_hat_max? no: m_hat_max = 100
+  ValidationReport r = p.validate();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "asmc.m_hat0");
+  EXPECT_STREQ(r[0].range, "[m_hat_min, m_hat_max]");
+  ArsmcParams<T> q;
+  q.leak_b = T(-1);
+  r = q.validate();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "arsmc.leak_b");
+}
+
+// A step whose estimates would overflow is a fault: safe output, nothing committed.
+TYPED_TEST(BoundedAdaptationTest, OverflowingStepCommitsNothing) {
+  using T = TypeParam;
+  CascadeController<T> a, b;
+  typename CascadeController<T>::State x = CascadeController<T>::State::Zero();
+  Reference<T> r;
+  const T big = std::numeric_limits<T>::max() / T(16);
+  typename CascadeController<T>::State wild = x;
+  wild[idx::z] = big;
+  wild[idx::vz] = big;
+  const auto bad = a.step(wild, r, T(1e-3));
+  EXPECT_TRUE(bad.fault());
+  EXPECT_TRUE(bad.u.allFinite());
+  EXPECT_TRUE(std::isfinite(a.m_hat()));
+  // a behaves exactly like b, which never saw the wild step
+  for (int k = 0; k < 10; ++k) {
+    const auto oa = a.step(x, r, T(1e-3));
+    const auto ob = b.step(x, r, T(1e-3));
+    EXPECT_EQ(oa.u, ob.u);
+  }
+}
+
+TYPED_TEST(BoundedAdaptationTest, DtAboveDtMaxRejected) {
+  using T = TypeParam;
+  CascadeController<T> c;
+  typename CascadeController<T>::State x = CascadeController<T>::State::Zero();
+  Reference<T> r;
+  const auto out = c.step(x, r, T(0.5));  // dt_max = 0.1 by default
+  EXPECT_TRUE(out.flags & flag::kBadDt);
+  EXPECT_TRUE(out.fault());
+}
+
+}  // namespace

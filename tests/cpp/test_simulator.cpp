@@ -1,0 +1,185 @@
+// Tests of the closed-loop simulator (sim/): signals, mass profiles, measurement
+// noise and delay, recording, divergence stop. Double only: the simulator is
+// simulation code, not flight code (float instantiation is compiled in one test).
+#include <quavctl/sim/sim.hpp>
+
+#include <cstring>
+
+#include "test_common.hpp"
+
+namespace {
+
+using namespace quavctl;
+using namespace quavctl::sim;
+
+TEST(SineSeries, DerivativesMatchFiniteDifferences) {
+  SineSeries<double> s;
+  s.offset = 0.3;
+  s.rate = -0.2;
+  s.add(0.5, 1.7, 0.4);
+  s.add(-0.1, 5.0, 2.0);
+  const double t = 1.234, h = 1e-5;
+  double f, fd, fdd;
+  s.eval(t, f, fd, fdd);
+  EXPECT_NEAR(f, s.value(t), 1e-15);
+  EXPECT_NEAR(fd, (s.value(t + h) - s.value(t - h)) / (2 * h), 1e-8);
+  EXPECT_NEAR(fdd, (s.value(t + h) - 2 * s.value(t) + s.value(t - h)) / (h * h), 1e-4);
+  EXPECT_EQ(s.n_terms, 2);
+  for (int k = 2; k < SineSeries<double>::kMaxTerms; ++k) EXPECT_TRUE(s.add(0, 0, 0));
+  EXPECT_FALSE(s.add(1, 1, 1));  // full
+}
+
+TEST(Trajectory, PaperCases) {
+  const auto r1 = Trajectory<double>::case1()(2.0);
+  EXPECT_NEAR(r1.p[0], 0.2 * std::cos(0.5), 1e-15);
+  EXPECT_NEAR(r1.p[1], 0.2 * std::sin(0.25), 1e-15);
+  EXPECT_NEAR(r1.p[2], 0.5 + 0.4 * std::sin(2.0), 1e-15);
+  EXPECT_NEAR(r1.v[0], -0.05 * std::sin(0.5), 1e-15);
+  EXPECT_NEAR(r1.psi, M_PI / 6, 1e-15);
+  const auto r3 = Trajectory<double>::case3()(4.0);
+  EXPECT_NEAR(r3.p[2], 2.0, 1e-15);
+  EXPECT_NEAR(r3.v[2], 0.5, 1e-15);
+  EXPECT_NEAR(r3.p[1], 0.5 * std::cos(2.0), 1e-15);
+}
+
+TEST(MassProfile, PaperProfiles) {
+  const auto m1 = MassProfile<double>::case1();
+  EXPECT_DOUBLE_EQ(m1(0), 2);
+  EXPECT_DOUBLE_EQ(m1(4.999), 2);
+  EXPECT_NEAR(m1(15), 1.5, 1e-15);
+  EXPECT_DOUBLE_EQ(m1(25), 1);
+  EXPECT_DOUBLE_EQ(m1(100), 1);
+  const auto m2 = MassProfile<double>::case2();
+  EXPECT_DOUBLE_EQ(m2(9.9999), 2);
+  EXPECT_DOUBLE_EQ(m2(10), 1.5);  // the step takes effect at t = 10
+  EXPECT_DOUBLE_EQ(m2(19.9999), 1.5);
+  EXPECT_DOUBLE_EQ(m2(20), 1);
+  const auto m3 = MassProfile<double>::case3();
+  EXPECT_DOUBLE_EQ(m3(9.99), 2);
+  EXPECT_DOUBLE_EQ(m3(10), 1.25);  // eq. (53): 1.5 - 10/40
+  EXPECT_NEAR(m3(15), 1.5 - 15.0 / 40, 1e-15);
+  EXPECT_DOUBLE_EQ(m3(20), 1);
+  const auto mt = MassProfile<double>::case3_text();
+  EXPECT_NEAR(mt(12.5), 1.5, 1e-15);
+}
+
+TEST(MassProfile, Validation) {
+  MassProfile<double> m;
+  m.clear();
+  EXPECT_FALSE(m.validate().ok());
+  m.add(0, 2);
+  m.add(5, -1);
+  m.add(4, 1);
+  const auto r = m.validate();
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_STREQ(r[0].field, "mass.m[1]");
+  EXPECT_STREQ(r[1].field, "mass.t[2]");
+  EXPECT_STREQ(r[1].range, "non-decreasing");
+}
+
+TEST(Measurement, NoiseIsSeededWithTheRightSpread) {
+  MeasurementParams<double> p;
+  p.pos_std = 0.01;
+  p.rate_std = 0.5;
+  p.seed = 42;
+  Measurement<double> a(p), b(p);
+  Plant<double>::State x = Plant<double>::State::Zero();
+  double sum2_pos = 0, sum2_rate = 0, sum_pos = 0;
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const auto ma = a(x), mb = b(x);
+    ASSERT_EQ(ma, mb);  // same seed, same noise
+    sum_pos += ma[0];
+    sum2_pos += ma[0] * ma[0];
+    sum2_rate += ma[idx::q] * ma[idx::q];
+    ASSERT_EQ(ma[idx::vx], 0.0);  // vel_std = 0: no noise there
+  }
+  EXPECT_NEAR(std::sqrt(sum2_pos / n), 0.01, 0.0005);
+  EXPECT_NEAR(std::sqrt(sum2_rate / n), 0.5, 0.025);
+  EXPECT_NEAR(sum_pos / n, 0.0, 0.0005);
+  p.seed = 43;
+  Measurement<double> c(p);
+  EXPECT_NE(c(x), Measurement<double>(MeasurementParams<double>(p))(x) * 0.0 + a(x));
+}
+
+TEST(Measurement, DelayInControllerPeriods) {
+  MeasurementParams<double> p;
+  p.delay = 3;
+  Measurement<double> m(p);
+  Plant<double>::State x = Plant<double>::State::Zero();
+  for (int k = 0; k < 10; ++k) {
+    x[0] = k;
+    const auto seen = m(x);
+    EXPECT_EQ(seen[0], double(std::max(0, k - 3)));
+  }
+  p.delay = 65;
+  EXPECT_FALSE(p.validate().ok());
+}
+
+TEST(Simulator, RecordsOnTheGridAndFlies) {
+  SimConfig<double> cfg;
+  cfg.duration = 2.0;
+  Simulator<double> sim;
+  ASSERT_TRUE(sim.configure(cfg).ok());
+  const auto res = sim.run();
+  std::size_t n = 0;
+  column_names(n);
+  EXPECT_EQ(res.n_cols, n);
+  ASSERT_EQ(res.rows(), 2001u);
+  EXPECT_FALSE(res.diverged);
+  for (std::size_t r = 0; r < res.rows(); ++r) EXPECT_NEAR(res.data[r * n], 0.001 * double(r), 1e-12);
+  // starts at rest at the reference
+  EXPECT_DOUBLE_EQ(res.data[1], Trajectory<double>::case1()(0).p[0]);
+  EXPECT_DOUBLE_EQ(res.data[4], 0.0);
+}
+
+TEST(Simulator, AsPrintedDivergesAndStops) {
+  SimConfig<double> cfg;
+  cfg.controller.printed = PrintedForms::all_as_printed();
+  Simulator<double> sim;
+  ASSERT_TRUE(sim.configure(cfg).ok());
+  const auto res = sim.run();
+  EXPECT_TRUE(res.diverged);
+  EXPECT_GT(res.divergence_time, 0.0);
+  EXPECT_LT(res.divergence_time, 2.0);
+  EXPECT_GT(std::strlen(res.divergence_reason), 0u);
+  EXPECT_LT(res.rows(), 2100u);  // stopped, not run to 30 s
+}
+
+TEST(Simulator, NoiseAndDelayStillFly) {
+  SimConfig<double> cfg;
+  cfg.duration = 10.0;
+  cfg.measurement.pos_std = 0.002;
+  cfg.measurement.att_std = 0.001;
+  cfg.measurement.delay = 2;
+  Simulator<double> sim;
+  ASSERT_TRUE(sim.configure(cfg).ok());
+  const auto res = sim.run();
+  EXPECT_FALSE(res.diverged) << res.divergence_reason;
+}
+
+TEST(Simulator, InvalidConfigNamesFields) {
+  SimConfig<double> cfg;
+  cfg.dt = -1;
+  cfg.control_every = 0;
+  cfg.controller.arsmc.axis[1].beta = 1.5;
+  Simulator<double> sim;
+  const auto r = sim.configure(cfg);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_STREQ(r[0].field, "arsmc.theta.beta");
+  EXPECT_STREQ(r[1].field, "dt");
+  EXPECT_STREQ(r[2].field, "control_every");
+  EXPECT_TRUE(sim.run().diverged);  // never configured: refuses to run
+}
+
+TEST(Simulator, FloatInstantiates) {
+  SimConfig<float> cfg;
+  cfg.duration = 0.1f;
+  cfg.dt = 1e-3f;
+  cfg.record_interval = 1e-3f;
+  Simulator<float> sim;
+  ASSERT_TRUE(sim.configure(cfg).ok());
+  EXPECT_EQ(sim.run().rows(), 101u);
+}
+
+}  // namespace
