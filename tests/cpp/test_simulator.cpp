@@ -97,9 +97,10 @@ TEST(Measurement, NoiseIsSeededWithTheRightSpread) {
   EXPECT_NEAR(std::sqrt(sum2_pos / n), 0.01, 0.0005);
   EXPECT_NEAR(std::sqrt(sum2_rate / n), 0.5, 0.025);
   EXPECT_NEAR(sum_pos / n, 0.0, 0.0005);
+  Measurement<double> first42(p);
   p.seed = 43;
-  Measurement<double> c(p);
-  EXPECT_NE(c(x), Measurement<double>(MeasurementParams<double>(p))(x) * 0.0 + a(x));
+  Measurement<double> first43(p);
+  EXPECT_NE(first42(x), first43(x));  // another seed, other noise
 }
 
 TEST(Measurement, DelayInControllerPeriods) {
