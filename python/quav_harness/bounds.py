@@ -1,0 +1,439 @@
+"""Numerical verification of the finite-time convergence claims of section III.A (eqs. 10, 16, 32, 19).
+
+``quav-harness bounds [--json]`` runs :func:`run_all_checks` and prints one row per check:
+the parameters, the predicted time, the measured time, their relative difference
+``rel_err = (measured - predicted) / predicted`` and whether the row behaved as expected.
+
+Checks (docs/bounds.md states each claim, the tolerance and why):
+
+1. eq. (10), the NTSM phase, e_dot = -sig^(1/alpha)(e/lam): the corrected time (NOTES.md)
+   must match; the printed one is reported beside it and does not match except where
+   |e0| = lam^(-2/(alpha-1)) (e.g. lam = 1, |e0| = 1) or, read as the surface
+   e + lam^-1 sig^alpha(e_dot), at |e0| = 1.
+2. eq. (16), eps_dot = -omega sig^beta(eps).
+3. eq. (32), V_dot <= -k V^(1/2): the equality case is exact, strict cases arrive earlier.
+4. the reaching law of eq. (19) without disturbance, s_dot = -k1 s - k2 sig^nu(s).
+5. the bound C++ ARSMC (``quavctl.AttitudeArsmc``) on eq. (6) without disturbance.
+6. the same with a disturbance: the adaptive gains b_hat of (20).
+
+Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see ``_bounds_ode``), checks
+5-6 loop over the extension (see ``_bounds_closed_loop``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+from ._bounds_closed_loop import AXES, quavctl_available
+from ._bounds_closed_loop_checks import (
+    ADAPT_HOLD_TOL,
+    CL_EPS_TOL,
+    CL_TIME_TOL_STEPS,
+    QUASI_STATIC_TOL,
+    check_adaptive,
+    check_closed_loop,
+    closed_loop_e_tol,
+    not_importable_rows,
+    quasi_static_duration,
+)
+from ._bounds_formulas import (
+    ntsm_coincidence_e0,
+    t_integral_surface,
+    t_lyapunov_bound,
+    t_ntsm_corrected,
+    t_ntsm_printed,
+    t_reaching,
+)
+from ._bounds_ode import HittingTime
+from ._bounds_reduced import (
+    LYAPUNOV_CASES,
+    LyapunovCase,
+    measure_integral_time,
+    measure_lyapunov_time,
+    measure_ntsm_time,
+    measure_reaching_time,
+    powdiff,
+)
+from ._bounds_result import CheckResult, format_table, rel_diff, to_json
+
+__all__ = [
+    "ADAPT_HOLD_TOL",
+    "CL_EPS_TOL",
+    "CL_TIME_TOL_STEPS",
+    "LYAPUNOV_CASES",
+    "PRINTED_MISMATCH_MIN",
+    "QUASI_STATIC_TOL",
+    "REDUCED_REL_TOL",
+    "STRICT_MARGIN",
+    "TABLE2",
+    "CheckResult",
+    "HittingTime",
+    "LyapunovCase",
+    "check_adaptive",
+    "check_closed_loop",
+    "check_integral_surface",
+    "check_lyapunov",
+    "check_ntsm",
+    "check_reaching",
+    "cli_main",
+    "closed_loop_e_tol",
+    "format_table",
+    "measure_integral_time",
+    "measure_lyapunov_time",
+    "measure_ntsm_time",
+    "measure_reaching_time",
+    "ntsm_coincidence_e0",
+    "quasi_static_duration",
+    "run_all_checks",
+    "t_integral_surface",
+    "t_lyapunov_bound",
+    "t_ntsm_corrected",
+    "t_ntsm_printed",
+    "t_reaching",
+    "to_json",
+]
+
+# ---------------------------------------------------------------------------------------
+# Tolerances of checks 1-4 (docs/bounds.md, "Tolerances"); checks 5-6: _bounds_closed_loop_checks.
+#: Reduced dynamics: relative tolerance on the total time and on the solver-integrated part.
+#: DOP853 at rtol 1e-12 reproduces the closed forms to <= ~1e-10 in the worst case seen
+#: (alpha -> 1, 1e5 s horizons); 1e-8 leaves two decades of margin and still rejects any
+#: formula error (the printed eq. (10) is off by 1e-3 or more except where it coincides).
+REDUCED_REL_TOL = 1e-8
+#: A printed-formula row "does not match" when |rel_err| exceeds this (1e5 x REDUCED_REL_TOL).
+PRINTED_MISMATCH_MIN = 1e-3
+#: Strict cases of eq. (32): "strictly earlier" means measured < bound (1 - STRICT_MARGIN).
+STRICT_MARGIN = 1e-6
+
+#: Table 2's ARSMC gains (the values quavctl.ArsmcParams() defaults to; a test checks it).
+TABLE2: dict[str, dict[str, float]] = {
+    "phi": dict(lam=0.5, alpha=1.4, beta=0.5, omega=0.5, k1=0.5, k2=0.5, nu=0.8, eta0=0.5, eta1=0.5, eta2=0.5),
+    "theta": dict(lam=0.5, alpha=1.4, beta=0.5, omega=0.5, k1=0.5, k2=0.5, nu=0.8, eta0=0.5, eta1=0.5, eta2=0.5),
+    "psi": dict(lam=0.9, alpha=1.4, beta=0.1, omega=0.1, k1=0.5, k2=0.5, nu=0.8, eta0=0.1, eta1=0.1, eta2=0.1),
+}
+
+
+# ---------------------------------------------------------------------------------------
+# Check rows of the reduced dynamics.
+
+
+def _ht_details(ht: HittingTime, predicted_event: float) -> dict[str, Any]:
+    return {
+        "solver": ht.method,
+        "rtol": ht.rtol,
+        "threshold": ht.threshold,
+        "event_s": ht.event_s,
+        "tail_s": ht.tail_s,
+        "tail_fraction": ht.tail_fraction,
+        "predicted_event_s": predicted_event,
+        "rel_err_event_part": rel_diff(ht.event_s, predicted_event),
+        "nfev": ht.nfev,
+    }
+
+
+def _consistent_row(
+    name: str,
+    equation: str,
+    params: dict[str, Any],
+    predicted: float,
+    predicted_event: float,
+    ht: HittingTime,
+    note: str,
+) -> CheckResult:
+    rel = rel_diff(ht.total_s, predicted)
+    rel_ev = rel_diff(ht.event_s, predicted_event)
+    ok = abs(rel) <= REDUCED_REL_TOL and abs(rel_ev) <= REDUCED_REL_TOL
+    return CheckResult(
+        name=name,
+        equation=equation,
+        kind="consistent",
+        params=params,
+        predicted_s=predicted,
+        measured_s=ht.total_s,
+        rel_err=rel,
+        tolerance=REDUCED_REL_TOL,
+        passed=ok,
+        must_pass=True,
+        expected_mismatch=False,
+        criterion="|rel_err| <= tol for the total and for the solver-integrated part (details)",
+        note=note,
+        details=_ht_details(ht, predicted_event),
+    )
+
+
+def check_ntsm(e0: float, lam: float, alpha: float, label: str, *, printed: str = "mismatch") -> list[CheckResult]:
+    """Check 1: corrected (10) must match; printed (10) row with the expectation ``printed``.
+
+    ``printed``: ``"mismatch"`` (the general case), ``"coincide"`` (|e0| = lam^(-2/(alpha-1)))
+    or ``"reinterpreted"`` (surface e + lam^-1 sig^alpha(e_dot) at |e0| = 1: the printed
+    value is compared with the dynamics e_dot = -sig^(1/alpha)(lam e)).
+    """
+    a = alpha
+    q = (a - 1.0) / a
+    params = {"e0": e0, "lam": lam, "alpha": alpha}
+    rows: list[CheckResult] = []
+    printed_t = float(t_ntsm_printed(lam, alpha))
+    if printed == "reinterpreted":
+        lam_eff = 1.0 / lam
+        ht = measure_ntsm_time(e0, lam_eff, alpha)
+        rel = rel_diff(ht.total_s, printed_t)
+        rows.append(
+            CheckResult(
+                name=f"eq10_printed_reinterpreted[{label}]",
+                equation="(10) printed",
+                kind="printed",
+                params={**params, "surface": "e + lam^-1 sig^alpha(e_dot)"},
+                predicted_s=printed_t,
+                measured_s=ht.total_s,
+                rel_err=rel,
+                tolerance=REDUCED_REL_TOL,
+                passed=abs(rel) <= REDUCED_REL_TOL,
+                must_pass=False,
+                expected_mismatch=False,
+                criterion="expected to coincide: |rel_err| <= tol",
+                note="printed (10) is the corrected formula for the surface e + lam^-1 sig^alpha(e_dot) at |e0| = 1"
+                " (dynamics e_dot = -sig^(1/alpha)(lam e))",
+                details=_ht_details(ht, float(lam_eff ** (1 / a)) / q * powdiff(e0, ht.threshold, q)),
+            )
+        )
+        return rows
+    ht = measure_ntsm_time(e0, lam, alpha)
+    pred = float(t_ntsm_corrected(e0, lam, alpha))
+    pred_ev = lam ** (1 / a) / q * powdiff(e0, ht.threshold, q)
+    rows.append(
+        _consistent_row(
+            f"eq10_corrected[{label}]",
+            "(10) corrected",
+            params,
+            pred,
+            pred_ev,
+            ht,
+            "lam^(1/alpha) |e0|^(1-1/alpha) / (1-1/alpha) on eps = e + lam sig^alpha(e_dot) = 0",
+        )
+    )
+    rel = rel_diff(ht.total_s, printed_t)
+    coincide_e0 = float(ntsm_coincidence_e0(lam, alpha))
+    if printed == "coincide":
+        ok = abs(rel) <= REDUCED_REL_TOL
+        crit = "expected to coincide: |rel_err| <= tol"
+        note = f"coincidence point |e0| = lam^(-2/(alpha-1)) = {coincide_e0:.6g}"
+    else:
+        ok = abs(rel) > PRINTED_MISMATCH_MIN
+        crit = f"expected mismatch: |rel_err| > {PRINTED_MISMATCH_MIN:g}"
+        note = (
+            f"printed (10) lam^(-1/alpha)/(1-1/alpha) ignores e0; it is right only at "
+            f"|e0| = lam^(-2/(alpha-1)) = {coincide_e0:.6g}"
+        )
+    rows.append(
+        CheckResult(
+            name=f"eq10_printed[{label}]",
+            equation="(10) printed",
+            kind="printed",
+            params=params,
+            predicted_s=printed_t,
+            measured_s=ht.total_s,
+            rel_err=rel,
+            tolerance=REDUCED_REL_TOL if printed == "coincide" else PRINTED_MISMATCH_MIN,
+            passed=ok,
+            must_pass=False,
+            expected_mismatch=(printed != "coincide"),
+            criterion=crit,
+            note=note,
+            details={"corrected_s": pred, "coincidence_abs_e0": coincide_e0},
+        )
+    )
+    return rows
+
+
+def check_integral_surface(eps0: float, omega: float, beta: float, label: str) -> CheckResult:
+    """Check 2: eq. (16)."""
+    ht = measure_integral_time(eps0, omega, beta)
+    q = 1.0 - beta
+    pred = float(t_integral_surface(eps0, omega, beta))
+    pred_ev = powdiff(eps0, ht.threshold, q) / (omega * q)
+    return _consistent_row(
+        f"eq16[{label}]",
+        "(16)",
+        {"eps0": eps0, "omega": omega, "beta": beta},
+        pred,
+        pred_ev,
+        ht,
+        "|eps0|^(1-beta) / (omega (1-beta)) for eps_dot = -omega sig^beta(eps)",
+    )
+
+
+def check_reaching(s0: float, k1: float, k2: float, nu: float, label: str) -> CheckResult:
+    """Check 4: reaching time of eq. (19) without disturbance."""
+    ht = measure_reaching_time(s0, k1, k2, nu)
+    q = 1.0 - nu
+    pred = float(t_reaching(s0, k1, k2, nu))
+    # t(s0) - t(thr) = [ln(1 + a s0^q) - ln(1 + a thr^q)] / (k1 q), a = k1/k2, without cancellation
+    aa = k1 / k2
+    pred_ev = math.log1p(aa * powdiff(s0, ht.threshold, q) / (1 + aa * ht.threshold**q)) / (k1 * q)
+    return _consistent_row(
+        f"eq19_reaching[{label}]",
+        "(19) reaching law",
+        {"s0": s0, "k1": k1, "k2": k2, "nu": nu},
+        pred,
+        pred_ev,
+        ht,
+        "ln(1 + k1 |s0|^(1-nu)/k2) / (k1 (1-nu)) for s_dot = -k1 s - k2 sig^nu(s)",
+    )
+
+
+def check_lyapunov(v0: float, k: float, case: str = "equality", c: float = 1.0) -> CheckResult:
+    """Check 3: eq. (32); the equality case must match, strict cases must arrive strictly earlier."""
+    lc = LYAPUNOV_CASES[case]
+    ht = measure_lyapunov_time(v0, k, case, c)
+    bound = float(t_lyapunov_bound(v0, k))
+    rel = rel_diff(ht.total_s, bound)
+    params = {"V0": v0, "k": k, "case": lc.formula} | ({} if case == "equality" else {"c": c})
+    if case == "equality":
+        pred_ev = 2.0 * powdiff(v0, ht.threshold, 0.5) / k
+        row = _consistent_row(
+            f"eq32_equality[V0={v0:g},k={k:g}]",
+            "(32)",
+            params,
+            bound,
+            pred_ev,
+            ht,
+            "V_dot = -k V^(1/2) reaches 0 exactly at 2 V0^(1/2)/k",
+        )
+        row.kind = "bound_equality"
+        return row
+    assert lc.exact is not None
+    exact = lc.exact(v0, k, c)
+    rel_exact = rel_diff(ht.total_s, exact)
+    earlier = ht.total_s < bound * (1.0 - STRICT_MARGIN)
+    ok = earlier and abs(rel_exact) <= REDUCED_REL_TOL
+    d = _ht_details(ht, math.nan)
+    del d["predicted_event_s"], d["rel_err_event_part"]
+    d |= {"exact_s": exact, "exact_how": lc.exact_how, "rel_err_vs_exact": rel_exact, "margin_s": bound - ht.total_s}
+    return CheckResult(
+        name=f"eq32_strict[{case}]",
+        equation="(32)",
+        kind="bound_strict",
+        params=params,
+        predicted_s=bound,
+        measured_s=ht.total_s,
+        rel_err=rel,
+        tolerance=STRICT_MARGIN,
+        passed=ok,
+        must_pass=True,
+        expected_mismatch=False,
+        criterion=f"measured < bound (1 - {STRICT_MARGIN:g}) and |measured/exact - 1| <= {REDUCED_REL_TOL:g}",
+        note=f"{lc.formula}: strictly earlier than the bound; exact {exact:.10g} s ({lc.exact_how})",
+        details=d,
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# The suite, the table and the command.
+
+#: check 5, other valid gains: (axis, target [rad], label, overrides)
+OTHER_GAINS: tuple[tuple[str, float, str, dict[str, float]], ...] = (
+    ("phi", 0.3, "phi fast", dict(lam=0.3, alpha=1.7, beta=0.3, omega=2.0, k1=5.0, k2=5.0, nu=0.5)),
+    ("theta", -0.4, "theta alpha 1.2", dict(lam=1.5, alpha=1.2, beta=0.7, omega=1.0, k1=2.0, k2=1.0, nu=0.3)),
+    ("psi", 1.0, "psi mid", dict(lam=0.6, alpha=1.5, beta=0.4, omega=0.8, k1=1.0, k2=2.0, nu=0.6)),
+)
+
+
+def _sine_disturbance(t: float) -> float:
+    """0.3 + 0.2 sin(2 t) rad/s^2"""
+    return 0.3 + 0.2 * math.sin(2.0 * t)
+
+
+def reduced_checks() -> list[CheckResult]:
+    """Checks 1-4 (reduced dynamics, Table 2 parameters plus the coincidence rows)."""
+    rows: list[CheckResult] = []
+    t2 = TABLE2
+    # check 1
+    rows += check_ntsm(0.2, t2["phi"]["lam"], t2["phi"]["alpha"], "phi, e0=0.2")
+    rows += check_ntsm(-0.2, t2["theta"]["lam"], t2["theta"]["alpha"], "theta, e0=-0.2")
+    rows += check_ntsm(math.pi / 6, t2["psi"]["lam"], t2["psi"]["alpha"], "psi, e0=pi/6")
+    rows += check_ntsm(1.0, 1.0, 1.4, "lam=1, e0=1", printed="coincide")
+    psi_c = float(ntsm_coincidence_e0(t2["psi"]["lam"], t2["psi"]["alpha"]))
+    rows += check_ntsm(psi_c, t2["psi"]["lam"], t2["psi"]["alpha"], "psi, e0=lam^(-2/(alpha-1))", printed="coincide")
+    rows += check_ntsm(1.0, t2["phi"]["lam"], t2["phi"]["alpha"], "phi, e0=1", printed="reinterpreted")
+    # check 2
+    rows.append(check_integral_surface(-0.2, t2["phi"]["omega"], t2["phi"]["beta"], "phi/theta, eps0=-0.2"))
+    rows.append(check_integral_surface(-math.pi / 6, t2["psi"]["omega"], t2["psi"]["beta"], "psi, eps0=-pi/6"))
+    # check 3
+    rows.append(check_lyapunov(1.0, 1.0))
+    rows.append(check_lyapunov(0.02, 0.5))
+    for case in ("linear", "quarter_power", "constant", "quadratic", "time_varying"):
+        rows.append(check_lyapunov(1.0, 1.0, case, 1.0))
+    # check 4
+    g = t2["phi"]
+    rows.append(check_reaching(1.0, g["k1"], g["k2"], g["nu"], "Table 2, s0=1"))
+    rows.append(check_reaching(-1e-3, g["k1"], g["k2"], g["nu"], "Table 2, s0=-1e-3"))
+    return rows
+
+
+def closed_loop_checks() -> list[CheckResult]:
+    """Check 5 (Table 2 for phi, theta, psi and other valid gains)."""
+    targets = {"phi": 0.2, "theta": -0.2, "psi": math.pi / 6}
+    names = [f"eq{n}_closed_loop[{a}]" for a in (*AXES, *(o[2] for o in OTHER_GAINS)) for n in (16, 10)]
+    ok, why = quavctl_available()
+    if not ok:
+        return not_importable_rows(names, why, "closed_loop")
+    rows: list[CheckResult] = []
+    for axis in AXES:
+        rows += check_closed_loop(axis, targets[axis], f"{axis}, Table 2")
+    for axis, target, label, over in OTHER_GAINS:
+        rows += check_closed_loop(axis, target, label, over)
+    return rows
+
+
+def adaptive_checks() -> list[CheckResult]:
+    """Check 6 (phi: Table 2 adaptation rates, then faster rates eta = 20)."""
+    ok, why = quavctl_available()
+    if not ok:
+        return not_importable_rows(["eq20_adaptive[phi]"], why, "adaptive")
+    fast = dict(eta0=20.0, eta1=20.0, eta2=20.0)
+    return [
+        check_adaptive(
+            "phi", 0.2, "phi, Table 2, Delta=0.5", disturbance=0.5, delta_bound=0.5, t_final=40.0, t_quasi=10.0
+        ),
+        check_adaptive(
+            "phi", 0.2, "phi, eta=20, Delta=0.5", disturbance=0.5, delta_bound=0.5, t_final=10.0, gains=fast
+        ),
+        check_adaptive(
+            "phi",
+            0.2,
+            "phi, eta=20, Delta=0.3+0.2sin2t",
+            disturbance=_sine_disturbance,
+            delta_bound=0.5,
+            t_final=10.0,
+            gains=fast,
+        ),
+        check_adaptive(
+            "psi", math.pi / 6, "psi, eta=20, Delta=-0.3", disturbance=-0.3, delta_bound=0.3, t_final=15.0, gains=fast
+        ),
+    ]
+
+
+def run_all_checks() -> list[CheckResult]:
+    """Every check of the issue, in order 1-6."""
+    return reduced_checks() + closed_loop_checks() + adaptive_checks()
+
+
+def cli_main(argv: list[str] | None = None) -> int:
+    """``quav-harness bounds [--json]``: 0 when every required check passes, 1 otherwise."""
+    parser = argparse.ArgumentParser(
+        prog="quav-harness bounds",
+        description="Verify the paper's finite-time convergence claims (eqs. 10, 16, 32, 19) numerically, "
+        "including closed-loop runs of the C++ ARSMC (docs/bounds.md).",
+    )
+    parser.add_argument("--json", action="store_true", help="print a JSON list of check objects")
+    if argv is None:
+        argv = sys.argv[1:]
+        if argv[:1] == ["bounds"]:
+            argv = argv[1:]
+    args = parser.parse_args(argv)
+    rows = run_all_checks()
+    print(to_json(rows) if args.json else format_table(rows))
+    return 0 if all(r.passed for r in rows if r.must_pass) else 1
