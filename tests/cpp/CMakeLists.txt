@@ -1,0 +1,74 @@
+# quavctl C++ tests (GoogleTest). One executable per component, every test in float and double.
+find_package(GTest QUIET)
+if(NOT GTest_FOUND)
+  # Debian's googletest package ships the sources without the prebuilt library.
+  if(EXISTS /usr/src/googletest/CMakeLists.txt)
+    set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+    add_subdirectory(/usr/src/googletest ${CMAKE_CURRENT_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+    add_library(GTest::gtest ALIAS gtest)
+    add_library(GTest::gtest_main ALIAS gtest_main)
+  else()
+    find_package(GTest REQUIRED)
+  endif()
+endif()
+include(GoogleTest)
+
+# Warnings are errors in every test; -O2 so the 300k-step closed-loop runs stay fast
+# whatever CMAKE_BUILD_TYPE is.
+add_library(quavctl_test_options INTERFACE)
+target_compile_features(quavctl_test_options INTERFACE cxx_std_17)
+target_compile_options(quavctl_test_options INTERFACE -Wall -Wextra -Wpedantic -Werror -O2)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+function(quavctl_add_gtest name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE quavctl::quavctl quavctl_test_options GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
+endfunction()
+
+# One executable per component file. Mine are listed; any other tests/cpp/test_*.cpp
+# (tests of later components, written by their authors) are picked up by the glob.
+set(quavctl_component_tests
+    test_math
+    test_validation
+    test_plant
+    test_tracking_differentiator
+    test_position_asmc
+    test_desired_attitude
+    test_attitude_arsmc
+    test_attitude_smc
+    test_attitude_bsmc
+    test_cascade)
+file(GLOB quavctl_other_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src IN LISTS quavctl_other_test_sources)
+  get_filename_component(t ${src} NAME_WE)
+  if(NOT t IN_LIST quavctl_component_tests AND NOT t STREQUAL "test_no_alloc" AND NOT t STREQUAL "test_compile_noexcept")
+    list(APPEND quavctl_component_tests ${t})
+  endif()
+endforeach()
+foreach(t IN LISTS quavctl_component_tests)
+  quavctl_add_gtest(${t})
+endforeach()
+
+# Heap-free hot loop: global operator new/delete replaced by counting versions, and
+# Eigen's own runtime malloc check (EIGEN_RUNTIME_NO_MALLOC) armed around the steps.
+quavctl_add_gtest(test_no_alloc)
+target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+
+# The umbrella header compiles without exceptions and RTTI (embedded targets), in float and double.
+add_executable(test_compile_noexcept test_compile_noexcept.cpp)
+target_link_libraries(test_compile_noexcept PRIVATE quavctl::quavctl)
+target_compile_features(test_compile_noexcept PRIVATE cxx_std_17)
+target_compile_options(test_compile_noexcept PRIVATE -fno-exceptions -fno-rtti -Wall -Wextra -Wpedantic -Werror -O2)
+add_test(NAME compile_noexcept_nortti COMMAND test_compile_noexcept)
+
+# Install the library into a temporary prefix, then configure, build and run the
+# separate examples/autopilot_loop project against it (find_package(quavctl CONFIG)).
+add_test(NAME example_autopilot_loop_installed
+  COMMAND ${CMAKE_COMMAND}
+    -DQUAVCTL_BUILD_DIR=${CMAKE_BINARY_DIR}
+    -DQUAVCTL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example_install_test
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_example.cmake)
+set_tests_properties(example_autopilot_loop_installed PROPERTIES TIMEOUT 300)

@@ -1,0 +1,407 @@
+// quavctl/attitude_arsmc.hpp: the adaptive recursive sliding-mode attitude loop, eqs. (8)-(21).
+#include <quavctl/attitude_arsmc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "test_common.hpp"
+
+using namespace quavctl;
+using quavctl_test::nan;
+using quavctl_test::tight;
+
+template <class T>
+class ArsmcTest : public ::testing::Test {
+ protected:
+  using State = typename Plant<T>::State;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  VehicleParams<T> vp;
+  ArsmcParams<T> p;
+  AttitudeArsmc<T> c;
+  void SetUp() override { ASSERT_TRUE(c.set_params(p, vp).ok()); }
+  static State attitude(T phi, T theta, T psi) {
+    State x = State::Zero();
+    x[idx::phi] = phi;
+    x[idx::theta] = theta;
+    x[idx::psi] = psi;
+    return x;
+  }
+
+  struct Run {
+    double t_conv = -1;   ///< first time from which |e| < 1e-3 until the end
+    double final_e = 0;
+    double max_s_early = 0, max_s_late = 0, max_e_late = 0;
+    double b0_end = 0;
+    bool diverged = false;
+    double t_diverged = -1;
+  };
+  /// Single axis of eq. (6) through the plant: J i_dd = U + sd k d i_dot + J Delta,
+  /// from rest at e0, constant disturbance `dist` [rad/s^2], reference 0.
+  static Run closed_loop(int axis, T e0, T dist, const PrintedForms& f, T dt, double tend, double early_end = 10,
+                         double late_start = 20) {
+    Plant<T> plant;
+    AttitudeArsmc<T> ctl;
+    EXPECT_TRUE(ctl.set_params(ArsmcParams<T>{}, VehicleParams<T>{}, f).ok());
+    State x = State::Zero();
+    x[idx::att + axis] = e0;
+    typename Plant<T>::Disturbance d = Plant<T>::Disturbance::Zero();
+    d[3 + axis] = dist;
+    const AttitudeReference<T> ref;
+    const T hover = plant.params().mass * plant.params().gravity;
+    Run r;
+    const long n = std::lround(tend / double(dt));
+    for (long k = 0; k < n; ++k) {
+      const auto out = ctl.step(x, ref, dt);
+      const typename Plant<T>::Input u(hover, out.torque[0], out.torque[1], out.torque[2]);
+      x = plant.rk4_step(x, u, plant.params().mass, d, dt);
+      const double t = double(k + 1) * double(dt);
+      const double e = std::abs(double(x[idx::att + axis]));
+      const double s = std::abs(double(out.s[axis]));
+      if (!x.allFinite() || e > 1.0) {
+        r.diverged = true;
+        r.t_diverged = t;
+        return r;
+      }
+      if (e < 1e-3) {
+        if (r.t_conv < 0) r.t_conv = t;
+      } else {
+        r.t_conv = -1;
+      }
+      if (t <= early_end && t > 5) r.max_s_early = std::max(r.max_s_early, s);
+      if (t >= late_start) {
+        r.max_s_late = std::max(r.max_s_late, s);
+        r.max_e_late = std::max(r.max_e_late, e);
+      }
+      r.final_e = e;
+    }
+    r.b0_end = double(ctl.b_hat()(axis, 0));
+    return r;
+  }
+};
+QUAVCTL_TYPED_SUITE(ArsmcTest);
+
+TYPED_TEST(ArsmcTest, ZeroErrorAtRestGivesZeroTorque) {
+  using T = TypeParam;
+  const auto x = TestFixture::attitude(T(0.1), T(-0.2), T(0.5));
+  AttitudeReference<T> ref;
+  ref.angle << T(0.1), T(-0.2), T(0.5);
+  for (int k = 0; k < 100; ++k) {
+    const auto out = this->c.step(x, ref, T(1e-3));
+    EXPECT_EQ(out.flags & flag::kFaultMask, 0u);
+    EXPECT_EQ(out.torque.norm(), T(0));
+    EXPECT_EQ(out.s.norm(), T(0));
+    EXPECT_EQ(out.eps.norm(), T(0));
+  }
+  EXPECT_EQ(this->c.sigma().norm(), T(0));
+  EXPECT_EQ(this->c.b_hat().norm(), T(0)) << "no adaptation on the surface";
+}
+
+TYPED_TEST(ArsmcTest, ZeroErrorWithRateCancelsDragAndFeedsForward) {
+  using T = TypeParam;
+  auto x = TestFixture::attitude(T(0), T(0), T(0));
+  x[idx::p] = T(2);
+  x[idx::q] = T(-1);
+  x[idx::r] = T(3);
+  AttitudeReference<T> ref;
+  ref.rate << T(2), T(-1), T(3);
+  ref.accel << T(0.5), T(0), T(-0.25);
+  const auto out = this->c.step(x, ref, T(1e-3));
+  const auto kd = this->vp.rot_drag_gain();
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(out.torque[i], -kd[i] * ref.rate[i] + this->vp.inertia[i] * ref.accel[i], tight<T>(T(0.01))) << i;
+  // eq. (18) as printed adds +d k_i i_dot whatever the plant's sign
+  PrintedForms f;
+  f.eq18_drag_plus = true;
+  AttitudeArsmc<T> printed;
+  ASSERT_TRUE(printed.set_params(this->p, this->vp, f).ok());
+  const auto o2 = printed.step(x, ref, T(1e-3));
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(o2.torque[i], this->vp.arm_length * this->vp.rot_drag[i] * ref.rate[i] + this->vp.inertia[i] * ref.accel[i],
+                tight<T>(T(0.01)));
+  // with the damping plant (sd = -1) the two agree
+  EXPECT_NEAR(o2.torque[0], out.torque[0], tight<T>(T(0.01)));
+  // with the printed plant sign (+1) the consistent law flips its compensation
+  VehicleParams<T> plus = this->vp;
+  plus.rot_drag_sign = T(1);
+  AttitudeArsmc<T> c_plus;
+  ASSERT_TRUE(c_plus.set_params(this->p, plus).ok());
+  const auto o3 = c_plus.step(x, ref, T(1e-3));
+  EXPECT_NEAR(o3.torque[0] - this->vp.inertia[0] * ref.accel[0], -(out.torque[0] - this->vp.inertia[0] * ref.accel[0]),
+              tight<T>(T(0.01)));
+}
+
+TYPED_TEST(ArsmcTest, Sigma0MakesSZeroOnFirstStep) {
+  using T = TypeParam;
+  auto x = TestFixture::attitude(T(0.3), T(-0.2), T(0.25));
+  x[idx::p] = T(0.4);  // also with a rate error
+  const AttitudeReference<T> ref;
+  const auto out = this->c.step(x, ref, T(1e-3));
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NE(out.eps[i], T(0));
+    EXPECT_NEAR(out.sigma[i], -out.eps[i] / this->p.axis[i].omega, tight<T>()) << i;
+    EXPECT_NEAR(out.s[i], T(0), tight<T>()) << i;
+  }
+  // eps of (9): e + lambda sig^alpha(e_dot)
+  EXPECT_NEAR(out.eps[0], T(0.3) + this->p.axis[0].lam * sig(T(0.4), this->p.axis[0].alpha), tight<T>());
+  EXPECT_NEAR(out.eps[1], T(-0.2), tight<T>());
+  // s = 0 so b_hat does not move on the first step
+  EXPECT_NEAR(this->c.b_hat().norm(), T(0), tight<T>());
+  // sigma integrates sig^beta(eps) afterwards
+  const auto out2 = this->c.step(x, ref, T(1e-3));
+  EXPECT_NEAR(out2.sigma[1], out.sigma[1] + T(1e-3) * sig(out.eps[1], this->p.axis[1].beta), tight<T>());
+}
+
+TYPED_TEST(ArsmcTest, PrintedStrayOmegaGivesNonzeroS0) {
+  using T = TypeParam;
+  PrintedForms f;
+  f.sigma0_stray_omega = true;
+  ASSERT_TRUE(this->c.set_params(this->p, this->vp, f).ok());
+  const auto x = TestFixture::attitude(T(0.3), T(-0.2), T(0.25));
+  const auto out = this->c.step(x, AttitudeReference<T>{}, T(1e-3));
+  for (int i = 0; i < 3; ++i) {
+    const T w = this->p.axis[i].omega;  // 0.5, 0.5, 0.1 (Table 2)
+    EXPECT_NEAR(out.sigma[i], -out.eps[i] / (w * w), tight<T>(T(10))) << i;
+    EXPECT_NEAR(out.s[i], out.eps[i] * (T(1) - T(1) / w), tight<T>(T(10))) << i;
+    EXPECT_GT(std::abs(out.s[i]), T(0.1)) << i;
+  }
+  EXPECT_GT(this->c.b_hat().norm(), T(0)) << "s(0) != 0 starts the adaptation at once";
+}
+
+TYPED_TEST(ArsmcTest, PrintedNtsmSurface) {
+  using T = TypeParam;
+  PrintedForms f;
+  f.ntsm_e_power = true;
+  AttitudeArsmc<T> printed;
+  ASSERT_TRUE(printed.set_params(this->p, this->vp, f).ok());
+  const T lam = this->p.axis[0].lam, a = this->p.axis[0].alpha;
+  EXPECT_NEAR(this->c.surface(0, T(0.3), T(-0.1)), T(0.3) - lam * std::pow(T(0.1), a), tight<T>());
+  EXPECT_NEAR(printed.surface(0, T(0.3), T(-0.1)), T(0.3) - lam * std::pow(T(0.3), a), tight<T>());
+  EXPECT_EQ(printed.surface(0, T(0.3), T(0)), T(0.3));
+}
+
+TYPED_TEST(ArsmcTest, TorqueOpposesPositiveError) {
+  using T = TypeParam;
+  for (int i = 0; i < 3; ++i) {
+    for (T e : {T(0.3), T(-0.3), T(0.01)}) {
+      AttitudeArsmc<T> ctl;
+      ASSERT_TRUE(ctl.set_params(this->p, this->vp).ok());
+      typename TestFixture::State x = TestFixture::State::Zero();
+      x[idx::att + i] = e;
+      const auto out = ctl.step(x, AttitudeReference<T>{}, T(1e-3));
+      EXPECT_LT(out.torque[i] * e, T(0)) << "axis " << i << " e " << e;
+      for (int j = 0; j < 3; ++j)
+        if (j != i) {
+          EXPECT_EQ(out.torque[j], T(0));
+        }
+    }
+    // a positive rate error alone (at e = 0) is braked too
+    AttitudeArsmc<T> ctl;
+    ASSERT_TRUE(ctl.set_params(this->p, this->vp).ok());
+    typename TestFixture::State x = TestFixture::State::Zero();
+    x[idx::rate + i] = T(0.5);
+    for (int k = 0; k < 3; ++k) {
+      const auto out = ctl.step(x, AttitudeReference<T>{}, T(1e-3));
+      EXPECT_LT(out.torque[i], T(0)) << "axis " << i << " step " << k;
+    }
+  }
+}
+
+TYPED_TEST(ArsmcTest, EdotFloorFlagAndNoSingularity) {
+  using T = TypeParam;
+  const std::uint32_t bits[3] = {flag::kEdotFloorPhi, flag::kEdotFloorTheta, flag::kEdotFloorPsi};
+  // e_dot exactly 0 with e != 0: |e_dot|^(1-alpha) would be inf
+  auto x = TestFixture::attitude(T(0.2), T(-0.1), T(0.05));
+  const auto out = this->c.step(x, AttitudeReference<T>{}, T(1e-3));
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(out.flags & bits[i]) << i;
+  EXPECT_EQ(out.flags & flag::kFaultMask, 0u);
+  EXPECT_TRUE(out.torque.allFinite());
+  EXPECT_TRUE(this->c.sigma().allFinite());
+  EXPECT_TRUE(this->c.b_hat().allFinite());
+  // with the floor the torque is bounded: J/(lambda alpha) delta^(1-alpha) ...
+  EXPECT_LT(out.torque.cwiseAbs().maxCoeff(), T(1));
+  // |e_dot| >= delta on one axis: only the others are flagged
+  const T delta = this->p.e_dot_floor;
+  x[idx::p] = T(2) * delta;
+  x[idx::q] = T(0.5) * delta;
+  x[idx::r] = -T(0.5) * delta;
+  AttitudeArsmc<T> c2;
+  ASSERT_TRUE(c2.set_params(this->p, this->vp).ok());
+  const auto o2 = c2.step(x, AttitudeReference<T>{}, T(1e-3));
+  EXPECT_FALSE(o2.flags & flag::kEdotFloorPhi);
+  EXPECT_TRUE(o2.flags & flag::kEdotFloorTheta);
+  EXPECT_TRUE(o2.flags & flag::kEdotFloorPsi);
+  // the floor is continuous: the torque just below and just above delta agree closely
+  auto xa = TestFixture::attitude(T(0.2), T(0), T(0));
+  auto xb = xa;
+  xa[idx::p] = delta * T(0.999);
+  xb[idx::p] = delta * T(1.001);
+  AttitudeArsmc<T> ca, cb;
+  ASSERT_TRUE(ca.set_params(this->p, this->vp).ok());
+  ASSERT_TRUE(cb.set_params(this->p, this->vp).ok());
+  const T ta = ca.step(xa, AttitudeReference<T>{}, T(1e-3)).torque[0];
+  const T tb = cb.step(xb, AttitudeReference<T>{}, T(1e-3)).torque[0];
+  EXPECT_NEAR(ta, tb, T(2e-3) * std::abs(ta));
+}
+
+TYPED_TEST(ArsmcTest, BHatOnlyGrowsAndStaysZeroWhenSIsZero) {
+  using T = TypeParam;
+  using Mat3 = typename TestFixture::Mat3;
+  // on the surface (zero error) b_hat stays at zero
+  for (int k = 0; k < 100; ++k) this->c.step(TestFixture::attitude(T(0), T(0), T(0)), AttitudeReference<T>{}, T(1e-3));
+  EXPECT_EQ(this->c.b_hat(), Mat3::Zero());
+  // varied errors and rates: b_hat is non-decreasing entry-wise, eta*|.|*|s| >= 0
+  Mat3 prev = this->c.b_hat();
+  bool grew = false;
+  for (int k = 0; k < 200; ++k) {
+    auto x = TestFixture::attitude(T(0.3) * std::sin(T(0.1) * T(k)), T(-0.2) * std::cos(T(0.07) * T(k)), T(0.1));
+    x[idx::p] = T(0.5) * std::cos(T(0.3) * T(k));
+    x[idx::q] = T(-0.4) * std::sin(T(0.2) * T(k));
+    const auto out = this->c.step(x, AttitudeReference<T>{}, T(1e-3));
+    EXPECT_EQ(out.b_hat, prev) << "output reports b_hat used in the step";
+    const Mat3 cur = this->c.b_hat();
+    EXPECT_TRUE(((cur - prev).array() >= T(0)).all()) << k;
+    const Mat3 expected_dot = [&] {
+      Mat3 b;
+      for (int i = 0; i < 3; ++i) {
+        const auto& a = this->p.axis[i];
+        const T as = std::abs(out.s[i]);
+        b(i, 0) = a.eta0 * as;
+        b(i, 1) = a.eta1 * std::abs(out.e[i]) * as;
+        b(i, 2) = a.eta2 * std::abs(out.e_dot[i]) * as;
+      }
+      return b;
+    }();
+    EXPECT_LT((cur - prev - T(1e-3) * expected_dot).norm(), tight<T>(T(10)));
+    if ((cur - prev).norm() > T(0)) grew = true;
+    prev = cur;
+  }
+  EXPECT_TRUE(grew);
+  // reset(b0) seeds the estimates; reset() clears them
+  Mat3 seed = Mat3::Constant(T(0.25));
+  this->c.reset(seed);
+  EXPECT_EQ(this->c.b_hat(), seed);
+  this->c.reset();
+  EXPECT_EQ(this->c.b_hat(), Mat3::Zero());
+}
+
+TYPED_TEST(ArsmcTest, NonFiniteInputLeavesStateUnchanged) {
+  using T = TypeParam;
+  using Vec3 = typename TestFixture::Vec3;
+  using Mat3 = typename TestFixture::Mat3;
+  AttitudeArsmc<T> twin;
+  ASSERT_TRUE(twin.set_params(this->p, this->vp).ok());
+  auto x = TestFixture::attitude(T(0.2), T(-0.1), T(0.3));
+  x[idx::p] = T(0.1);
+  const AttitudeReference<T> ref;
+  for (int k = 0; k < 50; ++k) {
+    this->c.step(x, ref, T(1e-3));
+    twin.step(x, ref, T(1e-3));
+  }
+  const Vec3 sigma = this->c.sigma();
+  const Mat3 b = this->c.b_hat();
+  ASSERT_GT(b.norm(), T(0));
+  auto reject = [&](const typename TestFixture::State& xs, const AttitudeReference<T>& r, T dt, std::uint32_t bit) {
+    const auto out = this->c.step(xs, r, dt);
+    EXPECT_TRUE(out.flags & bit) << std::hex << out.flags;
+    EXPECT_EQ(out.torque, Vec3::Zero());
+    EXPECT_EQ(this->c.sigma(), sigma);
+    EXPECT_EQ(this->c.b_hat(), b);
+  };
+  for (int i = 0; i < 12; ++i) {
+    auto xb = x;
+    xb[i] = nan<T>();
+    reject(xb, ref, T(1e-3), flag::kNonFiniteState);
+  }
+  for (int part = 0; part < 3; ++part) {
+    AttitudeReference<T> rb;
+    (part == 0 ? rb.angle : part == 1 ? rb.rate : rb.accel)[2] = quavctl_test::inf<T>();
+    reject(x, rb, T(1e-3), flag::kNonFiniteReference);
+  }
+  for (T dt : {T(0), T(-1), nan<T>()}) reject(x, ref, dt, flag::kBadDt);
+  // the next valid step is exactly the twin's
+  const auto a = this->c.step(x, ref, T(1e-3));
+  const auto b2 = twin.step(x, ref, T(1e-3));
+  EXPECT_EQ(a.torque, b2.torque);
+  EXPECT_EQ(this->c.sigma(), twin.sigma());
+  EXPECT_EQ(this->c.b_hat(), twin.b_hat());
+}
+
+TYPED_TEST(ArsmcTest, FirstStepNaNKeepsEq13ForTheNextStep) {
+  using T = TypeParam;
+  auto bad = TestFixture::attitude(T(0.3), T(0), T(0));
+  bad[idx::q] = nan<T>();
+  EXPECT_TRUE(this->c.step(bad, AttitudeReference<T>{}, T(1e-3)).flags & flag::kNonFiniteState);
+  const auto out = this->c.step(TestFixture::attitude(T(0.3), T(0), T(0)), AttitudeReference<T>{}, T(1e-3));
+  EXPECT_NEAR(out.s[0], T(0), tight<T>()) << "sigma(0) still initialised by eq. (13)";
+}
+
+TYPED_TEST(ArsmcTest, ClosedLoopConvergesWithinPredictedTime) {
+  using T = TypeParam;
+  // Predicted reaching time from rest at e0: on s = 0, eps_dot = -omega sig^beta(eps), so
+  // eps reaches 0 at t_eps = |eps0|^(1-beta) / (omega (1-beta)) (16), with eps0 = e0 at rest;
+  // then on eps = 0, e reaches 0 within t_e = lambda^(1/alpha) |e0|^(1-1/alpha) / (1-1/alpha)
+  // (the corrected (10), using |e(t_eps)| <= |e0|). Bound: t_eps + t_e, plus a margin of
+  // 0.5 s for the floor delta (reduced gain while |e_dot| < delta at the start) and for the
+  // 1e-3 band. Measured (dt = 1e-4): phi, theta 2.31 s (bound 3.70 s); psi 4.37 s (bound 6.06 s).
+  const T e0 = T(0.3), dt = T(1e-4);
+  const ArsmcParams<T> gains;
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto& a = gains.axis[axis];
+    const double beta = double(a.beta), omega = double(a.omega), lam = double(a.lam), alpha = double(a.alpha);
+    const double t_eps = std::pow(double(e0), 1 - beta) / (omega * (1 - beta));
+    const double t_e = std::pow(lam, 1 / alpha) * std::pow(double(e0), 1 - 1 / alpha) / (1 - 1 / alpha);
+    const double bound = t_eps + t_e + 0.5;
+    const auto r = TestFixture::closed_loop(axis, e0, T(0), PrintedForms{}, dt, bound + 2.0);
+    ASSERT_FALSE(r.diverged) << "axis " << axis;
+    ASSERT_GT(r.t_conv, 0.0) << "axis " << axis << " did not reach |e| < 1e-3 (final " << r.final_e << ")";
+    EXPECT_LT(r.t_conv, bound) << "axis " << axis;
+    // the reaching phase is what (16) describes: not much faster than t_eps either
+    EXPECT_GT(r.t_conv, 0.8 * t_eps) << "axis " << axis;
+    EXPECT_LT(r.final_e, 1e-5) << "axis " << axis;
+    ::testing::Test::RecordProperty(std::string("t_conv_axis") + char('0' + axis), std::to_string(r.t_conv));
+  }
+}
+
+TYPED_TEST(ArsmcTest, ClosedLoopRejectsBoundedDisturbance) {
+  using T = TypeParam;
+  // Delta_phi = 0.5 rad/s^2 constant: the adaptive term learns the bound and the error vanishes.
+  const auto r = TestFixture::closed_loop(0, T(0.3), T(0.5), PrintedForms{}, T(1e-4), 30.0);
+  ASSERT_FALSE(r.diverged);
+  EXPECT_LT(r.max_e_late, 1e-4);
+  EXPECT_GT(r.b0_end, 0.0);
+  EXPECT_LT(r.b0_end, 0.5) << "b_hat settles (measured ~0.17)";
+}
+
+TYPED_TEST(ArsmcTest, PrintedEq19PlusSignDivergesUnderDisturbance) {
+  using T = TypeParam;
+  const T dist = T(0.5);
+  const auto good = TestFixture::closed_loop(0, T(0.3), dist, PrintedForms{}, T(1e-4), 30.0);
+  ASSERT_FALSE(good.diverged);
+  // (a) the printed plus sign alone (adaptive term still scaled by J): positive feedback.
+  // Measured: |s| and b_hat grow without bound: max|s| 0.05 over 5-10 s, 0.4 over 20-30 s,
+  // b0_hat 1.7 at 30 s and rising, |e| up to 0.11 rad late in the run (consistent: < 1e-4,
+  // with |s| settling at ~0.007 where the reaching term balances the not yet learnt bound).
+  PrintedForms plus;
+  plus.eq19_plus_sign = true;
+  const auto bad = TestFixture::closed_loop(0, T(0.3), dist, plus, T(1e-4), 30.0);
+  if (!bad.diverged) {
+    EXPECT_GT(bad.max_s_late, 3.0 * bad.max_s_early) << "s keeps growing";
+    EXPECT_GT(bad.max_s_late, 20.0 * good.max_s_late);  // measured 0.41 vs 0.0069
+    EXPECT_GT(bad.max_e_late, 100.0 * good.max_e_late + 1e-2);
+    EXPECT_GT(bad.b0_end, 3.0 * good.b0_end);
+  }
+  // (b) (19) fully as printed (plus sign and not scaled by J): fast divergence.
+  // Measured: |phi| > 1 rad at t = 1.09 s.
+  plus.eq19_no_inertia = true;
+  const auto worse = TestFixture::closed_loop(0, T(0.3), dist, plus, T(1e-4), 5.0);
+  EXPECT_TRUE(worse.diverged);
+  EXPECT_LT(worse.t_diverged, 2.0);
+  // and without a disturbance? (a) is still positive feedback once s != 0, but from
+  // s(0) = 0 it stays on the surface: it converges like the consistent form.
+  PrintedForms plus_only;
+  plus_only.eq19_plus_sign = true;
+  const auto calm = TestFixture::closed_loop(0, T(0.3), T(0), plus_only, T(1e-4), 5.0);
+  EXPECT_FALSE(calm.diverged);
+  EXPECT_LT(calm.final_e, 1e-3);
+}

@@ -1,0 +1,337 @@
+// quavctl/cascade.hpp: the cascaded controller of Fig. 1 (TD -> ASMC -> eq. (3) -> TD -> ARSMC).
+#include <quavctl/cascade.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "test_common.hpp"
+
+using namespace quavctl;
+using quavctl_test::nan;
+
+namespace {
+
+/// Eq. (50) with analytic derivatives, psi_d = pi/6.
+template <class T>
+Reference<T> case1_reference(T t) {
+  Reference<T> r;
+  r.p << T(0.2) * std::cos(t / 4), T(0.2) * std::sin(t / 8), T(0.5) + T(0.4) * std::sin(t);
+  r.v << -T(0.05) * std::sin(t / 4), T(0.025) * std::cos(t / 8), T(0.4) * std::cos(t);
+  r.a << -T(0.0125) * std::cos(t / 4), -T(0.003125) * std::sin(t / 8), -T(0.4) * std::sin(t);
+  r.psi = pi_v<T>() / 6;
+  return r;
+}
+
+/// Eq. (49): 2 kg to 5 s, then -0.05 kg/s to 25 s, then 1 kg.
+template <class T>
+T case1_mass(T t) {
+  return t < T(5) ? T(2) : (t < T(25) ? T(2) - T(0.05) * (t - T(5)) : T(1));
+}
+
+struct LoopResult {
+  bool finite = true;
+  double t_end = 0;           ///< time reached (early stop on divergence)
+  double max_pos_err_after5 = 0;
+  double max_pos_err = 0;
+  double max_tilt = 0;        ///< max |phi|, |theta|
+  double max_psi_err_after10 = 0;
+  double final_psi_err = 0;
+  long faults = 0;
+  std::uint32_t flags = 0;
+  double m_hat_end = 0;
+  bool diverged = false;      ///< |position error| > 5 m or |tilt| > 1.5 rad
+};
+
+/// Paper case 1 in closed loop: plant RK4 at dt, controller stepped every plant step,
+/// start at rest at p_d(0), level, psi = 0, no disturbance.
+template <class T>
+LoopResult run_case1(const CascadeParams<T>& params, T dt, double tend) {
+  Plant<T> plant;
+  CascadeController<T> ctl;
+  EXPECT_TRUE(ctl.set_params(params).ok());
+  typename Plant<T>::State x = Plant<T>::State::Zero();
+  x.template segment<3>(idx::pos) = case1_reference<T>(T(0)).p;
+  LoopResult r;
+  const long n = std::lround(tend / double(dt));
+  for (long k = 0; k < n; ++k) {
+    const T t = T(double(k) * double(dt));
+    const auto out = ctl.step(x, case1_reference(t), dt);
+    r.flags |= out.flags;
+    if (out.fault()) ++r.faults;
+    x = plant.rk4_step(x, out.u, t, dt, [](T tt, T& m, typename Plant<T>::Disturbance& d) {
+      m = case1_mass(tt);
+      d.setZero();
+    });
+    const double tn = double(k + 1) * double(dt);
+    r.t_end = tn;
+    if (!x.allFinite()) {
+      r.finite = false;
+      r.diverged = true;
+      return r;
+    }
+    const auto ref = case1_reference(T(tn));
+    const double pe = double((x.template segment<3>(idx::pos) - ref.p).norm());
+    const double tilt = std::max(std::abs(double(x[idx::phi])), std::abs(double(x[idx::theta])));
+    r.max_pos_err = std::max(r.max_pos_err, pe);
+    if (tn > 5) r.max_pos_err_after5 = std::max(r.max_pos_err_after5, pe);
+    if (tn > 10) r.max_psi_err_after10 = std::max(r.max_psi_err_after10, std::abs(double(x[idx::psi] - ref.psi)));
+    r.max_tilt = std::max(r.max_tilt, tilt);
+    r.final_psi_err = std::abs(double(x[idx::psi] - ref.psi));
+    if (pe > 5 || tilt > 1.5) {
+      r.diverged = true;
+      return r;
+    }
+  }
+  r.m_hat_end = double(ctl.m_hat());
+  return r;
+}
+
+}  // namespace
+
+template <class T>
+class CascadeTest : public ::testing::Test {
+ protected:
+  using State = typename Plant<T>::State;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  CascadeParams<T> p;
+  CascadeController<T> c;
+  void SetUp() override { ASSERT_TRUE(c.set_params(p).ok()); }
+  /// At rest at position `pos`, level, yaw psi.
+  static State rest_at(const Eigen::Matrix<T, 3, 1>& pos, T psi) {
+    State x = State::Zero();
+    x.template segment<3>(idx::pos) = pos;
+    x[idx::psi] = psi;
+    return x;
+  }
+};
+QUAVCTL_TYPED_SUITE(CascadeTest);
+
+TYPED_TEST(CascadeTest, HoverEquilibrium) {
+  using T = TypeParam;
+  for (AttitudeLaw law : {AttitudeLaw::kArsmc, AttitudeLaw::kSmc, AttitudeLaw::kBsmc}) {
+    CascadeParams<T> p;
+    p.attitude_law = law;
+    p.asmc.m_hat0 = p.model.mass;
+    CascadeController<T> c;
+    ASSERT_TRUE(c.set_params(p).ok());
+    Reference<T> ref;
+    ref.p << T(0.5), T(-1), T(2);
+    ref.psi = T(0.3);
+    const auto x = TestFixture::rest_at(ref.p, ref.psi);
+    const T mg = p.model.mass * p.model.gravity;
+    for (int k = 0; k < 2000; ++k) {
+      const auto out = c.step(x, ref, T(1e-3));
+      ASSERT_FALSE(out.fault()) << std::hex << out.flags;
+      EXPECT_NEAR(out.u[0], mg, quavctl_test::tight<T>(T(100)));
+      EXPECT_LT(out.u.template tail<3>().cwiseAbs().maxCoeff(), quavctl_test::tight<T>()) << int(law);
+      EXPECT_NEAR(out.command.phi_d, T(0), quavctl_test::tight<T>());
+      EXPECT_NEAR(out.command.theta_d, T(0), quavctl_test::tight<T>());
+    }
+    EXPECT_EQ(c.m_hat(), p.model.mass);
+  }
+}
+
+TYPED_TEST(CascadeTest, FaultsGiveSafeOutputAndLeaveStateUntouched) {
+  using T = TypeParam;
+  CascadeController<T> twin;
+  ASSERT_TRUE(twin.set_params(this->p).ok());
+  Plant<T> plant;
+  const T dt = T(1e-3);
+  typename TestFixture::State x = Plant<T>::State::Zero();
+  x.template segment<3>(idx::pos) = case1_reference<T>(T(0)).p;
+  // fly 2 s of case 1 so that every internal state (TDs, m_hat, Delta_hat, sigma, b_hat) moved
+  for (int k = 0; k < 2000; ++k) {
+    const T t = T(k) * dt;
+    const auto a = this->c.step(x, case1_reference(t), dt);
+    const auto b = twin.step(x, case1_reference(t), dt);
+    ASSERT_EQ(a.u, b.u);
+    x = plant.rk4_step(x, a.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
+  ASSERT_NE(this->c.m_hat(), this->p.asmc.m_hat0);
+  const T t = T(2);
+  const Reference<T> ref = case1_reference(t);
+  const T m_hat = this->c.m_hat();
+  auto expect_safe = [&](const CascadeOutput<T>& out, std::uint32_t bit) {
+    EXPECT_TRUE(out.fault());
+    EXPECT_TRUE(out.flags & bit) << std::hex << out.flags;
+    EXPECT_EQ(out.u[0], m_hat * this->p.model.gravity);
+    EXPECT_EQ(out.u[1], T(0));
+    EXPECT_EQ(out.u[2], T(0));
+    EXPECT_EQ(out.u[3], T(0));
+    EXPECT_EQ(this->c.m_hat(), m_hat);
+  };
+  for (int i = 0; i < 12; ++i) {
+    auto xb = x;
+    xb[i] = nan<T>();
+    expect_safe(this->c.step(xb, ref, dt), flag::kNonFiniteState);
+    xb[i] = -quavctl_test::inf<T>();
+    expect_safe(this->c.step(xb, ref, dt), flag::kNonFiniteState);
+  }
+  for (int f = 0; f < 6; ++f) {
+    Reference<T> rb = ref;
+    switch (f) {
+      case 0: rb.p[0] = nan<T>(); break;
+      case 1: rb.v[1] = nan<T>(); break;
+      case 2: rb.a[2] = quavctl_test::inf<T>(); break;
+      case 3: rb.psi = nan<T>(); break;
+      case 4: rb.psi_dot = nan<T>(); break;
+      default: rb.psi_ddot = nan<T>(); break;
+    }
+    expect_safe(this->c.step(x, rb, dt), flag::kNonFiniteReference);
+  }
+  for (T bad : {T(0), T(-dt), nan<T>(), quavctl_test::inf<T>()}) expect_safe(this->c.step(x, ref, bad), flag::kBadDt);
+  {  // all three at once
+    auto xb = x;
+    xb[0] = nan<T>();
+    Reference<T> rb = ref;
+    rb.p[2] = nan<T>();
+    const auto out = this->c.step(xb, rb, nan<T>());
+    expect_safe(out, flag::kNonFiniteState);
+    EXPECT_TRUE(out.flags & flag::kNonFiniteReference);
+    EXPECT_TRUE(out.flags & flag::kBadDt);
+  }
+  // internal overflow: a finite but absurd reference makes U_z overflow to -inf (kNonFiniteOutput)
+  {
+    Reference<T> rb = ref;
+    rb.p[2] = std::numeric_limits<T>::max();
+    const auto out = this->c.step(x, rb, dt);
+    expect_safe(out, flag::kNonFiniteOutput);
+  }
+  // the next valid steps are bit-identical to the twin that never saw the bad steps
+  for (int k = 0; k < 500; ++k) {
+    const T tk = t + T(k) * dt;
+    const auto a = this->c.step(x, case1_reference(tk), dt);
+    const auto b = twin.step(x, case1_reference(tk), dt);
+    ASSERT_FALSE(a.fault());
+    ASSERT_EQ(a.u, b.u) << "step " << k;
+    ASSERT_EQ(a.flags, b.flags);
+    x = plant.rk4_step(x, a.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
+  EXPECT_EQ(this->c.m_hat(), twin.m_hat());
+}
+
+TYPED_TEST(CascadeTest, ResetMatchesFreshController) {
+  using T = TypeParam;
+  const auto x = TestFixture::rest_at(Eigen::Matrix<T, 3, 1>(T(0.1), T(0.2), T(0.3)), T(0.1));
+  for (int k = 0; k < 300; ++k) this->c.step(x, case1_reference(T(k) * T(1e-3)), T(1e-3));
+  this->c.reset();
+  CascadeController<T> fresh;
+  ASSERT_TRUE(fresh.set_params(this->p).ok());
+  for (int k = 0; k < 50; ++k) {
+    const auto a = this->c.step(x, case1_reference(T(k) * T(1e-3)), T(1e-3));
+    const auto b = fresh.step(x, case1_reference(T(k) * T(1e-3)), T(1e-3));
+    ASSERT_EQ(a.u, b.u) << k;
+  }
+}
+
+TYPED_TEST(CascadeTest, UzGuardIsFlaggedNotAFault) {
+  using T = TypeParam;
+  Reference<T> ref;
+  ref.p << T(0), T(0), T(1);
+  ref.a << T(1), T(0), T(-30);  // demand more than free fall
+  const auto out = this->c.step(TestFixture::rest_at(ref.p, T(0)), ref, T(1e-3));
+  EXPECT_TRUE(out.flags & flag::kUzGuard);
+  EXPECT_FALSE(out.fault());
+  EXPECT_TRUE(out.u.allFinite());
+  EXPECT_GT(out.u[0], T(0));
+  EXPECT_NEAR(out.command.u1 * std::cos(out.command.theta_d) * std::cos(out.command.phi_d), this->p.uz_min,
+              quavctl_test::loose<T>());
+}
+
+TYPED_TEST(CascadeTest, SignsOfTheOuterLoop) {
+  using T = TypeParam;
+  // vehicle behind the reference in +x (at psi = 0): pitch forward (theta_d > 0); to the
+  // right of it in -y: roll with phi_d < 0 (eq. 4); below it: more thrust than weight.
+  Reference<T> ref;
+  ref.p << T(1), T(0), T(1);
+  const auto behind = this->c.step(TestFixture::rest_at(Eigen::Matrix<T, 3, 1>(T(0), T(0), T(1)), T(0)), ref, T(1e-3));
+  EXPECT_GT(behind.command.theta_d, T(0));
+  EXPECT_GT(behind.position.force[0], T(0));
+  this->c.reset();
+  ref.p << T(0), T(1), T(1);
+  const auto right = this->c.step(TestFixture::rest_at(Eigen::Matrix<T, 3, 1>(T(0), T(0), T(1)), T(0)), ref, T(1e-3));
+  EXPECT_LT(right.command.phi_d, T(0));
+  this->c.reset();
+  ref.p << T(0), T(0), T(2);
+  const auto below = this->c.step(TestFixture::rest_at(Eigen::Matrix<T, 3, 1>(T(0), T(0), T(1)), T(0)), ref, T(1e-3));
+  EXPECT_GT(below.u[0], this->p.model.mass * this->p.model.gravity);
+}
+
+TEST(CascadeCase1, DoubleDt1e4StaysBoundedFor30s) {
+  // The acceptance run: paper case 1 (eqs. 49, 50), RK4 plant and controller at 1e-4 s.
+  // Measured: max |p - p_d| = 0.177 m (the z lag of the mass ramp, NOTES: ~0.204 m
+  // predicted), max tilt 0.005 rad, no faults, m_hat -> 1.02 kg at 30 s (true 1 kg).
+  CascadeParamsd p;
+  const LoopResult r = run_case1<double>(p, 1e-4, 30.0);
+  ASSERT_TRUE(r.finite) << "t = " << r.t_end;
+  ASSERT_FALSE(r.diverged) << "t = " << r.t_end;
+  EXPECT_EQ(r.faults, 0);
+  EXPECT_LT(r.max_pos_err_after5, 0.5);
+  EXPECT_LT(r.max_pos_err_after5, 0.25) << "tighter: the predicted mass-ramp lag is 0.204 m";
+  EXPECT_LT(r.max_tilt, 0.5);
+  EXPECT_LT(r.max_psi_err_after10, 1e-2);
+  EXPECT_NEAR(r.m_hat_end, 1.0, 0.1) << "the mass estimate follows the load";
+  ::testing::Test::RecordProperty("max_pos_err", std::to_string(r.max_pos_err));
+  ::testing::Test::RecordProperty("max_tilt", std::to_string(r.max_tilt));
+}
+
+TEST(CascadeCase1, FloatDt1e3StaysBoundedFor30s) {
+  // Float at a 1 ms step works too. Measured: max |p - p_d| = 0.177 m, max tilt 0.006 rad.
+  CascadeParamsf p;
+  const LoopResult r = run_case1<float>(p, 1e-3f, 30.0);
+  ASSERT_TRUE(r.finite) << "t = " << r.t_end;
+  ASSERT_FALSE(r.diverged) << "t = " << r.t_end;
+  EXPECT_EQ(r.faults, 0);
+  EXPECT_LT(r.max_pos_err_after5, 0.5);
+  EXPECT_LT(r.max_tilt, 0.5);
+  EXPECT_NEAR(r.m_hat_end, 1.0, 0.1);
+}
+
+TYPED_TEST(CascadeTest, ComparisonLawsAndTdOptionsFlyCase1) {
+  using T = TypeParam;
+  // 10 s of case 1 with the SMC and BSMC attitude laws (dt = 1e-3), and with the TD options
+  // (position derivatives and yaw rate from TDs, dt = 1e-4): all stay bounded.
+  // Measured max |p - p_d| after 5 s: SMC 0.102 m, BSMC 0.103 m, TD options 0.098 m.
+  // The TD options need the fine step: at dt = 1e-3 the TD's second-derivative estimate x3
+  // is biased (mean error 0.35 m/s^2 on x_d = 0.2 cos(t/4), whose true acceleration is at
+  // most 0.0125 m/s^2), and with r_x = r_y = 0.005 the vehicle drifts: 0.58 m at 10 s.
+  struct Variant {
+    AttitudeLaw law;
+    bool td_pos, td_yaw;
+    T dt;
+  };
+  for (const Variant v : {Variant{AttitudeLaw::kSmc, false, false, T(1e-3)},
+                          Variant{AttitudeLaw::kBsmc, false, false, T(1e-3)},
+                          Variant{AttitudeLaw::kArsmc, true, true, T(1e-4)}}) {
+    CascadeParams<T> p;
+    p.attitude_law = v.law;
+    p.td_on_position = v.td_pos;
+    p.td_on_yaw = v.td_yaw;
+    const LoopResult r = run_case1<T>(p, v.dt, 10.0);
+    const int id = int(v.law) + (v.td_pos ? 10 : 0);
+    EXPECT_FALSE(r.diverged) << id << " t " << r.t_end;
+    EXPECT_EQ(r.faults, 0) << id;
+    EXPECT_LT(r.max_pos_err_after5, 0.2) << id;
+    EXPECT_LT(r.max_tilt, 0.1) << id;
+    EXPECT_LT(r.final_psi_err, 0.01) << id;
+  }
+}
+
+TYPED_TEST(CascadeTest, AllAsPrintedFailsWhereConsistentFlies) {
+  using T = TypeParam;
+  // The paper's printed laws, all at once: the TD of eq. (5) with eps^3 diverges and the
+  // yaw loop runs away (s(0) != 0 through (14), positive feedback of (19)). Measured
+  // (double, dt = 1e-4): psi ~1e182 rad and |p - p_d| ~ 9 m at t = 2 s; the cascade
+  // returns its safe output (kNonFiniteOutput) from then on. The consistent forms fly
+  // the same 5 s with |p - p_d| < 0.05 m.
+  const T dt = quavctl_test::is_float<T>() ? T(1e-3) : T(1e-4);
+  CascadeParams<T> printed;
+  printed.printed = PrintedForms::all_as_printed();
+  const LoopResult bad = run_case1<T>(printed, dt, 5.0);
+  const LoopResult good = run_case1<T>(CascadeParams<T>{}, dt, 5.0);
+  EXPECT_FALSE(good.diverged);
+  EXPECT_EQ(good.faults, 0);
+  EXPECT_LT(good.max_pos_err, 0.05);
+  EXPECT_TRUE(bad.diverged || bad.faults > 0) << "printed forms flew: max err " << bad.max_pos_err;
+  EXPECT_TRUE(bad.diverged || bad.max_pos_err > 1.0);
+}

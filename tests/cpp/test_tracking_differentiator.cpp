@@ -1,0 +1,223 @@
+// quavctl/tracking_differentiator.hpp: the third-order TD of eq. (5).
+#include <quavctl/tracking_differentiator.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "test_common.hpp"
+
+using namespace quavctl;
+
+template <class T>
+class TdTest : public ::testing::Test {};
+QUAVCTL_TYPED_SUITE(TdTest);
+
+TYPED_TEST(TdTest, StartsAtInputWithZeroDerivatives) {
+  using T = TypeParam;
+  TrackingDifferentiator<T> td;
+  EXPECT_FALSE(td.initialized());
+  td.reset(T(1.25));
+  EXPECT_TRUE(td.initialized());
+  EXPECT_EQ(td.value(), T(1.25));
+  EXPECT_EQ(td.rate(), T(0));
+  EXPECT_EQ(td.accel(), T(0));
+  // at rest on its input the TD is at an equilibrium of eq. (5)
+  EXPECT_EQ(td.derivative(td.state(), T(1.25)).norm(), T(0));
+  td.step(T(1.25), T(1e-4));
+  EXPECT_EQ(td.value(), T(1.25));
+  EXPECT_EQ(td.rate(), T(0));
+  EXPECT_EQ(td.accel(), T(0));
+  // an uninitialized TD starts at its first input
+  TrackingDifferentiator<T> td2;
+  td2.step(T(-0.7), T(1e-4));
+  EXPECT_TRUE(td2.initialized());
+  EXPECT_EQ(td2.value(), T(-0.7));
+  EXPECT_EQ(td2.rate(), T(0));
+  td2.reset();
+  EXPECT_FALSE(td2.initialized());
+}
+
+TYPED_TEST(TdTest, TracksAConstant) {
+  using T = TypeParam;
+  TrackingDifferentiator<T> td;
+  td.reset(T(0));
+  const T dt = T(1e-4);
+  for (int k = 0; k < 20000; ++k) td.step(T(1), dt);  // 2 s = 50 eps
+  // finite-time TD: it settles in a tiny chattering set around (v, 0, 0)
+  EXPECT_NEAR(td.value(), T(1), T(1e-6));
+  EXPECT_NEAR(td.rate(), T(0), T(1e-5));
+  EXPECT_NEAR(td.accel(), T(0), T(2e-3));
+  // derivative of the step response points toward the input first
+  TrackingDifferentiator<T> up;
+  up.reset(T(0));
+  up.step(T(1), dt);
+  EXPECT_GT(up.rate(), T(0));
+  EXPECT_GT(up.accel(), T(0));
+  TrackingDifferentiator<T> down;
+  down.reset(T(0));
+  down.step(T(-1), dt);
+  EXPECT_LT(down.rate(), T(0));
+  EXPECT_LT(down.accel(), T(0));
+  EXPECT_NEAR(down.rate(), -up.rate(), quavctl_test::tight<T>(T(10)) * std::abs(up.rate()));  // odd
+}
+
+TYPED_TEST(TdTest, IsScaleInvariantInEps) {
+  using T = TypeParam;
+  // z1 = x1 - v, z2 = eps x2, z3 = eps^2 x3, tau = t / eps: the response to a unit step
+  // at tau is the same for every eps (the property the printed eps^3 form breaks).
+  const T eps_a = T(0.04), eps_b = T(0.02);
+  TdParams<T> pa, pb;
+  pa.eps = eps_a;
+  pb.eps = eps_b;
+  TrackingDifferentiator<T> a(pa), b(pb);
+  a.reset(T(0));
+  b.reset(T(0));
+  const T dtau = T(2.5e-3);
+  for (int k = 0; k < 800; ++k) {  // tau = 2
+    a.step(T(1), dtau * eps_a);
+    b.step(T(1), dtau * eps_b);
+  }
+  const T tol = quavctl_test::loose<T>(T(10));
+  EXPECT_NEAR(a.value(), b.value(), tol);
+  EXPECT_NEAR(eps_a * a.rate(), eps_b * b.rate(), tol);
+  EXPECT_NEAR(eps_a * eps_a * a.accel(), eps_b * eps_b * b.accel(), tol);
+}
+
+namespace {
+
+struct SineErrors {
+  double e1 = 0, e2 = 0, e3 = 0, rms3 = 0;
+  bool finite = true;
+};
+
+/// Track v = sin(w t) from rest at v(0) = 0 for `tend` seconds; errors after `settle`.
+template <class T>
+SineErrors track_sine(const PrintedForms& f, T w, T dt, double tend, double settle) {
+  TdParams<T> p;  // eps = 0.04 s
+  TrackingDifferentiator<T> td(p, f);
+  td.reset(T(0));
+  SineErrors out;
+  double sum3 = 0;
+  long n3 = 0;
+  const long n = std::lround(tend / double(dt));
+  for (long k = 0; k < n; ++k) {
+    td.step(std::sin(w * T(double(k) * double(dt))), dt);
+    if (!td.state().allFinite()) {
+      out.finite = false;
+      return out;
+    }
+    const double t = double(k + 1) * double(dt);
+    if (t < settle) continue;
+    const double wd = double(w);
+    const double d1 = std::abs(double(td.value()) - std::sin(wd * t));
+    const double d2 = std::abs(double(td.rate()) - wd * std::cos(wd * t));
+    const double d3 = std::abs(double(td.accel()) + wd * wd * std::sin(wd * t));
+    out.e1 = std::max(out.e1, d1);
+    out.e2 = std::max(out.e2, d2);
+    out.e3 = std::max(out.e3, d3);
+    sum3 += d3 * d3;
+    ++n3;
+  }
+  out.rms3 = std::sqrt(sum3 / double(std::max(n3, 1L)));
+  return out;
+}
+
+}  // namespace
+
+TYPED_TEST(TdTest, TracksASinusoid) {
+  using T = TypeParam;
+  // v = sin t, eps = 0.04 s, dt = 1e-4 s, errors measured over 3..10 s.
+  // Measured (double and float alike): max |x1 - v| = 0.016, max |x2 - v'| = 0.015,
+  // max |x3 - v''| = 0.66 with RMS well below it: x3 chatters (finite-time TD),
+  // which is why the notes call it noisy. Tolerances: ~1.5x the measurement.
+  const SineErrors e = track_sine<T>(PrintedForms{}, T(1), T(1e-4), 10.0, 3.0);
+  ASSERT_TRUE(e.finite);
+  EXPECT_LT(e.e1, 0.025);
+  EXPECT_LT(e.e2, 0.025);
+  EXPECT_LT(e.e3, 1.0);
+  EXPECT_LT(e.rms3, 0.5);
+  ::testing::Test::RecordProperty("max_err_x1", std::to_string(e.e1));
+  ::testing::Test::RecordProperty("max_err_x2", std::to_string(e.e2));
+  ::testing::Test::RecordProperty("max_err_x3", std::to_string(e.e3));
+  ::testing::Test::RecordProperty("rms_err_x3", std::to_string(e.rms3));
+}
+
+TYPED_TEST(TdTest, SlowSignalDerivativesAtFineStep) {
+  using T = TypeParam;
+  // x_d = 0.2 cos(t/4) of case 1 (eq. 50). At dt = 1e-4 the mean errors over 1..10 s of
+  // x2 and x3 are small against the signal's own derivatives (max 0.05 m/s, 0.0125 m/s^2).
+  // Measured (double): mean x2 error 1.4e-5 m/s; mean x3 error 0.019 m/s^2 -- x3 is
+  // dominated by the discrete-time chattering of the fractional powers even here, and at
+  // dt = 1e-3 its mean error is 0.35 m/s^2 (recorded, not asserted: the notes' advice to
+  // use 1e-4).
+  auto run = [](T dt, double& mean2, double& mean3) {
+    TrackingDifferentiator<T> td;
+    td.reset(T(0.2));
+    double s2 = 0, s3 = 0;
+    long m = 0;
+    const long n = std::lround(10.0 / double(dt));
+    for (long k = 0; k < n; ++k) {
+      const double t = double(k) * double(dt);
+      const double yd = double(td.rate()), ydd = double(td.accel());  // use, then advance
+      td.step(T(0.2 * std::cos(t / 4)), dt);
+      if (t < 1) continue;
+      s2 += yd + 0.05 * std::sin(t / 4);
+      s3 += ydd + 0.0125 * std::cos(t / 4);
+      ++m;
+    }
+    mean2 = std::abs(s2 / double(m));
+    mean3 = std::abs(s3 / double(m));
+  };
+  double m2 = 0, m3 = 0, c2 = 0, c3 = 0;
+  run(T(1e-4), m2, m3);
+  run(T(1e-3), c2, c3);
+  EXPECT_LT(m2, 1e-4);
+  EXPECT_LT(m3, 0.04);
+  ::testing::Test::RecordProperty("mean_x3_err_dt1e-4", std::to_string(m3));
+  ::testing::Test::RecordProperty("mean_x3_err_dt1e-3", std::to_string(c3));
+  std::printf("mean |x3 - a_d|: dt=1e-4 %.4f, dt=1e-3 %.4f m/s^2\n", m3, c3);
+}
+
+TYPED_TEST(TdTest, PrintedEpsCubedFormDiverges) {
+  using T = TypeParam;
+  // eq. (5) as printed, 4 sig^(3/5)(eps^3 x3): with eps = 0.04 the damping of x3 is
+  // eps^(3/5) ~ 0.15 times too weak and the TD is unstable. Measured: on a unit step
+  // it oscillates with growing amplitude (|x1 - v| > 100 within 2 s), while the
+  // consistent form settles; on sin t its x1 error reaches ~6e5 within 10 s.
+  PrintedForms printed;
+  printed.td_eps_cubed = true;
+  TrackingDifferentiator<T> bad(TdParams<T>{}, printed), good;
+  bad.reset(T(0));
+  good.reset(T(0));
+  const T dt = T(1e-4);
+  double max_bad = 0, late_good = 0;
+  for (int k = 0; k < 20000; ++k) {
+    bad.step(T(1), dt);
+    good.step(T(1), dt);
+    if (bad.state().allFinite()) max_bad = std::max(max_bad, std::abs(double(bad.value()) - 1.0));
+    if (k >= 10000) late_good = std::max(late_good, std::abs(double(good.value()) - 1.0));
+  }
+  EXPECT_GT(max_bad, 100.0);
+  EXPECT_LT(late_good, 1e-5);
+
+  const SineErrors e = track_sine<T>(printed, T(1), dt, 10.0, 3.0);
+  const SineErrors g = track_sine<T>(PrintedForms{}, T(1), dt, 10.0, 3.0);
+  EXPECT_TRUE(!e.finite || e.e1 > 1000.0 * g.e1) << "printed x1 error " << e.e1 << " vs " << g.e1;
+}
+
+TYPED_TEST(TdTest, InvalidEpsRejected) {
+  using T = TypeParam;
+  TrackingDifferentiator<T> td;
+  for (T bad : {T(0), T(-0.01), quavctl_test::nan<T>(), quavctl_test::inf<T>()}) {
+    TdParams<T> p;
+    p.eps = bad;
+    const ValidationReport r = td.set_params(p);
+    EXPECT_FALSE(r.ok()) << bad;
+    EXPECT_EQ(td.params().eps, T(0.04));
+  }
+  TdParams<T> ok;
+  ok.eps = T(0.02);
+  EXPECT_TRUE(td.set_params(ok).ok());
+  EXPECT_EQ(td.params().eps, T(0.02));
+}
