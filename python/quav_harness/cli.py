@@ -4,9 +4,10 @@
     quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT]
     quav-harness bounds ...            (see quav-harness bounds --help)
 
-Exit status: 0 success (a diverging flight is a result, not a failure), 1 when
-figures or the report could not be made, 2 for a bad command line or scenario
-file (one line on stderr naming the field and what is allowed).
+Exit status: 0 success (a diverging flight is a result, not a failure; a
+missing figures/report module is a warning), 1 when making the figures or the
+report failed, 2 for a bad command line or scenario file (one line on stderr
+naming the field and what is allowed).
 """
 
 from __future__ import annotations
@@ -148,7 +149,7 @@ def _summary(outcome: Any) -> str:
     if outcome.diverged:
         t = outcome.divergence_time
         return (f"DIVERGED at t = {_fmt(t, '.3f')} s ({outcome.divergence_reason}); "
-                f"metrics over the recorded part ({outcome.wall_time_s:.2f} s)")
+                f"metrics over the recorded part; flown in {outcome.wall_time_s:.2f} s")
     pe = m["max_abs_pos_err_after_5s_m"]
     ae = m["max_abs_att_err_25_30s_deg"]
     return (f"ok in {outcome.wall_time_s:.2f} s; max |e| after 5 s = ({_fmt(pe['x'])}, {_fmt(pe['y'])}, "
@@ -196,12 +197,18 @@ def _err(msg: str) -> None:
     print(f"quav-harness: error: {msg}", file=sys.stderr, flush=True)
 
 
+def _note(msg: str) -> None:
+    """Warnings and failures to stderr, the rest to stdout."""
+    bad = msg.startswith(("warning:", "figures failed", "report failed"))
+    print(msg, file=sys.stderr if bad else sys.stdout, flush=True)
+
+
 def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[str]]:
-    """plot_case for every case folder; (ok, messages)."""
+    """plot_case for every case folder; (ok, messages). A missing module is not a failure."""
     try:
         from quav_harness import figures
     except ImportError as exc:
-        return False, [f"figures skipped: quav_harness.figures is not available ({exc})"]
+        return True, [f"warning: figures skipped: quav_harness.figures is not available ({exc})"]
     msgs: list[str] = []
     ok = True
     for case_dir, case, controllers in case_dirs:
@@ -218,7 +225,7 @@ def _report(out_dir: Path, cases: list[int], variant: str) -> tuple[bool, str]:
     try:
         from quav_harness import report
     except ImportError as exc:
-        return False, f"report skipped: quav_harness.report is not available ({exc})"
+        return True, f"warning: report skipped: quav_harness.report is not available ({exc})"
     try:
         path = report.write_report(out_dir, cases, variant)
     except Exception as exc:
@@ -259,9 +266,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if not args.no_figures:
         ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios])
         for m in msgs:
-            print(m, file=sys.stdout if ok else sys.stderr, flush=True)
+            _note(m)
         ok_r, msg_r = _report(args.out, cases, variant)
-        print(msg_r, file=sys.stdout if ok_r else sys.stderr, flush=True)
+        _note(msg_r)
         if not (ok and ok_r):
             status = EXIT_FAILED
     print(f"total wall time: {time.perf_counter() - t0:.2f} s", flush=True)
@@ -280,7 +287,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         ok, msgs = _figures([(folder, 0, list(sc.controllers))])
         for m in msgs:
-            print(m, file=sys.stdout if ok else sys.stderr, flush=True)
+            _note(m)
         if not ok:
             status = EXIT_FAILED
     print(f"total wall time: {time.perf_counter() - t0:.2f} s", flush=True)
