@@ -159,7 +159,9 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
         "control_every": sc.sim.control_every,
         "record_interval_s": sc.sim.record_interval,
         "duration_s": sc.sim.duration,
-        "mass_profile": sc.mass.preset if sc.mass.preset is not None else "points",
+        "mass_profile": (sc.mass.preset if sc.mass.preset is not None
+                         else {"points": [list(p) for p in sc.mass.points]} if sc.mass.points is not None
+                         else "constant"),
         "disturbance": ({"kind": d.kind, "scale": d.scale, "seed": d.seed, "band": list(d.band),
                          "rms": list(d.rms), "n_sines": d.n_sines} if d.kind == "random"
                         else {"kind": d.kind, "scale": d.scale}),

@@ -714,7 +714,11 @@ def _relabel(message: str, sc: Scenario | None = None) -> tuple[str, str]:
     if not m:
         return "", msg
     path = _scenario_path(m.group("field"), sc)
-    return path, f"{path} {m.group('rest')}"
+    rest = m.group("rest")
+    r2 = re.match(r"^=\s*(?P<val>\S+) is outside the allowed range (?P<range>.+)$", rest)
+    if r2:
+        return path, _range_message(path, r2.group("val"), r2.group("range"))
+    return path, f"{path} {rest}"
 
 
 def _quavctl() -> Any:
@@ -750,14 +754,38 @@ class _Setter:
             setattr(obj, attr, value)
         except AttributeError:
             raise ScenarioError(path, f"{path} is not supported by the installed quavctl extension "
-                                      f"(no attribute {attr!r} on {type(obj).__name__})") from None
+                                      f"(no attribute {attr!r} on {type(obj).__name__}); rebuild it") from None
         except (ValueError, TypeError) as exc:
             text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            m = re.search(r"(is outside the allowed range .*|must be .*|is not .*)$", text)
-            shown = _show(value)
+            m = _BINDING_RE.search(text)
             if m:
-                raise ScenarioError(path, f"{path} = {shown} {m.group(1)}") from None
-            raise ScenarioError(path, f"{path} = {shown} is not accepted: {text}") from None
+                where = path + (m.group("idx") or "")
+                raise ScenarioError(where, _range_message(where, m.group("val"), m.group("range"))) from None
+            m2 = re.search(r"(is outside the allowed range .*|must be .*|is not .*)$", text)
+            if m2:
+                raise ScenarioError(path, f"{path} = {_show(value)} {m2.group(1)}") from None
+            raise ScenarioError(path, f"{path} = {_show(value)} is not accepted: {text}") from None
+
+
+_BINDING_RE = re.compile(
+    r"(?P<name>[A-Za-z_][\w.]*)(?P<idx>\[\d+\])?\s*=\s*(?P<val>\S+) is outside the allowed range (?P<range>.+)$")
+
+
+def _range_message(path: str, value: str, rng: str) -> str:
+    """'<path> = <value> is outside the allowed range (a, b)', or '... must be <rule>' for a rule."""
+    rng = rng.strip()
+    if rng[:1] in "([{":
+        return f"{path} = {value} is outside the allowed range {rng}"
+    return f"{path} = {value} must be {rng}"
+
+
+def _get(obj: Any, attr: str, path: str) -> Any:
+    """getattr on a quavctl object; a missing attribute means an older extension."""
+    try:
+        return getattr(obj, attr)
+    except AttributeError:
+        raise ScenarioError(path, f"{path} is not supported by the installed quavctl extension "
+                                  f"(no attribute {attr!r} on {type(obj).__name__}); rebuild it") from None
 
 
 def _show(value: Any) -> str:
@@ -917,7 +945,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     if c.windup_scale is not None:
         put(cp, "windup_scale", c.windup_scale, "controller.windup_scale")
     if c.actuator is not None:
-        act = cp.actuator
+        act = _get(cp, "actuator", "controller.actuator")
         put(act, "u1_max", c.actuator.u1_max, "controller.actuator.u1_max")
         put(act, "u1_min", c.actuator.u1_min, "controller.actuator.u1_min")
         put(act, "torque_max", _vec(c.actuator.torque_max), "controller.actuator.torque_max")
@@ -925,7 +953,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
         put(act, "enabled", c.actuator.enabled, "controller.actuator.enabled")
         put(cp, "actuator", act, "controller.actuator")
     if c.mixer is not None:
-        mix = cp.mixer
+        mix = _get(cp, "mixer", "controller.mixer")
         for f in dataclasses.fields(MixerSection):
             if f.name != "enabled":
                 put(mix, f.name, getattr(c.mixer, f.name), f"controller.mixer.{f.name}")
@@ -949,7 +977,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     if sc.initial.state is not None:
         put(cfg, "x0", _vec(sc.initial.state), "initial.state")
     if sc.measurement is not None:
-        meas = cfg.measurement
+        meas = _get(cfg, "measurement", "measurement")
         for f in dataclasses.fields(MeasurementSection):
             put(meas, f.name, getattr(sc.measurement, f.name), f"measurement.{f.name}")
         put(cfg, "measurement", meas, "measurement")

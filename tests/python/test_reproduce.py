@@ -199,7 +199,7 @@ def test_metrics_agree_with_an_independent_computation(consistent: Run, case: in
     m = consistent.metrics(case, ctl)
     t = s["t"]
     e = own_errors(s)
-    tol = dict(rel=1e-6, abs=1e-7)
+    tol: dict[str, Any] = {"rel": 1e-6, "abs": 1e-7}
     for ax in ("x", "y", "z"):
         assert m["max_abs_pos_err_after_5s_m"][ax] == pytest.approx(own_max(t, e[ax], 5.0), **tol)
         assert m["mean_abs_pos_err_m"][ax] == pytest.approx(np.mean(np.abs(e[ax])), **tol)

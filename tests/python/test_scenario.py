@@ -285,7 +285,7 @@ try:
 
     HAVE_EXT = hasattr(quavctl, "simulate")
 except ImportError:  # pragma: no cover - before the extension is built
-    quavctl = None
+    quavctl = None  # type: ignore[assignment]
     HAVE_EXT = False
 needs_ext = pytest.mark.skipif(not HAVE_EXT, reason="the quavctl extension is not built")
 
@@ -349,8 +349,11 @@ def test_out_of_range_values_from_the_cxx_validation(text, message):
 def test_vector_and_mass_ranges_name_the_element():
     with pytest.raises(ScenarioError) as info:
         to_sim_config(loads_scenario("[vehicle]\ninertia = [4e-3, -1, 8e-3]"), "asmc-arsmc")
-    assert info.value.field.startswith("vehicle.inertia")
-    assert "(0, inf)" in str(info.value)
+    assert info.value.field == "vehicle.inertia[1]"
+    assert str(info.value) == "vehicle.inertia[1] = -1 is outside the allowed range (0, inf)"
+    with pytest.raises(ScenarioError) as info:
+        to_sim_config(loads_scenario("[sim]\nrecord_interval = 1.5e-4"), "asmc-arsmc")
+    assert info.value.field == "sim.record_interval" and "whole multiple of dt" in str(info.value)
     with pytest.raises(ScenarioError) as info:
         to_sim_config(loads_scenario("[mass]\npoints = [[0, 2], [5, -1]]"), "asmc-arsmc")
     assert info.value.field == "mass.points[1]" and "(0, inf)" in str(info.value)
@@ -402,3 +405,21 @@ def test_run_flights_validates_every_flight_before_flying(tmp_path):
         run_flights(flights)
     assert re.match(r"controller\.smc\.c(\[2\])?", info.value.field)
     assert not (tmp_path / "bad" / "asmc-arsmc" / "timeseries.csv").exists()
+
+
+@needs_ext
+def test_features_beyond_the_paper_apply_or_fail_clearly():
+    text = ("[controller]\nwindup_scale = 0.5\n[controller.actuator]\ntilt_max = 0.6\n"
+            "[controller.asmc]\nm_hat_min = 0.5\n[measurement]\ndelay = 2\n")
+    sc = loads_scenario(text)
+    if hasattr(quavctl.CascadeParams(), "actuator") and hasattr(quavctl.SimConfig(), "measurement"):
+        cfg = to_sim_config(sc, "asmc-arsmc")
+        assert cfg.controller.actuator.enabled and cfg.controller.actuator.tilt_max == pytest.approx(0.6)
+        assert cfg.controller.windup_scale == pytest.approx(0.5)
+        assert cfg.controller.asmc.m_hat_min == pytest.approx(0.5)
+        assert cfg.measurement.delay == 2
+    else:  # an extension built before these existed
+        with pytest.raises(ScenarioError, match="not supported by the installed quavctl"):
+            to_sim_config(sc, "asmc-arsmc")
+    # absent sections leave the simulator defaults alone, whatever the build
+    assert list(to_sim_config(loads_scenario(""), "asmc-arsmc").validate()) == []
