@@ -22,6 +22,7 @@ import concurrent.futures as cf
 import json
 import math
 import os
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -189,6 +190,14 @@ def run_flight(flight: Flight) -> FlightOutcome:
     return _run_configured(flight, cfg)
 
 
+def _import_control() -> None:
+    """Import python-control (used for the yaw rise time); it takes seconds (scipy.signal)."""
+    try:
+        import control  # noqa: F401
+    except ImportError:  # reported by the metrics when they need it
+        pass
+
+
 ProgressFn = Callable[[FlightOutcome, int, int], None]
 HeartbeatFn = Callable[[list[str], float], None]
 
@@ -221,6 +230,8 @@ def run_flights(
     for sc_dir, sc in by_dir.items():
         write_json(sc_dir / "scenario.json", scenario_to_dict(sc))
     results: list[FlightOutcome | None] = [None] * len(flights)
+    # python-control's import (seconds) overlaps the first flights, which release the GIL
+    threading.Thread(target=_import_control, name="import-control", daemon=True).start()
     t_start = time.perf_counter()
     last_beat = t_start
     with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="flight") as pool:
