@@ -14,8 +14,9 @@ Mechanisms (NOTES.md; equation numbers are the paper's):
   beta_z1 s_z moves the same thrust, regressor (g, -1)) refines s_z to
   |m'| g / (beta_z2 g^2 + beta_z1).
 * **z error after a drop.** The estimate must move by |Delta m| = beta_z2 g int s_z dt,
-  so int s_z dt = |Delta m| / (beta_z2 g), and because the adaptation settles in
-  ~1 s << 1/r_z, e_z rises by about that much before decaying with 1/r_z.
+  so int s_z dt = |Delta m| / (beta_z2 g), and because the adaptation loop
+  m s'' + m c1 s' + (beta_z2 g^2 + beta_z1) s = 0 settles in 8 / c1 ~ 1.3 s << 1/r_z,
+  e_z rises by about that much before decaying with 1/r_z.
 * **Yaw rise.** With (13), s(0) = 0 and ideal sliding gives eps' = -omega sig^beta(eps),
   reaching zero at eq. (16) t_eps = |eps0|^(1-beta) / (omega (1-beta)); e_psi follows
   eps through the NTSM surface, so the yaw cannot settle before that.
@@ -240,6 +241,12 @@ class ZDrop:
     t_peak: float
     rise: float                # measured e_z_peak - e_z_before
     max_abs_e_z: float         # measured max |e_z| in the window (the metrics' number)
+    dm_hat: float              # measured change of m_hat over the window [kg]
+    m_hat_err_before: float    # measured mean m_hat - m over the second before the drop [kg]
+    m_hat_err_after: float     # measured m_hat - m at the end of the window [kg]
+    ubar_weighted: float       # s_z-weighted mean of Ubar_a = g + zdd_d - r_z e_z' - c1 s_z [m/s^2]
+    zeta_pred: float           # damping ratio of m s'' + m c1 s' + (beta_z2 g^2 + beta_z1) s = 0 at m_after
+    settle_pred: float         # 2 % settling time 4 / (zeta omega_n) = 8 / c1 [s]
 
 
 def z_drops(ts: Timeseries, gains: Gains, after_s: float = 3.0) -> list[ZDrop]:
@@ -257,17 +264,28 @@ def z_drops(ts: Timeseries, gains: Gains, after_s: float = 3.0) -> list[ZDrop]:
         e_before = _mean(ez[before]) if np.any(before) else 0.0
         dev = ez[w] - e_before
         k = int(np.argmax(np.abs(dev)))
+        ubar = g + ts["az_d"][w] - rz * (ts["vz"][w] - ts["vz_d"][w]) - gains.c1 * sz[w] \
+            if all(c in ts for c in ("az_d", "vz", "vz_d")) else np.full(int(np.count_nonzero(w)), g)
+        i_s = _trapz(sz[w], t[w])
+        i_su = _trapz(sz[w] * ubar, t[w])
+        mh = ts["m_hat"][w]
         out.append(ZDrop(
             step=st,
             window=(st.t, st.t + after_s),
             rise_pred=dm / (bz2 * g),
             rise_pred_refined=dm * g / (bz2 * g * g + bz1),
-            int_s_z=_trapz(sz[w], t[w]),
+            int_s_z=i_s,
             e_z_before=e_before,
             e_z_peak=float(ez[w][k]),
             t_peak=float(t[w][k]),
             rise=float(dev[k]),
             max_abs_e_z=_max_abs(ez[w]),
+            dm_hat=float(mh[-1] - mh[0]),
+            m_hat_err_before=_mean((ts["m_hat"] - ts["m"])[before]) if np.any(before) else 0.0,
+            m_hat_err_after=float(mh[-1] - ts["m"][w][-1]),
+            ubar_weighted=i_su / i_s if i_s != 0 else math.nan,
+            zeta_pred=gains.c1 * math.sqrt(st.m_after) / (2.0 * math.sqrt(bz2 * g * g + bz1)),
+            settle_pred=8.0 / gains.c1,
         ))
     return out
 
@@ -451,6 +469,8 @@ class MassEstimate:
     t_max: float
     mean_err: float           # mean (m_hat - m) after t0 [kg]
     max_abs_err_equiv: float  # max |m_hat - dhat_z/g - m| after t0 [kg]; nan without dhat_z
+    max_abs_err_all: float    # max |m_hat - m| over the whole flight [kg]
+    t_max_all: float
 
 
 def mass_estimate(ts: Timeseries, g: float, t0: float = 5.0) -> MassEstimate | None:
@@ -461,7 +481,10 @@ def mass_estimate(ts: Timeseries, g: float, t0: float = 5.0) -> MassEstimate | N
     k = int(np.argmax(np.abs(err)))
     dz = ts.get("dhat_z")
     equiv = _max_abs(err - dz[w] / g) if dz is not None else math.nan
-    return MassEstimate(t0, float(abs(err[k])), float(ts.t[w][k]), _mean(err), equiv)
+    err_all = ts["m_hat"] - ts["m"]
+    ka = int(np.argmax(np.abs(err_all)))
+    return MassEstimate(t0, float(abs(err[k])), float(ts.t[w][k]), _mean(err), equiv,
+                        float(abs(err_all[ka])), float(ts.t[ka]))
 
 
 # --------------------------------------------------------------------------------------
@@ -480,6 +503,9 @@ class AngleExtremes:
     cmd_min: float
     max_after_2s: float       # max |angle| over t >= 2 s (past the start transient)
     ref_tilt: float           # atan(max horizontal |a_d| / g): the tilt the reference itself needs
+    cmd_absmax: float         # max |commanded angle| [rad]
+    t_cmd_absmax: float
+    max_first_2s: float       # max |angle| over t <= 2 s
 
 
 def angle_extremes(ts: Timeseries, axis: str, g: float) -> AngleExtremes:
@@ -487,6 +513,7 @@ def angle_extremes(ts: Timeseries, axis: str, g: float) -> AngleExtremes:
     cmd = ts[f"{axis}_cmd"]
     t = ts.t
     imax, imin = int(np.argmax(a)), int(np.argmin(a))
+    kc = int(np.argmax(np.abs(cmd)))
     late = ts.window(2.0, math.inf)
     acc = 0.0
     if "ax_d" in ts and "ay_d" in ts:
@@ -498,6 +525,9 @@ def angle_extremes(ts: Timeseries, axis: str, g: float) -> AngleExtremes:
         cmd_max=float(np.max(cmd)), cmd_min=float(np.min(cmd)),
         max_after_2s=_max_abs(a[late]),
         ref_tilt=math.atan(acc / g),
+        cmd_absmax=float(np.abs(cmd[kc])),
+        t_cmd_absmax=float(t[kc]),
+        max_first_2s=_max_abs(a[ts.window(0.0, 2.0)]),
     )
 
 

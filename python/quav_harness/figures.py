@@ -34,6 +34,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
 
 from .paper_values import CONTROLLER_NUMBER, controller_label, figure_number
@@ -186,18 +187,28 @@ def _time_panels(
                 continue
             ax.plot(ts.t, y * scale, color=fl.color, linewidth=0.9, label=fl.label if row == 0 else None)
             if reference and col in reference and reference[col] in ts:
-                ref_label = None
-                if row == 0 and k == 0:
-                    ref_label = "reference / command (dashed)"
                 ax.plot(ts.t, ts[reference[col]] * scale, color=fl.color if len(flights) > 1 else "black",
-                        linestyle="--", linewidth=1.0, alpha=0.9, label=ref_label)
+                        linestyle="--", linewidth=1.0, alpha=0.9)
         _mark_divergence(ax, flights)
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
-    axes[0].legend(loc="best", fontsize=8)
+    extra = []
+    if reference:
+        what_ref = "reference / command" if len(flights) == 1 else "reference / command (each controller's colour)"
+        extra.append(Line2D([], [], label=f"{what_ref}, dashed", **REF_STYLE))
+    _figure_legend(fig, axes[0], extra)
     fig.suptitle(_title(case, kind, what, flights))
     return fig
+
+
+def _figure_legend(fig: Figure, ax: Axes, extra: Sequence[Line2D] = ()) -> None:
+    """One legend below the panels, so that it never hides data."""
+    handles, labels = ax.get_legend_handles_labels()
+    handles = list(handles) + list(extra)
+    labels = list(labels) + [str(h.get_label()) for h in extra]
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(3, len(handles)), fontsize=8)
 
 
 def _step(n: int, target: int = 6000) -> int:
@@ -264,8 +275,8 @@ def _mass(flights: Sequence[_Flight], case: int) -> Figure:
     ax_err.set_ylabel("m_hat - m [kg]")
     ax_m.set_ylabel("mass [kg]")
     ax_m.set_xlabel("t [s]")
-    ax_err.legend(loc="best", fontsize=8)
     ax_m.legend(loc="best", fontsize=8)
+    _figure_legend(fig, ax_err)
     fig.suptitle(_title(case, "mass_err", "mass-estimate error", flights))
     return fig
 

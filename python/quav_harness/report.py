@@ -50,7 +50,7 @@ REPORT_NAME = "report.md"
 
 #: Columns the report reads from each timeseries.csv (others are not parsed).
 REPORT_COLUMNS: tuple[str, ...] = (
-    "t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d", "ax_d", "ay_d",
+    "t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d", "ax_d", "ay_d", "az_d",
     "phi", "theta", "psi", "psi_d", "phi_cmd", "theta_cmd", "phi_ref", "theta_ref", "psi_ref",
     "m", "m_hat", "dhat_z", "s_x", "s_y", "s_z", "eps_psi",
     "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
@@ -293,6 +293,12 @@ def _setup(cases: Sequence[int], runs: Mapping[int, Mapping[str, Run]],
     return lines
 
 
+def _diverged_note(*runs: Run) -> list[str]:
+    out = [f"`{r.controller}` diverged at t = {num(r.divergence_time)} s: its numbers cover only the recorded part, "
+           "and a window that starts later is n/a (see [Divergence](#divergence))." for r in runs if r.diverged]
+    return [" ".join(out), ""] if out else []
+
+
 def _case1_table(run: Run) -> list[str]:
     m = run.metrics
     pos = m.get("max_abs_pos_err_after_5s_m") or {}
@@ -321,7 +327,8 @@ def _case1_table(run: Run) -> list[str]:
         ["mass-estimate error, whole flight [kg]", f"< {num(pv.CASE1_MASS_ERR_BOUND_KG)}", num(mass_all),
          _bound_verdict(mass_all, pv.CASE1_MASS_ERR_BOUND_KG, anchor="Mass estimate")],
     ]
-    return ["### Case 1 (Figs. 4-7)", "", *_table(["Quantity", "Paper", "Ours", "Verdict"], rows), ""]
+    return ["### Case 1 (Figs. 4-7)", "", *_diverged_note(run), *_table(["Quantity", "Paper", "Ours", "Verdict"], rows),
+            ""]
 
 
 def _case2_table(run: Run) -> list[str]:
@@ -334,7 +341,8 @@ def _case2_table(run: Run) -> list[str]:
     pos = run.metrics.get("max_abs_pos_err_after_5s_m") or {}
     rows.append(["max z error after 5 s [m]", num(pv.CASE2_MAX_Z_ERR_M), num(_fnum(pos.get("z"))),
                  _verdict(_fnum(pos.get("z")), pv.CASE2_MAX_Z_ERR_M, anchor="Mass drops")])
-    return ["### Case 2 (Figs. 8-11)", "", *_table(["Quantity", "Paper", "Ours", "Verdict"], rows), ""]
+    return ["### Case 2 (Figs. 8-11)", "", *_diverged_note(run), *_table(["Quantity", "Paper", "Ours", "Verdict"], rows),
+            ""]
 
 
 def _table3(runs: Mapping[str, Run]) -> list[str]:
@@ -349,7 +357,7 @@ def _table3(runs: Mapping[str, Run]) -> list[str]:
             ours_err = _fnum(err.get(axis)) if isinstance(err, Mapping) else None
             rows.append([pv.controller_label(c), f"{axis}_bar [m]", fixed(paper, dec), num(ours_pos), num(ours_err),
                          _verdict(ours_pos, paper, anchor="Table 3")])
-    return ["### Case 3, Table 3 (\"mean absolute errors\")", "",
+    return ["### Case 3, Table 3 (\"mean absolute errors\")", "", *_diverged_note(*runs.values()),
             *_table(["Controller", "Quantity", "Paper", "Ours: mean abs position", "Ours: mean abs error",
                      "Paper vs our mean abs position"], rows), ""]
 
@@ -368,7 +376,7 @@ def _table4(runs: Mapping[str, Run]) -> list[str]:
             anchor = "Yaw rise time" if attr == "t_psi" else "Table 4 tilt extremes"
             rows.append([pv.controller_label(c), label, fixed(paper, dec), num(ours),
                          _verdict(ours, paper, anchor=anchor)])
-    return ["### Case 3, Table 4", "", *_table(["Controller", "Quantity", "Paper", "Ours", "Verdict"], rows), ""]
+    return ["### Case 3, Table 4", "", *_diverged_note(*runs.values()), *_table(["Controller", "Quantity", "Paper", "Ours", "Verdict"], rows), ""]
 
 
 # --- explanations -----------------------------------------------------------------------
@@ -466,23 +474,42 @@ def _explain_drops(run: Run, gains: Gains) -> list[str]:
             f"{num(d.e_z_peak)} at {num(d.t_peak, 4)} s",
             num(d.rise),
             num(d.max_abs_e_z),
+            num(d.dm_hat),
+            num(d.ubar_weighted),
             "n/a" if r is None else f"{num(r.max_abs_err, 3)} kg; within {num(100 * r.frac, 2)} % of the drop after "
             + ("n/a" if r.recovery_time is None else f"{num(r.recovery_time, 3)} s"),
         ])
     d0 = drops[0]
+    worst = max(drops, key=lambda d: d.int_s_z)
+    why = ""
+    if math.isfinite(worst.ubar_weighted) and worst.int_s_z > 1.1 * worst.rise_pred:
+        law = abs(worst.dm_hat) / (gains.beta_z2 * worst.ubar_weighted)
+        zetas = ", ".join(f"{num(d.zeta_pred, 2)} after the {num(d.step.t, 4)} s drop ({num(d.step.m_after, 3)} kg)"
+                          for d in drops)
+        why = ("The small-signal prediction takes Ubar_a = g and an m_hat that moves by exactly |Delta m|. After the "
+               f"{num(worst.step.t, 4)} s drop neither holds. m_hat started {num(worst.m_hat_err_before, 3)} kg from m "
+               f"and ended the window {num(worst.m_hat_err_after, 3)} kg from it, so it moved {num(worst.dm_hat)} kg "
+               f"for a {num(worst.step.dm, 3)} kg drop. And Ubar_a = g + zdd_d - r_z e_z' - c1 s_z falls below g while "
+               f"s_z is large (s_z-weighted mean {num(worst.ubar_weighted)} m/s^2): the lighter the vehicle, the less "
+               "damped the adaptation loop m s'' + m c1 s' + (beta_z2 g^2 + beta_z1) s = 0, with damping ratio "
+               f"c1 sqrt(m) / (2 sqrt(beta_z2 g^2 + beta_z1)) = {zetas}, and the higher s_z peaks. With these "
+               f"measured values the mass law gives int s_z dt = |Delta m_hat| / (beta_z2 Ubar_a) = {num(law)} m, as "
+               f"measured ({num(worst.int_s_z)} m).")
     return [
         "### Mass drops",
         "",
         f"A drop of |Delta m| must move m_hat by the same amount: |Delta m| = beta_z2 g int s_z dt, so "
         f"int s_z dt = |Delta m| / (beta_z2 g) = {num(d0.rise_pred)} m for {num(abs(d0.step.dm), 3)} kg. The "
-        "adaptation settles in about a second, much faster than 1/r_z = "
-        f"{num(1 / gains.r_z)} s, so e_z rises by about that much before decaying: a 0.5 kg drop adds about "
+        "adaptation loop m s'' + m c1 s' + (beta_z2 g^2 + beta_z1) s = 0 settles in about 8 / c1 = "
+        f"{num(d0.settle_pred, 3)} s, much faster than 1/r_z = {num(1 / gains.r_z)} s, so e_z rises by about that much before decaying: a 0.5 kg drop adds about "
         f"{num(d0.rise_pred)} m of z error (refined with beta_z1: {num(d0.rise_pred_refined)} m). The paper "
         f"reports {num(pv.CASE2_MAX_Z_ERR_M)} m. Measured over the 3 s after each drop:",
         "",
         *_table(["Drop", "Predicted rise [m]", "int s_z dt [m]", "e_z before [m]", "e_z peak [m]",
-                 "Measured rise [m]", "max abs e_z [m]", "mass-estimate error"], rows),
+                 "Measured rise [m]", "max abs e_z [m]", "m_hat change [kg]", "s_z-weighted Ubar_a [m/s^2]",
+                 "mass-estimate error"], rows),
         "",
+        *([why.strip(), ""] if why else []),
     ]
 
 
@@ -598,7 +625,8 @@ def _explain_mass(runs1: Run | None, runs2: Run | None, gains: Gains) -> list[st
                 "m_hat and Delta_hat_z enter the thrust only as m_hat Ubar_a - Delta_hat_z (regressor ~ (g, -1)), so "
                 "they are not separately identifiable: part of the mass change and of the z disturbance "
                 "(which is also a force m Delta_z) is carried by Delta_hat_z. The thrust-equivalent estimate "
-                f"m_hat - Delta_hat_z / g misses m by at most {num(me.max_abs_err_equiv)} kg after 5 s.")
+                f"m_hat - Delta_hat_z / g misses m by at most {num(me.max_abs_err_equiv)} kg after 5 s. Over the "
+                f"whole flight the largest error is {num(me.max_abs_err_all)} kg at t = {num(me.t_max_all, 3)} s.")
             lines.append("")
     if runs2 is not None:
         recs = mass_recoveries(runs2.series)
@@ -626,7 +654,10 @@ def _explain_tilt(runs: Mapping[str, Run], gains: Gains) -> list[str]:
             first = first or ex
             rows.append([pv.controller_label(c), axis, f"{fixed(pmax, 4)} / {fixed(pmin, 4)}",
                          f"{num(ex.max)} at {num(ex.t_max, 3)} s / {num(ex.min)} at {num(ex.t_min, 3)} s",
-                         f"{num(ex.cmd_max)} / {num(ex.cmd_min)}", num(ex.max_after_2s)])
+                         f"{num(ex.cmd_max)} / {num(ex.cmd_min)}; max abs {num(ex.cmd_absmax)} at "
+                         f"{num(ex.t_cmd_absmax, 3)} s", num(ex.max_first_2s), num(ex.max_after_2s)])
+            if c == "asmc-arsmc" and axis == "theta":
+                first = ex
     if first is None:
         return []
     any_run = next(iter(runs.values())).series
@@ -635,13 +666,18 @@ def _explain_tilt(runs: Mapping[str, Run], gains: Gains) -> list[str]:
         "### Table 4 tilt extremes",
         "",
         f"The reference (54) itself needs at most atan(max |a_d,xy| / g) = {num(first.ref_tilt, 3)} rad of tilt. "
-        f"The vehicle starts at rest while (54) moves at ({num(v0[0], 3)}, {num(v0[1], 3)}, {num(v0[2], 3)}) m/s, so "
-        "the extremes are set by the start transient, the disturbance and the attitude law's gains; the paper "
-        "gives neither its initial state nor its comparison controllers' laws and gains, so controllers 1 and 2 "
-        "here are the project's SMC/BSMC, not the paper's.",
+        f"The vehicle starts at rest while (54) moves at ({num(v0[0], 3)}, {num(v0[1], 3)}, {num(v0[2], 3)}) m/s: "
+        f"at the start the position loop commands up to {num(first.cmd_absmax, 3)} rad of pitch (controller 3, "
+        f"t = {num(first.t_cmd_absmax, 3)} s), but the command falls back within a second and the pitch reaches only "
+        f"{num(first.max_first_2s, 3)} rad in the first 2 s; afterwards the disturbance and the mass events keep "
+        f"|theta| below {num(first.max_after_2s, 3)} rad. Our extremes are therefore a few hundredths of a radian, "
+        "where the paper reports 0.2-0.9 rad (12-54 deg) for a reference that needs about 0.01 rad; such "
+        "excursions need a start far from the reference or a much rougher transient than ours. The paper gives "
+        "neither its initial state nor its comparison controllers' laws and gains, so controllers 1 and 2 here "
+        "are the project's SMC/BSMC, not the paper's.",
         "",
         *_table(["Controller", "Angle", "Paper max / min [rad]", "Ours max / min [rad]",
-                 "Ours commanded max / min [rad]", "Ours max abs after 2 s [rad]"], rows),
+                 "Ours commanded [rad]", "Ours max abs, 0-2 s [rad]", "Ours max abs after 2 s [rad]"], rows),
         "",
     ]
 
@@ -679,45 +715,78 @@ def _divergence(variant: str, runs: Mapping[int, Mapping[str, Run]], attribution
     if not do_attr:
         return lines
     try:
-        from .attribution import ALL, NONE, attribute_printed_forms
+        from .attribution import attribute_printed_forms
 
-        flights = attribute_printed_forms(dt=dt, duration=3.0)
+        att = attribute_printed_forms(dt=dt, duration=3.0)
     except Exception as exc:  # noqa: BLE001 - the report is still useful without it
         lines += [f"Printed-form attribution flights were not run: {type(exc).__name__}: {exc}", ""]
         return lines
-    rows = [[f"`{f.switch}`" if f.switch not in (ALL, NONE) else f.switch,
-             "yes" if f.diverged else "no",
-             num(f.divergence_time) if f.diverged else "-", f.reason or "-",
-             num(f.max_tilt_deg, 3), num(f.max_pos_err_m, 3)] for f in flights]
-    alone = [f for f in flights if f.switch not in (ALL, NONE)]
-    bad = [f for f in alone if f.diverged]
-    ok = [f for f in alone if not f.diverged]
-    all_f = next((f for f in flights if f.switch == ALL), None)
+    lines += _attribution_section(att)
+    return lines
+
+
+def _attribution_section(att: Any) -> list[str]:
+    dur = num(att.duration)
+
+    def row(label: str, f: Any) -> list[str]:
+        return [label, "yes" if f.diverged else "no", num(f.divergence_time) if f.diverged else "-",
+                f.reason or "-", num(f.max_tilt_deg, 3), num(f.max_pos_err_m, 3)]
+
+    head = ["Printed forms on", "Diverges", "At t [s]", "Reason", "max tilt [deg]", "max position error [m]"]
+    rows = [row(f"`{f.switch}` alone", f) for f in att.singles]
+    rows += [row("all (as printed)", att.all_on), row("none (consistent)", att.none_on)]
+    loo_rows = [row(f"all but `{f.switch}`", f) for f in att.leave_one_out]
+    bad = att.diverging_singles
+    saved = [f for f in att.leave_one_out if not f.diverged]
+    pairs = att.diverging_pairs
     summary = []
     if bad:
         summary.append("Alone, " + ", ".join(f"`{f.switch}` (at t = {num(f.divergence_time)} s)" for f in bad)
-                       + f" diverge{'s' if len(bad) == 1 else ''} within {num(bad[0].duration)} s.")
+                       + f" diverge{'s' if len(bad) == 1 else ''} within {dur} s; every other printed form alone "
+                       f"stays within the limits for {dur} s.")
     else:
-        summary.append(f"No printed form alone diverges within {num(alone[0].duration) if alone else '3'} s.")
-    if ok:
-        summary.append("Alone, " + ", ".join(f"`{f.switch}`" for f in ok) + " stay within the limits for the "
-                       "3 s (they may still degrade tracking; max tilt and position error in the table).")
-    if all_f is not None:
-        summary.append("With every printed form on: " + (f"diverges at t = {num(all_f.divergence_time)} s."
-                                                         if all_f.diverged else "no divergence within 3 s."))
-    lines += [
+        summary.append(f"No printed form alone diverges within {dur} s.")
+    if att.all_on.diverged:
+        summary.append(f"With every printed form on the flight diverges at t = {num(att.all_on.divergence_time)} s.")
+    if saved:
+        summary.append("Switching off " + " or ".join(f"`{f.switch}`" for f in saved)
+                       + " alone is enough to keep the as-printed controller within the limits.")
+    else:
+        summary.append("Switching off any single printed form is not enough: every 'all but one' flight still "
+                       "diverges, so more than one printed form diverges on its own or in combination.")
+    if pairs:
+        summary.append("Among the forms that are harmless alone, these pairs diverge together: "
+                       + ", ".join(f"`{f.switch}` (at t = {num(f.divergence_time)} s, {f.reason})" for f in pairs)
+                       + ".")
+    elif att.pairs:
+        summary.append(f"No pair of the forms that are harmless alone diverges within {dur} s "
+                       f"({len(att.pairs)} pairs flown).")
+    for f in att.fixes:
+        off = " and ".join(f"`{n}`" for n in f.switch.split(" + "))
+        summary.append(f"Every printed form except {off}: " + (
+            f"still diverges at t = {num(f.divergence_time)} s ({f.reason})." if f.diverged else
+            f"stays within the limits for {dur} s (max tilt {num(f.max_tilt_deg, 3)} deg, max position error "
+            f"{num(f.max_pos_err_m, 3)} m)."))
+    if any(not f.diverged for f in att.fixes):
+        causes = [f"`{f.switch}`" for f in bad] + [f"the pair `{f.switch}`" for f in pairs]
+        summary.append(f"The as-printed divergence within {dur} s therefore comes from " + " and from ".join(causes)
+                       + f"; the remaining printed forms, even all together, stay within the limits for {dur} s "
+                       "(they change the tracking, see the max tilt and position error columns).")
+    return [
         "### Which printed forms cause it",
         "",
-        f"Case 1, controller 3, {num(alone[0].duration if alone else 3.0)} s flights at dt = {num(dt)} s with the "
-        "consistent controller and exactly one printed form switched on (see `docs/paper-errata.md` for each):",
-        "",
-        *_table(["Printed form on", "Diverges", "At t [s]", "Reason", "max tilt [deg]", "max position error [m]"],
-                rows),
+        f"Case 1, controller 3, {dur} s flights at dt = {num(att.dt)} s, with the consistent controller and only the "
+        "listed printed forms switched on (`docs/paper-errata.md` describes each switch).",
         "",
         " ".join(summary),
         "",
+        *_table(head, rows),
+        "",
+        "Every printed form but one:",
+        "",
+        *_table(head, loo_rows),
+        "",
     ]
-    return lines
 
 
 def _figures(out_dir: Path, cases: Sequence[int]) -> list[str]:
@@ -775,27 +844,52 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
     lines += ["## Why the numbers differ", "",
               "Each paragraph gives a prediction from the gains that flew and the measurement from the run's "
               "own recorded columns (computed by `quav_harness.explanations` when this report was written).", ""]
+    ok1 = r1 if r1 is not None and not r1.diverged else None
+    ok2 = r2 if r2 is not None and not r2.diverged else None
+    ok3 = {c: r for c, r in r3s.items() if not r.diverged}
+    skipped: list[tuple[str, list[Run]]] = []
     if r3s:
-        lines += _explain_table3(r3s)
-    if r1 is not None:
-        lines += _explain_z_floor(r1, gains[1])
-    if r2 is not None:
-        lines += _explain_drops(r2, gains[2])
-    if r3s:
-        lines += _explain_yaw(r3s, gains[3], 3)
+        lines += _explain_table3(ok3) if ok3 else []
+        if len(ok3) < len(r3s):
+            skipped.append(("Table 3" if not ok3 else "Table 3, diverged runs",
+                            [r for r in r3s.values() if r.diverged]))
+    if ok1 is not None:
+        lines += _explain_z_floor(ok1, gains[1])
     elif r1 is not None:
-        lines += _explain_yaw({"asmc-arsmc": r1}, gains[1], 1)
-    if r1 is not None:
-        lines += _explain_xy(r1, gains[1])
-        lines += _explain_attitude(r1, 1, gains[1])
-    if r1 is not None or r2 is not None:
+        skipped.append(("z error floor", [r1]))
+    if ok2 is not None:
+        lines += _explain_drops(ok2, gains[2])
+    elif r2 is not None:
+        skipped.append(("Mass drops", [r2]))
+    if "asmc-arsmc" in ok3:
+        lines += _explain_yaw(ok3, gains[3], 3)
+    elif ok1 is not None and not r3s:
+        lines += _explain_yaw({"asmc-arsmc": ok1}, gains[1], 1)
+    elif r3s or r1 is not None:
+        skipped.append(("Yaw rise time", [r for r in (r3s.get("asmc-arsmc"), r1) if r is not None and r.diverged]))
+    if ok1 is not None:
+        lines += _explain_xy(ok1, gains[1])
+        lines += _explain_attitude(ok1, 1, gains[1])
+    elif r1 is not None:
+        skipped += [("x and y time constant", [r1]), ("Attitude error", [r1])]
+    if ok1 is not None or ok2 is not None:
         g = gains.get(1) or gains.get(2)
         assert g is not None
-        lines += _explain_mass(r1, r2, g)
-    if r3s:
-        lines += _explain_tilt(r3s, gains[3])
-    if r1 is not None:
-        lines += _explain_return(r1)
+        lines += _explain_mass(ok1, ok2, g)
+    elif r1 is not None or r2 is not None:
+        skipped.append(("Mass estimate", [r for r in (r1, r2) if r is not None]))
+    if ok3:
+        lines += _explain_tilt(ok3, gains[3])
+    if len(ok3) < len(r3s):
+        skipped.append(("Table 4 tilt extremes" if not ok3 else "Table 4 tilt extremes, diverged runs",
+                        [r for r in r3s.values() if r.diverged]))
+    if ok1 is not None:
+        lines += _explain_return(ok1)
+    for title, rs in skipped:
+        who = ", ".join(f"`{r.controller}` (case {r.metrics.get('case', '?')}) at t = {num(r.divergence_time)} s"
+                        for r in rs)
+        lines += [f"### {title}", "", f"Not evaluated for the run(s) that diverged: {who}; their recordings end "
+                  "before the windows this explanation needs. See [Divergence](#divergence).", ""]
 
     dt = None
     for rs in runs.values():

@@ -247,5 +247,23 @@ def test_real_attribution_flights(real_case1: Path) -> None:
     assert time.perf_counter() - t0 < 30.0
     sec = text.split("### Which printed forms cause it", 1)[1]
     for name in PRINTED_FORM_NAMES:
-        assert f"| `{name}` |" in sec
-    assert "all as printed" in sec
+        assert f"| `{name}` alone |" in sec
+    assert "all (as printed)" in sec and "all but `td_eps_cubed`" in sec
+
+
+def test_diverged_runs_are_not_explained_from_missing_windows(tmp_path: Path) -> None:
+    write_run(tmp_path / "case1", 1, "asmc-arsmc", dt=0.01, diverge_at=0.6, variant="as-printed")
+    write_run(tmp_path / "case2", 2, "asmc-arsmc", dt=0.01, diverge_at=0.5, variant="as-printed")
+    text = write_report(tmp_path, [1, 2], "as-printed", attribution=False).read_text()
+    floor = text.split("### z error floor", 1)[1].split("\n### ", 1)[0]
+    assert "Not evaluated" in floor and "at t = 0.6 s" in floor
+    assert "Not evaluated" in text.split("### Mass drops", 1)[1].split("\n### ", 1)[0]
+    assert "`asmc-arsmc` diverged at t = 0.6 s: its numbers cover only the recorded part" in text
+    div = text.split("## Divergence", 1)[1]
+    assert "diverged at t = 0.6 s" in div and "diverged at t = 0.5 s" in div
+
+
+def test_section_headings_are_unique(report_text: str) -> None:
+    heads = [ln for ln in report_text.splitlines() if ln.startswith("#")]
+    per_level = [h for h in heads if not h.startswith("### Case")]
+    assert len(per_level) == len(set(per_level)), per_level
