@@ -83,8 +83,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dt", type=_positive_float, default=None, metavar="DT",
                    help="plant step [s], overrides the file (the recording stays on its grid, a whole "
                         "multiple of DT)")
-    p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:3], default=None,
-                   help="disturbance preset, overrides the file")
+    p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:4], default=None,
+                   help="disturbance kind, overrides the file ('random' uses the file's seed, band and rms)")
     p.add_argument("--disturbance-scale", type=_nonneg_float, default=None, metavar="K",
                    help="factor on the disturbance, overrides the file")
     p.add_argument("--jobs", "-j", type=_jobs, default=None, metavar="N",

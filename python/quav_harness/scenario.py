@@ -307,7 +307,8 @@ class DisturbanceSection:
     seed: int = _f(0, unit="", doc="random: seed of numpy.random.default_rng", range=(0, 2**63 - 1, True, True))
     band: tuple[float, float] = _f((0.5, 5.0), unit="rad/s", doc="random: frequency band [lo, hi]")
     rms: tuple[float, ...] = _f((0.1, 0.1, 0.1, 0.3, 0.3, 0.1), unit="m/s^2 (x,y,z), rad/s^2 (phi,theta,psi)",
-                                doc="random: RMS per channel (x, y, z, phi, theta, psi), or one number", len=6)
+                                doc="random: RMS per channel (x, y, z, phi, theta, psi), or one number", len=6,
+                                scalar_ok=True)
     n_sines: int = _f(8, unit="", doc="random: sines per channel", range=(1, MAX_TERMS, True, True))
     x: SeriesSection | None = _f(None, unit="m/s^2", doc="custom: channel x")
     y: SeriesSection | None = _f(None, unit="m/s^2", doc="custom: channel y")
@@ -491,7 +492,7 @@ def _convert(value: Any, tp: Any, path: str, md: typing.Mapping[str, Any]) -> An
     if origin is tuple:
         args = typing.get_args(tp)
         variadic = len(args) == 2 and args[1] is Ellipsis
-        if variadic and args[0] is float and "len" in md and not isinstance(value, list):
+        if variadic and args[0] is float and md.get("scalar_ok") and not isinstance(value, list):
             # one number for every element, e.g. rms = 0.2
             v = _number(value, path)
             items: list[Any] = [v] * int(md["len"])

@@ -191,6 +191,7 @@ def test_unknown_key_lists_the_allowed_ones():
         ("[disturbance]\nseed = -1", "disturbance.seed", "outside the allowed range"),
         ("[disturbance.x]\noffset = 1", "disturbance.x", "kind = \"custom\""),
         ("[initial]\nstate = [0, 0, 0]", "initial.state", "exactly 12"),
+        ("[initial]\nstate = 0", "initial.state", "an array of 12 numbers"),
         ("[initial]\nat_reference = false", "initial.state", "12 numbers"),
         ("[initial]\nat_reference = true\nstate = " + repr([0.0] * 12), "initial.state", "at_reference"),
     ],
