@@ -186,7 +186,7 @@ class _Progress:
 
     def beat(self, running: list[str], elapsed: float) -> None:
         if not self.quiet:
-            self.write(f"  ... {elapsed:.0f} s elapsed, still flying: {', '.join(running)}")
+            self.write(f"  ... {elapsed:.0f} s elapsed, not finished yet: {', '.join(running)}")
 
     def close(self) -> None:
         if self.bar is not None:
