@@ -53,6 +53,9 @@ class Gains:
     beta_psi: float
     omega_psi: float
     source: str = ""
+    eta0: tuple[float, float, float] = (0.5, 0.5, 0.1)  # ARSMC b0 adaptation rate per axis (phi, theta, psi)
+    k1: tuple[float, float, float] = (0.5, 0.5, 0.5)    # ARSMC linear reaching gain per axis
+    k2: tuple[float, float, float] = (0.5, 0.5, 0.5)    # ARSMC power reaching gain per axis
 
 
 def _col(ts: Timeseries, name: str) -> FloatArray:
@@ -434,6 +437,10 @@ class AttitudeSplit:
     max_td_lag_deg: float    # max |TD output - commanded| after t0
     max_cmd_rate_deg_s: float  # max |d(commanded)/dt| after t0
     max_dist: float          # max |Delta| of the channel [rad/s^2]
+    bound_max: float         # max of the ARSMC's adaptive bound b0_hat + b1_hat |e| + b2_hat |e_dot| [rad/s^2]
+    bound_end: float         # the same at the end of the flight
+    b0_rate: float           # mean growth rate of b0_hat over the flight [rad/s^3]
+    mean_abs_s: float        # mean |s| of the attitude surface over the flight
 
 
 def attitude_split(ts: Timeseries, axis: str, t0: float = 5.0) -> AttitudeSplit | None:
@@ -446,6 +453,14 @@ def attitude_split(ts: Timeseries, axis: str, t0: float = 5.0) -> AttitudeSplit 
     ang, cmd, ref = ts[axis][w], ts[cmd_name][w], ts[f"{axis}_ref"][w]
     rate = np.gradient(cmd, ts.t[w])
     dist = ts.get(f"dist_{axis}")
+    names = (f"b0_{axis}", f"b1_{axis}", f"b2_{axis}", f"e_{axis}", f"edot_{axis}")
+    if all(n in ts for n in names):
+        bound = ts[names[0]] + ts[names[1]] * np.abs(ts[names[3]]) + ts[names[2]] * np.abs(ts[names[4]])
+        b_max, b_end = _max_abs(bound), float(bound[-1])
+        span = float(ts.t[-1] - ts.t[0])
+        b_rate = float(ts[names[0]][-1] - ts[names[0]][0]) / span if span > 0 else math.nan
+    else:
+        b_max = b_end = b_rate = math.nan
     return AttitudeSplit(
         axis=axis,
         t0=t0,
@@ -454,6 +469,10 @@ def attitude_split(ts: Timeseries, axis: str, t0: float = 5.0) -> AttitudeSplit 
         max_td_lag_deg=_max_abs(ref - cmd) * RAD2DEG,
         max_cmd_rate_deg_s=_max_abs(rate) * RAD2DEG,
         max_dist=_max_abs(dist[w]) if dist is not None else math.nan,
+        bound_max=b_max,
+        bound_end=b_end,
+        b0_rate=b_rate,
+        mean_abs_s=_mean(np.abs(ts[f"s_{axis}"])) if f"s_{axis}" in ts else math.nan,
     )
 
 

@@ -52,9 +52,11 @@ REPORT_NAME = "report.md"
 REPORT_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "z", "vx", "vy", "vz", "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d", "ax_d", "ay_d", "az_d",
     "phi", "theta", "psi", "psi_d", "phi_cmd", "theta_cmd", "phi_ref", "theta_ref", "psi_ref",
-    "m", "m_hat", "dhat_z", "s_x", "s_y", "s_z", "eps_psi",
+    "m", "m_hat", "dhat_z", "s_x", "s_y", "s_z", "eps_psi", "s_phi", "s_theta", "s_psi",
     "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
     "ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd",
+    "e_phi", "e_theta", "e_psi", "edot_phi", "edot_theta", "edot_psi",
+    "b0_phi", "b1_phi", "b2_phi", "b0_theta", "b1_theta", "b2_theta", "b0_psi", "b1_psi", "b2_psi",
 )
 
 FIGURES: tuple[tuple[str, str], ...] = (
@@ -191,6 +193,11 @@ def gains_from_scenario(d: Mapping[str, Any] | None, source: str) -> Gains:
         f = _fnum(value)
         return default if f is None else f
 
+    def axes(key: str, default: tuple[float, float, float]) -> tuple[float, float, float]:
+        return (pick(get("controller", "arsmc", "phi", key), default[0]),
+                pick(get("controller", "arsmc", "theta", key), default[1]),
+                pick(get("controller", "arsmc", "psi", key), default[2]))
+
     r = get("controller", "asmc", "r") or [None, None, None]
     b1 = get("controller", "asmc", "beta1") or [None, None, None]
     b2 = get("controller", "asmc", "beta2") or [None, None, None]
@@ -205,6 +212,9 @@ def gains_from_scenario(d: Mapping[str, Any] | None, source: str) -> Gains:
         beta_psi=pick(get("controller", "arsmc", "psi", "beta"), t2.beta_psi),
         omega_psi=pick(get("controller", "arsmc", "psi", "omega"), t2.omega_psi),
         source=source or "Table 2 of the paper (no scenario found)",
+        eta0=axes("eta0", (0.5, 0.5, 0.1)),
+        k1=axes("k1", (0.5, 0.5, 0.5)),
+        k2=axes("k2", (0.5, 0.5, 0.5)),
     )
 
 
@@ -592,6 +602,7 @@ def _explain_attitude(run: Run, case: int, gains: Gains) -> list[str]:
     worst = max(pt, key=lambda s: s.max_err_cmd_deg) if pt else None
     text = [f"The paper claims 0.03 deg once the vehicle tracks (case {case}). Measured after 5 s:"]
     if worst is not None:
+        ax_i = ("phi", "theta", "psi").index(worst.axis)
         share = "the attitude law's own error" if worst.max_err_ref_deg >= worst.max_td_lag_deg else "the TD's lag"
         text.append(
             f"the largest roll/pitch error against the commanded angle is {num(worst.max_err_cmd_deg)} deg "
@@ -599,9 +610,18 @@ def _explain_attitude(run: Run, case: int, gains: Gains) -> list[str]:
             f"into the attitude law's error against the TD output it tracks ({num(worst.max_err_ref_deg)} deg) and the "
             f"TD's lag behind the command ({num(worst.max_td_lag_deg)} deg); the larger part is {share}. "
             f"The commanded {worst.axis} moves at up to {num(worst.max_cmd_rate_deg_s, 3)} deg/s and the "
-            f"{worst.axis} disturbance reaches {num(worst.max_dist, 3)} rad/s^2; the ARSMC regulates to "
-            "finite-time only on its ideal surface, and with Table 2's gains (k1 = k2 = 0.5) the residual of a "
-            "disturbance of this size is tenths of a degree, not hundredths.")
+            f"{worst.axis} disturbance reaches {num(worst.max_dist, 3)} rad/s^2. The proof (25)-(27) rests on Lemma 1, "
+            "b_hat >= b: the adaptive bound b0_hat + b1_hat |e| + b2_hat |e_dot| of (19) must dominate |Delta|. "
+            f"Measured, it reaches only {num(worst.bound_max, 3)} rad/s^2 ({worst.axis}; "
+            f"{num(worst.bound_end, 3)} at the end): b0_hat grows at {num(worst.b0_rate, 3)} rad/s^3 on average, "
+            f"as eq. (20) b0_hat' = eta0 |s| predicts with eta0 = {num(gains.eta0[ax_i])} and the measured mean "
+            f"|s_{worst.axis}| = {num(worst.mean_abs_s, 3)} ({num(gains.eta0[ax_i] * worst.mean_abs_s, 3)} rad/s^3). "
+            f"Reaching the disturbance's {num(worst.max_dist, 3)} rad/s^2 would take "
+            f"~{num(worst.max_dist / worst.b0_rate, 3)} s at that rate, far beyond the flight. Until then the "
+            f"disturbance is opposed only by the reaching terms k1 s + k2 sig^nu(s) (k1 = {num(gains.k1[ax_i])}, "
+            f"k2 = {num(gains.k2[ax_i])}), which leave tenths of a degree, not hundredths."
+            if math.isfinite(worst.b0_rate) and worst.b0_rate > 0 else
+            f"{worst.axis} disturbance reaches {num(worst.max_dist, 3)} rad/s^2.")
     if "psi" in by:
         text.append(
             f"The yaw error after 5 s ({num(by['psi'].max_err_cmd_deg)} deg) is the yaw still converging: eq. (16) "
@@ -612,6 +632,47 @@ def _explain_attitude(run: Run, case: int, gains: Gains) -> list[str]:
             *_table(["Axis", "max abs (angle - command) [deg]", "max abs (angle - TD output) [deg]",
                      "max abs (TD output - command) [deg]", "max abs command rate [deg/s]",
                      "max abs disturbance [rad/s^2]"], rows), ""]
+
+
+def _explain_case3_attitude(runs: Mapping[str, Run], scen: Mapping[str, Any] | None) -> list[str]:
+    if len(runs) < 2:
+        return []
+    rows = []
+    best: tuple[float, str] | None = None
+    for c in pv.CONTROLLERS:
+        r = runs.get(c)
+        if r is None:
+            continue
+        a5 = r.metrics.get("max_abs_att_err_after_5s_deg") or {}
+        a25 = r.metrics.get("max_abs_att_err_25_30s_deg") or {}
+        pt = _max_of(a5, ("phi", "theta"))
+        if pt is not None and (best is None or pt < best[0]):
+            best = (pt, c)
+        sp = attitude_split(r.series, "phi")
+        if c == "asmc-arsmc":
+            rej = f"adaptive bound of (19), measured max {num(sp.bound_max, 3) if sp else 'n/a'}"
+        else:
+            eta = nested_get(scen, "controller", "smc" if c == "asmc-smc" else "bsmc", "eta") if scen else None
+            rej = f"fixed switching gain eta = {num(eta[0]) if isinstance(eta, list) and eta else 'n/a'}"
+        rows.append([pv.controller_label(c), num(a5.get("phi")), num(a5.get("theta")), num(a25.get("phi")),
+                     num(a25.get("theta")), f"{rej}; max abs Delta_phi {num(sp.max_dist, 3) if sp else 'n/a'}"])
+    if best is None:
+        return []
+    verdict = ("As the paper claims, controller 3 has the smallest roll/pitch errors." if best[1] == "asmc-arsmc" else
+               f"Contrary to the paper's claim that controller 3 tracks the angles best, the smallest roll/pitch error "
+               f"after 5 s is {pv.controller_label(best[1])}'s ({num(best[0])} deg).")
+    return [
+        "### Case 3 attitude comparison",
+        "",
+        f"{verdict} Our comparison controllers reject the disturbance with a fixed switching gain larger than "
+        "|Delta| (the project's choice: the paper gives their laws and gains nowhere), whereas the ARSMC's adaptive "
+        "bound starts at zero and stays below |Delta| for the whole flight (see [Attitude error](#attitude-error)).",
+        "",
+        *_table(["Controller", "max abs phi err after 5 s [deg]", "max abs theta err after 5 s [deg]",
+                 "max abs phi err 25-30 s [deg]", "max abs theta err 25-30 s [deg]",
+                 "disturbance rejection [rad/s^2]"], rows),
+        "",
+    ]
 
 
 def _explain_mass(runs1: Run | None, runs2: Run | None, gains: Gains) -> list[str]:
@@ -879,6 +940,7 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
     elif r1 is not None or r2 is not None:
         skipped.append(("Mass estimate", [r for r in (r1, r2) if r is not None]))
     if ok3:
+        lines += _explain_case3_attitude(ok3, scen.get(3, (None, ""))[0])
         lines += _explain_tilt(ok3, gains[3])
     if len(ok3) < len(r3s):
         skipped.append(("Table 4 tilt extremes" if not ok3 else "Table 4 tilt extremes, diverged runs",

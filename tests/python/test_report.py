@@ -267,3 +267,14 @@ def test_section_headings_are_unique(report_text: str) -> None:
     heads = [ln for ln in report_text.splitlines() if ln.startswith("#")]
     per_level = [h for h in heads if not h.startswith("### Case")]
     assert len(per_level) == len(set(per_level)), per_level
+
+
+def test_case3_attitude_comparison_names_the_best_controller(report_text: str, synthetic_out: Path) -> None:
+    best = min(CASE3, key=lambda c: max(_metrics(synthetic_out, 3, c)["max_abs_att_err_after_5s_deg"][a]
+                                        for a in ("phi", "theta")))
+    val = max(_metrics(synthetic_out, 3, best)["max_abs_att_err_after_5s_deg"][a] for a in ("phi", "theta"))
+    sec = report_text.split("### Case 3 attitude comparison", 1)[1].split("\n### ", 1)[0]
+    if best == "asmc-arsmc":
+        assert "As the paper claims" in sec
+    else:
+        assert f"{pv.controller_label(best)}'s ({g4(val)} deg)" in sec
