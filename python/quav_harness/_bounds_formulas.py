@@ -127,7 +127,8 @@ def ntsm_coincidence_e0(lam: npt.ArrayLike, alpha: npt.ArrayLike) -> float | Flo
     """
     la = check_positive("lam", lam)
     a = check_open_interval("alpha", alpha, 1.0, 2.0)
-    return _out(la ** (-2.0 / (a - 1.0)))
+    with np.errstate(over="ignore"):  # lam < 1 with alpha -> 1: beyond double range (inf)
+        return _out(la ** (-2.0 / (a - 1.0)))
 
 
 def t_integral_surface(eps0: npt.ArrayLike, omega: npt.ArrayLike, beta: npt.ArrayLike) -> float | FloatArray:

@@ -11,12 +11,14 @@ is split in two, and both parts are returned:
 2. ``tail_s``: the exact remaining time from thr to 0. For an autonomous scalar ODE with
    x f(x) < 0 the hitting time from thr is the integral  int_0^thr dx / |f(x)|  (separation
    of variables; forward solutions are unique because f is decreasing, so
-   (x - y)(f(x) - f(y)) <= 0). Writing |f(x)| = x^p h(x) with h bounded and positive near 0
-   (p the leading exponent, q = 1 - p), the substitution x = thr v^(1/q) gives
-       tail = thr^q / q * int_0^1 dv / h(thr v^(1/q)),
-   a smooth integrand that adaptive quadrature evaluates to ~1e-14. For a pure power law
-   (h constant) this is exact and independent of the formula under test at x0. If h is only a
-   lower bound of |f|/x^p (a non-autonomous field) the tail is an upper bound.
+   (x - y)(f(x) - f(y)) <= 0). Writing |f(x)| = x^p H(u) with u = x^q, q = 1 - p (p the
+   leading exponent, H bounded and positive near 0), the substitution u = thr^q v gives
+       tail = thr^q / q * int_0^1 dv / H(thr^q v),
+   a smooth integrand that adaptive quadrature evaluates to ~1e-14. H takes u = x^q, not x:
+   for q small, x = thr v^(1/q) underflows (thr = 1e-200 |x0|, v^(1/q) tiny) while u does
+   not. For a pure power law (H constant) the tail is exact and independent of the formula
+   under test at x0. If H is only a lower bound of |f|/x^p (a non-autonomous field) the tail
+   is an upper bound.
 
 The threshold is chosen so that the tail is a small fraction of the total (``tail_target``,
 1e-9 for a pure power law), but never below 1e-200 |x0| (double range): for p close to 1 the
@@ -77,14 +79,14 @@ def threshold_for(x0: float, q: float, tail_target: float = DEFAULT_TAIL_TARGET)
 
 
 def tail_time(thr: float, q: float, h: Callable[[float], float]) -> float:
-    """int_0^thr dx / (x^(1-q) h(x)), computed through x = thr v^(1/q) (smooth integrand)."""
-    m = 1.0 / q
+    """int_0^thr dx / (x^(1-q) H(x^q)) with ``h`` = H, through u = x^q = thr^q v (smooth)."""
+    uq = float(thr**q)
 
     def integrand(v: float) -> float:
-        return 1.0 / h(thr * v**m)
+        return 1.0 / h(uq * v)
 
     val, _err = quad(integrand, 0.0, 1.0, epsabs=0.0, epsrel=1e-13, limit=200)
-    return float(thr**q / q * val)
+    return uq / q * float(val)
 
 
 def hitting_time(
@@ -101,8 +103,9 @@ def hitting_time(
     """Time for x_dot = rhs(t, x) to bring x from x0 to 0 (see the module docstring).
 
     ``q = 1 - p`` where p is the leading exponent of |f| near 0 (passed as q, not p, so that
-    p close to 1 loses no precision), and ``h(x) = |f(x)| / x^p`` (x >= 0) is its coefficient
-    function, used only for the tail below the threshold.
+    p close to 1 loses no precision), and ``h(u) = |f(x)| / x^p`` as a function of
+    ``u = x^q`` (x >= 0) is its coefficient function, used only for the tail below the
+    threshold.
     """
     if method not in _METHODS:
         raise ValueError(f"method = {method!r} is not one of {_METHODS}")

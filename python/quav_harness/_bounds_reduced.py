@@ -83,7 +83,7 @@ def measure_reaching_time(
     def rhs(_t: float, s: float) -> float:
         return -a * s - b * _sig(s, n)
 
-    return hitting_time(rhs, x0, q=q, h=lambda x: b + a * x**q, method=method, rtol=rtol)
+    return hitting_time(rhs, x0, q=q, h=lambda u: b + a * u, method=method, rtol=rtol)
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ class LyapunovCase:
     formula: str
     q: float  #: 1 - (leading exponent of |V_dot| near 0)
     rhs: Callable[[float, float, float, float], float]
-    h: Callable[[float, float, float], float]  #: |V_dot| / V^(1-q) (or a lower bound), args V, k, c
+    h: Callable[[float, float, float], float]  #: |V_dot| / V^(1-q) (or a lower bound) of u = V^q; args u, k, c
     exact: Callable[[float, float, float], float] | None  #: exact hitting time (V0, k, c)
     exact_how: str
 
@@ -149,7 +149,7 @@ LYAPUNOV_CASES: dict[str, LyapunovCase] = {
             "V_dot = -k V^(1/2) - c V",
             0.5,
             lambda t, v, k, c: -k * _sqrtp(v) - c * v,
-            lambda v, k, c: k + c * _sqrtp(v),
+            lambda u, k, c: k + c * u,  # u = V^(1/2)
             _exact_linear,
             "(2/c) ln(1 + c V0^(1/2)/k)",
         ),
@@ -158,7 +158,7 @@ LYAPUNOV_CASES: dict[str, LyapunovCase] = {
             "V_dot = -k V^(1/2) - c V^(1/4)",
             0.75,
             lambda t, v, k, c: -k * _sqrtp(v) - c * (v**0.25 if v > 0 else 0.0),
-            lambda v, k, c: c + k * v**0.25,
+            lambda u, k, c: c + k * u ** (1 / 3),  # u = V^(3/4)
             _exact_quarter,
             "u = V^(1/4): 4 (u0^2/(2k) - c u0/k^2 + c^2 ln(1 + k u0/c)/k^3)",
         ),
@@ -167,7 +167,7 @@ LYAPUNOV_CASES: dict[str, LyapunovCase] = {
             "V_dot = -k V^(1/2) - c",
             1.0,
             lambda t, v, k, c: -k * _sqrtp(v) - c,
-            lambda v, k, c: c + k * _sqrtp(v),
+            lambda u, k, c: c + k * _sqrtp(u),  # u = V
             _exact_constant,
             "2 (w0/k - (c/k^2) ln(1 + k w0/c)), w0 = V0^(1/2)",
         ),
@@ -176,7 +176,7 @@ LYAPUNOV_CASES: dict[str, LyapunovCase] = {
             "V_dot = -k V^(1/2) - c V^2",
             0.5,
             lambda t, v, k, c: -k * _sqrtp(v) - c * v * v,
-            lambda v, k, c: k + c * v**1.5,
+            lambda u, k, c: k + c * u**3,  # u = V^(1/2)
             _exact_quadratic,
             "quadrature of 2 dw/(k + c w^3) over [0, V0^(1/2)]",
         ),
@@ -215,4 +215,4 @@ def measure_lyapunov_time(
     def rhs(t: float, v: float) -> float:
         return lc.rhs(t, v, kk, cc)
 
-    return hitting_time(rhs, x0, q=lc.q, h=lambda v: lc.h(v, kk, cc), method=method, rtol=rtol)
+    return hitting_time(rhs, x0, q=lc.q, h=lambda u: lc.h(u, kk, cc), method=method, rtol=rtol)

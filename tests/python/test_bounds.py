@@ -1,0 +1,398 @@
+"""Tests of quav_harness.bounds with Table 2's parameters: every check of issue 4.
+
+Checks 1-4 (reduced dynamics) always run. Checks 5-6 go through the compiled extension
+``quavctl`` (the C++ ARSMC and plant) and are skipped when it is not importable.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from quav_harness import bounds as B
+from quav_harness._bounds_ode import hitting_time, tail_time, threshold_for
+
+T2 = B.TABLE2
+
+
+# ---------------------------------------------------------------------------------------
+# closed forms
+
+
+def test_closed_forms_known_values() -> None:
+    # alpha = 1.4: 1/(1 - 1/alpha) = 3.5
+    assert B.t_ntsm_corrected(1.0, 1.0, 1.4) == pytest.approx(3.5, rel=1e-15)
+    assert B.t_ntsm_printed(1.0, 1.4) == pytest.approx(3.5, rel=1e-15)
+    assert B.t_ntsm_printed(0.5, 1.4) == pytest.approx(0.5 ** (-1 / 1.4) * 3.5, rel=1e-15)
+    assert B.t_integral_surface(-0.25, 0.5, 0.5) == pytest.approx(0.5 / 0.25, rel=1e-15)
+    assert B.t_lyapunov_bound(4.0, 2.0) == pytest.approx(2.0, rel=1e-15)
+    assert B.t_reaching(1.0, 0.5, 0.5, 0.8) == pytest.approx(math.log(2.0) / 0.1, rel=1e-14)
+    assert B.t_ntsm_corrected(0.0, 0.5, 1.4) == 0.0
+
+
+def test_closed_forms_take_and_return_numpy_arrays() -> None:
+    e0 = np.array([0.1, -0.2, 0.3])
+    out = B.t_ntsm_corrected(e0, 0.5, 1.4)
+    assert isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == (3,)
+    assert out[1] == pytest.approx(float(B.t_ntsm_corrected(0.2, 0.5, 1.4)))
+    assert isinstance(B.t_ntsm_corrected(0.1, 0.5, 1.4), float)
+    grid = B.t_integral_surface(np.array([[0.1], [0.2]]), np.array([0.5, 1.0]), 0.5)
+    assert isinstance(grid, np.ndarray) and grid.shape == (2, 2)
+
+
+def test_alpha_close_to_one_keeps_precision() -> None:
+    a = 1.0 + 2.0**-40
+    # (alpha - 1)/alpha rather than 1 - 1/alpha: 1/q is exact here
+    assert B.t_ntsm_printed(1.0, a) == pytest.approx(a / (a - 1.0), rel=1e-15)
+
+
+def test_coincidence_point_of_printed_eq10() -> None:
+    for ax in ("phi", "psi"):
+        lam, alpha = T2[ax]["lam"], T2[ax]["alpha"]
+        e_star = B.ntsm_coincidence_e0(lam, alpha)
+        assert e_star == pytest.approx(lam ** (-2 / (alpha - 1)))
+        assert B.t_ntsm_corrected(e_star, lam, alpha) == pytest.approx(B.t_ntsm_printed(lam, alpha), rel=1e-14)
+    assert B.ntsm_coincidence_e0(1.0, 1.3) == 1.0
+    assert B.ntsm_coincidence_e0(0.5, 1.4) == pytest.approx(32.0)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: B.t_ntsm_corrected(0.1, 0.5, 2.5), "alpha = 2.5 is outside the allowed range (1, 2)"),
+        (lambda: B.t_ntsm_corrected(0.1, 0.5, 1.0), "alpha = 1.0 is outside the allowed range (1, 2)"),
+        (lambda: B.t_ntsm_corrected(0.1, 0.0, 1.4), "lam = 0.0 is outside the allowed range (0, inf)"),
+        (lambda: B.t_ntsm_corrected(math.inf, 0.5, 1.4), "e0 = inf is outside the allowed range (-inf, inf)"),
+        (lambda: B.t_ntsm_printed(-1.0, 1.4), "lam = -1.0 is outside the allowed range (0, inf)"),
+        (lambda: B.t_integral_surface(0.1, 0.5, 1.0), "beta = 1.0 is outside the allowed range (0, 1)"),
+        (lambda: B.t_integral_surface(0.1, -0.5, 0.5), "omega = -0.5 is outside the allowed range (0, inf)"),
+        (lambda: B.t_integral_surface(math.nan, 0.5, 0.5), "eps0 = nan is outside the allowed range (-inf, inf)"),
+        (lambda: B.t_lyapunov_bound(-1.0, 1.0), "V0 = -1.0 is outside the allowed range [0, inf)"),
+        (lambda: B.t_lyapunov_bound(1.0, 0.0), "k = 0.0 is outside the allowed range (0, inf)"),
+        (lambda: B.t_reaching(0.1, 0.0, 0.5, 0.8), "k1 = 0.0 is outside the allowed range (0, inf)"),
+        (lambda: B.t_reaching(0.1, 0.5, math.nan, 0.8), "k2 = nan is outside the allowed range (0, inf)"),
+        (lambda: B.t_reaching(0.1, 0.5, 0.5, 0.0), "nu = 0.0 is outside the allowed range (0, 1)"),
+        (lambda: B.measure_ntsm_time(0.1, 0.5, 2.5), "alpha = 2.5 is outside the allowed range (1, 2)"),
+        (lambda: B.measure_integral_time(0.1, 0.5, 1.5), "beta = 1.5 is outside the allowed range (0, 1)"),
+        (lambda: B.measure_reaching_time(0.1, 0.5, 0.5, 1.0), "nu = 1.0 is outside the allowed range (0, 1)"),
+        (lambda: B.measure_lyapunov_time(1.0, -2.0), "k = -2.0 is outside the allowed range (0, inf)"),
+        (
+            lambda: B.measure_lyapunov_time(1.0, 1.0, "linear", 0.0),
+            "c = 0.0 is outside the allowed range (0, inf) for case 'linear'",
+        ),
+        (lambda: B.t_ntsm_corrected("x", 0.5, 1.4), "e0 = 'x' is not a real number"),
+    ],
+)
+def test_invalid_parameters_raise_value_error_naming_them(call: Any, message: str) -> None:
+    with pytest.raises(ValueError) as info:
+        call()
+    assert str(info.value) == message
+
+
+def test_unknown_lyapunov_case_rejected() -> None:
+    with pytest.raises(ValueError, match="case = 'cubic' is not one of"):
+        B.measure_lyapunov_time(1.0, 1.0, "cubic")
+
+
+# ---------------------------------------------------------------------------------------
+# the hitting-time machinery
+
+
+def test_tail_is_exact_for_a_pure_power_law() -> None:
+    # int_0^thr dx / (c x^p) = thr^q / (q c), p = 1 - q
+    for q, c, thr in [(0.5, 2.0, 1e-6), (2 / 7, 0.5**-0.714, 1e-30), (1e-3, 3.0, 1e-200), (1.0, 1.0, 0.3)]:
+        assert tail_time(thr, q, lambda _x, c=c: c) == pytest.approx(thr**q / (q * c), rel=1e-13)
+
+
+def test_tail_of_a_mixed_law_does_not_underflow() -> None:
+    # reaching law: int_0^thr dx / (k2 x^nu + k1 x) = ln(1 + k1 thr^q / k2) / (k1 q), q = 1 - nu.
+    # With q = 1/128 and thr = 1e-200, x = thr v^(1/q) underflows for v < 0.14: H takes u = x^q.
+    q, k1, k2, thr = 1 / 128, 1.0, 1.0, 1e-200
+    exact = math.log1p(k1 * thr**q / k2) / (k1 * q)
+    assert tail_time(thr, q, lambda u: k2 + k1 * u) == pytest.approx(exact, rel=1e-12)
+    # regression: hypothesis found a 6e-6 error here before H took u
+    ht = B.measure_reaching_time(-1.0, 1.0, 1.0, 1 - q)
+    assert ht.tail_fraction > 0.01  # the part below 1e-200 matters here
+    assert ht.total_s == pytest.approx(float(B.t_reaching(-1.0, 1.0, 1.0, 1 - q)), rel=B.REDUCED_REL_TOL)
+
+
+def test_threshold_keeps_the_tail_small_when_representable() -> None:
+    assert threshold_for(2.0, 0.5) == pytest.approx(2.0 * 1e-18)  # tail fraction (thr/x0)^q = 1e-9
+    assert threshold_for(2.0, 1e-3) == pytest.approx(2.0 * 1e-200)  # floored at 1e-200 |x0|
+    ht = B.measure_ntsm_time(0.2, T2["phi"]["lam"], T2["phi"]["alpha"])
+    assert ht.tail_fraction == pytest.approx(1e-9, rel=1e-6)
+    assert ht.event_s / ht.total_s > 1 - 1e-8
+
+
+@pytest.mark.parametrize("method", ["LSODA", "Radau"])
+def test_other_solvers_agree_with_dop853(method: Any) -> None:
+    # Radau is slow at 1e-12; compare all at rtol 1e-10 on the phi case
+    ref = B.measure_ntsm_time(0.2, 0.5, 1.4, rtol=1e-10)
+    other = B.measure_ntsm_time(0.2, 0.5, 1.4, method=method, rtol=1e-10)
+    assert other.total_s == pytest.approx(ref.total_s, rel=1e-7)
+    assert other.total_s == pytest.approx(float(B.t_ntsm_corrected(0.2, 0.5, 1.4)), rel=1e-7)
+
+
+def test_hitting_time_input_checks() -> None:
+    with pytest.raises(ValueError, match="method = 'Euler' is not one of"):
+        hitting_time(lambda t, x: -x, 1.0, q=1.0, h=lambda x: 1.0, method="Euler")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"q = 0.0 is outside the allowed range \(0, 1\]"):
+        hitting_time(lambda t, x: -x, 1.0, q=0.0, h=lambda x: 1.0)
+    assert hitting_time(lambda t, x: -x, 0.0, q=0.5, h=lambda x: 1.0).total_s == 0.0
+
+
+def test_hitting_time_that_never_comes_is_reported() -> None:
+    # x_dot = -x never reaches |x| = thr within t_max: solve_ivp must say so, not invent a time
+    with pytest.raises(RuntimeError, match="did not reach"):
+        hitting_time(lambda t, x: -x, 1.0, q=0.5, h=lambda x: 1.0, t_max=10.0)
+
+
+# ---------------------------------------------------------------------------------------
+# checks 1-4 with Table 2
+
+
+@pytest.fixture(scope="module")
+def reduced() -> dict[str, B.CheckResult]:
+    return {r.name: r for r in B.reduced_checks()}
+
+
+def test_every_reduced_check_behaves_as_expected(reduced: dict[str, B.CheckResult]) -> None:
+    assert len(reduced) == 22
+    bad = [(n, r.rel_err, r.note) for n, r in reduced.items() if not r.passed]
+    assert not bad
+
+
+@pytest.mark.parametrize(
+    ("name", "predicted"),
+    [
+        ("eq10_corrected[phi, e0=0.2]", 0.5 ** (1 / 1.4) * 0.2 ** (0.4 / 1.4) * 3.5),
+        ("eq10_corrected[theta, e0=-0.2]", 0.5 ** (1 / 1.4) * 0.2 ** (0.4 / 1.4) * 3.5),
+        ("eq10_corrected[psi, e0=pi/6]", 0.9 ** (1 / 1.4) * (math.pi / 6) ** (0.4 / 1.4) * 3.5),
+        ("eq16[phi/theta, eps0=-0.2]", 0.2**0.5 / 0.25),
+        ("eq16[psi, eps0=-pi/6]", (math.pi / 6) ** 0.9 / 0.09),
+        ("eq19_reaching[Table 2, s0=1]", math.log(2.0) / 0.1),
+        ("eq32_equality[V0=1,k=1]", 2.0),
+    ],
+)
+def test_consistent_formulas_match_with_table2(reduced: dict[str, B.CheckResult], name: str, predicted: float) -> None:
+    r = reduced[name]
+    assert r.kind in ("consistent", "bound_equality") and r.must_pass and r.passed
+    assert r.predicted_s == pytest.approx(predicted, rel=1e-14)
+    assert abs(r.measured_s / predicted - 1) <= B.REDUCED_REL_TOL
+    assert abs(r.details["rel_err_event_part"]) <= B.REDUCED_REL_TOL
+
+
+def test_printed_eq10_does_not_match_in_general(reduced: dict[str, B.CheckResult]) -> None:
+    for name, expected in [
+        ("eq10_printed[phi, e0=0.2]", 1.346917214 / 5.742347492 - 1),
+        ("eq10_printed[theta, e0=-0.2]", 1.346917214 / 5.742347492 - 1),
+        ("eq10_printed[psi, e0=pi/6]", 2.698348346 / 3.773566138 - 1),
+    ]:
+        r = reduced[name]
+        assert r.kind == "printed" and r.expected_mismatch and not r.must_pass and r.passed
+        assert r.rel_err == pytest.approx(expected, rel=1e-8)
+        assert abs(r.rel_err) > B.PRINTED_MISMATCH_MIN
+
+
+def test_printed_eq10_coincides_where_predicted(reduced: dict[str, B.CheckResult]) -> None:
+    for name in (
+        "eq10_printed[lam=1, e0=1]",
+        "eq10_printed[psi, e0=lam^(-2/(alpha-1))]",
+        "eq10_printed_reinterpreted[phi, e0=1]",
+    ):
+        r = reduced[name]
+        assert r.kind == "printed" and not r.expected_mismatch and r.passed
+        assert abs(r.rel_err) <= B.REDUCED_REL_TOL
+
+
+def test_eq32_strict_cases_arrive_strictly_earlier(reduced: dict[str, B.CheckResult]) -> None:
+    strict = [r for r in reduced.values() if r.kind == "bound_strict"]
+    assert len(strict) == 5
+    for r in strict:
+        assert r.passed and r.measured_s < r.predicted_s * (1 - B.STRICT_MARGIN)
+        assert abs(r.details["rel_err_vs_exact"]) <= B.REDUCED_REL_TOL
+        assert r.details["margin_s"] > 0.1  # V0 = k = c = 1: every extra term matters
+
+
+def test_reaching_law_is_faster_than_its_power_term_alone(reduced: dict[str, B.CheckResult]) -> None:
+    r = reduced["eq19_reaching[Table 2, s0=1]"]
+    assert r.measured_s < 1.0 / (0.5 * 0.2)  # k2-term alone: |s0|^(1-nu)/(k2 (1-nu)) = 10 s
+
+
+# ---------------------------------------------------------------------------------------
+# the report, the JSON and cli_main
+
+
+def _row(passed: bool = True, must_pass: bool = True) -> B.CheckResult:
+    return B.CheckResult(
+        name="x",
+        equation="(0)",
+        kind="consistent",
+        params={"a": 1.0},
+        predicted_s=1.0,
+        measured_s=math.nan,
+        rel_err=math.nan,
+        tolerance=1e-8,
+        passed=passed,
+        must_pass=must_pass,
+        expected_mismatch=False,
+        criterion="c",
+        note="n",
+        details={"arr": np.arange(2.0), "flag": np.bool_(True)},
+    )
+
+
+def test_json_is_self_explanatory_and_valid(reduced: dict[str, B.CheckResult]) -> None:
+    rows = list(reduced.values()) + [_row()]
+    data = json.loads(B.to_json(rows))
+    assert isinstance(data, list) and len(data) == len(rows)
+    for d in data:
+        for key in (
+            "name",
+            "params",
+            "predicted_s",
+            "measured_s",
+            "rel_err",
+            "passed",
+            "kind",
+            "expected_mismatch",
+            "must_pass",
+            "tolerance",
+            "criterion",
+            "note",
+            "details",
+        ):
+            assert key in d
+    assert data[-1]["measured_s"] is None and data[-1]["details"] == {"arr": [0.0, 1.0], "flag": True}
+    printed = [d for d in data if d["kind"] == "printed"]
+    assert {d["expected_mismatch"] for d in printed} == {True, False}
+
+
+def test_table_lists_every_row(reduced: dict[str, B.CheckResult]) -> None:
+    text = B.format_table(list(reduced.values()))
+    for name in reduced:
+        assert name in text
+    assert "MISMATCH (as expected)" in text and "MATCH (as expected)" in text
+    assert "summary: 16/16 required checks pass; 6/6 printed-formula rows behave as expected" in text
+
+
+def test_cli_main_exit_status_and_output(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(B, "run_all_checks", lambda: [_row(), _row(passed=False, must_pass=False)])
+    assert B.cli_main(["--json"]) == 0  # an informational row does not fail the command
+    assert len(json.loads(capsys.readouterr().out)) == 2
+    monkeypatch.setattr(B, "run_all_checks", lambda: [_row(), _row(passed=False)])
+    assert B.cli_main([]) == 1
+    assert "FAIL" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        B.cli_main(["--bogus"])
+
+
+def test_closed_loop_rows_fail_loudly_without_the_extension(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(B, "quavctl_available", lambda: (False, "ImportError: test"))
+    rows = B.closed_loop_checks() + B.adaptive_checks()
+    assert rows and all(r.must_pass and not r.passed and "not importable" in r.note for r in rows)
+
+
+# ---------------------------------------------------------------------------------------
+# checks 5-6: through the bound C++ controller
+
+
+@pytest.fixture(scope="module")
+def quavctl() -> Any:
+    return pytest.importorskip("quavctl")
+
+
+def test_table2_is_the_library_default(quavctl: Any) -> None:
+    from quav_harness._bounds_closed_loop import axis_gains
+
+    for ax in ("phi", "theta", "psi"):
+        assert axis_gains(ax) == pytest.approx(T2[ax])
+    assert quavctl.ArsmcParams().e_dot_floor == pytest.approx(1e-3)
+
+
+def test_closed_loop_goes_through_the_compiled_controller(quavctl: Any) -> None:
+    from quav_harness._bounds_closed_loop import simulate_axis
+
+    assert not inspect.isfunction(quavctl.AttitudeArsmc.step)  # a C++ method, not Python
+    assert not inspect.isfunction(quavctl.Plant.rk4_step)
+    tr = simulate_axis("phi", 0.2, t_final=0.01)
+    assert tr.controller_type.startswith("quavctl")
+    assert tr.other_axes_max_abs_e == 0.0  # only the commanded axis moves
+    assert tr.eps[0] == pytest.approx(-0.2) and tr.s[0] == pytest.approx(0.0, abs=1e-15)  # eq. (13)
+    assert tr.sigma[0] == pytest.approx(0.2 / 0.5)
+
+
+def test_invalid_gains_are_rejected_by_the_controller(quavctl: Any) -> None:
+    from quav_harness._bounds_closed_loop import simulate_axis
+
+    with pytest.raises(ValueError, match="alpha"):
+        simulate_axis("theta", 0.1, t_final=0.01, gains={"alpha": 2.5})
+    with pytest.raises(ValueError, match="gain 'gamma' is not one of"):
+        simulate_axis("theta", 0.1, t_final=0.01, gains={"gamma": 1.0})
+
+
+@pytest.fixture(scope="module")
+def closed_loop(quavctl: Any) -> dict[str, B.CheckResult]:
+    return {r.name: r for r in B.closed_loop_checks()}
+
+
+@pytest.mark.parametrize("axis", ["phi", "theta", "psi"])
+def test_closed_loop_eq16_with_table2(closed_loop: dict[str, B.CheckResult], axis: str) -> None:
+    r = closed_loop[f"eq16_closed_loop[{axis}, Table 2]"]
+    assert r.passed, r.details
+    assert abs(r.measured_s - r.predicted_s) <= B.CL_TIME_TOL_STEPS * 1e-4
+    assert r.details["max_abs_s"] < 0.3 * B.CL_EPS_TOL  # s(0) = 0 of (13) is kept
+    assert r.details["t_eps_to_zero_s"] == pytest.approx(
+        float(B.t_integral_surface(r.details["eps0"], T2[axis]["omega"], T2[axis]["beta"]))
+    )
+
+
+@pytest.mark.parametrize("axis", ["phi", "theta", "psi"])
+def test_closed_loop_eq10_bound_with_table2(closed_loop: dict[str, B.CheckResult], axis: str) -> None:
+    r = closed_loop[f"eq10_closed_loop[{axis}, Table 2]"]
+    assert r.passed, r.details
+    assert r.measured_s <= r.predicted_s
+    assert abs(r.measured_s - r.details["sharp_prediction_s"]) <= B.CL_TIME_TOL_STEPS * 1e-4
+    assert r.details["final_abs_e"] < 1e-6
+
+
+def test_closed_loop_with_other_valid_gains(closed_loop: dict[str, B.CheckResult]) -> None:
+    others = [r for n, r in closed_loop.items() if "Table 2" not in n]
+    assert len(others) == 6
+    assert all(r.passed for r in others), [(r.name, r.details) for r in others if not r.passed]
+
+
+@pytest.fixture(scope="module")
+def adaptive(quavctl: Any) -> dict[str, B.CheckResult]:
+    return {r.name: r for r in B.adaptive_checks()}
+
+
+def test_adaptive_table2_slow_phase(adaptive: dict[str, B.CheckResult]) -> None:
+    r = adaptive["eq20_adaptive_slow[phi, Table 2, Delta=0.5]"]
+    assert r.passed, r.details
+    d = r.details
+    assert d["b_hat_monotone"] and d["b_eff_final"] < d["abs_Delta_bound"]  # not yet enough gain
+    assert d["final_abs_e"] < 1e-6  # ... yet e converges: the floored reaching terms carry Delta
+    assert abs(r.rel_err) <= B.QUASI_STATIC_TOL
+    assert d[f"predicted_hold_{B.ADAPT_HOLD_TOL:g}_s"] > 100.0
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "eq20_adaptive_hold[phi, eta=20, Delta=0.5]",
+        "eq20_adaptive_hold[phi, eta=20, Delta=0.3+0.2sin2t]",
+        "eq20_adaptive_hold[psi, eta=20, Delta=-0.3]",
+    ],
+)
+def test_adaptive_gains_grow_until_s_is_held(adaptive: dict[str, B.CheckResult], name: str) -> None:
+    r = adaptive[name]
+    assert r.passed, r.details
+    d = r.details
+    assert d["b_eff_at_hold"] >= d["abs_Delta_bound"]  # the adaptive bound covers |Delta|
+    assert d["final_abs_s"] <= B.ADAPT_HOLD_TOL and r.measured_s < 2.0
