@@ -560,3 +560,46 @@ def distance_start_to_end(ts: Timeseries) -> tuple[float, float]:
     p = np.array([ts[a] for a in "xyz"])
     pd = np.array([ts[f"{a}_d"] for a in "xyz"])
     return float(np.linalg.norm(p[:, -1] - p[:, 0])), float(np.linalg.norm(pd[:, -1] - pd[:, 0]))
+
+
+# --------------------------------------------------------------------------------------
+# Chattering of the attitude torques, and which diagnostic flags were raised
+# --------------------------------------------------------------------------------------
+
+#: Bits of the recorded ``flags`` column (include/quavctl/flags.hpp).
+FLAG_BITS: dict[int, str] = {
+    0: "non-finite state", 1: "non-finite reference", 2: "bad dt", 3: "U_z guard",
+    4: "e_dot floor phi", 5: "e_dot floor theta", 6: "e_dot floor psi", 7: "non-finite output",
+    8: "U1 limited", 9: "U2 limited", 10: "U3 limited", 11: "U4 limited", 12: "tilt command limited",
+    13: "adaptive estimate clamped", 14: "motor saturated",
+}
+
+
+@dataclass(frozen=True)
+class Chatter:
+    t0: float
+    roughness: tuple[float, float, float]  # rms(sample-to-sample change) / std, for U2, U3, U4 after t0
+    rms: tuple[float, float, float]        # std of U2, U3, U4 after t0 [N m]
+    flag_share: dict[str, float]           # share of recorded samples (whole flight) with each raised flag
+
+
+def chatter(ts: Timeseries, t0: float = 10.0) -> Chatter | None:
+    """Roughness ~ 0 for a smooth torque, ~ 1.4 for a sign that flips every sample."""
+    w = ts.window(t0, math.inf)
+    if np.count_nonzero(w) < 3:
+        return None
+    rough, rms = [], []
+    for u in ("U2", "U3", "U4"):
+        x = ts[u][w]
+        sd = float(np.std(x))
+        rough.append(float(np.sqrt(np.mean(np.diff(x) ** 2))) / sd if sd > 0 else 0.0)
+        rms.append(sd)
+    shares: dict[str, float] = {}
+    fl = ts.get("flags")
+    if fl is not None and fl.size:
+        bits = fl.astype(np.int64)
+        for b, name in FLAG_BITS.items():
+            share = float(np.mean((bits >> b) & 1))
+            if share > 0:
+                shares[name] = share
+    return Chatter(t0, (rough[0], rough[1], rough[2]), (rms[0], rms[1], rms[2]), shares)

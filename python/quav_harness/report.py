@@ -33,6 +33,7 @@ from .explanations import (
     Gains,
     angle_extremes,
     attitude_split,
+    chatter,
     distance_start_to_end,
     mass_estimate,
     mass_ramps,
@@ -55,7 +56,7 @@ REPORT_COLUMNS: tuple[str, ...] = (
     "m", "m_hat", "dhat_z", "s_x", "s_y", "s_z", "eps_psi", "s_phi", "s_theta", "s_psi",
     "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
     "ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd",
-    "e_phi", "e_theta", "e_psi", "edot_phi", "edot_theta", "edot_psi",
+    "e_phi", "e_theta", "e_psi", "edot_phi", "edot_theta", "edot_psi", "U2", "U3", "U4", "flags",
     "b0_phi", "b1_phi", "b2_phi", "b0_theta", "b1_theta", "b2_theta", "b0_psi", "b1_psi", "b2_psi",
 )
 
@@ -104,13 +105,20 @@ def _ratio(ours: float | None, paper: float) -> str:
     return f"{ours / paper:.3g}x"
 
 
+def _see(anchor: str) -> str:
+    """', see [a](#a)' for each ';'-separated section title in ``anchor``."""
+    titles = [a.strip() for a in anchor.split(";") if a.strip()]
+    if not titles:
+        return ""
+    return ", see " + " and ".join(f"[{a}](#{a.lower().replace(' ', '-')})" for a in titles)
+
+
 def _verdict(ours: float | None, paper: float, rel: float = 0.1, anchor: str = "") -> str:
     if ours is None or not math.isfinite(ours):
         return "not measured"
     if abs(ours - paper) <= rel * abs(paper):
         return "agrees (within 10 %)"
-    see = f", see [{anchor}](#{anchor.lower().replace(' ', '-')})" if anchor else ""
-    return f"differs ({_ratio(ours, paper)}){see}"
+    return f"differs ({_ratio(ours, paper)}){_see(anchor)}"
 
 
 def _bound_verdict(ours: float | None, bound: float, anchor: str = "") -> str:
@@ -118,8 +126,7 @@ def _bound_verdict(ours: float | None, bound: float, anchor: str = "") -> str:
         return "not measured"
     if ours < bound:
         return "meets the bound"
-    see = f", see [{anchor}](#{anchor.lower().replace(' ', '-')})" if anchor else ""
-    return f"exceeds the bound ({_ratio(ours, bound)}){see}"
+    return f"exceeds the bound ({_ratio(ours, bound)}){_see(anchor)}"
 
 
 def _cell(text: str) -> str:
@@ -322,7 +329,7 @@ def _case1_table(run: Run) -> list[str]:
     rows = [
         ["max position error after 5 s [m]", num(pv.CASE1_MAX_POS_ERR_M),
          f"{num(pos_max)} (x {num(pos.get('x'))}, y {num(pos.get('y'))}, z {num(pos.get('z'))})",
-         _verdict(pos_max, pv.CASE1_MAX_POS_ERR_M, anchor="z error floor")],
+         _verdict(pos_max, pv.CASE1_MAX_POS_ERR_M, anchor="z error floor; x and y time constant")],
         ["max angle error after 5 s [deg]", num(pv.CASE1_MAX_ATT_ERR_DEG),
          f"{num(att_all)} (phi {num(att.get('phi'))}, theta {num(att.get('theta'))}, psi {num(att.get('psi'))})",
          _verdict(att_all, pv.CASE1_MAX_ATT_ERR_DEG, anchor="Attitude error")],
@@ -666,11 +673,58 @@ def _explain_case3_attitude(runs: Mapping[str, Run], scen: Mapping[str, Any] | N
         "",
         f"{verdict} Our comparison controllers reject the disturbance with a fixed switching gain larger than "
         "|Delta| (the project's choice: the paper gives their laws and gains nowhere), whereas the ARSMC's adaptive "
-        "bound starts at zero and stays below |Delta| for the whole flight (see [Attitude error](#attitude-error)).",
+        "bound starts at zero and stays below |Delta| for the whole flight (see [Attitude error](#attitude-error)); "
+        "the price of the fixed gain is a torque that chatters at the control rate (see [Chattering](#chattering)).",
         "",
         *_table(["Controller", "max abs phi err after 5 s [deg]", "max abs theta err after 5 s [deg]",
                  "max abs phi err 25-30 s [deg]", "max abs theta err 25-30 s [deg]",
                  "disturbance rejection [rad/s^2]"], rows),
+        "",
+    ]
+
+
+def _explain_chatter(runs: Sequence[tuple[int, Run]]) -> list[str]:
+    rows = []
+    notes = []
+    for case, r in runs:
+        ch = chatter(r.series)
+        if ch is None:
+            continue
+        flags = ", ".join(f"{k} {num(100 * v, 3)} %" for k, v in ch.flag_share.items()) or "none"
+        rows.append([str(case), pv.controller_label(r.controller), *(num(v, 3) for v in ch.roughness),
+                     *(num(v, 3) for v in ch.rms), flags])
+        limits = [k for k in ch.flag_share if k.endswith("limited") or k in ("adaptive estimate clamped",
+                                                                                "motor saturated", "U_z guard")]
+        if limits:
+            notes.append(f"case {case} `{r.controller}`: " + ", ".join(limits))
+    if not rows:
+        return []
+    rough_list = []
+    for case, r in runs:
+        ch = chatter(r.series)
+        if ch is None:
+            continue
+        bad = [u for u, v in zip(("U2", "U3", "U4"), ch.roughness, strict=True) if v > 0.5]
+        smooth = [u for u, v in zip(("U2", "U3", "U4"), ch.roughness, strict=True) if v < 0.2]
+        part = f"case {case} {pv.controller_label(r.controller)}: "
+        part += ("chatters in " + ", ".join(bad) if bad else "no chattering torque")
+        part += ("; smooth " + ", ".join(smooth)) if smooth else ""
+        rough_list.append(part)
+    verdict = "Measured: " + "; ".join(rough_list) + " (roughness > 0.5 counts as chattering, < 0.2 as smooth)."
+    lim = ("Actuator, tilt and adaptation limits were active in: " + "; ".join(notes) + "." if notes else
+           "No actuator, tilt, adaptation or U_z limit was active in any of these flights, so the limits of the "
+           "library do not shape these results.")
+    return [
+        "### Chattering",
+        "",
+        "The paper says the integral surface decreases the chattering. Roughness below is rms(sample-to-sample "
+        "change) / standard deviation of each torque over t >= 10 s on the 1 ms recording: near 0 for a smooth "
+        "torque, about 1.4 for a sign that flips every sample. " + verdict + " A discontinuous sign(s) term that "
+        "switches at the control rate is what holds an SMC's angle error at hundredths of a degree in an ideal "
+        "simulation; on a vehicle it would excite the motors. " + lim,
+        "",
+        *_table(["Case", "Controller", "U2 roughness", "U3 roughness", "U4 roughness", "U2 std [N m]",
+                 "U3 std [N m]", "U4 std [N m]", "flags raised (share of samples)"], rows),
         "",
     ]
 
@@ -945,6 +999,10 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
     if len(ok3) < len(r3s):
         skipped.append(("Table 4 tilt extremes" if not ok3 else "Table 4 tilt extremes, diverged runs",
                         [r for r in r3s.values() if r.diverged]))
+    flown = [(1, ok1)] if ok1 is not None else []
+    flown += [(2, ok2)] if ok2 is not None else []
+    flown += [(3, r) for r in ok3.values()]
+    lines += _explain_chatter(flown)
     if ok1 is not None:
         lines += _explain_return(ok1)
     for title, rs in skipped:

@@ -278,3 +278,16 @@ def test_case3_attitude_comparison_names_the_best_controller(report_text: str, s
         assert "As the paper claims" in sec
     else:
         assert f"{pv.controller_label(best)}'s ({g4(val)} deg)" in sec
+
+
+def test_chattering_roughness_matches_the_csv(report_text: str, synthetic_out: Path) -> None:
+    ts = _csv(synthetic_out / "case1" / "asmc-arsmc" / "timeseries.csv")
+    w = ts["t"] >= 10.0 - 1e-9
+    rough = []
+    for u in ("U2", "U3", "U4"):
+        x = ts[u][w]
+        rough.append(float(np.sqrt(np.mean(np.diff(x) ** 2)) / np.std(x)))
+    sec = report_text.split("### Chattering", 1)[1].split("\n### ", 1)[0]
+    row = f"| 1 | {pv.controller_label('asmc-arsmc')} | " + " | ".join(f"{v:.3g}" for v in rough) + " |"
+    assert row in sec
+    assert "No actuator, tilt, adaptation or U_z limit was active" in sec
