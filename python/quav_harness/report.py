@@ -547,6 +547,8 @@ def _explain_yaw(runs: Mapping[str, Run], gains: Gains, case: int) -> list[str]:
     return [
         "### Yaw rise time",
         "",
+        ("" if case == 3 else f"Table 4 is for case 3, which was not run; case {case} has the same psi_d and psi "
+         "gains. ") +
         f"In case {case}, psi_d = pi/6 and the vehicle starts at psi = {num(r3.series['psi'][0], 3)}, so "
         f"eps_psi(0) = {num(y.eps0)} rad (the CSV's eps_psi at t = 0). Eq. (13) makes s_psi(0) = 0; on the ideal "
         "sliding surface eps' = -omega sig^beta(eps), which reaches zero at eq. (16) "
@@ -610,6 +612,7 @@ def _explain_attitude(run: Run, case: int, gains: Gains) -> list[str]:
     text = [f"The paper claims 0.03 deg once the vehicle tracks (case {case}). Measured after 5 s:"]
     if worst is not None:
         ax_i = ("phi", "theta", "psi").index(worst.axis)
+        flight_s = float(run.series.t[-1] - run.series.t[0])
         share = "the attitude law's own error" if worst.max_err_ref_deg >= worst.max_td_lag_deg else "the TD's lag"
         text.append(
             f"the largest roll/pitch error against the commanded angle is {num(worst.max_err_cmd_deg)} deg "
@@ -624,17 +627,20 @@ def _explain_attitude(run: Run, case: int, gains: Gains) -> list[str]:
             f"as eq. (20) b0_hat' = eta0 |s| predicts with eta0 = {num(gains.eta0[ax_i])} and the measured mean "
             f"|s_{worst.axis}| = {num(worst.mean_abs_s, 3)} ({num(gains.eta0[ax_i] * worst.mean_abs_s, 3)} rad/s^3). "
             f"Reaching the disturbance's {num(worst.max_dist, 3)} rad/s^2 would take "
-            f"~{num(worst.max_dist / worst.b0_rate, 3)} s at that rate, far beyond the flight. Until then the "
-            f"disturbance is opposed only by the reaching terms k1 s + k2 sig^nu(s) (k1 = {num(gains.k1[ax_i])}, "
-            f"k2 = {num(gains.k2[ax_i])}), which leave tenths of a degree, not hundredths."
+            f"~{num(worst.max_dist / worst.b0_rate, 3)} s at that rate"
+            + (f", beyond the {num(flight_s, 3)} s flight" if worst.max_dist / worst.b0_rate > flight_s else "")
+            + ". Until then the disturbance is opposed only by the reaching terms k1 s + k2 sig^nu(s) "
+            f"(k1 = {num(gains.k1[ax_i])}, k2 = {num(gains.k2[ax_i])}), which leave the "
+            f"{num(worst.max_err_ref_deg)} deg measured against the TD output."
             if math.isfinite(worst.b0_rate) and worst.b0_rate > 0 else
             f"{worst.axis} disturbance reaches {num(worst.max_dist, 3)} rad/s^2.")
     if "psi" in by:
         text.append(
-            f"The yaw error after 5 s ({num(by['psi'].max_err_cmd_deg)} deg) is the yaw still converging: eq. (16) "
-            f"gives t_eps = {num(y.t_eps_pred)} s > 5 s (see [Yaw rise time](#yaw-rise-time)). Over 25-30 s the "
-            f"errors are phi {num(late.get('phi'))}, theta {num(late.get('theta'))}, psi {num(late.get('psi'))} deg "
-            "(metrics.json).")
+            f"The yaw error after 5 s is {num(by['psi'].max_err_cmd_deg)} deg; eq. (16) gives t_eps = "
+            f"{num(y.t_eps_pred)} s" + (" > 5 s: the yaw is still converging (see [Yaw rise time](#yaw-rise-time))"
+                                        if y.t_eps_pred > 5.0 else "")
+            + f". Over 25-30 s the errors are phi {num(late.get('phi'))}, theta {num(late.get('theta'))}, "
+            f"psi {num(late.get('psi'))} deg (metrics.json).")
     return ["### Attitude error", "", " ".join(text), "",
             *_table(["Axis", "max abs (angle - command) [deg]", "max abs (angle - TD output) [deg]",
                      "max abs (TD output - command) [deg]", "max abs command rate [deg/s]",
@@ -776,6 +782,10 @@ def _explain_tilt(runs: Mapping[str, Run], gains: Gains) -> list[str]:
     if first is None:
         return []
     any_run = next(iter(runs.values())).series
+    ours_max = max(max(abs(angle_extremes(r.series, a, gains.g).max), abs(angle_extremes(r.series, a, gains.g).min))
+                   for r in runs.values() for a in ("theta", "phi"))
+    paper_abs = [abs(v) for row in pv.TABLE4.values() for v in (row.theta_max, row.theta_min, row.phi_max, row.phi_min)]
+    paper_lo, paper_hi = min(paper_abs), max(paper_abs)
     v0 = (float(any_run["vx_d"][0]), float(any_run["vy_d"][0]), float(any_run["vz_d"][0]))
     return [
         "### Table 4 tilt extremes",
@@ -785,9 +795,11 @@ def _explain_tilt(runs: Mapping[str, Run], gains: Gains) -> list[str]:
         f"at the start the position loop commands up to {num(first.cmd_absmax, 3)} rad of pitch (controller 3, "
         f"t = {num(first.t_cmd_absmax, 3)} s), but the command falls back within a second and the pitch reaches only "
         f"{num(first.max_first_2s, 3)} rad in the first 2 s; afterwards the disturbance and the mass events keep "
-        f"|theta| below {num(first.max_after_2s, 3)} rad. Our extremes are therefore a few hundredths of a radian, "
-        "where the paper reports 0.2-0.9 rad (12-54 deg) for a reference that needs about 0.01 rad; such "
-        "excursions need a start far from the reference or a much rougher transient than ours. The paper gives "
+        f"|theta| below {num(first.max_after_2s, 3)} rad. Our largest |theta| or |phi| over the three controllers "
+        f"is {num(ours_max, 3)} rad, where the paper reports {num(paper_lo, 3)}-{num(paper_hi, 3)} rad "
+        f"({num(math.degrees(paper_lo), 2)}-{num(math.degrees(paper_hi), 2)} deg) for a reference that needs "
+        f"{num(first.ref_tilt, 3)} rad; such excursions need a start far from the reference or a much rougher "
+        "transient than ours. The paper gives "
         "neither its initial state nor its comparison controllers' laws and gains, so controllers 1 and 2 here "
         "are the project's SMC/BSMC, not the paper's.",
         "",
