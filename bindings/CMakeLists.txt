@@ -1,0 +1,22 @@
+# bindings/CMakeLists.txt - the quavctl._core extension (pybind11), built by scikit-build-core.
+find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 3.0 CONFIG REQUIRED)
+
+# One translation unit per bound area; -O2 and no LTO keep the build short (Eigen +
+# pybind11): LTO re-optimizes everything at link time on one core for no measurable gain
+# here (the simulator's hot loop lives in one translation unit).
+if(NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
+endif()
+pybind11_add_module(_core MODULE
+  module.cpp
+  bind_params.cpp
+  bind_controllers.cpp
+  bind_sim.cpp)
+target_link_libraries(_core PRIVATE quavctl::quavctl)
+target_compile_features(_core PRIVATE cxx_std_17)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(_core PRIVATE $<$<CONFIG:Release>:-O2>)
+endif()
+
+install(TARGETS _core LIBRARY DESTINATION quavctl)

@@ -1,0 +1,402 @@
+// bindings/bind_controllers.cpp - Plant, TrackingDifferentiator, PositionAsmc, desired_attitude,
+// AttitudeArsmc / AttitudeSmc / AttitudeBsmc, Reference, CascadeController, their outputs,
+// and the flag constants.
+#include "common.hpp"
+
+namespace quavctl_py {
+
+namespace {
+
+using Plant = quavctl::Plant<double>;
+using Td = quavctl::TrackingDifferentiator<double>;
+using PositionAsmc = quavctl::PositionAsmc<double>;
+using AsmcOutput = quavctl::AsmcOutput<double>;
+using DesiredAttitude = quavctl::DesiredAttitude<double>;
+using AttitudeReference = quavctl::AttitudeReference<double>;
+using PositionReference = quavctl::PositionReference<double>;
+using AttitudeOutput = quavctl::AttitudeOutput<double>;
+using AttitudeArsmc = quavctl::AttitudeArsmc<double>;
+using AttitudeSmc = quavctl::AttitudeSmc<double>;
+using AttitudeBsmc = quavctl::AttitudeBsmc<double>;
+using CascadeController = quavctl::CascadeController<double>;
+using CascadeOutput = quavctl::CascadeOutput<double>;
+
+const char* const kStateDoc =
+    "x is the 12-state (x, y, z, vx, vy, vz, phi, theta, psi, p, q, r) of eq. (4); "
+    "angles in rad, rates in rad/s.";
+
+struct FlagNamespace {};
+
+/// Check a controller's parameters (names prefixed as `params_prefix` / "model") and
+/// raise ParamError listing them all.
+template <class P>
+void check_params(const P& p, const char* params_prefix, const VehicleParams* model, const char* what) {
+  Issues all = prefixed(validate_rel(p), params_prefix);
+  if (model) append(all, prefixed(validate_rel(*model), "model"));
+  raise_if(all, what);
+}
+
+AttitudeReference attitude_ref(const ArrayIn& angle, const ArrayIn& rate, const ArrayIn& accel) {
+  AttitudeReference r;
+  r.angle = vec_arg<3>(angle, "angle");
+  r.rate = vec_arg<3>(rate, "rate");
+  r.accel = vec_arg<3>(accel, "accel");
+  return r;
+}
+
+template <class C>
+void def_attitude_step(py::class_<C>& c) {
+  c.def(
+      "step",
+      [](C& ctl, const ArrayIn& x, const ArrayIn& angle, const ArrayIn& rate, const ArrayIn& accel, double dt) {
+        return ctl.step(vec_arg<12>(x, "x"), attitude_ref(angle, rate, accel), dt);
+      },
+      py::arg("x"), py::arg("angle"), py::arg("rate"), py::arg("accel"), py::arg("dt"),
+      (std::string("Torques U2..U4 for state x and the desired attitude (angle, rate, accel), each (3,) "
+                   "in (phi, theta, psi) order; integrates internal states over dt. ") +
+       kStateDoc)
+          .c_str());
+}
+
+}  // namespace
+
+void bind_controllers(py::module_& m) {
+  // ---- outputs (read-only records) and the reference ----
+  {
+    StructBinder<AsmcOutput> b(m, "AsmcOutput", "Output of PositionAsmc.step (eqs. 36-48).");
+    b.field("force", [](AsmcOutput& s) -> auto& { return s.force; }, "commanded force U_x, U_y, U_z [N]", true)
+        .field("s", [](AsmcOutput& s) -> auto& { return s.s; }, "sliding variables s_x, s_y, s_z of (36)", true)
+        .field("ubar", [](AsmcOutput& s) -> auto& { return s.ubar; }, "virtual inputs Ubar_b, Ubar_c, Ubar_a [m/s^2]", true)
+        .field("m_hat", [](AsmcOutput& s) -> auto& { return s.m_hat; }, "mass estimate used in this step [kg]", true)
+        .field("delta_hat", [](AsmcOutput& s) -> auto& { return s.delta_hat; },
+               "disturbance estimates used in this step [N]", true)
+        .field("flags", [](AsmcOutput& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)", true);
+    b.finish(false);
+  }
+  {
+    StructBinder<DesiredAttitude> b(m, "DesiredAttitude", "Output of desired_attitude (eq. 3).");
+    b.field("phi_d", [](DesiredAttitude& s) -> auto& { return s.phi_d; }, "commanded roll [rad]", true)
+        .field("theta_d", [](DesiredAttitude& s) -> auto& { return s.theta_d; }, "commanded pitch [rad]", true)
+        .field("u1", [](DesiredAttitude& s) -> auto& { return s.u1; }, "collective thrust U1 [N]", true)
+        .field("flags", [](DesiredAttitude& s) -> auto& { return s.flags; }, "bit flags (UZ_GUARD)", true);
+    b.finish(false);
+  }
+  {
+    StructBinder<PositionReference> b(m, "PositionReference", "Position reference used by the outer loop.");
+    b.field("p", [](PositionReference& s) -> auto& { return s.p; }, "position [m]", true)
+        .field("v", [](PositionReference& s) -> auto& { return s.v; }, "velocity [m/s]", true)
+        .field("a", [](PositionReference& s) -> auto& { return s.a; }, "acceleration [m/s^2]", true);
+    b.finish(false);
+  }
+  {
+    StructBinder<AttitudeReference> b(m, "AttitudeReference", "Desired attitude with derivatives (TD outputs).");
+    b.field("angle", [](AttitudeReference& s) -> auto& { return s.angle; }, "phi, theta, psi [rad]", true)
+        .field("rate", [](AttitudeReference& s) -> auto& { return s.rate; }, "their rates [rad/s]", true)
+        .field("accel", [](AttitudeReference& s) -> auto& { return s.accel; }, "their accelerations [rad/s^2]", true);
+    b.finish(false);
+  }
+  {
+    StructBinder<AttitudeOutput> b(m, "AttitudeOutput", "Output of the attitude laws (ARSMC, SMC, BSMC).");
+    b.field("torque", [](AttitudeOutput& s) -> auto& { return s.torque; }, "U2, U3, U4 [N m]", true)
+        .field("e", [](AttitudeOutput& s) -> auto& { return s.e; }, "angle errors of (8)", true)
+        .field("e_dot", [](AttitudeOutput& s) -> auto& { return s.e_dot; }, "rate errors of (8)", true)
+        .field("eps", [](AttitudeOutput& s) -> auto& { return s.eps; },
+               "NTSM surface eps of (9) (ARSMC; zero for other laws)", true)
+        .field("s", [](AttitudeOutput& s) -> auto& { return s.s; }, "outer sliding variable (11), or s / z2", true)
+        .field("sigma", [](AttitudeOutput& s) -> auto& { return s.sigma; },
+               "integral states sigma of (12) used in this step (ARSMC)", true)
+        .field("b_hat", [](AttitudeOutput& s) -> auto& { return s.b_hat; },
+               "(3, 3): rows phi, theta, psi; columns b0, b1, b2 of (20) (ARSMC)", true)
+        .field("flags", [](AttitudeOutput& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)", true);
+    b.finish(false);
+  }
+  {
+    StructBinder<Reference> b(m, "Reference",
+                              "Position and yaw reference with derivatives, the input of CascadeController.step. "
+                              "Not validated: non-finite values reach the controller (which flags them).");
+    b.field("p", [](Reference& s) -> auto& { return s.p; }, "position p_d [m]")
+        .field("v", [](Reference& s) -> auto& { return s.v; }, "velocity [m/s]")
+        .field("a", [](Reference& s) -> auto& { return s.a; }, "acceleration [m/s^2]")
+        .field("psi", [](Reference& s) -> auto& { return s.psi; }, "yaw psi_d [rad]")
+        .field("psi_dot", [](Reference& s) -> auto& { return s.psi_dot; }, "yaw rate [rad/s]")
+        .field("psi_ddot", [](Reference& s) -> auto& { return s.psi_ddot; }, "yaw acceleration [rad/s^2]");
+    b.cls().def("finite", &Reference::finite, "True when every value is finite.");
+    b.finish();
+  }
+  {
+    StructBinder<CascadeOutput> b(m, "CascadeOutput", "Output of CascadeController.step.");
+    b.field("u", [](CascadeOutput& s) -> auto& { return s.u; }, "U1 [N], U2, U3, U4 [N m]", true)
+        .field("position_ref", [](CascadeOutput& s) -> auto& { return s.position_ref; },
+               "position reference used (TD outputs if td_on_position)", true)
+        .field("position", [](CascadeOutput& s) -> auto& { return s.position; }, "position loop output", true)
+        .field("command", [](CascadeOutput& s) -> auto& { return s.command; }, "eq. (3): phi_d, theta_d, U1", true)
+        .field("attitude_ref", [](CascadeOutput& s) -> auto& { return s.attitude_ref; },
+               "TD outputs the attitude law tracked", true)
+        .field("attitude", [](CascadeOutput& s) -> auto& { return s.attitude; }, "attitude loop output", true)
+        .field("flags", [](CascadeOutput& s) -> auto& { return s.flags; }, "OR of every stage's flags", true);
+    b.extra_field("fault");
+    b.cls().def_property_readonly("fault", &CascadeOutput::fault,
+                                  "True when the step was rejected and the safe output (U1 = m_hat g) returned.");
+    b.finish(false);
+  }
+
+  // ---- flags ----
+  {
+    py::class_<FlagNamespace> f(m, "flag", "Bit flags in the `flags` field of every output (quavctl/flags.hpp).");
+    namespace fl = quavctl::flag;
+    const std::pair<const char*, std::uint32_t> all[] = {
+        {"NON_FINITE_STATE", fl::kNonFiniteState},   {"NON_FINITE_REFERENCE", fl::kNonFiniteReference},
+        {"BAD_DT", fl::kBadDt},                      {"UZ_GUARD", fl::kUzGuard},
+        {"EDOT_FLOOR_PHI", fl::kEdotFloorPhi},       {"EDOT_FLOOR_THETA", fl::kEdotFloorTheta},
+        {"EDOT_FLOOR_PSI", fl::kEdotFloorPsi},       {"NON_FINITE_OUTPUT", fl::kNonFiniteOutput},
+        {"FAULT_MASK", fl::kFaultMask}};
+    for (const auto& [name, value] : all) f.attr(name) = py::int_(value);
+    f.def_static(
+        "names",
+        [](std::uint32_t flags) {
+          std::vector<std::string> out;
+          static const std::pair<const char*, std::uint32_t> bits[] = {
+              {"NON_FINITE_STATE", fl::kNonFiniteState}, {"NON_FINITE_REFERENCE", fl::kNonFiniteReference},
+              {"BAD_DT", fl::kBadDt},                    {"UZ_GUARD", fl::kUzGuard},
+              {"EDOT_FLOOR_PHI", fl::kEdotFloorPhi},     {"EDOT_FLOOR_THETA", fl::kEdotFloorTheta},
+              {"EDOT_FLOOR_PSI", fl::kEdotFloorPsi},     {"NON_FINITE_OUTPUT", fl::kNonFiniteOutput}};
+          for (const auto& [name, bit] : bits)
+            if (flags & bit) out.emplace_back(name);
+          return out;
+        },
+        py::arg("flags"), "Names of the flags set in `flags`, lowest bit first.");
+  }
+
+  // ---- plant ----
+  py::class_<Plant>(m, "Plant", "The quadrotor model of eq. (4) with a fixed-step RK4.")
+      .def(py::init([](const VehicleParams& v) {
+             check_params(v, "vehicle", nullptr, "VehicleParams");
+             return Plant(v);
+           }),
+           py::arg_v("vehicle", VehicleParams{}, "VehicleParams()"))
+      .def_property_readonly(
+          "vehicle", [](const Plant& p) { return p.params(); }, "The vehicle (a copy; use set_params to change it).")
+      .def(
+          "set_params",
+          [](Plant& p, const VehicleParams& v) {
+            check_params(v, "vehicle", nullptr, "VehicleParams");
+            p.set_params(v);
+          },
+          py::arg("vehicle"), "Replace the vehicle; ParamError (a ValueError) if invalid.")
+      .def(
+          "derivative",
+          [](const Plant& p, const ArrayIn& x, const ArrayIn& u, double mass, const ArrayIn& d) {
+            return to_numpy(p.derivative(vec_arg<12>(x, "x"), vec_arg<4>(u, "u"), mass, vec_arg<6>(d, "d")));
+          },
+          py::arg("x"), py::arg("u"), py::arg("m"), py::arg("d"),
+          "dx/dt (12,) of eq. (4) for state x (12,), input u = (U1, U2, U3, U4) (4,), mass m [kg] and "
+          "disturbance d (6,) (x, y, z in m/s^2; phi, theta, psi in rad/s^2).")
+      .def(
+          "rk4_step",
+          [](const Plant& p, const ArrayIn& x, const ArrayIn& u, double mass, const ArrayIn& d, double dt) {
+            return to_numpy(
+                p.rk4_step(vec_arg<12>(x, "x"), vec_arg<4>(u, "u"), mass, vec_arg<6>(d, "d"), dt));
+          },
+          py::arg("x"), py::arg("u"), py::arg("m"), py::arg("d"), py::arg("dt"),
+          "One classical RK4 step of length dt with u, m and d held; returns the new state (12,).");
+
+  // ---- tracking differentiator ----
+  py::class_<Td>(m, "TrackingDifferentiator",
+                 "Third-order tracking differentiator of eq. (5): x1 tracks v, x2 and x3 estimate v' and v''.")
+      .def(py::init([](const TdParams& p, const PrintedForms& f) {
+             check_params(p, "td", nullptr, "TdParams");
+             return Td(p, f);
+           }),
+           py::arg_v("params", TdParams{}, "TdParams()"), py::arg_v("printed", PrintedForms{}, "PrintedForms()"))
+      .def_property_readonly(
+          "params", [](const Td& t) { return t.params(); }, "The parameters (a copy).")
+      .def(
+          "set_params",
+          [](Td& t, const TdParams& p, const PrintedForms& f) {
+            check_params(p, "td", nullptr, "TdParams");
+            t.set_params(p, f);
+          },
+          py::arg("params"), py::arg_v("printed", PrintedForms{}, "PrintedForms()"),
+          "Replace the parameters; ParamError (a ValueError) if invalid.")
+      .def(
+          "reset", [](Td& t, double v0) { t.reset(v0); }, py::arg("v0"), "Start at v0 with zero derivative estimates.")
+      .def(
+          "reset", [](Td& t) { t.reset(); }, "Uninitialize: the next step starts at its input.")
+      .def(
+          "step", [](Td& t, double v, double dt) { return to_numpy(t.step(v, dt)); }, py::arg("v"), py::arg("dt"),
+          "Advance over dt with v held (one RK4 step); returns the new (x1, x2, x3).")
+      .def_property_readonly(
+          "state", [](const Td& t) { return to_numpy(t.state()); }, "(x1, x2, x3): value, rate, acceleration.")
+      .def_property_readonly("initialized", &Td::initialized, "False until reset(v0) or the first step.")
+      .def_property_readonly("value", &Td::value, "x1")
+      .def_property_readonly("rate", &Td::rate, "x2")
+      .def_property_readonly("accel", &Td::accel, "x3");
+
+  // ---- position loop ----
+  py::class_<PositionAsmc>(m, "PositionAsmc", "Adaptive sliding-mode position loop, eqs. (35)-(48).")
+      .def(py::init([](const AsmcParams& p, const VehicleParams& model, const PrintedForms& f) {
+             check_params(p, "asmc", &model, "PositionAsmc parameters");
+             PositionAsmc c;
+             c.set_params(p, model, f);
+             return c;
+           }),
+           py::arg_v("params", AsmcParams{}, "AsmcParams()"), py::arg_v("model", VehicleParams{}, "VehicleParams()"),
+           py::arg_v("printed", PrintedForms{}, "PrintedForms()"))
+      .def(
+          "set_params",
+          [](PositionAsmc& c, const AsmcParams& p, const VehicleParams& model, const PrintedForms& f) {
+            check_params(p, "asmc", &model, "PositionAsmc parameters");
+            c.set_params(p, model, f);
+          },
+          py::arg("params"), py::arg_v("model", VehicleParams{}, "VehicleParams()"),
+          py::arg_v("printed", PrintedForms{}, "PrintedForms()"),
+          "Replace gains, model and switches (resets the estimates); ParamError if invalid.")
+      .def_property_readonly(
+          "params", [](const PositionAsmc& c) { return c.params(); }, "The gains (a copy).")
+      .def("reset", &PositionAsmc::reset, "Estimates back to m_hat0 and delta_hat0.")
+      .def(
+          "step",
+          [](PositionAsmc& c, const ArrayIn& x, const ArrayIn& p, const ArrayIn& v, const ArrayIn& a, double dt) {
+            PositionReference r;
+            r.p = vec_arg<3>(p, "p");
+            r.v = vec_arg<3>(v, "v");
+            r.a = vec_arg<3>(a, "a");
+            return c.step(vec_arg<12>(x, "x"), r, dt);
+          },
+          py::arg("x"), py::arg("p"), py::arg("v"), py::arg("a"), py::arg("dt"),
+          (std::string("Force command for state x and the reference p, v, a (each (3,)); then an Euler step of "
+                       "the adaptive laws over dt. ") +
+           kStateDoc)
+              .c_str())
+      .def_property_readonly("m_hat", &PositionAsmc::m_hat, "Current mass estimate [kg].")
+      .def_property_readonly(
+          "delta_hat", [](const PositionAsmc& c) { return to_numpy(c.delta_hat()); },
+          "Current force-equivalent disturbance estimates [N].");
+
+  m.def(
+      "desired_attitude",
+      [](double ux, double uy, double uz, double psi, double theta, double uz_min, bool printed) {
+        return quavctl::desired_attitude(ux, uy, uz, psi, theta, uz_min, printed);
+      },
+      py::arg("ux"), py::arg("uy"), py::arg("uz"), py::arg("psi"), py::arg("theta"), py::arg("uz_min"),
+      py::arg("printed_measured_theta") = false,
+      "Eq. (3): commanded force (ux, uy, uz) [N] and measured yaw psi -> phi_d, theta_d, U1. uz below uz_min "
+      "is raised to it (flag UZ_GUARD). theta (measured pitch) is used only with printed_measured_theta.");
+
+  // ---- attitude loops ----
+  py::class_<AttitudeArsmc> arsmc(m, "AttitudeArsmc", "Adaptive recursive sliding-mode attitude loop, eqs. (9)-(21).");
+  arsmc
+      .def(py::init([](const ArsmcParams& p, const VehicleParams& model, const PrintedForms& f) {
+             check_params(p, "arsmc", &model, "AttitudeArsmc parameters");
+             AttitudeArsmc c;
+             c.set_params(p, model, f);
+             return c;
+           }),
+           py::arg_v("params", ArsmcParams{}, "ArsmcParams()"), py::arg_v("model", VehicleParams{}, "VehicleParams()"),
+           py::arg_v("printed", PrintedForms{}, "PrintedForms()"))
+      .def(
+          "set_params",
+          [](AttitudeArsmc& c, const ArsmcParams& p, const VehicleParams& model, const PrintedForms& f) {
+            check_params(p, "arsmc", &model, "AttitudeArsmc parameters");
+            c.set_params(p, model, f);
+          },
+          py::arg("params"), py::arg_v("model", VehicleParams{}, "VehicleParams()"),
+          py::arg_v("printed", PrintedForms{}, "PrintedForms()"),
+          "Replace gains, model and switches (resets the state); ParamError if invalid.")
+      .def_property_readonly(
+          "params", [](const AttitudeArsmc& c) { return c.params(); }, "The gains (a copy).")
+      .def(
+          "reset", [](AttitudeArsmc& c) { c.reset(); }, "b_hat to zero; sigma is set by eq. (13) on the next step.")
+      .def(
+          "reset", [](AttitudeArsmc& c, const ArrayIn& b_hat0) { c.reset(mat_arg<3, 3>(b_hat0, "b_hat0")); },
+          py::arg("b_hat0"), "Reset with b_hat = b_hat0 (3, 3): rows phi, theta, psi; columns b0, b1, b2.")
+      .def_property_readonly(
+          "sigma", [](const AttitudeArsmc& c) { return to_numpy(c.sigma()); }, "Integral states sigma of (12).")
+      .def_property_readonly(
+          "b_hat", [](const AttitudeArsmc& c) { return to_numpy(c.b_hat()); }, "Adaptive bounds (3, 3) of (20).")
+      .def(
+          "surface",
+          [](const AttitudeArsmc& c, int i, double e, double e_dot) {
+            if (i < 0 || i > 2) throw py::index_error("axis index i must be 0 (phi), 1 (theta) or 2 (psi)");
+            return c.surface(i, e, e_dot);
+          },
+          py::arg("i"), py::arg("e"), py::arg("e_dot"), "The NTSM surface eps of eq. (9) for axis i.");
+  def_attitude_step(arsmc);
+
+  py::class_<AttitudeSmc> smc(m, "AttitudeSmc", "Comparison controller 1: conventional sliding-mode attitude loop.");
+  smc.def(py::init([](const SmcParams& p, const VehicleParams& model) {
+            check_params(p, "smc", &model, "AttitudeSmc parameters");
+            AttitudeSmc c;
+            c.set_params(p, model);
+            return c;
+          }),
+          py::arg_v("params", SmcParams{}, "SmcParams()"), py::arg_v("model", VehicleParams{}, "VehicleParams()"))
+      .def(
+          "set_params",
+          [](AttitudeSmc& c, const SmcParams& p, const VehicleParams& model) {
+            check_params(p, "smc", &model, "AttitudeSmc parameters");
+            c.set_params(p, model);
+          },
+          py::arg("params"), py::arg_v("model", VehicleParams{}, "VehicleParams()"),
+          "Replace gains and model; ParamError if invalid.")
+      .def_property_readonly(
+          "params", [](const AttitudeSmc& c) { return c.params(); }, "The gains (a copy).")
+      .def("reset", &AttitudeSmc::reset, "No-op (the law is memoryless).");
+  def_attitude_step(smc);
+
+  py::class_<AttitudeBsmc> bsmc(m, "AttitudeBsmc", "Comparison controller 2: backstepping sliding-mode attitude loop.");
+  bsmc.def(py::init([](const BsmcParams& p, const VehicleParams& model) {
+             check_params(p, "bsmc", &model, "AttitudeBsmc parameters");
+             AttitudeBsmc c;
+             c.set_params(p, model);
+             return c;
+           }),
+           py::arg_v("params", BsmcParams{}, "BsmcParams()"), py::arg_v("model", VehicleParams{}, "VehicleParams()"))
+      .def(
+          "set_params",
+          [](AttitudeBsmc& c, const BsmcParams& p, const VehicleParams& model) {
+            check_params(p, "bsmc", &model, "AttitudeBsmc parameters");
+            c.set_params(p, model);
+          },
+          py::arg("params"), py::arg_v("model", VehicleParams{}, "VehicleParams()"),
+          "Replace gains and model; ParamError if invalid.")
+      .def_property_readonly(
+          "params", [](const AttitudeBsmc& c) { return c.params(); }, "The gains (a copy).")
+      .def("reset", &AttitudeBsmc::reset, "No-op (the law is memoryless).");
+  def_attitude_step(bsmc);
+
+  // ---- cascade ----
+  py::class_<CascadeController>(m, "CascadeController",
+                                "The cascade of Fig. 1: reference -> ASMC -> eq. (3) -> TD -> attitude law -> U1..U4.")
+      .def(py::init([](const CascadeParams& p) {
+             raise_if(validate_rel(p), "CascadeParams");
+             CascadeController c;
+             c.set_params(p);
+             return c;
+           }),
+           py::arg_v("params", CascadeParams{}, "CascadeParams()"))
+      .def(
+          "set_params",
+          [](CascadeController& c, const CascadeParams& p) {
+            raise_if(validate_rel(p), "CascadeParams");
+            c.set_params(p);
+          },
+          py::arg("params"), "Validate and apply (resets every internal state); ParamError if invalid.")
+      .def_property_readonly(
+          "params", [](const CascadeController& c) { return c.params(); }, "The parameters (a copy).")
+      .def("reset", &CascadeController::reset, "Back to the initial estimates; TDs and sigma restart on the next step.")
+      .def_property_readonly("m_hat", &CascadeController::m_hat, "Current mass estimate [kg].")
+      .def(
+          "step",
+          [](CascadeController& c, const ArrayIn& x, const Reference& ref, double dt) {
+            return c.step(vec_arg<12>(x, "x"), ref, dt);
+          },
+          py::arg("x"), py::arg("ref"), py::arg("dt"),
+          (std::string("One control step for state x (12,) and the reference; integrates every internal state "
+                       "over dt. A non-finite state or reference, or dt <= 0, returns the safe output "
+                       "(U1 = m_hat g, zero torques) with fault flags. ") +
+           kStateDoc)
+              .c_str());
+}
+
+}  // namespace quavctl_py

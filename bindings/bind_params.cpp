@@ -1,0 +1,154 @@
+// bindings/bind_params.cpp - parameter structs: VehicleParams, AsmcParams, ArsmcAxisParams,
+// ArsmcParams, SmcParams, BsmcParams, TdParams, PrintedForms, AttitudeLaw, CascadeParams.
+#include <pybind11/native_enum.h>
+
+#include "common.hpp"
+
+namespace quavctl_py {
+
+void bind_params(py::module_& m) {
+  {
+    StructBinder<VehicleParams> b(m, "VehicleParams",
+                                  "The vehicle of Table 1 and the model of eq. (4). Units: kg, m, s, rad.");
+    b.field("mass", [](VehicleParams& s) -> auto& { return s.mass; }, "m [kg] (> 0); the plant takes m(t) as input")
+        .field("inertia", [](VehicleParams& s) -> auto& { return s.inertia; }, "J_x, J_y, J_z [kg m^2] (each > 0)")
+        .field("arm_length", [](VehicleParams& s) -> auto& { return s.arm_length; }, "d [m] (> 0)")
+        .field("trans_drag", [](VehicleParams& s) -> auto& { return s.trans_drag; },
+               "k_x, k_y, k_z [N s/m] (each >= 0)")
+        .field("rot_drag", [](VehicleParams& s) -> auto& { return s.rot_drag; },
+               "k_phi, k_theta, k_psi [N m s/rad per m of arm] (each >= 0)")
+        .field("gravity", [](VehicleParams& s) -> auto& { return s.gravity; }, "g [m/s^2] (> 0)")
+        .field("rot_drag_sign", [](VehicleParams& s) -> auto& { return s.rot_drag_sign; },
+               "-1: damping rotor drag (physical, default); +1: the sign printed in eq. (4)");
+    b.cls().def("rot_drag_gain", [](const VehicleParams& s) { return to_numpy(s.rot_drag_gain()); },
+                "rot_drag_sign * arm_length * rot_drag, the rotational drag gain per axis.");
+    b.finish();
+  }
+  {
+    StructBinder<AsmcParams> b(m, "AsmcParams", "Gains of the adaptive sliding-mode position loop, eqs. (36)-(48); Table 2.");
+    b.field("c1", [](AsmcParams& s) -> auto& { return s.c1; }, "reaching gain c_1 (> 0)")
+        .field("r", [](AsmcParams& s) -> auto& { return s.r; }, "surface gains r_x, r_y, r_z of (36) (each > 0)")
+        .field("beta1", [](AsmcParams& s) -> auto& { return s.beta1; },
+               "disturbance adaptation rates beta_x1, beta_y1, beta_z1 (each >= 0)")
+        .field("beta2", [](AsmcParams& s) -> auto& { return s.beta2; },
+               "mass adaptation rates beta_x2, beta_y2, beta_z2 (each >= 0; only z is used)")
+        .field("m_hat0", [](AsmcParams& s) -> auto& { return s.m_hat0; }, "initial mass estimate [kg] (> 0)")
+        .field("delta_hat0", [](AsmcParams& s) -> auto& { return s.delta_hat0; },
+               "initial force-equivalent disturbance estimate [N] (finite)");
+    b.finish();
+  }
+  {
+    StructBinder<ArsmcAxisParams> b(m, "ArsmcAxisParams", "ARSMC gains of one attitude axis, eqs. (9)-(20); Table 2.");
+    b.field("lam", [](ArsmcAxisParams& s) -> auto& { return s.lam; }, "lambda of (9) (> 0)")
+        .field("alpha", [](ArsmcAxisParams& s) -> auto& { return s.alpha; }, "alpha of (9), in (1, 2)")
+        .field("beta", [](ArsmcAxisParams& s) -> auto& { return s.beta; }, "beta of (12), in (0, 1)")
+        .field("omega", [](ArsmcAxisParams& s) -> auto& { return s.omega; }, "omega of (11) (> 0)")
+        .field("k1", [](ArsmcAxisParams& s) -> auto& { return s.k1; }, "linear reaching gain of (19) (> 0)")
+        .field("k2", [](ArsmcAxisParams& s) -> auto& { return s.k2; }, "power reaching gain of (19) (> 0)")
+        .field("nu", [](ArsmcAxisParams& s) -> auto& { return s.nu; }, "reaching exponent v of (19), in (0, 1)")
+        .field("eta0", [](ArsmcAxisParams& s) -> auto& { return s.eta0; }, "adaptation rate of b0 in (20) (>= 0)")
+        .field("eta1", [](ArsmcAxisParams& s) -> auto& { return s.eta1; }, "adaptation rate of b1 in (20) (>= 0)")
+        .field("eta2", [](ArsmcAxisParams& s) -> auto& { return s.eta2; }, "adaptation rate of b2 in (20) (>= 0)");
+    b.finish();
+  }
+  {
+    StructBinder<ArsmcParams> b(m, "ArsmcParams", "Gains of the adaptive recursive sliding-mode attitude loop (Table 2).");
+    b.field("phi", [](ArsmcParams& s) -> auto& { return s.axis[0]; }, "roll axis gains (by reference)")
+        .field("theta", [](ArsmcParams& s) -> auto& { return s.axis[1]; }, "pitch axis gains (by reference)")
+        .field("psi", [](ArsmcParams& s) -> auto& { return s.axis[2]; }, "yaw axis gains (by reference)")
+        .field("e_dot_floor", [](ArsmcParams& s) -> auto& { return s.e_dot_floor; },
+               "delta [rad/s], floor of |e_dot| in |e_dot|^(1-alpha) (> 0)");
+    b.cls().def(
+        "axis",
+        [](ArsmcParams& s, int i) -> ArsmcAxisParams& {
+          if (i < 0 || i > 2) throw py::index_error("axis index must be 0 (phi), 1 (theta) or 2 (psi)");
+          return s.axis[i];
+        },
+        py::arg("i"), py::return_value_policy::reference_internal, "Gains of axis i (0 phi, 1 theta, 2 psi), by reference.");
+    b.finish();
+  }
+  {
+    StructBinder<SmcParams> b(m, "SmcParams", "Gains of the comparison sliding-mode attitude loop (docs/controllers.md).");
+    b.field("c", [](SmcParams& s) -> auto& { return s.c; }, "surface slope per axis [1/s] (each > 0)")
+        .field("k", [](SmcParams& s) -> auto& { return s.k; }, "linear reaching gain per axis [1/s] (each > 0)")
+        .field("eta", [](SmcParams& s) -> auto& { return s.eta; }, "switching gain per axis [rad/s^2] (each >= 0)");
+    b.finish();
+  }
+  {
+    StructBinder<BsmcParams> b(m, "BsmcParams", "Gains of the comparison backstepping sliding-mode attitude loop.");
+    b.field("c1", [](BsmcParams& s) -> auto& { return s.c1; }, "first-step gain per axis [1/s] (each > 0)")
+        .field("c2", [](BsmcParams& s) -> auto& { return s.c2; }, "second-step gain per axis [1/s] (each > 0)")
+        .field("eta", [](BsmcParams& s) -> auto& { return s.eta; }, "switching gain per axis [rad/s^2] (each >= 0)");
+    b.finish();
+  }
+  {
+    StructBinder<TdParams> b(m, "TdParams", "Tracking differentiator of eq. (5).");
+    b.field("eps", [](TdParams& s) -> auto& { return s.eps; }, "time scale epsilon [s] (> 0)");
+    b.finish();
+  }
+  {
+    StructBinder<PrintedForms> b(m, "PrintedForms",
+                                 "Switches that select the paper's printed (inconsistent) forms; all False is the "
+                                 "library's consistent form (docs/paper-errata.md).");
+    b.field("td_eps_cubed", [](PrintedForms& s) -> auto& { return s.td_eps_cubed; },
+            "eq. (5): 4 sig^(3/5)(eps^3 x3) instead of eps^2")
+        .field("ntsm_e_power", [](PrintedForms& s) -> auto& { return s.ntsm_e_power; },
+               "eq. (9): lambda |e|^alpha sign(e_dot) instead of lambda sig^alpha(e_dot)")
+        .field("sigma0_stray_omega", [](PrintedForms& s) -> auto& { return s.sigma0_stray_omega; },
+               "eqs. (13)/(14): eps(0) divided by omega twice, so s(0) != 0")
+        .field("eq18_drag_plus", [](PrintedForms& s) -> auto& { return s.eq18_drag_plus; },
+               "eq. (18): +d k_i i_dot regardless of the plant's drag sign")
+        .field("eq19_plus_sign", [](PrintedForms& s) -> auto& { return s.eq19_plus_sign; },
+               "eq. (19): +(b0+b1|e|+b2|e_dot|) sign(s) (positive feedback)")
+        .field("eq19_no_inertia", [](PrintedForms& s) -> auto& { return s.eq19_no_inertia; },
+               "eq. (19): adaptive term not scaled by J_i")
+        .field("eq38_abs_s", [](PrintedForms& s) -> auto& { return s.eq38_abs_s; },
+               "eq. (38): Delta_hat_dot = beta_1 |s| (grows forever)")
+        .field("eq38_xy_swap", [](PrintedForms& s) -> auto& { return s.eq38_xy_swap; },
+               "eq. (38): Delta_x driven by s_y and Delta_y by s_x")
+        .field("asmc_k_for_r", [](PrintedForms& s) -> auto& { return s.asmc_k_for_r; },
+               "eqs. (38)-(40), (48): drag k_x, k_y, k_z where the gains r_x, r_y, r_z belong")
+        .field("eq3_measured_theta", [](PrintedForms& s) -> auto& { return s.eq3_measured_theta; },
+               "eq. (3): cos(theta) (measured) in phi_d instead of cos(theta_d)");
+    b.cls()
+        .def_static("all_as_printed", &PrintedForms::all_as_printed, "Every switch on: the laws exactly as printed.")
+        .def("any", &PrintedForms::any, "True when any switch is on.")
+        .def_static(
+            "fields",
+            []() {
+              std::vector<std::string> out;
+              for (const py::handle& n : py::type::of<PrintedForms>().attr("_fields")) out.push_back(n.cast<std::string>());
+              return out;
+            },
+            "Names of the switches, in declaration order.");
+    b.finish();
+  }
+
+  py::native_enum<quavctl::AttitudeLaw>(m, "AttitudeLaw", "enum.IntEnum", "Which law closes the attitude loop.")
+      .value("arsmc", quavctl::AttitudeLaw::kArsmc, "adaptive recursive sliding mode, eqs. (9)-(21)")
+      .value("smc", quavctl::AttitudeLaw::kSmc, "conventional sliding mode (comparison controller 1)")
+      .value("bsmc", quavctl::AttitudeLaw::kBsmc, "backstepping sliding mode (comparison controller 2)")
+      .finalize();
+
+  {
+    StructBinder<CascadeParams> b(m, "CascadeParams",
+                                  "Everything the cascade of Fig. 1 needs: nominal model, gains of every loop, TD, "
+                                  "printed-form switches and routing options.");
+    b.field("model", [](CascadeParams& s) -> auto& { return s.model; }, "the vehicle the controller assumes (by reference)")
+        .field("asmc", [](CascadeParams& s) -> auto& { return s.asmc; }, "position loop gains (by reference)")
+        .field("arsmc", [](CascadeParams& s) -> auto& { return s.arsmc; }, "ARSMC attitude gains (by reference)")
+        .field("smc", [](CascadeParams& s) -> auto& { return s.smc; }, "SMC attitude gains (by reference)")
+        .field("bsmc", [](CascadeParams& s) -> auto& { return s.bsmc; }, "BSMC attitude gains (by reference)")
+        .field("td", [](CascadeParams& s) -> auto& { return s.td; }, "tracking differentiator (by reference)")
+        .field("printed", [](CascadeParams& s) -> auto& { return s.printed; }, "printed-form switches (by reference)")
+        .field("attitude_law", [](CascadeParams& s) -> auto& { return s.attitude_law; }, "law of the attitude loop")
+        .field("td_on_position", [](CascadeParams& s) -> auto& { return s.td_on_position; },
+               "derive p_d's derivatives with TDs instead of taking the reference's")
+        .field("td_on_yaw", [](CascadeParams& s) -> auto& { return s.td_on_yaw; }, "derive psi_d's derivatives with a TD")
+        .field("uz_min", [](CascadeParams& s) -> auto& { return s.uz_min; },
+               "floor of the commanded vertical force U_z [N] (> 0)");
+    b.finish();
+  }
+}
+
+}  // namespace quavctl_py

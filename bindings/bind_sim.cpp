@@ -1,0 +1,412 @@
+// bindings/bind_sim.cpp - the closed-loop simulator (include/quavctl/sim): SineSeries,
+// Trajectory, MassProfile, Disturbance, DivergenceLimits, SimConfig, Simulator, simulate,
+// SimResult.
+#include <optional>
+#include <tuple>
+
+#include <pybind11/typing.h>
+
+#include "common.hpp"
+
+namespace quavctl_py {
+
+namespace {
+
+using Simulator = quavctl::sim::Simulator<double>;
+using Term = std::tuple<double, double, double>;
+using ArrayArg = py::array_t<double, py::array::forcecast>;
+
+/// f applied to every element of t; the result has t's shape.
+template <class F>
+py::array_t<double> map_array(const ArrayArg& t, F&& f) {
+  ArrayArg c = ArrayArg::ensure(t);  // no copy for float64
+  py::array_t<double> out(std::vector<py::ssize_t>(c.shape(), c.shape() + c.ndim()));
+  py::array_t<double, py::array::c_style | py::array::forcecast> src =
+      py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(c);
+  const double* in = src.data();
+  double* o = out.mutable_data();
+  for (py::ssize_t i = 0, n = src.size(); i < n; ++i) o[i] = f(in[i]);
+  return out;
+}
+
+std::vector<Term> get_terms(const SineSeries& s) {
+  std::vector<Term> out;
+  for (int k = 0; k < s.n_terms; ++k) out.emplace_back(s.terms[k].amp, s.terms[k].omega, s.terms[k].phase);
+  return out;
+}
+
+void set_terms(SineSeries& s, const std::vector<Term>& terms) {
+  if (terms.size() > std::size_t(SineSeries::kMaxTerms))
+    raise_if({{"len(terms)", "[0, 8]", double(terms.size())}});
+  SineSeries tmp = s;
+  tmp.n_terms = 0;
+  for (const Term& t : terms) tmp.add(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+  raise_if(issues_naming(tmp, "terms"));
+  s = tmp;
+}
+
+py::array_t<double> get_points(const MassProfile& p) {
+  py::array_t<double> a({py::ssize_t(p.n), py::ssize_t(2)});
+  auto w = a.mutable_unchecked<2>();
+  for (int k = 0; k < p.n; ++k) {
+    w(k, 0) = p.t[k];
+    w(k, 1) = p.m[k];
+  }
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+void set_points(MassProfile& p, const ArrayArg& pts) {
+  if (pts.ndim() != 2 || pts.shape(1) != 2) {
+    std::string shp = "(";
+    for (py::ssize_t d = 0; d < pts.ndim(); ++d) shp += (d ? ", " : "") + std::to_string(pts.shape(d));
+    shp += pts.ndim() == 1 ? ",)" : ")";
+    throw py::value_error("points must have shape (n, 2) of (t, m) rows, got shape " + shp);
+  }
+  const py::ssize_t n = pts.shape(0);
+  if (n < 1 || n > MassProfile::kMaxPoints) raise_if({{"len(points)", "[1, 32]", double(n)}});
+  MassProfile tmp;
+  tmp.clear();
+  auto r = pts.unchecked<2>();
+  for (py::ssize_t k = 0; k < n; ++k) tmp.add(r(k, 0), r(k, 1));
+  raise_if(validate_rel(tmp));
+  p = tmp;
+}
+
+/// The six channels of a Disturbance as a sequence (items by reference).
+struct Channels {
+  Disturbance* d;
+};
+
+int channel_index(py::ssize_t i) {
+  if (i < 0) i += 6;
+  if (i < 0 || i >= 6) throw py::index_error("channel index out of range (6 channels: x, y, z, phi, theta, psi)");
+  return int(i);
+}
+
+/// Python-side result: the recorded table as a numpy array that owns the C++ buffer.
+struct PySimResult {
+  py::array_t<double> data;
+  std::vector<std::string> columns;
+  bool diverged = false;
+  double divergence_time = -1.0;
+  std::string divergence_reason;
+  std::size_t fault_steps = 0;
+  std::uint32_t flags_seen = 0;
+
+  py::ssize_t index(const std::string& name) const {
+    for (std::size_t j = 0; j < columns.size(); ++j)
+      if (columns[j] == name) return py::ssize_t(j);
+    throw py::value_error("unknown column '" + name + "' (see SimResult.columns)");
+  }
+  py::array_t<double> column(const std::string& name) const {
+    py::object view = data[py::make_tuple(py::slice(py::none(), py::none(), py::none()), index(name))];
+    return py::reinterpret_borrow<py::array_t<double>>(view);  // a float64 view of data, no copy
+  }
+};
+
+std::vector<std::string> column_list() {
+  std::size_t n = 0;
+  const char* const* names = quavctl::sim::column_names(n);
+  return std::vector<std::string>(names, names + n);
+}
+
+/// Run a configured simulator without the GIL and wrap the result.
+PySimResult run_released(const Simulator& sim_in) {
+  const Simulator sim = sim_in;  // private copy: the caller's object may change meanwhile
+  quavctl::sim::SimResult<double> res;
+  {
+    py::gil_scoped_release release;
+    res = sim.run();
+  }
+  PySimResult out;
+  out.columns = column_list();
+  const std::size_t cols = res.n_cols, rows = res.rows();
+  auto* buf = new std::vector<double>(std::move(res.data));
+  py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  out.data = py::array_t<double>({py::ssize_t(rows), py::ssize_t(cols)},
+                                 {py::ssize_t(cols * sizeof(double)), py::ssize_t(sizeof(double))}, buf->data(), owner);
+  out.diverged = res.diverged;
+  out.divergence_time = res.divergence_time;
+  out.divergence_reason = res.divergence_reason ? res.divergence_reason : "";
+  out.fault_steps = res.fault_steps;
+  out.flags_seen = res.flags_seen;
+  return out;
+}
+
+Simulator configured(const SimConfig& cfg) {
+  raise_if(validate_rel(cfg), "SimConfig");
+  Simulator sim;
+  sim.configure(cfg);
+  return sim;
+}
+
+/// Simulator plus whether configure() succeeded (the header keeps that private).
+struct PySimulator {
+  Simulator sim;
+  bool configured = false;
+};
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  // ---- SineSeries ----
+  {
+    StructBinder<SineSeries> b(m, "SineSeries",
+                               "f(t) = offset + rate t + sum_k amp_k sin(omega_k t + phase_k), at most 8 terms, with "
+                               "analytic derivatives.");
+    b.field("offset", [](SineSeries& s) -> auto& { return s.offset; }, "constant term (finite)")
+        .field("rate", [](SineSeries& s) -> auto& { return s.rate; }, "linear drift per second (finite)")
+        .extra_field("terms");
+    b.cls()
+        .def(py::init([](double offset, double rate, const std::vector<Term>& terms) {
+               SineSeries s;
+               s.offset = offset;
+               s.rate = rate;
+               set_terms(s, terms);
+               raise_if(validate_rel(s));
+               return s;
+             }),
+             py::arg("offset") = 0.0, py::arg("rate") = 0.0, py::arg_v("terms", std::vector<Term>{}, "[]"))
+        .def_property(
+            "terms", &get_terms, [](SineSeries& s, const std::vector<Term>& t) { set_terms(s, t); },
+            "list of (amp, omega [rad/s], phase [rad]), at most 8")
+        .def(
+            "add",
+            [](SineSeries& s, double amp, double omega, double phase) {
+              std::vector<Term> t = get_terms(s);
+              t.emplace_back(amp, omega, phase);
+              set_terms(s, t);
+            },
+            py::arg("amp"), py::arg("omega"), py::arg("phase") = 0.0,
+            "Append a term; ParamError (a ValueError) when 8 terms are there already.")
+        .def(
+            "value", [](const SineSeries& s, double t) { return s.value(t); }, py::arg("t"), "f(t).")
+        .def(
+            "value", [](const SineSeries& s, const ArrayArg& t) { return map_array(t, [&](double x) { return s.value(x); }); },
+            py::arg("t"), "f(t) elementwise; the result has t's shape.")
+        .def(
+            "eval",
+            [](const SineSeries& s, double t) {
+              double f, fd, fdd;
+              s.eval(t, f, fd, fdd);
+              return std::make_tuple(f, fd, fdd);
+            },
+            py::arg("t"), "(f, f', f'') at t.")
+        .def(
+            "eval",
+            [](const SineSeries& s, const ArrayArg& t) {
+              auto d1 = [&](double x) { double f, fd, fdd; s.eval(x, f, fd, fdd); return fd; };
+              auto d2 = [&](double x) { double f, fd, fdd; s.eval(x, f, fd, fdd); return fdd; };
+              return std::make_tuple(map_array(t, [&](double x) { return s.value(x); }), map_array(t, d1),
+                                     map_array(t, d2));
+            },
+            py::arg("t"), "(f, f', f'') elementwise; each has t's shape.");
+    b.finish(true, false);
+  }
+
+  // ---- Trajectory ----
+  {
+    StructBinder<Trajectory> b(m, "Trajectory",
+                               "Reference p_d(t) = (x, y, z)(t) and psi_d(t), each a SineSeries (by reference).");
+    b.field("x", [](Trajectory& s) -> auto& { return s.x; }, "x_d(t) [m]")
+        .field("y", [](Trajectory& s) -> auto& { return s.y; }, "y_d(t) [m]")
+        .field("z", [](Trajectory& s) -> auto& { return s.z; }, "z_d(t) [m]")
+        .field("psi", [](Trajectory& s) -> auto& { return s.psi; }, "psi_d(t) [rad] (default pi/6)");
+    b.cls()
+        .def_static("case1", &Trajectory::case1, "Eq. (50): x = cos(t/4)/5, y = sin(t/8)/5, z = 1/2 + 0.4 sin t.")
+        .def_static("case2", &Trajectory::case2, "Eq. (52): x = sin(pi t/4)/2, y = sin(pi t/8)/2, z = 1/4.")
+        .def_static("case3", &Trajectory::case3, "Eq. (54): x = sin(t/2)/2, y = cos(t/2)/2, z = t/2.")
+        .def(
+            "__call__", [](const Trajectory& tr, double t) { return tr(t); }, py::arg("t"),
+            "The Reference (p, v, a, psi, psi_dot, psi_ddot) at time t.");
+    b.finish();
+  }
+
+  // ---- MassProfile ----
+  {
+    StructBinder<MassProfile> b(m, "MassProfile",
+                                "Vehicle mass m(t), piecewise linear through (t, m) breakpoints, constant outside; "
+                                "two breakpoints at the same t make a step.");
+    b.extra_field("points");
+    b.cls()
+        .def_property("points", &get_points, &set_points,
+                      "(n, 2) array of (t [s], m [kg]) rows: 1 to 32 rows, t >= 0 non-decreasing, m > 0")
+        .def(
+            "__call__", [](const MassProfile& p, double t) { return p(t); }, py::arg("t"), "m(t) [kg].")
+        .def(
+            "__call__", [](const MassProfile& p, const ArrayArg& t) { return map_array(t, [&](double x) { return p(x); }); },
+            py::arg("t"), "m(t) elementwise; the result has t's shape.")
+        .def_static("case1", &MassProfile::case1, "Eq. (49): 2 kg to 5 s, then -0.05 kg/s to 1 kg at 25 s (sowing).")
+        .def_static("case2", &MassProfile::case2, "Eq. (51): drops of 0.5 kg at 10 s and 20 s.")
+        .def_static("case3", &MassProfile::case3, "Eq. (53) as printed: 2 kg to 10 s, step to 1.25 kg, ramp to 1 kg at 20 s.")
+        .def_static("case3_text", &MassProfile::case3_text, "Case 3 as the text reads it: 2 kg at 5 s linearly to 1 kg at 20 s.")
+        .def_static(
+            "constant",
+            [](double mass) {
+              MassProfile p = MassProfile::constant(mass);
+              raise_if(validate_rel(p));
+              return p;
+            },
+            py::arg("m"), "A constant mass m [kg] (> 0).");
+    b.finish();
+  }
+
+  // ---- Disturbance ----
+  py::class_<Channels>(m, "DisturbanceChannels",
+                       "The six channels (x, y, z, phi, theta, psi) of a Disturbance; items by reference.")
+      .def("__len__", [](const Channels&) { return 6; })
+      .def(
+          "__getitem__", [](Channels& c, py::ssize_t i) -> SineSeries& { return c.d->channel[channel_index(i)]; },
+          py::arg("i"), py::return_value_policy::reference_internal)
+      .def(
+          "__setitem__", [](Channels& c, py::ssize_t i, const SineSeries& s) { c.d->channel[channel_index(i)] = s; },
+          py::arg("i"), py::arg("value"))
+      .def(
+          "__iter__",
+          [](py::object self) -> py::typing::Iterator<SineSeries> {
+            py::list items;
+            for (int i = 0; i < 6; ++i) items.append(self[py::int_(i)]);
+            return py::iter(items);
+          },
+          "Iterate over the channels (by reference).");
+  {
+    StructBinder<Disturbance> b(m, "Disturbance",
+                                "Disturbances Delta_j of eq. (4): one SineSeries per channel (x, y, z in m/s^2; phi, "
+                                "theta, psi in rad/s^2), times scale.");
+    const char* names[6] = {"x", "y", "z", "phi", "theta", "psi"};
+    const char* docs[6] = {"channel x [m/s^2]", "channel y [m/s^2]", "channel z [m/s^2]",
+                           "channel phi [rad/s^2]", "channel theta [rad/s^2]", "channel psi [rad/s^2]"};
+    b.field(names[0], [](Disturbance& s) -> auto& { return s.channel[0]; }, docs[0])
+        .field(names[1], [](Disturbance& s) -> auto& { return s.channel[1]; }, docs[1])
+        .field(names[2], [](Disturbance& s) -> auto& { return s.channel[2]; }, docs[2])
+        .field(names[3], [](Disturbance& s) -> auto& { return s.channel[3]; }, docs[3])
+        .field(names[4], [](Disturbance& s) -> auto& { return s.channel[4]; }, docs[4])
+        .field(names[5], [](Disturbance& s) -> auto& { return s.channel[5]; }, docs[5])
+        .field("scale", [](Disturbance& s) -> auto& { return s.scale; }, "factor applied to every channel (finite)");
+    b.cls()
+        .def_property(
+            "channels", py::cpp_function([](Disturbance& d) { return Channels{&d}; }, py::keep_alive<0, 1>()),
+            [](Disturbance& d, const std::vector<SineSeries>& ch) {
+              if (ch.size() != 6)
+                throw py::value_error("channels must be 6 SineSeries (x, y, z, phi, theta, psi), got " +
+                                      std::to_string(ch.size()));
+              for (int j = 0; j < 6; ++j) d.channel[j] = ch[std::size_t(j)];
+            },
+            "The six channels as a sequence (items by reference; assign 6 to replace).")
+        .def(
+            "__call__", [](const Disturbance& d, double t) { return to_numpy(d(t)); }, py::arg("t"),
+            "Delta(t) (6,): x, y, z [m/s^2], phi, theta, psi [rad/s^2].")
+        .def(
+            "__call__",
+            [](const Disturbance& d, const ArrayArg& t) {
+              if (t.ndim() != 1) throw py::value_error("t must be a number or a 1-D array");
+              auto tt = t.unchecked<1>();
+              py::array_t<double> out({t.shape(0), py::ssize_t(6)});
+              auto w = out.mutable_unchecked<2>();
+              for (py::ssize_t i = 0; i < t.shape(0); ++i) {
+                const Vec6 v = d(tt(i));
+                for (int j = 0; j < 6; ++j) w(i, j) = v[j];
+              }
+              return out;
+            },
+            py::arg("t"), "Delta at each time of a 1-D t: shape (n, 6).")
+        .def_static("sines", &Disturbance::sines, "The project's default: two sines per channel (docs/scenarios.md).")
+        .def_static("bias_sines", &Disturbance::bias_sines, "sines() at half amplitude plus constant biases.")
+        .def_static("none", &Disturbance::none, "No disturbance.");
+    b.finish();
+  }
+
+  // ---- limits and config ----
+  {
+    StructBinder<DivergenceLimits> b(m, "DivergenceLimits", "When a flight counts as diverged (the run stops).");
+    b.field("max_pos_err", [](DivergenceLimits& s) -> auto& { return s.max_pos_err; }, "[m], any axis (> 0)")
+        .field("max_tilt", [](DivergenceLimits& s) -> auto& { return s.max_tilt; }, "[rad], |phi| or |theta| (> 0)")
+        .field("max_rate", [](DivergenceLimits& s) -> auto& { return s.max_rate; }, "[rad/s], any body rate (> 0)");
+    b.finish();
+  }
+  {
+    StructBinder<SimConfig> b(m, "SimConfig",
+                              "One closed-loop flight: true vehicle, controller, reference, mass profile, "
+                              "disturbance, integration and recording settings. Defaults: case 1.");
+    b.field("plant", [](SimConfig& s) -> auto& { return s.plant; }, "the true vehicle (its mass is replaced by `mass`)")
+        .field("controller", [](SimConfig& s) -> auto& { return s.controller; },
+               "controller gains, nominal model and printed forms")
+        .field("trajectory", [](SimConfig& s) -> auto& { return s.trajectory; }, "reference trajectory")
+        .field("mass", [](SimConfig& s) -> auto& { return s.mass; }, "mass profile m(t)")
+        .field("disturbance", [](SimConfig& s) -> auto& { return s.disturbance; }, "disturbances Delta(t)")
+        .field("dt", [](SimConfig& s) -> auto& { return s.dt; }, "plant RK4 step [s], in (0, 0.01]")
+        .field("control_every", [](SimConfig& s) -> auto& { return s.control_every; },
+               "controller period in plant steps, in [1, 1000]")
+        .field("duration", [](SimConfig& s) -> auto& { return s.duration; }, "[s], in (0, 36000]")
+        .field("record_interval", [](SimConfig& s) -> auto& { return s.record_interval; },
+               "[s] between recorded rows, a whole multiple of dt")
+        .field("x0_at_reference", [](SimConfig& s) -> auto& { return s.x0_at_reference; },
+               "start at rest at p_d(0), level, psi = 0 (else at x0)")
+        .field("x0", [](SimConfig& s) -> auto& { return s.x0; }, "initial state (12,) when x0_at_reference is False")
+        .field("limits", [](SimConfig& s) -> auto& { return s.limits; }, "divergence limits");
+    b.cls().def("record_every", &SimConfig::record_every, "record_interval / dt, rounded.");
+    b.finish();
+  }
+
+  // ---- results and running ----
+  py::class_<PySimResult>(m, "SimResult", "A recorded flight.")
+      .def_readonly("data", &PySimResult::data, "(rows, len(columns)) float64 table, one row per record_interval")
+      .def_readonly("columns", &PySimResult::columns, "column names of data")
+      .def_property_readonly(
+          "rows", [](const PySimResult& r) { return r.data.shape(0); }, "number of recorded rows")
+      .def("column", &PySimResult::column, py::arg("name"),
+           "One column of data by name (a view); ValueError for an unknown name.")
+      .def(
+          "as_dict",
+          [](const PySimResult& r) {
+            py::typing::Dict<py::str, py::array_t<double>> d;
+            for (const std::string& c : r.columns) d[py::str(c)] = r.column(c);
+            return d;
+          },
+          "{column name: column} for every column.")
+      .def_readonly("diverged", &PySimResult::diverged, "True when the run stopped early")
+      .def_property_readonly(
+          "divergence_time",
+          [](const PySimResult& r) -> std::optional<double> {
+            if (!r.diverged) return std::nullopt;
+            return r.divergence_time;
+          },
+          "[s] when the run stopped, None when it did not diverge")
+      .def_readonly("divergence_reason", &PySimResult::divergence_reason, "why the run stopped ('' when it did not)")
+      .def_readonly("fault_steps", &PySimResult::fault_steps, "controller steps that returned the safe output")
+      .def_readonly("flags_seen", &PySimResult::flags_seen, "OR of every controller step's flags")
+      .def("__repr__", [](const PySimResult& r) {
+        std::string s = "SimResult(rows=" + std::to_string(r.data.shape(0)) + ", diverged=" + (r.diverged ? "True" : "False");
+        if (r.diverged) s += ", divergence_time=" + format_value(r.divergence_time) + ", reason='" + r.divergence_reason + "'";
+        return s + ", fault_steps=" + std::to_string(r.fault_steps) + ", flags_seen=" + std::to_string(r.flags_seen) + ")";
+      });
+
+  py::class_<PySimulator>(m, "Simulator", "Runs a validated SimConfig (the plant under the cascade).")
+      .def(py::init<>())
+      .def(
+          "configure",
+          [](PySimulator& s, const SimConfig& cfg) {
+            s.sim = configured(cfg);
+            s.configured = true;
+          },
+          py::arg("config"), "Validate and keep a copy of config; ParamError (a ValueError) listing every issue if invalid.")
+      .def_readonly("configured", &PySimulator::configured, "True after a successful configure()")
+      .def_property_readonly(
+          "config", [](const PySimulator& s) { return s.sim.config(); }, "The configured SimConfig (a copy).")
+      .def(
+          "run",
+          [](const PySimulator& s) {
+            if (!s.configured) throw std::runtime_error("Simulator.run() before a successful configure()");
+            return run_released(s.sim);
+          },
+          "Run the configured flight (the GIL is released meanwhile); RuntimeError before configure().");
+
+  m.def(
+      "simulate", [](const SimConfig& cfg) { return run_released(configured(cfg)); }, py::arg("config"),
+      "Validate config and run the flight, releasing the GIL while the C++ loop runs (threads can fly in "
+      "parallel). ParamError (a ValueError) listing every issue with its dotted name if config is invalid.");
+  m.def("column_names", &column_list, "Names of the columns every SimResult records, in order.");
+}
+
+}  // namespace quavctl_py
