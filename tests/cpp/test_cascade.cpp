@@ -238,6 +238,35 @@ TYPED_TEST(CascadeTest, UzGuardIsFlaggedNotAFault) {
               quavctl_test::loose<T>());
 }
 
+TYPED_TEST(CascadeTest, TiltLimitKeepsTheUzGuard) {
+  using T = TypeParam;
+  // A demand for more than free fall (U_z < uz_min, kUzGuard) that also tilts past the
+  // tilt limit (kTiltLimit). Eq. (3) raises U_z to uz_min; the tilt limit then keeps U_z
+  // and recomputes U1 = U_z / (cos theta_d cos phi_d) for the limited angles. So the
+  // command must be U1 = uz_min / (cos theta_d cos phi_d) > 0, and U1 must not be clamped.
+  CascadeParams<T> p;
+  p.actuator.enabled = true;
+  p.actuator.tilt_max = T(0.3);
+  ASSERT_TRUE(this->c.set_params(p).ok());
+  Reference<T> ref;
+  ref.p << T(1), T(0), T(1);
+  ref.a << T(0), T(0), T(-30);
+  const auto out = this->c.step(TestFixture::rest_at(Eigen::Matrix<T, 3, 1>(T(0), T(0), T(1)), T(0)), ref, T(1e-3));
+  ASSERT_TRUE(out.flags & flag::kUzGuard);
+  ASSERT_TRUE(out.flags & flag::kTiltLimit);
+  ASSERT_FALSE(out.fault());
+  EXPECT_NEAR(out.command.theta_d, T(0.3), quavctl_test::tight<T>());
+  QUAVCTL_KNOWN_HEADER_BUG(out.command.u1 < T(0),
+                           "cascade.hpp, tilt-limit branch of step(): U1 is recomputed from the raw U_z = "
+                               << out.position.force[2] << " N instead of the guarded max(U_z, uz_min): command.u1 = "
+                               << out.command.u1 << " N, clamped to u1_min with a spurious kSatU1. Fix: "
+                               << "out.command.u1 = std::max(f[2], p_.uz_min) / (cos theta_d cos phi_d).");
+  const T expected = p.uz_min / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
+  EXPECT_NEAR(out.command.u1, expected, quavctl_test::loose<T>());
+  EXPECT_NEAR(out.u[0], expected, quavctl_test::loose<T>());
+  EXPECT_FALSE(out.flags & flag::kSatU1) << "U1 within [u1_min, u1_max] needs no clamp";
+}
+
 TYPED_TEST(CascadeTest, SignsOfTheOuterLoop) {
   using T = TypeParam;
   // vehicle behind the reference in +x (at psi = 0): pitch forward (theta_d > 0); to the
