@@ -207,6 +207,30 @@ TYPED_TEST(ArsmcTest, TorqueOpposesPositiveError) {
   }
 }
 
+TYPED_TEST(ArsmcTest, YawErrorAcrossPlusMinusPi) {
+  using T = TypeParam;
+  // An attitude estimator reports psi in (-pi, pi]. Heading -pi + 0.05 and reference
+  // pi - 0.05 are 0.1 rad apart (the vehicle is 0.1 rad past the reference): the yaw
+  // torque must be the one for e_psi = +0.1 (negative, the short way), the same as with
+  // the measurement unwrapped to pi + 0.05.
+  const T pi = pi_v<T>();
+  AttitudeReference<T> ref;
+  ref.angle[2] = pi - T(0.05);
+  AttitudeArsmc<T> wrapped, unwrapped;
+  ASSERT_TRUE(wrapped.set_params(this->p, this->vp).ok());
+  ASSERT_TRUE(unwrapped.set_params(this->p, this->vp).ok());
+  const auto a = wrapped.step(TestFixture::attitude(T(0), T(0), -pi + T(0.05)), ref, T(1e-3));
+  const auto b = unwrapped.step(TestFixture::attitude(T(0), T(0), pi + T(0.05)), ref, T(1e-3));
+  ASSERT_LT(b.torque[2], T(0));
+  QUAVCTL_KNOWN_HEADER_BUG(std::abs(a.e[2]) > pi,
+                           "attitude_arsmc.hpp compute() (likewise attitude_smc.hpp, attitude_bsmc.hpp step()): "
+                           "the yaw error e = psi - psi_d is not wrapped, so e_psi = "
+                               << a.e[2] << " rad instead of 0.1 and the torque " << a.torque[2]
+                               << " N m turns the long way. Fix: out.e[2] = wrap_pi(out.e[2]).");
+  EXPECT_NEAR(a.e[2], T(0.1), quavctl_test::loose<T>());
+  EXPECT_NEAR(a.torque[2], b.torque[2], quavctl_test::loose<T>(T(10)) * std::abs(b.torque[2]));
+}
+
 TYPED_TEST(ArsmcTest, EdotFloorFlagAndNoSingularity) {
   using T = TypeParam;
   const std::uint32_t bits[3] = {flag::kEdotFloorPhi, flag::kEdotFloorTheta, flag::kEdotFloorPsi};
