@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from . import paper_values as pv
+from .attribution import Attribution, FormFlight
 from .explanations import (
     AttitudeSplit,
     Gains,
@@ -852,10 +853,10 @@ def _divergence(variant: str, runs: Mapping[int, Mapping[str, Run]], attribution
     return lines
 
 
-def _attribution_section(att: Any) -> list[str]:
+def _attribution_section(att: Attribution) -> list[str]:
     dur = num(att.duration)
 
-    def row(label: str, f: Any) -> list[str]:
+    def row(label: str, f: FormFlight) -> list[str]:
         return [label, "yes" if f.diverged else "no", num(f.divergence_time) if f.diverged else "-",
                 f.reason or "-", num(f.max_tilt_deg, 3), num(f.max_pos_err_m, 3)]
 
