@@ -1,6 +1,7 @@
 # bindings/CMakeLists.txt - the quavctl._core extension (pybind11), built by scikit-build-core.
 find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 3.0 CONFIG REQUIRED)
+message(STATUS "quavctl: Eigen ${Eigen3_VERSION} from ${Eigen3_DIR}")
 
 # One translation unit per bound area; -O2 and no LTO keep the build short (Eigen +
 # pybind11): LTO re-optimizes everything at link time on one core for no measurable gain
