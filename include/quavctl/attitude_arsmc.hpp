@@ -18,6 +18,8 @@
 //    cancel the model's own sign sd (eq18_drag_plus selects the printed term);
 //  - (19) prints +(b...) sign(s), positive feedback (eq19_plus_sign), not scaled by J
 //    although the bound (7) is in rad/s^2 (eq19_no_inertia);
+//  - the yaw error of (8) is wrapped into (-pi, pi], so psi_d = pi - a and psi = -pi + a
+//    are 2a apart, not 2 pi - 2a (the paper's angles never cross +-pi);
 //  - |e_dot|^(1-alpha) is singular at e_dot = 0: |e_dot|^(1-alpha) e_dot is written as the
 //    regular sig^(2-alpha)(e_dot); every other factor uses the floor delta (default 1e-3 rad/s).
 // Beyond the paper: projection of b_hat into [0, b_hat_max], optional leakage and a
@@ -161,6 +163,7 @@ class AttitudeArsmc {
     const Vec3 ang = x.template segment<3>(idx::att);
     const Vec3 rate = x.template segment<3>(idx::rate);
     out.e = ang - ref.angle;
+    out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
     out.e_dot = rate - ref.rate;
     for (int i = 0; i < 3; ++i) out.eps[i] = surface(i, out.e[i], out.e_dot[i]);
     if (!initialized_) {  // eq. (13); (14) as printed divides by omega once more

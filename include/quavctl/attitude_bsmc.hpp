@@ -1,6 +1,7 @@
 // quavctl/attitude_bsmc.hpp - comparison controller 2 of Section IV: a backstepping
 // sliding-mode attitude loop (the paper names it but gives neither law nor gains).
 //
+// The yaw error is wrapped into (-pi, pi] as in the ARSMC.
 // Textbook form (backstepping with a sliding second step), per axis:
 //   z1 = e,  virtual rate i_dot* = i_dot_d - c1 z1,  z2 = i_dot - i_dot* = e_dot + c1 e
 //   U  = J (i_dd_d - c1 e_dot - z1 - c2 z2 - eta sign(z2)) - sd k_i d i_dot
@@ -62,6 +63,7 @@ class AttitudeBsmc {
     if (out.flags) return out;
     const Vec3 rate = x.template segment<3>(idx::rate);
     out.e = x.template segment<3>(idx::att) - ref.angle;
+    out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
     out.e_dot = rate - ref.rate;
     const Vec3 kd = model_.rot_drag_gain();
     for (int i = 0; i < 3; ++i) {

@@ -1,6 +1,7 @@
 // quavctl/attitude_smc.hpp - comparison controller 1 of Section IV: a conventional
 // sliding-mode attitude loop (the paper names it but gives neither law nor gains).
 //
+// The yaw error is wrapped into (-pi, pi] as in the ARSMC.
 // Textbook form (Slotine & Li, ch. 7), per axis with e, e_dot of eq. (8):
 //   s = e_dot + c e
 //   U = J (i_dd_d - c e_dot - k s - eta sign(s)) - sd k_i d i_dot
@@ -62,6 +63,7 @@ class AttitudeSmc {
     if (out.flags) return out;
     const Vec3 rate = x.template segment<3>(idx::rate);
     out.e = x.template segment<3>(idx::att) - ref.angle;
+    out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
     out.e_dot = rate - ref.rate;
     const Vec3 kd = model_.rot_drag_gain();
     for (int i = 0; i < 3; ++i) {

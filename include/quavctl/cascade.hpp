@@ -164,7 +164,7 @@ class CascadeController {
     std::uint32_t tilt = 0;
     out.command.phi_d = p_.actuator.limit_tilt(out.command.phi_d, tilt);
     out.command.theta_d = p_.actuator.limit_tilt(out.command.theta_d, tilt);
-    if (tilt) out.command.u1 = f[2] / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
+    if (tilt) out.command.u1 = out.command.uz / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
     out.command.flags |= tilt;
 
     // attitude reference: the current TD states

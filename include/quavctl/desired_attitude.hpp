@@ -20,6 +20,7 @@ namespace quavctl {
 template <class T>
 struct DesiredAttitude {
   T phi_d = T(0), theta_d = T(0), u1 = T(0);
+  T uz = T(0);  ///< the vertical force U_z used (after the uz_min guard) [N]
   std::uint32_t flags = 0;
 };
 
@@ -32,6 +33,7 @@ DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
     uz = uz_min;
     d.flags |= flag::kUzGuard;
   }
+  d.uz = uz;
   const T c = std::cos(psi), s = std::sin(psi);
   d.theta_d = std::atan((ux * c + uy * s) / uz);
   const T cth = printed_measured_theta ? std::cos(theta) : std::cos(d.theta_d);
