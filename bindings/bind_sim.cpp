@@ -168,9 +168,10 @@ void bind_sim(py::module_& m) {
                return s;
              }),
              py::arg("offset") = 0.0, py::arg("rate") = 0.0, py::arg_v("terms", std::vector<Term>{}, "[]"))
-        .def_property(
-            "terms", &get_terms, [](SineSeries& s, const std::vector<Term>& t) { set_terms(s, t); },
-            "list of (amp, omega [rad/s], phase [rad]), at most 8")
+        .def_property("terms", &get_terms,
+                      py::cpp_function([](SineSeries& s, const std::vector<Term>& t) { set_terms(s, t); },
+                                       py::is_method(b.cls()), py::arg("value")),
+                      "list of (amp, omega [rad/s], phase [rad]), at most 8")
         .def(
             "add",
             [](SineSeries& s, double amp, double omega, double phase) {
@@ -230,7 +231,7 @@ void bind_sim(py::module_& m) {
                                 "two breakpoints at the same t make a step.");
     b.extra_field("points");
     b.cls()
-        .def_property("points", &get_points, &set_points,
+        .def_property("points", &get_points, py::cpp_function(&set_points, py::is_method(b.cls()), py::arg("value")),
                       "(n, 2) array of (t [s], m [kg]) rows: 1 to 32 rows, t >= 0 non-decreasing, m > 0")
         .def(
             "__call__", [](const MassProfile& p, double t) { return p(t); }, py::arg("t"), "m(t) [kg].")
@@ -287,12 +288,14 @@ void bind_sim(py::module_& m) {
     b.cls()
         .def_property(
             "channels", py::cpp_function([](Disturbance& d) { return Channels{&d}; }, py::keep_alive<0, 1>()),
-            [](Disturbance& d, const std::vector<SineSeries>& ch) {
-              if (ch.size() != 6)
-                throw py::value_error("channels must be 6 SineSeries (x, y, z, phi, theta, psi), got " +
-                                      std::to_string(ch.size()));
-              for (int j = 0; j < 6; ++j) d.channel[j] = ch[std::size_t(j)];
-            },
+            py::cpp_function(
+                [](Disturbance& d, const std::vector<SineSeries>& ch) {
+                  if (ch.size() != 6)
+                    throw py::value_error("channels must be 6 SineSeries (x, y, z, phi, theta, psi), got " +
+                                          std::to_string(ch.size()));
+                  for (int j = 0; j < 6; ++j) d.channel[j] = ch[std::size_t(j)];
+                },
+                py::is_method(b.cls()), py::arg("value")),
             "The six channels as a sequence (items by reference; assign 6 to replace).")
         .def(
             "__call__", [](const Disturbance& d, double t) { return to_numpy(d(t)); }, py::arg("t"),

@@ -293,7 +293,7 @@ void assign_checked(S& s, Get&& get, const std::string& name, const M& value) {
 /// Generic __repr__ / __eq__ / __init__(**fields) over the class attribute `_fields`.
 py::str struct_repr(const py::object& self);
 bool struct_eq(const py::object& self, const py::object& other);
-void apply_fields(py::object& obj, const py::dict& kw, bool unchecked);
+void apply_fields(py::object& obj, const py::dict& kw);
 
 template <class S>
 class StructBinder {
@@ -340,7 +340,7 @@ class StructBinder {
     if (kw_init)
       cls_.def(py::init([](const py::kwargs& kw) {
                  py::object o = py::cast(S{});
-                 apply_fields(o, kw, false);
+                 apply_fields(o, kw);
                  return o.cast<S>();
                }),
                "Defaults of the C++ struct; keyword arguments set fields by name (each is validated).");
@@ -352,7 +352,7 @@ class StructBinder {
         },
         [](const py::dict& d) {
           py::object o = py::cast(S{});
-          apply_fields(o, d, false);
+          apply_fields(o, d);
           return o.cast<S>();
         }));
     if constexpr (has_validate<S>::value)

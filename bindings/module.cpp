@@ -39,7 +39,7 @@ bool struct_eq(const py::object& self, const py::object& other) {
   return true;
 }
 
-void apply_fields(py::object& obj, const py::dict& kw, bool) {
+void apply_fields(py::object& obj, const py::dict& kw) {
   const py::tuple fields = obj.attr("_fields");
   for (const auto& [k, v] : kw) {
     if (!fields.contains(k))

@@ -1462,7 +1462,7 @@ class SineSeries:
         list of (amp, omega [rad/s], phase [rad]), at most 8
         """
     @terms.setter
-    def terms(self, arg1: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex]]) -> None:
+    def terms(self, value: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex]]) -> None:
         ...
 class Trajectory:
     """
@@ -1624,7 +1624,7 @@ class MassProfile:
         (n, 2) array of (t [s], m [kg]) rows: 1 to 32 rows, t >= 0 non-decreasing, m > 0
         """
     @points.setter
-    def points(self, arg1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+    def points(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
         ...
 class DisturbanceChannels:
     """
@@ -1705,7 +1705,7 @@ class Disturbance:
         The six channels as a sequence (items by reference; assign 6 to replace).
         """
     @channels.setter
-    def channels(self, arg1: collections.abc.Sequence[SineSeries]) -> None:
+    def channels(self, value: collections.abc.Sequence[SineSeries]) -> None:
         ...
     @property
     def phi(self) -> SineSeries:
