@@ -7,7 +7,9 @@ is split in two, and both parts are returned:
 1. ``event_s``: ``scipy.integrate.solve_ivp`` from x0 until the terminal event |x| = thr,
    with pure relative error control (atol = 1e-3 rtol thr, so the absolute tolerance never
    dominates above the threshold). Above thr the field is smooth (C-infinity for x != 0),
-   so the solver's error estimates are valid there.
+   so the solver's error estimates are valid there. Time is scaled by the ODE's initial
+   time scale |x0 / f(0, x0)| so that the event location (absolute tolerance 4 eps in the
+   solver's time) is accurate to ~1e-15 relative whatever the physical time scale.
 2. ``tail_s``: the exact remaining time from thr to 0. For an autonomous scalar ODE with
    x f(x) < 0 the hitting time from thr is the integral  int_0^thr dx / |f(x)|  (separation
    of variables; forward solutions are unique because f is decreasing, so
@@ -27,11 +29,14 @@ spent at tiny |x|; the returned ``tail_fraction`` says how much of the total cam
 It is also kept above the resolution of the time axis: a tail of 1e-9 of the total is
 resolved by double-precision time (1e-16) with ample margin.
 
-Solver: DOP853 (explicit Runge-Kutta 8(5,3), 7th-order dense output for the event). The
-problem is not stiff in any sense that matters: near 0 the Jacobian grows like |x|^(p-1), but
-so does the rate of relative change of x, so stability and accuracy ask for the same step;
-an 8th-order method reaches rtol 1e-12 in a few hundred steps per decade band. Radau and
-LSODA are accepted for cross-checks (``method``) and agree to ~1e-9 (see tests).
+Solver: LSODA (Adams/BDF with automatic stiffness switching). Near 0 the Jacobian grows like
+|x|^(p-1), and relative errors grow along the trajectory (two solutions that reach 0 at
+different times separate in relative terms, d(dx/x)/dt = c q x^(p-1) (dx/x) > 0), so the
+hitting time is sensitive to every step's local error. Measured over 1500 random cases of
+the ranges of the property tests, at rtol 1e-12: LSODA's worst relative error is 1.5e-11
+(typically 1e-13), DOP853's 6.3e-9 (its embedded estimate under-reports the error when
+|x| spans ~50 decades, e.g. beta = 0.84), at half LSODA's speed; Radau is accurate but
+~20 x slower. DOP853 and Radau stay selectable (``method``) for cross-checks.
 """
 
 from __future__ import annotations
@@ -45,12 +50,22 @@ import numpy as np
 import numpy.typing as npt
 from scipy.integrate import quad, solve_ivp
 
-__all__ = ["DEFAULT_RTOL", "HittingTime", "Method", "hitting_time", "tail_time", "threshold_for"]
+__all__ = [
+    "DEFAULT_METHOD",
+    "DEFAULT_RTOL",
+    "DEFAULT_TAIL_TARGET",
+    "HittingTime",
+    "Method",
+    "hitting_time",
+    "tail_time",
+    "threshold_for",
+]
 
 MIN_RELATIVE_THRESHOLD = 1e-200
 DEFAULT_RTOL = 1e-12
 DEFAULT_TAIL_TARGET = 1e-9
 Method = Literal["DOP853", "Radau", "LSODA", "RK45", "BDF"]
+DEFAULT_METHOD: Method = "LSODA"
 _METHODS: tuple[str, ...] = get_args(Method)
 
 
@@ -95,7 +110,7 @@ def hitting_time(
     *,
     q: float,
     h: Callable[[float], float],
-    method: Method = "DOP853",
+    method: Method = DEFAULT_METHOD,
     rtol: float = DEFAULT_RTOL,
     tail_target: float = DEFAULT_TAIL_TARGET,
     t_max: float = 1e300,
@@ -119,12 +134,18 @@ def hitting_time(
         return HittingTime(0.0, 0.0, 0.0, 0.0, 0.0, 0, method, rtol)
     thr = threshold_for(x0, q, tail_target)
     sgn0 = math.copysign(1.0, x0)
+    # Integrate in tau = t / t_ref, t_ref = |x0 / f(0, x0)| (the ODE's own initial time scale),
+    # so that solve_ivp's absolute event-location tolerance (4 eps in time) is relative to
+    # O(1) and not to, e.g., a 1e-7 s hitting time.
+    f0 = abs(rhs(0.0, x0))
+    t_ref = abs(x0) / f0 if f0 > 0 and math.isfinite(abs(x0) / f0) and abs(x0) / f0 > 0 else 1.0
 
-    def fun(t: float, y: npt.NDArray[np.float64]) -> list[float]:
-        return [rhs(t, float(y[0]))]
+    def fun(tau: float, y: npt.NDArray[np.float64]) -> list[float]:
+        return [t_ref * rhs(t_ref * tau, float(y[0]))]
 
     def reach(t: float, y: npt.NDArray[np.float64]) -> float:
-        return abs(float(y[0])) - thr
+        # signed, so that a step that jumps over 0 (a near-relay field, p -> 0) still brackets it
+        return sgn0 * float(y[0]) - thr
 
     def crossed(t: float, y: npt.NDArray[np.float64]) -> float:  # safety: a step that jumps over zero
         return sgn0 * float(y[0])
@@ -135,7 +156,7 @@ def hitting_time(
     crossed.direction = -1  # type: ignore[attr-defined]
     sol = solve_ivp(
         fun,
-        (0.0, t_max),
+        (0.0, t_max / t_ref),
         [x0],
         method=method,
         rtol=rtol,
@@ -147,6 +168,6 @@ def hitting_time(
         raise RuntimeError(f"solve_ivp did not reach |x| = {thr:.3g} from x0 = {x0!r} ({method}): {sol.message}")
     if len(t_events[1]) and t_events[1][0] <= t_events[0][0]:
         raise RuntimeError(f"solve_ivp stepped over x = 0 from x0 = {x0!r} ({method})")
-    t_event = float(t_events[0][0])
+    t_event = t_ref * float(t_events[0][0])
     tail = tail_time(thr, q, h)
     return HittingTime(x0, t_event + tail, t_event, tail, thr, int(sol.nfev), method, rtol)

@@ -17,7 +17,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from ._bounds_formulas import check_finite, check_nonnegative, check_open_interval, check_positive
-from ._bounds_ode import DEFAULT_RTOL, HittingTime, Method, hitting_time
+from ._bounds_ode import DEFAULT_METHOD, DEFAULT_RTOL, DEFAULT_TAIL_TARGET, HittingTime, Method, hitting_time
 
 __all__ = [
     "LYAPUNOV_CASES",
@@ -41,7 +41,7 @@ def powdiff(x0: float, thr: float, q: float) -> float:
 
 
 def measure_ntsm_time(
-    e0: float, lam: float, alpha: float, *, method: Method = "DOP853", rtol: float = DEFAULT_RTOL
+    e0: float, lam: float, alpha: float, *, method: Method = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL
 ) -> HittingTime:
     """Measured time for e_dot = -sig^(1/alpha)(e/lam) (eps = 0 of eq. 9) to bring e0 to 0."""
     x0 = float(check_finite("e0", e0))
@@ -57,7 +57,7 @@ def measure_ntsm_time(
 
 
 def measure_integral_time(
-    eps0: float, omega: float, beta: float, *, method: Method = "DOP853", rtol: float = DEFAULT_RTOL
+    eps0: float, omega: float, beta: float, *, method: Method = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL
 ) -> HittingTime:
     """Measured time for eps_dot = -omega sig^beta(eps) (eqs. 11-13 with s = 0) to reach 0."""
     x0 = float(check_finite("eps0", eps0))
@@ -71,7 +71,7 @@ def measure_integral_time(
 
 
 def measure_reaching_time(
-    s0: float, k1: float, k2: float, nu: float, *, method: Method = "DOP853", rtol: float = DEFAULT_RTOL
+    s0: float, k1: float, k2: float, nu: float, *, method: Method = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL
 ) -> HittingTime:
     """Measured time for s_dot = -k1 s - k2 sig^nu(s) to bring s0 to 0."""
     x0 = float(check_finite("s0", s0))
@@ -97,6 +97,8 @@ class LyapunovCase:
     h: Callable[[float, float, float], float]  #: |V_dot| / V^(1-q) (or a lower bound) of u = V^q; args u, k, c
     exact: Callable[[float, float, float], float] | None  #: exact hitting time (V0, k, c)
     exact_how: str
+    #: tail share targeted by the threshold; smaller where the tail is only an upper bound
+    tail_target: float = DEFAULT_TAIL_TARGET
 
 
 def _sqrtp(v: float) -> float:
@@ -188,6 +190,9 @@ LYAPUNOV_CASES: dict[str, LyapunovCase] = {
             lambda v, k, c: k,
             _exact_time_varying,
             "root of (1 + c/2) T - c sin(2T)/4 = 2 V0^(1/2)/k (tail: upper bound)",
+            # the tail uses the lower bound k of the rate: it overestimates by up to (1 + c),
+            # so it is kept at 1e-12 of the total instead of 1e-9
+            1e-12,
         ),
     )
 }
@@ -199,7 +204,7 @@ def measure_lyapunov_time(
     case: str = "equality",
     c: float = 1.0,
     *,
-    method: Method = "DOP853",
+    method: Method = DEFAULT_METHOD,
     rtol: float = DEFAULT_RTOL,
 ) -> HittingTime:
     """Measured time for V of the named case of :data:`LYAPUNOV_CASES` to reach 0 from V0."""
@@ -215,4 +220,6 @@ def measure_lyapunov_time(
     def rhs(t: float, v: float) -> float:
         return lc.rhs(t, v, kk, cc)
 
-    return hitting_time(rhs, x0, q=lc.q, h=lambda u: lc.h(u, kk, cc), method=method, rtol=rtol)
+    return hitting_time(
+        rhs, x0, q=lc.q, h=lambda u: lc.h(u, kk, cc), method=method, rtol=rtol, tail_target=lc.tail_target
+    )

@@ -90,14 +90,15 @@ def _verdict(r: CheckResult) -> str:
 
 def format_table(rows: Sequence[CheckResult]) -> str:
     """The human-readable report printed by ``quav-harness bounds``."""
+    w = max([len("check")] + [len(r.name) for r in rows])
     lines = [
         "Finite-time convergence claims of section III.A (eqs. 10, 16, 32, 19)",
         "rel diff = (measured - predicted) / predicted",
-        f"{'#':>2}  {'check':<44} {'kind':<14} {'predicted [s]':>17} {'measured [s]':>17} {'rel diff':>10}  result",
+        f"{'#':>2}  {'check':<{w}} {'kind':<14} {'predicted [s]':>17} {'measured [s]':>17} {'rel diff':>10}  result",
     ]
     for n, r in enumerate(rows, 1):
         lines.append(
-            f"{n:>2}  {r.name:<44} {r.kind:<14} {_fmt_num(r.predicted_s):>17} "
+            f"{n:>2}  {r.name:<{w}} {r.kind:<14} {_fmt_num(r.predicted_s):>17} "
             f"{_fmt_num(r.measured_s):>17} {_fmt_rel(r.rel_err):>10}  {_verdict(r)}"
         )
         lines.append(f"    params: {_fmt_params(r.params)}")

@@ -99,8 +99,8 @@ __all__ = [
 # ---------------------------------------------------------------------------------------
 # Tolerances of checks 1-4 (docs/bounds.md, "Tolerances"); checks 5-6: _bounds_closed_loop_checks.
 #: Reduced dynamics: relative tolerance on the total time and on the solver-integrated part.
-#: DOP853 at rtol 1e-12 reproduces the closed forms to <= ~1e-10 in the worst case seen
-#: (alpha -> 1, 1e5 s horizons); 1e-8 leaves two decades of margin and still rejects any
+#: LSODA at rtol 1e-12 reproduces the closed forms to <= 2e-11 in the worst of ~4500 random
+#: cases (typically 1e-13); 1e-8 leaves over two decades of margin and still rejects any
 #: formula error (the printed eq. (10) is off by 1e-3 or more except where it coincides).
 REDUCED_REL_TOL = 1e-8
 #: A printed-formula row "does not match" when |rel_err| exceeds this (1e5 x REDUCED_REL_TOL).

@@ -121,6 +121,17 @@ def test_tail_of_a_mixed_law_does_not_underflow() -> None:
     assert ht.total_s == pytest.approx(float(B.t_reaching(-1.0, 1.0, 1.0, 1 - q)), rel=B.REDUCED_REL_TOL)
 
 
+@pytest.mark.parametrize(
+    ("eps0", "omega", "beta"),
+    [(-1.0, 177.82794100389228, 5e-324), (1e-4, 1e3, 1e-10), (1e-4, 1e3, 0.5), (1e3, 1e-3, 0.999)],
+)
+def test_eq16_extremes(eps0: float, omega: float, beta: float) -> None:
+    # beta -> 0 is a relay (a step can jump over 0: the signed event still brackets |x| = thr);
+    # a 1e-7 s hitting time needs the time scaling (the event tolerance is absolute in time)
+    ht = B.measure_integral_time(eps0, omega, beta)
+    assert ht.total_s == pytest.approx(float(B.t_integral_surface(eps0, omega, beta)), rel=1e-11)
+
+
 def test_threshold_keeps_the_tail_small_when_representable() -> None:
     assert threshold_for(2.0, 0.5) == pytest.approx(2.0 * 1e-18)  # tail fraction (thr/x0)^q = 1e-9
     assert threshold_for(2.0, 1e-3) == pytest.approx(2.0 * 1e-200)  # floored at 1e-200 |x0|
@@ -129,13 +140,23 @@ def test_threshold_keeps_the_tail_small_when_representable() -> None:
     assert ht.event_s / ht.total_s > 1 - 1e-8
 
 
-@pytest.mark.parametrize("method", ["LSODA", "Radau"])
-def test_other_solvers_agree_with_dop853(method: Any) -> None:
+@pytest.mark.parametrize("method", ["DOP853", "Radau"])
+def test_other_solvers_agree_with_lsoda(method: Any) -> None:
     # Radau is slow at 1e-12; compare all at rtol 1e-10 on the phi case
     ref = B.measure_ntsm_time(0.2, 0.5, 1.4, rtol=1e-10)
+    assert ref.method == "LSODA"
     other = B.measure_ntsm_time(0.2, 0.5, 1.4, method=method, rtol=1e-10)
+    assert other.method == method
     assert other.total_s == pytest.approx(ref.total_s, rel=1e-7)
     assert other.total_s == pytest.approx(float(B.t_ntsm_corrected(0.2, 0.5, 1.4)), rel=1e-7)
+
+
+def test_lsoda_handles_a_case_dop853_gets_wrong() -> None:
+    # 56 decades of |eps| (beta = 0.84): DOP853's error estimate under-reports, LSODA does not
+    args = (-16.35608031187643, 0.014978731079580811, 0.8413767682326935)
+    pred = float(B.t_integral_surface(*args))
+    assert B.measure_integral_time(*args).total_s == pytest.approx(pred, rel=1e-11)
+    assert abs(B.measure_integral_time(*args, method="DOP853").total_s / pred - 1) > 1e-9
 
 
 def test_hitting_time_input_checks() -> None:

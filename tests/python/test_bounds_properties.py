@@ -96,7 +96,7 @@ def test_eq32_strict_cases_arrive_strictly_earlier(v0: float, k: float, c: float
     exact = B.LYAPUNOV_CASES[case].exact
     assert exact is not None
     t_exact = exact(v0, k, c)
-    assert abs(ht.total_s / t_exact - 1) <= 1e-7
+    assert abs(ht.total_s / t_exact - 1) <= TOL
     assert t_exact < bound
     # strictly earlier whenever the extra term is not negligible at this scale
     assume(bound - t_exact > 1e-5 * bound)
