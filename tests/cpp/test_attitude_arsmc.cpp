@@ -222,11 +222,8 @@ TYPED_TEST(ArsmcTest, YawErrorAcrossPlusMinusPi) {
   const auto a = wrapped.step(TestFixture::attitude(T(0), T(0), -pi + T(0.05)), ref, T(1e-3));
   const auto b = unwrapped.step(TestFixture::attitude(T(0), T(0), pi + T(0.05)), ref, T(1e-3));
   ASSERT_LT(b.torque[2], T(0));
-  QUAVCTL_KNOWN_HEADER_BUG(std::abs(a.e[2]) > pi,
-                           "attitude_arsmc.hpp compute() (likewise attitude_smc.hpp, attitude_bsmc.hpp step()): "
-                           "the yaw error e = psi - psi_d is not wrapped, so e_psi = "
-                               << a.e[2] << " rad instead of 0.1 and the torque " << a.torque[2]
-                               << " N m turns the long way. Fix: out.e[2] = wrap_pi(out.e[2]).");
+  // (regression: fixed in 02479ff, the error was psi - psi_d unwrapped, -2 pi + 0.1)
+  ASSERT_LE(std::abs(a.e[2]), pi) << "yaw error not wrapped into (-pi, pi]";
   EXPECT_NEAR(a.e[2], T(0.1), quavctl_test::loose<T>());
   EXPECT_NEAR(a.torque[2], b.torque[2], quavctl_test::loose<T>(T(10)) * std::abs(b.torque[2]));
 }

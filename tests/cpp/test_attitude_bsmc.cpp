@@ -60,6 +60,22 @@ TYPED_TEST(BsmcTest, TorqueOpposesError) {
     }
 }
 
+TYPED_TEST(BsmcTest, YawErrorIsWrapped) {
+  using T = TypeParam;
+  // psi = -pi + 0.05 against psi_d = pi - 0.05: the same as psi = pi + 0.05 (e = +0.1).
+  const T pi = pi_v<T>();
+  AttitudeReference<T> ref;
+  ref.angle[2] = pi - T(0.05);
+  typename TestFixture::State a = TestFixture::State::Zero(), b = a;
+  a[idx::psi] = -pi + T(0.05);
+  b[idx::psi] = pi + T(0.05);
+  const auto oa = this->c.step(a, ref, T(1e-3));
+  const auto ob = this->c.step(b, ref, T(1e-3));
+  EXPECT_NEAR(oa.e[2], T(0.1), quavctl_test::loose<T>());
+  EXPECT_LT(ob.torque[2], T(0));
+  EXPECT_NEAR(oa.torque[2], ob.torque[2], quavctl_test::loose<T>(T(10)) * std::abs(ob.torque[2]));
+}
+
 TYPED_TEST(BsmcTest, NonFiniteInputRejected) {
   using T = TypeParam;
   typename TestFixture::State x = TestFixture::State::Zero();

@@ -256,11 +256,8 @@ TYPED_TEST(CascadeTest, TiltLimitKeepsTheUzGuard) {
   ASSERT_TRUE(out.flags & flag::kTiltLimit);
   ASSERT_FALSE(out.fault());
   EXPECT_NEAR(out.command.theta_d, T(0.3), quavctl_test::tight<T>());
-  QUAVCTL_KNOWN_HEADER_BUG(out.command.u1 < T(0),
-                           "cascade.hpp, tilt-limit branch of step(): U1 is recomputed from the raw U_z = "
-                               << out.position.force[2] << " N instead of the guarded max(U_z, uz_min): command.u1 = "
-                               << out.command.u1 << " N, clamped to u1_min with a spurious kSatU1. Fix: "
-                               << "out.command.u1 = std::max(f[2], p_.uz_min) / (cos theta_d cos phi_d).");
+  // (regression: fixed in 02479ff, U1 came from the unguarded U_z: -42 N, clamped to 0)
+  ASSERT_GT(out.command.u1, T(0)) << "tilt-limited U1 from the unguarded U_z = " << out.position.force[2];
   const T expected = p.uz_min / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
   EXPECT_NEAR(out.command.u1, expected, quavctl_test::loose<T>());
   EXPECT_NEAR(out.u[0], expected, quavctl_test::loose<T>());
