@@ -53,18 +53,3 @@ T inf() {
 }  // namespace quavctl_test
 
 #define QUAVCTL_TYPED_SUITE(Suite) TYPED_TEST_SUITE(Suite, ::quavctl_test::Scalars, ::quavctl_test::ScalarNames)
-
-/// A test whose correct expectation is violated by a known header bug: skipped with a
-/// message naming the bug (so the suite stays green while the header owner fixes it),
-/// or failed when the environment variable QUAVCTL_TEST_KNOWN_BUGS_FAIL is set.
-/// Once the header is fixed, `bug_present` is false and the test's assertions run.
-#define QUAVCTL_KNOWN_HEADER_BUG(bug_present, message)                   \
-  do {                                                                   \
-    if (bug_present) {                                                   \
-      if (std::getenv("QUAVCTL_TEST_KNOWN_BUGS_FAIL")) {                 \
-        FAIL() << "known header bug: " << message;                       \
-      } else {                                                           \
-        GTEST_SKIP() << "known header bug: " << message;                 \
-      }                                                                  \
-    }                                                                    \
-  } while (false)
