@@ -61,6 +61,10 @@ __all__ = [
     "loads_scenario",
     "builtin_scenario_path",
     "builtin_scenario",
+    "overlay_scenario",
+    "load_partial",
+    "apply_preset",
+    "builtin_preset_path",
     "to_sim_config",
     "printed_forms_used",
     "scenario_to_dict",
@@ -621,6 +625,82 @@ def builtin_scenario_path(case: int) -> Path:
 def builtin_scenario(case: int) -> Scenario:
     """The shipped scenario of paper case 1, 2 or 3."""
     return load_scenario(builtin_scenario_path(case))
+
+
+# --------------------------------------------------------------------------------------
+# Partial scenarios (presets): a document with some keys only, overlaid on a scenario
+# --------------------------------------------------------------------------------------
+
+
+def _overlay_table(obj: Any, data: dict[str, Any], cls: type, path: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        key = _join(path, unknown[0])
+        where = f"[{path}]" if path else "the top level"
+        raise ScenarioError(key, f"unknown key {key!r} in {where}; allowed keys: " + ", ".join(fields))
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        f = fields[name]
+        tp, _ = _unwrap_optional(hints[name])
+        sub = _join(path, name)
+        if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+            if not isinstance(value, dict):
+                raise _wrong_type(sub, value, f"a table [{sub}]")
+            base = getattr(obj, name)
+            kwargs[name] = _overlay_table(base if base is not None else tp(), value, tp, sub)
+        else:
+            kwargs[name] = _convert(value, hints[name], sub, f.metadata)
+    return dataclasses.replace(obj, **kwargs)
+
+
+def overlay_scenario(sc: Scenario, data: dict[str, Any], source: str = "") -> Scenario:
+    """``sc`` with the keys of a partial scenario document replaced; every other key is kept.
+
+    The keys are checked exactly as in a scenario file (names, types, harness ranges;
+    the simulator's ranges when the result goes through :func:`to_sim_config`). A table
+    that ``sc`` leaves out (e.g. ``[controller.actuator]``) starts from its defaults.
+    Errors name ``source`` (the preset file) and the dotted key.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError("", f"{source or 'a preset'}: a partial scenario must be a TOML table")
+    try:
+        out: Scenario = _overlay_table(sc, data, Scenario, "")
+        _check_semantics(out)
+    except ScenarioError as exc:
+        if source and not str(exc).startswith(source):
+            raise ScenarioError(exc.field, f"{source}: {exc}") from None
+        raise
+    return dataclasses.replace(out, source=sc.source)
+
+
+def load_partial(path: str | Path) -> dict[str, Any]:
+    """Read a partial scenario (preset) file as a TOML table; ScenarioError if unreadable."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read preset file {str(p)!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError("", f"preset file {str(p)!r} is not UTF-8 text") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("", f"{p}: TOML syntax error: {exc}") from None
+
+
+def builtin_preset_path(name: str) -> Path:
+    """Path of a shipped preset, ``quav_harness/presets/<name>.toml`` (e.g. ``paper-vehicle-tuned``)."""
+    res = Path(str(resources.files("quav_harness").joinpath("presets", f"{name}.toml")))
+    if not res.is_file():
+        raise ScenarioError("", f"preset {name!r} is not shipped (no {res})")
+    return res
+
+
+def apply_preset(sc: Scenario, preset: str | Path) -> Scenario:
+    """``sc`` overlaid with a preset file (a partial scenario, e.g. gain tables only)."""
+    return overlay_scenario(sc, load_partial(preset), str(preset))
 
 
 def scenario_to_dict(sc: Scenario) -> dict[str, Any]:
