@@ -1,0 +1,903 @@
+"""``quav-harness tune``: robust gain tuning over several scenarios at once, with Optuna.
+
+    quav-harness tune SCENARIO.toml [SCENARIO.toml ...] [--trials N] [--jobs J] [--study NAME]
+                      [--storage URL] [--out DIR] [--sampler cmaes|tpe] [--seed S] [--timeout S]
+                      [--objective FILE] [--space FILE] [--bound NAME=LO:HI] [--fix NAME=V]
+                      [--start PRESET] [--dt DT] [--duration S] [--disturbance KIND]
+                      [--disturbance-scale K] [--evaluate [PRESET]] [--quiet]
+
+Every trial flies each scenario with the ASMC + ARSMC controller and one set of
+gains (:mod:`quav_harness.tuning_space`), recording at every plant step, and
+scores the flights together (:mod:`quav_harness.tuning_objective`): the
+objective is the worst ratio value/target over every scenario and accuracy
+term, plus a penalty for constraint excess. A trial whose flight diverges is
+*pruned*. Trials run in parallel threads (``quavctl.simulate`` releases the
+GIL). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
+so a study can be resumed (run the same command again) and inspected; any RDB
+URL (``postgresql://...``) lets several machines work on one study.
+
+The study's first trial is the centre of the search space (the physics-based
+first guess); the scenarios' own gains (the paper's Table 2 in the shipped
+cases) are scored once as the *baseline*. At the end DIR holds ``best.toml``
+(a preset: the best gains as a partial scenario), ``best.md`` (its scores),
+``trials.csv``, ``summary.json`` and ``pareto.png``.
+
+``--evaluate [PRESET]`` flies the scenarios once with the preset (or, without
+one, their own gains) and prints the scores; nothing is tuned.
+
+Exit status: 0 done, 1 a flight failed unexpectedly, 2 bad input (no
+scenario, a bad scenario/objective/space file, bad bounds, a storage URL that
+cannot be opened): one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import csv
+import dataclasses
+import json
+import math
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quav_harness.scenario import (
+    DISTURBANCE_KINDS,
+    Scenario,
+    ScenarioError,
+    apply_preset,
+    builtin_scenario,
+    load_partial,
+    load_scenario,
+    overlay_scenario,
+    to_sim_config,
+)
+from quav_harness.tuning_objective import (
+    CONSTRAINTS,
+    TERMS,
+    UNITS,
+    FlightEval,
+    Objective,
+    ObjectiveError,
+    TrialEval,
+    aggregate,
+    load_objective,
+    measure_flight,
+)
+from quav_harness.tuning_space import (
+    DEFAULT_SPACE,
+    Param,
+    SpaceError,
+    apply_bound_args,
+    apply_fix_args,
+    load_space,
+    overlay_from_values,
+    preset_toml,
+    values_from_scenario,
+)
+
+__all__ = [
+    "TuneError",
+    "TuneScenario",
+    "FlightDiverged",
+    "prepare_scenarios",
+    "fly_gains",
+    "evaluate_gains",
+    "TuneSettings",
+    "StudyOutcome",
+    "run_study",
+    "write_outputs",
+    "evaluation_markdown",
+    "cli_main",
+    "CONTROLLER",
+]
+
+#: The law the tuner tunes (the paper's controller 3).
+CONTROLLER = "asmc-arsmc"
+#: Columns the objective reads.
+_COLUMNS = ("t", "x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "psi", "phi_cmd", "theta_cmd", "psi_d",
+            "m", "m_hat", "U1", "U2", "U3", "U4")
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+class TuneError(ValueError):
+    """Invalid tuning input (one line)."""
+
+
+class FlightDiverged(RuntimeError):
+    def __init__(self, scenario: str, t: float | None, reason: str) -> None:
+        self.scenario, self.time, self.reason = scenario, t, reason
+        at = "n/a" if t is None else f"{t:.3f}"
+        super().__init__(f"{scenario} diverged at t = {at} s ({reason})")
+
+
+@dataclass(frozen=True)
+class TuneScenario:
+    """A scenario prepared for tuning flights: step-rate recording, pruning limits, overrides."""
+
+    label: str
+    source: str
+    scenario: Scenario
+    gravity: float
+
+
+def _builtin_or_file(arg: str) -> Scenario:
+    p = Path(arg)
+    if not p.exists() and arg in ("case1", "case2", "case3"):
+        return builtin_scenario(int(arg[-1]))
+    return load_scenario(p)
+
+
+def prepare_scenarios(
+    paths: Sequence[str],
+    objective: Objective,
+    dt: float | None = None,
+    duration: float | None = None,
+    disturbance: str | None = None,
+    disturbance_scale: float | None = None,
+) -> list[TuneScenario]:
+    """Load the scenarios (paths, or ``case1``..``case3`` for the shipped ones) for tuning flights.
+
+    Raises TuneError for an empty list and ScenarioError for a bad file.
+    """
+    if not paths:
+        raise TuneError("no scenario given: list at least one SCENARIO.toml (or case1, case2, case3)")
+    if dt is not None and not (math.isfinite(dt) and 0 < dt <= 0.01):
+        raise TuneError(f"--dt = {dt:g} is outside the allowed range (0, 0.01]")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise TuneError(f"--duration = {duration:g} is outside the allowed range (0, inf)")
+    out: list[TuneScenario] = []
+    seen: dict[str, int] = {}
+    for arg in paths:
+        sc = _builtin_or_file(arg)
+        sim = sc.sim
+        step = sim.dt if dt is None else dt
+        sim = dataclasses.replace(sim, dt=step, record_interval=step,
+                                  duration=sim.duration if duration is None else duration)
+        lim = sc.limits
+        lim = dataclasses.replace(lim, max_pos_err=min(lim.max_pos_err, objective.prune_pos_err_m),
+                                  max_tilt=min(lim.max_tilt, objective.prune_tilt_rad),
+                                  max_rate=min(lim.max_rate, objective.prune_rate_rad_s))
+        dist = sc.disturbance
+        if disturbance is not None:
+            dist = dataclasses.replace(dist, kind=disturbance)
+        if disturbance_scale is not None:
+            dist = dataclasses.replace(dist, scale=disturbance_scale)
+        sc = dataclasses.replace(sc, sim=sim, limits=lim, disturbance=dist, controllers=(CONTROLLER,))
+        n = seen.get(sc.name, 0)
+        seen[sc.name] = n + 1
+        label = sc.name if n == 0 else f"{sc.name}-{n + 1}"
+        to_sim_config(sc, CONTROLLER)  # validate before any flight
+        out.append(TuneScenario(label, str(arg), sc, float(sc.vehicle.gravity)))
+    return out
+
+
+def fly_gains(ts: TuneScenario, overlay: Mapping[str, Any], objective: Objective) -> FlightEval:
+    """One flight of ``ts`` with the gains of ``overlay`` (a partial scenario); FlightDiverged if it diverges."""
+    import quavctl
+
+    sc = overlay_scenario(ts.scenario, dict(overlay), "gains") if overlay else ts.scenario
+    res = quavctl.simulate(to_sim_config(sc, CONTROLLER))
+    if res.diverged:
+        raise FlightDiverged(ts.label, float(res.divergence_time), str(res.divergence_reason))
+    cols = {c: np.array(res.column(c), dtype=float) for c in _COLUMNS}
+    del res
+    if not all(np.all(np.isfinite(v)) for v in cols.values()):
+        raise FlightDiverged(ts.label, None, "non-finite recording")
+    return measure_flight(cols, ts.label, ts.gravity, objective)
+
+
+def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario], objective: Objective,
+                   jobs: int = 1) -> TrialEval:
+    """Fly every scenario with the gains (in ``jobs`` threads) and aggregate; FlightDiverged on divergence."""
+    if jobs <= 1 or len(scenarios) == 1:
+        flights = [fly_gains(ts, overlay, objective) for ts in scenarios]
+    else:
+        with cf.ThreadPoolExecutor(max_workers=min(jobs, len(scenarios))) as pool:
+            flights = list(pool.map(lambda ts: fly_gains(ts, overlay, objective), scenarios))
+    return aggregate(flights, objective)
+
+
+# --------------------------------------------------------------------------------------
+# Study
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class TuneSettings:
+    scenarios: list[TuneScenario]
+    objective: Objective = field(default_factory=Objective)
+    space: tuple[Param, ...] = DEFAULT_SPACE
+    trials: int = 200
+    jobs: int = 0                      #: 0 = os.cpu_count()
+    study_name: str = "quavctl-tune"
+    storage: str | None = None         #: None = sqlite:///<out>/study.db
+    out_dir: Path = Path("tuning")
+    sampler: str = "cmaes"
+    seed: int = 0
+    timeout_s: float | None = None
+    start: Path | None = None          #: a preset flown early; CMA-ES starts from it
+    sigma0: float | None = None        #: CMA-ES initial step in the [0, 1]-scaled space (default 1/6)
+    quiet: bool = False
+    command: str = ""
+
+
+@dataclass
+class StudyOutcome:
+    study: Any
+    baseline: dict[str, Any] | None
+    n_new: int
+    wall_s: float
+    best_path: Path | None
+    interrupted: bool = False
+
+
+def storage_url(settings: TuneSettings) -> str:
+    if settings.storage:
+        return settings.storage
+    return f"sqlite:///{(settings.out_dir / 'study.db').resolve()}"
+
+
+def open_storage(url: str) -> Any:
+    """An Optuna RDB storage; TuneError (one line) if it cannot be opened."""
+    import optuna
+
+    try:
+        return optuna.storages.RDBStorage(url)
+    except Exception as exc:  # noqa: BLE001 - sqlalchemy raises many kinds
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise TuneError(f"cannot open the storage URL {url!r}: {text}") from None
+
+
+def make_sampler(kind: str, seed: int, x0: Mapping[str, float] | None = None, sigma0: float | None = None) -> Any:
+    """CMA-ES (mean ``x0`` and step ``sigma0`` in the [0, 1]-scaled space when given) or constrained TPE."""
+    import warnings
+
+    import optuna
+
+    if kind == "cmaes":
+        kw: dict[str, Any] = {}
+        if x0 is not None:
+            kw["x0"] = dict(x0)
+        if sigma0 is not None:
+            kw["sigma0"] = float(sigma0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # x0/sigma0 are deprecated in Optuna 4.9 (still supported in 5)
+            try:
+                return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=0, warn_independent_sampling=False,
+                                                    **kw)
+            except TypeError:  # an Optuna without x0/sigma0: start at the centre
+                return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=0, warn_independent_sampling=False)
+    if kind == "tpe":
+        def constraints(tr: Any) -> Sequence[float]:
+            return list(tr.user_attrs.get("constraints", [1.0]))
+
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, constraints_func=constraints,
+                                          n_startup_trials=10)
+    raise TuneError(f"--sampler = {kind!r} is not allowed: choose 'cmaes' or 'tpe'")
+
+
+def _distributions(space: Sequence[Param]) -> dict[str, Any]:
+    from optuna.distributions import FloatDistribution
+
+    return {p.name: FloatDistribution(p.low, p.high, log=p.log) for p in space if p.fixed is None}
+
+
+def _signature(settings: TuneSettings) -> dict[str, Any]:
+    """What makes trials of one study comparable; a resumed study must match it."""
+    return {
+        "scenarios": [ts.label for ts in settings.scenarios],
+        "dt": [ts.scenario.sim.dt for ts in settings.scenarios],
+        "duration": [ts.scenario.sim.duration for ts in settings.scenarios],
+        "disturbance": [[ts.scenario.disturbance.kind, ts.scenario.disturbance.scale] for ts in settings.scenarios],
+        "objective": _jsonable(dataclasses.asdict(settings.objective)),
+        "space": [[p.name, p.low, p.high, p.log, p.fixed] for p in settings.space],
+    }
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    return o
+
+
+def _trial_attrs(ev: TrialEval) -> dict[str, Any]:
+    # Per (scenario, term) values and ratios and per constraint usage, for the CSV and the Pareto plot.
+    ratios = {f"{f.scenario}:{k}": r for f in ev.flights for k, r in f.ratios.items()}
+    usage = {f"{f.scenario}:{k}": u for f in ev.flights for k, u in f.usage.items()}
+    return {
+        "margin": ev.margin, "worst": ev.worst, "worst_term": ev.worst_term, "violation": ev.violation,
+        "binding_constraint": ev.binding_constraint, "max_usage": ev.max_usage, "feasible": ev.feasible,
+        "values": _jsonable(ev.flat()), "ratios": _jsonable(ratios), "usage": _jsonable(usage),
+        "constraints": [u - 1.0 for u in usage.values()],
+    }
+
+
+def _eval_dict(ev: TrialEval) -> dict[str, Any]:
+    return {"objective": ev.objective, **_trial_attrs(ev)}
+
+
+class _Progress:
+    def __init__(self, total: int, quiet: bool) -> None:
+        self.quiet = quiet
+        self.bar: Any = None
+        if not quiet and sys.stderr.isatty() and total > 1:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, unit="trial", leave=False, file=sys.stderr)
+            except ImportError:
+                self.bar = None
+
+    def line(self, text: str) -> None:
+        if self.quiet:
+            return
+        if self.bar is not None:
+            self.bar.write(text, file=sys.stdout)
+        else:
+            print(text, flush=True)
+
+    def step(self) -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _short(ev: TrialEval) -> str:
+    feas = "feasible" if ev.feasible else f"violates {ev.binding_constraint} (x{ev.max_usage:.3g})"
+    return f"J = {ev.objective:.4g}, margin {ev.margin:+.3f} (worst {ev.worst_term} x{ev.worst:.3g}), {feas}"
+
+
+def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) -> StudyOutcome:
+    """Create or resume the study and run ``settings.trials`` more trials (module doc)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    settings.out_dir.mkdir(parents=True, exist_ok=True)
+    for prm in settings.space:
+        prm.check()
+    if not any(p.fixed is None for p in settings.space):
+        raise TuneError("every parameter is fixed: nothing to tune")
+    if settings.trials < 0:
+        raise TuneError(f"--trials = {settings.trials} is outside the allowed range [0, inf)")
+    url = storage_url(settings)
+    storage = open_storage(url)
+    dists = _distributions(settings.space)
+    start_values: dict[str, float] | None = None
+    if settings.start is not None:
+        sv = values_from_scenario(apply_preset(settings.scenarios[0].scenario, settings.start), settings.space)
+        start_values = {k: min(max(v, dists[k].low), dists[k].high) for k, v in sv.items() if k in dists}
+    sampler = make_sampler(settings.sampler, settings.seed, start_values, settings.sigma0)
+    try:
+        study = optuna.create_study(study_name=settings.study_name, storage=storage, sampler=sampler,
+                                    direction="minimize", load_if_exists=True)
+    except Exception as exc:  # noqa: BLE001
+        raise TuneError(f"cannot create or load study {settings.study_name!r} in {url!r}: "
+                        f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+    sig = _signature(settings)
+    old = study.user_attrs.get("signature")
+    if old is not None and old != _jsonable(sig):
+        diff = [k for k in sig if _jsonable(sig[k]) != old.get(k)]
+        raise TuneError(f"study {settings.study_name!r} in {url} was run with other settings ({', '.join(diff)}); "
+                        "use another --study name or the same scenarios, overrides, objective and space")
+    progress = _Progress(settings.trials, settings.quiet)
+    say = log or progress.line
+    base_sc = settings.scenarios[0].scenario
+    jobs = settings.jobs or (os.cpu_count() or 1)
+
+    # the scenarios' own gains, once per study
+    baseline = study.user_attrs.get("baseline")
+    if old is None:
+        study.set_user_attr("signature", _jsonable(sig))
+        study.set_user_attr("command", settings.command)
+        say(f"study {settings.study_name!r} created in {url}")
+        t0 = time.perf_counter()
+        try:
+            bev = evaluate_gains({}, settings.scenarios, settings.objective, jobs)
+            baseline = {"diverged": False, **_eval_dict(bev)}
+            say(f"baseline (the scenarios' own gains): {_short(bev)} [{time.perf_counter() - t0:.1f} s]")
+        except FlightDiverged as exc:
+            baseline = {"diverged": True, "objective": None, "reason": str(exc)}
+            say(f"baseline (the scenarios' own gains): {exc}")
+        study.set_user_attr("baseline", baseline)
+        centre = {p.name: p.centre for p in settings.space if p.fixed is None}
+        study.enqueue_trial(centre, user_attrs={"origin": "centre of the search space (physics first guess)"})
+        if start_values is not None:
+            study.enqueue_trial(start_values, user_attrs={"origin": f"--start {settings.start}"})
+    else:
+        n_done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
+        say(f"study {settings.study_name!r} resumed from {url}: {n_done} finished trials")
+
+    lock = threading.Lock()
+    stop = threading.Event()
+    counter = {"started": 0, "done": 0}
+    t_start = time.perf_counter()
+    errors: list[BaseException] = []
+
+    def best_text() -> str:
+        try:
+            b = study.best_trial
+        except ValueError:
+            return "no complete trial yet"
+        return f"best #{b.number} J = {b.value:.4g}"
+
+    def worker() -> None:
+        while not stop.is_set():
+            with lock:
+                if counter["started"] >= settings.trials:
+                    return
+                if settings.timeout_s is not None and time.perf_counter() - t_start > settings.timeout_s:
+                    return
+                counter["started"] += 1
+                trial = study.ask(fixed_distributions=dists)
+            t0 = time.perf_counter()
+            values = {**trial.params}
+            overlay = overlay_from_values(values, settings.space, base_sc)
+            state: Any = TrialState.COMPLETE
+            ev: TrialEval | None = None
+            msg = ""
+            try:
+                ev = evaluate_gains(overlay, settings.scenarios, settings.objective, jobs=1)
+            except FlightDiverged as exc:
+                state, msg = TrialState.PRUNED, f"pruned: {exc}"
+            except ScenarioError as exc:  # a sampled value the simulator rejects: not a crash
+                state, msg = TrialState.PRUNED, f"pruned: gains rejected: {exc}"
+            except BaseException as exc:  # noqa: BLE001 - recorded, then re-raised in the main thread
+                state, msg = TrialState.FAIL, f"FAILED: {type(exc).__name__}: {exc}"
+                errors.append(exc)
+                stop.set()
+            with lock:
+                if ev is not None:
+                    for k, v in _trial_attrs(ev).items():
+                        trial.set_user_attr(k, v)
+                    study.tell(trial, ev.objective)
+                else:
+                    trial.set_user_attr("pruned_reason", msg)
+                    trial.set_user_attr("constraints", [1.0])
+                    study.tell(trial, state=state)
+                counter["done"] += 1
+                n = counter["done"]
+                text = _short(ev) if ev is not None else msg
+                progress.step()
+                say(f"[{n}/{settings.trials}] trial #{trial.number}: {text}; {best_text()} "
+                    f"[{time.perf_counter() - t0:.1f} s]")
+
+    interrupted = False
+    threads = [threading.Thread(target=worker, name=f"tune-{i}", daemon=True) for i in range(max(1, jobs))]
+    for th in threads:
+        th.start()
+    try:
+        for th in threads:
+            while th.is_alive():
+                th.join(timeout=0.5)
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        interrupted = True
+        stop.set()
+        say("interrupted: finishing the running trials")
+        for th in threads:
+            th.join()
+    stop.set()
+    progress.close()
+    wall = time.perf_counter() - t_start
+    if errors:
+        raise errors[0]
+    best_path = write_outputs(study, settings, baseline, wall)
+    return StudyOutcome(study, baseline, counter["done"], wall, best_path, interrupted)
+
+
+# --------------------------------------------------------------------------------------
+# Outputs
+# --------------------------------------------------------------------------------------
+
+
+def _fmt(v: Any, spec: str = ".4g") -> str:
+    if v is None:
+        return "n/a"
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return format(f, spec) if math.isfinite(f) else "n/a"
+
+
+def _targets_of(obj: Objective) -> dict[str, float]:
+    t = obj.targets
+    return {"pos": t.pos_m, "att": t.att_deg, "mass": t.mass_kg, "drop_z": t.drop_z_m_per_kg,
+            "yaw_rise": t.yaw_rise_s, "yaw_overshoot": t.yaw_overshoot_deg}
+
+
+def _limits_of(obj: Objective) -> dict[str, str]:
+    c = obj.constraints
+    return {"thrust": f"{c.thrust_ratio:g} m0 g", "torque_U2": f"{c.torque_max[0]:g}",
+            "torque_U3": f"{c.torque_max[1]:g}", "torque_U4": f"{c.torque_max[2]:g}",
+            **{f"chatter_{u}": f"{c.chatter_max_per_s:g}" for u in ("U2", "U3", "U4")}}
+
+
+def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") -> str:
+    """Tables of one evaluation: each accuracy term and constraint per scenario, against its target."""
+    tg = _targets_of(objective)
+    lim = _limits_of(objective)
+    names = [f.scenario for f in ev.flights]
+    lines = [f"### {title}", ""] if title else []
+    lines += [f"Objective J = {_fmt(ev.objective)}; worst ratio {_fmt(ev.worst, '.3g')} ({ev.worst_term}), "
+              f"margin {_fmt(ev.margin, '+.3f')}; "
+              + ("all constraints met" if ev.feasible else
+                 f"constraints violated (largest usage {ev.binding_constraint} x{_fmt(ev.max_usage, '.3g')})")
+              + f"; largest constraint usage {ev.binding_constraint} = {_fmt(ev.max_usage, '.3g')}.", ""]
+    head = ["Term", "Target"] + names
+    lines.append("| " + " | ".join(head) + " |")
+    lines.append("|" + "---|" * len(head))
+    for k in TERMS:
+        row = [f"{k} [{UNITS[k]}]", f"<= {tg[k]:g}" if k in objective.terms else f"({tg[k]:g}, not counted)"]
+        for f in ev.flights:
+            v = f.values.get(k)
+            r = f.ratios.get(k)
+            row.append("-" if v is None else f"{_fmt(v)}" + ("" if r is None else (" ok" if r <= 1 else " MISSED")))
+        lines.append("| " + " | ".join(row) + " |")
+    for k in CONSTRAINTS:
+        row = [f"{k} [{UNITS[k]}]", f"<= {lim[k]}"]
+        for f in ev.flights:
+            v = f.constraint_values.get(k)
+            u = f.usage.get(k)
+            row.append(f"{_fmt(v)}" + ("" if u is None else (" ok" if u <= 1 else " VIOLATED")))
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _trial_rows(study: Any) -> list[dict[str, Any]]:
+    from optuna.trial import TrialState
+
+    rows = []
+    for tr in study.get_trials(deepcopy=False):
+        ua = tr.user_attrs
+        row: dict[str, Any] = {"number": tr.number, "state": tr.state.name,
+                               "objective": tr.value if tr.state == TrialState.COMPLETE else None,
+                               "margin": ua.get("margin"), "worst_term": ua.get("worst_term"),
+                               "feasible": ua.get("feasible"), "binding_constraint": ua.get("binding_constraint"),
+                               "max_usage": ua.get("max_usage"), "pruned_reason": ua.get("pruned_reason", ""),
+                               "duration_s": tr.duration.total_seconds() if tr.duration else None}
+        row.update({f"param:{k}": v for k, v in tr.params.items()})
+        row.update({k: v for k, v in (ua.get("values") or {}).items()})
+        rows.append(row)
+    return rows
+
+
+def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    keys: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in keys:
+                keys.append(k)
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
+
+
+def _reevaluate(values: Mapping[str, float], settings: TuneSettings) -> TrialEval:
+    overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
+    return evaluate_gains(overlay, settings.scenarios, settings.objective, jobs=settings.jobs or os.cpu_count() or 1)
+
+
+def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any] | None, wall_s: float
+                  ) -> Path | None:
+    """best.toml, best.md, trials.csv, summary.json and pareto.png in settings.out_dir."""
+    from optuna.trial import TrialState
+
+    out = settings.out_dir
+    out.mkdir(parents=True, exist_ok=True)
+    rows = _trial_rows(study)
+    _write_csv(out / "trials.csv", rows)
+    complete = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
+    summary: dict[str, Any] = {
+        "study": settings.study_name, "storage": storage_url(settings), "sampler": settings.sampler,
+        "command": settings.command, "scenarios": [ts.source for ts in settings.scenarios],
+        "n_trials": len(rows), "n_complete": len(complete),
+        "n_pruned": sum(1 for r in rows if r["state"] == "PRUNED"), "wall_time_s_this_run": wall_s,
+        "baseline": baseline,
+    }
+    best_path: Path | None = None
+    if complete:
+        best = study.best_trial
+        values = {**best.params}
+        overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
+        header = [f"Tuned gains: study {settings.study_name!r}, trial #{best.number}, J = {best.value:.6g}",
+                  "(quav-harness tune; docs/tuning.md). A partial scenario: overlay it on a scenario file with",
+                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.apply_preset.",
+                  f"Tuned on: {', '.join(ts.source for ts in settings.scenarios)}",
+                  f"Command: {settings.command}" if settings.command else ""]
+        best_path = out / "best.toml"
+        best_path.write_text(preset_toml(overlay, [h for h in header if h]), encoding="utf-8")
+        summary["best"] = {"number": best.number, "objective": best.value, "params": values,
+                           "margin": best.user_attrs.get("margin"), "worst_term": best.user_attrs.get("worst_term"),
+                           "feasible": best.user_attrs.get("feasible"),
+                           "binding_constraint": best.user_attrs.get("binding_constraint"),
+                           "max_usage": best.user_attrs.get("max_usage")}
+        md = [f"# Study {settings.study_name!r}: best trial #{best.number}", "",
+              f"Scenarios: {', '.join(ts.label for ts in settings.scenarios)}; "
+              f"{len(rows)} trials ({len(complete)} complete, {summary['n_pruned']} pruned).", ""]
+        try:
+            ev = _reevaluate(values, settings)
+            md.append(evaluation_markdown(ev, settings.objective, "Best gains"))
+        except FlightDiverged as exc:  # pragma: no cover - a completed trial flies again identically
+            md.append(f"Re-flying the best gains diverged: {exc}")
+        if baseline and not baseline.get("diverged"):
+            md += [f"Baseline (the scenarios' own gains): J = {_fmt(baseline.get('objective'))}, worst "
+                   f"{baseline.get('worst_term')} x{_fmt(baseline.get('worst'), '.3g')}.", ""]
+        (out / "best.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+        try:
+            plot_pareto(study, out / "pareto.png", settings.objective)
+            summary["pareto"] = str(out / "pareto.png")
+        except Exception as exc:  # noqa: BLE001 - the plot is a convenience
+            summary["pareto_error"] = f"{type(exc).__name__}: {exc}"
+    from quav_harness.runner import write_json
+
+    write_json(out / "summary.json", summary)
+    return best_path
+
+
+def _worst_by_kind(ua: Mapping[str, Any]) -> dict[str, float]:
+    """Per term (ratio) and constraint (usage): the worst over the scenarios."""
+    out: dict[str, float] = {}
+    for src in ("ratios", "usage"):
+        for key, v in (ua.get(src) or {}).items():
+            if v is None:
+                continue
+            kind = key.split(":", 1)[1]
+            out[kind] = max(out.get(kind, -math.inf), float(v))
+    return out
+
+
+def pareto_front(xs: Sequence[float], ys: Sequence[float]) -> list[int]:
+    """Indices of the points not dominated (both coordinates minimised), sorted by x."""
+    order = sorted(range(len(xs)), key=lambda i: (xs[i], ys[i]))
+    front, best_y = [], math.inf
+    for i in order:
+        if ys[i] < best_y:
+            front.append(i)
+            best_y = ys[i]
+    return front
+
+
+def plot_pareto(study: Any, path: Path, objective: Objective) -> Path:
+    """Trade-offs in the study: the binding term of the best trial against every other term and constraint."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+    from optuna.trial import TrialState
+
+    trials = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
+    data = [_worst_by_kind(t.user_attrs) for t in trials]
+    best = study.best_trial
+    bdata = _worst_by_kind(best.user_attrs)
+    terms = [k for k in TERMS if any(k in d for d in data)]
+    binding = max((k for k in terms if k in bdata), key=lambda k: bdata[k])
+    others = [k for k in terms if k != binding] + [k for k in CONSTRAINTS if any(k in d for d in data)]
+    n = len(others)
+    cols = 4
+    rows = max(1, math.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.4 * rows), squeeze=False)
+    for ax, other in zip(axes.ravel(), others, strict=False):
+        pts = [(max(d[other], 1e-4), max(d[binding], 1e-4)) for d in data if other in d and binding in d]
+        if not pts:
+            ax.set_visible(False)
+            continue
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        ax.scatter(xs, ys, s=6, c="0.7", label="trials")
+        fr = pareto_front(xs, ys)
+        ax.plot([xs[i] for i in fr], [ys[i] for i in fr], "o-", ms=3, color="C0", label="Pareto front")
+        if other in bdata:
+            ax.plot([bdata[other]], [bdata[binding]], "*", ms=12, color="C3", label=f"best #{best.number}")
+        ax.axhline(1.0, color="k", lw=0.6, ls="--")
+        ax.axvline(1.0, color="k", lw=0.6, ls="--")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        kind = "usage" if other in CONSTRAINTS else "ratio"
+        ax.set_xlabel(f"{other} {kind} (worst scenario)")
+        ax.set_ylabel(f"{binding} ratio")
+        lo_x = min(min(xs), 0.5)
+        ax.set_xlim(lo_x * 0.8, max(max(xs), 2.0) * 1.2)
+        ax.set_ylim(min(min(ys), 0.5) * 0.8, max(min(max(ys), 1e3), 2.0) * 1.2)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    axes.ravel()[0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"Study {study.study_name!r}: {binding} (binding in the best trial) against the others; "
+                 "ratio = value/target, usage = value/limit, dashed = 1", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# --------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> Any:
+        self.exit(EXIT_USAGE, f"quav-harness tune: error: {message}\n")
+
+
+def _num(kind: type, lo: float, lo_in: bool) -> Callable[[str], Any]:
+    def conv(text: str) -> Any:
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}"
+                                             ) from None
+        if not (math.isfinite(float(v)) and (v >= lo if lo_in else v > lo)):
+            raise argparse.ArgumentTypeError(f"{text} is outside the allowed range {'[' if lo_in else '('}{lo:g}, inf)")
+        return v
+
+    return conv
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="quav-harness tune",
+                description="Tune the ASMC + ARSMC gains over several scenarios at once (Optuna); "
+                            "docs/tuning.md describes the objective, the search space and the outputs.")
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO.toml",
+                   help="scenario files tuned together (case1, case2, case3: the shipped cases)")
+    p.add_argument("--trials", type=_num(int, 0, True), default=200, metavar="N",
+                   help="trials to run in this invocation (default 200; 0: only write the outputs)")
+    p.add_argument("--jobs", "-j", type=_num(int, 1, True), default=None, metavar="J",
+                   help="parallel trials (default: cpu count)")
+    p.add_argument("--study", default="quavctl-tune", metavar="NAME", help="study name (default quavctl-tune)")
+    p.add_argument("--storage", default=None, metavar="URL",
+                   help="Optuna RDB storage URL (default sqlite:///DIR/study.db)")
+    p.add_argument("--out", type=Path, default=Path("tuning"), metavar="DIR", help="output folder (default ./tuning)")
+    p.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="Optuna sampler (default cmaes)")
+    p.add_argument("--seed", type=_num(int, 0, True), default=0, metavar="S", help="sampler seed (default 0)")
+    p.add_argument("--timeout", type=_num(float, 0, False), default=None, metavar="S",
+                   help="start no new trial after S seconds")
+    p.add_argument("--objective", type=Path, default=None, metavar="FILE", help="objective file (targets, limits)")
+    p.add_argument("--space", type=Path, default=None, metavar="FILE", help="search-space file (ranges, fixed)")
+    p.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI", help="set one range (repeatable)")
+    p.add_argument("--fix", action="append", default=[], metavar="NAME=V", help="fix one parameter (repeatable)")
+    p.add_argument("--only", default=None, metavar="PREFIX[,PREFIX]",
+                   help="tune only these parameters (e.g. arsmc.yaw); the rest are fixed at --start's values "
+                        "(or the centre)")
+    p.add_argument("--start", type=Path, default=None, metavar="PRESET",
+                   help="fly this preset early on; CMA-ES starts from it (clipped into the ranges)")
+    p.add_argument("--sigma0", type=_num(float, 0, False), default=None, metavar="S",
+                   help="CMA-ES initial step, in ranges scaled to [0, 1] (default 1/6)")
+    p.add_argument("--dt", type=_num(float, 0, False), default=None, metavar="DT",
+                   help="plant step of the tuning flights (default: each file's)")
+    p.add_argument("--duration", type=_num(float, 0, False), default=None, metavar="S",
+                   help="shorten the tuning flights to S seconds")
+    p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:4], default=None, help="disturbance kind override")
+    p.add_argument("--disturbance-scale", type=_num(float, 0, True), default=None, metavar="K",
+                   help="disturbance factor override")
+    p.add_argument("--evaluate", nargs="?", const="", default=None, metavar="PRESET",
+                   help="only score the scenarios with PRESET (without PRESET: their own gains)")
+    p.add_argument("--list-space", action="store_true", help="print the search space and exit")
+    p.add_argument("--quiet", "-q", action="store_true", help="no per-trial lines")
+    return p
+
+
+def _err(msg: str) -> None:
+    print(f"quav-harness: error: {msg}", file=sys.stderr, flush=True)
+
+
+def _space_from_args(args: argparse.Namespace, base: Scenario | None = None) -> tuple[Param, ...]:
+    space = load_space(args.space)
+    space = apply_bound_args(space, args.bound)
+    space = apply_fix_args(space, args.fix)
+    if args.only:
+        prefixes = [p.strip() for p in args.only.split(",") if p.strip()]
+        names = [p.name for p in space]
+        for pre in prefixes:
+            if not any(n == pre or n.startswith(pre + ".") for n in names):
+                raise SpaceError(f"--only {pre!r} matches no parameter; the parameters are: " + ", ".join(names))
+        fixed_at: dict[str, float] = {}
+        if args.start is not None and base is None and args.scenarios:
+            base = _builtin_or_file(args.scenarios[0])
+        if args.start is not None and base is not None:
+            fixed_at = values_from_scenario(apply_preset(base, args.start), space)
+        space = tuple(p if p.fixed is not None or any(p.name == pre or p.name.startswith(pre + ".")
+                                                       for pre in prefixes)
+                      else dataclasses.replace(p, fixed=fixed_at.get(p.name, p.centre)) for p in space)
+    return space
+
+
+def _print_space(space: Sequence[Param]) -> None:
+    for p in space:
+        rng = f"fixed {p.fixed:g}" if p.fixed is not None else f"[{p.low:g}, {p.high:g}] {'log' if p.log else 'lin'}"
+        print(f"{p.name:20s} {rng:28s} centre {p.centre:<10.4g} -> {', '.join(p.keys)}")
+
+
+def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
+    scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
+                             args.disturbance_scale)
+    overlay: dict[str, Any] = load_partial(args.evaluate) if args.evaluate else {}
+    if overlay:
+        for ts in scen:  # check the preset against every scenario before flying
+            to_sim_config(overlay_scenario(ts.scenario, overlay, args.evaluate), CONTROLLER)
+    t0 = time.perf_counter()
+    try:
+        ev = evaluate_gains(overlay, scen, objective, jobs=args.jobs or os.cpu_count() or 1)
+    except FlightDiverged as exc:
+        print(f"DIVERGED: {exc}", flush=True)
+        return EXIT_OK
+    what = args.evaluate or "the scenarios' own gains"
+    text = evaluation_markdown(ev, objective, f"{what}: {', '.join(ts.label for ts in scen)}"
+                               f" (dt = {', '.join(f'{ts.scenario.sim.dt:g}' for ts in scen)} s)")
+    print(text, flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "evaluation.md").write_text(text, encoding="utf-8")
+    from quav_harness.runner import write_json
+
+    write_json(args.out / "evaluation.json", {"preset": args.evaluate or None,
+                                               "scenarios": [ts.source for ts in scen],
+                                               "flights": [dataclasses.asdict(f) for f in ev.flights],
+                                               **_eval_dict(ev)})
+    print(f"evaluated in {time.perf_counter() - t0:.1f} s; written {args.out / 'evaluation.md'}", flush=True)
+    return EXIT_OK
+
+
+def cli_main(argv: Sequence[str]) -> int:
+    """``quav-harness tune ...``; returns the exit status."""
+    args = build_parser().parse_args(list(argv))
+    try:
+        try:
+            import optuna  # noqa: F401
+        except ImportError:
+            if args.evaluate is None and not args.list_space:
+                _err("quav-harness tune needs Optuna: pip install 'optuna>=4' cmaes")
+                return EXIT_USAGE
+        objective = load_objective(args.objective)
+        if args.list_space:
+            _print_space(_space_from_args(args))
+            return EXIT_OK
+        if args.evaluate is not None:
+            return _cmd_evaluate(args, objective)
+        scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
+                                 args.disturbance_scale)
+        if args.start is not None:
+            apply_preset(scen[0].scenario, args.start)
+        space = _space_from_args(args, scen[0].scenario)
+        settings = TuneSettings(
+            scenarios=scen, objective=objective, space=space, trials=args.trials, jobs=args.jobs or 0,
+            study_name=args.study, storage=args.storage, out_dir=args.out, sampler=args.sampler, seed=args.seed,
+            timeout_s=args.timeout, start=args.start, sigma0=args.sigma0, quiet=args.quiet,
+            command="quav-harness tune " + " ".join(argv))
+        t0 = time.perf_counter()
+        res = run_study(settings)
+        st = res.study
+        try:
+            b = st.best_trial
+            best = f"best trial #{b.number}: J = {b.value:.4g}, margin {b.user_attrs.get('margin', math.nan):+.3f}"
+        except ValueError:
+            best = "no complete trial"
+        base = res.baseline.get("objective") if res.baseline else None
+        print(f"{res.n_new} trials in {res.wall_s:.1f} s ({time.perf_counter() - t0:.1f} s total); {best}; "
+              f"baseline J = {_fmt(base)}; outputs in {settings.out_dir}"
+              + (f" (preset {res.best_path})" if res.best_path else ""), flush=True)
+        return EXIT_OK
+    except (TuneError, SpaceError, ObjectiveError, ScenarioError) as exc:
+        _err(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return EXIT_USAGE

@@ -1,0 +1,402 @@
+"""The objective of ``quav-harness tune``: worst-case margin against accuracy targets.
+
+Per flight (one scenario, the ASMC + ARSMC controller), from the columns recorded
+at every plant step (:func:`measure_flight`):
+
+Accuracy terms (value / target = the term's *ratio*; <= 1 meets the target):
+
+- ``pos``: max |e_x|, |e_y|, |e_z| [m] over the *quiet* part of the flight: t >=
+  ``settle_s`` minus the ``event_window_s`` after each payload step;
+- ``att``: max |phi - phi_cmd|, |theta - theta_cmd|, |psi - psi_d| [deg], quiet part;
+- ``mass``: max |m_hat - m| [kg], quiet part;
+- ``drop_z``: per payload step of |dm| kg at t_k, max |e_z| over [t_k, t_k +
+  event_window_s] divided by |dm| [m/kg] (the paper's 0.14 m for 0.5 kg is
+  0.28 m/kg);
+- ``yaw_rise``: 10-90 % rise time [s] of psi to a constant psi_d;
+- ``yaw_overshoot``: max over the flight of psi past psi_d [deg].
+
+Constraints (value / limit = the constraint's *usage*; <= 1 is feasible):
+
+- ``thrust``: max U1 / (``thrust_ratio`` m(0) g);
+- ``torque_U2``, ``torque_U3``, ``torque_U4``: max |U_i| for t >= ``torque_skip_s``
+  over ``torque_max``;
+- ``chatter_U2`` .. ``chatter_U4``: sign reversals per second of the step-to-step
+  increment of U_i, counting only increments larger than ``chatter_deadband`` times
+  the torque limit (a smooth torque has none; a torque that flips every step has one
+  per step), over ``chatter_max_per_s``.
+
+Aggregate over every flight of a trial (:func:`aggregate`)::
+
+    worst  = max over (flight, term) of ratio
+    margin = 1 - worst                       (>= 0: every target met)
+    J      = worst + tie_weight * mean(ratio) + penalty * sum over (flight, constraint) max(0, usage - 1)
+
+``J`` is minimised. Terms listed in ``hard`` (e.g. ``yaw_overshoot`` when tuning for
+the fastest yaw) leave the max and become constraints (usage = their ratio). A flight
+that diverges makes the trial pruned (not scored).
+Every number is configurable in an objective file (``--objective FILE.toml``,
+see :func:`load_objective`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+try:
+    import tomllib
+except ImportError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = [
+    "TERMS",
+    "CONSTRAINTS",
+    "ObjectiveError",
+    "Targets",
+    "Constraints",
+    "Objective",
+    "FlightEval",
+    "TrialEval",
+    "load_objective",
+    "measure_flight",
+    "aggregate",
+    "mass_steps",
+    "rise_time",
+    "bang_bang_rise_time",
+]
+
+Array = npt.NDArray[np.float64]
+
+#: Accuracy terms, in report order.
+TERMS: tuple[str, ...] = ("pos", "att", "mass", "drop_z", "yaw_rise", "yaw_overshoot")
+#: Constraints, in report order.
+CONSTRAINTS: tuple[str, ...] = ("thrust", "torque_U2", "torque_U3", "torque_U4", "chatter_U2", "chatter_U3",
+                                "chatter_U4")
+UNITS: dict[str, str] = {"pos": "m", "att": "deg", "mass": "kg", "drop_z": "m/kg", "yaw_rise": "s",
+                         "yaw_overshoot": "deg", "thrust": "N", "torque_U2": "N m", "torque_U3": "N m",
+                         "torque_U4": "N m", "chatter_U2": "1/s", "chatter_U3": "1/s", "chatter_U4": "1/s"}
+
+
+class ObjectiveError(ValueError):
+    """An objective file is invalid (one line naming the key)."""
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Accuracy targets (the paper's claims; docs/tuning.md)."""
+
+    settle_s: float = 5.0              #: quiet part starts here [s]
+    event_window_s: float = 3.0        #: window after each payload step [s] (10-13 s, 20-23 s in case 2)
+    pos_m: float = 0.02                #: case 1: max position error after 5 s
+    att_deg: float = 0.03              #: case 1: max angle error after 5 s
+    mass_kg: float = 0.08              #: case 1: mass-estimate error
+    drop_z_m_per_kg: float = 0.28      #: case 2: 0.14 m for a 0.5 kg drop
+    yaw_rise_s: float = 0.4            #: 10-90 % rise to psi_d
+    yaw_overshoot_deg: float = 1.0     #: overshoot of the yaw step
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Flyability limits."""
+
+    thrust_ratio: float = 2.0                                  #: max U1 <= thrust_ratio * m(0) g
+    torque_max: tuple[float, float, float] = (1.0, 1.0, 0.3)   #: |U2|, |U3|, |U4| [N m]
+    torque_skip_s: float = 0.05                                #: torque peaks counted from here [s]
+    chatter_deadband: float = 1e-4                             #: increments below this x torque limit are ignored
+    chatter_max_per_s: float = 20.0                            #: allowed reversals per second per torque
+
+
+@dataclass(frozen=True)
+class Objective:
+    targets: Targets = field(default_factory=Targets)
+    constraints: Constraints = field(default_factory=Constraints)
+    terms: tuple[str, ...] = TERMS     #: which accuracy terms count
+    hard: tuple[str, ...] = ()         #: terms treated as constraints (ratio <= 1), not in the max
+    tie_weight: float = 0.05           #: weight of the mean ratio (breaks ties of the max)
+    penalty: float = 10.0              #: weight of the summed constraint excess
+    prune_pos_err_m: float = 2.0       #: a tuning flight stops (trial pruned) beyond these
+    prune_tilt_rad: float = 1.2
+    prune_rate_rad_s: float = 50.0
+
+
+@dataclass
+class FlightEval:
+    """One flight's terms and constraints (values in the units of :data:`UNITS`)."""
+
+    scenario: str
+    values: dict[str, float | None]      #: term -> value (None: does not apply, e.g. no payload step)
+    ratios: dict[str, float]             #: term -> value / target (applicable, counted terms only)
+    usage: dict[str, float]              #: constraint -> value / limit
+    constraint_values: dict[str, float]  #: constraint -> value
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class TrialEval:
+    flights: list[FlightEval]
+    objective: float
+    worst: float
+    margin: float
+    worst_term: str            #: "<scenario>:<term>"
+    violation: float           #: sum of max(0, usage - 1)
+    binding_constraint: str    #: "<scenario>:<constraint>" with the largest usage
+    max_usage: float
+
+    @property
+    def feasible(self) -> bool:
+        return self.violation <= 0.0
+
+    def flat(self) -> dict[str, float | None]:
+        """Every value as ``v:<scenario>:<term>`` / ``c:<scenario>:<constraint>`` (for storage)."""
+        out: dict[str, float | None] = {}
+        for f in self.flights:
+            for k, v in f.values.items():
+                out[f"v:{f.scenario}:{k}"] = v
+            for k, v in f.constraint_values.items():
+                out[f"c:{f.scenario}:{k}"] = v
+        return out
+
+
+# --------------------------------------------------------------------------------------
+# Objective file
+# --------------------------------------------------------------------------------------
+
+
+def _section(cls: type, data: Mapping[str, Any], where: str) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kw: dict[str, Any] = {}
+    for k, v in data.items():
+        if k not in fields:
+            raise ObjectiveError(f"unknown key '{where}.{k}'; allowed keys: " + ", ".join(fields))
+        default = getattr(cls(), k)
+        if isinstance(default, tuple):
+            if k in ("terms", "hard"):
+                if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                    raise ObjectiveError(f"{where}.{k} must be a list of term names")
+                bad = [x for x in v if x not in TERMS]
+                if bad or (not v and k == "terms"):
+                    raise ObjectiveError(f"{where}.{k} = {v!r}: choose a{' non-empty' if k == 'terms' else ''} "
+                                         "subset of " + ", ".join(TERMS))
+                kw[k] = tuple(v)
+                continue
+            if not isinstance(v, list) or len(v) != len(default) or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+                raise ObjectiveError(f"{where}.{k} must be an array of {len(default)} numbers")
+            vals = tuple(float(x) for x in v)
+            if not all(math.isfinite(x) and x > 0 for x in vals):
+                raise ObjectiveError(f"{where}.{k} = {list(vals)} must be positive")
+            kw[k] = vals
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ObjectiveError(f"{where}.{k} = {v!r} must be a number")
+        fv = float(v)
+        nonneg = k in ("tie_weight", "penalty", "torque_skip_s", "settle_s", "event_window_s", "chatter_deadband")
+        if not math.isfinite(fv) or fv < 0 or (fv == 0 and not nonneg):
+            raise ObjectiveError(f"{where}.{k} = {v!r} is outside the allowed range "
+                                 + ("[0, inf)" if nonneg else "(0, inf)"))
+        kw[k] = fv
+    return cls(**kw)
+
+
+def load_objective(path: str | Path | None) -> Objective:
+    """The default objective, or one read from a TOML file with tables ``[targets]``,
+    ``[constraints]`` and ``[objective]`` (keys: the fields of :class:`Targets`,
+    :class:`Constraints`, :class:`Objective`)."""
+    if path is None:
+        return Objective()
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ObjectiveError(f"cannot read objective file {str(p)!r}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ObjectiveError(f"{p}: TOML syntax error: {exc}") from None
+    bad = [k for k in data if k not in ("targets", "constraints", "objective")]
+    if bad:
+        raise ObjectiveError(f"{p}: unknown table [{bad[0]}]; allowed: [targets], [constraints], [objective]")
+    try:
+        t = _section(Targets, data.get("targets", {}), "targets")
+        c = _section(Constraints, data.get("constraints", {}), "constraints")
+        o = data.get("objective", {})
+        obj_fields = {f.name for f in dataclasses.fields(Objective)} - {"targets", "constraints"}
+        bad_o = [k for k in o if k not in obj_fields]
+        if bad_o:
+            raise ObjectiveError(f"unknown key 'objective.{bad_o[0]}'; allowed keys: " + ", ".join(sorted(obj_fields)))
+        base = _section(_ObjectiveScalars, o, "objective")
+        if set(base.hard) - set(base.terms):
+            raise ObjectiveError(f"objective.hard = {list(base.hard)} must be a subset of objective.terms")
+        if not set(base.terms) - set(base.hard):
+            raise ObjectiveError("objective.hard takes every term: leave at least one term to minimise")
+    except ObjectiveError as exc:
+        raise ObjectiveError(f"{p}: {exc}") from None
+    return Objective(targets=t, constraints=c, **dataclasses.asdict(base))
+
+
+@dataclass(frozen=True)
+class _ObjectiveScalars:
+    terms: tuple[str, ...] = TERMS
+    hard: tuple[str, ...] = ()
+    tie_weight: float = 0.05
+    penalty: float = 10.0
+    prune_pos_err_m: float = 2.0
+    prune_tilt_rad: float = 1.2
+    prune_rate_rad_s: float = 50.0
+
+
+# --------------------------------------------------------------------------------------
+# Measurements
+# --------------------------------------------------------------------------------------
+
+
+def _wrap(a: Array) -> Array:
+    return np.asarray(np.mod(a + math.pi, 2.0 * math.pi) - math.pi, dtype=float)
+
+
+def mass_steps(t: Array, m: Array, min_step: float = 0.01) -> list[tuple[float, float]]:
+    """(time, |dm|) of each jump of the recorded mass by more than ``min_step`` kg between samples."""
+    d = np.diff(np.asarray(m, dtype=float))
+    idx = np.nonzero(np.abs(d) > min_step)[0]
+    return [(float(t[i + 1]), float(abs(d[i]))) for i in idx]
+
+
+def rise_time(t: Array, y: Array, y_final: float, y_start: float | None = None) -> float | None:
+    """10-90 % rise time: first sample at or past 90 % minus first at or past 10 % of the step.
+
+    The same definition as ``quav_harness.metrics.psi_rise_time`` (python-control's
+    ``step_info``); None when the response never reaches 90 % or the step is zero.
+    """
+    tt = np.asarray(t, dtype=float)
+    yy = np.asarray(y, dtype=float)
+    y0 = float(yy[0]) if y_start is None else float(y_start)
+    step = float(y_final) - y0
+    if not math.isfinite(step) or abs(step) < 1e-12 or tt.size < 2:
+        return None
+    frac = np.sign(step) * (yy - y0) / abs(step)
+    i10 = np.nonzero(frac >= 0.1)[0]
+    i90 = np.nonzero(frac >= 0.9)[0]
+    if i90.size == 0 or i10.size == 0:
+        return None
+    return float(tt[i90[0]] - tt[i10[0]])
+
+
+def bang_bang_rise_time(inertia: float, torque: float, step: float, lo: float = 0.1, hi: float = 0.9) -> float:
+    """10-90 % rise time of the fastest rest-to-rest rotation through ``step`` rad with |U| <= torque.
+
+    Full torque for half the time, full reverse torque for the other half: T = 2 sqrt(step J / U);
+    the response passes lo*step at sqrt(2 lo step J / U) and, by symmetry, hi*step at
+    T - sqrt(2 (1 - hi) step J / U).
+    """
+    if not (inertia > 0 and torque > 0 and step != 0):
+        raise ValueError("inertia, torque must be > 0 and step non-zero")
+    a = torque / inertia
+    s = abs(step)
+    total = 2.0 * math.sqrt(s / a)
+    return (total - math.sqrt(2.0 * (1.0 - hi) * s / a)) - math.sqrt(2.0 * lo * s / a)
+
+
+def _chatter_rate(t: Array, u: Array, deadband: float) -> float:
+    """Sign reversals per second of the increments of u larger than deadband."""
+    if u.size < 3:
+        return 0.0
+    d = np.diff(u)
+    d = d[np.abs(d) > deadband]
+    if d.size < 2:
+        return 0.0
+    s = np.sign(d)
+    span = float(t[-1] - t[0])
+    return float(np.count_nonzero(s[1:] != s[:-1])) / span if span > 0 else 0.0
+
+
+def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objective: Objective) -> FlightEval:
+    """The terms and constraints of one flight from its columns (recorded at every plant step)."""
+    tg, cs = objective.targets, objective.constraints
+    t = np.asarray(cols["t"], dtype=float)
+    if t.size < 2:
+        raise ValueError(f"{scenario}: the recording has {t.size} samples; a flight needs at least 2")
+
+    def col(name: str) -> Array:
+        return np.asarray(cols[name], dtype=float)
+
+    m, m_hat = col("m"), col("m_hat")
+    ex, ey, ez = col("x") - col("x_d"), col("y") - col("y_d"), col("z") - col("z_d")
+    e_att = [_wrap(col("phi") - col("phi_cmd")), _wrap(col("theta") - col("theta_cmd")),
+             _wrap(col("psi") - col("psi_d"))]
+    steps = mass_steps(t, m)
+    quiet = t >= tg.settle_s - 1e-9
+    for ts, _ in steps:
+        quiet &= ~((t >= ts - 1e-9) & (t <= ts + tg.event_window_s + 1e-9))
+    values: dict[str, float | None] = {k: None for k in TERMS}
+    details: dict[str, Any] = {"mass_steps": steps}
+    if np.any(quiet):
+        pos = [float(np.max(np.abs(e[quiet]))) for e in (ex, ey, ez)]
+        att = [float(np.degrees(np.max(np.abs(e[quiet])))) for e in e_att]
+        values["pos"] = max(pos)
+        values["att"] = max(att)
+        values["mass"] = float(np.max(np.abs(m_hat[quiet] - m[quiet])))
+        details["pos_xyz_m"] = pos
+        details["att_deg"] = att
+    drops = []
+    for ts, dm in steps:
+        w = (t >= ts - 1e-9) & (t <= ts + tg.event_window_s + 1e-9)
+        if np.any(w):
+            z = float(np.max(np.abs(ez[w])))
+            drops.append({"t": ts, "dm_kg": dm, "max_abs_ez_m": z, "m_per_kg": z / dm})
+    if drops:
+        values["drop_z"] = max(d["m_per_kg"] for d in drops)
+        details["drops"] = drops
+    psi, psi_d = col("psi"), col("psi_d")
+    if float(np.ptp(psi_d)) < 1e-12 and abs(float(psi_d[-1] - psi[0])) > 1e-6:
+        step = float(psi_d[-1] - psi[0])
+        rt = rise_time(t, psi, float(psi_d[-1]))
+        values["yaw_rise"] = float(t[-1] - t[0]) if rt is None else rt  # never reached 90 %: the whole flight
+        values["yaw_overshoot"] = max(0.0, float(np.degrees(np.max(np.sign(step) * (psi - psi_d)))))
+        details["yaw_reached_90pct"] = rt is not None
+    ratios: dict[str, float] = {}
+    target_of = {"pos": tg.pos_m, "att": tg.att_deg, "mass": tg.mass_kg, "drop_z": tg.drop_z_m_per_kg,
+                 "yaw_rise": tg.yaw_rise_s, "yaw_overshoot": tg.yaw_overshoot_deg}
+    for k in objective.terms:
+        v = values[k]
+        if v is not None:
+            ratios[k] = v / target_of[k]
+
+    cvals: dict[str, float] = {}
+    usage: dict[str, float] = {}
+    m0 = float(m[0])
+    cvals["thrust"] = float(np.max(col("U1")))
+    usage["thrust"] = cvals["thrust"] / (cs.thrust_ratio * m0 * gravity)
+    late = t >= cs.torque_skip_s - 1e-12
+    if not np.any(late):
+        late = np.ones_like(t, dtype=bool)
+    for i, u in enumerate(("U2", "U3", "U4")):
+        x = col(u)[late]
+        cvals[f"torque_{u}"] = float(np.max(np.abs(x)))
+        usage[f"torque_{u}"] = cvals[f"torque_{u}"] / cs.torque_max[i]
+        cvals[f"chatter_{u}"] = _chatter_rate(t[late], x, cs.chatter_deadband * cs.torque_max[i])
+        usage[f"chatter_{u}"] = cvals[f"chatter_{u}"] / cs.chatter_max_per_s
+    return FlightEval(scenario, values, ratios, usage, cvals, details)
+
+
+def aggregate(flights: Sequence[FlightEval], objective: Objective) -> TrialEval:
+    """Combine flights into the trial's objective (module doc)."""
+    hard = set(objective.hard)
+    pairs = [(f"{f.scenario}:{k}", r) for f in flights for k, r in f.ratios.items() if k not in hard]
+    if not pairs:
+        raise ValueError("no accuracy term applies to these flights: nothing to tune for")
+    worst_term, worst = max(pairs, key=lambda kv: kv[1])
+    mean = float(np.mean([r for _, r in pairs]))
+    uses = [(f"{f.scenario}:{k}", u) for f in flights for k, u in f.usage.items()]
+    uses += [(f"{f.scenario}:{k}", r) for f in flights for k, r in f.ratios.items() if k in hard]
+    violation = float(sum(max(0.0, u - 1.0) for _, u in uses))
+    bind, max_use = max(uses, key=lambda kv: kv[1]) if uses else ("", 0.0)
+    j = worst + objective.tie_weight * mean + objective.penalty * violation
+    if not math.isfinite(j):
+        j = math.inf
+    return TrialEval(list(flights), float(j), float(worst), float(1.0 - worst), worst_term, violation, bind,
+                     float(max_use))
