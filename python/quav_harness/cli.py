@@ -1,8 +1,10 @@
 """``quav-harness``: reproduce the paper's cases, run scenario files, bounds studies.
 
     quav-harness reproduce [--case 1|2|3|all] [--out DIR] [--variant consistent|as-printed] [--dt DT]
-    quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT]
+                           [--gains paper|tuned|both] [--preset FILE]
+    quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT] [--preset FILE]
     quav-harness bounds ...            (see quav-harness bounds --help)
+    quav-harness tune SCENARIO.toml ...  (see quav-harness tune --help, docs/tuning.md)
 
 Exit status: 0 success (a diverging flight is a result, not a failure; a
 missing figures/report module is a warning), 1 when making the figures or the
@@ -26,9 +28,14 @@ from quav_harness.scenario import (
     VARIANTS,
     Scenario,
     ScenarioError,
+    apply_preset,
+    builtin_preset_path,
     builtin_scenario,
     load_scenario,
 )
+
+#: The shipped preset that `reproduce --gains tuned` overlays on the cases.
+TUNED_PRESET = "paper-vehicle-tuned"
 
 __all__ = ["main", "build_parser", "apply_overrides"]
 
@@ -96,7 +103,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="quav-harness",
                      description="Reproduce and explore the ASMC/ARSMC cascaded quadrotor controller.")
-    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune}", parser_class=_Parser)
     sub.required = True
 
     rp = sub.add_parser("reproduce", help="fly the paper's cases 1-3 (Section IV)",
@@ -107,15 +114,25 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--case3-mass", choices=["printed", "text"], default=None,
                     help="case 3 mass profile: eq. (53) as printed (default) or the text's reading "
                          "(2 kg at 5 s linearly to 1 kg at 20 s)")
+    rp.add_argument("--gains", choices=["paper", "tuned", "both"], default="paper",
+                    help="controller gains: the case files' (Table 2, default), the tuned preset "
+                         f"({TUNED_PRESET}.toml, or --preset), or both (tuned runs in DIR/tuned/case<N>/ and a "
+                         "tuned column in the report)")
+    rp.add_argument("--preset", type=Path, default=None, metavar="FILE",
+                    help=f"the preset for --gains tuned/both (default: the shipped {TUNED_PRESET}.toml)")
     _add_common(rp)
 
     ru = sub.add_parser("run", help="fly a scenario file",
                         description="Fly a scenario file and write DIR/<name>/<controller>/"
                                     "{timeseries.csv,metrics.json} and figures.")
     ru.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
+    ru.add_argument("--preset", type=Path, default=None, metavar="FILE",
+                    help="overlay a preset (a partial scenario, e.g. tuned gains) on the file")
     _add_common(ru)
 
     sub.add_parser("bounds", help="bounds studies (quav-harness bounds --help)", add_help=False)
+    sub.add_parser("tune", help="tune the gains over several scenarios (quav-harness tune --help)",
+                   add_help=False)
     return parser
 
 
@@ -221,24 +238,33 @@ def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[s
     return ok, msgs
 
 
-def _report(out_dir: Path, cases: list[int], variant: str) -> tuple[bool, str]:
+def _report(out_dir: Path, cases: list[int], variant: str, **tuned: Any) -> tuple[bool, str]:
     try:
         from quav_harness import report
     except ImportError as exc:
         return True, f"warning: report skipped: quav_harness.report is not available ({exc})"
     try:
-        path = report.write_report(out_dir, cases, variant)
+        # the tuned keywords only when tuned gains flew (the paper-gains call is unchanged)
+        path = report.write_report(out_dir, cases, variant, **tuned)
     except Exception as exc:
         return False, f"report failed: {type(exc).__name__}: {exc}"
     return True, f"report: {path}"
 
 
-def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace) -> list[Any]:
+def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, root: Path | None = None
+         ) -> list[Any]:
     from quav_harness.runner import plan_flights, run_flights
 
     flights = []
     for sc, folder, case in scenarios:
-        flights.extend(plan_flights(sc, folder, case=case))
+        # labels relative to the output folder (tuned/case1/... beside case1/...)
+        prefix = None
+        if root is not None:
+            try:
+                prefix = folder.relative_to(root).as_posix()
+            except ValueError:
+                prefix = None
+        flights.extend(plan_flights(sc, folder, case=case, label_prefix=prefix))
     progress = _Progress(len(flights), args.quiet, sys.stdout)
     try:
         return run_flights(flights, jobs=args.jobs, progress=progress.done, heartbeat=progress.beat)
@@ -248,16 +274,29 @@ def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace) 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     cases = [1, 2, 3] if args.case == "all" else [int(args.case)]
+    gains = getattr(args, "gains", "paper")
+    preset_path: Path | None = None
+    if gains != "paper":
+        preset_path = args.preset if args.preset is not None else builtin_preset_path(TUNED_PRESET)
+    elif getattr(args, "preset", None) is not None:
+        raise ScenarioError("--preset", "--preset is only used with --gains tuned or --gains both")
+    roots = {"paper": [args.out], "tuned": [args.out], "both": [args.out, args.out / "tuned"]}[gains]
     scenarios: list[tuple[Scenario, Path, int]] = []
-    for case in cases:
-        sc = apply_overrides(builtin_scenario(case), args)
-        if case == 3 and args.case3_mass is not None:
-            preset = "case3" if args.case3_mass == "printed" else "case3_text"
-            sc = dataclasses.replace(sc, mass=dataclasses.replace(sc.mass, preset=preset, points=None, value=None))
-        scenarios.append((sc, args.out / f"case{case}", case))
+    for k, root in enumerate(roots):
+        tuned_set = gains == "tuned" or k == 1
+        for case in cases:
+            sc = apply_overrides(builtin_scenario(case), args)
+            if case == 3 and args.case3_mass is not None:
+                preset = "case3" if args.case3_mass == "printed" else "case3_text"
+                sc = dataclasses.replace(sc, mass=dataclasses.replace(sc.mass, preset=preset, points=None,
+                                                                      value=None))
+            if tuned_set:
+                assert preset_path is not None
+                sc = apply_preset(sc, preset_path)
+            scenarios.append((sc, root / f"case{case}", case))
     variant = scenarios[0][0].controller.variant
     t0 = time.perf_counter()
-    outcomes = _fly(scenarios, args)
+    outcomes = _fly(scenarios, args, root=args.out)
     wall = time.perf_counter() - t0
     n_div = sum(1 for o in outcomes if o.diverged)
     print(f"flights: {len(outcomes)} in {wall:.2f} s wall time ({n_div} diverged); results in {args.out}",
@@ -267,7 +306,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios])
         for m in msgs:
             _note(m)
-        ok_r, msg_r = _report(args.out, cases, variant)
+        if gains == "paper":
+            ok_r, msg_r = _report(args.out, cases, variant)
+        elif gains == "tuned":
+            ok_r, msg_r = _report(args.out, cases, variant, gains_note=f"the tuned preset `{preset_path}`")
+        else:
+            ok_r, msg_r = _report(args.out, cases, variant, tuned_dir=args.out / "tuned",
+                                  tuned_label=f"`{preset_path}`")
         _note(msg_r)
         if not (ok and ok_r):
             status = EXIT_FAILED
@@ -276,7 +321,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    sc = apply_overrides(load_scenario(args.scenario), args)
+    sc = load_scenario(args.scenario)
+    if args.preset is not None:
+        sc = apply_preset(sc, args.preset)
+    sc = apply_overrides(sc, args)
     folder = args.out / sc.name
     t0 = time.perf_counter()
     outcomes = _fly([(sc, folder, sc.case)], args)
@@ -304,10 +352,21 @@ def _cmd_bounds(argv: list[str]) -> int:
     return int(rc) if rc is not None else EXIT_OK
 
 
+def _cmd_tune(argv: list[str]) -> int:
+    try:
+        from quav_harness import tune
+    except ImportError as exc:
+        _err(f"the tune command is not available (quav_harness.tune: {exc})")
+        return EXIT_FAILED
+    return int(tune.cli_main(argv))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     if args_list and args_list[0] == "bounds":
         return _cmd_bounds(args_list[1:])
+    if args_list and args_list[0] == "tune":
+        return _cmd_tune(args_list[1:])
     parser = build_parser()
     args = parser.parse_args(args_list)
     try:
