@@ -14,6 +14,11 @@ scenario the harness wrote), and writes ``out_dir/report.md`` with
    case-1 flights with one printed form at a time (:mod:`quav_harness.attribution`);
 6. the figures, linked relative to ``out_dir``.
 
+With ``tuned_dir`` (``quav-harness reproduce --gains both``: the same cases flown with
+the tuned preset in ``out_dir/tuned/case<N>/``) the case 1, case 2 and Table 4 tables get
+a column for the tuned gains beside the paper's claim and ours with Table 2's gains; with
+``gains_note`` (``--gains tuned``) the header says which gains flew.
+
 Nothing but the paper's stated values (:mod:`quav_harness.paper_values`) is typed in:
 every "ours" number comes from the run directory. The report is deterministic for a
 given run directory.
@@ -317,7 +322,7 @@ def _diverged_note(*runs: Run) -> list[str]:
     return [" ".join(out), ""] if out else []
 
 
-def _case1_table(run: Run) -> list[str]:
+def _case1_rows(run: Run) -> list[list[str]]:
     m = run.metrics
     pos = m.get("max_abs_pos_err_after_5s_m") or {}
     att = m.get("max_abs_att_err_after_5s_deg") or {}
@@ -345,11 +350,25 @@ def _case1_table(run: Run) -> list[str]:
         ["mass-estimate error, whole flight [kg]", f"< {num(pv.CASE1_MASS_ERR_BOUND_KG)}", num(mass_all),
          _bound_verdict(mass_all, pv.CASE1_MASS_ERR_BOUND_KG, anchor="Mass estimate")],
     ]
-    return ["### Case 1 (Figs. 4-7)", "", *_diverged_note(run), *_table(["Quantity", "Paper", "Ours", "Verdict"], rows),
-            ""]
+    return rows
 
 
-def _case2_table(run: Run) -> list[str]:
+def _with_tuned(rows: list[list[str]], tuned_rows: list[list[str]] | None) -> tuple[list[str], list[list[str]]]:
+    """The table header and rows, with the tuned gains' value and verdict appended when given."""
+    if tuned_rows is None:
+        return ["Quantity", "Paper", "Ours", "Verdict"], rows
+    head = ["Quantity", "Paper", "Ours, Table 2 gains", "Verdict", "Ours, tuned gains", "Verdict (tuned)"]
+    # the tuned verdicts link nowhere: the explanations are those of the Table 2 run
+    return head, [r + [t[2], t[3].split(", see ")[0]] for r, t in zip(rows, tuned_rows, strict=True)]
+
+
+def _case1_table(run: Run, tuned: Run | None = None) -> list[str]:
+    head, rows = _with_tuned(_case1_rows(run), _case1_rows(tuned) if tuned is not None else None)
+    notes = _diverged_note(run) + (_diverged_note(tuned) if tuned is not None else [])
+    return ["### Case 1 (Figs. 4-7)", "", *notes, *_table(head, rows), ""]
+
+
+def _case2_rows(run: Run) -> list[list[str]]:
     z = run.metrics.get("max_abs_z_err_m") or {}
     rows = []
     for key in sorted(z):
@@ -359,8 +378,13 @@ def _case2_table(run: Run) -> list[str]:
     pos = run.metrics.get("max_abs_pos_err_after_5s_m") or {}
     rows.append(["max z error after 5 s [m]", num(pv.CASE2_MAX_Z_ERR_M), num(_fnum(pos.get("z"))),
                  _verdict(_fnum(pos.get("z")), pv.CASE2_MAX_Z_ERR_M, anchor="Mass drops")])
-    return ["### Case 2 (Figs. 8-11)", "", *_diverged_note(run), *_table(["Quantity", "Paper", "Ours", "Verdict"], rows),
-            ""]
+    return rows
+
+
+def _case2_table(run: Run, tuned: Run | None = None) -> list[str]:
+    head, rows = _with_tuned(_case2_rows(run), _case2_rows(tuned) if tuned is not None else None)
+    notes = _diverged_note(run) + (_diverged_note(tuned) if tuned is not None else [])
+    return ["### Case 2 (Figs. 8-11)", "", *notes, *_table(head, rows), ""]
 
 
 def _table3(runs: Mapping[str, Run]) -> list[str]:
@@ -380,7 +404,7 @@ def _table3(runs: Mapping[str, Run]) -> list[str]:
                      "Paper vs our mean abs position"], rows), ""]
 
 
-def _table4(runs: Mapping[str, Run]) -> list[str]:
+def _table4_rows(runs: Mapping[str, Run]) -> list[list[str]]:
     rows = []
     keys = (("t_psi", "psi_rise_time_s", "t_psi [s]", 2), ("theta_max", "theta_max_rad", "theta_max [rad]", 4),
             ("theta_min", "theta_min_rad", "theta_min [rad]", 4), ("phi_max", "phi_max_rad", "phi_max [rad]", 4),
@@ -394,7 +418,39 @@ def _table4(runs: Mapping[str, Run]) -> list[str]:
             anchor = "Yaw rise time" if attr == "t_psi" else "Table 4 tilt extremes"
             rows.append([pv.controller_label(c), label, fixed(paper, dec), num(ours),
                          _verdict(ours, paper, anchor=anchor)])
-    return ["### Case 3, Table 4", "", *_diverged_note(*runs.values()), *_table(["Controller", "Quantity", "Paper", "Ours", "Verdict"], rows), ""]
+    return rows
+
+
+def _table4(runs: Mapping[str, Run], tuned: Mapping[str, Run] | None = None, jz: float = 8e-3) -> list[str]:
+    rows = _table4_rows(runs)
+    head = ["Controller", "Quantity", "Paper", "Ours", "Verdict"]
+    notes = _diverged_note(*runs.values())
+    extra: list[str] = []
+    if tuned:
+        trows = _table4_rows(tuned)
+        head = ["Controller", "Quantity", "Paper", "Ours, Table 2 gains", "Verdict", "Ours, tuned gains",
+                "Verdict (tuned)"]
+        rows = [r + [t[3], t[4].split(", see ")[0]] for r, t in zip(rows, trows, strict=True)]
+        notes += _diverged_note(*tuned.values())
+        extra = _yaw_limit_note(tuned, jz)
+    return ["### Case 3, Table 4", "", *notes, *_table(head, rows), "", *extra]
+
+
+def _yaw_limit_note(tuned: Mapping[str, Run], jz: float) -> list[str]:
+    """The physical limit of the yaw rise time beside the paper's and the tuned controller 3's."""
+    from .tuning_objective import bang_bang_rise_time
+
+    r = tuned.get("asmc-arsmc")
+    if r is None:
+        return []
+    u4 = 0.3  # N m, the yaw torque bound of the tuning constraints (docs/tuning.md)
+    limit = bang_bang_rise_time(jz, u4, pv.PSI_D)
+    ours = _fnum(r.metrics.get("psi_rise_time_s"))
+    peak = _fnum(r.metrics.get("peak_abs_U4_Nm"))
+    return [f"Yaw rise time, 10-90 % of the pi/6 step: the paper's controller 3 claims {fixed(pv.TABLE4['asmc-arsmc'].t_psi, 2)} s; "
+            f"the fastest rotation of J_z = {num(jz)} kg m^2 through pi/6 with |U4| <= {num(u4)} N m (bang-bang, "
+            f"rest to rest) rises in {num(limit, 3)} s; the tuned ARSMC rises in {num(ours, 3)} s (peak |U4| "
+            f"{num(peak, 3)} N m over the whole flight, docs/tuning.md).", ""]
 
 
 # --- explanations -----------------------------------------------------------------------
@@ -940,14 +996,30 @@ def _figures(out_dir: Path, cases: Sequence[int]) -> list[str]:
 # --------------------------------------------------------------------------------------
 
 
-def build_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None) -> str:
-    """The report text (see module doc); ``attribution`` None = only for the as-printed variant."""
+def build_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None,
+                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None) -> str:
+    """The report text (see module doc); ``attribution`` None = only for the as-printed variant.
+
+    ``tuned_dir``: a folder with ``case<N>/`` flown with tuned gains (a column in the case tables);
+    ``gains_note``: say in the header which gains flew when they are not Table 2's.
+    """
     out_dir = Path(out_dir)
     runs: dict[int, dict[str, Run]] = {case: load_case_runs(out_dir, case) for case in cases}
     scen = {case: load_scenario_dict(out_dir, case) for case in cases}
     gains = {case: gains_from_scenario(*scen[case]) for case in cases}
 
     lines = _header(variant, cases, runs)
+    if gains_note:
+        lines += [f"**Gains:** {gains_note} (not the paper's Table 2); the explanations below use the gains "
+                  "that flew.", ""]
+    tuned_runs: dict[int, dict[str, Run]] = {}
+    if tuned_dir is not None:
+        tuned_runs = {case: load_case_runs(Path(tuned_dir), case) for case in cases
+                      if (Path(tuned_dir) / f"case{case}").is_dir()}
+        if tuned_runs:
+            lines += [f"**Tuned gains:** the case 1, case 2 and Table 4 tables add a column for the same cases flown "
+                      f"with {tuned_label or 'the tuned preset'} (`{Path(tuned_dir).name}/case<N>/`); every other "
+                      "section is about the Table 2 runs.", ""]
     lines += _setup(cases, runs, scen, gains)
 
     lines += ["## Paper versus ours", ""]
@@ -955,12 +1027,17 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
     r2 = runs.get(2, {}).get("asmc-arsmc")
     r3s = runs.get(3, {})
     if r1 is not None:
-        lines += _case1_table(r1)
+        lines += _case1_table(r1, tuned_runs.get(1, {}).get("asmc-arsmc"))
     if r2 is not None:
-        lines += _case2_table(r2)
+        lines += _case2_table(r2, tuned_runs.get(2, {}).get("asmc-arsmc"))
     if r3s:
         lines += _table3(r3s)
-        lines += _table4(r3s)
+        jz = 8e-3
+        if tuned_runs.get(3):
+            d3, _ = load_scenario_dict(Path(tuned_dir or out_dir), 3)
+            inertia = nested_get(d3, "vehicle", "inertia") if d3 else None
+            jz = _fnum(inertia[2]) or jz if isinstance(inertia, list) and len(inertia) == 3 else jz
+        lines += _table4(r3s, tuned_runs.get(3) or None, jz)
     for case in cases:
         if case not in (1, 2, 3) and runs.get(case):
             lines += [f"### Case {case} (user scenario: no paper values)", ""]
@@ -1033,10 +1110,12 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
     return "\n".join(lines).rstrip() + "\n"
 
 
-def write_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None) -> Path:
-    """Write ``out_dir/report.md``; return its path."""
+def write_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None,
+                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None
+                 ) -> Path:
+    """Write ``out_dir/report.md``; return its path (``tuned_dir``, ``gains_note``: see build_report)."""
     out_dir = Path(out_dir)
-    text = build_report(out_dir, cases, variant, attribution)
+    text = build_report(out_dir, cases, variant, attribution, tuned_dir, gains_note, tuned_label)
     path = out_dir / REPORT_NAME
     path.write_text(text, encoding="utf-8")
     return path
