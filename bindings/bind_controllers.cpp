@@ -20,12 +20,25 @@ using AttitudeSmc = quavctl::AttitudeSmc<double>;
 using AttitudeBsmc = quavctl::AttitudeBsmc<double>;
 using CascadeController = quavctl::CascadeController<double>;
 using CascadeOutput = quavctl::CascadeOutput<double>;
+using MotorMixer = quavctl::MotorMixer<double>;
 
 const char* const kStateDoc =
     "x is the 12-state (x, y, z, vx, vy, vz, phi, theta, psi, p, q, r) of eq. (4); "
     "angles in rad, rates in rad/s.";
 
 struct FlagNamespace {};
+
+namespace fl = quavctl::flag;
+/// Every single-bit flag of flags.hpp, lowest bit first.
+const std::pair<const char*, std::uint32_t> kFlagBits[] = {
+    {"NON_FINITE_STATE", fl::kNonFiniteState}, {"NON_FINITE_REFERENCE", fl::kNonFiniteReference},
+    {"BAD_DT", fl::kBadDt},                    {"UZ_GUARD", fl::kUzGuard},
+    {"EDOT_FLOOR_PHI", fl::kEdotFloorPhi},     {"EDOT_FLOOR_THETA", fl::kEdotFloorTheta},
+    {"EDOT_FLOOR_PSI", fl::kEdotFloorPsi},     {"NON_FINITE_OUTPUT", fl::kNonFiniteOutput},
+    {"SAT_U1", fl::kSatU1},                    {"SAT_U2", fl::kSatU2},
+    {"SAT_U3", fl::kSatU3},                    {"SAT_U4", fl::kSatU4},
+    {"TILT_LIMIT", fl::kTiltLimit},            {"ADAPT_CLAMP", fl::kAdaptClamp},
+    {"MOTOR_SAT", fl::kMotorSat}};
 
 /// Check a controller's parameters (names prefixed as `params_prefix` / "model") and
 /// raise ParamError listing them all.
@@ -78,6 +91,7 @@ void bind_controllers(py::module_& m) {
     b.field("phi_d", [](DesiredAttitude& s) -> auto& { return s.phi_d; }, "commanded roll [rad]", true)
         .field("theta_d", [](DesiredAttitude& s) -> auto& { return s.theta_d; }, "commanded pitch [rad]", true)
         .field("u1", [](DesiredAttitude& s) -> auto& { return s.u1; }, "collective thrust U1 [N]", true)
+        .field("uz", [](DesiredAttitude& s) -> auto& { return s.uz; }, "U_z used, after the uz_min guard [N]", true)
         .field("flags", [](DesiredAttitude& s) -> auto& { return s.flags; }, "bit flags (UZ_GUARD)", true);
     b.finish(false);
   }
@@ -133,6 +147,10 @@ void bind_controllers(py::module_& m) {
         .field("attitude_ref", [](CascadeOutput& s) -> auto& { return s.attitude_ref; },
                "TD outputs the attitude law tracked", true)
         .field("attitude", [](CascadeOutput& s) -> auto& { return s.attitude; }, "attitude loop output", true)
+        .field("u_unlimited", [](CascadeOutput& s) -> auto& { return s.u_unlimited; },
+               "U1..U4 before limits and mixing", true)
+        .field("motor_thrust", [](CascadeOutput& s) -> auto& { return s.motor_thrust; },
+               "per-motor thrusts [N] when the mixer is enabled (else zero)", true)
         .field("flags", [](CascadeOutput& s) -> auto& { return s.flags; }, "OR of every stage's flags", true);
     b.extra_field("fault");
     b.cls().def_property_readonly("fault", &CascadeOutput::fault,
@@ -143,28 +161,18 @@ void bind_controllers(py::module_& m) {
   // ---- flags ----
   {
     py::class_<FlagNamespace> f(m, "flag", "Bit flags in the `flags` field of every output (quavctl/flags.hpp).");
-    namespace fl = quavctl::flag;
-    const std::pair<const char*, std::uint32_t> all[] = {
-        {"NON_FINITE_STATE", fl::kNonFiniteState},   {"NON_FINITE_REFERENCE", fl::kNonFiniteReference},
-        {"BAD_DT", fl::kBadDt},                      {"UZ_GUARD", fl::kUzGuard},
-        {"EDOT_FLOOR_PHI", fl::kEdotFloorPhi},       {"EDOT_FLOOR_THETA", fl::kEdotFloorTheta},
-        {"EDOT_FLOOR_PSI", fl::kEdotFloorPsi},       {"NON_FINITE_OUTPUT", fl::kNonFiniteOutput},
-        {"FAULT_MASK", fl::kFaultMask}};
-    for (const auto& [name, value] : all) f.attr(name) = py::int_(value);
+    for (const auto& [name, value] : kFlagBits) f.attr(name) = py::int_(value);
+    f.attr("SAT_MASK") = py::int_(quavctl::flag::kSatMask);
+    f.attr("FAULT_MASK") = py::int_(quavctl::flag::kFaultMask);
     f.def_static(
         "names",
         [](std::uint32_t flags) {
           std::vector<std::string> out;
-          static const std::pair<const char*, std::uint32_t> bits[] = {
-              {"NON_FINITE_STATE", fl::kNonFiniteState}, {"NON_FINITE_REFERENCE", fl::kNonFiniteReference},
-              {"BAD_DT", fl::kBadDt},                    {"UZ_GUARD", fl::kUzGuard},
-              {"EDOT_FLOOR_PHI", fl::kEdotFloorPhi},     {"EDOT_FLOOR_THETA", fl::kEdotFloorTheta},
-              {"EDOT_FLOOR_PSI", fl::kEdotFloorPsi},     {"NON_FINITE_OUTPUT", fl::kNonFiniteOutput}};
-          for (const auto& [name, bit] : bits)
+          for (const auto& [name, bit] : kFlagBits)
             if (flags & bit) out.emplace_back(name);
           return out;
         },
-        py::arg("flags"), "Names of the flags set in `flags`, lowest bit first.");
+        py::arg("flags"), "Names of the single-bit flags set in `flags`, lowest bit first.");
   }
 
   // ---- plant ----
@@ -364,6 +372,34 @@ void bind_controllers(py::module_& m) {
           "params", [](const AttitudeBsmc& c) { return c.params(); }, "The gains (a copy).")
       .def("reset", &AttitudeBsmc::reset, "No-op (the law is memoryless).");
   def_attitude_step(bsmc);
+
+  // ---- motor mixer ----
+  py::class_<MotorMixer>(m, "MotorMixer", "X-configuration motor mixing with per-motor limits and desaturation.")
+      .def(py::init([](const MixerParams& p, double arm_length) {
+             Issues all = prefixed(validate_rel(p), "mixer");
+             if (!(std::isfinite(arm_length) && arm_length > 0)) all.push_back({"arm_length", "(0, inf)", arm_length});
+             raise_if(all, "MotorMixer parameters");
+             MotorMixer mm;
+             mm.set_params(p, arm_length);
+             return mm;
+           }),
+           py::arg_v("params", MixerParams{}, "MixerParams()"), py::arg("arm_length") = 0.25)
+      .def_property_readonly(
+          "params", [](const MotorMixer& mm) { return mm.params(); }, "The parameters (a copy).")
+      .def(
+          "to_thrusts", [](const MotorMixer& mm, const ArrayIn& u) { return to_numpy(mm.to_thrusts(vec_arg<4>(u, "u"))); },
+          py::arg("u"), "Motor thrusts (4,) [N] for U1..U4, without limits.")
+      .def(
+          "to_inputs", [](const MotorMixer& mm, const ArrayIn& f) { return to_numpy(mm.to_inputs(vec_arg<4>(f, "f"))); },
+          py::arg("f"), "U1..U4 (4,) produced by motor thrusts f (4,).")
+      .def(
+          "mix",
+          [](const MotorMixer& mm, const ArrayIn& u) {
+            Vec4 v = vec_arg<4>(u, "u"), thrusts;
+            const std::uint32_t f = mm.mix(v, thrusts);
+            return std::make_tuple(to_numpy(v), to_numpy(thrusts), f);
+          },
+          py::arg("u"), "Desaturate U1..U4: returns (achievable u (4,), motor thrusts (4,), flags).");
 
   // ---- cascade ----
   py::class_<CascadeController>(m, "CascadeController",

@@ -34,7 +34,17 @@ void bind_params(py::module_& m) {
                "mass adaptation rates beta_x2, beta_y2, beta_z2 (each >= 0; only z is used)")
         .field("m_hat0", [](AsmcParams& s) -> auto& { return s.m_hat0; }, "initial mass estimate [kg] (> 0)")
         .field("delta_hat0", [](AsmcParams& s) -> auto& { return s.delta_hat0; },
-               "initial force-equivalent disturbance estimate [N] (finite)");
+               "initial force-equivalent disturbance estimate [N] (finite)")
+        .field("m_hat_min", [](AsmcParams& s) -> auto& { return s.m_hat_min; },
+               "lower projection bound of m_hat [kg] (> 0; not in the paper)")
+        .field("m_hat_max", [](AsmcParams& s) -> auto& { return s.m_hat_max; },
+               "upper projection bound of m_hat [kg] (> m_hat_min)")
+        .field("delta_hat_max", [](AsmcParams& s) -> auto& { return s.delta_hat_max; },
+               "bound of |Delta_hat_j| [N] (each > 0)")
+        .field("leak_m", [](AsmcParams& s) -> auto& { return s.leak_m; },
+               "sigma-modification -leak_m (m_hat - m_hat0) [1/s] (>= 0; 0 is the paper's law)")
+        .field("leak_delta", [](AsmcParams& s) -> auto& { return s.leak_delta; },
+               "sigma-modification -leak_delta Delta_hat [1/s] (>= 0)");
     b.finish();
   }
   {
@@ -57,7 +67,11 @@ void bind_params(py::module_& m) {
         .field("theta", [](ArsmcParams& s) -> auto& { return s.axis[1]; }, "pitch axis gains (by reference)")
         .field("psi", [](ArsmcParams& s) -> auto& { return s.axis[2]; }, "yaw axis gains (by reference)")
         .field("e_dot_floor", [](ArsmcParams& s) -> auto& { return s.e_dot_floor; },
-               "delta [rad/s], floor of |e_dot| in |e_dot|^(1-alpha) (> 0)");
+               "delta [rad/s], floor of |e_dot| in |e_dot|^(1-alpha) (> 0)")
+        .field("b_hat_max", [](ArsmcParams& s) -> auto& { return s.b_hat_max; },
+               "projection of every b_hat into [0, b_hat_max] (> 0; not in the paper)")
+        .field("leak_b", [](ArsmcParams& s) -> auto& { return s.leak_b; },
+               "sigma-modification -leak_b b_hat [1/s] (>= 0; 0 is the paper's law)");
     b.cls().def(
         "axis",
         [](ArsmcParams& s, int i) -> ArsmcAxisParams& {
@@ -131,6 +145,36 @@ void bind_params(py::module_& m) {
       .finalize();
 
   {
+    StructBinder<ActuatorLimits> b(m, "ActuatorLimits",
+                                   "Collective-thrust, torque and commanded-tilt limits (not in the paper; off by "
+                                   "default).");
+    b.field("enabled", [](ActuatorLimits& s) -> auto& { return s.enabled; }, "apply the limits")
+        .field("u1_min", [](ActuatorLimits& s) -> auto& { return s.u1_min; }, "[N] (>= 0)")
+        .field("u1_max", [](ActuatorLimits& s) -> auto& { return s.u1_max; }, "[N] (> u1_min)")
+        .field("torque_max", [](ActuatorLimits& s) -> auto& { return s.torque_max; }, "|U2|, |U3|, |U4| [N m] (each > 0)")
+        .field("tilt_max", [](ActuatorLimits& s) -> auto& { return s.tilt_max; }, "|phi_d|, |theta_d| [rad], in (0, pi/2)");
+    b.cls().def(
+        "apply",
+        [](const ActuatorLimits& a, const ArrayIn& u) {
+          Vec4 v = vec_arg<4>(u, "u");
+          const std::uint32_t f = a.apply(v);
+          return std::make_pair(to_numpy(v), f);
+        },
+        py::arg("u"), "Clamp (U1, U2, U3, U4); returns (clamped u, kSatU* flags).");
+    b.finish();
+  }
+  {
+    StructBinder<MixerParams> b(m, "MixerParams",
+                                "X-configuration motor mixer with per-motor thrust limits (not in the paper; off by "
+                                "default).");
+    b.field("enabled", [](MixerParams& s) -> auto& { return s.enabled; }, "mix and desaturate U1..U4")
+        .field("k_f", [](MixerParams& s) -> auto& { return s.k_f; }, "thrust coefficient [N/(rad/s)^2] (> 0)")
+        .field("k_m", [](MixerParams& s) -> auto& { return s.k_m; }, "drag-torque coefficient [N m/(rad/s)^2] (> 0)")
+        .field("f_min", [](MixerParams& s) -> auto& { return s.f_min; }, "per-motor thrust [N] (>= 0)")
+        .field("f_max", [](MixerParams& s) -> auto& { return s.f_max; }, "per-motor thrust [N] (> f_min)");
+    b.finish();
+  }
+  {
     StructBinder<CascadeParams> b(m, "CascadeParams",
                                   "Everything the cascade of Fig. 1 needs: nominal model, gains of every loop, TD, "
                                   "printed-form switches and routing options.");
@@ -146,7 +190,15 @@ void bind_params(py::module_& m) {
                "derive p_d's derivatives with TDs instead of taking the reference's")
         .field("td_on_yaw", [](CascadeParams& s) -> auto& { return s.td_on_yaw; }, "derive psi_d's derivatives with a TD")
         .field("uz_min", [](CascadeParams& s) -> auto& { return s.uz_min; },
-               "floor of the commanded vertical force U_z [N] (> 0)");
+               "floor of the commanded vertical force U_z [N] (> 0)")
+        .field("actuator", [](CascadeParams& s) -> auto& { return s.actuator; },
+               "thrust, torque and tilt limits (by reference; off by default)")
+        .field("mixer", [](CascadeParams& s) -> auto& { return s.mixer; },
+               "motor mixing with per-motor limits (by reference; off by default)")
+        .field("windup_scale", [](CascadeParams& s) -> auto& { return s.windup_scale; },
+               "adaptation rate factor while saturated, in [0, 1] (0 freezes)")
+        .field("dt_max", [](CascadeParams& s) -> auto& { return s.dt_max; },
+               "longest accepted step [s] (> 0); a longer dt is a fault (BAD_DT)");
     b.finish();
   }
 }

@@ -13,6 +13,7 @@ namespace quavctl_py {
 namespace {
 
 using Simulator = quavctl::sim::Simulator<double>;
+using Measurement = quavctl::sim::Measurement<double>;
 using Term = std::tuple<double, double, double>;
 using ArrayArg = py::array_t<double, py::array::forcecast>;
 
@@ -329,6 +330,27 @@ void bind_sim(py::module_& m) {
     b.finish();
   }
   {
+    StructBinder<MeasurementParams> b(m, "MeasurementParams",
+                                      "What the controller sees: the true state with seeded Gaussian noise, delayed "
+                                      "by whole controller periods (none by default).");
+    b.field("pos_std", [](MeasurementParams& s) -> auto& { return s.pos_std; }, "position noise [m] (>= 0)")
+        .field("vel_std", [](MeasurementParams& s) -> auto& { return s.vel_std; }, "velocity noise [m/s] (>= 0)")
+        .field("att_std", [](MeasurementParams& s) -> auto& { return s.att_std; }, "angle noise [rad] (>= 0)")
+        .field("rate_std", [](MeasurementParams& s) -> auto& { return s.rate_std; }, "rate noise [rad/s] (>= 0)")
+        .field("seed", [](MeasurementParams& s) -> auto& { return s.seed; }, "noise seed (same noise on every platform)")
+        .field("delay", [](MeasurementParams& s) -> auto& { return s.delay; }, "controller periods, in [0, 64]");
+    b.finish();
+  }
+  py::class_<Measurement>(m, "Measurement", "The sensor model of the simulator (noise, delay), one call per period.")
+      .def(py::init([](const MeasurementParams& p) {
+             raise_if(prefixed(validate_rel(p), "measurement"), "MeasurementParams");
+             return Measurement(p);
+           }),
+           py::arg_v("params", MeasurementParams{}, "MeasurementParams()"))
+      .def(
+          "__call__", [](Measurement& meas, const ArrayIn& x) { return to_numpy(meas(vec_arg<12>(x, "x"))); },
+          py::arg("x"), "Push the true state x (12,); returns what the controller sees (noisy, delayed).");
+  {
     StructBinder<SimConfig> b(m, "SimConfig",
                               "One closed-loop flight: true vehicle, controller, reference, mass profile, "
                               "disturbance, integration and recording settings. Defaults: case 1.");
@@ -347,7 +369,9 @@ void bind_sim(py::module_& m) {
         .field("x0_at_reference", [](SimConfig& s) -> auto& { return s.x0_at_reference; },
                "start at rest at p_d(0), level, psi = 0 (else at x0)")
         .field("x0", [](SimConfig& s) -> auto& { return s.x0; }, "initial state (12,) when x0_at_reference is False")
-        .field("limits", [](SimConfig& s) -> auto& { return s.limits; }, "divergence limits");
+        .field("limits", [](SimConfig& s) -> auto& { return s.limits; }, "divergence limits")
+        .field("measurement", [](SimConfig& s) -> auto& { return s.measurement; },
+               "noise and delay of what the controller sees (none by default)");
     b.cls().def("record_every", &SimConfig::record_every, "record_interval / dt, rounded.");
     b.finish();
   }

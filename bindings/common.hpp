@@ -47,6 +47,8 @@ using SmcParams = quavctl::SmcParams<double>;
 using BsmcParams = quavctl::BsmcParams<double>;
 using TdParams = quavctl::TdParams<double>;
 using PrintedForms = quavctl::PrintedForms;
+using ActuatorLimits = quavctl::ActuatorLimits<double>;
+using MixerParams = quavctl::MixerParams<double>;
 using CascadeParams = quavctl::CascadeParams<double>;
 using Reference = quavctl::Reference<double>;
 using SineSeries = quavctl::sim::SineSeries<double>;
@@ -54,6 +56,7 @@ using Trajectory = quavctl::sim::Trajectory<double>;
 using MassProfile = quavctl::sim::MassProfile<double>;
 using Disturbance = quavctl::sim::Disturbance<double>;
 using DivergenceLimits = quavctl::sim::DivergenceLimits<double>;
+using MeasurementParams = quavctl::sim::MeasurementParams<double>;
 using SimConfig = quavctl::sim::SimConfig<double>;
 
 /// Array input: any 1-D or 2-D float64 array (any strides) maps without a copy;
@@ -141,11 +144,14 @@ inline Issues validate_rel(const ArsmcParams& s) { return issues_of(s.validate("
 inline Issues validate_rel(const SmcParams& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const BsmcParams& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const TdParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const ActuatorLimits& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const MixerParams& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const CascadeParams& s) { return issues_of(s.validate()); }
 inline Issues validate_rel(const SineSeries& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate(), "trajectory"); }
 inline Issues validate_rel(const Disturbance& s) { return issues_of(s.validate(""), "disturbance"); }
 inline Issues validate_rel(const DivergenceLimits& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const MeasurementParams& s) { return issues_of(s.validate("")); }
 /// MassProfile: the header names t[k], m[k]; Python sees them as rows of `points`.
 inline Issues validate_rel(const MassProfile& s) {
   Issues out = issues_of(s.validate(""));
@@ -158,7 +164,7 @@ inline Issues validate_rel(const MassProfile& s) {
 /// SimConfig: the controller's issues (named relative to CascadeParams by the
 /// header) get the "controller." prefix, so every name is a path from the config.
 inline Issues validate_rel(const SimConfig& s) {
-  static const char* own[] = {"plant", "trajectory", "mass", "disturbance", "limits", "dt",
+  static const char* own[] = {"plant", "trajectory", "mass", "disturbance", "limits", "measurement", "dt",
                               "control_every", "duration", "record_interval", "x0"};
   Issues out = issues_of(s.validate());
   for (Issue& is : out) {

@@ -7,6 +7,7 @@ the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`).
 """
 
 from quavctl._core import (
+    ActuatorLimits,
     ArsmcAxisParams,
     ArsmcParams,
     AsmcOutput,
@@ -26,6 +27,10 @@ from quavctl._core import (
     DisturbanceChannels,
     DivergenceLimits,
     MassProfile,
+    Measurement,
+    MeasurementParams,
+    MixerParams,
+    MotorMixer,
     ParamError,
     Plant,
     PositionAsmc,
@@ -41,14 +46,15 @@ from quavctl._core import (
     TrackingDifferentiator,
     Trajectory,
     VehicleParams,
-    __version__,
     column_names,
     desired_attitude,
     flag,
     simulate,
+    __version__,
 )
 
 __all__ = [
+    "ActuatorLimits",
     "ArsmcAxisParams",
     "ArsmcParams",
     "AsmcOutput",
@@ -68,6 +74,10 @@ __all__ = [
     "DisturbanceChannels",
     "DivergenceLimits",
     "MassProfile",
+    "Measurement",
+    "MeasurementParams",
+    "MixerParams",
+    "MotorMixer",
     "ParamError",
     "Plant",
     "PositionAsmc",
@@ -83,9 +93,9 @@ __all__ = [
     "TrackingDifferentiator",
     "Trajectory",
     "VehicleParams",
-    "__version__",
     "column_names",
     "desired_attitude",
     "flag",
     "simulate",
+    "__version__",
 ]

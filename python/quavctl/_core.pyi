@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'ParamError', 'Plant', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'Plant', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -112,7 +112,7 @@ class AsmcParams:
     Gains of the adaptive sliding-mode position loop, eqs. (36)-(48); Table 2.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0')
+    _fields: typing.ClassVar[tuple] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta')
     def __copy__(self) -> AsmcParams:
         ...
     def __deepcopy__(self, memo: dict) -> AsmcParams:
@@ -174,12 +174,52 @@ class AsmcParams:
     def delta_hat0(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
         ...
     @property
+    def delta_hat_max(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        bound of |Delta_hat_j| [N] (each > 0)
+        """
+    @delta_hat_max.setter
+    def delta_hat_max(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def leak_delta(self) -> float:
+        """
+        sigma-modification -leak_delta Delta_hat [1/s] (>= 0)
+        """
+    @leak_delta.setter
+    def leak_delta(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def leak_m(self) -> float:
+        """
+        sigma-modification -leak_m (m_hat - m_hat0) [1/s] (>= 0; 0 is the paper's law)
+        """
+    @leak_m.setter
+    def leak_m(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def m_hat0(self) -> float:
         """
         initial mass estimate [kg] (> 0)
         """
     @m_hat0.setter
     def m_hat0(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def m_hat_max(self) -> float:
+        """
+        upper projection bound of m_hat [kg] (> m_hat_min)
+        """
+    @m_hat_max.setter
+    def m_hat_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def m_hat_min(self) -> float:
+        """
+        lower projection bound of m_hat [kg] (> 0; not in the paper)
+        """
+    @m_hat_min.setter
+    def m_hat_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def r(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -308,7 +348,7 @@ class ArsmcParams:
     Gains of the adaptive recursive sliding-mode attitude loop (Table 2).
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('phi', 'theta', 'psi', 'e_dot_floor')
+    _fields: typing.ClassVar[tuple] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b')
     def __copy__(self) -> ArsmcParams:
         ...
     def __deepcopy__(self, memo: dict) -> ArsmcParams:
@@ -342,12 +382,28 @@ class ArsmcParams:
         Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
         """
     @property
+    def b_hat_max(self) -> float:
+        """
+        projection of every b_hat into [0, b_hat_max] (> 0; not in the paper)
+        """
+    @b_hat_max.setter
+    def b_hat_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def e_dot_floor(self) -> float:
         """
         delta [rad/s], floor of |e_dot| in |e_dot|^(1-alpha) (> 0)
         """
     @e_dot_floor.setter
     def e_dot_floor(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def leak_b(self) -> float:
+        """
+        sigma-modification -leak_b b_hat [1/s] (>= 0; 0 is the paper's law)
+        """
+    @leak_b.setter
+    def leak_b(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def phi(self) -> ArsmcAxisParams:
@@ -667,12 +723,164 @@ class AttitudeLaw(enum.IntEnum):
         ...
     def __format__(self, format_spec):
         ...
+class ActuatorLimits:
+    """
+    Collective-thrust, torque and commanded-tilt limits (not in the paper; off by default).
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('enabled', 'u1_min', 'u1_max', 'torque_max', 'tilt_max')
+    def __copy__(self) -> ActuatorLimits:
+        ...
+    def __deepcopy__(self, memo: dict) -> ActuatorLimits:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def apply(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[numpy.typing.NDArray[numpy.float64], int]:
+        """
+        Clamp (U1, U2, U3, U4); returns (clamped u, kSatU* flags).
+        """
+    def copy(self) -> ActuatorLimits:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def enabled(self) -> bool:
+        """
+        apply the limits
+        """
+    @enabled.setter
+    def enabled(self, value: bool) -> None:
+        ...
+    @property
+    def tilt_max(self) -> float:
+        """
+        |phi_d|, |theta_d| [rad], in (0, pi/2)
+        """
+    @tilt_max.setter
+    def tilt_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def torque_max(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        |U2|, |U3|, |U4| [N m] (each > 0)
+        """
+    @torque_max.setter
+    def torque_max(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def u1_max(self) -> float:
+        """
+        [N] (> u1_min)
+        """
+    @u1_max.setter
+    def u1_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def u1_min(self) -> float:
+        """
+        [N] (>= 0)
+        """
+    @u1_min.setter
+    def u1_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class MixerParams:
+    """
+    X-configuration motor mixer with per-motor thrust limits (not in the paper; off by default).
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('enabled', 'k_f', 'k_m', 'f_min', 'f_max')
+    def __copy__(self) -> MixerParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> MixerParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> MixerParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def enabled(self) -> bool:
+        """
+        mix and desaturate U1..U4
+        """
+    @enabled.setter
+    def enabled(self, value: bool) -> None:
+        ...
+    @property
+    def f_max(self) -> float:
+        """
+        per-motor thrust [N] (> f_min)
+        """
+    @f_max.setter
+    def f_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def f_min(self) -> float:
+        """
+        per-motor thrust [N] (>= 0)
+        """
+    @f_min.setter
+    def f_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_f(self) -> float:
+        """
+        thrust coefficient [N/(rad/s)^2] (> 0)
+        """
+    @k_f.setter
+    def k_f(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_m(self) -> float:
+        """
+        drag-torque coefficient [N m/(rad/s)^2] (> 0)
+        """
+    @k_m.setter
+    def k_m(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class CascadeParams:
     """
     Everything the cascade of Fig. 1 needs: nominal model, gains of every loop, TD, printed-form switches and routing options.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('model', 'asmc', 'arsmc', 'smc', 'bsmc', 'td', 'printed', 'attitude_law', 'td_on_position', 'td_on_yaw', 'uz_min')
+    _fields: typing.ClassVar[tuple] = ('model', 'asmc', 'arsmc', 'smc', 'bsmc', 'td', 'printed', 'attitude_law', 'td_on_position', 'td_on_yaw', 'uz_min', 'actuator', 'mixer', 'windup_scale', 'dt_max')
     def __copy__(self) -> CascadeParams:
         ...
     def __deepcopy__(self, memo: dict) -> CascadeParams:
@@ -701,6 +909,14 @@ class CascadeParams:
         """
         Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
         """
+    @property
+    def actuator(self) -> ActuatorLimits:
+        """
+        thrust, torque and tilt limits (by reference; off by default)
+        """
+    @actuator.setter
+    def actuator(self, value: ActuatorLimits) -> None:
+        ...
     @property
     def arsmc(self) -> ArsmcParams:
         """
@@ -732,6 +948,22 @@ class CascadeParams:
         """
     @bsmc.setter
     def bsmc(self, value: BsmcParams) -> None:
+        ...
+    @property
+    def dt_max(self) -> float:
+        """
+        longest accepted step [s] (> 0); a longer dt is a fault (BAD_DT)
+        """
+    @dt_max.setter
+    def dt_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def mixer(self) -> MixerParams:
+        """
+        motor mixing with per-motor limits (by reference; off by default)
+        """
+    @mixer.setter
+    def mixer(self, value: MixerParams) -> None:
         ...
     @property
     def model(self) -> VehicleParams:
@@ -789,6 +1021,14 @@ class CascadeParams:
     @uz_min.setter
     def uz_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+    @property
+    def windup_scale(self) -> float:
+        """
+        adaptation rate factor while saturated, in [0, 1] (0 freezes)
+        """
+    @windup_scale.setter
+    def windup_scale(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class AsmcOutput:
     """
     Output of PositionAsmc.step (eqs. 36-48).
@@ -842,7 +1082,7 @@ class DesiredAttitude:
     Output of desired_attitude (eq. 3).
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('phi_d', 'theta_d', 'u1', 'flags')
+    _fields: typing.ClassVar[tuple] = ('phi_d', 'theta_d', 'u1', 'uz', 'flags')
     def __copy__(self) -> DesiredAttitude:
         ...
     def __deepcopy__(self, memo: dict) -> DesiredAttitude:
@@ -874,6 +1114,11 @@ class DesiredAttitude:
     def u1(self) -> float:
         """
         collective thrust U1 [N]
+        """
+    @property
+    def uz(self) -> float:
+        """
+        U_z used, after the uz_min guard [N]
         """
 class PositionReference:
     """
@@ -1086,7 +1331,7 @@ class CascadeOutput:
     Output of CascadeController.step.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('u', 'position_ref', 'position', 'command', 'attitude_ref', 'attitude', 'flags', 'fault')
+    _fields: typing.ClassVar[tuple] = ('u', 'position_ref', 'position', 'command', 'attitude_ref', 'attitude', 'u_unlimited', 'motor_thrust', 'flags', 'fault')
     def __copy__(self) -> CascadeOutput:
         ...
     def __deepcopy__(self, memo: dict) -> CascadeOutput:
@@ -1125,6 +1370,11 @@ class CascadeOutput:
         OR of every stage's flags
         """
     @property
+    def motor_thrust(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        per-motor thrusts [N] when the mixer is enabled (else zero)
+        """
+    @property
     def position(self) -> AsmcOutput:
         """
         position loop output
@@ -1139,23 +1389,36 @@ class CascadeOutput:
         """
         U1 [N], U2, U3, U4 [N m]
         """
+    @property
+    def u_unlimited(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        U1..U4 before limits and mixing
+        """
 class flag:
     """
     Bit flags in the `flags` field of every output (quavctl/flags.hpp).
     """
+    ADAPT_CLAMP: typing.ClassVar[int] = 8192
     BAD_DT: typing.ClassVar[int] = 4
     EDOT_FLOOR_PHI: typing.ClassVar[int] = 16
     EDOT_FLOOR_PSI: typing.ClassVar[int] = 64
     EDOT_FLOOR_THETA: typing.ClassVar[int] = 32
     FAULT_MASK: typing.ClassVar[int] = 135
+    MOTOR_SAT: typing.ClassVar[int] = 16384
     NON_FINITE_OUTPUT: typing.ClassVar[int] = 128
     NON_FINITE_REFERENCE: typing.ClassVar[int] = 2
     NON_FINITE_STATE: typing.ClassVar[int] = 1
+    SAT_MASK: typing.ClassVar[int] = 3840
+    SAT_U1: typing.ClassVar[int] = 256
+    SAT_U2: typing.ClassVar[int] = 512
+    SAT_U3: typing.ClassVar[int] = 1024
+    SAT_U4: typing.ClassVar[int] = 2048
+    TILT_LIMIT: typing.ClassVar[int] = 4096
     UZ_GUARD: typing.ClassVar[int] = 8
     @staticmethod
     def names(flags: typing.SupportsInt | typing.SupportsIndex) -> list[str]:
         """
-        Names of the flags set in `flags`, lowest bit first.
+        Names of the single-bit flags set in `flags`, lowest bit first.
         """
 class Plant:
     """
@@ -1355,6 +1618,29 @@ class AttitudeBsmc:
     def params(self) -> BsmcParams:
         """
         The gains (a copy).
+        """
+class MotorMixer:
+    """
+    X-configuration motor mixing with per-motor limits and desaturation.
+    """
+    def __init__(self, params: MixerParams = MixerParams(), arm_length: typing.SupportsFloat | typing.SupportsIndex = 0.25) -> None:
+        ...
+    def mix(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], int]:
+        """
+        Desaturate U1..U4: returns (achievable u (4,), motor thrusts (4,), flags).
+        """
+    def to_inputs(self, f: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        U1..U4 (4,) produced by motor thrusts f (4,).
+        """
+    def to_thrusts(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Motor thrusts (4,) [N] for U1..U4, without limits.
+        """
+    @property
+    def params(self) -> MixerParams:
+        """
+        The parameters (a copy).
         """
 class CascadeController:
     """
@@ -1821,12 +2107,104 @@ class DivergenceLimits:
     @max_tilt.setter
     def max_tilt(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class MeasurementParams:
+    """
+    What the controller sees: the true state with seeded Gaussian noise, delayed by whole controller periods (none by default).
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay')
+    def __copy__(self) -> MeasurementParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> MeasurementParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> MeasurementParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def att_std(self) -> float:
+        """
+        angle noise [rad] (>= 0)
+        """
+    @att_std.setter
+    def att_std(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def delay(self) -> int:
+        """
+        controller periods, in [0, 64]
+        """
+    @delay.setter
+    def delay(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pos_std(self) -> float:
+        """
+        position noise [m] (>= 0)
+        """
+    @pos_std.setter
+    def pos_std(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rate_std(self) -> float:
+        """
+        rate noise [rad/s] (>= 0)
+        """
+    @rate_std.setter
+    def rate_std(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        noise seed (same noise on every platform)
+        """
+    @seed.setter
+    def seed(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def vel_std(self) -> float:
+        """
+        velocity noise [m/s] (>= 0)
+        """
+    @vel_std.setter
+    def vel_std(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Measurement:
+    """
+    The sensor model of the simulator (noise, delay), one call per period.
+    """
+    def __call__(self, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Push the true state x (12,); returns what the controller sees (noisy, delayed).
+        """
+    def __init__(self, params: MeasurementParams = MeasurementParams()) -> None:
+        ...
 class SimConfig:
     """
     One closed-loop flight: true vehicle, controller, reference, mass profile, disturbance, integration and recording settings. Defaults: case 1.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits')
+    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement')
     def __copy__(self) -> SimConfig:
         ...
     def __deepcopy__(self, memo: dict) -> SimConfig:
@@ -1914,6 +2292,14 @@ class SimConfig:
         """
     @mass.setter
     def mass(self, value: MassProfile) -> None:
+        ...
+    @property
+    def measurement(self) -> MeasurementParams:
+        """
+        noise and delay of what the controller sees (none by default)
+        """
+    @measurement.setter
+    def measurement(self, value: MeasurementParams) -> None:
         ...
     @property
     def plant(self) -> VehicleParams:

@@ -37,8 +37,11 @@ def test_flag_constants_match_flags_hpp():
     f = q.flag
     assert [f.NON_FINITE_STATE, f.NON_FINITE_REFERENCE, f.BAD_DT, f.UZ_GUARD] == [1, 2, 4, 8]
     assert [f.EDOT_FLOOR_PHI, f.EDOT_FLOOR_THETA, f.EDOT_FLOOR_PSI, f.NON_FINITE_OUTPUT] == [16, 32, 64, 128]
+    assert [f.SAT_U1, f.SAT_U2, f.SAT_U3, f.SAT_U4] == [256, 512, 1024, 2048]
+    assert [f.TILT_LIMIT, f.ADAPT_CLAMP, f.MOTOR_SAT] == [4096, 8192, 16384]
     assert f.FAULT_MASK == f.NON_FINITE_STATE | f.NON_FINITE_REFERENCE | f.BAD_DT | f.NON_FINITE_OUTPUT
-    assert f.names(f.BAD_DT | f.UZ_GUARD) == ["BAD_DT", "UZ_GUARD"]
+    assert f.SAT_MASK == f.SAT_U1 | f.SAT_U2 | f.SAT_U3 | f.SAT_U4
+    assert f.names(f.BAD_DT | f.UZ_GUARD | f.MOTOR_SAT) == ["BAD_DT", "UZ_GUARD", "MOTOR_SAT"]
 
 
 # ---------------------------------------------------------------- defaults (Table 1, Table 2)
@@ -65,6 +68,9 @@ def test_asmc_defaults_are_table_2():
     np.testing.assert_array_equal(a.beta2, [0.25, 0.25, 0.25])
     assert a.m_hat0 == 2.0
     np.testing.assert_array_equal(a.delta_hat0, [0.0, 0.0, 0.0])
+    # bounded adaptation beyond the paper: defaults that never bind in its cases, no leakage
+    assert (a.m_hat_min, a.m_hat_max, a.leak_m, a.leak_delta) == (0.1, 100.0, 0.0, 0.0)
+    np.testing.assert_array_equal(a.delta_hat_max, [1000.0, 1000.0, 1000.0])
 
 
 def test_arsmc_defaults_are_table_2():
@@ -74,6 +80,7 @@ def test_arsmc_defaults_are_table_2():
     for axis, want in ((p.phi, roll_pitch), (p.theta, roll_pitch), (p.psi, yaw)):
         assert {k: getattr(axis, k) for k in want} == want
     assert p.e_dot_floor == 1e-3
+    assert (p.b_hat_max, p.leak_b) == (1000.0, 0.0)
     assert p.axis(2) == p.psi
 
 
@@ -90,6 +97,13 @@ def test_other_defaults():
     assert cp.attitude_law == q.AttitudeLaw.arsmc
     assert (cp.td_on_position, cp.td_on_yaw, cp.uz_min) == (False, False, 0.1)
     assert cp.model == q.VehicleParams() and cp.arsmc == q.ArsmcParams()
+    assert (cp.windup_scale, cp.dt_max) == (0.0, 0.1)
+    act, mix = cp.actuator, cp.mixer  # limits beyond the paper: off by default
+    assert not act.enabled and (act.u1_min, act.u1_max, act.tilt_max) == (0.0, 78.4, 1.0)
+    np.testing.assert_array_equal(act.torque_max, [1.0, 1.0, 0.3])
+    assert not mix.enabled and (mix.k_f, mix.k_m, mix.f_min, mix.f_max) == (1e-5, 1.6e-7, 0.0, 9.8)
+    meas = q.SimConfig().measurement
+    assert (meas.pos_std, meas.vel_std, meas.att_std, meas.rate_std, meas.seed, meas.delay) == (0, 0, 0, 0, 1, 0)
     lim = q.DivergenceLimits()
     assert (lim.max_pos_err, lim.max_tilt, lim.max_rate) == (10.0, 1.5, 100.0)
     cfg = q.SimConfig()
@@ -198,6 +212,16 @@ BAD_FIELDS = [
     (q.TdParams, "", "eps", -0.04, "eps = -0.04 is outside the allowed range (0, inf)"),
     (q.CascadeParams, "", "uz_min", 0.0, "uz_min = 0 is outside the allowed range (0, inf)"),
     (q.CascadeParams, "model", "gravity", NAN, "gravity = nan is outside the allowed range (0, inf)"),
+    (q.CascadeParams, "", "windup_scale", 1.5, "windup_scale = 1.5 is outside the allowed range [0, 1]"),
+    (q.CascadeParams, "", "dt_max", -0.1, "dt_max = -0.1 is outside the allowed range (0, inf)"),
+    (q.CascadeParams, "actuator", "tilt_max", 1.6, "tilt_max = 1.6 is outside the allowed range (0, pi/2)"),
+    (q.CascadeParams, "actuator", "u1_max", -1.0, "u1_max = -1 is outside the allowed range (u1_min, inf)"),
+    (q.CascadeParams, "mixer", "f_min", -1.0, "f_min = -1 is outside the allowed range [0, inf)"),
+    (q.AsmcParams, "", "leak_m", -1.0, "leak_m = -1 is outside the allowed range [0, inf)"),
+    (q.AsmcParams, "", "m_hat_max", 0.05, "m_hat_max = 0.05 is outside the allowed range (m_hat_min, inf)"),
+    (q.ArsmcParams, "", "b_hat_max", 0.0, "b_hat_max = 0 is outside the allowed range (0, inf)"),
+    (q.SimConfig, "measurement", "delay", 65, "delay = 65 is outside the allowed range [0, 64]"),
+    (q.SimConfig, "measurement", "att_std", -0.1, "att_std = -0.1 is outside the allowed range [0, inf)"),
     (q.SimConfig, "", "dt", 0.02, "dt = 0.02 is outside the allowed range (0, 0.01]"),
     (q.SimConfig, "", "control_every", 0, "control_every = 0 is outside the allowed range [1, 1000]"),
     (q.SimConfig, "", "duration", math.inf, "duration = inf is outside the allowed range (0, 36000]"),
@@ -274,6 +298,18 @@ def test_cross_field_issue_is_reported_by_validate_and_simulate():
     assert cfg.validate() == ["record_interval = 0.001 is outside the allowed range a whole multiple of dt"]
     with pytest.raises(ValueError, match="record_interval = 0.001"):
         q.simulate(cfg)
+
+
+def test_cross_field_bounds_of_the_mass_estimate():
+    a = q.AsmcParams()
+    a.m_hat_min = 3.0  # accepted: the violated range is m_hat0's
+    assert a.validate() == ["m_hat0 = 2 is outside the allowed range [m_hat_min, m_hat_max]"]
+    with pytest.raises(ValueError, match=r"asmc\.m_hat0 = 2 is outside the allowed range \[m_hat_min, m_hat_max\]"):
+        q.PositionAsmc(a)
+    with pytest.raises(ValueError, match="m_hat0 = 2.5"):
+        a.m_hat0 = 2.5
+    a.m_hat0 = 4.0
+    assert a.validate() == []
 
 
 def test_assigning_an_invalid_nested_struct_is_rejected():
@@ -443,6 +479,57 @@ def test_cascade_faults_return_the_safe_output():
     assert ctl.m_hat == 2.0  # no fault step moved the estimate
 
 
+def test_cascade_rejects_a_step_longer_than_dt_max():
+    x, ref = _at_rest()
+    out = q.CascadeController().step(x, ref, 0.2)
+    assert out.fault and out.flags & q.flag.BAD_DT
+    assert not q.CascadeController().step(x, ref, 0.05).fault
+
+
+def test_actuator_limits_clamp_and_flag():
+    cp = q.CascadeParams()
+    cp.actuator.enabled = True
+    cp.actuator.torque_max = [1e-3, 1e-3, 1e-3]
+    ctl = q.CascadeController(cp)
+    x, ref = _at_rest()
+    x[6] = 0.3  # rolled: the roll torque demand exceeds 1e-3 N m
+    out = ctl.step(x, ref, 1e-3)
+    assert out.flags & q.flag.SAT_U2 and not out.fault
+    assert out.u[1] == pytest.approx(-1e-3) and out.u_unlimited[1] < -1e-3
+    np.testing.assert_array_equal(out.motor_thrust, 0.0)  # mixer off
+    u, flags = cp.actuator.apply([100.0, 0.0, 0.0, -1.0])
+    assert flags == q.flag.SAT_U1 | q.flag.SAT_U4
+    np.testing.assert_allclose(u, [78.4, 0.0, 0.0, -1e-3])
+
+
+def test_motor_mixer():
+    mm = q.MotorMixer()
+    u = np.array([19.6, 0.05, -0.02, 0.001])
+    f = mm.to_thrusts(u)
+    assert f.shape == (4,)
+    np.testing.assert_allclose(mm.to_inputs(f), u, atol=1e-12)
+    got, thrusts, flags = mm.mix(u)
+    assert flags == 0
+    np.testing.assert_allclose(got, u, atol=1e-12)
+    np.testing.assert_allclose(thrusts, f, atol=1e-12)
+    got, thrusts, flags = mm.mix([60.0, 0.0, 0.0, 0.0])  # more than 4 f_max
+    assert flags & q.flag.SAT_U1 and flags & q.flag.MOTOR_SAT
+    np.testing.assert_allclose(thrusts, 9.8)
+    with pytest.raises(ValueError, match=r"arm_length = 0 is outside"):
+        q.MotorMixer(q.MixerParams(), 0.0)
+
+
+def test_measurement_delay_and_noise():
+    meas = q.Measurement(q.MeasurementParams(delay=2))
+    seen = [meas(np.full(12, float(k)))[0] for k in range(5)]
+    assert seen == [0.0, 0.0, 0.0, 1.0, 2.0]  # two periods late, the first state until filled
+    noisy = q.Measurement(q.MeasurementParams(pos_std=0.1, seed=7))
+    again = q.Measurement(q.MeasurementParams(pos_std=0.1, seed=7))
+    a, b = noisy(np.zeros(12)), again(np.zeros(12))
+    np.testing.assert_array_equal(a, b)  # seeded
+    assert np.all(a[:3] != 0.0) and np.all(a[3:] == 0.0)
+
+
 def test_cascade_params_round_trip_and_law_switch():
     cp = q.CascadeParams(attitude_law=q.AttitudeLaw.smc, uz_min=0.2)
     ctl = q.CascadeController(cp)
@@ -455,7 +542,7 @@ def test_cascade_params_round_trip_and_law_switch():
 
 def test_desired_attitude_eq3():
     d = q.desired_attitude(0.0, 0.0, 19.6, 0.0, 0.0, 0.1)
-    assert (d.phi_d, d.theta_d, d.u1, d.flags) == (0.0, 0.0, 19.6, 0)
+    assert (d.phi_d, d.theta_d, d.u1, d.uz, d.flags) == (0.0, 0.0, 19.6, 19.6, 0)
     ux, uy, uz, psi = 1.0, -2.0, 15.0, 0.3
     d = q.desired_attitude(ux, uy, uz, psi, 0.0, 0.1)
     theta = math.atan((ux * math.cos(psi) + uy * math.sin(psi)) / uz)
@@ -463,7 +550,7 @@ def test_desired_attitude_eq3():
     assert d.theta_d == pytest.approx(theta) and d.phi_d == pytest.approx(phi)
     assert d.u1 == pytest.approx(uz / (math.cos(theta) * math.cos(phi)))
     guard = q.desired_attitude(0.0, 0.0, -5.0, 0.0, 0.0, 0.1)
-    assert guard.flags == q.flag.UZ_GUARD and guard.u1 == pytest.approx(0.1)
+    assert guard.flags == q.flag.UZ_GUARD and guard.u1 == pytest.approx(0.1) and guard.uz == 0.1
 
 
 def test_tracking_differentiator():
