@@ -316,8 +316,13 @@ void bind_controllers(py::module_& m) {
       .def(
           "reset", [](AttitudeArsmc& c) { c.reset(); }, "b_hat to zero; sigma is set by eq. (13) on the next step.")
       .def(
-          "reset", [](AttitudeArsmc& c, const ArrayIn& b_hat0) { c.reset(mat_arg<3, 3>(b_hat0, "b_hat0")); },
-          py::arg("b_hat0"), "Reset with b_hat = b_hat0 (3, 3): rows phi, theta, psi; columns b0, b1, b2.")
+          "reset",
+          [](AttitudeArsmc& c, const ArrayIn& b_hat0) -> std::uint32_t {
+            return c.reset(mat_arg<3, 3>(b_hat0, "b_hat0"));
+          },
+          py::arg("b_hat0"),
+          "Reset with b_hat = b_hat0 (3, 3): rows phi, theta, psi; columns b0, b1, b2. Entries are projected "
+          "into [0, b_hat_max] (non-finite -> 0); returns flag.ADAPT_CLAMP if any was changed, else 0.")
       .def_property_readonly(
           "sigma", [](const AttitudeArsmc& c) { return to_numpy(c.sigma()); }, "Integral states sigma of (12).")
       .def_property_readonly(

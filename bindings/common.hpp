@@ -148,8 +148,8 @@ inline Issues validate_rel(const ActuatorLimits& s) { return issues_of(s.validat
 inline Issues validate_rel(const MixerParams& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const CascadeParams& s) { return issues_of(s.validate()); }
 inline Issues validate_rel(const SineSeries& s) { return issues_of(s.validate("")); }
-inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate(), "trajectory"); }
-inline Issues validate_rel(const Disturbance& s) { return issues_of(s.validate(""), "disturbance"); }
+inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const Disturbance& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const DivergenceLimits& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const MeasurementParams& s) { return issues_of(s.validate("")); }
 /// MassProfile: the header names t[k], m[k]; Python sees them as rows of `points`.
@@ -161,20 +161,7 @@ inline Issues validate_rel(const MassProfile& s) {
   }
   return out;
 }
-/// SimConfig: the controller's issues (named relative to CascadeParams by the
-/// header) get the "controller." prefix, so every name is a path from the config.
-inline Issues validate_rel(const SimConfig& s) {
-  static const char* own[] = {"plant", "trajectory", "mass", "disturbance", "limits", "measurement", "dt",
-                              "control_every", "duration", "record_interval", "x0"};
-  Issues out = issues_of(s.validate());
-  for (Issue& is : out) {
-    const std::string head = is.field.substr(0, is.field.find_first_of(".["));
-    bool mine = false;
-    for (const char* o : own) mine = mine || head == o;
-    if (!mine) is.field = "controller." + is.field;
-  }
-  return out;
-}
+inline Issues validate_rel(const SimConfig& s) { return issues_of(s.validate()); }
 
 template <class S, class = void>
 struct has_validate : std::false_type {};

@@ -23,7 +23,7 @@ struct ActuatorLimits {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   bool enabled = false;
   T u1_min = T(0);                       ///< [N]
-  T u1_max = T(4 * 2 * 9.8);             ///< [N], twice the thrust-to-weight of a 2 kg vehicle
+  T u1_max = T(2 * 2 * 9.8);             ///< [N], twice the weight of the 2 kg vehicle
   Vec3 torque_max{T(1), T(1), T(0.3)};   ///< |U2|, |U3|, |U4| [N m]
   T tilt_max = T(1.0);                   ///< |phi_d|, |theta_d| [rad], in (0, pi/2)
 

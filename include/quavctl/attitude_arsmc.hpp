@@ -87,12 +87,7 @@ struct ArsmcParams {
     ValidationReport r;
     char buf[ParamIssue::kNameLen];
     for (int i = 0; i < 3; ++i) {
-      // "<prefix>.<axis>"
-      std::size_t n = 0;
-      for (const char* c = prefix; *c && n + 8 < sizeof(buf); ++c) buf[n++] = *c;
-      buf[n++] = '.';
-      for (const char* c = names[i]; *c; ++c) buf[n++] = *c;
-      buf[n] = '\0';
+      ValidationReport::join(buf, prefix, names[i]);  // "<prefix>.<axis>"
       r.merge(axis[i].validate(buf));
     }
     r.positive(prefix, "e_dot_floor", e_dot_floor);
@@ -134,9 +129,18 @@ class AttitudeArsmc {
     initialized_ = false;
   }
   /// b_hat to the given values (rows phi, theta, psi; columns b0, b1, b2).
-  void reset(const Mat3& b_hat0) noexcept {
+  /// Non-finite entries become 0 and every entry is projected into [0, b_hat_max];
+  /// returns flag::kAdaptClamp when anything was changed.
+  std::uint32_t reset(const Mat3& b_hat0) noexcept {
     reset();
-    b_hat_ = b_hat0;
+    std::uint32_t fl = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const T b = std::isfinite(b_hat0(i, j)) ? sat(b_hat0(i, j), T(0), p_.b_hat_max) : T(0);
+        if (b != b_hat0(i, j)) fl |= flag::kAdaptClamp;
+        b_hat_(i, j) = b;
+      }
+    return fl;
   }
   const Vec3& sigma() const noexcept { return sigma_; }
   const Mat3& b_hat() const noexcept { return b_hat_; }

@@ -70,7 +70,7 @@ struct CascadeParams {
   T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt is a fault (kBadDt)
 
   ValidationReport validate() const noexcept {
-    ValidationReport r = model.validate("model");
+    ValidationReport r = model.validate("model");  // names are relative to CascadeParams
     r.merge(asmc.validate());
     r.merge(arsmc.validate());
     r.merge(smc.validate());
@@ -252,9 +252,13 @@ class CascadeController {
     ydd = td.accel();
   }
 
+  /// Hover thrust from the current mass estimate, zero torques, through the same
+  /// limits and mixer as a normal output.
   CascadeOutput<T>& safe(CascadeOutput<T>& out) const noexcept {
     out.u << asmc_.m_hat() * p_.model.gravity, T(0), T(0), T(0);
-    if (p_.actuator.enabled) out.u[0] = sat(out.u[0], p_.actuator.u1_min, p_.actuator.u1_max);
+    out.u_unlimited = out.u;
+    p_.actuator.apply(out.u);
+    if (p_.mixer.enabled) mixer_.mix(out.u, out.motor_thrust);
     return out;
   }
 

@@ -8,6 +8,7 @@
 // U_z below uz_min (a demand for more than free fall, which a rotor cannot
 // produce) is raised to uz_min and flagged instead of being divided through.
 // Since theta_d, phi_d lie in (-pi/2, pi/2), the cosines in U1 are positive.
+// Non-finite input returns level angles and U1 = 0 with flag::kNonFiniteReference.
 #pragma once
 
 #include <cmath>
@@ -29,6 +30,10 @@ template <class T>
 DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
                                     bool printed_measured_theta = false) noexcept {
   DesiredAttitude<T> d;
+  if (!(std::isfinite(ux) && std::isfinite(uy) && std::isfinite(uz) && std::isfinite(psi) && std::isfinite(theta))) {
+    d.flags |= flag::kNonFiniteReference;  // level, zero thrust: the caller decides
+    return d;
+  }
   if (!(uz >= uz_min)) {
     uz = uz_min;
     d.flags |= flag::kUzGuard;

@@ -61,7 +61,7 @@ struct AsmcParams {
     rep.finite_each(prefix, "delta_hat0", delta_hat0);
     rep.positive(prefix, "m_hat_min", m_hat_min);
     if (!(std::isfinite(m_hat_max) && m_hat_max > m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf)", double(m_hat_max));
-    if (!(m_hat0 >= m_hat_min && m_hat0 <= m_hat_max)) rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max]", double(m_hat0));
+    if (m_hat0 > T(0) && !(m_hat0 >= m_hat_min && m_hat0 <= m_hat_max)) rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max]", double(m_hat0));
     rep.positive_each(prefix, "delta_hat_max", delta_hat_max);
     rep.nonnegative(prefix, "leak_m", leak_m);
     rep.nonnegative(prefix, "leak_delta", leak_delta);

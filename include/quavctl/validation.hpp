@@ -64,9 +64,19 @@ class ValidationReport {
     add(prefix, buf, range, value);
   }
 
-  void merge(const ValidationReport& o) noexcept {
-    for (std::size_t i = 0; i < o.count_; ++i) add("", o.issues_[i].field, o.issues_[i].range, o.issues_[i].value);
+  /// Append another report's issues, their names prefixed with `prefix` (if any).
+  void merge(const ValidationReport& o, const char* prefix = "") noexcept {
+    for (std::size_t i = 0; i < o.count_; ++i) add(prefix, o.issues_[i].field, o.issues_[i].range, o.issues_[i].value);
     dropped_ += o.dropped_;
+  }
+
+  /// "<a>.<b>" into buf (just b when a is empty), truncated to the buffer.
+  static void join(char (&buf)[ParamIssue::kNameLen], const char* a, const char* b) noexcept {
+    std::size_t n = 0;
+    for (; a && *a && n + 1 < sizeof(buf); ++a) buf[n++] = *a;
+    if (n > 0 && n + 1 < sizeof(buf)) buf[n++] = '.';
+    for (; b && *b && n + 1 < sizeof(buf); ++b) buf[n++] = *b;
+    buf[n] = '\0';
   }
 
   // ---- checks: each records an issue and returns false when violated ----

@@ -238,7 +238,7 @@ class ActuatorSection:
 
     enabled: bool = _f(True, doc="apply the limits (a section that is present is on by default)")
     u1_min: float = _f(0.0, unit="N", doc="minimum collective thrust U1")
-    u1_max: float = _f(78.4, unit="N", doc="maximum collective thrust U1")
+    u1_max: float = _f(39.2, unit="N", doc="maximum collective thrust U1")
     torque_max: Vec3 = _f((1.0, 1.0, 0.3), unit="N m", doc="|U2|, |U3|, |U4| limits")
     tilt_max: float = _f(1.0, unit="rad", doc="limit of the commanded |phi_d|, |theta_d|")
 

@@ -1542,9 +1542,9 @@ class AttitudeArsmc:
         b_hat to zero; sigma is set by eq. (13) on the next step.
         """
     @typing.overload
-    def reset(self, b_hat0: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> None:
+    def reset(self, b_hat0: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> int:
         """
-        Reset with b_hat = b_hat0 (3, 3): rows phi, theta, psi; columns b0, b1, b2.
+        Reset with b_hat = b_hat0 (3, 3): rows phi, theta, psi; columns b0, b1, b2. Entries are projected into [0, b_hat_max] (non-finite -> 0); returns flag.ADAPT_CLAMP if any was changed, else 0.
         """
     def set_params(self, params: ArsmcParams, model: VehicleParams = VehicleParams(), printed: PrintedForms = PrintedForms()) -> None:
         """

@@ -94,7 +94,7 @@ TYPED_TEST(DesiredAttitudeTest, PrintedMeasuredThetaDoesNotInvert) {
 TYPED_TEST(DesiredAttitudeTest, UzGuard) {
   using T = TypeParam;
   const T uz_min = T(0.1);
-  for (T uz : {T(0.05), T(0), T(-5), quavctl_test::nan<T>()}) {
+  for (T uz : {T(0.05), T(0), T(-5)}) {
     const auto d = desired_attitude(T(1), T(-1), uz, T(0.2), T(0), uz_min);
     EXPECT_TRUE(d.flags & flag::kUzGuard) << uz;
     EXPECT_EQ(d.flags & flag::kFaultMask, 0u) << "the guard is a diagnostic, not a fault";
@@ -108,5 +108,19 @@ TYPED_TEST(DesiredAttitudeTest, UzGuard) {
     EXPECT_LT(std::abs(d.theta_d), pi_v<T>() / 2);
   }
   EXPECT_EQ(desired_attitude(T(1), T(-1), uz_min, T(0.2), T(0), uz_min).flags, 0u) << "U_z = uz_min is allowed";
-  EXPECT_EQ(desired_attitude(T(1), T(-1), T(0.11), T(0.2), T(0), uz_min).flags, 0u);
+}
+
+TYPED_TEST(DesiredAttitudeTest, NonFiniteInputIsFlaggedNotGuarded) {
+  using T = TypeParam;
+  const T nan = quavctl_test::nan<T>(), inf = quavctl_test::inf<T>();
+  const T cases[][5] = {{nan, T(0), T(20), T(0), T(0)}, {T(0), inf, T(20), T(0), T(0)}, {T(0), T(0), nan, T(0), T(0)},
+                        {T(0), T(0), -inf, T(0), T(0)}, {T(0), T(0), T(20), nan, T(0)}};
+  for (const auto& c : cases) {
+    const auto d = desired_attitude(c[0], c[1], c[2], c[3], c[4], T(0.1));
+    EXPECT_EQ(d.flags, flag::kNonFiniteReference);
+    EXPECT_EQ(d.phi_d, T(0));
+    EXPECT_EQ(d.theta_d, T(0));
+    EXPECT_EQ(d.u1, T(0));
+  }
+  EXPECT_EQ(desired_attitude(T(1), T(-1), T(0.11), T(0.2), T(0), T(0.1)).flags, 0u);
 }

@@ -167,7 +167,7 @@ TEST(Simulator, InvalidConfigNamesFields) {
   Simulator<double> sim;
   const auto r = sim.configure(cfg);
   ASSERT_EQ(r.size(), 3u);
-  EXPECT_STREQ(r[0].field, "arsmc.theta.beta");
+  EXPECT_STREQ(r[0].field, "controller.arsmc.theta.beta");
   EXPECT_STREQ(r[1].field, "dt");
   EXPECT_STREQ(r[2].field, "control_every");
   EXPECT_TRUE(sim.run().diverged);  // never configured: refuses to run

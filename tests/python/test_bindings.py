@@ -99,7 +99,7 @@ def test_other_defaults():
     assert cp.model == q.VehicleParams() and cp.arsmc == q.ArsmcParams()
     assert (cp.windup_scale, cp.dt_max) == (0.0, 0.1)
     act, mix = cp.actuator, cp.mixer  # limits beyond the paper: off by default
-    assert not act.enabled and (act.u1_min, act.u1_max, act.tilt_max) == (0.0, 78.4, 1.0)
+    assert not act.enabled and (act.u1_min, act.u1_max, act.tilt_max) == (0.0, 39.2, 1.0)
     np.testing.assert_array_equal(act.torque_max, [1.0, 1.0, 0.3])
     assert not mix.enabled and (mix.k_f, mix.k_m, mix.f_min, mix.f_max) == (1e-5, 1.6e-7, 0.0, 9.8)
     meas = q.SimConfig().measurement
@@ -499,7 +499,7 @@ def test_actuator_limits_clamp_and_flag():
     np.testing.assert_array_equal(out.motor_thrust, 0.0)  # mixer off
     u, flags = cp.actuator.apply([100.0, 0.0, 0.0, -1.0])
     assert flags == q.flag.SAT_U1 | q.flag.SAT_U4
-    np.testing.assert_allclose(u, [78.4, 0.0, 0.0, -1e-3])
+    np.testing.assert_allclose(u, [39.2, 0.0, 0.0, -1e-3])
 
 
 def test_motor_mixer():

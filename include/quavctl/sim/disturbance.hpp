@@ -60,10 +60,9 @@ struct Disturbance {
   static Disturbance none() noexcept { return Disturbance{}; }
 
   ValidationReport validate(const char* prefix = "disturbance") const noexcept {
-    static const char* names[6] = {"disturbance.x", "disturbance.y", "disturbance.z",
-                                   "disturbance.phi", "disturbance.theta", "disturbance.psi"};
+    static const char* names[6] = {"x", "y", "z", "phi", "theta", "psi"};
     ValidationReport r;
-    for (int j = 0; j < 6; ++j) r.merge(channel[j].validate(names[j]));
+    for (int j = 0; j < 6; ++j) r.merge(channel[j].validate(names[j]), prefix);
     r.finite_value(prefix, "scale", scale);
     return r;
   }

@@ -67,7 +67,7 @@ struct SimConfig {
 
   ValidationReport validate() const noexcept {
     ValidationReport r = plant.validate("plant");
-    r.merge(controller.validate());
+    r.merge(controller.validate(), "controller");
     r.merge(trajectory.validate());
     r.merge(mass.validate());
     r.merge(disturbance.validate());

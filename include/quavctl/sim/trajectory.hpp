@@ -53,11 +53,12 @@ struct Trajectory {
     return tr;
   }
 
-  ValidationReport validate() const noexcept {
-    ValidationReport r = x.validate("trajectory.x");
-    r.merge(y.validate("trajectory.y"));
-    r.merge(z.validate("trajectory.z"));
-    r.merge(psi.validate("trajectory.psi"));
+  ValidationReport validate(const char* prefix = "trajectory") const noexcept {
+    ValidationReport r;
+    r.merge(x.validate("x"), prefix);
+    r.merge(y.validate("y"), prefix);
+    r.merge(z.validate("z"), prefix);
+    r.merge(psi.validate("psi"), prefix);
     return r;
   }
 };
