@@ -1,0 +1,768 @@
+"""``quav-harness robustness``: a seeded Monte Carlo study of the three controllers under faults.
+
+    quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S] [--duration S]
+                            [--controllers LIST] [--no-figures] [--quiet]
+
+Each *sample* is one draw of the flight conditions; every controller
+(``asmc-arsmc``, ``asmc-smc``, ``asmc-bsmc``) flies the same sample (a paired
+design: the controllers see identical conditions, noise included). Sample ``k``
+of seed ``S`` depends only on ``(S, k)`` (``numpy.random.default_rng([S, k])``),
+so a bigger study extends a smaller one. What a sample draws
+(:func:`draw_sample`, ranges in :data:`RANGES`):
+
+- the reference: the trajectory, vehicle and gains of one of the shipped
+  scenario files ``case1.toml``, ``case2.toml``, ``case3.toml`` (uniform);
+- the disturbance: the ``sines`` preset (docs/scenarios.md) with every term's
+  phase redrawn uniform in [0, 2 pi) and a scale uniform in [0, 3];
+- the true mass profile (the controller always assumes m_hat0 = 2 kg): initial
+  mass uniform in [1.7, 2.3] kg, then one of ``constant``, ``ramp`` (linear
+  change of dm over 3-10 s from t1 in [1, 6] s), ``drop`` (a step of dm at t1 in
+  [2, 10] s) or ``two-drops`` (dm/2 at t1 in [2, 6] s and t1 + [2, 6] s), with dm
+  uniform in [-0.4, 1.0] kg (negative: a payload is picked up);
+- the initial offset from rest at p_d(0): a level L uniform in [0, 1] times
+  per-component uniform draws in +-(0.2 m position, 1 m/s velocity, 0.4 rad
+  roll and pitch, 0.5 rad yaw, 2 rad/s body rates);
+- the measurement noise (white, per controller step): a level N uniform in
+  [0, 1] times the standard deviations (0.05 m, 0.1 m/s, 0.01 rad, 0.1 rad/s) of
+  position, velocity, attitude and body rate, with a drawn noise seed;
+- the measurement delay: an integer uniform in [0, 50] controller periods
+  (0-20 ms at the study's 0.4 ms controller period).
+
+The vehicle is a realistic 2 kg quadrotor (:func:`realistic_actuator`,
+:func:`realistic_mixer`): X motor mixer with 0.4-9.8 N per motor (thrust to
+weight 2 at 2 kg), collective thrust U1 in [1.6, 39.2] N, |U2|, |U3| <= 1 N m,
+|U4| <= 0.3 N m, commanded tilt <= 0.6 rad (34 deg). Plant RK4 step 2e-4 s,
+controller every 2 steps (0.4 ms, 2.5 kHz), 15 s flights recorded every 10 ms.
+
+Outcome of one flight (:func:`classify`), exactly one of
+
+- ``diverges``: the simulator stopped the run (``SimResult.diverged``: a
+  non-finite state, a position error above 10 m on an axis, |phi| or |theta|
+  above 1.5 rad, or a body rate above 100 rad/s), or a recorded U1..U4 is not
+  finite;
+- ``flies``: not diverged, and max over t >= 5 s of the position error norm
+  ||p - p_d|| (on the 10 ms grid) is at most :data:`FLY_THRESHOLD_M` = 0.5 m;
+- ``degraded``: neither (bounded, but off the reference by more than 0.5 m);
+
+and independently ``saturates``: ``SimResult.flags_seen`` (the OR of every
+controller step's flags, not only the recorded rows) contains any of
+``SAT_U1..SAT_U4``, ``TILT_LIMIT`` or ``MOTOR_SAT``.
+
+Outputs in ``DIR/robustness/``: ``flights.csv`` (one row per flight: the draw,
+the outcome, the metrics), ``summary.csv`` and ``summary.md`` (per controller:
+rates with Wilson 95 % intervals), ``study.json`` (settings, ranges, summary,
+wall time) and ``robustness.png``. Flights run in threads (``quavctl.simulate``
+releases the GIL) with a progress bar (tqdm on a terminal) or progress lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import csv
+import json
+import math
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+import numpy.typing as npt
+
+from quav_harness import disturbances as _dist
+from quav_harness.scenario import builtin_scenario, to_sim_config
+
+__all__ = [
+    "CONTROLLERS",
+    "FLY_THRESHOLD_M",
+    "SETTLE_S",
+    "RANGES",
+    "SAT_FLAGS",
+    "StudySettings",
+    "Sample",
+    "FlightRecord",
+    "draw_sample",
+    "draw_samples",
+    "realistic_actuator",
+    "realistic_mixer",
+    "sample_config",
+    "classify",
+    "run_study",
+    "summarize",
+    "write_outputs",
+    "plot_study",
+    "build_parser",
+    "cli_main",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: The attitude laws compared (the paper's controller 3, then 1 and 2).
+CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc")
+#: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
+FLY_THRESHOLD_M = 0.5
+#: The error window starts here [s].
+SETTLE_S = 5.0
+
+#: Sampling ranges of :func:`draw_sample` (documented in the module docstring and docs/robustness.md).
+RANGES: dict[str, Any] = {
+    "case": (1, 2, 3),
+    "disturbance_scale": (0.0, 3.0),
+    "disturbance_phase": (0.0, 2.0 * math.pi),
+    "mass_kinds": ("constant", "ramp", "drop", "two-drops"),
+    "mass_m0_kg": (1.7, 2.3),
+    "mass_dm_kg": (-0.4, 1.0),
+    "ramp_start_s": (1.0, 6.0),
+    "ramp_length_s": (3.0, 10.0),
+    "drop_time_s": (2.0, 10.0),
+    "two_drops_first_s": (2.0, 6.0),
+    "two_drops_gap_s": (2.0, 6.0),
+    "offset_level": (0.0, 1.0),
+    # x, y, z [m]; vx, vy, vz [m/s]; phi, theta, psi [rad]; p, q, r [rad/s]
+    "offset_max": (0.2, 0.2, 0.2, 1.0, 1.0, 1.0, 0.4, 0.4, 0.5, 2.0, 2.0, 2.0),
+    "noise_level": (0.0, 1.0),
+    # position [m], velocity [m/s], attitude [rad], body rate [rad/s]
+    "noise_std_max": (0.05, 0.1, 0.01, 0.1),
+    "delay_periods": (0, 50),
+}
+
+# Flags that count as saturation (quavctl.flag values; see flags.hpp).
+_SAT_U1, _SAT_U2, _SAT_U3, _SAT_U4 = 256, 512, 1024, 2048
+_TILT_LIMIT, _MOTOR_SAT = 4096, 16384
+SAT_FLAGS = _SAT_U1 | _SAT_U2 | _SAT_U3 | _SAT_U4 | _TILT_LIMIT | _MOTOR_SAT
+_FAULT_MASK = 135
+
+
+def realistic_actuator() -> Any:
+    """``quavctl.ActuatorLimits`` of the study's 2 kg quadrotor (enabled)."""
+    import quavctl
+
+    return quavctl.ActuatorLimits(enabled=True, u1_min=1.6, u1_max=39.2,
+                                  torque_max=np.array([1.0, 1.0, 0.3]), tilt_max=0.6)
+
+
+def realistic_mixer() -> Any:
+    """``quavctl.MixerParams`` of the study's 2 kg quadrotor (enabled): 0.4-9.8 N per motor."""
+    import quavctl
+
+    return quavctl.MixerParams(enabled=True, k_f=1e-5, k_m=1.6e-7, f_min=0.4, f_max=9.8)
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    samples: int = 200
+    seed: int = 2024
+    controllers: tuple[str, ...] = CONTROLLERS
+    duration: float = 15.0
+    dt: float = 2e-4
+    control_every: int = 2
+    record_interval: float = 0.01
+    threshold_m: float = FLY_THRESHOLD_M
+    settle_s: float = SETTLE_S
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One draw of the flight conditions (shared by every controller)."""
+
+    index: int
+    case: int
+    disturbance_scale: float
+    disturbance_phases: tuple[tuple[float, ...], ...]  # per channel, one phase per term of SINES
+    mass_kind: str
+    mass_points: tuple[tuple[float, float], ...]
+    offset_level: float
+    x0_offset: tuple[float, ...]  # 12 values, added to rest at p_d(0)
+    noise_level: float
+    noise_seed: int
+    delay: int
+
+    def row(self) -> dict[str, Any]:
+        """Flat columns for flights.csv."""
+        m = [p[1] for p in self.mass_points]
+        return {
+            "sample": self.index, "case": self.case, "disturbance_scale": self.disturbance_scale,
+            "mass_kind": self.mass_kind, "mass_start_kg": m[0], "mass_end_kg": m[-1],
+            "mass_min_kg": min(m), "mass_max_kg": max(m),
+            "offset_level": self.offset_level,
+            **{f"x0_{n}": v for n, v in zip(_STATE_NAMES, self.x0_offset)},
+            "noise_level": self.noise_level, "noise_seed": self.noise_seed, "delay_periods": self.delay,
+        }
+
+
+_STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
+
+
+def _mass_points(rng: np.random.Generator) -> tuple[str, tuple[tuple[float, float], ...]]:
+    kinds = RANGES["mass_kinds"]
+    kind = str(kinds[int(rng.integers(len(kinds)))])
+    m0 = float(rng.uniform(*RANGES["mass_m0_kg"]))
+    dm = float(rng.uniform(*RANGES["mass_dm_kg"]))
+    if kind == "constant":
+        return kind, ((0.0, m0),)
+    if kind == "ramp":
+        t1 = float(rng.uniform(*RANGES["ramp_start_s"]))
+        t2 = t1 + float(rng.uniform(*RANGES["ramp_length_s"]))
+        return kind, ((0.0, m0), (t1, m0), (t2, m0 - dm))
+    if kind == "drop":
+        t1 = float(rng.uniform(*RANGES["drop_time_s"]))
+        return kind, ((0.0, m0), (t1, m0), (t1, m0 - dm))
+    t1 = float(rng.uniform(*RANGES["two_drops_first_s"]))
+    t2 = t1 + float(rng.uniform(*RANGES["two_drops_gap_s"]))
+    m1 = m0 - dm / 2
+    return kind, ((0.0, m0), (t1, m0), (t1, m1), (t2, m1), (t2, m0 - dm))
+
+
+def draw_sample(seed: int, index: int) -> Sample:
+    """Sample ``index`` of the study with ``seed`` (independent of how many are drawn)."""
+    rng = np.random.default_rng([int(seed), int(index)])
+    case = int(rng.choice(RANGES["case"]))
+    scale = float(rng.uniform(*RANGES["disturbance_scale"]))
+    phases = tuple(tuple(float(rng.uniform(*RANGES["disturbance_phase"])) for _ in terms) for terms in _dist.SINES)
+    kind, points = _mass_points(rng)
+    level = float(rng.uniform(*RANGES["offset_level"]))
+    omax = np.asarray(RANGES["offset_max"], dtype=float)
+    x0 = level * omax * rng.uniform(-1.0, 1.0, 12)
+    noise = float(rng.uniform(*RANGES["noise_level"]))
+    noise_seed = int(rng.integers(1, 2**62))
+    lo, hi = RANGES["delay_periods"]
+    delay = int(rng.integers(lo, hi + 1))
+    return Sample(index, case, scale, phases, kind, points, level, tuple(float(v) for v in x0), noise, noise_seed,
+                  delay)
+
+
+def draw_samples(n: int, seed: int) -> list[Sample]:
+    return [draw_sample(seed, k) for k in range(n)]
+
+
+def _disturbance(sample: Sample) -> Any:
+    chans = [_dist.ChannelSpec(0.0, 0.0, tuple((a, w, p) for (a, w, _), p in zip(terms, ph)))
+             for terms, ph in zip(_dist.SINES, sample.disturbance_phases)]
+    return _dist.to_quavctl(chans, sample.disturbance_scale)
+
+
+def sample_config(sample: Sample, controller: str, settings: StudySettings = StudySettings()) -> Any:
+    """The ``quavctl.SimConfig`` of one sample flown by one controller."""
+    import quavctl
+
+    cfg = to_sim_config(builtin_scenario(sample.case), controller)
+    cfg.dt = settings.dt
+    cfg.control_every = settings.control_every
+    cfg.duration = settings.duration
+    cfg.record_interval = settings.record_interval
+    cp = cfg.controller
+    cp.actuator = realistic_actuator()
+    cp.mixer = realistic_mixer()
+    cfg.controller = cp
+    mp = quavctl.MassProfile()
+    mp.points = np.asarray(sample.mass_points, dtype=float)
+    cfg.mass = mp
+    cfg.disturbance = _disturbance(sample)
+    r0 = cfg.trajectory(0.0)
+    x0 = np.zeros(12)
+    x0[:3] = np.asarray(r0.p)
+    cfg.x0_at_reference = False
+    cfg.x0 = x0 + np.asarray(sample.x0_offset)
+    sd = np.asarray(RANGES["noise_std_max"], dtype=float) * sample.noise_level
+    cfg.measurement = quavctl.MeasurementParams(pos_std=float(sd[0]), vel_std=float(sd[1]), att_std=float(sd[2]),
+                                                rate_std=float(sd[3]), seed=sample.noise_seed, delay=sample.delay)
+    issues = list(cfg.validate())
+    if issues:  # pragma: no cover - the ranges above are valid by construction
+        raise ValueError("; ".join(str(i) for i in issues))
+    return cfg
+
+
+@dataclass
+class FlightRecord:
+    sample: Sample
+    controller: str
+    outcome: str  # flies | degraded | diverges
+    saturates: bool
+    sat_flags: list[str]
+    max_err_m: float  # max ||p - p_d|| for t >= settle_s (inf when diverged before it)
+    final_err_m: float  # ||p - p_d|| at the last recorded row
+    divergence_time: float | None
+    divergence_reason: str
+    fault_steps: int
+    nonfinite_u: bool
+    adapt_clamp: bool
+    wall_s: float = 0.0
+
+    def row(self) -> dict[str, Any]:
+        return {
+            **self.sample.row(), "controller": self.controller, "outcome": self.outcome,
+            "saturates": int(self.saturates), "sat_flags": "|".join(self.sat_flags),
+            "max_err_after_settle_m": self.max_err_m, "final_err_m": self.final_err_m,
+            "divergence_time_s": "" if self.divergence_time is None else self.divergence_time,
+            "divergence_reason": self.divergence_reason, "fault_steps": self.fault_steps,
+            "nonfinite_u": int(self.nonfinite_u), "adapt_clamp": int(self.adapt_clamp), "wall_s": self.wall_s,
+        }
+
+
+def classify(result: Any, sample: Sample, controller: str, settings: StudySettings = StudySettings(),
+             wall_s: float = 0.0) -> FlightRecord:
+    """The outcome of one flight (definitions in the module docstring)."""
+    import quavctl
+
+    cols = list(result.columns)
+    data = np.asarray(result.data, dtype=float).reshape(-1, len(cols))
+    col = {n: data[:, i] for i, n in enumerate(cols)}
+    u = np.column_stack([col[f"U{k}"] for k in range(1, 5)]) if data.size else np.zeros((0, 4))
+    nonfinite_u = bool(u.size and not np.all(np.isfinite(u)))
+    err = np.sqrt((col["x"] - col["x_d"]) ** 2 + (col["y"] - col["y_d"]) ** 2 + (col["z"] - col["z_d"]) ** 2) \
+        if data.size else np.zeros(0)
+    late = col["t"] >= settings.settle_s if data.size else np.zeros(0, dtype=bool)
+    diverged = bool(result.diverged) or nonfinite_u
+    max_err = float(np.max(err[late])) if np.any(late) else math.inf
+    if diverged:
+        outcome = "diverges"
+        if not np.isfinite(max_err):
+            max_err = math.inf
+    elif max_err <= settings.threshold_m:
+        outcome = "flies"
+    else:
+        outcome = "degraded"
+    seen = int(result.flags_seen)
+    sat = seen & SAT_FLAGS
+    reason = str(result.divergence_reason) if result.diverged else ("non-finite U" if nonfinite_u else "")
+    return FlightRecord(
+        sample=sample, controller=controller, outcome=outcome, saturates=bool(sat),
+        sat_flags=list(quavctl.flag.names(sat)), max_err_m=max_err,
+        final_err_m=float(err[-1]) if err.size else math.nan,
+        divergence_time=(float(result.divergence_time) if result.diverged else None),
+        divergence_reason=reason, fault_steps=int(result.fault_steps), nonfinite_u=nonfinite_u,
+        adapt_clamp=bool(seen & 8192), wall_s=wall_s)
+
+
+# ------------------------------------------------------------------------- running
+
+ProgressFn = Callable[[FlightRecord, int, int], None]
+
+
+def _fly(sample: Sample, controller: str, settings: StudySettings) -> FlightRecord:
+    import quavctl
+
+    cfg = sample_config(sample, controller, settings)
+    t0 = time.perf_counter()
+    res = quavctl.simulate(cfg)
+    return classify(res, sample, controller, settings, time.perf_counter() - t0)
+
+
+def run_study(settings: StudySettings, jobs: int | None = None, progress: ProgressFn | None = None
+              ) -> list[FlightRecord]:
+    """Fly every (sample, controller) pair in threads; records in (sample, controller) order."""
+    samples = draw_samples(settings.samples, settings.seed)
+    tasks = [(s, c) for s in samples for c in settings.controllers]
+    for s, c in tasks[: len(settings.controllers)]:
+        sample_config(s, c, settings)  # fail early on a bad setting
+    workers = max(1, min(len(tasks), jobs if jobs else (os.cpu_count() or 1)))
+    out: list[FlightRecord | None] = [None] * len(tasks)
+    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="robustness") as pool:
+        futs = {pool.submit(_fly, s, c, settings): i for i, (s, c) in enumerate(tasks)}
+        n_done = 0
+        for fut in cf.as_completed(futs):
+            rec = fut.result()
+            out[futs[fut]] = rec
+            n_done += 1
+            if progress is not None:
+                progress(rec, n_done, len(tasks))
+    return [r for r in out if r is not None]
+
+
+# ------------------------------------------------------------------------- summary
+
+def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval of a proportion k/n (95 % by default)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def summarize(records: Sequence[FlightRecord], controllers: Sequence[str] = CONTROLLERS) -> list[dict[str, Any]]:
+    """Per controller: counts and rates of each outcome, saturation, and error percentiles."""
+    rows: list[dict[str, Any]] = []
+    for ctl in controllers:
+        rs = [r for r in records if r.controller == ctl]
+        n = len(rs)
+        if n == 0:
+            continue
+        row: dict[str, Any] = {"controller": ctl, "flights": n}
+        for name in ("flies", "degraded", "diverges"):
+            k = sum(1 for r in rs if r.outcome == name)
+            lo, hi = wilson(k, n)
+            row.update({name: k, f"{name}_rate": k / n, f"{name}_ci_lo": lo, f"{name}_ci_hi": hi})
+        k = sum(1 for r in rs if r.saturates)
+        lo, hi = wilson(k, n)
+        row.update({"saturates": k, "saturates_rate": k / n, "saturates_ci_lo": lo, "saturates_ci_hi": hi})
+        sat = [r for r in rs if r.saturates]
+        row["flies_given_saturated"] = sum(1 for r in sat if r.outcome == "flies")
+        row["fault_flights"] = sum(1 for r in rs if r.fault_steps > 0)
+        row["nonfinite_u_flights"] = sum(1 for r in rs if r.nonfinite_u)
+        errs = np.array([r.max_err_m for r in rs if r.outcome != "diverges"], dtype=float)
+        row["median_max_err_m"] = float(np.median(errs)) if errs.size else math.nan
+        row["p90_max_err_m"] = float(np.percentile(errs, 90)) if errs.size else math.nan
+        for flag_name in ("SAT_U1", "SAT_U2", "SAT_U3", "SAT_U4", "TILT_LIMIT", "MOTOR_SAT"):
+            row[f"n_{flag_name}"] = sum(1 for r in rs if flag_name in r.sat_flags)
+        rows.append(row)
+    return rows
+
+
+def paired(records: Sequence[FlightRecord], a: str, b: str) -> tuple[int, int]:
+    """(samples where a flies and b does not, samples where b flies and a does not)."""
+    by: dict[tuple[int, str], str] = {(r.sample.index, r.controller): r.outcome for r in records}
+    idx = sorted({r.sample.index for r in records})
+    ab = sum(1 for i in idx if by.get((i, a)) == "flies" and by.get((i, b), "flies") != "flies")
+    ba = sum(1 for i in idx if by.get((i, b)) == "flies" and by.get((i, a), "flies") != "flies")
+    return ab, ba
+
+
+#: Drawn factors of the breakdown table: (label, getter, lo, hi) with three equal bins over [lo, hi].
+FACTORS: tuple[tuple[str, Callable[[Sample], float], float, float], ...] = (
+    ("disturbance scale", lambda s: s.disturbance_scale, *RANGES["disturbance_scale"]),
+    ("initial-offset level", lambda s: s.offset_level, *RANGES["offset_level"]),
+    ("noise level", lambda s: s.noise_level, *RANGES["noise_level"]),
+    ("delay [periods]", lambda s: float(s.delay), *RANGES["delay_periods"]),
+)
+
+
+def factor_table(records: Sequence[FlightRecord], controllers: Sequence[str]) -> list[str]:
+    """Markdown rows: the flies count per controller in three bins of every drawn factor,
+    then per mass-profile kind and per reference case."""
+    lines = ["| factor | bin | " + " | ".join(f"{c} flies" for c in controllers) + " |",
+             "|---|---|" + "---|" * len(controllers)]
+
+    def cells(pred: Callable[[Sample], bool]) -> str:
+        out = []
+        for c in controllers:
+            rs = [r for r in records if r.controller == c and pred(r.sample)]
+            k = sum(1 for r in rs if r.outcome == "flies")
+            out.append(f"{k}/{len(rs)}" + (f" ({100 * k / len(rs):.0f} %)" if rs else ""))
+        return " | ".join(out)
+
+    for label, get, lo, hi in FACTORS:
+        edges = np.linspace(lo, hi, 4)
+        for i in range(3):
+            a, b = float(edges[i]), float(edges[i + 1])
+            last = i == 2
+
+            def pred(s: Sample, a: float = a, b: float = b, last: bool = last, get: Any = get) -> bool:
+                v = get(s)
+                return a <= v < b or (last and v == b)
+
+            lines.append(f"| {label} | [{a:.3g}, {b:.3g}{']' if last else ')'} | {cells(pred)} |")
+    def is_kind(kind: str) -> Callable[[Sample], bool]:
+        return lambda s: s.mass_kind == kind
+
+    def is_case(case: int) -> Callable[[Sample], bool]:
+        return lambda s: s.case == case
+
+    for kind in RANGES["mass_kinds"]:
+        lines.append(f"| mass profile | {kind} | {cells(is_kind(kind))} |")
+    for case in RANGES["case"]:
+        lines.append(f"| reference | case {case} | {cells(is_case(case))} |")
+    return lines
+
+
+def _pct(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{100 * x:.0f} %"
+
+
+def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRecord], settings: StudySettings
+                     ) -> str:
+    lines = [
+        f"{settings.samples} samples x {len(settings.controllers)} controllers, seed {settings.seed}, "
+        f"{settings.duration:g} s flights; flies = no divergence and max ||p - p_d|| <= "
+        f"{settings.threshold_m:g} m for t >= {settings.settle_s:g} s. Brackets: Wilson 95 % interval.",
+        "",
+        "| controller | flies | degraded | diverges | saturates | flies when saturated | median / p90 max error "
+        "after 5 s [m] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        def cell(name: str) -> str:
+            return (f"{r[name]}/{r['flights']} = {_pct(r[name + '_rate'])} "
+                    f"[{_pct(r[name + '_ci_lo'])}, {_pct(r[name + '_ci_hi'])}]")
+        lines.append(
+            f"| {r['controller']} | {cell('flies')} | {cell('degraded')} | {cell('diverges')} | "
+            f"{cell('saturates')} | {r['flies_given_saturated']}/{r['saturates']} | "
+            f"{r['median_max_err_m']:.3f} / {r['p90_max_err_m']:.3f} |")
+    lines += ["", "Saturation flags seen (flights): " + "; ".join(
+        f"{r['controller']}: " + ", ".join(f"{f} {r['n_' + f]}" for f in
+                                           ("SAT_U1", "SAT_U2", "SAT_U3", "SAT_U4", "TILT_LIMIT", "MOTOR_SAT"))
+        for r in rows) + "."]
+    lines.append("Flights with fault steps: " + ", ".join(f"{r['controller']} {r['fault_flights']}" for r in rows)
+                 + "; with a non-finite recorded U: " + ", ".join(f"{r['controller']} {r['nonfinite_u_flights']}"
+                                                                  for r in rows) + ".")
+    ctls = [r["controller"] for r in rows]
+    lines += ["", "Where the flights fail (flies per bin of each drawn factor):", ""]
+    lines += factor_table(records, ctls)
+    lines.append("")
+    if "asmc-arsmc" in ctls:
+        pairs = []
+        for other in ctls:
+            if other != "asmc-arsmc":
+                ab, ba = paired(records, "asmc-arsmc", other)
+                pairs.append(f"vs {other}: ARSMC alone flies {ab}, {other} alone flies {ba}")
+        if pairs:
+            lines.append("Paired (same samples): " + "; ".join(pairs) + ".")
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------- figure
+
+_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red"}
+
+
+def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: Path) -> Path:
+    """Outcome bars per controller and max error after 5 s against each drawn factor."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 7.2), dpi=80)
+    FigureCanvasAgg(fig)
+    axs = fig.subplots(2, 3)
+    ctls = [c for c in settings.controllers if any(r.controller == c for r in records)]
+    ax = axs[0, 0]
+    x = np.arange(len(ctls))
+    bottoms = np.zeros(len(ctls))
+    for name, color in (("flies", "tab:green"), ("degraded", "tab:orange"), ("diverges", "tab:red")):
+        vals = np.array([sum(1 for r in records if r.controller == c and r.outcome == name) for c in ctls], float)
+        n = np.array([sum(1 for r in records if r.controller == c) for c in ctls], float)
+        ax.bar(x, vals / n, bottom=bottoms, color=color, label=name, width=0.6)
+        bottoms += vals / n
+    sat = np.array([sum(1 for r in records if r.controller == c and r.saturates) for c in ctls], float)
+    n = np.array([sum(1 for r in records if r.controller == c) for c in ctls], float)
+    ax.plot(x, sat / n, "kD", label="saturates")
+    ax.set_xticks(x, [c.replace("asmc-", "") for c in ctls])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("fraction of flights")
+    ax.set_title(f"outcomes ({settings.samples} samples each)")
+    ax.legend(fontsize=7, loc="lower right")
+
+    top = 30.0
+    factors = [
+        ("disturbance scale", lambda s: s.disturbance_scale),
+        ("initial-offset level", lambda s: s.offset_level),
+        ("noise level", lambda s: s.noise_level),
+        ("delay [ms]", lambda s: s.delay * settings.dt * settings.control_every * 1e3),
+        ("mass change m_end - m_0 [kg]", lambda s: s.mass_points[-1][1] - s.mass_points[0][1]),
+    ]
+    rng = np.random.default_rng(0)
+    for k, (label, get) in enumerate(factors):
+        ax = axs.flat[k + 1]
+        for j, c in enumerate(ctls):
+            rs = [r for r in records if r.controller == c]
+            xs = np.array([get(r.sample) for r in rs], float)
+            ys = np.array([min(r.max_err_m, top) if r.outcome != "diverges" else top for r in rs], float)
+            ys = np.where(ys > 0, ys, 1e-3)
+            jitter = rng.uniform(-0.1, 0.1, ys.size) * (top / 10) * (ys >= top)
+            div = np.array([r.outcome == "diverges" for r in rs])
+            ax.scatter(xs[~div], ys[~div], s=12, color=_COLORS.get(c, "gray"), alpha=0.7,
+                       label=c.replace("asmc-", "") if k == 0 else None)
+            ax.scatter(xs[div], ys[div] + jitter[div], s=22, marker="x", color=_COLORS.get(c, "gray"))
+        ax.axhline(settings.threshold_m, color="k", linestyle="--", linewidth=1)
+        ax.set_yscale("log")
+        ax.set_ylim(1e-2, top * 1.6)
+        ax.set_xlabel(label)
+        ax.set_ylabel("max ||p - p_d|| after 5 s [m]")
+        if k == 0:
+            ax.legend(fontsize=7, title="x at top: diverged", title_fontsize=7)
+    fig.suptitle("Robustness study: realistic 2 kg quad, limits on (dashed: flies threshold)", fontsize=11)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    return path
+
+
+# ------------------------------------------------------------------------- outputs
+
+def _json_safe(o: Any) -> Any:
+    if isinstance(o, dict):
+        return {str(k): _json_safe(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_json_safe(v) for v in o]
+    if isinstance(o, (float, np.floating)):
+        f = float(o)
+        return f if math.isfinite(f) else None
+    if isinstance(o, np.integer):
+        return int(o)
+    return o
+
+
+def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_dir: Path, wall_s: float,
+                  figures: bool = True, command: str = "") -> dict[str, Path]:
+    """flights.csv, summary.csv, summary.md, study.json and (figures) robustness.png in out_dir."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths: dict[str, Path] = {}
+    rows = [r.row() for r in records]
+    p = out_dir / "flights.csv"
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["sample"])
+        w.writeheader()
+        w.writerows(rows)
+    paths["flights"] = p
+    summ = summarize(records, settings.controllers)
+    p = out_dir / "summary.csv"
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(summ[0]) if summ else ["controller"])
+        w.writeheader()
+        w.writerows(summ)
+    paths["summary_csv"] = p
+    md = summary_markdown(summ, records, settings)
+    p = out_dir / "summary.md"
+    p.write_text(md, encoding="utf-8")
+    paths["summary_md"] = p
+    doc = {
+        "command": command, "settings": asdict(settings), "ranges": RANGES,
+        "actuator": repr(realistic_actuator()), "mixer": repr(realistic_mixer()),
+        "wall_time_s": wall_s, "cpu_count": os.cpu_count(), "summary": summ,
+    }
+    p = out_dir / "study.json"
+    p.write_text(json.dumps(_json_safe(doc), indent=2) + "\n", encoding="utf-8")
+    paths["json"] = p
+    if figures:
+        paths["figure"] = plot_study(records, settings, out_dir / "robustness.png")
+    return paths
+
+
+# ------------------------------------------------------------------------- command line
+
+class _Progress:
+    """A tqdm bar on a terminal, else a line every ~10 % of the flights."""
+
+    def __init__(self, total: int, quiet: bool, stream: TextIO = sys.stdout) -> None:
+        self.total = total
+        self.quiet = quiet
+        self.stream = stream
+        self.t0 = time.perf_counter()
+        self.lock = threading.Lock()
+        self.bar: Any = None
+        self.step = max(1, total // 10)
+        if not quiet and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, unit="flight", file=sys.stderr)
+            except ImportError:
+                self.bar = None
+
+    def __call__(self, rec: FlightRecord, n_done: int, n_total: int) -> None:
+        if self.quiet:
+            return
+        with self.lock:
+            if self.bar is not None:
+                self.bar.update(1)
+                return
+            if n_done % self.step == 0 or n_done == n_total:
+                el = time.perf_counter() - self.t0
+                eta = el / n_done * (n_total - n_done)
+                print(f"[{n_done}/{n_total}] {el:.0f} s elapsed, ~{eta:.0f} s to go (last: sample "
+                      f"{rec.sample.index} {rec.controller}: {rec.outcome})", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [1, inf)")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [0, inf)")
+    return v
+
+
+def _duration(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and SETTLE_S < v <= 3600):
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range ({SETTLE_S:g}, 3600]")
+    return v
+
+
+def _controllers(text: str) -> tuple[str, ...]:
+    names = tuple(t.strip() for t in text.split(",") if t.strip())
+    bad = [n for n in names if n not in CONTROLLERS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"{text!r}: choose from {', '.join(CONTROLLERS)} (comma separated)")
+    return names
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> Any:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    d = StudySettings()
+    p = _Parser(prog="quav-harness robustness",
+                description="Seeded Monte Carlo of the three controllers over disturbance scale and phase, mass "
+                            "profile, initial offset, measurement noise and delay, with the actuator limits of a "
+                            "realistic 2 kg quad; writes DIR/robustness/{flights.csv,summary.csv,summary.md,"
+                            "study.json,robustness.png}. See docs/robustness.md.")
+    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder (default: results)")
+    p.add_argument("--samples", type=_positive_int, default=d.samples, metavar="N",
+                   help=f"samples (each flown by every controller; default {d.samples})")
+    p.add_argument("--jobs", "-j", type=_positive_int, default=None, metavar="J",
+                   help="parallel flights (threads; default: cpu count)")
+    p.add_argument("--seed", type=_seed, default=d.seed, metavar="S", help=f"study seed (default {d.seed})")
+    p.add_argument("--duration", type=_duration, default=d.duration, metavar="S",
+                   help=f"flight length [s] (default {d.duration:g})")
+    p.add_argument("--controllers", type=_controllers, default=d.controllers, metavar="LIST",
+                   help="comma-separated subset of " + ", ".join(CONTROLLERS))
+    p.add_argument("--no-figures", action="store_true", help="no robustness.png")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
+    return p
+
+
+def cli_main(argv: Sequence[str]) -> int:
+    """``quav-harness robustness ...``; returns the exit status (0 done, 2 bad command line)."""
+    args = build_parser().parse_args(list(argv))
+    settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
+                             controllers=args.controllers)
+    n = settings.samples * len(settings.controllers)
+    jobs = args.jobs or os.cpu_count() or 1
+    if not args.quiet:
+        print(f"robustness: {settings.samples} samples x {len(settings.controllers)} controllers = {n} flights of "
+              f"{settings.duration:g} s on {min(jobs, n)} threads (seed {settings.seed})", flush=True)
+    prog = _Progress(n, args.quiet)
+    t0 = time.perf_counter()
+    try:
+        records = run_study(settings, jobs=jobs, progress=prog)
+    finally:
+        prog.close()
+    wall = time.perf_counter() - t0
+    out_dir = args.out / "robustness"
+    paths = write_outputs(records, settings, out_dir, wall, figures=not args.no_figures,
+                          command="quav-harness robustness " + " ".join(argv))
+    if not args.quiet:
+        print(paths["summary_md"].read_text(encoding="utf-8"), end="")
+    print(f"robustness: {n} flights in {wall:.1f} s wall time; results in {out_dir}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(cli_main(sys.argv[1:]))
