@@ -5,6 +5,8 @@
     quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT] [--preset FILE]
     quav-harness bounds ...            (see quav-harness bounds --help)
     quav-harness tune SCENARIO.toml ...  (see quav-harness tune --help, docs/tuning.md)
+    quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S]  (docs/robustness.md)
+    quav-harness longflight [--out DIR] [--hours H]                          (docs/robustness.md)
 
 Exit status: 0 success (a diverging flight is a result, not a failure; a
 missing figures/report module is a warning), 1 when making the figures or the
@@ -103,7 +105,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="quav-harness",
                      description="Reproduce and explore the ASMC/ARSMC cascaded quadrotor controller.")
-    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune,robustness,longflight}",
+                                parser_class=_Parser)
     sub.required = True
 
     rp = sub.add_parser("reproduce", help="fly the paper's cases 1-3 (Section IV)",
@@ -133,6 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("bounds", help="bounds studies (quav-harness bounds --help)", add_help=False)
     sub.add_parser("tune", help="tune the gains over several scenarios (quav-harness tune --help)",
                    add_help=False)
+    sub.add_parser("robustness", help="Monte Carlo robustness study under faults (quav-harness robustness --help)",
+                   add_help=False)
+    sub.add_parser("longflight", help="an hour of flight: adaptation drift with and without bounds "
+                                      "(quav-harness longflight --help)", add_help=False)
     return parser
 
 
@@ -361,8 +368,22 @@ def _cmd_tune(argv: list[str]) -> int:
     return int(tune.cli_main(argv))
 
 
+def _cmd_module(name: str, argv: list[str]) -> int:
+    """``quav-harness robustness|longflight ...``: quav_harness.<name>.cli_main."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(f"quav_harness.{name}")
+    except ImportError as exc:
+        _err(f"the {name} command is not available (quav_harness.{name}: {exc})")
+        return EXIT_FAILED
+    return int(mod.cli_main(argv))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list and args_list[0] in ("robustness", "longflight"):
+        return _cmd_module(args_list[0], args_list[1:])
     if args_list and args_list[0] == "bounds":
         return _cmd_bounds(args_list[1:])
     if args_list and args_list[0] == "tune":
