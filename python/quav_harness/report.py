@@ -127,6 +127,18 @@ def _verdict(ours: float | None, paper: float, rel: float = 0.1, anchor: str = "
     return f"differs ({_ratio(ours, paper)}){_see(anchor)}"
 
 
+_agree_verdict = _verdict  # the rows' default judge (a local _verdict may switch to _claim_verdict)
+
+
+def _claim_verdict(ours: float | None, claim: float, anchor: str = "") -> str:
+    """A stated maximum (error, rise time) read as a bound: met at or below it."""
+    if ours is None or not math.isfinite(ours):
+        return "not measured"
+    if ours <= claim:
+        return f"meets the claim ({_ratio(ours, claim)})"
+    return f"misses the claim ({_ratio(ours, claim)})"
+
+
 def _bound_verdict(ours: float | None, bound: float, anchor: str = "") -> str:
     if ours is None or not math.isfinite(ours):
         return "not measured"
@@ -322,7 +334,9 @@ def _diverged_note(*runs: Run) -> list[str]:
     return [" ".join(out), ""] if out else []
 
 
-def _case1_rows(run: Run) -> list[list[str]]:
+def _case1_rows(run: Run, claims: bool = False) -> list[list[str]]:
+    """``claims``: judge the stated maxima as bounds (the tuned column) instead of values to agree with."""
+    _verdict = _claim_verdict if claims else _agree_verdict
     m = run.metrics
     pos = m.get("max_abs_pos_err_after_5s_m") or {}
     att = m.get("max_abs_att_err_after_5s_deg") or {}
@@ -363,12 +377,13 @@ def _with_tuned(rows: list[list[str]], tuned_rows: list[list[str]] | None) -> tu
 
 
 def _case1_table(run: Run, tuned: Run | None = None) -> list[str]:
-    head, rows = _with_tuned(_case1_rows(run), _case1_rows(tuned) if tuned is not None else None)
+    head, rows = _with_tuned(_case1_rows(run), _case1_rows(tuned, claims=True) if tuned is not None else None)
     notes = _diverged_note(run) + (_diverged_note(tuned) if tuned is not None else [])
     return ["### Case 1 (Figs. 4-7)", "", *notes, *_table(head, rows), ""]
 
 
-def _case2_rows(run: Run) -> list[list[str]]:
+def _case2_rows(run: Run, claims: bool = False) -> list[list[str]]:
+    _verdict = _claim_verdict if claims else _agree_verdict
     z = run.metrics.get("max_abs_z_err_m") or {}
     rows = []
     for key in sorted(z):
@@ -382,7 +397,7 @@ def _case2_rows(run: Run) -> list[list[str]]:
 
 
 def _case2_table(run: Run, tuned: Run | None = None) -> list[str]:
-    head, rows = _with_tuned(_case2_rows(run), _case2_rows(tuned) if tuned is not None else None)
+    head, rows = _with_tuned(_case2_rows(run), _case2_rows(tuned, claims=True) if tuned is not None else None)
     notes = _diverged_note(run) + (_diverged_note(tuned) if tuned is not None else [])
     return ["### Case 2 (Figs. 8-11)", "", *notes, *_table(head, rows), ""]
 
@@ -404,7 +419,7 @@ def _table3(runs: Mapping[str, Run]) -> list[str]:
                      "Paper vs our mean abs position"], rows), ""]
 
 
-def _table4_rows(runs: Mapping[str, Run]) -> list[list[str]]:
+def _table4_rows(runs: Mapping[str, Run], claims: bool = False) -> list[list[str]]:
     rows = []
     keys = (("t_psi", "psi_rise_time_s", "t_psi [s]", 2), ("theta_max", "theta_max_rad", "theta_max [rad]", 4),
             ("theta_min", "theta_min_rad", "theta_min [rad]", 4), ("phi_max", "phi_max_rad", "phi_max [rad]", 4),
@@ -416,8 +431,10 @@ def _table4_rows(runs: Mapping[str, Run]) -> list[list[str]]:
             paper = float(getattr(p, attr))
             ours = _fnum(r.metrics.get(key)) if r else None
             anchor = "Yaw rise time" if attr == "t_psi" else "Table 4 tilt extremes"
+            # only controller 3's rise time is the paper's performance claim
+            judge = _claim_verdict if claims and attr == "t_psi" and c == "asmc-arsmc" else _verdict
             rows.append([pv.controller_label(c), label, fixed(paper, dec), num(ours),
-                         _verdict(ours, paper, anchor=anchor)])
+                         judge(ours, paper, anchor=anchor)])
     return rows
 
 
@@ -427,7 +444,7 @@ def _table4(runs: Mapping[str, Run], tuned: Mapping[str, Run] | None = None, jz:
     notes = _diverged_note(*runs.values())
     extra: list[str] = []
     if tuned:
-        trows = _table4_rows(tuned)
+        trows = _table4_rows(tuned, claims=True)
         head = ["Controller", "Quantity", "Paper", "Ours, Table 2 gains", "Verdict", "Ours, tuned gains",
                 "Verdict (tuned)"]
         rows = [r + [t[3], t[4].split(", see ")[0]] for r, t in zip(rows, trows, strict=True)]
