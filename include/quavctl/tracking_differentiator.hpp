@@ -71,7 +71,7 @@ class TrackingDifferentiator {
     const T z2 = e * x[1];
     const T z3 = (eps_cubed_ ? e3 : e2) * x[2];
     const T k1 = T(4) * std::pow(T(2), T(0.6));  // 2^(3/5) * 4
-    const T x3dot = (-k1 * sig(x[0] - v + sig(z2, T(9) / T(7)), T(1) / T(3)) - T(4) * sig(z3, T(0.6))) / e3;
+    const T x3dot = (-k1 * std::cbrt(x[0] - v + sig(z2, T(9) / T(7))) - T(4) * sig(z3, T(0.6))) / e3;  // cbrt = sig^(1/3)
     return Vec3(x[1], x[2], x3dot);
   }
 

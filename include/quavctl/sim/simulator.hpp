@@ -164,14 +164,31 @@ class Simulator {
       x.setZero();
       x.template segment<3>(idx::pos) = r0.p;
     }
+    // RK4 samples the environment at t, t + dt/2 and t + dt; the last sample of a
+    // step is the first of the next one, so it is kept (saves a third of the work).
+    int stage = 0;
+    long k_env = 0;
+    T m_end = T(0);
+    Dist d_end = Dist::Zero();
     auto env = [&](T tt, T& m, Dist& d) {
-      m = c.mass(tt);
-      d = c.disturbance(tt);
+      if (stage == 0 && k_env > 0) {
+        m = m_end;
+        d = d_end;
+      } else {
+        m = c.mass(tt);
+        d = c.disturbance(tt);
+      }
+      if (stage == 2) {
+        m_end = m;
+        d_end = d;
+      }
+      stage = (stage + 1) % 3;
     };
     const T dtc = T(c.control_every) * c.dt;
     Measurement<T> sensor(c.measurement);
     CascadeOutput<T> out;
     for (long k = 0; k <= n_steps; ++k) {
+      k_env = k;
       const T t = T(k) * c.dt;
       const Reference<T> ref = c.trajectory(t);
       if (k % c.control_every == 0) {
