@@ -214,25 +214,36 @@ def _slope_per_hour(t: FloatArray, y: FloatArray) -> float:
     return float(a[0])
 
 
+#: The values of the drift table are means over this window ending at the stated time [s]
+#: (Delta_hat and m_hat oscillate with the disturbance; a sample would read the phase).
+DRIFT_WINDOW_S = 60.0
+
+
 def drift_table(res: LongFlightResult) -> dict[str, dict[str, float]]:
-    """Per estimate: value at min(10 min, T/6) ("at_10min"), at T/2 and at the end, the change and
-    the least-squares slope over the second half [unit per hour], min and max."""
+    """Per estimate: the DRIFT_WINDOW_S mean ending at t1 = min(10 min, T/6) ("at_10min"), at T/2
+    and at the end; the change between the last two ("change_second_half"); the least-squares slope
+    over the second half [unit per hour]; min and max over the flight."""
     t = res.t
     end = float(t[-1])
     half = t >= end / 2
-    i10 = int(np.searchsorted(t, min(600.0, end / 6)))
-    i10 = min(i10, t.size - 1)
-    ih = int(np.argmax(half))
+    w = min(DRIFT_WINDOW_S, end / 12)
+
+    def mean_before(y: FloatArray, t_end: float) -> float:
+        m = (t > t_end - w) & (t <= t_end)
+        return float(np.mean(y[m])) if np.any(m) else float(y[int(np.searchsorted(t, t_end)) - 1])
+
+    t1 = min(600.0, end / 6)
     out: dict[str, dict[str, float]] = {}
     for name in ESTIMATES:
         y = res.columns[name]
+        a, h, e = mean_before(y, t1), mean_before(y, end / 2), mean_before(y, end)
         out[name] = {
-            "at_10min": float(y[i10]),
-            "at_half": float(y[ih]),
-            "at_end": float(y[-1]),
+            "at_10min": a,
+            "at_half": h,
+            "at_end": e,
             "min": float(np.min(y)),
             "max": float(np.max(y)),
-            "change_second_half": float(y[-1] - y[ih]),
+            "change_second_half": e - h,
             "slope_second_half_per_h": _slope_per_hour(t[half], y[half]),
         }
     return out
@@ -357,8 +368,11 @@ def summary_markdown(results: dict[str, LongFlightResult], settings: LongFlightS
         flags = ", ".join(quavctl.flag.names(r.flags_seen)) or "none"
         lines.append(f"- {v}: {state}; fault steps {r.fault_steps}; flags seen: {flags}; wall time {r.wall_s:.1f} s")
     t_early = min(600.0, settings.duration / 6) / 60
-    lines += ["", f"| estimate | variant | at {t_early:.3g} min | at half | at end | change over 2nd half | "
-                  "slope 2nd half [/h] |",
+    w = min(DRIFT_WINDOW_S, settings.duration / 12)
+    lines += ["", f"Estimates as {w:g} s means ending at the stated time; slope: least squares over the second "
+                  "half.", "",
+              f"| estimate | variant | at {t_early:.3g} min | at half | at end | change over 2nd half | "
+              "slope 2nd half [/h] |",
               "|---|---|---|---|---|---|---|"]
     tables = {v: drift_table(r) for v, r in results.items()}
     for name in ESTIMATES:
