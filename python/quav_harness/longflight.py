@@ -322,7 +322,7 @@ def plot_longflight(results: dict[str, LongFlightResult], path: Path) -> Path:
         tme, rms = _window_rms_err(res, 10.0)
         axs[4].plot(tme, rms, ls, color="tab:purple" if v == "paper" else "tab:orange", label=f"{v}")
     axs[0].set_ylabel("b0_hat [rad/s^2]")
-    axs[1].set_ylabel("b2_hat [rad/s]")
+    axs[1].set_ylabel("b2_hat [1/s]")
     axs[2].set_ylabel("Delta_hat [N], 60 s mean")
     axs[3].set_ylabel("m_hat [kg], 60 s mean")
     axs[3].axhline(2.0, color="gray", linewidth=0.8)

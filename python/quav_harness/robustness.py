@@ -543,10 +543,11 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
     n = np.array([sum(1 for r in records if r.controller == c) for c in ctls], float)
     ax.plot(x, sat / n, "kD", label="saturates")
     ax.set_xticks(x, [c.replace("asmc-", "") for c in ctls])
-    ax.set_ylim(0, 1.05)
+    ax.set_ylim(0, 1.3)
+    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
     ax.set_ylabel("fraction of flights")
     ax.set_title(f"outcomes ({settings.samples} samples each)")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper center", ncol=4, handletextpad=0.3, columnspacing=0.8)
 
     top = 30.0
     factors = [
