@@ -104,7 +104,7 @@ __all__ = [
 CONTROLLER = "asmc-arsmc"
 #: Columns the objective reads.
 _COLUMNS = ("t", "x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "psi", "phi_cmd", "theta_cmd", "psi_d",
-            "m", "m_hat", "U1", "U2", "U3", "U4")
+            "m", "m_hat", "U1", "U2", "U3", "U4", "dist_z")
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -551,6 +551,9 @@ def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") ->
             r = f.ratios.get(k)
             row.append("-" if v is None else f"{_fmt(v)}" + ("" if r is None else (" ok" if r <= 1 else " MISSED")))
         lines.append("| " + " | ".join(row) + " |")
+    floors = [f.details.get("mass_floor_kg") for f in ev.flights]
+    if any(v is not None for v in floors):
+        lines.append("| (mass floor m max abs(Delta_z) / g [kg]) | - | " + " | ".join(_fmt(v) for v in floors) + " |")
     for k in CONSTRAINTS:
         row = [f"{k} [{UNITS[k]}]", f"<= {lim[k]}"]
         for f in ev.flights:
@@ -558,6 +561,10 @@ def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") ->
             u = f.usage.get(k)
             row.append(f"{_fmt(v)}" + ("" if u is None else (" ok" if u <= 1 else " VIOLATED")))
         lines.append("| " + " | ".join(row) + " |")
+    peaks = [f.details.get("peak_torque_incl_start_Nm") for f in ev.flights]
+    if all(pk is not None for pk in peaks):
+        lines.append("| (peak abs U2, U3, U4 including the first 50 ms [N m]) | - | "
+                     + " | ".join(", ".join(_fmt(v, ".3g") for v in pk) for pk in peaks) + " |")
     lines.append("")
     return "\n".join(lines)
 
@@ -689,24 +696,33 @@ def plot_pareto(study: Any, path: Path, objective: Objective) -> Path:
 
     trials = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
     data = [_worst_by_kind(t.user_attrs) for t in trials]
+    feasible = [bool(t.user_attrs.get("feasible")) for t in trials]
     best = study.best_trial
     bdata = _worst_by_kind(best.user_attrs)
     terms = [k for k in TERMS if any(k in d for d in data)]
-    binding = max((k for k in terms if k in bdata), key=lambda k: bdata[k])
+    binding = max((k for k in terms if k in bdata and k not in objective.hard), key=lambda k: bdata[k])
     others = [k for k in terms if k != binding] + [k for k in CONSTRAINTS if any(k in d for d in data)]
     n = len(others)
     cols = 4
     rows = max(1, math.ceil(n / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.4 * rows), squeeze=False)
     for ax, other in zip(axes.ravel(), others, strict=False):
-        pts = [(max(d[other], 1e-4), max(d[binding], 1e-4)) for d in data if other in d and binding in d]
+        pts = [(max(d[other], 1e-4), max(d[binding], 1e-4), ok) for d, ok in zip(data, feasible, strict=True)
+               if other in d and binding in d]
         if not pts:
             ax.set_visible(False)
             continue
+        is_constraint = other in CONSTRAINTS or other in objective.hard
         xs, ys = [p[0] for p in pts], [p[1] for p in pts]
-        ax.scatter(xs, ys, s=6, c="0.7", label="trials")
-        fr = pareto_front(xs, ys)
-        ax.plot([xs[i] for i in fr], [ys[i] for i in fr], "o-", ms=3, color="C0", label="Pareto front")
+        ax.scatter([p[0] for p in pts if not p[2]], [p[1] for p in pts if not p[2]], s=5, c="0.82",
+                   label="infeasible trials")
+        ax.scatter([p[0] for p in pts if p[2]], [p[1] for p in pts if p[2]], s=6, c="0.45", label="feasible trials")
+        # against a constraint: the front over every trial (what relaxing the limit would buy);
+        # against another target: over the feasible trials
+        idx = [i for i, p in enumerate(pts) if is_constraint or p[2]]
+        if idx:
+            fr = [idx[j] for j in pareto_front([xs[i] for i in idx], [ys[i] for i in idx])]
+            ax.plot([xs[i] for i in fr], [ys[i] for i in fr], "o-", ms=3, color="C0", label="Pareto front")
         if other in bdata:
             ax.plot([bdata[other]], [bdata[binding]], "*", ms=12, color="C3", label=f"best #{best.number}")
         ax.axhline(1.0, color="k", lw=0.6, ls="--")
@@ -715,15 +731,15 @@ def plot_pareto(study: Any, path: Path, objective: Objective) -> Path:
         ax.set_yscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        kind = "usage" if other in CONSTRAINTS else "ratio"
+        kind = "usage" if is_constraint else "ratio"
         ax.set_xlabel(f"{other} {kind} (worst scenario)")
         ax.set_ylabel(f"{binding} ratio")
-        lo_x = min(min(xs), 0.5)
-        ax.set_xlim(lo_x * 0.8, max(max(xs), 2.0) * 1.2)
-        ax.set_ylim(min(min(ys), 0.5) * 0.8, max(min(max(ys), 1e3), 2.0) * 1.2)
+        ax.set_xlim(min(min(xs), 0.5) * 0.8, max(max(xs), 2.0) * 1.2)
+        y0 = min(ys)
+        ax.set_ylim(min(y0, 0.9) * 0.95, max(2.5 * y0, 1.5 * bdata[binding], 1.2))  # around the front and the best
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
-    axes.ravel()[0].legend(fontsize=7, loc="upper right")
+    axes.ravel()[0].legend(fontsize=7, loc="upper left")
     fig.suptitle(f"Study {study.study_name!r}: {binding} (binding in the best trial) against the others; "
                  "ratio = value/target, usage = value/limit, dashed = 1", fontsize=10)
     fig.tight_layout()

@@ -342,6 +342,11 @@ def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objec
         values["mass"] = float(np.max(np.abs(m_hat[quiet] - m[quiet])))
         details["pos_xyz_m"] = pos
         details["att_deg"] = att
+        if "dist_z" in cols:
+            # m_hat and Delta_hat_z see the thrust only as m_hat g - Delta_hat_z (NOTES): an estimate that
+            # carries the whole vertical force error reads m Delta_z / g as mass
+            dz = col("dist_z")
+            details["mass_floor_kg"] = float(np.max(np.abs(m[quiet] * dz[quiet])) / gravity)
     drops = []
     for ts, dm in steps:
         w = (t >= ts - 1e-9) & (t <= ts + tg.event_window_s + 1e-9)
@@ -374,6 +379,7 @@ def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objec
     late = t >= cs.torque_skip_s - 1e-12
     if not np.any(late):
         late = np.ones_like(t, dtype=bool)
+    details["peak_torque_incl_start_Nm"] = [float(np.max(np.abs(col(u)))) for u in ("U2", "U3", "U4")]
     for i, u in enumerate(("U2", "U3", "U4")):
         x = col(u)[late]
         cvals[f"torque_{u}"] = float(np.max(np.abs(x)))

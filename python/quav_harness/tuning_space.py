@@ -339,10 +339,9 @@ def values_from_scenario(sc: Scenario, space: Sequence[Param] = DEFAULT_SPACE) -
 
 
 def _fmt(v: float) -> str:
-    if v == 0:
-        return "0.0"
-    s = f"{v:.6g}"
-    return s if any(c in s for c in ".e") else s + ".0"
+    """The shortest text that reads back as exactly v (a preset flies exactly the trial's gains)."""
+    s = repr(float(v))
+    return s if any(c in s for c in ".en") else s + ".0"
 
 
 def preset_toml(overlay: Mapping[str, Any], header: Sequence[str] = ()) -> str:
