@@ -188,7 +188,8 @@ def fly_gains(ts: TuneScenario, overlay: Mapping[str, Any], objective: Objective
     sc = overlay_scenario(ts.scenario, dict(overlay), "gains") if overlay else ts.scenario
     res = quavctl.simulate(to_sim_config(sc, CONTROLLER))
     if res.diverged:
-        raise FlightDiverged(ts.label, float(res.divergence_time), str(res.divergence_reason))
+        t_div = res.divergence_time
+        raise FlightDiverged(ts.label, None if t_div is None else float(t_div), str(res.divergence_reason))
     cols = {c: np.array(res.column(c), dtype=float) for c in _COLUMNS}
     del res
     if not all(np.all(np.isfinite(v)) for v in cols.values()):
@@ -561,8 +562,9 @@ def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") ->
             u = f.usage.get(k)
             row.append(f"{_fmt(v)}" + ("" if u is None else (" ok" if u <= 1 else " VIOLATED")))
         lines.append("| " + " | ".join(row) + " |")
-    peaks = [f.details.get("peak_torque_incl_start_Nm") for f in ev.flights]
-    if all(pk is not None for pk in peaks):
+    peaks: list[list[float]] = [f.details["peak_torque_incl_start_Nm"] for f in ev.flights
+                                if f.details.get("peak_torque_incl_start_Nm") is not None]
+    if len(peaks) == len(ev.flights):
         lines.append("| (peak abs U2, U3, U4 including the first 50 ms [N m]) | - | "
                      + " | ".join(", ".join(_fmt(v, ".3g") for v in pk) for pk in peaks) + " |")
     lines.append("")
