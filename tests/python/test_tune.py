@@ -57,12 +57,13 @@ except ImportError:  # pragma: no cover
     HAVE_EXT = False
 needs_ext = pytest.mark.skipif(not HAVE_EXT, reason="the quavctl extension is not built")
 try:
+    import cmaes  # noqa: F401  (Optuna's CMA-ES sampler, the default of tune)
     import optuna  # noqa: F401
 
     HAVE_OPTUNA = True
 except ImportError:  # pragma: no cover
     HAVE_OPTUNA = False
-needs_optuna = pytest.mark.skipif(not HAVE_OPTUNA, reason="optuna is not installed")
+needs_optuna = pytest.mark.skipif(not HAVE_OPTUNA, reason="optuna and cmaes are not installed")
 
 ROOT = Path(__file__).resolve().parents[2]
 SCEN_DIR = ROOT / "python" / "quav_harness" / "scenarios"
