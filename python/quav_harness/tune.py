@@ -881,11 +881,15 @@ def cli_main(argv: Sequence[str]) -> int:
     """``quav-harness tune ...``; returns the exit status."""
     args = build_parser().parse_args(list(argv))
     try:
-        try:
-            import optuna  # noqa: F401
-        except ImportError:
-            if args.evaluate is None and not args.list_space:
-                _err("quav-harness tune needs Optuna: pip install 'optuna>=4' cmaes")
+        if args.evaluate is None and not args.list_space:
+            try:
+                import optuna  # noqa: F401
+
+                if args.sampler == "cmaes":
+                    import cmaes  # noqa: F401
+            except ImportError as exc:
+                _err(f"quav-harness tune needs Optuna and, for --sampler cmaes, cmaes ({exc}): "
+                     "pip install 'optuna>=4' 'cmaes>=0.10'")
                 return EXIT_USAGE
         objective = load_objective(args.objective)
         if args.list_space:
