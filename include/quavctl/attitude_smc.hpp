@@ -1,7 +1,7 @@
 // quavctl/attitude_smc.hpp - comparison controller 1 of Section IV: a conventional
 // sliding-mode attitude loop (the paper names it but gives neither law nor gains).
 //
-// The yaw error is wrapped into (-pi, pi] as in the ARSMC.
+// Input checks, yaw wrap and torque: memoryless_attitude_law.hpp.
 // Textbook form (Slotine & Li, ch. 7), per axis with e, e_dot of eq. (8):
 //   s = e_dot + c e
 //   U = J (i_dd_d - c e_dot - k s - eta sign(s)) - sd k_i d i_dot
@@ -14,12 +14,9 @@
 #include <Eigen/Core>
 #include <cmath>
 
-#include "quavctl/attitude_types.hpp"
-#include "quavctl/flags.hpp"
 #include "quavctl/math.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/memoryless_attitude_law.hpp"
 #include "quavctl/validation.hpp"
-#include "quavctl/vehicle_params.hpp"
 
 namespace quavctl {
 
@@ -39,50 +36,17 @@ struct SmcParams {
   }
 };
 
+/// Per-axis law (see the header comment); `s` receives the sliding variable.
 template <class T>
-class AttitudeSmc {
- public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using State = typename Plant<T>::State;
-
-  ValidationReport set_params(const SmcParams<T>& p, const VehicleParams<T>& model = {}) noexcept {
-    ValidationReport r = p.validate();
-    r.merge(model.validate());
-    if (r.ok()) {
-      p_ = p;
-      model_ = model;
-    }
-    return r;
+struct SmcLaw {
+  static T axis(const SmcParams<T>& p, int i, T e, T e_dot, T accel_ref, T& s) noexcept {
+    s = e_dot + p.c[i] * e;
+    return accel_ref - p.c[i] * e_dot - p.k[i] * s - p.eta[i] * sgn(s);
   }
-  const SmcParams<T>& params() const noexcept { return p_; }
-  void reset() noexcept {}  // memoryless
-
-  AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) const noexcept {
-    AttitudeOutput<T> out;
-    out.flags = input_faults(x, ref, dt);
-    if (out.flags) return out;
-    const Vec3 rate = x.template segment<3>(idx::rate);
-    out.e = x.template segment<3>(idx::att) - ref.angle;
-    out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
-    out.e_dot = rate - ref.rate;
-    const Vec3 kd = model_.rot_drag_gain();
-    for (int i = 0; i < 3; ++i) {
-      const T s = out.e_dot[i] + p_.c[i] * out.e[i];
-      out.s[i] = s;
-      const T acc = ref.accel[i] - p_.c[i] * out.e_dot[i] - p_.k[i] * s - p_.eta[i] * sgn(s);
-      out.torque[i] = model_.inertia[i] * acc - kd[i] * rate[i];
-    }
-    if (!out.torque.allFinite()) {
-      out.flags |= flag::kNonFiniteOutput;
-      out.torque.setZero();
-    }
-    return out;
-  }
-
- private:
-  SmcParams<T> p_{};
-  VehicleParams<T> model_{};
 };
+
+template <class T>
+using AttitudeSmc = MemorylessAttitudeLaw<T, SmcParams<T>, SmcLaw<T>>;
 
 using SmcParamsd = SmcParams<double>;
 using SmcParamsf = SmcParams<float>;

@@ -14,6 +14,7 @@
 #include "quavctl/desired_attitude.hpp"
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/attitude_arsmc.hpp"
+#include "quavctl/memoryless_attitude_law.hpp"
 #include "quavctl/attitude_smc.hpp"
 #include "quavctl/attitude_bsmc.hpp"
 #include "quavctl/actuator_limits.hpp"

@@ -13,10 +13,15 @@ template class quavctl::PositionAsmc<float>;
 template class quavctl::PositionAsmc<double>;
 template class quavctl::AttitudeArsmc<float>;
 template class quavctl::AttitudeArsmc<double>;
-template class quavctl::AttitudeSmc<float>;
-template class quavctl::AttitudeSmc<double>;
-template class quavctl::AttitudeBsmc<float>;
-template class quavctl::AttitudeBsmc<double>;
+// AttitudeSmc and AttitudeBsmc are aliases of MemorylessAttitudeLaw
+template class quavctl::MemorylessAttitudeLaw<float, quavctl::SmcParams<float>, quavctl::SmcLaw<float>>;
+template class quavctl::MemorylessAttitudeLaw<double, quavctl::SmcParams<double>, quavctl::SmcLaw<double>>;
+template class quavctl::MemorylessAttitudeLaw<float, quavctl::BsmcParams<float>, quavctl::BsmcLaw<float>>;
+template class quavctl::MemorylessAttitudeLaw<double, quavctl::BsmcParams<double>, quavctl::BsmcLaw<double>>;
+template class quavctl::ActuatorLimits<float>;
+template class quavctl::ActuatorLimits<double>;
+template class quavctl::MotorMixer<float>;
+template class quavctl::MotorMixer<double>;
 template class quavctl::CascadeController<float>;
 template class quavctl::CascadeController<double>;
 

@@ -1,0 +1,67 @@
+// quavctl/memoryless_attitude_law.hpp - the frame shared by the comparison attitude laws
+// of Section IV (attitude_smc.hpp, attitude_bsmc.hpp).
+//
+// A memoryless law maps, per axis, the errors of eq. (8) and the reference's second
+// derivative to a sliding variable and a desired angular acceleration; this class
+// checks the inputs, wraps the yaw error into (-pi, pi] (as the ARSMC does) and turns
+// the acceleration into a torque through the model of eq. (6):
+//   U_i = J_i acc_i - sd k_i d i_dot        (cancelling the model's drag).
+// `Law` provides `static T axis(const Params&, int i, T e, T e_dot, T accel_ref, T& s)`.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "quavctl/attitude_types.hpp"
+#include "quavctl/flags.hpp"
+#include "quavctl/math.hpp"
+#include "quavctl/plant.hpp"
+#include "quavctl/validation.hpp"
+#include "quavctl/vehicle_params.hpp"
+
+namespace quavctl {
+
+template <class T, class Params, class Law>
+class MemorylessAttitudeLaw {
+ public:
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using State = typename Plant<T>::State;
+
+  /// Set gains and nominal vehicle; invalid input keeps the old ones.
+  ValidationReport set_params(const Params& p, const VehicleParams<T>& model = {}) noexcept {
+    ValidationReport r = p.validate();
+    r.merge(model.validate());
+    if (r.ok()) {
+      p_ = p;
+      model_ = model;
+    }
+    return r;
+  }
+  const Params& params() const noexcept { return p_; }
+  void reset() noexcept {}  // memoryless
+
+  AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) const noexcept {
+    AttitudeOutput<T> out;
+    out.flags = input_faults(x, ref, dt);
+    if (out.flags) return out;
+    const Vec3 rate = x.template segment<3>(idx::rate);
+    out.e = x.template segment<3>(idx::att) - ref.angle;
+    out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
+    out.e_dot = rate - ref.rate;
+    const Vec3 kd = model_.rot_drag_gain();
+    for (int i = 0; i < 3; ++i) {
+      const T acc = Law::axis(p_, i, out.e[i], out.e_dot[i], ref.accel[i], out.s[i]);
+      out.torque[i] = model_.inertia[i] * acc - kd[i] * rate[i];
+    }
+    if (!out.torque.allFinite()) {
+      out.flags |= flag::kNonFiniteOutput;
+      out.torque.setZero();
+    }
+    return out;
+  }
+
+ private:
+  Params p_{};
+  VehicleParams<T> model_{};
+};
+
+}  // namespace quavctl
