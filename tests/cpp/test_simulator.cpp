@@ -184,3 +184,38 @@ TEST(Simulator, FloatInstantiates) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Simulator, ControllerPeriodAboveDtMaxRejected) {
+  SimConfig<double> cfg;
+  cfg.dt = 0.01;
+  cfg.record_interval = 0.01;
+  cfg.control_every = 11;  // 0.11 s > dt_max = 0.1 s: every controller step would fault
+  Simulator<double> sim;
+  const auto r = sim.configure(cfg);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "control_every");
+  EXPECT_STREQ(r[0].range, "control_every * dt <= controller.dt_max");
+}
+
+TEST(Simulator, FlagsColumnIsTheOrSinceThePreviousRow) {
+  SimConfig<double> cfg;
+  cfg.duration = 3.0;
+  cfg.record_interval = 0.02;  // 200 plant steps a row
+  cfg.disturbance.scale = 2.0;
+  cfg.controller.actuator.enabled = true;
+  cfg.controller.actuator.torque_max << 0.003, 0.003, 0.3;  // binds now and then
+  Simulator<double> sim;
+  ASSERT_TRUE(sim.configure(cfg).ok());
+  const auto res = sim.run();
+  ASSERT_FALSE(res.diverged) << res.divergence_reason;
+  std::size_t n = 0;
+  column_names(n);
+  std::uint32_t ored = 0;
+  for (std::size_t r = 0; r < res.rows(); ++r) ored |= std::uint32_t(res.data[r * n + n - 1]);
+  EXPECT_TRUE(res.flags_seen & (flag::kSatU2 | flag::kSatU3));
+  EXPECT_EQ(ored, res.flags_seen);  // nothing seen between rows is lost
+}
+
+}  // namespace

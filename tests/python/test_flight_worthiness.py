@@ -98,13 +98,17 @@ def test_saturation_is_flagged_where_the_clamp_acts(case: int, controller: str) 
     assert np.any(flags & F.SAT_U1)
     # every flag on a recorded row is in flags_seen (the OR over all steps)
     assert np.all((flags & ~seen) == 0)
-    # a recorded row carries SAT_Uk exactly when U_k sits on its bound (the clamp's value)
+    # a row's flags are the OR since the previous row: wherever the recorded U_k sits
+    # on its bound (the clamp's value) the row carries SAT_Uk, and it may carry it
+    # for a clamp between rows too
     u1 = d["U1"]
     on_bound = (u1 == U1_MAX) | (u1 == U1_MIN)
-    np.testing.assert_array_equal((flags & F.SAT_U1) != 0, on_bound)
+    assert on_bound.any()
+    assert np.all((flags[on_bound] & F.SAT_U1) != 0)
+    assert np.count_nonzero(flags & F.SAT_U1) >= np.count_nonzero(on_bound)
     for k in range(3):
-        uk = d[f"U{k + 2}"]
-        np.testing.assert_array_equal((flags & SAT_BITS[k + 1]) != 0, np.abs(uk) == TORQUE_MAX[k])
+        uk_on = np.abs(d[f"U{k + 2}"]) == TORQUE_MAX[k]
+        assert np.all((flags[uk_on] & SAT_BITS[k + 1]) != 0)
 
 
 @pytest.mark.parametrize("case, controller", FLIGHTS)

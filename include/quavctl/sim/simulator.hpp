@@ -5,7 +5,8 @@
 // disturbance sampled at the RK4 stages). The controller runs every
 // `control_every` plant steps with dt_c = control_every * dt and its output is held
 // between runs (zero-order hold). Every `record_interval` (1 ms by default, a whole
-// multiple of dt) one row of `columns()` is recorded (the true state). The
+// multiple of dt) one row of `columns()` is recorded (the true state; the `flags`
+// column holds the OR of every controller step's flags since the previous row). The
 // controller sees the state through `measurement` (noise, delay; none by default). The run stops early, with
 // `diverged` set and the time and reason recorded, when the state is not finite,
 // the position error exceeds max_pos_err, |phi| or |theta| exceeds max_tilt, or a
@@ -75,6 +76,8 @@ struct SimConfig {
     r.merge(measurement.validate());
     if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
     if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
+    else if (std::isfinite(dt) && T(control_every) * dt > controller.dt_max)  // every controller step would fault
+      r.add("", "control_every", "control_every * dt <= controller.dt_max", double(control_every));
     if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
       r.add("", "duration", "(0, 36000]", double(duration));
     if (std::isfinite(dt) && dt > T(0)) {
@@ -187,6 +190,7 @@ class Simulator {
     const T dtc = T(c.control_every) * c.dt;
     Measurement<T> sensor(c.measurement);
     CascadeOutput<T> out;
+    std::uint32_t flags_since_row = 0;  // the flags column is the OR since the last row
     for (long k = 0; k <= n_steps; ++k) {
       k_env = k;
       const T t = T(k) * c.dt;
@@ -195,16 +199,20 @@ class Simulator {
         out = ctl.step(sensor(x), ref, dtc);
         if (out.fault()) ++res.fault_steps;
         res.flags_seen |= out.flags;
+        flags_since_row |= out.flags;
       }
       const char* why = check(x, ref, c.limits);
       if (why) {
         res.diverged = true;
         res.divergence_time = t;
         res.divergence_reason = why;
-        record(res, t, x, ref, out, c);
+        record(res, t, x, ref, out, flags_since_row, c);
         break;
       }
-      if (k % rec_every == 0 || k == n_steps) record(res, t, x, ref, out, c);
+      if (k % rec_every == 0 || k == n_steps) {
+        record(res, t, x, ref, out, flags_since_row, c);
+        flags_since_row = 0;
+      }
       if (k == n_steps) break;
       x = plant.rk4_step(x, out.u, t, c.dt, env);
     }
@@ -224,7 +232,7 @@ class Simulator {
   }
 
   static void record(SimResult<T>& res, T t, const State& x, const Reference<T>& ref, const CascadeOutput<T>& o,
-                     const SimConfig<T>& c) {
+                     std::uint32_t flags, const SimConfig<T>& c) {
     std::vector<T>& d = res.data;
     d.push_back(t);
     for (int i = 0; i < 12; ++i) d.push_back(x[i]);
@@ -251,7 +259,7 @@ class Simulator {
       for (int j = 0; j < 3; ++j) d.push_back(o.attitude.b_hat(i, j));
     const Dist dist = c.disturbance(t);
     for (int i = 0; i < 6; ++i) d.push_back(dist[i]);
-    d.push_back(T(o.flags));
+    d.push_back(T(flags));
   }
 
   SimConfig<T> cfg_{};
