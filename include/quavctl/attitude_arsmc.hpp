@@ -150,6 +150,7 @@ class AttitudeArsmc {
     Vec3 sigma = Vec3::Zero();      ///< sigma used by this step (eq. 13 on the first step)
     Vec3 sigma_dot = Vec3::Zero();  ///< (12)
     Mat3 b_hat_dot = Mat3::Zero();  ///< (20), minus leakage
+    Vec3 eps = Vec3::Zero();        ///< (9) at this step (for re-seating sigma)
   };
 
   /// Torques U2..U4 for the measured state and the desired attitude; fills the rates.
@@ -170,6 +171,7 @@ class AttitudeArsmc {
     out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
     out.e_dot = rate - ref.rate;
     for (int i = 0; i < 3; ++i) out.eps[i] = surface(i, out.e[i], out.e_dot[i]);
+    rates.eps = out.eps;
     if (!initialized_) {  // eq. (13); (14) as printed divides by omega once more
       for (int i = 0; i < 3; ++i) {
         const T w = p_.axis[i].omega;
@@ -215,9 +217,15 @@ class AttitudeArsmc {
   /// Euler step of sigma and b_hat over dt. `adapt_scale` (per axis, in [0, 1])
   /// scales the b_hat rates: the anti-windup of the cascade (0 freezes). b_hat is
   /// projected into [0, b_hat_max]; returns kAdaptClamp when a bound was hit.
-  std::uint32_t integrate(const Rates& rates, T dt, const Vec3& adapt_scale = Vec3::Ones()) noexcept {
+  /// Axes in `reseat` (bit i for axis i) instead take sigma = -eps/omega, eq. (13) at
+  /// the current state: the cascade's anti-windup for an axis whose torque is limited,
+  /// so that the integral of (12) does not wind up while the plant cannot follow it.
+  std::uint32_t integrate(const Rates& rates, T dt, const Vec3& adapt_scale = Vec3::Ones(),
+                          std::uint32_t reseat = 0) noexcept {
     std::uint32_t fl = 0;
     sigma_ = rates.sigma + dt * rates.sigma_dot;
+    for (int i = 0; i < 3; ++i)
+      if (reseat & (1u << i)) sigma_[i] = -rates.eps[i] / p_.axis[i].omega;
     initialized_ = true;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) {

@@ -19,7 +19,9 @@
 // phi_d, theta_d; collective-thrust and torque limits; an X-configuration motor
 // mixer with per-motor limits (motor_mixer.hpp); and anti-windup: while U1 is
 // limited or the tilt limit binds, the ASMC estimates move at `windup_scale` of
-// their rate, and while an axis torque is limited, that axis's b_hat does.
+// their rate; while an axis torque is limited, that axis's b_hat does, and its
+// sigma is re-seated by eq. (13) (s = 0 through the current state) instead of
+// integrating (12), so the recursive surface does not wind up.
 // All limits are off by default (the paper's unlimited actuator).
 // Each step computes every stage first and commits internal states (TDs, ASMC
 // estimates, sigma, b_hat) only when the whole output is finite.
@@ -216,8 +218,13 @@ class CascadeController {
     out.flags |= asmc_.integrate(pos_rates, dt, pos_sat ? p_.windup_scale : T(1));
     if (p_.attitude_law == AttitudeLaw::kArsmc) {
       Vec3 scale;
-      for (int i = 0; i < 3; ++i) scale[i] = (sat_flags & (flag::kSatU2 << i)) ? p_.windup_scale : T(1);
-      out.flags |= arsmc_.integrate(att_rates, dt, scale);
+      std::uint32_t reseat = 0;
+      for (int i = 0; i < 3; ++i) {
+        const bool limited = (sat_flags & (flag::kSatU2 << i)) != 0;
+        scale[i] = limited ? p_.windup_scale : T(1);
+        if (limited) reseat |= 1u << i;
+      }
+      out.flags |= arsmc_.integrate(att_rates, dt, scale, reseat);
     }
     for (int i = 0; i < 3; ++i) {
       td_pos_[i] = td_pos_next[i];

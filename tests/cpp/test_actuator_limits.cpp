@@ -119,3 +119,44 @@ TYPED_TEST(ActuatorLimitsTest, CascadeTiltLimitBoundsCommand) {
 }
 
 }  // namespace
+
+namespace {
+
+// While a torque limit binds, the ARSMC's sigma is re-seated (eq. 13 at the current
+// state) instead of integrating (12): the recursive surface does not wind up, so the
+// yaw comes out of a long saturated turn without a large overshoot.
+TEST(ActuatorLimitsAntiWindup, SaturatedYawTurnDoesNotWindUp) {
+  using T = double;
+  CascadeParams<T> p;
+  p.actuator.enabled = true;
+  p.actuator.torque_max << 1, 1, 0.002;  // a weak yaw: the turn below saturates for seconds
+  p.arsmc.axis[2].omega = 4;             // a fast yaw surface that demands more than 0.002 N m
+  p.arsmc.axis[2].beta = 0.7;
+  CascadeController<T> c;
+  ASSERT_TRUE(c.set_params(p).ok());
+  Plant<T> plant;
+  Plant<T>::State x = Plant<T>::State::Zero();
+  Reference<T> r;
+  r.psi = pi_v<T>() / 4;
+  const T dt = 1e-3;
+  T max_psi = 0, max_s_saturated = 0;
+  int saturated_steps = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const auto out = c.step(x, r, dt);
+    ASSERT_FALSE(out.fault());
+    if (out.flags & flag::kSatU4) {
+      ++saturated_steps;
+      if (k > 0) max_s_saturated = std::max(max_s_saturated, std::abs(out.attitude.s[2]));
+    }
+    x = plant.rk4_step(x, out.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+    max_psi = std::max(max_psi, x[idx::psi]);
+  }
+  EXPECT_GT(saturated_steps, 500);                     // the limit did bind, for long
+  EXPECT_LT(max_s_saturated, 0.01);                    // s held near zero while it did
+  // overshoot below 6 deg (measured 4.7 deg; with sigma integrating through the
+  // saturation instead, s reaches 31 and the yaw overshoots by 128 deg)
+  EXPECT_LT(max_psi - pi_v<T>() / 4, 6 * pi_v<T>() / 180);
+  EXPECT_NEAR(x[idx::psi], pi_v<T>() / 4, 1e-3);       // and it gets there
+}
+
+}  // namespace

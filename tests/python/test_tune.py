@@ -344,13 +344,16 @@ def test_diverging_trials_are_pruned_not_crashed(tmp_path: Path, capsys) -> None
 
 # ----------------------------------------------------------------- presets on the CLI
 
-def test_shipped_preset_only_sets_gain_tables() -> None:
+def test_shipped_preset_only_sets_gains_and_the_actuator_limits() -> None:
     import tomllib
 
     path = builtin_preset_path("paper-vehicle-tuned")
     data = tomllib.loads(path.read_text())
     assert list(data) == ["controller"]
-    assert set(data["controller"]) <= {"asmc", "arsmc", "td"}
+    assert set(data["controller"]) <= {"asmc", "arsmc", "td", "actuator"}
+    # the vehicle's real limits from t = 0: twice the weight, 1 / 1 / 0.3 N m
+    act = data["controller"]["actuator"]
+    assert act["enabled"] and act["u1_max"] == 39.2 and act["torque_max"] == [1.0, 1.0, 0.3]
     for case in (1, 2, 3):
         sc = apply_preset(builtin_scenario(case), path)
         assert sc.trajectory == builtin_scenario(case).trajectory
