@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from quav_harness.cli_args import EXIT_USAGE, OneLineParser, number
 from quav_harness.scenario import (
     DISTURBANCE_KINDS,
     VARIANTS,
@@ -43,44 +44,6 @@ __all__ = ["main", "build_parser", "apply_overrides"]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
-EXIT_USAGE = 2
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error and exit status 2."""
-
-    def error(self, message: str) -> Any:
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range (0, inf)")
-    return v
-
-
-def _nonneg_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [0, inf)")
-    return v
-
-
-def _jobs(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [1, inf)")
-    return v
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -89,24 +52,24 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--variant", choices=VARIANTS, default=None,
                    help="control-law forms: 'consistent' (default of the shipped cases) or 'as-printed' "
                         "(every printed form of the paper; diverges); overrides the file")
-    p.add_argument("--dt", type=_positive_float, default=None, metavar="DT",
+    p.add_argument("--dt", type=number(float, 0, lo_closed=False), default=None, metavar="DT",
                    help="plant step [s], overrides the file (the recording stays on its grid, a whole "
                         "multiple of DT)")
     p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:4], default=None,
                    help="disturbance kind, overrides the file ('random' uses the file's seed, band and rms)")
-    p.add_argument("--disturbance-scale", type=_nonneg_float, default=None, metavar="K",
+    p.add_argument("--disturbance-scale", type=number(float, 0), default=None, metavar="K",
                    help="factor on the disturbance, overrides the file")
-    p.add_argument("--jobs", "-j", type=_jobs, default=None, metavar="N",
+    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="N",
                    help="parallel flights (default: min(flights, cpu count))")
     p.add_argument("--no-figures", action="store_true", help="write only timeseries.csv and metrics.json")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="quav-harness",
+    parser = OneLineParser(prog="quav-harness",
                      description="Reproduce and explore the ASMC/ARSMC cascaded quadrotor controller.")
     sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune,robustness,longflight}",
-                                parser_class=_Parser)
+                                parser_class=OneLineParser)
     sub.required = True
 
     rp = sub.add_parser("reproduce", help="fly the paper's cases 1-3 (Section IV)",

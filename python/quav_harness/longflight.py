@@ -51,6 +51,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from quav_harness.cli_args import OneLineParser, json_safe, number
+
 __all__ = [
     "BOUNDED",
     "ESTIMATES",
@@ -344,19 +346,6 @@ def plot_longflight(results: dict[str, LongFlightResult], path: Path) -> Path:
     return path
 
 
-def _json_safe(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _json_safe(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_json_safe(v) for v in o]
-    if isinstance(o, (float, np.floating)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    return o
-
-
 def summary_markdown(results: dict[str, LongFlightResult], settings: LongFlightSettings) -> str:
     import quavctl
 
@@ -422,7 +411,7 @@ def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSett
                          "blocks": block_errors(r)} for v, r in results.items()},
     }
     p = out_dir / "summary.json"
-    p.write_text(json.dumps(_json_safe(doc), indent=2) + "\n", encoding="utf-8")
+    p.write_text(json.dumps(json_safe(doc), indent=2) + "\n", encoding="utf-8")
     paths["json"] = p
     p = out_dir / "summary.md"
     p.write_text(summary_markdown(results, settings), encoding="utf-8")
@@ -430,21 +419,6 @@ def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSett
     if figures:
         paths["figure"] = plot_longflight(results, out_dir / "longflight.png")
     return paths
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> Any:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _hours(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and 0 < v <= 10):
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range (0, 10]")
-    return v
 
 
 def _dt(text: str) -> float:
@@ -460,32 +434,20 @@ def _dt(text: str) -> float:
     return v
 
 
-def _int_at_least(lo: int) -> Any:
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [{lo}, inf)")
-        return v
-    return parse
-
-
 def build_parser() -> argparse.ArgumentParser:
     d = LongFlightSettings()
-    p = _Parser(prog="quav-harness longflight",
+    p = OneLineParser(prog="quav-harness longflight",
                 description="Fly hover and circling for H simulated hours with measurement noise and the default "
                             "disturbance, with the paper's adaptive laws and with projection bounds + leakage; "
                             "writes DIR/longflight/{estimates_paper.csv,estimates_bounded.csv,summary.json,"
                             "summary.md,longflight.png}. See docs/robustness.md.")
     p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder (default: results)")
-    p.add_argument("--hours", type=_hours, default=d.hours, metavar="H",
+    p.add_argument("--hours", type=number(float, 0, 10, lo_closed=False), default=d.hours, metavar="H",
                    help=f"simulated hours (default {d.hours:g})")
     p.add_argument("--dt", type=_dt, default=d.dt, metavar="DT", help=f"plant step [s] (default {d.dt:g})")
-    p.add_argument("--seed", type=_int_at_least(0), default=d.seed, metavar="S",
+    p.add_argument("--seed", type=number(int, 0), default=d.seed, metavar="S",
                    help=f"noise seed (default {d.seed})")
-    p.add_argument("--jobs", "-j", type=_int_at_least(1), default=None, metavar="J",
+    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
                    help="parallel flights (threads; default: cpu count, at most 2)")
     p.add_argument("--no-figures", action="store_true", help="no longflight.png")
     p.add_argument("--quiet", "-q", action="store_true", help="only the last line")

@@ -74,6 +74,7 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
+from quav_harness.cli_args import OneLineParser, json_safe, number
 from quav_harness import disturbances as _dist
 from quav_harness.scenario import builtin_scenario, to_sim_config
 
@@ -586,19 +587,6 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
 
 # ------------------------------------------------------------------------- outputs
 
-def _json_safe(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _json_safe(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_json_safe(v) for v in o]
-    if isinstance(o, (float, np.floating)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    return o
-
-
 def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_dir: Path, wall_s: float,
                   figures: bool = True, command: str = "") -> dict[str, Path]:
     """flights.csv, summary.csv, summary.md, study.json and (figures) robustness.png in out_dir."""
@@ -628,7 +616,7 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
         "wall_time_s": wall_s, "cpu_count": os.cpu_count(), "summary": summ,
     }
     p = out_dir / "study.json"
-    p.write_text(json.dumps(_json_safe(doc), indent=2) + "\n", encoding="utf-8")
+    p.write_text(json.dumps(json_safe(doc), indent=2) + "\n", encoding="utf-8")
     paths["json"] = p
     if figures:
         paths["figure"] = plot_study(records, settings, out_dir / "robustness.png")
@@ -674,36 +662,6 @@ class _Progress:
             self.bar.close()
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [1, inf)")
-    return v
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [0, inf)")
-    return v
-
-
-def _duration(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and SETTLE_S < v <= 3600):
-        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range ({SETTLE_S:g}, 3600]")
-    return v
-
-
 def _controllers(text: str) -> tuple[str, ...]:
     names = tuple(t.strip() for t in text.split(",") if t.strip())
     bad = [n for n in names if n not in CONTROLLERS]
@@ -712,25 +670,20 @@ def _controllers(text: str) -> tuple[str, ...]:
     return names
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> Any:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
     d = StudySettings()
-    p = _Parser(prog="quav-harness robustness",
+    p = OneLineParser(prog="quav-harness robustness",
                 description="Seeded Monte Carlo of the three controllers over disturbance scale and phase, mass "
                             "profile, initial offset, measurement noise and delay, with the actuator limits of a "
                             "realistic 2 kg quad; writes DIR/robustness/{flights.csv,summary.csv,summary.md,"
                             "study.json,robustness.png}. See docs/robustness.md.")
     p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder (default: results)")
-    p.add_argument("--samples", type=_positive_int, default=d.samples, metavar="N",
+    p.add_argument("--samples", type=number(int, 1), default=d.samples, metavar="N",
                    help=f"samples (each flown by every controller; default {d.samples})")
-    p.add_argument("--jobs", "-j", type=_positive_int, default=None, metavar="J",
+    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
                    help="parallel flights (threads; default: cpu count)")
-    p.add_argument("--seed", type=_seed, default=d.seed, metavar="S", help=f"study seed (default {d.seed})")
-    p.add_argument("--duration", type=_duration, default=d.duration, metavar="S",
+    p.add_argument("--seed", type=number(int, 0), default=d.seed, metavar="S", help=f"study seed (default {d.seed})")
+    p.add_argument("--duration", type=number(float, SETTLE_S, 3600, lo_closed=False), default=d.duration, metavar="S",
                    help=f"flight length [s] (default {d.duration:g})")
     p.add_argument("--controllers", type=_controllers, default=d.controllers, metavar="LIST",
                    help="comma-separated subset of " + ", ".join(CONTROLLERS))

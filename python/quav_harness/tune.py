@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.cli_args import OneLineParser, number
 from quav_harness.scenario import (
     DISTURBANCE_KINDS,
     Scenario,
@@ -755,42 +756,23 @@ def plot_pareto(study: Any, path: Path, objective: Objective) -> Path:
 # --------------------------------------------------------------------------------------
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> Any:
-        self.exit(EXIT_USAGE, f"quav-harness tune: error: {message}\n")
-
-
-def _num(kind: type, lo: float, lo_in: bool) -> Callable[[str], Any]:
-    def conv(text: str) -> Any:
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}"
-                                             ) from None
-        if not (math.isfinite(float(v)) and (v >= lo if lo_in else v > lo)):
-            raise argparse.ArgumentTypeError(f"{text} is outside the allowed range {'[' if lo_in else '('}{lo:g}, inf)")
-        return v
-
-    return conv
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="quav-harness tune",
+    p = OneLineParser(prog="quav-harness tune",
                 description="Tune the ASMC + ARSMC gains over several scenarios at once (Optuna); "
                             "docs/tuning.md describes the objective, the search space and the outputs.")
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO.toml",
                    help="scenario files tuned together (case1, case2, case3: the shipped cases)")
-    p.add_argument("--trials", type=_num(int, 0, True), default=200, metavar="N",
+    p.add_argument("--trials", type=number(int, 0), default=200, metavar="N",
                    help="trials to run in this invocation (default 200; 0: only write the outputs)")
-    p.add_argument("--jobs", "-j", type=_num(int, 1, True), default=None, metavar="J",
+    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
                    help="parallel trials (default: cpu count)")
     p.add_argument("--study", default="quavctl-tune", metavar="NAME", help="study name (default quavctl-tune)")
     p.add_argument("--storage", default=None, metavar="URL",
                    help="Optuna RDB storage URL (default sqlite:///DIR/study.db)")
     p.add_argument("--out", type=Path, default=Path("tuning"), metavar="DIR", help="output folder (default ./tuning)")
     p.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="Optuna sampler (default cmaes)")
-    p.add_argument("--seed", type=_num(int, 0, True), default=0, metavar="S", help="sampler seed (default 0)")
-    p.add_argument("--timeout", type=_num(float, 0, False), default=None, metavar="S",
+    p.add_argument("--seed", type=number(int, 0), default=0, metavar="S", help="sampler seed (default 0)")
+    p.add_argument("--timeout", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                    help="start no new trial after S seconds")
     p.add_argument("--objective", type=Path, default=None, metavar="FILE", help="objective file (targets, limits)")
     p.add_argument("--space", type=Path, default=None, metavar="FILE", help="search-space file (ranges, fixed)")
@@ -801,14 +783,14 @@ def build_parser() -> argparse.ArgumentParser:
                         "(or the centre)")
     p.add_argument("--start", type=Path, default=None, metavar="PRESET",
                    help="fly this preset early on; CMA-ES starts from it (clipped into the ranges)")
-    p.add_argument("--sigma0", type=_num(float, 0, False), default=None, metavar="S",
+    p.add_argument("--sigma0", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                    help="CMA-ES initial step, in ranges scaled to [0, 1] (default 1/6)")
-    p.add_argument("--dt", type=_num(float, 0, False), default=None, metavar="DT",
+    p.add_argument("--dt", type=number(float, 0, lo_closed=False), default=None, metavar="DT",
                    help="plant step of the tuning flights (default: each file's)")
-    p.add_argument("--duration", type=_num(float, 0, False), default=None, metavar="S",
+    p.add_argument("--duration", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                    help="shorten the tuning flights to S seconds")
     p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:4], default=None, help="disturbance kind override")
-    p.add_argument("--disturbance-scale", type=_num(float, 0, True), default=None, metavar="K",
+    p.add_argument("--disturbance-scale", type=number(float, 0), default=None, metavar="K",
                    help="disturbance factor override")
     p.add_argument("--evaluate", nargs="?", const="", default=None, metavar="PRESET",
                    help="only score the scenarios with PRESET (without PRESET: their own gains)")
