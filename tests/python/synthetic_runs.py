@@ -16,23 +16,11 @@ from typing import Any
 
 import numpy as np
 
-SIM_COLUMNS: tuple[str, ...] = (
-    "t",
-    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
-    "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d", "ax_d", "ay_d", "az_d", "psi_d",
-    "phi_cmd", "theta_cmd",
-    "phi_ref", "theta_ref", "psi_ref", "phi_ref_dot", "theta_ref_dot", "psi_ref_dot",
-    "U1", "U2", "U3", "U4", "Ux", "Uy", "Uz",
-    "m", "m_hat", "dhat_x", "dhat_y", "dhat_z",
-    "s_x", "s_y", "s_z",
-    "e_phi", "e_theta", "e_psi", "edot_phi", "edot_theta", "edot_psi",
-    "eps_phi", "eps_theta", "eps_psi", "s_phi", "s_theta", "s_psi",
-    "sigma_phi", "sigma_theta", "sigma_psi",
-    "b0_phi", "b1_phi", "b2_phi", "b0_theta", "b1_theta", "b2_theta", "b0_psi", "b1_psi", "b2_psi",
-    "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
-    "flags",
-)
-ERROR_COLUMNS: tuple[str, ...] = ("ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd")
+import quavctl
+from quav_harness.metrics import ERROR_COLUMNS
+
+#: the simulator's recorded columns, from the extension itself
+SIM_COLUMNS: tuple[str, ...] = tuple(quavctl.column_names())
 ALL_COLUMNS: tuple[str, ...] = SIM_COLUMNS + ERROR_COLUMNS
 
 
