@@ -524,7 +524,8 @@ def _convert(value: Any, tp: Any, path: str, md: typing.Mapping[str, Any]) -> An
     raise TypeError(f"unsupported schema type {tp!r} at {path}")  # pragma: no cover - schema bug
 
 
-def _parse_table(data: dict[str, Any], cls: type, path: str) -> Any:
+def _checked_keys(data: dict[str, Any], cls: type, path: str) -> tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]:
+    """The type hints and the public fields of table class `cls`; ScenarioError for a key it lacks."""
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
     unknown = [k for k in data if k not in fields]
@@ -532,6 +533,11 @@ def _parse_table(data: dict[str, Any], cls: type, path: str) -> Any:
         key = _join(path, unknown[0])
         where = f"[{path}]" if path else "the top level"
         raise ScenarioError(key, f"unknown key {key!r} in {where}; allowed keys: " + ", ".join(fields))
+    return hints, fields
+
+
+def _parse_table(data: dict[str, Any], cls: type, path: str) -> Any:
+    hints, fields = _checked_keys(data, cls, path)
     kwargs: dict[str, Any] = {}
     for name, value in data.items():
         f = fields[name]
@@ -633,13 +639,7 @@ def builtin_scenario(case: int) -> Scenario:
 
 
 def _overlay_table(obj: Any, data: dict[str, Any], cls: type, path: str) -> Any:
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
-    unknown = [k for k in data if k not in fields]
-    if unknown:
-        key = _join(path, unknown[0])
-        where = f"[{path}]" if path else "the top level"
-        raise ScenarioError(key, f"unknown key {key!r} in {where}; allowed keys: " + ", ".join(fields))
+    hints, fields = _checked_keys(data, cls, path)
     kwargs: dict[str, Any] = {}
     for name, value in data.items():
         f = fields[name]
