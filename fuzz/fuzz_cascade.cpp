@@ -101,7 +101,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     const auto ob = b.step(x, r, dt);
     require(ob.u.allFinite());
-    require(std::memcmp(oa.u.data(), ob.u.data(), sizeof(double) * 4) == 0 || (std::isnan(oa.u[0]) && std::isnan(ob.u[0])));
+    require(std::memcmp(oa.u.data(), ob.u.data(), sizeof(double) * 4) == 0);  // both finite: bit for bit
     require(oa.flags == ob.flags);
   }
   return 0;
