@@ -45,7 +45,7 @@ namespace quavctl {
 
 template <class T>
 struct ArsmcAxisParams {
-  T lam = T(0.5);          ///< lambda of (9) (> 0)
+  T lambda = T(0.5);       ///< lambda of (9) (> 0); key "lam" in bindings, TOML and reports
   T alpha = T(1.4);        ///< alpha of (9), in (1, 2)
   T beta = T(0.5);         ///< beta of (12), in (0, 1)
   T omega = T(0.5);        ///< omega of (11) (> 0)
@@ -56,7 +56,7 @@ struct ArsmcAxisParams {
 
   ValidationReport validate(const char* prefix) const noexcept {
     ValidationReport r;
-    r.positive(prefix, "lam", lam);
+    r.positive(prefix, "lam", lambda);
     r.open_interval(prefix, "alpha", alpha, T(1), T(2), "(1, 2)");
     r.open_interval(prefix, "beta", beta, T(0), T(1), "(0, 1)");
     r.positive(prefix, "omega", omega);
@@ -188,7 +188,7 @@ class AttitudeArsmc {
       const T s = eps + a.omega * rates.sigma[i];
       out.s[i] = s;
       rates.sigma_dot[i] = sig(eps, a.beta);
-      const T la = a.lam * a.alpha;
+      const T la = a.lambda * a.alpha;
       const T aed = std::abs(ed);
       if (aed < p_.e_dot_floor) out.flags |= (flag::kEdotFloorPhi << i);
       const T gfl = std::pow(std::max(aed, p_.e_dot_floor), T(1) - a.alpha);  // floored |e_dot|^(1-alpha)
@@ -250,7 +250,7 @@ class AttitudeArsmc {
   /// The NTSM surface eps of eq. (9) (or its printed form) for axis i.
   T surface(int i, T e, T ed) const noexcept {
     const ArsmcAxisParams<T>& a = p_.axis[i];
-    return f_.ntsm_e_power ? e + a.lam * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lam * sig(ed, a.alpha);
+    return f_.ntsm_e_power ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lambda * sig(ed, a.alpha);
   }
 
  private:

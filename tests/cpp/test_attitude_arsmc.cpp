@@ -143,7 +143,7 @@ TYPED_TEST(ArsmcTest, Sigma0MakesSZeroOnFirstStep) {
     EXPECT_NEAR(out.s[i], T(0), tight<T>()) << i;
   }
   // eps of (9): e + lambda sig^alpha(e_dot)
-  EXPECT_NEAR(out.eps[0], T(0.3) + this->p.axis[0].lam * sig(T(0.4), this->p.axis[0].alpha), tight<T>());
+  EXPECT_NEAR(out.eps[0], T(0.3) + this->p.axis[0].lambda * sig(T(0.4), this->p.axis[0].alpha), tight<T>());
   EXPECT_NEAR(out.eps[1], T(-0.2), tight<T>());
   // s = 0 so b_hat does not move on the first step
   EXPECT_NEAR(this->c.b_hat().norm(), T(0), tight<T>());
@@ -174,7 +174,7 @@ TYPED_TEST(ArsmcTest, PrintedNtsmSurface) {
   f.ntsm_e_power = true;
   AttitudeArsmc<T> printed;
   ASSERT_TRUE(printed.set_params(this->p, this->vp, f).ok());
-  const T lam = this->p.axis[0].lam, a = this->p.axis[0].alpha;
+  const T lam = this->p.axis[0].lambda, a = this->p.axis[0].alpha;
   EXPECT_NEAR(this->c.surface(0, T(0.3), T(-0.1)), T(0.3) - lam * std::pow(T(0.1), a), tight<T>());
   EXPECT_NEAR(printed.surface(0, T(0.3), T(-0.1)), T(0.3) - lam * std::pow(T(0.3), a), tight<T>());
   EXPECT_EQ(printed.surface(0, T(0.3), T(0)), T(0.3));
@@ -369,7 +369,7 @@ TYPED_TEST(ArsmcTest, ClosedLoopConvergesWithinPredictedTime) {
   const ArsmcParams<T> gains;
   for (int axis = 0; axis < 3; ++axis) {
     const auto& a = gains.axis[axis];
-    const double beta = double(a.beta), omega = double(a.omega), lam = double(a.lam), alpha = double(a.alpha);
+    const double beta = double(a.beta), omega = double(a.omega), lam = double(a.lambda), alpha = double(a.alpha);
     const double t_eps = std::pow(double(e0), 1 - beta) / (omega * (1 - beta));
     const double t_e = std::pow(lam, 1 / alpha) * std::pow(double(e0), 1 - 1 / alpha) / (1 - 1 / alpha);
     const double bound = t_eps + t_e + 0.5;
