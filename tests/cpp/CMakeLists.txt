@@ -72,3 +72,11 @@ add_test(NAME example_autopilot_loop_installed
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_example.cmake)
 set_tests_properties(example_autopilot_loop_installed PROPERTIES TIMEOUT 300)
+
+# Golden replay (golden_replay.hpp): record_golden writes tests/data/golden_*.bin (by hand,
+# not a test); test_golden_replay (picked up by the glob above) reads them from here.
+add_executable(record_golden record_golden.cpp)
+target_link_libraries(record_golden PRIVATE quavctl::quavctl quavctl_test_options)
+if(TARGET test_golden_replay)
+  target_compile_definitions(test_golden_replay PRIVATE QUAVCTL_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+endif()
