@@ -3,8 +3,10 @@
 // TDs on position and yaw; injected faults) go through CascadeController::step open loop;
 // every U1..U4 and flags value at every step, and every diagnostic of CascadeOutput at
 // the stored steps, must match the stored values: double within 1e-12, float within 1e-5,
-// relative to max(|stored|, 1e-3 * the largest |value| of that field in the flight) (the
-// floor keeps a value that crosses zero from asking for an absolute 1e-27). Flags are
+// relative to max(|stored|, the largest |value| of that field in the flight). The floor is
+// the field's own scale because a value that crosses zero is a sum of terms of that
+// scale (U2 = U_eq + U_sw, s = eps + omega sigma): reordering such a sum changes it by
+// an ulp of the terms, 1e-7 of the scale in float, whatever the value. Flags are
 // compared exactly. A faulted step returns finite U but may report non-finite diagnostics
 // (the overflowing law's values); those must match exactly (inf == inf, NaN with NaN).
 #include <gtest/gtest.h>
@@ -18,7 +20,7 @@
 
 namespace {
 
-constexpr int kFlagIdx[] = {4, 21, 27, 55};  // cascade, position, command, attitude flags
+constexpr int kFlagIdx[] = {4, 27, 32, 69};  // cascade, position, command, attitude flags (golden::flatten)
 
 bool is_flag(int j) { return std::find(std::begin(kFlagIdx), std::end(kFlagIdx), j) != std::end(kFlagIdx); }
 
@@ -57,7 +59,7 @@ TYPED_TEST(GoldenReplay, EveryFlightMatchesTheRecording) {
           continue;
         }
         if (a == b || (std::isnan(a) && std::isnan(b))) continue;  // also the inf diagnostics of a fault step
-        const double bound = tol * std::max(std::abs(b), 1e-3 * scale[j]);
+        const double bound = tol * std::max(std::abs(b), scale[j]);
         if (!(std::abs(a - b) <= bound)) {
           ADD_FAILURE() << "step " << k << " field " << j << ": got " << a << ", recorded " << b << " (|diff| "
                         << std::abs(a - b) << " > " << bound << ")";
