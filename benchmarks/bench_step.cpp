@@ -1,22 +1,34 @@
-// Cost of one control step of the full cascade (ASMC + eq. (3) + TDs + ARSMC) and of
-// one RK4 step of the plant of eq. (4), in float and double.
+// Cost of the flight code, in float and double:
+//  - one full control step of the cascade (CascadeController::step: output() + update()),
+//  - the command-ready latency (CascadeController::output(): U1..U4 before the internal
+//    states advance, what an autopilot waits for before it writes the motors),
+//  - one RK4 step of the plant of eq. (4) (Plant::rk4_step),
+//  - one 30 s flight of the simulator at dt = 1e-4 (300,000 plant and controller steps).
 //
 // Realistic inputs: a closed-loop flight of paper case 1 (trajectory eq. (50), 2 kg,
-// controller and plant at 1 kHz, 10 s) is recorded first; the controller benchmark then
-// replays the recorded (state, reference) pairs through a controller, which therefore
+// controller and plant at 1 kHz, 10 s) is recorded first; the controller benchmarks
+// replay the recorded (state, reference) pairs through a controller, which therefore
 // walks through exactly the internal states of that flight (reset at each wrap-around).
-// Only CascadeController::step is inside the timed loop. Not a test: run bench_step.
+// The output() benchmark first flies 2,000 steps of the recording, then calls only output()
+// on the following pairs: output() leaves every internal state as it was, so this times
+// exactly the command-ready latency on a mid-flight controller.
+//
+// `bench_step --count` runs a fixed number of calls through non-inlined wrappers, for
+//   valgrind --tool=callgrind --toggle-collect='count_*' build/benchmarks/bench_step --count
+// (instructions per call = Ir of count_X / the calls it prints): deterministic, unlike
+// wall time on a shared machine. Not a test: run bench_step by hand.
 #include <quavctl/quavctl.hpp>
+#include <quavctl/sim/sim.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <type_traits>
 #include <vector>
 
 #if QUAVCTL_HAVE_GBENCH
 #include <benchmark/benchmark.h>
-#else
-#include <chrono>
 #endif
 
 namespace {
@@ -65,20 +77,34 @@ const Recording<T>& recording() {
   return rec;
 }
 
-/// Replays the recorded flight through a controller, one step per call.
+/// Replays the recorded flight through a controller, one call per invocation.
 template <class T>
 struct ControllerReplay {
   const Recording<T>& rec = recording<T>();
   quavctl::CascadeController<T> ctl;
   int i = 0;
-  T step() {
-    const quavctl::CascadeOutput<T> out = ctl.step(rec.x[i], rec.ref[i], Recording<T>::kDt);
+  void next() {
     if (++i == Recording<T>::kSteps) {
       i = 0;
       ctl.reset();
     }
-    return out.u[0];
   }
+  T step() {
+    const T u1 = ctl.step(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0];
+    next();
+    return u1;
+  }
+  /// output() alone, after a warm-up of 2,000 full steps; the inputs advance, the states do not.
+  T output() {
+    if (!warm) {
+      for (int k = 0; k < 2000; ++k) step();
+      warm = true;
+    }
+    const T u1 = ctl.output(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0];
+    if (++i == Recording<T>::kSteps) i = 2000;
+    return u1;
+  }
+  bool warm = false;
 };
 
 /// Steps the plant from the recorded states with the recorded inputs.
@@ -94,13 +120,99 @@ struct PlantReplay {
   }
 };
 
+/// One default 30 s flight (paper case 1, dt = 1e-4, 1 ms recording), seconds of wall time.
+double flight_seconds() {
+  quavctl::sim::Simulator<double> sim;
+  sim.configure(quavctl::sim::SimConfig<double>{});
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto res = sim.run();
+  const auto t1 = std::chrono::steady_clock::now();
+  if (res.rows() == 0) std::printf("flight failed\n");
+  return std::chrono::duration<double>(t1 - t0).count();
+}
+
+template <class T>
+const char* scalar_name() {
+  return std::is_same<T, float>::value ? "float" : "double";
+}
+
+// ---- fixed-count mode for callgrind ----
+template <class T>
+__attribute__((noinline)) T count_step(ControllerReplay<T>& c, long n) {
+  T s = T(0);
+  for (long k = 0; k < n; ++k) s += c.step();
+  return s;
+}
+template <class T>
+__attribute__((noinline)) T count_output(ControllerReplay<T>& c, long n) {
+  T s = T(0);
+  for (long k = 0; k < n; ++k) s += c.output();
+  return s;
+}
+template <class T>
+__attribute__((noinline)) T count_rk4(PlantReplay<T>& p, long n) {
+  T s = T(0);
+  for (long k = 0; k < n; ++k) s += p.step()[2];
+  return s;
+}
+
+template <class T>
+void count(long n) {
+  ControllerReplay<T> c;
+  ControllerReplay<T> o;
+  PlantReplay<T> p;
+  o.output();  // warm-up outside the counted region
+  volatile T sink = count_step(c, n) + count_rk4(p, n) + count_output(o, n - 1);
+  (void)sink;
+  std::printf("%s: %ld calls of count_step and count_rk4, %ld of count_output\n", scalar_name<T>(), n, n - 1);
+}
+
+// ---- plain std::chrono harness ----
+template <class F>
+double ns_per_call(long iters, F&& f) {
+  for (long i = 0; i < iters / 10; ++i) f();  // warm-up
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long i = 0; i < iters; ++i) f();
+  const auto t1 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double, std::nano>(t1 - t0).count() / double(iters);
+}
+
+template <class T>
+void run_chrono(long iters) {
+  ControllerReplay<T> c, o;
+  PlantReplay<T> p;
+  volatile T sink = T(0);
+  const double step_ns = ns_per_call(iters, [&] { sink = sink + c.step(); });
+  const double out_ns = ns_per_call(iters, [&] { sink = sink + o.output(); });
+  const double plant_ns = ns_per_call(iters, [&] { sink = sink + p.step()[2]; });
+  std::printf("%-6s step %7.1f ns   output() %7.1f ns   rk4_step %7.1f ns\n", scalar_name<T>(), step_ns, out_ns,
+              plant_ns);
+  (void)sink;
+}
+
+}  // namespace
+
 #if QUAVCTL_HAVE_GBENCH
+
+namespace {
 
 template <class T>
 void BM_CascadeStep(benchmark::State& st) {
   ControllerReplay<T> replay;
   for (auto _ : st) {
     T u1 = replay.step();
+    benchmark::DoNotOptimize(u1);
+  }
+  st.SetItemsProcessed(st.iterations());
+}
+
+/// Command-ready latency: output() alone on a mid-flight controller.
+template <class T>
+void BM_CascadeOutput(benchmark::State& st) {
+  ControllerReplay<T> replay;
+  replay.output();
+  for (auto _ : st) {
+    T u1 = replay.output();
     benchmark::DoNotOptimize(u1);
   }
   st.SetItemsProcessed(st.iterations());
@@ -116,49 +228,48 @@ void BM_PlantRk4Step(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations());
 }
 
+void BM_Flight30s(benchmark::State& st) {
+  for (auto _ : st) {
+    quavctl::sim::Simulator<double> sim;
+    sim.configure(quavctl::sim::SimConfig<double>{});
+    auto res = sim.run();
+    benchmark::DoNotOptimize(res.data.data());
+  }
+}
+
 BENCHMARK_TEMPLATE(BM_CascadeStep, float);
 BENCHMARK_TEMPLATE(BM_CascadeStep, double);
+BENCHMARK_TEMPLATE(BM_CascadeOutput, float);
+BENCHMARK_TEMPLATE(BM_CascadeOutput, double);
 BENCHMARK_TEMPLATE(BM_PlantRk4Step, float);
 BENCHMARK_TEMPLATE(BM_PlantRk4Step, double);
+BENCHMARK(BM_Flight30s)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
-BENCHMARK_MAIN();
-
-#else  // plain std::chrono harness
-
-template <class T>
-const char* scalar_name() {
-  return std::is_same<T, float>::value ? "float" : "double";
+int main(int argc, char** argv) {
+  if (argc > 1 && std::strcmp(argv[1], "--count") == 0) {
+    count<float>(20000);
+    count<double>(20000);
+    return 0;
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
 }
 
-template <class F>
-double ns_per_call(long iters, F&& f) {
-  for (long i = 0; i < iters / 10; ++i) f();  // warm-up
-  const auto t0 = std::chrono::steady_clock::now();
-  for (long i = 0; i < iters; ++i) f();
-  const auto t1 = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::nano>(t1 - t0).count() / double(iters);
-}
+#else
 
-template <class T>
-void run(long iters) {
-  ControllerReplay<T> c;
-  PlantReplay<T> p;
-  volatile T sink = T(0);
-  const double ctl_ns = ns_per_call(iters, [&] { sink = sink + c.step(); });
-  const double plant_ns = ns_per_call(iters, [&] { sink = sink + p.step()[2]; });
-  std::printf("%-6s CascadeController::step %8.1f ns   Plant::rk4_step %8.1f ns\n", scalar_name<T>(), ctl_ns,
-              plant_ns);
-  (void)sink;
-}
-
-}  // namespace
-
-int main() {
-  const long iters = 1000000;
-  run<float>(iters);
-  run<double>(iters);
+int main(int argc, char** argv) {
+  if (argc > 1 && std::strcmp(argv[1], "--count") == 0) {
+    count<float>(20000);
+    count<double>(20000);
+    return 0;
+  }
+  run_chrono<float>(1000000);
+  run_chrono<double>(1000000);
+  std::printf("flight 30 s at dt = 1e-4 (double): %.3f s\n", flight_seconds());
   return 0;
 }
 

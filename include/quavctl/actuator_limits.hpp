@@ -30,7 +30,7 @@ struct ActuatorLimits {
   ValidationReport validate(const char* prefix = "actuator") const noexcept {
     ValidationReport r;
     r.nonnegative(prefix, "u1_min", u1_min);
-    if (!(std::isfinite(u1_max) && u1_max > u1_min)) r.add(prefix, "u1_max", "(u1_min, inf)", double(u1_max));
+    if (!(is_finite(u1_max) && u1_max > u1_min)) r.add(prefix, "u1_max", "(u1_min, inf)", double(u1_max));
     r.positive_each(prefix, "torque_max", torque_max);
     r.open_interval(prefix, "tilt_max", tilt_max, T(0), pi_v<T>() / 2, "(0, pi/2)");
     return r;

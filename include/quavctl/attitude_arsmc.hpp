@@ -104,7 +104,10 @@ class AttitudeArsmc {
   using Mat3 = Eigen::Matrix<T, 3, 3>;
   using State = typename Plant<T>::State;
 
-  AttitudeArsmc() { reset(); }
+  AttitudeArsmc() {
+    fold();
+    reset();
+  }
 
   /// Set gains, nominal vehicle (J, d, drag and its sign) and printed-form switches.
   /// Invalid input keeps the old parameters and returns the issues.
@@ -116,6 +119,7 @@ class AttitudeArsmc {
       p_ = p;
       model_ = model;
       f_ = f;
+      fold();
       reset();
     }
     return r;
@@ -136,7 +140,7 @@ class AttitudeArsmc {
     std::uint32_t fl = 0;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) {
-        const T b = std::isfinite(b_hat0(i, j)) ? sat(b_hat0(i, j), T(0), p_.b_hat_max) : T(0);
+        const T b = is_finite(b_hat0(i, j)) ? sat(b_hat0(i, j), T(0), p_.b_hat_max) : T(0);
         if (b != b_hat0(i, j)) fl |= flag::kAdaptClamp;
         b_hat_(i, j) = b;
       }
@@ -158,60 +162,80 @@ class AttitudeArsmc {
   /// step whose torque or next sigma, b_hat would overflow (kNonFiniteOutput).
   AttitudeOutput<T> compute(const State& x, const AttitudeReference<T>& ref, T dt, Rates& rates) const noexcept {
     AttitudeOutput<T> out;
-    out.flags = input_faults(x, ref, dt);
+    compute_into(x, ref, dt, out, rates, true);
+    return out;
+  }
+
+  /// compute() into `out` (every field written); `check_inputs` false skips the input
+  /// checks, for a caller that has made them (the cascade checks its inputs once).
+  void compute_into(const State& x, const AttitudeReference<T>& ref, T dt, AttitudeOutput<T>& out, Rates& rates,
+                    bool check_inputs) const noexcept {
+    out.flags = check_inputs ? input_faults(x, ref, dt) : 0u;
     out.sigma = sigma_;
     out.b_hat = b_hat_;
-    rates = Rates{};
     rates.sigma = sigma_;
-    if (out.flags) return out;
-
-    const Vec3 ang = x.template segment<3>(idx::att);
-    const Vec3 rate = x.template segment<3>(idx::rate);
-    out.e = ang - ref.angle;
-    out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
-    out.e_dot = rate - ref.rate;
-    for (int i = 0; i < 3; ++i) out.eps[i] = surface(i, out.e[i], out.e_dot[i]);
-    rates.eps = out.eps;
-    if (!initialized_) {  // eq. (13); (14) as printed divides by omega once more
-      for (int i = 0; i < 3; ++i) {
-        const T w = p_.axis[i].omega;
-        rates.sigma[i] = -out.eps[i] / (f_.sigma0_stray_omega ? w * w : w);
-      }
-      out.sigma = rates.sigma;
+    if (out.flags) {
+      out.torque.setZero();
+      out.e.setZero();
+      out.e_dot.setZero();
+      out.eps.setZero();
+      out.s.setZero();
+      rates.sigma_dot.setZero();
+      rates.b_hat_dot.setZero();
+      rates.eps.setZero();
+      return;
     }
 
-    const Vec3 kd = model_.rot_drag_gain();
     for (int i = 0; i < 3; ++i) {
       const ArsmcAxisParams<T>& a = p_.axis[i];
-      const T J = model_.inertia[i];
-      const T e = out.e[i], ed = out.e_dot[i], eps = out.eps[i];
-      const T s = eps + a.omega * rates.sigma[i];
-      out.s[i] = s;
-      rates.sigma_dot[i] = sig(eps, a.beta);
-      const T la = a.lambda * a.alpha;
+      const Axis& c = c_[i];
+      const T rate = x[idx::rate + i];
+      T e = x[idx::att + i] - ref.angle[i];
+      if (i == 2) e = wrap_pi(e);  // yaw error the short way round
+      const T ed = rate - ref.rate[i];
       const T aed = std::abs(ed);
-      if (aed < p_.e_dot_floor) out.flags |= (flag::kEdotFloorPhi << i);
-      const T gfl = std::pow(std::max(aed, p_.e_dot_floor), T(1) - a.alpha);  // floored |e_dot|^(1-alpha)
-      const T drag = f_.eq18_drag_plus ? model_.arm_length * model_.rot_drag[i] * rate[i] : -kd[i] * rate[i];
-      const T u_eq =
-          J / la * (-sig(ed, T(2) - a.alpha) - gfl * a.omega * rates.sigma_dot[i]) + drag + J * ref.accel[i];
+      const T sg = sgn(ed);
+      // one power per axis: p = |e_dot|^(alpha-1) gives sig^alpha = sg |e_dot| p,
+      // sig^(2-alpha) = sg |e_dot| / p and the floored |e_dot|^(1-alpha) = 1/p
+      const T pw = aed > T(0) ? std::pow(aed, a.alpha - T(1)) : T(0);
+      const T sig_a = sg * (aed * pw);
+      const T sig_2ma = pw > T(0) ? sg * (aed / pw) : T(0);
+      const T eps = f_.ntsm_e_power ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;
+      if (!initialized_) rates.sigma[i] = -eps / c.sigma0_div;  // eq. (13); (14) as printed: omega^2
+      const T s = eps + a.omega * rates.sigma[i];
+      const T sig_eps = c.beta_half ? sgn(eps) * std::sqrt(std::abs(eps)) : sig(eps, a.beta);
+      T gfl;  // floored |e_dot|^(1-alpha)
+      if (aed < p_.e_dot_floor) {
+        out.flags |= (flag::kEdotFloorPhi << i);
+        gfl = c.floor_pow;
+      } else {
+        gfl = T(1) / pw;
+      }
+      const T drag = c.drag * rate;
+      const T u_eq = c.gain * (-sig_2ma - gfl * a.omega * sig_eps) + drag + c.inertia * ref.accel[i];
       const T bound = b_hat_(i, 0) + b_hat_(i, 1) * std::abs(e) + b_hat_(i, 2) * aed;
-      const T adapt = (f_.eq19_plus_sign ? T(1) : T(-1)) * (f_.eq19_no_inertia ? T(1) : J) * bound * sgn(s);
-      const T u_sw = -J / la * gfl * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
+      const T adapt = c.adapt * bound * sgn(s);
+      const T u_sw = -c.gain * gfl * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
       out.torque[i] = u_eq + u_sw;
+      out.e[i] = e;
+      out.e_dot[i] = ed;
+      out.eps[i] = eps;
+      out.s[i] = s;
+      rates.eps[i] = eps;
+      rates.sigma_dot[i] = sig_eps;
       const T as = std::abs(s);
       rates.b_hat_dot(i, 0) = a.eta0 * as;
       rates.b_hat_dot(i, 1) = a.eta1 * std::abs(e) * as;
       rates.b_hat_dot(i, 2) = a.eta2 * aed * as;
     }
-    rates.b_hat_dot -= p_.leak_b * b_hat_;
+    if (!initialized_) out.sigma = rates.sigma;
+    if (p_.leak_b != T(0)) rates.b_hat_dot -= p_.leak_b * b_hat_;
     // the step must leave finite states: overflow is a fault, not a new state
-    if (!out.torque.allFinite() || !(rates.sigma + dt * rates.sigma_dot).allFinite() ||
-        !(b_hat_ + dt * rates.b_hat_dot).allFinite()) {
+    if (!all_finite(out.torque) || !all_finite(rates.sigma + dt * rates.sigma_dot) ||
+        !all_finite(b_hat_ + dt * rates.b_hat_dot)) {
       out.flags |= flag::kNonFiniteOutput;
       out.torque.setZero();
     }
-    return out;
   }
 
   /// Euler step of sigma and b_hat over dt. `adapt_scale` (per axis, in [0, 1])
@@ -254,9 +278,35 @@ class AttitudeArsmc {
   }
 
  private:
+  /// Per-axis constants folded at set_params.
+  struct Axis {
+    T gain = T(0);        ///< J / (lambda alpha) of (18), (19)
+    T floor_pow = T(0);   ///< delta^(1 - alpha): the floored |e_dot|^(1-alpha) below the floor
+    T drag = T(0);        ///< -sd k_i d of (18) (or the printed +d k_i)
+    T inertia = T(0);     ///< J_i
+    T adapt = T(0);       ///< -J (or the printed +1 / no J) of the adaptive term of (19)
+    T sigma0_div = T(1);  ///< omega (eq. 13) or omega^2 (printed 14)
+    bool beta_half = false;  ///< beta = 1/2: sig^beta by sqrt
+  };
+  void fold() noexcept {
+    const Vec3 kd = model_.rot_drag_gain();
+    for (int i = 0; i < 3; ++i) {
+      const ArsmcAxisParams<T>& a = p_.axis[i];
+      Axis& c = c_[i];
+      c.inertia = model_.inertia[i];
+      c.gain = c.inertia / (a.lambda * a.alpha);
+      c.floor_pow = std::pow(p_.e_dot_floor, T(1) - a.alpha);
+      c.drag = f_.eq18_drag_plus ? model_.arm_length * model_.rot_drag[i] : -kd[i];
+      c.adapt = (f_.eq19_plus_sign ? T(1) : T(-1)) * (f_.eq19_no_inertia ? T(1) : c.inertia);
+      c.sigma0_div = f_.sigma0_stray_omega ? a.omega * a.omega : a.omega;
+      c.beta_half = a.beta == T(0.5);
+    }
+  }
+
   ArsmcParams<T> p_{};
   VehicleParams<T> model_{};
   PrintedForms f_{};
+  Axis c_[3] = {};
   Vec3 sigma_ = Vec3::Zero();
   Mat3 b_hat_ = Mat3::Zero();
   bool initialized_ = false;

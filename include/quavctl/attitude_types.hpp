@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include "quavctl/math.hpp"
 
 namespace quavctl {
 
@@ -12,7 +13,7 @@ template <class T>
 struct AttitudeReference {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   Vec3 angle = Vec3::Zero(), rate = Vec3::Zero(), accel = Vec3::Zero();
-  bool finite() const noexcept { return angle.allFinite() && rate.allFinite() && accel.allFinite(); }
+  bool finite() const noexcept { return all_finite(angle) && all_finite(rate) && all_finite(accel); }
 };
 
 template <class T>

@@ -8,13 +8,18 @@
 //   -> PositionAsmc (36)-(40), (48)            : U_x, U_y, U_z
 //   -> desired_attitude (3), measured psi      : phi_d, theta_d, U1
 //   -> a TD per commanded angle (5)            : (angle, rate, accel) references
-//      (psi_d from the reference, or through a TD when td_on_yaw)
+//      (psi_d from the reference, or through a TD when td_on_yaw; the TD's input is
+//      unwrapped, so a +-pi wrap of psi_d does not reach it as a 2 pi step)
 //   -> attitude law: ARSMC (9)-(21), or the comparison SMC / backstepping SMC
 //   -> U2, U3, U4.
 // TDs follow "use, then advance": the reference used at time t is the TD state at
 // t, and the TD then integrates its input over [t, t + dt]. A TD starts at its
 // input's first value with zero derivatives. The attitude TDs take the commanded
-// angles after the tilt limit.
+// angles after the tilt limit (phi_d is still the one of the unlimited theta_d: open).
+// output() computes the command (U1..U4 and every diagnostic) without advancing any
+// state, update() then advances them; step() = output() + update(). The inputs are
+// checked once per step, constants are folded at set_params, and only the TDs in use
+// advance.
 // Beyond the paper (Section V leaves saturation to future work): a tilt limit on
 // phi_d, theta_d; collective-thrust and torque limits; an X-configuration motor
 // mixer with per-motor limits (motor_mixer.hpp); and anti-windup: while U1 is
@@ -47,6 +52,7 @@
 #include "quavctl/tracking_differentiator.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
+#include "quavctl/math.hpp"
 
 namespace quavctl {
 
@@ -96,8 +102,8 @@ struct Reference {
   Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
   T psi = T(0), psi_dot = T(0), psi_ddot = T(0);
   bool finite() const noexcept {
-    return p.allFinite() && v.allFinite() && a.allFinite() && std::isfinite(psi) && std::isfinite(psi_dot) &&
-           std::isfinite(psi_ddot);
+    return all_finite(p) && all_finite(v) && all_finite(a) && is_finite(psi) && is_finite(psi_dot) &&
+           is_finite(psi_ddot);
   }
 };
 
@@ -139,15 +145,25 @@ class CascadeController {
     arsmc_.reset();
     for (auto& td : td_pos_) td.reset();
     for (auto& td : td_att_) td.reset();
+    pending_ = false;
   }
 
   T m_hat() const noexcept { return asmc_.m_hat(); }
 
-  CascadeOutput<T> step(const State& x, const Reference<T>& ref, T dt) noexcept {
-    CascadeOutput<T> out;
-    out.flags = input_faults(x, ref, dt);
-    if (!(dt <= p_.dt_max)) out.flags |= flag::kBadDt;
-    if (out.flags) return safe(out);
+  /// The command for this step: U1..U4 and every diagnostic, before any internal state
+  /// advances (what an autopilot writes to the motors first). Changes no internal state;
+  /// update() then advances the states with what this call computed. The reference stays
+  /// valid until the next call of output(), step() or set_params().
+  const CascadeOutput<T>& output(const State& x, const Reference<T>& ref, T dt) noexcept {
+    pending_ = false;
+    CascadeOutput<T>& out = out_;
+    std::uint32_t in_flags = input_faults(x, ref, dt);  // the one input check of the step
+    if (!(dt <= p_.dt_max)) in_flags |= flag::kBadDt;
+    if (in_flags) {
+      out = CascadeOutput<T>{};
+      out.flags = in_flags;
+      return safe(out);
+    }
 
     // position reference: analytic, or the current TD states
     PositionReference<T>& pr = out.position_ref;
@@ -156,8 +172,7 @@ class CascadeController {
     pr.a = ref.a;
     if (p_.td_on_position)
       for (int i = 0; i < 3; ++i) current(td_pos_[i], ref.p[i], pr.p[i], pr.v[i], pr.a[i]);
-    typename PositionAsmc<T>::Rates pos_rates;
-    out.position = asmc_.compute(x, pr, dt, pos_rates);
+    asmc_.compute_into(x, pr, dt, out.position, pos_rates_, false);
 
     // eq. (3), then the tilt limit
     const Vec3& f = out.position.force;
@@ -173,19 +188,20 @@ class CascadeController {
     AttitudeReference<T>& ar = out.attitude_ref;
     current(td_att_[0], out.command.phi_d, ar.angle[0], ar.rate[0], ar.accel[0]);
     current(td_att_[1], out.command.theta_d, ar.angle[1], ar.rate[1], ar.accel[1]);
+    // the yaw TD takes psi_d unwrapped: a +-pi wrap of the reference is no 2 pi step
+    const T psi_in = (p_.td_on_yaw && td_att_[2].initialized()) ? yaw_in_ + wrap_pi(ref.psi - yaw_in_) : ref.psi;
     if (p_.td_on_yaw) {
-      current(td_att_[2], ref.psi, ar.angle[2], ar.rate[2], ar.accel[2]);
+      current(td_att_[2], psi_in, ar.angle[2], ar.rate[2], ar.accel[2]);
     } else {
       ar.angle[2] = ref.psi;
       ar.rate[2] = ref.psi_dot;
       ar.accel[2] = ref.psi_ddot;
     }
 
-    typename AttitudeArsmc<T>::Rates att_rates;
     switch (p_.attitude_law) {
       case AttitudeLaw::kSmc: out.attitude = smc_.step(x, ar, dt); break;
       case AttitudeLaw::kBsmc: out.attitude = bsmc_.step(x, ar, dt); break;
-      default: out.attitude = arsmc_.compute(x, ar, dt, att_rates); break;
+      default: arsmc_.compute_into(x, ar, dt, out.attitude, att_rates_, false); break;
     }
 
     // limits and mixing
@@ -193,44 +209,80 @@ class CascadeController {
     out.u_unlimited = out.u;
     std::uint32_t sat_flags = p_.actuator.apply(out.u);
     if (p_.mixer.enabled) sat_flags |= mixer_.mix(out.u, out.motor_thrust);
-    out.flags |= out.position.flags | out.command.flags | out.attitude.flags | sat_flags;
-    if (!out.u.allFinite() || out.fault()) {
+    out.flags = out.position.flags | out.command.flags | out.attitude.flags | sat_flags;
+    if (!all_finite(out.u) || out.fault()) {
       out.flags |= flag::kNonFiniteOutput;
       return safe(out);
     }
+    pending_ = true;
+    pending_dt_ = dt;
+    pending_sat_ = sat_flags | tilt;
+    pending_p_ = ref.p;
+    pending_psi_ = psi_in;
+    return out;
+  }
 
-    // the TDs' next states must be finite too; then commit everything at once
-    TrackingDifferentiator<T> td_pos_next[3] = {td_pos_[0], td_pos_[1], td_pos_[2]};
-    TrackingDifferentiator<T> td_att_next[3] = {td_att_[0], td_att_[1], td_att_[2]};
+  /// Advance every internal state (TDs, ASMC estimates with anti-windup, sigma, b_hat)
+  /// over the dt of the last output(), with what it computed; once per output(). When a
+  /// TD's next state would not be finite nothing advances and kNonFiniteOutput is
+  /// returned (step() then sends the safe output). Returns the flags the update added
+  /// (also OR-ed into the last output's flags); 0 with nothing pending.
+  std::uint32_t update() noexcept {
+    if (!pending_) return 0;
+    pending_ = false;
+    const T dt = pending_dt_;
+    // the TDs' next states must be finite; then commit everything at once
+    Vec3 pos_next[3], att_next[3];
     bool finite_next = true;
     if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) finite_next = td_pos_next[i].step(ref.p[i], dt).allFinite() && finite_next;
-    finite_next = td_att_next[0].step(out.command.phi_d, dt).allFinite() && finite_next;
-    finite_next = td_att_next[1].step(out.command.theta_d, dt).allFinite() && finite_next;
-    if (p_.td_on_yaw) finite_next = td_att_next[2].step(ref.psi, dt).allFinite() && finite_next;
+      for (int i = 0; i < 3; ++i) {
+        pos_next[i] = td_pos_[i].next(pending_p_[i], dt);
+        finite_next = all_finite(pos_next[i]) && finite_next;
+      }
+    att_next[0] = td_att_[0].next(out_.command.phi_d, dt);
+    att_next[1] = td_att_[1].next(out_.command.theta_d, dt);
+    finite_next = all_finite(att_next[0]) && all_finite(att_next[1]) && finite_next;
+    if (p_.td_on_yaw) {
+      att_next[2] = td_att_[2].next(pending_psi_, dt);
+      finite_next = all_finite(att_next[2]) && finite_next;
+    }
     if (!finite_next) {
-      out.flags |= flag::kNonFiniteOutput;
-      return safe(out);
+      out_.flags |= flag::kNonFiniteOutput;
+      return flag::kNonFiniteOutput;
     }
 
     // commit: estimates (with anti-windup), sigma and b_hat, the TDs
-    const bool pos_sat = (sat_flags & flag::kSatU1) || (tilt & flag::kTiltLimit);
-    out.flags |= asmc_.integrate(pos_rates, dt, pos_sat ? p_.windup_scale : T(1));
+    std::uint32_t fl = 0;
+    const bool pos_sat = (pending_sat_ & flag::kSatU1) || (pending_sat_ & flag::kTiltLimit);
+    fl |= asmc_.integrate(pos_rates_, dt, pos_sat ? p_.windup_scale : T(1));
     if (p_.attitude_law == AttitudeLaw::kArsmc) {
       Vec3 scale;
       std::uint32_t reseat = 0;
       for (int i = 0; i < 3; ++i) {
-        const bool limited = (sat_flags & (flag::kSatU2 << i)) != 0;
+        const bool limited = (pending_sat_ & (flag::kSatU2 << i)) != 0;
         scale[i] = limited ? p_.windup_scale : T(1);
         if (limited) reseat |= 1u << i;
       }
-      out.flags |= arsmc_.integrate(att_rates, dt, scale, reseat);
+      fl |= arsmc_.integrate(att_rates_, dt, scale, reseat);
     }
-    for (int i = 0; i < 3; ++i) {
-      td_pos_[i] = td_pos_next[i];
-      td_att_[i] = td_att_next[i];
+    if (p_.td_on_position)
+      for (int i = 0; i < 3; ++i) td_pos_[i].set_state(pos_next[i]);
+    td_att_[0].set_state(att_next[0]);
+    td_att_[1].set_state(att_next[1]);
+    if (p_.td_on_yaw) {
+      td_att_[2].set_state(att_next[2]);
+      yaw_in_ = pending_psi_;
     }
-    return out;
+    out_.flags |= fl;
+    return fl;
+  }
+
+  /// output() then update(): one full control step. A step whose TD update would
+  /// overflow returns the safe output with kNonFiniteOutput and advances nothing.
+  const CascadeOutput<T>& step(const State& x, const Reference<T>& ref, T dt) noexcept {
+    output(x, ref, dt);
+    if (update() & flag::kNonFiniteOutput) safe(out_);
+    return out_;
   }
 
  private:
@@ -243,6 +295,7 @@ class CascadeController {
     mixer_.set_params(p.mixer, p.model.arm_length);
     for (auto& td : td_pos_) td.set_params(p.td, p.printed);
     for (auto& td : td_att_) td.set_params(p.td, p.printed);
+    out_ = CascadeOutput<T>{};
     reset();
   }
 
@@ -277,6 +330,15 @@ class CascadeController {
   MotorMixer<T> mixer_{};
   TrackingDifferentiator<T> td_pos_[3];
   TrackingDifferentiator<T> td_att_[3];
+  // the last output() and what update() needs of it
+  CascadeOutput<T> out_{};
+  typename PositionAsmc<T>::Rates pos_rates_{};
+  typename AttitudeArsmc<T>::Rates att_rates_{};
+  Vec3 pending_p_ = Vec3::Zero();
+  T pending_psi_ = T(0), pending_dt_ = T(0);
+  T yaw_in_ = T(0);  ///< the last (unwrapped) psi_d fed to the yaw TD
+  std::uint32_t pending_sat_ = 0;
+  bool pending_ = false;
 };
 
 using CascadeParamsd = CascadeParams<double>;

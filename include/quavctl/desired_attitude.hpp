@@ -15,6 +15,7 @@
 #include <cstdint>
 
 #include "quavctl/flags.hpp"
+#include "quavctl/math.hpp"
 
 namespace quavctl {
 
@@ -30,7 +31,7 @@ template <class T>
 DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
                                     bool printed_measured_theta = false) noexcept {
   DesiredAttitude<T> d;
-  if (!(std::isfinite(ux) && std::isfinite(uy) && std::isfinite(uz) && std::isfinite(psi) && std::isfinite(theta))) {
+  if (!(is_finite(ux) && is_finite(uy) && is_finite(uz) && is_finite(psi) && is_finite(theta))) {
     d.flags |= flag::kNonFiniteReference;  // level, zero thrust: the caller decides
     return d;
   }

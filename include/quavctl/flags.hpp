@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include "quavctl/math.hpp"
 
 namespace quavctl {
 
@@ -28,14 +29,14 @@ constexpr std::uint32_t kSatMask = kSatU1 | kSatU2 | kSatU3 | kSatU4;
 constexpr std::uint32_t kFaultMask = kNonFiniteState | kNonFiniteReference | kBadDt | kNonFiniteOutput;
 }  // namespace flag
 
-/// Fault flags for a step's inputs: a state with allFinite(), a reference with
+/// Fault flags for a step's inputs: a state with all_finite(), a reference with
 /// finite(), and the step dt (finite and > 0). Zero means the inputs are usable.
 template <class State, class Reference, class T>
 inline std::uint32_t input_faults(const State& x, const Reference& ref, T dt) noexcept {
   std::uint32_t f = 0;
-  if (!x.allFinite()) f |= flag::kNonFiniteState;
+  if (!all_finite(x)) f |= flag::kNonFiniteState;
   if (!ref.finite()) f |= flag::kNonFiniteReference;
-  if (!(std::isfinite(dt) && dt > T(0))) f |= flag::kBadDt;
+  if (!(is_finite(dt) && dt > T(0))) f |= flag::kBadDt;
   return f;
 }
 

@@ -2,11 +2,20 @@
 //
 // sig^a(x) = sign(x) |x|^a is the sign-preserving power the paper writes as
 // |x|^a sign(x) in eqs. (5), (9), (12), (19). All fractional powers in the
-// library go through sig() so that odd-root semantics hold for negative x.
+// library go through sig() (or the fixed-exponent forms below) so that odd-root
+// semantics hold for negative x.
+//
+// Finiteness is tested on the bit pattern (is_finite(), all_finite()), never with
+// std::isfinite: under -ffast-math (-ffinite-math-only) a compiler may fold
+// std::isfinite(x) to true, which would remove every fault guard of the library.
+
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 namespace quavctl {
 
@@ -34,26 +43,52 @@ inline T sat(T x, T limit) noexcept {
   return sat(x, -limit, limit);
 }
 
-/// Wrap an angle into (-pi, pi].
-template <class T>
-inline T wrap_pi(T a) noexcept {
-  const T pi = T(3.14159265358979323846);
-  const T two_pi = T(2) * pi;
-  if (!std::isfinite(a)) return a;
-  a = std::fmod(a + pi, two_pi);
-  if (a <= T(0)) a += two_pi;
-  return a - pi;
+/// Finite (not inf, not NaN), from the bit pattern: survives -ffast-math.
+inline bool is_finite(float x) noexcept {
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return (b & 0x7f800000u) != 0x7f800000u;
+}
+inline bool is_finite(double x) noexcept {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return (b & 0x7ff0000000000000ull) != 0x7ff0000000000000ull;
 }
 
-/// True when every coefficient of an Eigen expression (or a scalar) is finite.
+template <class I, typename std::enable_if<std::is_integral<I>::value, int>::type = 0>
+inline bool is_finite(I) noexcept {
+  return true;
+}
+
+/// True when every coefficient of a (fixed-size) Eigen expression is finite (bit test).
 template <class Derived>
 inline bool all_finite(const Derived& m) noexcept {
-  return m.allFinite();
+  bool ok = true;
+  for (int i = 0; i < int(m.size()); ++i) ok &= is_finite(m.coeff(i));
+  return ok;
 }
 
 template <class T>
 inline bool finite(T x) noexcept {
-  return std::isfinite(x);
+  return is_finite(x);
+}
+
+/// Wrap an angle into (-pi, pi]. The same arithmetic as fmod(a + pi, 2 pi) (exact), by
+/// branches for |a| < 3 pi; fmod only further out.
+template <class T>
+inline T wrap_pi(T a) noexcept {
+  const T pi = T(3.14159265358979323846);
+  const T two_pi = T(2) * pi;
+  if (!is_finite(a)) return a;
+  T y = a + pi;
+  if (y >= two_pi) {
+    if (y < T(2) * two_pi) y -= two_pi;  // exact (Sterbenz), as fmod
+    else y = std::fmod(y, two_pi);
+  } else if (y <= -two_pi) {
+    y = std::fmod(y, two_pi);
+  }
+  if (y <= T(0)) y += two_pi;
+  return y - pi;
 }
 
 template <class T>

@@ -52,7 +52,7 @@ class MemorylessAttitudeLaw {
       const T acc = Law::axis(p_, i, out.e[i], out.e_dot[i], ref.accel[i], out.s[i]);
       out.torque[i] = model_.inertia[i] * acc - kd[i] * rate[i];
     }
-    if (!out.torque.allFinite()) {
+    if (!all_finite(out.torque)) {
       out.flags |= flag::kNonFiniteOutput;
       out.torque.setZero();
     }

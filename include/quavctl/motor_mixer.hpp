@@ -47,7 +47,7 @@ struct MixerParams {
     r.positive(prefix, "k_f", k_f);
     r.positive(prefix, "k_m", k_m);
     r.nonnegative(prefix, "f_min", f_min);
-    if (!(std::isfinite(f_max) && f_max > f_min)) r.add(prefix, "f_max", "(f_min, inf)", double(f_max));
+    if (!(is_finite(f_max) && f_max > f_min)) r.add(prefix, "f_max", "(f_min, inf)", double(f_max));
     return r;
   }
 };

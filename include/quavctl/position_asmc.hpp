@@ -60,7 +60,7 @@ struct AsmcParams {
     rep.positive(prefix, "m_hat0", m_hat0);
     rep.finite_each(prefix, "delta_hat0", delta_hat0);
     rep.positive(prefix, "m_hat_min", m_hat_min);
-    if (!(std::isfinite(m_hat_max) && m_hat_max > m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf)", double(m_hat_max));
+    if (!(is_finite(m_hat_max) && m_hat_max > m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf)", double(m_hat_max));
     if (m_hat0 > T(0) && !(m_hat0 >= m_hat_min && m_hat0 <= m_hat_max)) rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max]", double(m_hat0));
     rep.positive_each(prefix, "delta_hat_max", delta_hat_max);
     rep.nonnegative(prefix, "leak_m", leak_m);
@@ -74,7 +74,7 @@ template <class T>
 struct PositionReference {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
-  bool finite() const noexcept { return p.allFinite() && v.allFinite() && a.allFinite(); }
+  bool finite() const noexcept { return all_finite(p) && all_finite(v) && all_finite(a); }
 };
 
 template <class T>
@@ -130,13 +130,23 @@ class PositionAsmc {
   /// so does a step whose output or next estimates would overflow (kNonFiniteOutput).
   AsmcOutput<T> compute(const State& x, const PositionReference<T>& ref, T dt, Rates& rates) const noexcept {
     AsmcOutput<T> out;
+    compute_into(x, ref, dt, out, rates, true);
+    return out;
+  }
+
+  /// compute() into `out` (every field written); `check_inputs` false skips the input
+  /// checks, for a caller that has made them (the cascade checks its inputs once).
+  void compute_into(const State& x, const PositionReference<T>& ref, T dt, AsmcOutput<T>& out, Rates& rates,
+                    bool check_inputs) const noexcept {
     out.m_hat = m_hat_;
     out.delta_hat = delta_hat_;
-    rates = Rates{};
-    out.flags = input_faults(x, ref, dt);
+    out.flags = check_inputs ? input_faults(x, ref, dt) : 0u;
     if (out.flags) {
+      rates = Rates{};
       out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
-      return out;
+      out.s.setZero();
+      out.virtual_input.setZero();
+      return;
     }
     const Vec3 pos = x.template segment<3>(idx::pos);
     const Vec3 vel = x.template segment<3>(idx::vel);
@@ -150,10 +160,11 @@ class PositionAsmc {
     out.force = ua + model_.trans_drag.cwiseProduct(vel);
     out.s = s;
     out.virtual_input = u_virtual;
-    if (!out.force.allFinite()) {
+    if (!all_finite(out.force)) {
       out.flags |= flag::kNonFiniteOutput;
       out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
-      return out;
+      rates = Rates{};
+      return;
     }
     // adaptive laws (38) in the form (47) requires, with optional leakage
     Vec3 drive = s;
@@ -162,12 +173,11 @@ class PositionAsmc {
     rates.delta_hat_dot = p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
     rates.m_hat_dot = -p_.beta2[2] * s[2] * u_virtual[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
     // the step must leave finite estimates: overflow here is a fault, not a new state
-    if (!std::isfinite(m_hat_ + dt * rates.m_hat_dot) || !(delta_hat_ + dt * rates.delta_hat_dot).allFinite()) {
+    if (!is_finite(m_hat_ + dt * rates.m_hat_dot) || !all_finite(delta_hat_ + dt * rates.delta_hat_dot)) {
       out.flags |= flag::kNonFiniteOutput;
       out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
       rates = Rates{};
     }
-    return out;
   }
 
   /// Euler step of the estimates over dt with the rates scaled by `scale` in [0, 1]

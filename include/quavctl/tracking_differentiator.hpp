@@ -8,6 +8,9 @@
 // and the printed form is unstable on its own. PrintedForms::td_eps_cubed
 // selects the printed form. Every fractional power is sign-preserving.
 // Integration: one RK4 step per call with v held over the step.
+// Cost: the constants (2^(3/5) 4, eps^3 and the z3 scale) are folded when the
+// parameters are set. next() computes the step without committing it, so a caller can
+// check the result before keeping it (set_state()).
 #pragma once
 
 #include <Eigen/Core>
@@ -35,9 +38,11 @@ class TrackingDifferentiator {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;
 
-  TrackingDifferentiator() = default;
+  TrackingDifferentiator() noexcept { fold(); }
   explicit TrackingDifferentiator(const TdParams<T>& p, const PrintedForms& f = {}) noexcept
-      : p_(p), eps_cubed_(f.td_eps_cubed) {}
+      : p_(p), eps_cubed_(f.td_eps_cubed) {
+    fold();
+  }
 
   /// Set the parameters; keeps the old ones and returns the issues if invalid.
   ValidationReport set_params(const TdParams<T>& p, const PrintedForms& f = {}) noexcept {
@@ -45,6 +50,7 @@ class TrackingDifferentiator {
     if (r.ok()) {
       p_ = p;
       eps_cubed_ = f.td_eps_cubed;
+      fold();
     }
     return r;
   }
@@ -66,30 +72,50 @@ class TrackingDifferentiator {
 
   /// Right-hand side of eq. (5) for input v.
   Vec3 derivative(const Vec3& x, T v) const noexcept {
-    const T e = p_.eps;
-    const T e2 = e * e, e3 = e2 * e;
-    const T z2 = e * x[1];
-    const T z3 = (eps_cubed_ ? e3 : e2) * x[2];
-    const T k1 = T(4) * std::pow(T(2), T(0.6));  // 2^(3/5) * 4
-    const T x3dot = (-k1 * std::cbrt(x[0] - v + sig(z2, T(9) / T(7))) - T(4) * sig(z3, T(0.6))) / e3;  // cbrt = sig^(1/3)
+    const T z2 = p_.eps * x[1];
+    const T z3 = z3_scale_ * x[2];
+    // cbrt = sig^(1/3). std::cbrt and std::pow stay: the TD is non-Lipschitz at 0 (sig^(1/3)),
+    // so even 1-ulp differences of a faster root grow to 6e-12 (double) and 1e-5 (float) of
+    // the torque scale in the golden replay (tests/cpp/test_golden_replay.cpp).
+    const T x3dot = (-k1_ * std::cbrt(x[0] - v + sig(z2, T(9) / T(7))) - T(4) * sig(z3, T(0.6))) / e3_;
     return Vec3(x[1], x[2], x3dot);
+  }
+
+  /// The state one RK4 step of length dt ahead with the input v held; changes nothing.
+  /// An uninitialized TD starts at (v, 0, 0).
+  Vec3 next(T v, T dt) const noexcept {
+    const Vec3 x0 = initialized_ ? x_ : Vec3(v, T(0), T(0));
+    const Vec3 k1 = derivative(x0, v);
+    const Vec3 k2 = derivative(x0 + (dt / 2) * k1, v);
+    const Vec3 k3 = derivative(x0 + (dt / 2) * k2, v);
+    const Vec3 k4 = derivative(x0 + dt * k3, v);
+    return x0 + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+
+  /// Take x as the state (from next()).
+  void set_state(const Vec3& x) noexcept {
+    x_ = x;
+    initialized_ = true;
   }
 
   /// Advance over dt with the input v held; returns the new (x1, x2, x3).
   /// An uninitialized TD starts at v (reset(v)) before the step.
   const Vec3& step(T v, T dt) noexcept {
-    if (!initialized_) reset(v);
-    const Vec3 k1 = derivative(x_, v);
-    const Vec3 k2 = derivative(x_ + (dt / 2) * k1, v);
-    const Vec3 k3 = derivative(x_ + (dt / 2) * k2, v);
-    const Vec3 k4 = derivative(x_ + dt * k3, v);
-    x_ += (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+    set_state(next(v, dt));
     return x_;
   }
 
  private:
+  void fold() noexcept {
+    const T e = p_.eps, e2 = e * e, e3 = e2 * e;
+    k1_ = T(4) * std::pow(T(2), T(0.6));  // 2^(3/5) * 4
+    e3_ = e3;
+    z3_scale_ = eps_cubed_ ? e3 : e2;
+  }
+
   TdParams<T> p_{};
   bool eps_cubed_ = false;
+  T k1_ = T(0), e3_ = T(1), z3_scale_ = T(0);
   Vec3 x_ = Vec3::Zero();
   bool initialized_ = false;
 };

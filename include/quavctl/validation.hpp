@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include "quavctl/math.hpp"
 
 namespace quavctl {
 
@@ -82,20 +83,20 @@ class ValidationReport {
   // ---- checks: each records an issue and returns false when violated ----
   template <class T>
   bool positive(const char* prefix, const char* name, T v) noexcept {
-    if (std::isfinite(v) && v > T(0)) return true;
+    if (is_finite(v) && v > T(0)) return true;
     add(prefix, name, "(0, inf)", double(v));
     return false;
   }
   template <class T>
   bool nonnegative(const char* prefix, const char* name, T v) noexcept {
-    if (std::isfinite(v) && v >= T(0)) return true;
+    if (is_finite(v) && v >= T(0)) return true;
     add(prefix, name, "[0, inf)", double(v));
     return false;
   }
   /// Open interval (lo, hi); `range` is its text, e.g. "(1, 2)".
   template <class T>
   bool open_interval(const char* prefix, const char* name, T v, T lo, T hi, const char* range) noexcept {
-    if (std::isfinite(v) && v > lo && v < hi) return true;
+    if (is_finite(v) && v > lo && v < hi) return true;
     add(prefix, name, range, double(v));
     return false;
   }
@@ -104,7 +105,7 @@ class ValidationReport {
   bool positive_each(const char* prefix, const char* name, const V& v) noexcept {
     bool ok = true;
     for (int i = 0; i < int(v.size()); ++i)
-      if (!(std::isfinite(v[i]) && v[i] > 0)) {
+      if (!(is_finite(v[i]) && v[i] > 0)) {
         add_elem(prefix, name, i, "(0, inf)", double(v[i]));
         ok = false;
       }
@@ -114,7 +115,7 @@ class ValidationReport {
   bool nonnegative_each(const char* prefix, const char* name, const V& v) noexcept {
     bool ok = true;
     for (int i = 0; i < int(v.size()); ++i)
-      if (!(std::isfinite(v[i]) && v[i] >= 0)) {
+      if (!(is_finite(v[i]) && v[i] >= 0)) {
         add_elem(prefix, name, i, "[0, inf)", double(v[i]));
         ok = false;
       }
@@ -124,7 +125,7 @@ class ValidationReport {
   bool finite_each(const char* prefix, const char* name, const V& v) noexcept {
     bool ok = true;
     for (int i = 0; i < int(v.size()); ++i)
-      if (!std::isfinite(v[i])) {
+      if (!is_finite(v[i])) {
         add_elem(prefix, name, i, "finite", double(v[i]));
         ok = false;
       }
@@ -132,7 +133,7 @@ class ValidationReport {
   }
   template <class T>
   bool finite_value(const char* prefix, const char* name, T v) noexcept {
-    if (std::isfinite(v)) return true;
+    if (is_finite(v)) return true;
     add(prefix, name, "finite", double(v));
     return false;
   }

@@ -80,3 +80,8 @@ target_link_libraries(record_golden PRIVATE quavctl::quavctl quavctl_test_option
 if(TARGET test_golden_replay)
   target_compile_definitions(test_golden_replay PRIVATE QUAVCTL_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 endif()
+
+# The fault path under -ffast-math, built with g++ and clang++ (scripts/check_fast_math.sh).
+add_test(NAME fast_math_faults
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_fast_math.sh ${CMAKE_CURRENT_BINARY_DIR}/fast_math)
+set_tests_properties(fast_math_faults PROPERTIES TIMEOUT 600)

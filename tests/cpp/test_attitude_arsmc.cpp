@@ -426,3 +426,75 @@ TYPED_TEST(ArsmcTest, PrintedEq19PlusSignDivergesUnderDisturbance) {
   EXPECT_FALSE(calm.diverged);
   EXPECT_LT(calm.final_e, 1e-3);
 }
+
+// The whole torque of eqs. (9)-(21) at a generic state, recomputed here in double from the
+// equations (not from the header's code): e, e_dot, sigma and b_hat nonzero on every axis,
+// e_dot above the floor delta on roll and pitch and below it on yaw, so that a slip in
+// J/(lambda alpha), the floor applied to the wrong term (it belongs to g(e_dot) only, not to
+// sig^(2-alpha)), a lost drag or feed-forward term, or the sign of the adaptive term fails.
+TYPED_TEST(ArsmcTest, TorqueMatchesEquations9To21AtAGenericState) {
+  using T = TypeParam;
+  using State = typename Plant<T>::State;
+  ArsmcParams<T> p = this->p;
+  p.e_dot_floor = T(2e-3);
+  // distinct gains per axis
+  for (int i = 0; i < 3; ++i) {
+    ArsmcAxisParams<T>& a = p.axis[i];
+    a.lambda = T(0.3 + 0.2 * i);
+    a.alpha = T(1.3 + 0.1 * i);
+    a.beta = T(0.4 + 0.15 * i);
+    a.omega = T(0.7 + 0.3 * i);
+    a.k1 = T(1.5 + i);
+    a.k2 = T(0.8 + 0.4 * i);
+    a.nu = T(0.6 + 0.1 * i);
+  }
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(p, this->vp).ok());
+  Eigen::Matrix<T, 3, 3> b0;
+  b0 << T(0.2), T(0.3), T(0.4), T(0.25), T(0.35), T(0.45), T(0.1), T(0.15), T(0.05);
+  EXPECT_EQ(c.reset(b0), 0u);
+  // one step to leave the eq. (13) start: sigma becomes -eps/omega + dt sig^beta(eps)
+  State x0 = State::Zero();
+  x0.template segment<3>(idx::att) << T(0.1), T(-0.2), T(0.3);
+  x0.template segment<3>(idx::rate) << T(0.05), T(0.4), T(-0.1);
+  AttitudeReference<T> r0;
+  const T dt = T(1e-3);
+  c.step(x0, r0, dt);
+  const Eigen::Matrix<T, 3, 1> sigma = c.sigma();
+  const Eigen::Matrix<T, 3, 3> bh = c.b_hat();
+  // the state at which the torque is checked
+  State x = State::Zero();
+  x.template segment<3>(idx::att) << T(0.12), T(-0.25), T(0.2);
+  x.template segment<3>(idx::rate) << T(0.3), T(-0.6), T(0.051);
+  AttitudeReference<T> ref;
+  ref.angle << T(0.02), T(0.05), T(-0.1);
+  ref.rate << T(0.1), T(-0.2), T(0.0505);  // yaw: |e_dot| = 5e-4 < delta
+  ref.accel << T(0.5), T(-0.3), T(0.2);
+  typename AttitudeArsmc<T>::Rates rates;
+  const AttitudeOutput<T> out = c.compute(x, ref, dt, rates);
+  ASSERT_FALSE(out.flags & flag::kFaultMask);
+  auto sigp = [](double v, double a) { return (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0)) * std::pow(std::abs(v), a); };
+  for (int i = 0; i < 3; ++i) {
+    const ArsmcAxisParams<T>& a = p.axis[i];
+    const double J = double(this->vp.inertia[i]), lam = double(a.lambda), al = double(a.alpha);
+    const double e = double(x[idx::att + i]) - double(ref.angle[i]);
+    const double ed = double(x[idx::rate + i]) - double(ref.rate[i]);
+    const double eps = e + lam * sigp(ed, al);                                      // (9)
+    const double s = eps + double(a.omega) * double(sigma[i]);                      // (11)
+    const double g = std::pow(std::max(std::abs(ed), double(p.e_dot_floor)), 1 - al);  // floored |e_dot|^(1-alpha)
+    const double sd_kd = double(this->vp.rot_drag_sign) * double(this->vp.rot_drag[i]) * double(this->vp.arm_length);
+    const double u_eq = J / (lam * al) * (-sigp(ed, 2 - al) - g * double(a.omega) * sigp(eps, double(a.beta))) -
+                        sd_kd * double(x[idx::rate + i]) + J * double(ref.accel[i]);  // (18)
+    const double bound = double(bh(i, 0)) + double(bh(i, 1)) * std::abs(e) + double(bh(i, 2)) * std::abs(ed);
+    const double u_sw = -J / (lam * al) * g * (double(a.k1) * s + double(a.k2) * sigp(s, double(a.nu))) -
+                        J * bound * (s > 0 ? 1.0 : (s < 0 ? -1.0 : 0.0));  // (19)
+    const double u = u_eq + u_sw;                                           // (21)
+    ASSERT_GT(std::abs(sigma[i]), T(1e-4)) << i;
+    ASSERT_GT(bh.row(i).minCoeff(), T(0)) << i;
+    EXPECT_NEAR(double(out.eps[i]), eps, double(tight<T>(T(10)))) << i;
+    EXPECT_NEAR(double(out.s[i]), s, double(tight<T>(T(10)))) << i;
+    EXPECT_NEAR(double(out.torque[i]), u, double(tight<T>(T(100))) * std::max(1.0, std::abs(u))) << "axis " << i;
+  }
+  EXPECT_TRUE(out.flags & flag::kEdotFloorPsi);
+  EXPECT_FALSE(out.flags & (flag::kEdotFloorPhi | flag::kEdotFloorTheta));
+}

@@ -361,3 +361,33 @@ TYPED_TEST(CascadeTest, AllAsPrintedFailsWhereConsistentFlies) {
   EXPECT_TRUE(bad.diverged || bad.faults > 0) << "printed forms flew: max err " << bad.max_pos_err;
   EXPECT_TRUE(bad.diverged || bad.max_pos_err > 1.0);
 }
+
+// td_on_yaw: a reference that wraps from +pi to -pi reaches the yaw TD unwrapped, so the
+// TD's output moves on smoothly instead of taking a 2 pi step (and a yaw torque spike).
+TYPED_TEST(CascadeTest, YawTdTakesTheReferenceUnwrapped) {
+  using T = TypeParam;
+  CascadeParams<T> p;
+  p.td_on_yaw = true;
+  CascadeController<T> ctl;
+  ASSERT_TRUE(ctl.set_params(p).ok());
+  typename CascadeController<T>::State x = CascadeController<T>::State::Zero();
+  x[idx::z] = T(0.5);
+  Reference<T> ref;
+  ref.p << T(0), T(0), T(0.5);
+  const T pi = pi_v<T>();
+  const T dt = T(1e-3);
+  T prev = T(0);
+  for (int k = 0; k < 400; ++k) {  // psi_d = pi - 0.2 + 0.001 k: crosses +pi at k = 200
+    ref.psi = wrap_pi(pi - T(0.2) + T(0.001) * T(k));
+    x[idx::psi] = ref.psi;
+    const auto out = ctl.step(x, ref, dt);
+    ASSERT_FALSE(out.fault()) << k;
+    if (k > 0) {
+      EXPECT_LT(std::abs(out.attitude_ref.angle[2] - prev), T(0.01)) << "step " << k;
+    }
+    prev = out.attitude_ref.angle[2];
+    EXPECT_LT(std::abs(out.attitude.e[2]), T(0.05)) << "step " << k;  // the TD lag on a 1 rad/s ramp
+  }
+  EXPECT_GT(prev, pi) << "the TD's yaw went on past pi";
+}
+
