@@ -1,0 +1,31 @@
+// controller_api.cpp - see controller_api.hpp.
+#include "controller_api.hpp"
+
+namespace {
+fw::Controller g_controllers[2];
+}
+
+extern "C" {
+
+fw::Controller& quav_controller(unsigned i) { return g_controllers[i & 1u]; }
+
+fw::Output quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt) {
+  return c.step(x, r, dt);
+}
+
+unsigned quav_ctl_set_params(fw::Controller& c, const fw::Params& p) {
+  const quavctl::ValidationReport rep = c.set_params(p);
+  return unsigned(rep.size() + rep.dropped());
+}
+
+fw::State quav_plant_rk4(const fw::Plant& plant, const fw::State& x, const fw::Input& u, fw::Scalar t,
+                         fw::Scalar dt) {
+  return plant.rk4_step(x, u, t, dt, [](fw::Scalar tt, fw::Scalar& m, fw::Plant::Disturbance& d) {
+    m = fw::payload_mass(tt);
+    d.setZero();
+  });
+}
+
+void quav_nop() { __asm__ volatile("" ::: "memory"); }
+
+}  // extern "C"
