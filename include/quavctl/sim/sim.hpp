@@ -5,6 +5,7 @@
 #include "quavctl/sim/disturbance.hpp"
 #include "quavctl/sim/mass_profile.hpp"
 #include "quavctl/sim/measurement.hpp"
+#include "quavctl/sim/rigid_body.hpp"
 #include "quavctl/sim/simulator.hpp"
 #include "quavctl/sim/sine_series.hpp"
 #include "quavctl/sim/trajectory.hpp"

@@ -1,0 +1,299 @@
+// quavctl/sim/rigid_body.hpp - a rigid-body quadrotor with four rotors and first-order
+// rotor-speed dynamics: the plant that replaces eq. (4) when the actuator matters.
+//
+// State: position p and velocity v in the world frame (x, y, z up, as eq. 4), attitude
+// as a unit quaternion q (body to world; renormalised after every step, so the plant
+// has no Euler singularity), body rates omega = (p, q, r) in the body frame (x forward,
+// y left, z up), and the four rotor speeds w_k [rad/s]. With R = R(q), e3 = (0, 0, 1):
+//   p_dot     = v
+//   v_dot     = R e3 F / m - k_t .* v / m - g e3 + Delta_xyz            (Newton)
+//   q_dot     = q (x) (0, omega) / 2
+//   J omega_dot = tau - omega x J omega + sd k_r d .* omega + J .* Delta_ang   (Euler)
+//   w_dot_k   = (w_c,k - w_k) / motor_tau                               (rotor lag)
+// F and tau come from the rotors of the X configuration of motor_mixer.hpp (rotor k at
+// (d/sqrt2)(sx_k, sy_k), spin sign r_k): f_k = k_f w_k^2, F = sum f_k,
+// tau = (sum y_k f_k, -sum x_k f_k, sum r_k k_m w_k^2) = MotorMixer::to_inputs(f).
+// Input: the controller's U1..U4 (collective thrust [N], body moments [N m]) are
+// allocated by the inverse X mixer (MotorMixer::to_thrusts, no desaturation) to rotor
+// thrusts f_c,k and speed commands w_c,k = sqrt(max(f_c,k, 0) / k_f), clipped to
+// [w_min, w_max]; a clip sets kClipMin / kClipMax and is counted (clip_steps()).
+// A non-finite U (or dt) is rejected: the previous command is held, kNonFiniteInput
+// (kBadDt) is set. The mass m(t) and Delta(t) come from the environment as in
+// Plant::rk4_step: Delta_x,y,z are accelerations (as eq. 4 and the ASMC read them);
+// Delta_phi,theta,psi are angular accelerations, applied as body torques J_i Delta_i
+// (what eq. (4) gives at small angles, where body rates and Euler rates agree). The
+// drag terms k_t = VehicleParams::trans_drag (world frame, per axis, as eq. 4) and
+// sd k_r d = VehicleParams::rot_drag_gain() (body rates) are on when `drag` is set.
+// Integration: classical RK4 for (p, v, q, omega) with the environment sampled at t,
+// t + dt/2, t + dt (the calls Plant::rk4_step makes). The command is held over a step,
+// so the rotor ODE is linear and solved exactly, w(t + s) = w_c + (w(t) - w_c)
+// e^(-s/motor_tau); the RK4 stages use those speeds. motor_tau = 0 is the limit
+// w = w_c (instant rotors: thrust and torques follow U exactly unless clipped).
+// euler_state() gives the 12-element state of quavctl::idx for the controller: ZYX
+// angles from q (psi unwrapped, continuous across +-pi) and Euler rates from the body
+// rates, eta_dot = W(eta)^-1 omega (singular only at theta = +-pi/2, in that output).
+// Departures from a full vehicle model: the payload changes m but not J (as eq. 4);
+// no rotor inertia (no rotor gyroscopic or reaction torque), no blade flapping or
+// induced drag, no ground effect.
+// Defaults: the paper's vehicle (VehicleParams: 2 kg, Table 1 inertia and arm) with
+// k_f = 1e-5 N/(rad/s)^2 and w_max chosen so that 4 k_f w_max^2 = 2 m g = 39.2 N
+// (thrust-to-weight 2, hover at 700 rad/s), k_m / k_f = 0.016 m (MixerParams' ratio).
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+
+#include "quavctl/math.hpp"
+#include "quavctl/motor_mixer.hpp"
+#include "quavctl/plant.hpp"
+#include "quavctl/validation.hpp"
+#include "quavctl/vehicle_params.hpp"
+
+namespace quavctl {
+namespace sim {
+
+/// Flags returned by RigidBody::step().
+namespace rotor_flag {
+constexpr std::uint32_t kClipMin = 1u << 0;         ///< a rotor speed command below w_min was raised to it
+constexpr std::uint32_t kClipMax = 1u << 1;         ///< a rotor speed command above w_max was lowered to it
+constexpr std::uint32_t kNonFiniteInput = 1u << 2;  ///< U had NaN/inf: the previous command was held
+constexpr std::uint32_t kBadDt = 1u << 3;           ///< dt <= 0 or not finite: the step was not taken
+constexpr std::uint32_t kClipMask = kClipMin | kClipMax;
+}  // namespace rotor_flag
+
+template <class T>
+struct RigidBodyParams {
+  T k_f = T(1e-5);                         ///< rotor thrust coefficient [N/(rad/s)^2]
+  T k_m = T(1.6e-7);                       ///< rotor drag-torque coefficient [N m/(rad/s)^2]
+  T motor_tau = T(0.02);                   ///< rotor-speed time constant [s]; 0 = instant rotors
+  T w_min = T(0);                          ///< rotor speed limits [rad/s]
+  T w_max = std::sqrt(T(9.8) / T(1e-5));   ///< 4 k_f w_max^2 = 39.2 N = 2 m g of the 2 kg vehicle
+  bool drag = true;                        ///< apply the vehicle's linear drag (trans_drag, rot_drag)
+
+  T max_rotor_thrust() const noexcept { return k_f * w_max * w_max; }
+
+  ValidationReport validate(const char* prefix = "rigid_body") const noexcept {
+    ValidationReport r;
+    r.positive(prefix, "k_f", k_f);
+    r.positive(prefix, "k_m", k_m);
+    if (!(std::isfinite(motor_tau) && motor_tau >= T(0) && motor_tau <= T(1)))
+      r.add(prefix, "motor_tau", "[0, 1]", double(motor_tau));
+    r.nonnegative(prefix, "w_min", w_min);
+    if (!(std::isfinite(w_max) && w_max > w_min)) r.add(prefix, "w_max", "(w_min, inf)", double(w_max));
+    return r;
+  }
+};
+
+template <class T>
+class RigidBody {
+ public:
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using Body = Eigen::Matrix<T, 13, 1>;  ///< p (0-2), v (3-5), q = (w, x, y, z) (6-9), omega (10-12)
+  using State = typename Plant<T>::State;
+  using Input = typename Plant<T>::Input;
+  using Disturbance = typename Plant<T>::Disturbance;
+  static constexpr int kP = 0, kV = 3, kQ = 6, kW = 10;
+
+  RigidBody() noexcept {
+    set_params(VehicleParams<T>{}, RigidBodyParams<T>{});
+    reset(State::Zero(), vp_.mass);
+  }
+
+  /// Vehicle (body) and rotor parameters; keeps the old ones and returns the issues if
+  /// either is invalid. Names: "vehicle.*", "rigid_body.*".
+  ValidationReport set_params(const VehicleParams<T>& vp, const RigidBodyParams<T>& rp) noexcept {
+    ValidationReport r = vp.validate("vehicle");
+    r.merge(rp.validate());
+    if (!r.ok()) return r;
+    MixerParams<T> mp;
+    mp.k_f = rp.k_f;
+    mp.k_m = rp.k_m;
+    mp.f_min = rp.k_f * rp.w_min * rp.w_min;
+    mp.f_max = rp.max_rotor_thrust();
+    ValidationReport rm = mixer_.set_params(mp, vp.arm_length);
+    if (!rm.ok()) return rm;
+    vp_ = vp;
+    rp_ = rp;
+    return r;
+  }
+  const VehicleParams<T>& vehicle() const noexcept { return vp_; }
+  const RigidBodyParams<T>& params() const noexcept { return rp_; }
+
+  /// Rotor speed that carries `mass` in hover, sqrt(m g / (4 k_f)), within the limits.
+  T hover_speed(T mass) const noexcept {
+    return sat(std::sqrt(mass * vp_.gravity / (T(4) * rp_.k_f)), rp_.w_min, rp_.w_max);
+  }
+
+  /// Start at the Euler state x (quavctl::idx layout: ZYX angles, Euler rates) with the
+  /// rotors at `w0` (clipped into the limits); the clip counter restarts.
+  void reset(const State& x, const Vec4& w0) noexcept {
+    b_.template segment<3>(kP) = x.template segment<3>(idx::pos);
+    b_.template segment<3>(kV) = x.template segment<3>(idx::vel);
+    const T ph = x[idx::phi] / 2, th = x[idx::theta] / 2, ps = x[idx::psi] / 2;
+    const T cf = std::cos(ph), sf = std::sin(ph), ct = std::cos(th), st = std::sin(th);
+    const T cp = std::cos(ps), sp = std::sin(ps);
+    b_[kQ + 0] = cf * ct * cp + sf * st * sp;  // q = q_z(psi) q_y(theta) q_x(phi)
+    b_[kQ + 1] = sf * ct * cp - cf * st * sp;
+    b_[kQ + 2] = cf * st * cp + sf * ct * sp;
+    b_[kQ + 3] = cf * ct * sp - sf * st * cp;
+    b_.template segment<3>(kW) = body_rates_from_euler(x);
+    for (int k = 0; k < 4; ++k) w_[k] = sat(w0[k], rp_.w_min, rp_.w_max);
+    w_cmd_ = w_;
+    psi_ = x[idx::psi];
+    psi_raw_ = yaw_raw();
+    clip_steps_ = 0;
+  }
+  /// Start at x with the rotors at the hover speed of `mass`.
+  void reset(const State& x, T mass) noexcept { reset(x, Vec4::Constant(hover_speed(mass))); }
+
+  /// One step of length dt with U held. `env(t, m, d)` fills the mass and the
+  /// disturbance at t (called at t, t + dt/2, t + dt). Returns rotor_flag bits.
+  template <class Env>
+  std::uint32_t step(const Input& u, T t, T dt, Env&& env) noexcept {
+    std::uint32_t fl = 0;
+    if (!(std::isfinite(dt) && dt > T(0))) return rotor_flag::kBadDt;
+    if (u.allFinite()) {
+      const Vec4 f = mixer_.to_thrusts(u);
+      const T f_lo = rp_.k_f * rp_.w_min * rp_.w_min, f_hi = rp_.max_rotor_thrust();
+      for (int k = 0; k < 4; ++k) {
+        if (f[k] < f_lo) {  // includes a negative thrust, which no rotor gives
+          w_cmd_[k] = rp_.w_min;
+          fl |= rotor_flag::kClipMin;
+        } else if (f[k] > f_hi) {
+          w_cmd_[k] = rp_.w_max;
+          fl |= rotor_flag::kClipMax;
+        } else {
+          w_cmd_[k] = std::sqrt(f[k] / rp_.k_f);
+        }
+      }
+    } else {
+      fl |= rotor_flag::kNonFiniteInput;
+    }
+    if (fl & rotor_flag::kClipMask) ++clip_steps_;
+    // exact rotor response to the held command at s = 0, dt/2, dt
+    Vec4 w_half = w_cmd_, w_end = w_cmd_;
+    if (rp_.motor_tau > T(0)) {
+      const T e_half = std::exp(-dt / (T(2) * rp_.motor_tau)), e_end = e_half * e_half;
+      w_half = w_cmd_ + e_half * (w_ - w_cmd_);
+      w_end = w_cmd_ + e_end * (w_ - w_cmd_);
+    } else {
+      w_ = w_cmd_;
+    }
+    T m;
+    Disturbance d;
+    env(t, m, d);
+    const Body k1 = derivative(b_, w_, m, d);
+    env(t + dt / 2, m, d);
+    const Body k2 = derivative(b_ + (dt / 2) * k1, w_half, m, d);
+    const Body k3 = derivative(b_ + (dt / 2) * k2, w_half, m, d);
+    env(t + dt, m, d);
+    const Body k4 = derivative(b_ + dt * k3, w_end, m, d);
+    b_ += (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+    b_.template segment<4>(kQ).normalize();
+    w_ = w_end;
+    // unwrap yaw: the raw ZYX yaw jumps by 2 pi at +-pi, the state's psi does not
+    const T raw = yaw_raw();
+    psi_ += wrap_pi(raw - psi_raw_);
+    psi_raw_ = raw;
+    return fl;
+  }
+
+  /// d(body)/dt at rotor speeds w, mass m and disturbance d (rotor speeds are inputs here).
+  Body derivative(const Body& b, const Vec4& w, T m, const Disturbance& d) const noexcept {
+    const Vec4 f = rp_.k_f * w.array().square().matrix();
+    const Vec4 u = mixer_.to_inputs(f);  // (F, tau_x, tau_y, tau_z)
+    const T qw = b[kQ], qx = b[kQ + 1], qy = b[kQ + 2], qz = b[kQ + 3];
+    const T ox = b[kW], oy = b[kW + 1], oz = b[kW + 2];
+    const Vec3 e3(T(2) * (qx * qz + qw * qy), T(2) * (qy * qz - qw * qx), T(1) - T(2) * (qx * qx + qy * qy));
+    Body db;
+    db.template segment<3>(kP) = b.template segment<3>(kV);
+    Vec3 acc = e3 * (u[0] / m) + d.template head<3>();
+    acc[2] -= vp_.gravity;
+    if (rp_.drag) acc -= vp_.trans_drag.cwiseProduct(b.template segment<3>(kV)) / m;
+    db.template segment<3>(kV) = acc;
+    db[kQ + 0] = T(0.5) * (-qx * ox - qy * oy - qz * oz);
+    db[kQ + 1] = T(0.5) * (qw * ox + qy * oz - qz * oy);
+    db[kQ + 2] = T(0.5) * (qw * oy - qx * oz + qz * ox);
+    db[kQ + 3] = T(0.5) * (qw * oz + qx * oy - qy * ox);
+    const Vec3 om = b.template segment<3>(kW);
+    const Vec3& J = vp_.inertia;
+    const Vec3 h = J.cwiseProduct(om);
+    const Vec3 gyro(om[1] * h[2] - om[2] * h[1], om[2] * h[0] - om[0] * h[2], om[0] * h[1] - om[1] * h[0]);
+    Vec3 tau = u.template tail<3>() - gyro + J.cwiseProduct(d.template tail<3>());  // - omega x J omega
+    if (rp_.drag) tau += vp_.rot_drag_gain().cwiseProduct(om);
+    db.template segment<3>(kW) = tau.cwiseQuotient(J);
+    return db;
+  }
+
+  /// The 12-element Euler state (quavctl::idx) the controller's measurement model takes.
+  State euler_state() const noexcept {
+    State x;
+    x.template segment<3>(idx::pos) = b_.template segment<3>(kP);
+    x.template segment<3>(idx::vel) = b_.template segment<3>(kV);
+    const T qw = b_[kQ], qx = b_[kQ + 1], qy = b_[kQ + 2], qz = b_[kQ + 3];
+    const T phi = std::atan2(T(2) * (qw * qx + qy * qz), T(1) - T(2) * (qx * qx + qy * qy));
+    const T theta = std::asin(sat(T(2) * (qw * qy - qx * qz), T(-1), T(1)));
+    x[idx::phi] = phi;
+    x[idx::theta] = theta;
+    x[idx::psi] = psi_;
+    const T cf = std::cos(phi), sf = std::sin(phi), ct = std::cos(theta), st = std::sin(theta);
+    const T p = b_[kW], q = b_[kW + 1], r = b_[kW + 2];
+    const T a = q * sf + r * cf;
+    x[idx::p] = p + a * st / ct;
+    x[idx::q] = q * cf - r * sf;
+    x[idx::r] = a / ct;
+    return x;
+  }
+
+  /// Body rates omega = W(eta) eta_dot for an Euler state x (ZYX).
+  static Vec3 body_rates_from_euler(const State& x) noexcept {
+    const T cf = std::cos(x[idx::phi]), sf = std::sin(x[idx::phi]);
+    const T ct = std::cos(x[idx::theta]), st = std::sin(x[idx::theta]);
+    const T fd = x[idx::p], td = x[idx::q], pd = x[idx::r];
+    return Vec3(fd - pd * st, td * cf + pd * sf * ct, -td * sf + pd * cf * ct);
+  }
+
+  const Body& body() const noexcept { return b_; }
+  Vec3 body_rates() const noexcept { return b_.template segment<3>(kW); }
+  /// Rotation body -> world.
+  Eigen::Matrix<T, 3, 3> rotation() const noexcept {
+    const T qw = b_[kQ], qx = b_[kQ + 1], qy = b_[kQ + 2], qz = b_[kQ + 3];
+    Eigen::Matrix<T, 3, 3> R;
+    R << T(1) - T(2) * (qy * qy + qz * qz), T(2) * (qx * qy - qw * qz), T(2) * (qx * qz + qw * qy),
+        T(2) * (qx * qy + qw * qz), T(1) - T(2) * (qx * qx + qz * qz), T(2) * (qy * qz - qw * qx),
+        T(2) * (qx * qz - qw * qy), T(2) * (qy * qz + qw * qx), T(1) - T(2) * (qx * qx + qy * qy);
+    return R;
+  }
+  const Vec4& rotor_speeds() const noexcept { return w_; }
+  const Vec4& rotor_command() const noexcept { return w_cmd_; }
+  /// (F, tau_x, tau_y, tau_z) the rotors produce now.
+  Vec4 rotor_inputs() const noexcept { return mixer_.to_inputs(rp_.k_f * w_.array().square().matrix()); }
+  /// Steps whose rotor command was clipped since reset().
+  long clip_steps() const noexcept { return clip_steps_; }
+
+ private:
+  T yaw_raw() const noexcept {
+    const T qw = b_[kQ], qx = b_[kQ + 1], qy = b_[kQ + 2], qz = b_[kQ + 3];
+    return std::atan2(T(2) * (qw * qz + qx * qy), T(1) - T(2) * (qy * qy + qz * qz));
+  }
+
+  VehicleParams<T> vp_{};
+  RigidBodyParams<T> rp_{};
+  MotorMixer<T> mixer_{};
+  Body b_ = Body::Zero();
+  Vec4 w_ = Vec4::Zero();
+  Vec4 w_cmd_ = Vec4::Zero();
+  T psi_ = T(0);      ///< unwrapped yaw
+  T psi_raw_ = T(0);  ///< yaw of the quaternion at the last step, in (-pi, pi]
+  long clip_steps_ = 0;
+};
+
+using RigidBodyParamsd = RigidBodyParams<double>;
+using RigidBodyParamsf = RigidBodyParams<float>;
+using RigidBodyd = RigidBody<double>;
+using RigidBodyf = RigidBody<float>;
+
+}  // namespace sim
+}  // namespace quavctl
