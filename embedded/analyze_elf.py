@@ -76,11 +76,17 @@ def call_graph(funcs: dict[str, list[tuple[str, str]]]) -> tuple[dict[str, set[s
     return edges, indirect
 
 
+BRANCH_COND_RE = re.compile(r"^b(eq|ne|cs|cc|hs|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)$")
+
+
 def frame_bytes(insns: list[tuple[str, str]]) -> int:
-    """Stack bytes a function's prologue reserves (push/stmdb, vpush/vstmdb, sub sp)."""
+    """Stack bytes a function's prologue reserves (push/stmdb, vpush/vstmdb, sub sp), read up
+    to its first branch (the compiler may schedule other work into the prologue)."""
     total = 0
-    for op, args in insns[:24]:
+    for op, args in insns:
         base = op.split(".")[0]
+        if base in ("b", "bl", "blx", "bx", "cbz", "cbnz", "pop", "ldmia") or BRANCH_COND_RE.match(base):
+            break
         if base == "push" or (base == "stmdb" and args.startswith("sp!")):
             regs = re.search(r"\{([^}]*)\}", args)
             total += 4 * count_regs(regs.group(1) if regs else "")
