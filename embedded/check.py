@@ -181,7 +181,9 @@ def main() -> int:
         ("library code + rodata [B] (controller_api.cpp, after gc)", None),
         ("library bss [B] (two controllers)", "controller_bss_bytes"),
         ("libm/libgcc reachable from the library [B]", "libm_libgcc_reachable_text_bytes"),
-        ("libm/libgcc functions `step()` calls", "quav_ctl_step.libm_libgcc"),
+        ("instructions / libm `sin`, `cos`", None),
+        ("instructions / libm `pow(x, 0.6)`, `cbrt`", None),
+        ("instructions / libm `atan`, `fmod`", None),
         ("soft-double routines reachable from `step()`", "quav_ctl_step.soft_double"),
         ("flight compared with the host", "flight"),
         ("worst trace \\|diff\\| / tolerance", "worst_tol_fraction"),
@@ -195,6 +197,10 @@ def main() -> int:
                 cells.append(f"{int(v):,}" if v.isdigit() else v.replace(",", ", "))
             elif label.startswith("instructions / step (min"):
                 cells.append(f"{int(kv.get('step_instructions_min', 0)):,} .. {int(kv.get('step_instructions_max', 0)):,}")
+            elif label.startswith("instructions / libm"):
+                a, b = [w.strip("`(,") for w in label.split()[3:] if w.startswith("`")][:2]
+                a, b = a.split("(")[0], b.split("(")[0]
+                cells.append(f"{int(kv.get(f'libm_{a}_instructions', 0)):,}, {int(kv.get(f'libm_{b}_instructions', 0)):,}")
             elif label.startswith("image"):
                 cells.append(f"{kv.get('text', '?')} / {kv.get('data', '?')} / {kv.get('bss', '?')}")
             else:

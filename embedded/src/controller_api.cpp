@@ -28,4 +28,16 @@ fw::State quav_plant_rk4(const fw::Plant& plant, const fw::State& x, const fw::I
 
 void quav_nop() { __asm__ volatile("" ::: "memory"); }
 
+fw::Scalar quav_libm(int which, fw::Scalar x) {
+  switch (which) {
+    case 0: return std::sin(x);
+    case 1: return std::cos(x);
+    case 2: return std::pow(x, fw::Scalar(0.6));
+    case 3: return std::cbrt(x);
+    case 4: return std::atan(x);
+    case 5: return std::fmod(x, fw::Scalar(2) * quavctl::pi_v<fw::Scalar>());
+    default: return x;
+  }
+}
+
 }  // extern "C"

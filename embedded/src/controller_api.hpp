@@ -38,4 +38,7 @@ fw::State quav_plant_rk4(const fw::Plant& plant, const fw::State& x, const fw::I
                          fw::Scalar dt);
 /// An empty call: the timing overhead the other figures are corrected by.
 void quav_nop();
+/// One libm call of the scalar type, for its cost: 0 sin, 1 cos, 2 pow(x, 0.6), 3 cbrt,
+/// 4 atan, 5 fmod(x, 2 pi); any other `which` returns x (the switch's own cost).
+fw::Scalar quav_libm(int which, fw::Scalar x);
 }

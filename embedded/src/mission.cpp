@@ -265,6 +265,30 @@ int main() {
   // Measured on the host and both boards: max |e| after 1 s 0.231 m, final 0.231 m (the
   // paper's gains take longer than 3 s to settle the case-1 start), max tilt 0.0063 rad,
   // m_hat 1.512 kg after the drop to 1.5 kg.
+  // libm: instructions per call over arguments in the laws' ranges (0.01 .. 1), less the
+  // cost of the same call returning its argument
+  if (board::measures()) {
+    static const char* const names[6] = {"sin", "cos", "pow", "cbrt", "atan", "fmod"};
+    Timing none;
+    for (int i = 0; i < 100; ++i) {
+      const std::uint32_t t0 = board::ticks();
+      quav_libm(-1, Scalar(0.01) * Scalar(i + 1));
+      none.add(board::ticks() - t0);
+    }
+    const std::uint32_t call = none.mean(0);
+    for (int f = 0; f < 6; ++f) {
+      Timing lt;
+      for (int i = 0; i < 100; ++i) {
+        const std::uint32_t t0 = board::ticks();
+        quav_libm(f, Scalar(0.01) * Scalar(i + 1));
+        lt.add(board::ticks() - t0);
+      }
+      char key[32];
+      std::snprintf(key, sizeof(key), "libm_%s_instructions", names[f]);
+      measure(key, lt.mean(call));
+    }
+  }
+
   // A shortened flight (QUAV_CONTROL_STEPS) is checked by its trace only.
   const bool tracks = kControlSteps < kFullFlight ||
                       (max_err < Scalar(0.25) && final_err < Scalar(0.25) && max_tilt < Scalar(0.01) &&
