@@ -2,11 +2,11 @@
 
 Reproduces Section IV of the paper with the ``quavctl`` simulator:
 
-- :mod:`quav_harness.scenario`: TOML scenario files -> dataclasses -> ``quavctl.SimConfig``
+- :mod:`quav_harness.scenario.schema`: TOML scenario files -> dataclasses -> ``quavctl.SimConfig``
   (:func:`load_scenario`, :func:`builtin_scenario`, :class:`ScenarioError`);
-- :mod:`quav_harness.disturbances`: disturbance presets and the seeded random one;
-- :mod:`quav_harness.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
-- :mod:`quav_harness.metrics`: the flight metrics;
+- :mod:`quav_harness.scenario.disturbances`: disturbance presets and the seeded random one;
+- :mod:`quav_harness.reproduce.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
+- :mod:`quav_harness.reproduce.metrics`: the flight metrics;
 - :mod:`quav_harness.cli`: ``quav-harness reproduce | run | bounds``.
 
 Importing the package does not need the compiled extension; flying does.
@@ -14,7 +14,7 @@ Importing the package does not need the compiled extension; flying does.
 
 from __future__ import annotations
 
-from quav_harness.scenario import (
+from quav_harness.scenario.schema import (
     CONTROLLERS,
     Scenario,
     ScenarioError,

@@ -25,8 +25,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from quav_harness.cli_args import EXIT_USAGE, OneLineParser, number
-from quav_harness.scenario import (
+from quav_harness.common.cli_args import EXIT_USAGE, OneLineParser, number
+from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
     VARIANTS,
     Scenario,
@@ -193,9 +193,9 @@ def _note(msg: str) -> None:
 def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[str]]:
     """plot_case for every case folder; (ok, messages). A missing module is not a failure."""
     try:
-        from quav_harness import figures
+        from quav_harness.reproduce import figures
     except ImportError as exc:
-        return True, [f"warning: figures skipped: quav_harness.figures is not available ({exc})"]
+        return True, [f"warning: figures skipped: quav_harness.reproduce.figures is not available ({exc})"]
     msgs: list[str] = []
     ok = True
     for case_dir, case, controllers in case_dirs:
@@ -210,9 +210,9 @@ def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[s
 
 def _report(out_dir: Path, cases: list[int], variant: str, **tuned: Any) -> tuple[bool, str]:
     try:
-        from quav_harness import report
+        from quav_harness.reproduce import report
     except ImportError as exc:
-        return True, f"warning: report skipped: quav_harness.report is not available ({exc})"
+        return True, f"warning: report skipped: quav_harness.reproduce.report is not available ({exc})"
     try:
         # the tuned keywords only when tuned gains flew (the paper-gains call is unchanged)
         path = report.write_report(out_dir, cases, variant, **tuned)
@@ -223,7 +223,7 @@ def _report(out_dir: Path, cases: list[int], variant: str, **tuned: Any) -> tupl
 
 def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, root: Path | None = None
          ) -> list[Any]:
-    from quav_harness.runner import plan_flights, run_flights
+    from quav_harness.reproduce.runner import plan_flights, run_flights
 
     flights = []
     for sc, folder, case in scenarios:
@@ -314,9 +314,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_bounds(argv: list[str]) -> int:
     try:
-        from quav_harness import bounds
+        from quav_harness.bounds import command as bounds
     except ImportError as exc:
-        _err(f"the bounds command is not available (quav_harness.bounds: {exc})")
+        _err(f"the bounds command is not available (quav_harness.bounds.command: {exc})")
         return EXIT_FAILED
     rc = bounds.cli_main(argv)
     return int(rc) if rc is not None else EXIT_OK
@@ -324,9 +324,9 @@ def _cmd_bounds(argv: list[str]) -> int:
 
 def _cmd_tune(argv: list[str]) -> int:
     try:
-        from quav_harness import tune
+        from quav_harness.tune import study as tune
     except ImportError as exc:
-        _err(f"the tune command is not available (quav_harness.tune: {exc})")
+        _err(f"the tune command is not available (quav_harness.tune.study: {exc})")
         return EXIT_FAILED
     return int(tune.cli_main(argv))
 
@@ -336,9 +336,9 @@ def _cmd_module(name: str, argv: list[str]) -> int:
     import importlib
 
     try:
-        mod = importlib.import_module(f"quav_harness.{name}")
+        mod = importlib.import_module(f"quav_harness.studies.{name}")
     except ImportError as exc:
-        _err(f"the {name} command is not available (quav_harness.{name}: {exc})")
+        _err(f"the {name} command is not available (quav_harness.studies.{name}: {exc})")
         return EXIT_FAILED
     return int(mod.cli_main(argv))
 

@@ -1,4 +1,4 @@
-"""Tests of quav_harness.bounds with Table 2's parameters: every check of issue 4.
+"""Tests of quav_harness.bounds.command with Table 2's parameters: every check of issue 4.
 
 Checks 1-4 (reduced dynamics) always run. Checks 5-6 go through the compiled extension
 ``quavctl`` (the C++ ARSMC and plant) and are skipped when it is not importable.
@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from quav_harness import bounds as B
-from quav_harness._bounds_ode import hitting_time, tail_time, threshold_for
+from quav_harness.bounds import command as B
+from quav_harness.bounds.ode import hitting_time, tail_time, threshold_for
 
 T2 = B.TABLE2
 
@@ -329,7 +329,7 @@ def quavctl() -> Any:
 
 
 def test_table2_is_the_library_default(quavctl: Any) -> None:
-    from quav_harness._bounds_closed_loop import axis_gains
+    from quav_harness.bounds.closed_loop import axis_gains
 
     for ax in ("phi", "theta", "psi"):
         assert axis_gains(ax) == pytest.approx(T2[ax])
@@ -337,7 +337,7 @@ def test_table2_is_the_library_default(quavctl: Any) -> None:
 
 
 def test_closed_loop_goes_through_the_compiled_controller(quavctl: Any) -> None:
-    from quav_harness._bounds_closed_loop import simulate_axis
+    from quav_harness.bounds.closed_loop import simulate_axis
 
     assert not inspect.isfunction(quavctl.AttitudeArsmc.step)  # a C++ method, not Python
     assert not inspect.isfunction(quavctl.Plant.rk4_step)
@@ -349,7 +349,7 @@ def test_closed_loop_goes_through_the_compiled_controller(quavctl: Any) -> None:
 
 
 def test_invalid_gains_are_rejected_by_the_controller(quavctl: Any) -> None:
-    from quav_harness._bounds_closed_loop import simulate_axis
+    from quav_harness.bounds.closed_loop import simulate_axis
 
     with pytest.raises(ValueError, match="alpha"):
         simulate_axis("theta", 0.1, t_final=0.01, gains={"alpha": 2.5})

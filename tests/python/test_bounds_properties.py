@@ -1,4 +1,4 @@
-"""Property-based tests of quav_harness.bounds: the corrected convergence-time formulas hold
+"""Property-based tests of quav_harness.bounds.command: the corrected convergence-time formulas hold
 across the valid parameter ranges, the printed eq. (10) holds only on its coincidence set,
 and invalid parameters are rejected by name.
 
@@ -16,8 +16,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from quav_harness import bounds as B
-
+from quav_harness.bounds import command as B
 TOL = B.REDUCED_REL_TOL
 
 ODE = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

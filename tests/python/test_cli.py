@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import quav_harness
+import quav_harness.bounds
+import quav_harness.reproduce
 from quav_harness import cli
-
 try:
     import quavctl
 
@@ -131,15 +132,15 @@ def test_missing_scenario_file_exits_2(tmp_path):
 @needs_ext
 def test_run_writes_the_layout_and_calls_plot_case(tmp_path, monkeypatch, capsys):
     calls: list[tuple[Path, int, list[str]]] = []
-    fake = types.ModuleType("quav_harness.figures")
+    fake = types.ModuleType("quav_harness.reproduce.figures")
 
     def plot_case(case_dir: Path, case: int, controllers: list[str]) -> list[Path]:
         calls.append((case_dir, case, controllers))
         return [case_dir / "fake.png"]
 
     fake.plot_case = plot_case  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "quav_harness.figures", fake)
-    monkeypatch.setattr(quav_harness, "figures", fake, raising=False)
+    monkeypatch.setitem(sys.modules, "quav_harness.reproduce.figures", fake)
+    monkeypatch.setattr(quav_harness.reproduce, "figures", fake, raising=False)
     p = tmp_path / "small.toml"
     p.write_text(SMALL)
     rc = cli.main(["run", str(p), "--out", str(tmp_path / "res")])
@@ -166,14 +167,14 @@ def test_run_writes_the_layout_and_calls_plot_case(tmp_path, monkeypatch, capsys
 
 @needs_ext
 def test_run_reports_a_missing_figures_module_clearly(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "quav_harness.figures", None)  # import raises ImportError
-    monkeypatch.delattr(quav_harness, "figures", raising=False)
+    monkeypatch.setitem(sys.modules, "quav_harness.reproduce.figures", None)  # import raises ImportError
+    monkeypatch.delattr(quav_harness.reproduce, "figures", raising=False)
     p = tmp_path / "small.toml"
     p.write_text(SMALL.replace('controllers = ["asmc-arsmc", "asmc-smc"]', 'controllers = ["asmc-bsmc"]'))
     rc = cli.main(["run", str(p), "--out", str(tmp_path / "res"), "-q"])
     cap = capsys.readouterr()
     assert rc == 0  # the flights are the result; the missing module is a warning
-    assert "warning: figures skipped: quav_harness.figures is not available" in cap.err
+    assert "warning: figures skipped: quav_harness.reproduce.figures is not available" in cap.err
     assert (tmp_path / "res" / "small" / "asmc-bsmc" / "metrics.json").is_file()
 
 
@@ -199,14 +200,14 @@ def test_dt_override_must_divide_the_recording_interval(tmp_path, capsys):
 
 def test_bounds_dispatches_to_bounds_cli_main(monkeypatch):
     seen: list[list[str]] = []
-    fake = types.ModuleType("quav_harness.bounds")
+    fake = types.ModuleType("quav_harness.bounds.command")
 
     def cli_main(argv: list[str]) -> int:
         seen.append(list(argv))
         return 7
 
     fake.cli_main = cli_main  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "quav_harness.bounds", fake)
-    monkeypatch.setattr(quav_harness, "bounds", fake, raising=False)
+    monkeypatch.setitem(sys.modules, "quav_harness.bounds.command", fake)
+    monkeypatch.setattr(quav_harness.bounds, "command", fake, raising=False)
     assert cli.main(["bounds", "--case", "1", "--help"]) == 7
     assert seen == [["--case", "1", "--help"]]

@@ -1,4 +1,4 @@
-"""quav_harness.figures: the paper's Figs. 4-14 from recorded flights."""
+"""quav_harness.reproduce.figures: the paper's Figs. 4-14 from recorded flights."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quav_harness import figures
-from quav_harness.series import load_timeseries
+from quav_harness.reproduce import figures
+from quav_harness.reproduce.series import load_timeseries
 from synthetic_runs import ALL_COLUMNS, ERROR_COLUMNS, synthetic_columns, write_run, write_timeseries
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -135,8 +135,8 @@ def test_real_short_flight(tmp_path: Path) -> None:
     assert hasattr(quavctl, "simulate")
     import dataclasses
 
-    from quav_harness.runner import Flight, run_flight
-    from quav_harness.scenario import builtin_scenario
+    from quav_harness.reproduce.runner import Flight, run_flight
+    from quav_harness.scenario.schema import builtin_scenario
 
     sc = builtin_scenario(2)
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, duration=2.0))

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from quav_harness import metrics as M
-
+from quav_harness.reproduce import metrics as M
 PSI_D = math.pi / 6
 
 

@@ -1,7 +1,7 @@
-"""quav_harness.report: paper values beside ours, explanations backed by the run's own data.
+"""quav_harness.reproduce.report: paper values beside ours, explanations backed by the run's own data.
 
 The explanation numbers are recomputed here straight from the CSV with numpy (not with
-quav_harness.explanations) and must appear in the report, formatted as the report
+quav_harness.reproduce.explanations) and must appear in the report, formatted as the report
 formats every number (4 significant digits).
 """
 
@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quav_harness import paper_values as pv
-from quav_harness.report import write_report
+from quav_harness.reproduce import paper_values as pv
+from quav_harness.reproduce.report import write_report
 from synthetic_runs import write_run
 
 CASE3 = ["asmc-smc", "asmc-bsmc", "asmc-arsmc"]
@@ -174,7 +174,7 @@ def test_attitude_explanation_vs_003_deg(report_text: str, synthetic_out: Path) 
 
 
 def test_figures_are_linked_relative(tmp_path: Path) -> None:
-    from quav_harness.figures import plot_case
+    from quav_harness.reproduce.figures import plot_case
 
     write_run(tmp_path / "case1", 1, "asmc-arsmc", dt=0.05)
     plot_case(tmp_path / "case1", 1, ["asmc-arsmc"])
@@ -214,8 +214,8 @@ def test_markdown_tables_are_well_formed(report_text: str) -> None:
 @pytest.fixture(scope="module")
 def real_case1(tmp_path_factory: pytest.TempPathFactory) -> Path:
     pytest.importorskip("quavctl")
-    from quav_harness.runner import Flight, run_flight
-    from quav_harness.scenario import builtin_scenario
+    from quav_harness.reproduce.runner import Flight, run_flight
+    from quav_harness.scenario.schema import builtin_scenario
 
     out = tmp_path_factory.mktemp("real")
     sc = builtin_scenario(1)
@@ -240,7 +240,7 @@ def test_real_case1_report(real_case1: Path) -> None:
 
 
 def test_real_attribution_flights(real_case1: Path) -> None:
-    from quav_harness.scenario import PRINTED_FORM_NAMES
+    from quav_harness.scenario.schema import PRINTED_FORM_NAMES
 
     t0 = time.perf_counter()
     text = write_report(real_case1, [1], "as-printed", attribution=True).read_text()

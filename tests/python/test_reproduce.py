@@ -2,7 +2,7 @@
 
 The full reproduction runs once per session (a session-scoped fixture) and the
 tests read its files. Every metric is recomputed here from timeseries.csv with
-this file's own numpy code, not with quav_harness.metrics.
+this file's own numpy code, not with quav_harness.reproduce.metrics.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 
 import quav_harness
+import quav_harness.reproduce
 from quav_harness import cli
-
 try:
     import quavctl
 
@@ -60,8 +60,8 @@ class Run:
 
 def _reproduce(out: Path, *extra: str, fake_plots: bool = True) -> Run:
     calls: dict[str, list[Any]] = {"plot_case": [], "write_report": []}
-    figures = types.ModuleType("quav_harness.figures")
-    report = types.ModuleType("quav_harness.report")
+    figures = types.ModuleType("quav_harness.reproduce.figures")
+    report = types.ModuleType("quav_harness.reproduce.report")
 
     def plot_case(case_dir: Path, case: int, controllers: list[str]) -> list[Path]:
         # the flights' files exist when the figures are made
@@ -79,10 +79,10 @@ def _reproduce(out: Path, *extra: str, fake_plots: bool = True) -> Run:
     so, se = io.StringIO(), io.StringIO()
     with pytest.MonkeyPatch.context() as mp:
         if fake_plots:
-            mp.setitem(sys.modules, "quav_harness.figures", figures)
-            mp.setitem(sys.modules, "quav_harness.report", report)
-            mp.setattr(quav_harness, "figures", figures, raising=False)
-            mp.setattr(quav_harness, "report", report, raising=False)
+            mp.setitem(sys.modules, "quav_harness.reproduce.figures", figures)
+            mp.setitem(sys.modules, "quav_harness.reproduce.report", report)
+            mp.setattr(quav_harness.reproduce, "figures", figures, raising=False)
+            mp.setattr(quav_harness.reproduce, "report", report, raising=False)
         t0 = time.perf_counter()
         with contextlib.redirect_stdout(so), contextlib.redirect_stderr(se):
             rc = cli.main(["reproduce", "--case", "all", "--out", str(out), *extra])

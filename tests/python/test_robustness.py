@@ -1,4 +1,4 @@
-"""The robustness study and the long flight (quav_harness.robustness, quav_harness.longflight)."""
+"""The robustness study and the long flight (quav_harness.studies.robustness, quav_harness.studies.longflight)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from quav_harness import cli, longflight, robustness
-from quav_harness.robustness import RANGES, Sample, StudySettings
+from quav_harness import cli
+
+from quav_harness.studies import longflight
+
+from quav_harness.studies import robustness
+from quav_harness.studies.robustness import RANGES, Sample, StudySettings
 
 q = pytest.importorskip("quavctl")
 if not hasattr(q, "simulate"):  # pragma: no cover

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from quav_harness import cli
-from quav_harness.scenario import (
+from quav_harness.scenario.schema import (
     ScenarioError,
     apply_preset,
     builtin_preset_path,
@@ -29,7 +29,7 @@ from quav_harness.scenario import (
     overlay_scenario,
     to_sim_config,
 )
-from quav_harness.tuning_objective import (
+from quav_harness.tune.objective import (
     Objective,
     ObjectiveError,
     aggregate,
@@ -38,7 +38,7 @@ from quav_harness.tuning_objective import (
     measure_flight,
     rise_time,
 )
-from quav_harness.tuning_space import (
+from quav_harness.tune.space import (
     DEFAULT_SPACE,
     SpaceError,
     apply_bound_args,
@@ -66,7 +66,7 @@ except ImportError:  # pragma: no cover
 needs_optuna = pytest.mark.skipif(not HAVE_OPTUNA, reason="optuna and cmaes are not installed")
 
 ROOT = Path(__file__).resolve().parents[2]
-SCEN_DIR = ROOT / "python" / "quav_harness" / "scenarios"
+SCEN_DIR = ROOT / "python" / "quav_harness" / "scenario" / "cases"
 HOLDOUTS = sorted(SCEN_DIR.glob("holdout_*.toml"))
 
 
@@ -309,11 +309,11 @@ def test_small_study_improves_on_the_starting_gains_and_resumes(tmp_path: Path, 
     assert best < first
     assert best == pytest.approx(min(float(r["objective"]) for r in rows if r["objective"]))
     # the preset reproduces the best trial's objective when flown again
-    from quav_harness.tune import evaluate_gains, prepare_scenarios
+    from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
     obj = Objective()
     scen = prepare_scenarios(["case1", "case2"], obj, dt=5e-4, duration=12.0)
-    from quav_harness.scenario import load_partial
+    from quav_harness.scenario.schema import load_partial
 
     ev = evaluate_gains(load_partial(out / "best.toml"), scen, obj)
     assert ev.objective == pytest.approx(best, rel=1e-12)
@@ -383,21 +383,21 @@ def test_run_with_a_preset_flies_its_gains(tmp_path: Path) -> None:
 def test_reproduce_gains_both_writes_tuned_runs_and_asks_for_the_column(tmp_path: Path, monkeypatch) -> None:
     import types
 
-    import quav_harness
+    import quav_harness.reproduce
 
     calls: list[tuple] = []
-    report = types.ModuleType("quav_harness.report")
+    report = types.ModuleType("quav_harness.reproduce.report")
 
     def write_report(out_dir, cases, variant, **kw):
         calls.append((out_dir, list(cases), variant, kw))
         return out_dir / "report.md"
 
     report.write_report = write_report  # type: ignore[attr-defined]
-    figures = types.ModuleType("quav_harness.figures")
+    figures = types.ModuleType("quav_harness.reproduce.figures")
     figures.plot_case = lambda case_dir, case, controllers: []  # type: ignore[attr-defined]
     for name, mod in (("report", report), ("figures", figures)):
-        monkeypatch.setitem(sys.modules, f"quav_harness.{name}", mod)
-        monkeypatch.setattr(quav_harness, name, mod, raising=False)
+        monkeypatch.setitem(sys.modules, f"quav_harness.reproduce.{name}", mod)
+        monkeypatch.setattr(quav_harness.reproduce, name, mod, raising=False)
     out = tmp_path / "r"
     assert cli.main(["reproduce", "--case", "1", "--gains", "both", "--dt", "5e-4", "--out", str(out), "-q"]) == 0
     assert calls == [(out, [1], "consistent", {"tuned_dir": out / "tuned",
@@ -413,7 +413,7 @@ def test_reproduce_gains_both_writes_tuned_runs_and_asks_for_the_column(tmp_path
 def test_report_adds_the_tuned_column(tmp_path: Path) -> None:
     from synthetic_runs import write_run
 
-    from quav_harness.report import write_report
+    from quav_harness.reproduce.report import write_report
 
     out = tmp_path / "rep"
     for root in (out, out / "tuned"):
@@ -449,8 +449,8 @@ DOCS = ROOT / "docs" / "tuning.md"
 
 @needs_ext
 def test_shipped_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> None:
-    from quav_harness.scenario import load_partial
-    from quav_harness.tune import evaluate_gains, prepare_scenarios
+    from quav_harness.scenario.schema import load_partial
+    from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
     obj = Objective()
     scen = prepare_scenarios(["case1", "case2"], obj)  # the files' dt = 1e-4 s, 30 s, sines
@@ -477,8 +477,8 @@ def test_shipped_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> No
 
 @needs_ext
 def test_shipped_preset_holds_up_on_the_holdout_scenarios() -> None:
-    from quav_harness.scenario import load_partial
-    from quav_harness.tune import evaluate_gains, prepare_scenarios
+    from quav_harness.scenario.schema import load_partial
+    from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
     obj = Objective()
     assert {h.stem for h in HOLDOUTS} >= {"holdout_figure8", "holdout_spiral"}

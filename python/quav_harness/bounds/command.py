@@ -16,8 +16,8 @@ Checks (docs/bounds.md states each claim, the tolerance and why):
 5. the bound C++ ARSMC (``quavctl.AttitudeArsmc``) on eq. (6) without disturbance.
 6. the same with a disturbance: the adaptive gains b_hat of (20).
 
-Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see ``_bounds_ode``), checks
-5-6 loop over the extension (see ``_bounds_closed_loop``).
+Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see :mod:`quav_harness.bounds.ode`), checks
+5-6 loop over the extension (see :mod:`quav_harness.bounds.closed_loop`).
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ import math
 import sys
 from typing import Any
 
-from ._bounds_closed_loop import AXES, quavctl_available
-from ._bounds_closed_loop_checks import (
+from .closed_loop import AXES, quavctl_available
+from .closed_loop_checks import (
     ADAPT_HOLD_TOL,
     CL_EPS_TOL,
     CL_TIME_TOL_STEPS,
@@ -39,7 +39,7 @@ from ._bounds_closed_loop_checks import (
     not_importable_rows,
     quasi_static_duration,
 )
-from ._bounds_formulas import (
+from .formulas import (
     ntsm_coincidence_e0,
     t_integral_surface,
     t_lyapunov_bound,
@@ -47,8 +47,8 @@ from ._bounds_formulas import (
     t_ntsm_printed,
     t_reaching,
 )
-from ._bounds_ode import HittingTime
-from ._bounds_reduced import (
+from .ode import HittingTime
+from .reduced import (
     LYAPUNOV_CASES,
     LyapunovCase,
     measure_integral_time,
@@ -57,7 +57,7 @@ from ._bounds_reduced import (
     measure_reaching_time,
     powdiff,
 )
-from ._bounds_result import CheckResult, format_table, rel_diff, to_json
+from .result import CheckResult, format_table, rel_diff, to_json
 
 __all__ = [
     "ADAPT_HOLD_TOL",
@@ -97,7 +97,7 @@ __all__ = [
 ]
 
 # ---------------------------------------------------------------------------------------
-# Tolerances of checks 1-4 (docs/bounds.md, "Tolerances"); checks 5-6: _bounds_closed_loop_checks.
+# Tolerances of checks 1-4 (docs/bounds.md, "Tolerances"); checks 5-6: quav_harness.bounds.closed_loop_checks.
 #: Reduced dynamics: relative tolerance on the total time and on the solver-integrated part.
 #: LSODA at rtol 1e-12 reproduces the closed forms to <= 2e-11 in the worst of ~4500 random
 #: cases (typically 1e-13); 1e-8 leaves over two decades of margin and still rejects any

@@ -1,7 +1,7 @@
 """Why our numbers differ from the paper's: each explanation as a prediction from the gains
 next to a measurement from the flight's own recorded columns.
 
-Every function takes a :class:`~quav_harness.series.Timeseries` (and the gains that
+Every function takes a :class:`~quav_harness.reproduce.series.Timeseries` (and the gains that
 flew, :class:`Gains`) and returns a small frozen dataclass of plain floats, so the
 report prints numbers computed here and never hard-coded prose numbers.
 

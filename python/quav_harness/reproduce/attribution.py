@@ -34,13 +34,13 @@ class FormFlight:
 
 
 def _printed_names() -> tuple[str, ...]:
-    from .scenario import PRINTED_FORM_NAMES
+    from quav_harness.scenario.schema import PRINTED_FORM_NAMES
 
     return PRINTED_FORM_NAMES
 
 
 def _config(switches: dict[str, bool], case: int, controller: str, dt: float, duration: float) -> Any:
-    from . import scenario as scn
+    from quav_harness.scenario import schema as scn
 
     sc = scn.builtin_scenario(case)
     printed = scn.PrintedSection(**switches)

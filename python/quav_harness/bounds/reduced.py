@@ -2,7 +2,7 @@
 
 Each ``measure_*`` function validates its parameters (ValueError naming the parameter and
 its allowed range), writes the claim's ODE literally and hands it to
-:func:`quav_harness._bounds_ode.hitting_time` with its leading exponent near 0 (for the tail).
+:func:`quav_harness.bounds.ode.hitting_time` with its leading exponent near 0 (for the tail).
 :data:`LYAPUNOV_CASES` lists the cases of eq. (32): the equality case and strict cases
 V_dot = -k V^(1/2) - extra(t, V), extra >= 0, each with an exact time found independently.
 """
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from ._bounds_formulas import check_finite, check_nonnegative, check_open_interval, check_positive
-from ._bounds_ode import DEFAULT_METHOD, DEFAULT_RTOL, DEFAULT_TAIL_TARGET, HittingTime, Method, hitting_time
+from .formulas import check_finite, check_nonnegative, check_open_interval, check_positive
+from .ode import DEFAULT_METHOD, DEFAULT_RTOL, DEFAULT_TAIL_TARGET, HittingTime, Method, hitting_time
 
 __all__ = [
     "LYAPUNOV_CASES",

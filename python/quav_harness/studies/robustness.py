@@ -74,9 +74,9 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.cli_args import OneLineParser, json_safe, number
-from quav_harness import disturbances as _dist
-from quav_harness.scenario import builtin_scenario, to_sim_config
+from quav_harness.common.cli_args import OneLineParser, json_safe, number
+from quav_harness.scenario import disturbances as _dist
+from quav_harness.scenario.schema import builtin_scenario, to_sim_config
 
 __all__ = [
     "CONTROLLERS",

@@ -42,7 +42,7 @@ try:
 except ImportError:  # pragma: no cover - Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from quav_harness.scenario import Scenario
+from quav_harness.scenario.schema import Scenario
 
 __all__ = [
     "SpaceError",

@@ -3,7 +3,7 @@
 A scenario describes one flight setup (vehicle, controller gains, trajectory,
 mass profile, disturbance, initial state, step, duration) and the list of
 attitude laws to fly it with. The file format is documented in
-``docs/scenarios.md``; the shipped cases live in ``quav_harness/scenarios``.
+``docs/scenarios.md``; the shipped cases live in ``quav_harness/scenario/cases``.
 
 Parsing is pure Python (no extension needed): every key is checked for its
 name (unknown keys are rejected with the list of allowed ones), its type and,
@@ -624,7 +624,7 @@ def builtin_scenario_path(case: int) -> Path:
     """Path of the shipped scenario file of paper case 1, 2 or 3."""
     if case not in (1, 2, 3):
         raise ValueError(f"case = {case!r} is outside the allowed range {{1, 2, 3}}")
-    res = resources.files("quav_harness").joinpath("scenarios", f"case{case}.toml")
+    res = resources.files("quav_harness.scenario").joinpath("cases", f"case{case}.toml")
     return Path(str(res))
 
 
@@ -691,8 +691,8 @@ def load_partial(path: str | Path) -> dict[str, Any]:
 
 
 def builtin_preset_path(name: str) -> Path:
-    """Path of a shipped preset, ``quav_harness/presets/<name>.toml`` (e.g. ``paper-vehicle-tuned``)."""
-    res = Path(str(resources.files("quav_harness").joinpath("presets", f"{name}.toml")))
+    """Path of a shipped preset, ``quav_harness/scenario/presets/<name>.toml`` (e.g. ``paper-vehicle-tuned``)."""
+    res = Path(str(resources.files("quav_harness.scenario").joinpath("presets", f"{name}.toml")))
     if not res.is_file():
         raise ScenarioError("", f"preset {name!r} is not shipped (no {res})")
     return res
@@ -949,8 +949,7 @@ def make_mass_profile(q: Any, sc: Scenario) -> Any:
 
 
 def make_disturbance(q: Any, sc: Scenario) -> Any:
-    from quav_harness import disturbances
-
+    from quav_harness.scenario import disturbances
     d = sc.disturbance
     if d.kind == "custom":
         chans = []

@@ -31,6 +31,7 @@ __all__ = [
     "max_abs_in_window",
     "psi_rise_time",
     "compute_metrics",
+    "bang_bang_rise_time",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -204,3 +205,18 @@ def compute_metrics(
         "peak_abs_U4_Nm": float(np.max(np.abs(_arr(cols, "U4")))),
     }
     return out
+
+
+def bang_bang_rise_time(inertia: float, torque: float, step: float, lo: float = 0.1, hi: float = 0.9) -> float:
+    """10-90 % rise time of the fastest rest-to-rest rotation through ``step`` rad with |U| <= torque.
+
+    Full torque for half the time, full reverse torque for the other half: T = 2 sqrt(step J / U);
+    the response passes lo*step at sqrt(2 lo step J / U) and, by symmetry, hi*step at
+    T - sqrt(2 (1 - hi) step J / U).
+    """
+    if not (inertia > 0 and torque > 0 and step != 0):
+        raise ValueError("inertia, torque must be > 0 and step non-zero")
+    a = torque / inertia
+    s = abs(step)
+    total = 2.0 * math.sqrt(s / a)
+    return (total - math.sqrt(2.0 * (1.0 - hi) * s / a)) - math.sqrt(2.0 * lo * s / a)

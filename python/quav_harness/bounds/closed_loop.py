@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ._bounds_formulas import FloatArray
+from .formulas import FloatArray
 
 __all__ = ["AXES", "AxisTrace", "axis_gains", "quavctl_available", "simulate_axis"]
 

@@ -7,8 +7,8 @@
                       [--disturbance-scale K] [--evaluate [PRESET]] [--quiet]
 
 Every trial flies each scenario with the ASMC + ARSMC controller and one set of
-gains (:mod:`quav_harness.tuning_space`), recording at every plant step, and
-scores the flights together (:mod:`quav_harness.tuning_objective`): the
+gains (:mod:`quav_harness.tune.space`), recording at every plant step, and
+scores the flights together (:mod:`quav_harness.tune.objective`): the
 objective is the worst ratio value/target over every scenario and accuracy
 term, plus a penalty for constraint excess. A trial whose flight diverges is
 *pruned*. Trials run in parallel threads (``quavctl.simulate`` releases the
@@ -49,8 +49,8 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness.cli_args import OneLineParser, number
-from quav_harness.scenario import (
+from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
     Scenario,
     ScenarioError,
@@ -61,7 +61,7 @@ from quav_harness.scenario import (
     overlay_scenario,
     to_sim_config,
 )
-from quav_harness.tuning_objective import (
+from quav_harness.tune.objective import (
     CONSTRAINTS,
     TERMS,
     UNITS,
@@ -73,7 +73,7 @@ from quav_harness.tuning_objective import (
     load_objective,
     measure_flight,
 )
-from quav_harness.tuning_space import (
+from quav_harness.tune.space import (
     DEFAULT_SPACE,
     Param,
     SpaceError,
@@ -632,7 +632,7 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
         overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
         header = [f"Tuned gains: study {settings.study_name!r}, trial #{best.number}, J = {best.value:.6g}",
                   "(quav-harness tune; docs/tuning.md). A partial scenario: overlay it on a scenario file with",
-                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.apply_preset.",
+                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.schema.apply_preset.",
                   f"Tuned on: {', '.join(ts.source for ts in settings.scenarios)}",
                   f"Command: {settings.command}" if settings.command else ""]
         best_path = out / "best.toml"
@@ -659,7 +659,7 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
             summary["pareto"] = str(out / "pareto.png")
         except Exception as exc:  # noqa: BLE001 - the plot is a convenience
             summary["pareto_error"] = f"{type(exc).__name__}: {exc}"
-    from quav_harness.runner import write_json
+    from quav_harness.reproduce.runner import write_json
 
     write_json(out / "summary.json", summary)
     return best_path
@@ -849,7 +849,7 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     print(text, flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "evaluation.md").write_text(text, encoding="utf-8")
-    from quav_harness.runner import write_json
+    from quav_harness.reproduce.runner import write_json
 
     write_json(args.out / "evaluation.json", {"preset": args.evaluate or None,
                                                "scenarios": [ts.source for ts in scen],

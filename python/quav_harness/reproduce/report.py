@@ -9,9 +9,9 @@ scenario the harness wrote), and writes ``out_dir/report.md`` with
 3. paper-versus-ours tables for case 1, case 2, Table 3 and Table 4;
 4. the explanations of the differences, each a prediction from the gains next to a
    measurement computed here from the run's own recorded columns
-   (:mod:`quav_harness.explanations`);
+   (:mod:`quav_harness.reproduce.explanations`);
 5. divergence: which runs diverged, when and why; for the as-printed variant, short
-   case-1 flights with one printed form at a time (:mod:`quav_harness.attribution`);
+   case-1 flights with one printed form at a time (:mod:`quav_harness.reproduce.attribution`);
 6. the figures, linked relative to ``out_dir``.
 
 With ``tuned_dir`` (``quav-harness reproduce --gains both``: the same cases flown with
@@ -19,7 +19,7 @@ the tuned preset in ``out_dir/tuned/case<N>/``) the case 1, case 2 and Table 4 t
 a column for the tuned gains beside the paper's claim and ours with Table 2's gains; with
 ``gains_note`` (``--gains tuned``) the header says which gains flew.
 
-Nothing but the paper's stated values (:mod:`quav_harness.paper_values`) is typed in:
+Nothing but the paper's stated values (:mod:`quav_harness.reproduce.paper_values`) is typed in:
 every "ours" number comes from the run directory. The report is deterministic for a
 given run directory.
 """
@@ -199,7 +199,7 @@ def load_scenario_dict(out_dir: Path, case: int) -> tuple[dict[str, Any] | None,
             pass
     if case in (1, 2, 3):
         try:
-            from .scenario import builtin_scenario, scenario_to_dict
+            from quav_harness.scenario.schema import builtin_scenario, scenario_to_dict
 
             return scenario_to_dict(builtin_scenario(case)), f"the shipped scenarios/case{case}.toml"
         except Exception:  # noqa: BLE001 - fall back to Table 2 below
@@ -455,7 +455,7 @@ def _table4(runs: Mapping[str, Run], tuned: Mapping[str, Run] | None = None, jz:
 
 def _yaw_limit_note(tuned: Mapping[str, Run], jz: float) -> list[str]:
     """The physical limit of the yaw rise time beside the paper's and the tuned controller 3's."""
-    from .tuning_objective import bang_bang_rise_time
+    from .metrics import bang_bang_rise_time
 
     r = tuned.get("asmc-arsmc")
     if r is None:
@@ -1065,7 +1065,7 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
 
     lines += ["## Why the numbers differ", "",
               "Each paragraph gives a prediction from the gains that flew and the measurement from the run's "
-              "own recorded columns (computed by `quav_harness.explanations` when this report was written).", ""]
+              "own recorded columns (computed by `quav_harness.reproduce.explanations` when this report was written).", ""]
     ok1 = r1 if r1 is not None and not r1.diverged else None
     ok2 = r2 if r2 is not None and not r2.diverged else None
     ok3 = {c: r for c, r in r3s.items() if not r.diverged}

@@ -5,8 +5,8 @@ For each (scenario, attitude law) pair, :func:`run_flight` runs
 
 - ``timeseries.csv``: a header row, then one row per recorded sample (1 ms
   grid): every simulator column, then the derived errors of
-  :data:`quav_harness.metrics.ERROR_COLUMNS`; ``numpy.savetxt`` with ``%.9g``;
-- ``metrics.json``: :func:`quav_harness.metrics.compute_metrics` plus the run's
+  :data:`quav_harness.reproduce.metrics.ERROR_COLUMNS`; ``numpy.savetxt`` with ``%.9g``;
+- ``metrics.json``: :func:`quav_harness.reproduce.metrics.compute_metrics` plus the run's
   settings (case, controller, scenario, variant, printed forms, dt, ...).
 
 :func:`run_flights` flies several in parallel threads (``simulate`` releases
@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness import metrics as _metrics
-from quav_harness.scenario import (
+from quav_harness.reproduce import metrics as _metrics
+from quav_harness.scenario.schema import (
     Scenario,
     printed_forms_used,
     scenario_to_dict,
@@ -212,7 +212,7 @@ def run_flights(
     """Fly in parallel threads; returns the outcomes in the order of ``flights``.
 
     Every configuration is built (and validated) first, so a bad scenario raises
-    :class:`~quav_harness.scenario.ScenarioError` before any flight starts.
+    :class:`~quav_harness.scenario.schema.ScenarioError` before any flight starts.
     ``progress(outcome, n_done, n_total)`` is called as each flight finishes;
     ``heartbeat(running_labels, elapsed_s)`` every ``heartbeat_s`` seconds while
     flights are still running.

@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from ._bounds_closed_loop import AxisTrace, axis_gains, simulate_axis
-from ._bounds_formulas import t_integral_surface, t_ntsm_corrected
-from ._bounds_result import CheckResult, rel_diff
+from .closed_loop import AxisTrace, axis_gains, simulate_axis
+from .formulas import t_integral_surface, t_ntsm_corrected
+from .result import CheckResult, rel_diff
 
 __all__ = [
     "ADAPT_HOLD_TOL",

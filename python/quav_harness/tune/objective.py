@@ -50,6 +50,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from quav_harness.reproduce.metrics import bang_bang_rise_time
+
 try:
     import tomllib
 except ImportError:  # pragma: no cover - Python 3.10
@@ -269,7 +271,7 @@ def mass_steps(t: Array, m: Array, min_step: float = 0.01) -> list[tuple[float, 
 def rise_time(t: Array, y: Array, y_final: float, y_start: float | None = None) -> float | None:
     """10-90 % rise time: first sample at or past 90 % minus first at or past 10 % of the step.
 
-    The same definition as ``quav_harness.metrics.psi_rise_time`` (python-control's
+    The same definition as ``quav_harness.reproduce.metrics.psi_rise_time`` (python-control's
     ``step_info``); None when the response never reaches 90 % or the step is zero.
     """
     tt = np.asarray(t, dtype=float)
@@ -284,21 +286,6 @@ def rise_time(t: Array, y: Array, y_final: float, y_start: float | None = None) 
     if i90.size == 0 or i10.size == 0:
         return None
     return float(tt[i90[0]] - tt[i10[0]])
-
-
-def bang_bang_rise_time(inertia: float, torque: float, step: float, lo: float = 0.1, hi: float = 0.9) -> float:
-    """10-90 % rise time of the fastest rest-to-rest rotation through ``step`` rad with |U| <= torque.
-
-    Full torque for half the time, full reverse torque for the other half: T = 2 sqrt(step J / U);
-    the response passes lo*step at sqrt(2 lo step J / U) and, by symmetry, hi*step at
-    T - sqrt(2 (1 - hi) step J / U).
-    """
-    if not (inertia > 0 and torque > 0 and step != 0):
-        raise ValueError("inertia, torque must be > 0 and step non-zero")
-    a = torque / inertia
-    s = abs(step)
-    total = 2.0 * math.sqrt(s / a)
-    return (total - math.sqrt(2.0 * (1.0 - hi) * s / a)) - math.sqrt(2.0 * lo * s / a)
 
 
 def _chatter_rate(t: Array, u: Array, deadband: float) -> float:

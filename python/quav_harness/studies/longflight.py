@@ -21,7 +21,7 @@ The true mass is a constant 2 kg (= m_hat0), the disturbance the default
 ``sines`` preset at scale 1, the measurement noise 0.01 m, 0.025 m/s,
 0.0025 rad, 0.025 rad/s (half the robustness study's maximum, seed 1), no delay;
 the actuator limits and mixer of the robustness study's 2 kg quad are on
-(:func:`quav_harness.robustness.realistic_actuator`). Plant step 2e-4 s,
+(:func:`quav_harness.studies.robustness.realistic_actuator`). Plant step 2e-4 s,
 controller every 2 steps (0.4 ms), recorded every 0.1 s.
 
 Outputs in ``DIR/longflight/``: ``estimates_<variant>.csv`` (1 s grid: t,
@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.cli_args import OneLineParser, json_safe, number
+from quav_harness.common.cli_args import OneLineParser, json_safe, number
 
 __all__ = [
     "BOUNDED",
@@ -130,7 +130,7 @@ def longflight_config(settings: LongFlightSettings, variant: str) -> Any:
     """The ``quavctl.SimConfig`` of one variant (``paper`` or ``bounded``)."""
     import quavctl
 
-    from quav_harness.robustness import realistic_actuator, realistic_mixer
+    from quav_harness.studies.robustness import realistic_actuator, realistic_mixer
 
     if variant not in VARIANTS:
         raise ValueError(f"variant = {variant!r} is not allowed: choose one of {', '.join(VARIANTS)}")

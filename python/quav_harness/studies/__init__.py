@@ -1,0 +1,7 @@
+"""Studies beyond the paper's cases: Monte Carlo robustness under faults, the hour-long flight.
+
+- :mod:`~quav_harness.studies.robustness`: ``quav-harness robustness`` (docs/robustness.md);
+- :mod:`~quav_harness.studies.longflight`: ``quav-harness longflight`` (adaptation drift).
+
+Imports :mod:`quav_harness.scenario` and :mod:`quav_harness.common`, nothing above.
+"""

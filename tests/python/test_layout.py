@@ -1,0 +1,55 @@
+"""The harness layout of docs/architecture.md: imports point down, never up or sideways."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PKG = Path(__file__).resolve().parents[2] / "python" / "quav_harness"
+
+#: folder -> layer; a module may import its own folder or a lower layer only.
+LAYER = {"common": 0, "scenario": 1, "reproduce": 2, "bounds": 3, "studies": 3, "tune": 3, "cli": 4,
+         "__init__": 4, "__main__": 5}
+
+
+def _folder(path: Path) -> str:
+    rel = path.relative_to(PKG)
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
+def _imported_folders(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(), str(path))
+    rel = path.relative_to(PKG)
+    here = ["quav_harness", *rel.parts[:-1]]
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[: len(here) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            names = [mod] if mod != "quav_harness" else [f"quav_harness.{a.name}" for a in node.names]
+        for n in names:
+            parts = n.split(".")
+            if parts[0] == "quav_harness" and len(parts) > 1:
+                out.add(parts[1])
+    return out
+
+
+def test_every_module_sits_in_a_known_folder() -> None:
+    for path in PKG.rglob("*.py"):
+        assert _folder(path) in LAYER, f"{path.relative_to(PKG)}: not in a folder of docs/architecture.md"
+
+
+def test_imports_point_down() -> None:
+    bad = []
+    for path in sorted(PKG.rglob("*.py")):
+        me = _folder(path)
+        for dep in _imported_folders(path):
+            if dep != me and not LAYER[dep] < LAYER[me]:
+                bad.append(f"{path.relative_to(PKG)} imports quav_harness.{dep}")
+    assert bad == []
