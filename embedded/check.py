@@ -158,6 +158,8 @@ def main() -> int:
                 errors.append(f"{name}: RESULT {key}={res.get(key)}, host {host_res[scalar].get(key)}")
         print(f"{name}: {len(trace)} trace rows ({kv['flight']}) "
               + (f"within tolerance, worst |diff|/tol = {worst:.3f}" if not errs else "differ from the host's"))
+        if "quav_ctl_step.soft_double" not in kv or "quav_ctl_set_params.forbidden" not in kv:
+            errors.append(f"{name}: the static check (analyze_elf.py) printed no result")
         for line in (d / f"{name}.static").read_text().splitlines() if (d / f"{name}.static").exists() else []:
             if line.startswith("ERROR"):
                 errors.append(f"{name}: static check: {line[6:]}")
