@@ -1,9 +1,10 @@
 // bindings/bind_sim.cpp - the closed-loop simulator (include/quavctl/sim): SineSeries,
-// Trajectory, MassProfile, Disturbance, DivergenceLimits, SimConfig, Simulator, simulate,
-// SimResult.
+// Trajectory, MassProfile, Disturbance, DivergenceLimits, PlantModel, RigidBodyParams,
+// SimConfig, Simulator, simulate, SimResult.
 #include <optional>
 #include <tuple>
 
+#include <pybind11/native_enum.h>
 #include <pybind11/typing.h>
 
 #include "common.hpp"
@@ -94,6 +95,8 @@ struct PySimResult {
   std::string divergence_reason;
   std::size_t fault_steps = 0;
   std::uint32_t flags_seen = 0;
+  std::size_t plant_steps = 0;
+  std::size_t rotor_clip_steps = 0;
 
   py::ssize_t index(const std::string& name) const {
     for (std::size_t j = 0; j < columns.size(); ++j)
@@ -132,6 +135,8 @@ PySimResult run_released(const Simulator& sim_in) {
   out.divergence_reason = res.divergence_reason ? res.divergence_reason : "";
   out.fault_steps = res.fault_steps;
   out.flags_seen = res.flags_seen;
+  out.plant_steps = res.plant_steps;
+  out.rotor_clip_steps = res.rotor_clip_steps;
   return out;
 }
 
@@ -350,6 +355,27 @@ void bind_sim(py::module_& m) {
       .def(
           "__call__", [](Measurement& meas, const ArrayIn& x) { return to_numpy(meas(vec_arg<12>(x, "x"))); },
           py::arg("x"), "Push the true state x (12,); returns what the controller sees (noisy, delayed).");
+  py::native_enum<quavctl::sim::PlantModel>(m, "PlantModel", "enum.IntEnum", "Which model is the true plant.")
+      .value("paper", quavctl::sim::PlantModel::kPaper, "eq. (4): Euler angles, U1..U4 act instantly (the reproduction)")
+      .value("rigid_body", quavctl::sim::PlantModel::kRigidBody,
+             "Newton-Euler rigid body, quaternion attitude, X rotors with first-order speed lag and limits")
+      .finalize();
+  {
+    StructBinder<RigidBodyParams> b(m, "RigidBodyParams",
+                                    "Rotors of the rigid-body plant (sim/rigid_body.hpp); the body is SimConfig.plant. "
+                                    "Defaults: thrust-to-weight 2 for the 2 kg vehicle, motor_tau 20 ms.");
+    b.field("k_f", [](RigidBodyParams& s) -> auto& { return s.k_f; }, "rotor thrust coefficient [N/(rad/s)^2] (> 0)")
+        .field("k_m", [](RigidBodyParams& s) -> auto& { return s.k_m; },
+               "rotor drag-torque coefficient [N m/(rad/s)^2] (> 0)")
+        .field("motor_tau", [](RigidBodyParams& s) -> auto& { return s.motor_tau; },
+               "rotor-speed time constant [s], in [0, 1] (0: instant rotors)")
+        .field("w_min", [](RigidBodyParams& s) -> auto& { return s.w_min; }, "lowest rotor speed [rad/s] (>= 0)")
+        .field("w_max", [](RigidBodyParams& s) -> auto& { return s.w_max; }, "highest rotor speed [rad/s] (> w_min)")
+        .field("drag", [](RigidBodyParams& s) -> auto& { return s.drag; },
+               "apply the vehicle's linear drag (trans_drag, rot_drag)");
+    b.cls().def("max_rotor_thrust", &RigidBodyParams::max_rotor_thrust, "k_f w_max^2 [N], per rotor.");
+    b.finish();
+  }
   {
     StructBinder<SimConfig> b(m, "SimConfig",
                               "One closed-loop flight: true vehicle, controller, reference, mass profile, "
@@ -371,7 +397,11 @@ void bind_sim(py::module_& m) {
         .field("x0", [](SimConfig& s) -> auto& { return s.x0; }, "initial state (12,) when x0_at_reference is False")
         .field("limits", [](SimConfig& s) -> auto& { return s.limits; }, "divergence limits")
         .field("measurement", [](SimConfig& s) -> auto& { return s.measurement; },
-               "noise and delay of what the controller sees (none by default)");
+               "noise and delay of what the controller sees (none by default)")
+        .field("plant_model", [](SimConfig& s) -> auto& { return s.plant_model; },
+               "the true plant: PlantModel.paper (eq. 4, default) or PlantModel.rigid_body")
+        .field("rigid_body", [](SimConfig& s) -> auto& { return s.rigid_body; },
+               "rotors of the rigid-body plant (used when plant_model is rigid_body)");
     b.cls().def("record_every", &SimConfig::record_every, "record_interval / dt, rounded.");
     b.finish();
   }
@@ -403,6 +433,9 @@ void bind_sim(py::module_& m) {
       .def_readonly("divergence_reason", &PySimResult::divergence_reason, "why the run stopped ('' when it did not)")
       .def_readonly("fault_steps", &PySimResult::fault_steps, "controller steps that returned the safe output")
       .def_readonly("flags_seen", &PySimResult::flags_seen, "OR of every controller step's flags")
+      .def_readonly("plant_steps", &PySimResult::plant_steps, "plant steps taken")
+      .def_readonly("rotor_clip_steps", &PySimResult::rotor_clip_steps,
+                    "rigid body: plant steps whose rotor command was clipped to [w_min, w_max] (0 for eq. 4)")
       .def("__repr__", [](const PySimResult& r) {
         std::string s = "SimResult(rows=" + std::to_string(r.data.shape(0)) + ", diverged=" + (r.diverged ? "True" : "False");
         if (r.diverged) s += ", divergence_time=" + format_value(r.divergence_time) + ", reason='" + r.divergence_reason + "'";

@@ -57,6 +57,7 @@ using MassProfile = quavctl::sim::MassProfile<double>;
 using Disturbance = quavctl::sim::Disturbance<double>;
 using DivergenceLimits = quavctl::sim::DivergenceLimits<double>;
 using MeasurementParams = quavctl::sim::MeasurementParams<double>;
+using RigidBodyParams = quavctl::sim::RigidBodyParams<double>;
 using SimConfig = quavctl::sim::SimConfig<double>;
 
 /// Array input: any 1-D or 2-D float64 array (any strides) maps without a copy;
@@ -152,6 +153,7 @@ inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate(""
 inline Issues validate_rel(const Disturbance& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const DivergenceLimits& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const MeasurementParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const RigidBodyParams& s) { return issues_of(s.validate("")); }
 /// MassProfile: the header names t[k], m[k]; Python sees them as rows of `points`.
 inline Issues validate_rel(const MassProfile& s) {
   Issues out = issues_of(s.validate(""));

@@ -169,6 +169,8 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
         "divergence_reason": reason,
         "fault_steps": int(res.fault_steps),
         "flags_seen": int(res.flags_seen),
+        "plant": sc.plant.model,
+        "rotor_clip_pct": 100.0 * int(res.rotor_clip_steps) / max(int(res.plant_steps), 1),
         "wall_time_s": wall,
         "quavctl_version": str(getattr(quavctl, "__version__", "")),
     }

@@ -38,6 +38,8 @@ __all__ = [
     "ScenarioError",
     "Scenario",
     "SimSection",
+    "PlantSection",
+    "PLANT_MODELS",
     "VehicleSection",
     "AsmcSection",
     "ArsmcAxisSection",
@@ -341,6 +343,26 @@ class MeasurementSection:
     delay: int = _f(0, unit="controller periods", doc="measurement delay")
 
 
+PLANT_MODELS = ("paper", "rigid_body")
+
+
+@dataclass(frozen=True)
+class PlantSection:
+    """Which model is the true plant (beyond the paper): eq. (4), or a rigid body with rotors.
+
+    The rotor keys apply to ``model = "rigid_body"`` only; absent, the simulator's defaults
+    (include/quavctl/sim/rigid_body.hpp: thrust-to-weight 2 for the 2 kg vehicle, 20 ms lag).
+    """
+
+    model: str = _f("paper", doc="the true plant", choices=PLANT_MODELS)
+    motor_tau: float | None = _f(None, unit="s", doc="rotor-speed time constant (0: instant rotors)")
+    k_f: float | None = _f(None, unit="N/(rad/s)^2", doc="rotor thrust coefficient")
+    k_m: float | None = _f(None, unit="N m/(rad/s)^2", doc="rotor drag-torque coefficient")
+    w_min: float | None = _f(None, unit="rad/s", doc="lowest rotor speed")
+    w_max: float | None = _f(None, unit="rad/s", doc="highest rotor speed")
+    drag: bool | None = _f(None, doc="apply [vehicle] trans_drag and rot_drag")
+
+
 @dataclass(frozen=True)
 class LimitsSection:
     max_pos_err: float = _f(10.0, unit="m", doc="divergence: position error on any axis")
@@ -363,6 +385,7 @@ class Scenario:
     initial: InitialSection = _f(InitialSection, doc="initial state")
     limits: LimitsSection = _f(LimitsSection, doc="divergence limits (the run stops when exceeded)")
     measurement: MeasurementSection | None = _f(None, doc="sensor noise and delay (default: perfect)")
+    plant: PlantSection = _f(PlantSection, doc="the true plant's model: eq. (4) or the rigid body")
     source: str = field(default="", compare=False, repr=False, metadata={"internal": True})
 
 
@@ -576,6 +599,12 @@ def _check_semantics(sc: Scenario) -> None:
     if custom and d.kind != "custom":
         raise ScenarioError(f"disturbance.{custom[0]}",
                             f"disturbance.{custom[0]} is only used with kind = \"custom\" (kind is {d.kind!r})")
+    if sc.plant.model == "paper":
+        given = [f.name for f in dataclasses.fields(PlantSection) if f.name != "model"
+                 and getattr(sc.plant, f.name) is not None]
+        if given:
+            raise ScenarioError(f"plant.{given[0]}",
+                                f"plant.{given[0]} is only used with model = \"rigid_body\" (model is 'paper')")
     ini = sc.initial
     if ini.state is None and not ini.at_reference:
         raise ScenarioError("initial.state", "initial.state is missing: initial.at_reference = false needs "
@@ -754,6 +783,8 @@ _TOP_MAP: dict[str, str] = {
     "record_interval": "sim.record_interval",
     "x0": "initial.state",
     "x0_at_reference": "initial.at_reference",
+    "rigid_body": "plant",
+    "plant_model": "plant.model",
 }
 # Names of a quavctl.CascadeParams (as they may appear without "controller.").
 _CONTROLLER_NAMES = frozenset({"model", "asmc", "arsmc", "smc", "bsmc", "td", "printed", "uz_min", "actuator",
@@ -898,6 +929,24 @@ def _apply_vehicle(q: Any, put: _Setter, vp: Any, v: VehicleSection, path: str) 
     put(vp, "rot_drag", _vec(v.rot_drag), f"{path}.rot_drag")
     put(vp, "gravity", v.gravity, f"{path}.gravity")
     put(vp, "rot_drag_sign", v.rot_drag_sign, f"{path}.rot_drag_sign")
+
+
+def _apply_plant(q: Any, put: _Setter, cfg: Any, pl: PlantSection) -> None:
+    """[plant] -> SimConfig.plant_model and SimConfig.rigid_body."""
+    if pl.model == "paper":
+        return
+    rb = _get(cfg, "rigid_body", "plant")
+    # w_max before w_min: each setter checks w_min < w_max against the other's current value
+    for name in ("w_max", "w_min", "motor_tau", "k_f", "k_m", "drag"):
+        value = getattr(pl, name)
+        if value is not None:
+            put(rb, name, value, f"plant.{name}")
+    issues = list(rb.validate())  # cross-field: w_min < w_max
+    if issues:
+        path, msg = _relabel("rigid_body." + str(issues[0]))
+        raise ScenarioError(path, msg)
+    put(cfg, "rigid_body", rb, "plant")
+    put(cfg, "plant_model", _get(q, "PlantModel", "plant.model").rigid_body, "plant.model")
 
 
 def make_series(q: Any, s: SeriesSection, path: str) -> Any:
@@ -1065,6 +1114,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     lim = sc.limits
     for name in ("max_pos_err", "max_tilt", "max_rate"):
         put(cfg.limits, name, getattr(lim, name), f"limits.{name}")
+    _apply_plant(q, put, cfg, sc.plant)
 
     issues = list(cfg.validate())
     if issues:

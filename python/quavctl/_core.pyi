@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'Plant', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -2199,12 +2199,109 @@ class Measurement:
         """
     def __init__(self, params: MeasurementParams = MeasurementParams()) -> None:
         ...
+class PlantModel(enum.IntEnum):
+    """
+    Which model is the true plant.
+    """
+    paper: typing.ClassVar[PlantModel]
+    rigid_body: typing.ClassVar[PlantModel]
+    @classmethod
+    def __new__(cls, value):
+        ...
+    def __format__(self, format_spec):
+        ...
+class RigidBodyParams:
+    """
+    Rotors of the rigid-body plant (sim/rigid_body.hpp); the body is SimConfig.plant. Defaults: thrust-to-weight 2 for the 2 kg vehicle, motor_tau 20 ms.
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('k_f', 'k_m', 'motor_tau', 'w_min', 'w_max', 'drag')
+    def __copy__(self) -> RigidBodyParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> RigidBodyParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> RigidBodyParams:
+        """
+        A deep copy.
+        """
+    def max_rotor_thrust(self) -> float:
+        """
+        k_f w_max^2 [N], per rotor.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def drag(self) -> bool:
+        """
+        apply the vehicle's linear drag (trans_drag, rot_drag)
+        """
+    @drag.setter
+    def drag(self, value: bool) -> None:
+        ...
+    @property
+    def k_f(self) -> float:
+        """
+        rotor thrust coefficient [N/(rad/s)^2] (> 0)
+        """
+    @k_f.setter
+    def k_f(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_m(self) -> float:
+        """
+        rotor drag-torque coefficient [N m/(rad/s)^2] (> 0)
+        """
+    @k_m.setter
+    def k_m(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def motor_tau(self) -> float:
+        """
+        rotor-speed time constant [s], in [0, 1] (0: instant rotors)
+        """
+    @motor_tau.setter
+    def motor_tau(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def w_max(self) -> float:
+        """
+        highest rotor speed [rad/s] (> w_min)
+        """
+    @w_max.setter
+    def w_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def w_min(self) -> float:
+        """
+        lowest rotor speed [rad/s] (>= 0)
+        """
+    @w_min.setter
+    def w_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class SimConfig:
     """
     One closed-loop flight: true vehicle, controller, reference, mass profile, disturbance, integration and recording settings. Defaults: case 1.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement')
+    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement', 'plant_model', 'rigid_body')
     def __copy__(self) -> SimConfig:
         ...
     def __deepcopy__(self, memo: dict) -> SimConfig:
@@ -2310,12 +2407,28 @@ class SimConfig:
     def plant(self, value: VehicleParams) -> None:
         ...
     @property
+    def plant_model(self) -> PlantModel:
+        """
+        the true plant: PlantModel.paper (eq. 4, default) or PlantModel.rigid_body
+        """
+    @plant_model.setter
+    def plant_model(self, value: PlantModel) -> None:
+        ...
+    @property
     def record_interval(self) -> float:
         """
         [s] between recorded rows, a whole multiple of dt
         """
     @record_interval.setter
     def record_interval(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rigid_body(self) -> RigidBodyParams:
+        """
+        rotors of the rigid-body plant (used when plant_model is rigid_body)
+        """
+    @rigid_body.setter
+    def rigid_body(self, value: RigidBodyParams) -> None:
         ...
     @property
     def trajectory(self) -> Trajectory:
@@ -2389,6 +2502,16 @@ class SimResult:
     def flags_seen(self) -> int:
         """
         OR of every controller step's flags
+        """
+    @property
+    def plant_steps(self) -> int:
+        """
+        plant steps taken
+        """
+    @property
+    def rotor_clip_steps(self) -> int:
+        """
+        rigid body: plant steps whose rotor command was clipped to [w_min, w_max] (0 for eq. 4)
         """
     @property
     def rows(self) -> int:

@@ -1,6 +1,13 @@
 // quavctl/sim/simulator.hpp - closed-loop simulation of Section IV: the plant of eq. (4)
 // under the cascade of Fig. 1, with a time-varying mass and disturbances.
 //
+// The true plant is `plant_model`: kPaper, eq. (4) (plant.hpp, the default, for the
+// reproduction), or kRigidBody (rigid_body.hpp, beyond the paper: quaternion attitude,
+// body rates, X rotors with first-order speed lag motor_tau and speed limits, built from
+// `plant` and `rigid_body`); the rigid body starts with its rotors at the hover speed of
+// m(0). Either plant gives the controller, the divergence checks and the recording the
+// same 12-element Euler state; the rigid body also counts the plant steps whose rotor
+// command was clipped (SimResult::rotor_clip_steps).
 // The plant integrates with fixed-step RK4 (default dt = 1e-4 s; mass and
 // disturbance sampled at the RK4 stages). The controller runs every
 // `control_every` plant steps with dt_c = control_every * dt and its output is held
@@ -25,6 +32,7 @@
 #include "quavctl/sim/disturbance.hpp"
 #include "quavctl/sim/mass_profile.hpp"
 #include "quavctl/sim/measurement.hpp"
+#include "quavctl/sim/rigid_body.hpp"
 #include "quavctl/sim/trajectory.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
@@ -47,6 +55,9 @@ struct DivergenceLimits {
   }
 };
 
+/// Which model is the true plant.
+enum class PlantModel : int { kPaper = 0, kRigidBody = 1 };
+
 template <class T>
 struct SimConfig {
   using State = typename Plant<T>::State;
@@ -63,6 +74,8 @@ struct SimConfig {
   State x0 = State::Zero();          ///< used when x0_at_reference is false
   DivergenceLimits<T> limits{};
   MeasurementParams<T> measurement{};  ///< noise and delay of what the controller sees (none by default)
+  PlantModel plant_model = PlantModel::kPaper;  ///< eq. (4), or the rigid body with rotors
+  RigidBodyParams<T> rigid_body{};   ///< rotors, motor lag and drag switch of the rigid body (body: `plant`)
 
   int record_every() const noexcept { return int(std::lround(record_interval / dt)); }
 
@@ -74,6 +87,9 @@ struct SimConfig {
     r.merge(disturbance.validate());
     r.merge(limits.validate());
     r.merge(measurement.validate());
+    r.merge(rigid_body.validate());
+    if (plant_model != PlantModel::kPaper && plant_model != PlantModel::kRigidBody)
+      r.add("", "plant_model", "{paper, rigid_body}", double(int(plant_model)));
     if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
     if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
     else if (std::isfinite(dt) && T(control_every) * dt > controller.dt_max)  // every controller step would fault
@@ -121,6 +137,8 @@ struct SimResult {
   const char* divergence_reason = "";
   std::size_t fault_steps = 0;      ///< controller steps that returned the safe output
   std::uint32_t flags_seen = 0;     ///< OR of every controller step's flags
+  std::size_t plant_steps = 0;      ///< plant steps taken
+  std::size_t rotor_clip_steps = 0; ///< rigid body: plant steps with a rotor command clipped (0 for eq. 4)
 
   std::size_t rows() const noexcept { return n_cols ? data.size() / n_cols : 0; }
 };
@@ -154,6 +172,8 @@ class Simulator {
     }
     const SimConfig<T>& c = cfg_;
     Plant<T> plant(c.plant);
+    const bool rigid = c.plant_model == PlantModel::kRigidBody;
+    RigidBody<T> body;
     CascadeController<T> ctl;
     ctl.set_params(c.controller);
 
@@ -166,6 +186,11 @@ class Simulator {
       const Reference<T> r0 = c.trajectory(T(0));
       x.setZero();
       x.template segment<3>(idx::pos) = r0.p;
+    }
+    if (rigid) {
+      body.set_params(c.plant, c.rigid_body);  // both validated by configure()
+      body.reset(x, c.mass(T(0)));
+      x = body.euler_state();
     }
     // RK4 samples the environment at t, t + dt/2 and t + dt; the last sample of a
     // step is the first of the next one, so it is kept (saves a third of the work).
@@ -214,8 +239,15 @@ class Simulator {
         flags_since_row = 0;
       }
       if (k == n_steps) break;
-      x = plant.rk4_step(x, out.u, t, c.dt, env);
+      if (rigid) {
+        body.step(out.u, t, c.dt, env);
+        x = body.euler_state();
+      } else {
+        x = plant.rk4_step(x, out.u, t, c.dt, env);
+      }
+      ++res.plant_steps;
     }
+    if (rigid) res.rotor_clip_steps = std::size_t(body.clip_steps());
     return res;
   }
 
