@@ -2,7 +2,7 @@
 """The shipped gains on the rigid-body plant: motor lag x control rate x case.
 
 Flies the paper's cases 1-3 with Table 2's gains and with the tuned preset
-(python/quav_harness/presets/paper-vehicle-tuned.toml) on the rigid-body plant
+(python/quav_harness/scenario/presets/paper-vehicle-tuned.toml) on the rigid-body plant
 (include/quavctl/sim/rigid_body.hpp, [plant] model = "rigid_body") for each
 motor_tau and control rate, and on eq. (4) (the instant actuator) for reference,
 and prints one markdown table: max position / attitude / mass errors after 5 s,
@@ -27,15 +27,9 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.metrics import compute_metrics, derived_errors
-from quav_harness.scenario import (
-    PlantSection,
-    Scenario,
-    apply_preset,
-    builtin_preset_path,
-    builtin_scenario,
-    to_sim_config,
-)
+from quav_harness.reproduce.metrics import compute_metrics, derived_errors
+from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
+from quav_harness.scenario.schema import PlantSection
 
 GAINS = ("table2", "tuned")
 
