@@ -46,4 +46,5 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 echo "setup: building and installing quavctl into .venv"
-"$venv/bin/python" -m pip install -q "$repo[test]"
+# rotorpy: the third-party plant of `quav-harness run --plant rotorpy`, so its tests run in CI
+"$venv/bin/python" -m pip install -q "$repo[test,rotorpy]"

@@ -2,7 +2,8 @@
 
     quav-harness reproduce [--case 1|2|3|all] [--out DIR] [--variant consistent|as-printed] [--dt DT]
                            [--gains paper|tuned|both] [--preset FILE]
-    quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT] [--preset FILE]
+    quav-harness run SCENARIO.toml [--out DIR] [--variant ...] [--dt DT] [--preset FILE] [--duration S]
+                           [--plant quavctl|rotorpy] [--motor-tau TAU]   (RotorPy: docs/rotorpy.md)
     quav-harness bounds ...            (see quav-harness bounds --help)
     quav-harness tune SCENARIO.toml ...  (see quav-harness tune --help, docs/tuning.md)
     quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S]  (docs/robustness.md)
@@ -94,6 +95,13 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
     ru.add_argument("--preset", type=Path, default=None, metavar="FILE",
                     help="overlay a preset (a partial scenario, e.g. tuned gains) on the file")
+    ru.add_argument("--duration", type=number(float, 0, lo_closed=False), default=None, metavar="S",
+                    help="flight length [s], overrides sim.duration")
+    ru.add_argument("--plant", choices=["quavctl", "rotorpy"], default="quavctl",
+                    help="the vehicle model: quavctl's simulator (default) or RotorPy's multirotor "
+                         "(the optional extra rotorpy; docs/rotorpy.md)")
+    ru.add_argument("--motor-tau", type=number(float, 0), default=None, metavar="TAU",
+                    help="--plant rotorpy: motor time constant tau_m [s], overrides [plant].motor_tau (default 0)")
     _add_common(ru)
 
     sub.add_parser("bounds", help="bounds studies (quav-harness bounds --help)", add_help=False)
@@ -118,6 +126,8 @@ def apply_overrides(sc: Scenario, args: argparse.Namespace) -> Scenario:
                                         f"sim.record_interval = {sim.record_interval:g} s must be a whole "
                                         "multiple of it")
         sc = dataclasses.replace(sc, sim=dataclasses.replace(sim, dt=args.dt))
+    if getattr(args, "duration", None) is not None:
+        sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, duration=args.duration))
     if getattr(args, "disturbance", None) is not None:
         sc = dataclasses.replace(sc, disturbance=dataclasses.replace(sc.disturbance, kind=args.disturbance))
     if getattr(args, "disturbance_scale", None) is not None:
@@ -221,8 +231,8 @@ def _report(out_dir: Path, cases: list[int], variant: str, **tuned: Any) -> tupl
     return True, f"report: {path}"
 
 
-def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, root: Path | None = None
-         ) -> list[Any]:
+def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, root: Path | None = None,
+         plant: Any = None) -> list[Any]:
     from quav_harness.runner import plan_flights, run_flights
 
     flights = []
@@ -234,7 +244,7 @@ def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, 
                 prefix = folder.relative_to(root).as_posix()
             except ValueError:
                 prefix = None
-        flights.extend(plan_flights(sc, folder, case=case, label_prefix=prefix))
+        flights.extend(plan_flights(sc, folder, case=case, label_prefix=prefix, plant=plant))
     progress = _Progress(len(flights), args.quiet, sys.stdout)
     try:
         return run_flights(flights, jobs=args.jobs, progress=progress.done, heartbeat=progress.beat)
@@ -291,13 +301,25 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    sc = load_scenario(args.scenario)
+    plant: Any = None
+    if args.plant == "rotorpy":
+        from quav_harness import rotorpy_plant
+
+        sc, table = rotorpy_plant.load_scenario(args.scenario)
+        plant = rotorpy_plant.RotorPyPlant.from_table(table, motor_tau=args.motor_tau)
+        if not rotorpy_plant.available():
+            _err("--plant rotorpy needs the optional extra: pip install '.[rotorpy]' (PyPI rotorpy)")
+            return EXIT_FAILED
+    else:
+        if args.motor_tau is not None:
+            raise ScenarioError("--motor-tau", "--motor-tau is only used with --plant rotorpy")
+        sc = load_scenario(args.scenario)
     if args.preset is not None:
         sc = apply_preset(sc, args.preset)
     sc = apply_overrides(sc, args)
     folder = args.out / sc.name
     t0 = time.perf_counter()
-    outcomes = _fly([(sc, folder, sc.case)], args)
+    outcomes = _fly([(sc, folder, sc.case)], args, plant=plant)
     n_div = sum(1 for o in outcomes if o.diverged)
     print(f"flights: {len(outcomes)} in {time.perf_counter() - t0:.2f} s wall time ({n_div} diverged); "
           f"results in {folder}", flush=True)

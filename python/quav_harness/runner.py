@@ -14,6 +14,11 @@ the GIL) with at most ``os.cpu_count()`` workers. Configurations are built and
 validated before any flight starts, so a bad scenario fails before work begins.
 A diverging flight is not an error: it stops at the divergence limits and its
 metrics say ``diverged: true`` and when.
+
+A flight's ``plant`` (default None: quavctl's own simulator) may be an adapter with
+``configure(scenario, controller)``, ``simulate(config)`` (a result with the
+attributes of ``quavctl.SimResult`` and ``extra_metrics``) and ``describe()``, e.g.
+:class:`quav_harness.rotorpy_plant.RotorPyPlant`; the files written are the same.
 """
 
 from __future__ import annotations
@@ -60,6 +65,7 @@ class Flight:
     out_dir: Path
     label: str
     case: int = 0
+    plant: Any = None  # None: quavctl.simulate; else a plant adapter (module doc)
 
 
 @dataclass
@@ -81,12 +87,19 @@ def default_workers(n_flights: int) -> int:
     return max(1, min(n_flights, os.cpu_count() or 1))
 
 
-def plan_flights(sc: Scenario, folder: Path, case: int | None = None, label_prefix: str | None = None
-                 ) -> list[Flight]:
+def plan_flights(sc: Scenario, folder: Path, case: int | None = None, label_prefix: str | None = None,
+                 plant: Any = None) -> list[Flight]:
     """The flights of a scenario: one per controller, in ``folder/<controller>``."""
     prefix = label_prefix if label_prefix is not None else folder.name
     c = sc.case if case is None else case
-    return [Flight(sc, ctl, folder / ctl, f"{prefix}/{ctl}", c) for ctl in sc.controllers]
+    return [Flight(sc, ctl, folder / ctl, f"{prefix}/{ctl}", c, plant) for ctl in sc.controllers]
+
+
+def _configure(flight: Flight) -> Any:
+    """The validated configuration of a flight on its plant."""
+    if flight.plant is None:
+        return to_sim_config(flight.scenario, flight.controller)
+    return flight.plant.configure(flight.scenario, flight.controller)
 
 
 def _jsonable(o: Any) -> Any:
@@ -130,7 +143,7 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
 
     sc = flight.scenario
     t0 = time.perf_counter()
-    res = quavctl.simulate(cfg)
+    res = quavctl.simulate(cfg) if flight.plant is None else flight.plant.simulate(cfg)
     wall = time.perf_counter() - t0
 
     columns = list(res.columns)
@@ -172,6 +185,9 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
         "wall_time_s": wall,
         "quavctl_version": str(getattr(quavctl, "__version__", "")),
     }
+    if flight.plant is not None:
+        meta.update(flight.plant.describe())
+        meta.update(getattr(res, "extra_metrics", {}))
     metrics_doc = {**meta, **m}
 
     flight.out_dir.mkdir(parents=True, exist_ok=True)
@@ -186,8 +202,7 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
 
 def run_flight(flight: Flight) -> FlightOutcome:
     """Validate, fly and write one flight (raises ScenarioError on a bad scenario)."""
-    cfg = to_sim_config(flight.scenario, flight.controller)
-    return _run_configured(flight, cfg)
+    return _run_configured(flight, _configure(flight))
 
 
 def _import_control() -> None:
@@ -217,7 +232,7 @@ def run_flights(
     ``heartbeat(running_labels, elapsed_s)`` every ``heartbeat_s`` seconds while
     flights are still running.
     """
-    configs = [to_sim_config(f.scenario, f.controller) for f in flights]
+    configs = [_configure(f) for f in flights]
     if not flights:
         return []
     workers = default_workers(len(flights)) if jobs is None else max(1, min(int(jobs), len(flights)))

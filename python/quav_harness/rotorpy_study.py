@@ -1,0 +1,222 @@
+"""The RotorPy column of issue 9: gains x scenario x motor_tau x control rate on RotorPy.
+
+    python -m quav_harness.rotorpy_study [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
+                                         [--rates 1000,500,250] [--gains paper,tuned]
+                                         [--scenarios case1,hover-drop]
+
+Flies every combination on RotorPy (:mod:`quav_harness.rotorpy_plant`) and, for
+reference, on quavctl's own plant (instant actuator, eq. 4) at the same control rate;
+writes each flight's folder (``DIR/<gains>/<scenario>/<plant>-tau<ms>-<hz>hz/``) and
+``DIR/summary.json`` and ``DIR/summary.md``. RotorPy flights are pure Python, so they
+run in processes (``--jobs``), not threads.
+
+Scenarios: ``case1`` is the shipped case 1 file (30 s); ``hover-drop`` is a hover at
+z = 1 m (psi_d = pi/6, the default disturbance) with a 0.5 kg drop at 5 s, 10 s long.
+``paper`` gains are the files' (Table 2); ``tuned`` overlays the shipped preset
+``paper-vehicle-tuned.toml``. The control rate sets ``sim.control_every`` on the
+1e-4 s grid (10, 20, 40 for 1000, 500, 250 Hz).
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quav_harness.cli_args import OneLineParser
+from quav_harness.scenario import (
+    MassSection,
+    Scenario,
+    SeriesSection,
+    TrajectorySection,
+    apply_preset,
+    builtin_preset_path,
+    builtin_scenario,
+)
+
+__all__ = ["scenario", "fly_one", "cli_main"]
+
+SCENARIOS = ("case1", "hover-drop")
+GAINS = ("paper", "tuned")
+DROP_T = 5.0  # [s] hover-drop: the mass change
+
+
+def scenario(name: str, gains: str, rate_hz: float) -> Scenario:
+    """One study scenario (see the module doc)."""
+    if name == "case1":
+        sc = builtin_scenario(1)
+    elif name == "hover-drop":
+        base = builtin_scenario(2)
+        sc = dataclasses.replace(
+            base, name="hover-drop",
+            description="hover at z = 1 m, 0.5 kg dropped at 5 s",
+            trajectory=TrajectorySection(z=SeriesSection(offset=1.0)),
+            mass=MassSection(points=((0.0, 2.0), (DROP_T, 2.0), (DROP_T, 1.5))),
+            sim=dataclasses.replace(base.sim, duration=10.0))
+    else:
+        raise ValueError(f"scenario {name!r} is not one of {SCENARIOS}")
+    if gains == "tuned":
+        sc = apply_preset(sc, builtin_preset_path("paper-vehicle-tuned"))
+    elif gains != "paper":
+        raise ValueError(f"gains {gains!r} is not one of {GAINS}")
+    every = 1.0 / (rate_hz * sc.sim.dt)
+    if abs(every - round(every)) > 1e-9 * every:
+        raise ValueError(f"rate {rate_hz:g} Hz is not a whole number of {sc.sim.dt:g} s steps")
+    return dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, control_every=int(round(every))))
+
+
+def _summary(m: dict[str, Any], ts: Path, name: str) -> dict[str, Any]:
+    """The study's figures of one flight from its metrics.json and timeseries.csv."""
+    pe = m["max_abs_pos_err_after_5s_m"]
+    ae = m["max_abs_att_err_after_5s_deg"]
+    data = np.genfromtxt(ts, delimiter=",", names=True)
+    t, err = data["t"], np.abs(data["m_hat"] - data["m"])
+    late = (t >= DROP_T + 3.0) & (name == "hover-drop")
+    vals = [v for v in pe.values() if v is not None]
+    att = [ae[a] for a in ("phi", "theta") if ae[a] is not None]
+    return {
+        "diverged": m["diverged"],
+        "divergence_time_s": m["divergence_time_s"],
+        "pos_err_after_5s_m": max(vals) if vals else None,
+        "att_err_after_5s_deg": max(att) if att else None,
+        "psi_err_after_5s_deg": ae["psi"],
+        "mass_err_after_5s_kg": m["max_abs_mass_err_after_5s_kg"],
+        "mass_err_3s_after_drop_kg": float(np.max(err[late])) if np.any(late) else None,
+        "rotor_clip_fraction": m.get("rotor_clip_fraction"),
+        "u1_at_max_fraction": m.get("u1_at_max_fraction"),
+        "wall_time_s": m["wall_time_s"],
+    }
+
+
+def fly_one(out: str, gains: str, name: str, plant: str, tau: float, rate_hz: float) -> dict[str, Any]:
+    """Fly one combination and return its summary row (runs in a worker process)."""
+    from quav_harness import rotorpy_plant
+    from quav_harness.runner import Flight, run_flight
+
+    sc = scenario(name, gains, rate_hz)
+    tag = f"{plant}-tau{tau * 1e3:g}ms-{rate_hz:g}hz"
+    folder = Path(out) / gains / name / tag
+    adapter = rotorpy_plant.RotorPyPlant(motor_tau=tau) if plant == "rotorpy" else None
+    o = run_flight(Flight(sc, "asmc-arsmc", folder, f"{gains}/{name}/{tag}", sc.case, adapter))
+    row = {"gains": gains, "scenario": name, "plant": plant, "motor_tau_s": tau, "rate_hz": rate_hz,
+           "folder": str(folder)}
+    row.update(_summary(o.metrics, o.timeseries_path, name))
+    return row
+
+
+def _fmt(v: Any, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _cell(r: dict[str, Any]) -> str:
+    if r["diverged"]:
+        return f"**diverges at {_fmt(r['divergence_time_s'], '.1f')} s**"
+    s = (f"{_fmt(r['pos_err_after_5s_m'], '.3f')} m / {_fmt(r['att_err_after_5s_deg'], '.2f')} deg / "
+         f"{_fmt(r['mass_err_after_5s_kg'], '.3f')} kg")
+    if r["scenario"] == "hover-drop":
+        s += f" (m 3 s after: {_fmt(r['mass_err_3s_after_drop_kg'], '.3f')} kg)"
+    clip = r.get("rotor_clip_fraction")
+    if clip:
+        s += f", clip {100 * clip:.0f} %"
+    u1 = r.get("u1_at_max_fraction")
+    if u1:
+        s += f", U1 at max {100 * u1:.0f} %"
+    return s
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """The summary table: one line per gains/scenario/rate, one column per plant and motor_tau."""
+    taus = sorted({r["motor_tau_s"] for r in rows if r["plant"] == "rotorpy"})
+    head = ["gains", "scenario", "rate", "quavctl plant (instant)"] + [f"RotorPy tau_m = {t * 1e3:g} ms" for t in taus]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    keys = sorted({(r["gains"], r["scenario"], r["rate_hz"]) for r in rows},
+                  key=lambda k: (GAINS.index(k[0]), SCENARIOS.index(k[1]), -k[2]))
+    for g, s, hz in keys:
+        sel = {(r["plant"], r["motor_tau_s"]): r for r in rows
+               if (r["gains"], r["scenario"], r["rate_hz"]) == (g, s, hz)}
+        cells = [g, s, f"{hz:g} Hz", _cell(sel[("quavctl", 0.0)]) if ("quavctl", 0.0) in sel else "-"]
+        cells += [_cell(sel[("rotorpy", t)]) if ("rotorpy", t) in sel else "-" for t in taus]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        out = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+    if not out or not all(math.isfinite(x) and x >= 0 for x in out):
+        raise argparse.ArgumentTypeError(f"{text!r}: give numbers >= 0")
+    return out
+
+
+def _names(allowed: Sequence[str]) -> Any:
+    def conv(text: str) -> list[str]:
+        out = [x.strip() for x in text.split(",") if x.strip()]
+        bad = [x for x in out if x not in allowed]
+        if bad or not out:
+            raise argparse.ArgumentTypeError(f"{text!r}: choose from {', '.join(allowed)}")
+        return out
+    return conv
+
+
+def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
+    from quav_harness.runner import write_json
+
+    rows.sort(key=lambda r: (r["gains"], r["scenario"], -r["rate_hz"], r["plant"], r["motor_tau_s"]))
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "summary.json", {"rows": rows, "wall_time_s": wall})
+    table = markdown(rows)
+    (out / "summary.md").write_text(table, encoding="utf-8")
+    return table
+
+
+def cli_main(argv: Sequence[str] | None = None) -> int:
+    p = OneLineParser(prog="python -m quav_harness.rotorpy_study", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", type=Path, default=Path("results/rotorpy-study"), metavar="DIR")
+    p.add_argument("--jobs", "-j", type=int, default=2, metavar="N")
+    p.add_argument("--taus", type=_floats, default=[0.0, 0.02, 0.05], metavar="S,S,...")
+    p.add_argument("--rates", type=_floats, default=[1000.0, 500.0, 250.0], metavar="HZ,HZ,...")
+    p.add_argument("--gains", type=_names(GAINS), default=list(GAINS), metavar="G,G")
+    p.add_argument("--scenarios", type=_names(SCENARIOS), default=list(SCENARIOS), metavar="S,S")
+    a = p.parse_args(argv)
+    from quav_harness import rotorpy_plant
+
+    if not rotorpy_plant.available():
+        print("rotorpy_study: the optional extra is missing: pip install '.[rotorpy]'", flush=True)
+        return 1
+    jobs: list[tuple[str, str, str, str, float, float]] = []
+    for g in a.gains:
+        for s in a.scenarios:
+            for hz in a.rates:
+                jobs.append((str(a.out), g, s, "quavctl", 0.0, hz))
+                jobs.extend((str(a.out), g, s, "rotorpy", tau, hz) for tau in a.taus)
+    t0 = time.perf_counter()
+    rows: list[dict[str, Any]] = []
+    # the issue's headline first (tuned, case 1), 1 kHz before the slower rates; the summary
+    # is rewritten after every flight, so a stopped study leaves what it flew
+    order = sorted(jobs, key=lambda j: (j[1] != "tuned", j[2] != "case1", -j[5], j[3] != "quavctl"))
+    with cf.ProcessPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        futs = {pool.submit(fly_one, *j): j for j in order}
+        for fut in cf.as_completed(futs):
+            r = fut.result()
+            rows.append(r)
+            _write(a.out, rows, time.perf_counter() - t0)
+            print(f"[{len(rows)}/{len(jobs)}] {r['gains']}/{r['scenario']}/{r['plant']} tau {r['motor_tau_s']:g} s "
+                  f"{r['rate_hz']:g} Hz: {_cell(r)} ({r['wall_time_s']:.1f} s wall)", flush=True)
+    table = _write(a.out, rows, time.perf_counter() - t0)
+    print(table, flush=True)
+    print(f"rotorpy_study: {len(rows)} flights in {time.perf_counter() - t0:.0f} s wall; {a.out}/summary.md",
+          flush=True)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(cli_main())
