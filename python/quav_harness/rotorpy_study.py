@@ -3,12 +3,17 @@
     python -m quav_harness.rotorpy_study [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
                                          [--rates 1000,500,250] [--gains paper,tuned]
                                          [--scenarios case1,hover-drop]
+    python -m quav_harness.rotorpy_study --check-integrator [--duration 3]
 
 Flies every combination on RotorPy (:mod:`quav_harness.rotorpy_plant`) and, for
 reference, on quavctl's own plant (instant actuator, eq. 4) at the same control rate;
 writes each flight's folder (``DIR/<gains>/<scenario>/<plant>-tau<ms>-<hz>hz/``) and
 ``DIR/summary.json`` and ``DIR/summary.md``. RotorPy flights are pure Python, so they
 run in processes (``--jobs``), not threads.
+
+``--check-integrator`` flies a hover with a 0.5 kg drop at 2 s (tau_m = 20 ms, 1 kHz) with
+RotorPy's integrator at :data:`~quav_harness.rotorpy_plant.INTEGRATOR`, at rtol 1e-9 and
+at scipy's defaults, and prints how far the z error and m_hat move.
 
 Scenarios: ``case1`` is the shipped case 1 file (30 s); ``hover-drop`` is a hover at
 z = 1 m (psi_d = pi/6, the default disturbance) with a 0.5 kg drop at 5 s, 10 s long.
@@ -22,6 +27,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
+import json
 import math
 import time
 from collections.abc import Sequence
@@ -111,6 +117,27 @@ def fly_one(out: str, gains: str, name: str, plant: str, tau: float, rate_hz: fl
     return row
 
 
+def _priority(j: tuple[str, str, str, str, float, float]) -> tuple[int, float]:
+    """Flying order: quavctl's plant (seconds) and the issue's headline (tuned, case 1, 1 kHz)
+    first, then what is cheap on RotorPy (flights that diverge early, 250 Hz, the 10 s hover)."""
+    _, gains, name, plant, tau, hz = j
+    if plant == "quavctl" or (gains, name, hz) == ("tuned", "case1", 1000.0):
+        rank = 0
+    elif (gains, name) == ("tuned", "case1") and tau > 0:
+        rank = 1
+    elif (gains, name, hz) == ("tuned", "hover-drop", 1000.0):
+        rank = 2
+    elif (gains, name, hz) == ("paper", "case1", 250.0):
+        rank = 3
+    elif (gains, name, hz) == ("paper", "hover-drop", 1000.0):
+        rank = 4
+    elif hz <= 250.0 or name == "hover-drop":
+        rank = 5
+    else:
+        rank = 6
+    return rank, -tau
+
+
 def _fmt(v: Any, spec: str) -> str:
     return "-" if v is None else format(v, spec)
 
@@ -167,6 +194,38 @@ def _names(allowed: Sequence[str]) -> Any:
     return conv
 
 
+HOVER_CHECK = """
+name = "integrator-check"
+[sim]
+dt = 1e-4
+control_every = 10
+[trajectory.z]
+offset = 1.0
+[mass]
+points = [[0.0, 2.0], [2.0, 2.0], [2.0, 1.5]]
+[controller.actuator]
+enabled = true
+"""
+
+
+def check_integrator(duration: float) -> list[dict[str, Any]]:
+    """The tolerance check of docs/rotorpy.md: max |ez| after 2 s and the final m_hat per setting."""
+    from quav_harness import rotorpy_plant as rp
+    from quav_harness.scenario import loads_scenario
+
+    sc = loads_scenario(HOVER_CHECK)
+    sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, duration=duration))
+    out = []
+    for integ in (dict(rp.INTEGRATOR), {"method": "RK45", "rtol": 1e-9, "atol": 1e-11}, {"method": "RK45"}):
+        t0 = time.perf_counter()
+        r = rp.simulate(rp.configure(sc, "asmc-arsmc", rp.RotorPyPlant(0.02, integrator=integ)))
+        c = {n: r.data[:, i] for i, n in enumerate(r.columns)}
+        late = c["t"] >= min(2.0, float(c["t"][-1]))
+        out.append({"integrator": integ, "max_abs_ez_after_2s_m": float(np.max(np.abs(c["z"] - c["z_d"])[late])),
+                    "m_hat_end_kg": float(c["m_hat"][-1]), "wall_time_s": time.perf_counter() - t0})
+    return out
+
+
 def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
     from quav_harness.runner import write_json
 
@@ -186,12 +245,23 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--rates", type=_floats, default=[1000.0, 500.0, 250.0], metavar="HZ,HZ,...")
     p.add_argument("--gains", type=_names(GAINS), default=list(GAINS), metavar="G,G")
     p.add_argument("--scenarios", type=_names(SCENARIOS), default=list(SCENARIOS), metavar="S,S")
+    p.add_argument("--check-integrator", action="store_true", help="only the integrator tolerance check")
+    p.add_argument("--duration", type=float, default=3.0, help="--check-integrator: flight length [s]")
     a = p.parse_args(argv)
     from quav_harness import rotorpy_plant
 
     if not rotorpy_plant.available():
         print("rotorpy_study: the optional extra is missing: pip install '.[rotorpy]'", flush=True)
         return 1
+    if a.check_integrator:
+        res = check_integrator(a.duration)
+        for r in res:
+            print(f"{r['integrator']}: max |ez| after 2 s = {r['max_abs_ez_after_2s_m']:.10f} m, "
+                  f"m_hat(end) = {r['m_hat_end_kg']:.10f} kg ({r['wall_time_s']:.1f} s wall)", flush=True)
+        for r in res[1:]:
+            print(f"against {r['integrator']}: ez moves {abs(r['max_abs_ez_after_2s_m'] - res[0]['max_abs_ez_after_2s_m']):.1e} m, "
+                  f"m_hat {abs(r['m_hat_end_kg'] - res[0]['m_hat_end_kg']):.1e} kg", flush=True)
+        return 0
     jobs: list[tuple[str, str, str, str, float, float]] = []
     for g in a.gains:
         for s in a.scenarios:
@@ -200,16 +270,24 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
                 jobs.extend((str(a.out), g, s, "rotorpy", tau, hz) for tau in a.taus)
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
-    # the issue's headline first (tuned, case 1), 1 kHz before the slower rates; the summary
-    # is rewritten after every flight, so a stopped study leaves what it flew
-    order = sorted(jobs, key=lambda j: (j[1] != "tuned", j[2] != "case1", -j[5], j[3] != "quavctl"))
+    n_old = 0
+    # the summary is rewritten after every flight, so a stopped study leaves what it flew,
+    # and a study run again into the same DIR flies only what is missing
+    done: set[tuple[Any, ...]] = set()
+    summary = a.out / "summary.json"
+    if summary.is_file():
+        rows.extend(json.loads(summary.read_text(encoding="utf-8")).get("rows", []))
+        done = {(r["gains"], r["scenario"], r["plant"], float(r["motor_tau_s"]), float(r["rate_hz"])) for r in rows}
+    jobs = [j for j in jobs if j[1:] not in done]
+    n_old = len(rows)
+    order = sorted(jobs, key=_priority)
     with cf.ProcessPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         futs = {pool.submit(fly_one, *j): j for j in order}
         for fut in cf.as_completed(futs):
             r = fut.result()
             rows.append(r)
             _write(a.out, rows, time.perf_counter() - t0)
-            print(f"[{len(rows)}/{len(jobs)}] {r['gains']}/{r['scenario']}/{r['plant']} tau {r['motor_tau_s']:g} s "
+            print(f"[{len(rows) - n_old}/{len(jobs)}] {r['gains']}/{r['scenario']}/{r['plant']} tau {r['motor_tau_s']:g} s "
                   f"{r['rate_hz']:g} Hz: {_cell(r)} ({r['wall_time_s']:.1f} s wall)", flush=True)
     table = _write(a.out, rows, time.perf_counter() - t0)
     print(table, flush=True)

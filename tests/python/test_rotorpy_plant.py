@@ -47,9 +47,15 @@ def fly(sc, tmp, plant):
     return run_flight(Flight(sc, "asmc-arsmc", tmp, "hover", 0, plant))
 
 
+_CSV: dict[str, np.ndarray] = {}
+
+
 def cols(outcome):
-    data = np.genfromtxt(outcome.timeseries_path, delimiter=",", names=True)
-    return data
+    """timeseries.csv of a flight (read once)."""
+    key = str(outcome.timeseries_path)
+    if key not in _CSV:
+        _CSV[key] = np.genfromtxt(outcome.timeseries_path, delimiter=",", names=True)
+    return _CSV[key]
 
 
 @pytest.fixture(scope="module")
