@@ -41,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -457,6 +458,7 @@ def simulate(c: RotorPyConfig) -> RotorPyResult:
     import quavctl
 
     cls = vehicle_class()
+    cpu0 = time.thread_time()
     sc, cfg = c.scenario, c.sim
     mass_fn, dist_fn, traj = cfg.mass, cfg.disturbance, cfg.trajectory
 
@@ -546,7 +548,9 @@ def simulate(c: RotorPyConfig) -> RotorPyResult:
 
     data = np.asarray(rows, dtype=float).reshape(-1, len(columns))
     extra = {"rotor_clip_fraction": (n_ctl_clipped / n_ctl) if n_ctl else 0.0,
-             "rotorpy_step_s": c.h, "control_period_s": tc}
+             "rotorpy_step_s": c.h, "control_period_s": tc,
+             # CPU time of this thread: the cost of the flight whatever else the machine runs
+             "cpu_time_s": time.thread_time() - cpu0, "rotorpy_steps": k}
     act = sc.controller.actuator
     if act is not None and act.enabled and data.size:
         u1 = data[:, names.index("U1")]

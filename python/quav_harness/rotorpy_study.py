@@ -218,11 +218,13 @@ def check_integrator(duration: float) -> list[dict[str, Any]]:
     out = []
     for integ in (dict(rp.INTEGRATOR), {"method": "RK45", "rtol": 1e-9, "atol": 1e-11}, {"method": "RK45"}):
         t0 = time.perf_counter()
-        r = rp.simulate(rp.configure(sc, "asmc-arsmc", rp.RotorPyPlant(0.02, integrator=integ)))
+        cfg = rp.configure(sc, "asmc-arsmc", rp.RotorPyPlant(0.02, integrator=integ))
+        r = rp.simulate(cfg)
         c = {n: r.data[:, i] for i, n in enumerate(r.columns)}
         late = c["t"] >= min(2.0, float(c["t"][-1]))
         out.append({"integrator": integ, "max_abs_ez_after_2s_m": float(np.max(np.abs(c["z"] - c["z_d"])[late])),
-                    "m_hat_end_kg": float(c["m_hat"][-1]), "wall_time_s": time.perf_counter() - t0})
+                    "m_hat_end_kg": float(c["m_hat"][-1]), "wall_time_s": time.perf_counter() - t0,
+                    "cpu_ms_per_step": 1e3 * r.extra_metrics["cpu_time_s"] / cfg.n_steps})
     return out
 
 
@@ -257,7 +259,8 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
         res = check_integrator(a.duration)
         for r in res:
             print(f"{r['integrator']}: max |ez| after 2 s = {r['max_abs_ez_after_2s_m']:.10f} m, "
-                  f"m_hat(end) = {r['m_hat_end_kg']:.10f} kg ({r['wall_time_s']:.1f} s wall)", flush=True)
+                  f"m_hat(end) = {r['m_hat_end_kg']:.10f} kg ({r['wall_time_s']:.1f} s wall, "
+                  f"{r['cpu_ms_per_step']:.2f} ms CPU per 1 ms step)", flush=True)
         for r in res[1:]:
             print(f"against {r['integrator']}: ez moves {abs(r['max_abs_ez_after_2s_m'] - res[0]['max_abs_ez_after_2s_m']):.1e} m, "
                   f"m_hat {abs(r['m_hat_end_kg'] - res[0]['m_hat_end_kg']):.1e} kg", flush=True)
