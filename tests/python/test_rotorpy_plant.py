@@ -18,9 +18,10 @@ pytest.importorskip("rotorpy", reason="the optional extra rotorpy is not install
 
 import quavctl  # noqa: E402
 
-from quav_harness import cli, rotorpy_plant  # noqa: E402
-from quav_harness.runner import Flight, run_flight  # noqa: E402
-from quav_harness.scenario import loads_scenario, to_sim_config  # noqa: E402
+from quav_harness import cli  # noqa: E402
+from quav_harness.reproduce import rotorpy_plant  # noqa: E402
+from quav_harness.reproduce.runner import Flight, run_flight  # noqa: E402
+from quav_harness.scenario.schema import loads_scenario, to_sim_config  # noqa: E402
 
 HOVER = """
 name = "rotorpy-hover"

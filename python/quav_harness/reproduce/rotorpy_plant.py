@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from quav_harness.scenario import Scenario, ScenarioError, parse_scenario, to_sim_config
+from quav_harness.scenario.schema import Scenario, ScenarioError, parse_scenario, to_sim_config
 
 try:
     import tomllib
@@ -169,7 +169,7 @@ def _plant_number(table: Mapping[str, Any], key: str, lo: float, lo_closed: bool
 
 @dataclass(frozen=True)
 class RotorPyPlant:
-    """RotorPy's multirotor with this scenario's vehicle; the plant adapter of :mod:`quav_harness.runner`.
+    """RotorPy's multirotor with this scenario's vehicle; the plant adapter of :mod:`quav_harness.reproduce.runner`.
 
     ``motor_tau`` [s] is RotorPy's ``tau_m`` (0: instant rotors). Rotor limits and
     coefficients default to the scenario's ``[controller.mixer]`` (or the mixer's defaults:

@@ -1,18 +1,18 @@
 """The RotorPy column of issue 9: gains x scenario x motor_tau x control rate on RotorPy.
 
-    python -m quav_harness.rotorpy_study [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
+    python -m quav_harness.studies.rotorpy [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
                                          [--rates 1000,500,250] [--gains paper,tuned]
                                          [--scenarios case1,hover-drop]
-    python -m quav_harness.rotorpy_study --check-integrator [--duration 3]
+    python -m quav_harness.studies.rotorpy --check-integrator [--duration 3]
 
-Flies every combination on RotorPy (:mod:`quav_harness.rotorpy_plant`) and, for
+Flies every combination on RotorPy (:mod:`quav_harness.reproduce.rotorpy_plant`) and, for
 reference, on quavctl's own plant (instant actuator, eq. 4) at the same control rate;
 writes each flight's folder (``DIR/<gains>/<scenario>/<plant>-tau<ms>-<hz>hz/``) and
 ``DIR/summary.json`` and ``DIR/summary.md``. RotorPy flights are pure Python, so they
 run in processes (``--jobs``), not threads.
 
 ``--check-integrator`` flies a hover with a 0.5 kg drop at 2 s (tau_m = 20 ms, 1 kHz) with
-RotorPy's integrator at :data:`~quav_harness.rotorpy_plant.INTEGRATOR`, at rtol 1e-9 and
+RotorPy's integrator at :data:`~quav_harness.reproduce.rotorpy_plant.INTEGRATOR`, at rtol 1e-9 and
 at scipy's defaults, and prints how far the z error and m_hat move.
 
 Scenarios: ``case1`` is the shipped case 1 file (30 s); ``hover-drop`` is a hover at
@@ -36,8 +36,8 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness.cli_args import OneLineParser
-from quav_harness.scenario import (
+from quav_harness.common.cli_args import OneLineParser
+from quav_harness.scenario.schema import (
     MassSection,
     Scenario,
     SeriesSection,
@@ -103,8 +103,8 @@ def _summary(m: dict[str, Any], ts: Path, name: str) -> dict[str, Any]:
 
 def fly_one(out: str, gains: str, name: str, plant: str, tau: float, rate_hz: float) -> dict[str, Any]:
     """Fly one combination and return its summary row (runs in a worker process)."""
-    from quav_harness import rotorpy_plant
-    from quav_harness.runner import Flight, run_flight
+    from quav_harness.reproduce import rotorpy_plant
+    from quav_harness.reproduce.runner import Flight, run_flight
 
     sc = scenario(name, gains, rate_hz)
     tag = f"{plant}-tau{tau * 1e3:g}ms-{rate_hz:g}hz"
@@ -210,8 +210,8 @@ enabled = true
 
 def check_integrator(duration: float) -> list[dict[str, Any]]:
     """The tolerance check of docs/rotorpy.md: max |ez| after 2 s and the final m_hat per setting."""
-    from quav_harness import rotorpy_plant as rp
-    from quav_harness.scenario import loads_scenario
+    from quav_harness.reproduce import rotorpy_plant as rp
+    from quav_harness.scenario.schema import loads_scenario
 
     sc = loads_scenario(HOVER_CHECK)
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, duration=duration))
@@ -229,7 +229,7 @@ def check_integrator(duration: float) -> list[dict[str, Any]]:
 
 
 def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
-    from quav_harness.runner import write_json
+    from quav_harness.reproduce.runner import write_json
 
     rows.sort(key=lambda r: (r["gains"], r["scenario"], -r["rate_hz"], r["plant"], r["motor_tau_s"]))
     out.mkdir(parents=True, exist_ok=True)
@@ -240,7 +240,7 @@ def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
 
 
 def cli_main(argv: Sequence[str] | None = None) -> int:
-    p = OneLineParser(prog="python -m quav_harness.rotorpy_study", description=__doc__.split("\n\n")[0])
+    p = OneLineParser(prog="python -m quav_harness.studies.rotorpy", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", type=Path, default=Path("results/rotorpy-study"), metavar="DIR")
     p.add_argument("--jobs", "-j", type=int, default=2, metavar="N")
     p.add_argument("--taus", type=_floats, default=[0.0, 0.02, 0.05], metavar="S,S,...")
@@ -250,7 +250,7 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--check-integrator", action="store_true", help="only the integrator tolerance check")
     p.add_argument("--duration", type=float, default=3.0, help="--check-integrator: flight length [s]")
     a = p.parse_args(argv)
-    from quav_harness import rotorpy_plant
+    from quav_harness.reproduce import rotorpy_plant
 
     if not rotorpy_plant.available():
         print("rotorpy_study: the optional extra is missing: pip install '.[rotorpy]'", flush=True)
