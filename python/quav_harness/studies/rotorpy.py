@@ -144,7 +144,9 @@ def _fmt(v: Any, spec: str) -> str:
 
 def _cell(r: dict[str, Any]) -> str:
     if r["diverged"]:
-        return f"**diverges at {_fmt(r['divergence_time_s'], '.1f')} s**"
+        s = f"**diverges at {_fmt(r['divergence_time_s'], '.1f')} s**"
+        clip = r.get("rotor_clip_fraction")
+        return s + (f" (rotors clipped {100 * clip:.0f} % of the steps)" if clip else "")
     s = (f"{_fmt(r['pos_err_after_5s_m'], '.3f')} m / {_fmt(r['att_err_after_5s_deg'], '.2f')} deg / "
          f"{_fmt(r['mass_err_after_5s_kg'], '.3f')} kg")
     if r["scenario"] == "hover-drop":
