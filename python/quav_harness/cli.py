@@ -98,7 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--duration", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                     help="flight length [s], overrides sim.duration")
     ru.add_argument("--plant", choices=["quavctl", "rotorpy"], default="quavctl",
-                    help="the vehicle model: quavctl's simulator (default) or RotorPy's multirotor "
+                    help="the simulator: quavctl's (default; [plant].model picks eq. 4 or its rigid body) "
+                         "or RotorPy's multirotor "
                          "(the optional extra rotorpy; docs/rotorpy.md)")
     ru.add_argument("--motor-tau", type=number(float, 0), default=None, metavar="TAU",
                     help="--plant rotorpy: motor time constant tau_m [s], overrides [plant].motor_tau (default 0)")
@@ -305,8 +306,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plant == "rotorpy":
         from quav_harness.reproduce import rotorpy_plant
 
-        sc, table = rotorpy_plant.load_scenario(args.scenario)
-        plant = rotorpy_plant.RotorPyPlant.from_table(table, motor_tau=args.motor_tau)
+        sc = load_scenario(args.scenario)
+        plant = rotorpy_plant.RotorPyPlant.from_scenario(sc, motor_tau=args.motor_tau)
         if not rotorpy_plant.available():
             _err("--plant rotorpy needs the optional extra: pip install '.[rotorpy]' (PyPI rotorpy)")
             return EXIT_FAILED

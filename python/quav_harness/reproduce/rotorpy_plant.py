@@ -44,17 +44,11 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from quav_harness.scenario.schema import Scenario, ScenarioError, parse_scenario, to_sim_config
-
-try:
-    import tomllib
-except ImportError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+from quav_harness.scenario.schema import Scenario, ScenarioError, to_sim_config
 
 __all__ = [
     "INTEGRATOR",
@@ -67,7 +61,6 @@ __all__ = [
     "euler_rates",
     "body_rates",
     "quaternion",
-    "load_scenario",
     "quad_params",
     "vehicle_class",
 ]
@@ -84,8 +77,6 @@ INTEGRATOR: dict[str, Any] = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
 EXTRA_COLUMNS: tuple[str, ...] = ("wx", "wy", "wz", "qx", "qy", "qz", "qw",
                                   "rotor1", "rotor2", "rotor3", "rotor4", "rotors_clipped")
 
-#: The [plant] keys this adapter reads (others belong to quavctl's own plant models).
-PLANT_KEYS: tuple[str, ...] = ("motor_tau", "rotor_speed_min", "rotor_speed_max", "k_f", "k_m")
 
 
 def available() -> bool:
@@ -182,21 +173,30 @@ class RotorPyPlant:
     k_f: float | None = None
     k_m: float | None = None
     integrator: Mapping[str, Any] = dataclasses.field(default_factory=lambda: dict(INTEGRATOR))
+    drag: bool = True
     name: str = "rotorpy"
 
     @classmethod
-    def from_table(cls, table: Mapping[str, Any] | None, motor_tau: float | None = None) -> RotorPyPlant:
-        """Options from a scenario's ``[plant]`` table (only :data:`PLANT_KEYS` are read; the
-        others belong to quavctl's plant models); ``motor_tau`` overrides the table's."""
-        t = dict(table or {})
-        tau = motor_tau if motor_tau is not None else _plant_number(t, "motor_tau", 0.0, True)
+    def from_scenario(cls, sc: Scenario, motor_tau: float | None = None) -> RotorPyPlant:
+        """Options from the scenario's ``[plant]`` section (motor_tau, k_f, k_m, w_min, w_max, drag;
+        ``model`` chooses among quavctl's own plants and is not used here); ``motor_tau``
+        overrides the file's. Unset: instant rotors, the mixer's rotors, drag on."""
+        pl = getattr(sc, "plant", None)
+        tau = motor_tau if motor_tau is not None else getattr(pl, "motor_tau", None)
+        where = "--motor-tau" if motor_tau is not None else "plant.motor_tau"
         if tau is not None and not (math.isfinite(tau) and tau >= 0.0):
-            raise ScenarioError("--motor-tau", f"--motor-tau = {tau:g} is outside the allowed range [0, inf)")
-        return cls(motor_tau=0.0 if tau is None else float(tau),
-                   rotor_speed_min=_plant_number(t, "rotor_speed_min", 0.0, True),
-                   rotor_speed_max=_plant_number(t, "rotor_speed_max", 0.0, False),
-                   k_f=_plant_number(t, "k_f", 0.0, False),
-                   k_m=_plant_number(t, "k_m", 0.0, False))
+            raise ScenarioError(where, f"{where} = {tau:g} is outside the allowed range [0, inf)")
+
+        def pos(key: str) -> float | None:
+            v = getattr(pl, key, None)
+            if v is not None and not (math.isfinite(v) and v >= 0.0):
+                raise ScenarioError(f"plant.{key}", f"plant.{key} = {v:g} is outside the allowed range [0, inf)")
+            return None if v is None else float(v)
+
+        drag = getattr(pl, "drag", None)
+        return cls(motor_tau=0.0 if tau is None else float(tau), rotor_speed_min=pos("w_min"),
+                   rotor_speed_max=pos("w_max"), k_f=pos("k_f"), k_m=pos("k_m"),
+                   drag=True if drag is None else bool(drag))
 
     def describe(self) -> dict[str, Any]:
         """Settings written into metrics.json."""
@@ -210,27 +210,6 @@ class RotorPyPlant:
         if not isinstance(cfg, RotorPyConfig):
             raise TypeError(f"expected a RotorPyConfig, got {type(cfg).__name__}")
         return simulate(cfg)
-
-
-def load_scenario(path: str | Path) -> tuple[Scenario, dict[str, Any]]:
-    """A scenario file and its raw ``[plant]`` table ({} if none).
-
-    Until the scenario schema has a ``[plant]`` section the table is taken out before
-    parsing (every other key is checked as usual); once it has one, it is parsed there too.
-    """
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read scenario file {str(p)!r}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError("", f"{p}: TOML syntax error: {exc}") from None
-    table = data.get("plant", {})
-    if not isinstance(table, dict):
-        raise ScenarioError("plant", f"plant = {table!r} has the wrong type: expected a table [plant]")
-    if "plant" not in {f.name for f in dataclasses.fields(Scenario)}:
-        data = {k: v for k, v in data.items() if k != "plant"}
-    return parse_scenario(data, str(p)), dict(table)
 
 
 # --------------------------------------------------------------------------------------
@@ -379,6 +358,8 @@ class RotorPyResult:
     divergence_reason: str
     fault_steps: int
     flags_seen: int
+    rotor_clip_steps: int  # control steps with a rotor command clipped
+    plant_steps: int  # control steps (RotorPy steps)
     extra_metrics: dict[str, Any]
 
 
@@ -467,9 +448,10 @@ def simulate(c: RotorPyConfig) -> RotorPyResult:
 
     vp = sc.vehicle
     inertia = np.asarray(vp.inertia, dtype=float)
-    rot_gain = vp.rot_drag_sign * np.asarray(vp.rot_drag, dtype=float) * vp.arm_length
+    on = 1.0 if c.plant.drag else 0.0
+    rot_gain = on * vp.rot_drag_sign * np.asarray(vp.rot_drag, dtype=float) * vp.arm_length
     params = quad_params(sc, c.plant)
-    vehicle = cls(params, env, vp.gravity, np.asarray(vp.trans_drag, dtype=float), rot_gain,
+    vehicle = cls(params, env, vp.gravity, on * np.asarray(vp.trans_drag, dtype=float), rot_gain,
                   c.plant.motor_tau == 0.0, c.plant.integrator)
 
     # initial state: at rest at p_d(0), level, psi = 0, or the scenario's 12-state
@@ -555,4 +537,4 @@ def simulate(c: RotorPyConfig) -> RotorPyResult:
     if act is not None and act.enabled and data.size:
         u1 = data[:, names.index("U1")]
         extra["u1_at_max_fraction"] = float(np.mean(u1 >= act.u1_max - 1e-9))
-    return RotorPyResult(columns, data, diverged, t_div, reason, fault_steps, flags_seen, extra)
+    return RotorPyResult(columns, data, diverged, t_div, reason, fault_steps, flags_seen, n_ctl_clipped, n_ctl, extra)
