@@ -149,7 +149,7 @@ def test_vehicle_derivative_agrees_with_eq4_at_a_tilted_state(hover):
 
 def test_run_plant_rotorpy_writes_the_files_of_a_run(tmp_path):
     f = tmp_path / "h.toml"
-    f.write_text(HOVER.replace("duration = 4.0", "duration = 1.0") + "\n[plant]\nmotor_tau = 0.03\n")
+    f.write_text(HOVER.replace("duration = 4.0", "duration = 1.0") + "\n[plant]\nmodel = \"rigid_body\"\nmotor_tau = 0.03\n")
     rc = cli.main(["run", str(f), "--plant", "rotorpy", "--out", str(tmp_path / "out"), "--quiet",
                    "--duration", "0.5"])
     assert rc == 0
@@ -167,5 +167,5 @@ def test_run_plant_rotorpy_writes_the_files_of_a_run(tmp_path):
     assert rc == 0
     assert json.loads((tmp_path / "o2" / "rotorpy-hover" / "asmc-arsmc" / "metrics.json").read_text())[
         "motor_tau_s"] == 0.0
-    f.write_text(HOVER + "\n[plant]\nmotor_tau = -1\n")
+    f.write_text(HOVER + "\n[plant]\nmodel = \"rigid_body\"\nmotor_tau = -1\n")
     assert cli.main(["run", str(f), "--plant", "rotorpy", "--out", str(tmp_path / "o3"), "--quiet"]) == 2
