@@ -54,6 +54,27 @@ inline bool is_finite(double x) noexcept {
   std::memcpy(&b, &x, sizeof b);
   return (b & 0x7ff0000000000000ull) != 0x7ff0000000000000ull;
 }
+/// long double (the host's reference scalar in embedded/ and the studies): the exponent
+/// field of its format; without this overload a long double call is ambiguous.
+inline bool is_finite(long double x) noexcept {
+#if defined(__LDBL_MANT_DIG__) && __LDBL_MANT_DIG__ == 64  // x87 80-bit extended (little-endian)
+  unsigned char b[sizeof(long double)];
+  std::memcpy(b, &x, sizeof b);
+  return ((unsigned(b[9]) << 8 | unsigned(b[8])) & 0x7fffu) != 0x7fffu;
+#elif defined(__LDBL_MANT_DIG__) && __LDBL_MANT_DIG__ == 113  // IEEE binary128
+  unsigned char b[sizeof(long double)];
+  std::memcpy(b, &x, sizeof b);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+  return ((unsigned(b[0]) << 8 | unsigned(b[1])) & 0x7fffu) != 0x7fffu;
+#else
+  return ((unsigned(b[15]) << 8 | unsigned(b[14])) & 0x7fffu) != 0x7fffu;
+#endif
+#else  // long double is double (Arm EABI, MSVC), or a double-double whose leading double decides
+  double d;
+  std::memcpy(&d, &x, sizeof d);
+  return is_finite(d);
+#endif
+}
 
 template <class I, typename std::enable_if<std::is_integral<I>::value, int>::type = 0>
 inline bool is_finite(I) noexcept {
