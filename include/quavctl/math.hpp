@@ -54,7 +54,7 @@ inline bool is_finite(double x) noexcept {
   std::memcpy(&b, &x, sizeof b);
   return (b & 0x7ff0000000000000ull) != 0x7ff0000000000000ull;
 }
-/// long double (the host's reference scalar in embedded/ and the studies): the exponent
+/// long double (the host reference scalar of scripts/embedded.sh): the exponent
 /// field of its format; without this overload a long double call is ambiguous.
 inline bool is_finite(long double x) noexcept {
 #if defined(__LDBL_MANT_DIG__) && __LDBL_MANT_DIG__ == 64  // x87 80-bit extended (little-endian)

@@ -104,3 +104,17 @@ TYPED_TEST(MathTest, FiniteHelpers) {
   v[1] = quavctl_test::inf<T>();
   EXPECT_FALSE(all_finite(v));
 }
+
+// long double is the host reference scalar of scripts/embedded.sh: is_finite must resolve
+// for it (not be ambiguous between the float and double overloads) and read its format.
+TEST(MathLongDouble, IsFiniteOnTheFormatsBits) {
+  using L = long double;
+  EXPECT_TRUE(is_finite(L(0)));
+  EXPECT_TRUE(is_finite(L(-3.5)));
+  EXPECT_TRUE(is_finite(std::numeric_limits<L>::max()));
+  EXPECT_TRUE(is_finite(std::numeric_limits<L>::denorm_min()));
+  EXPECT_FALSE(is_finite(std::numeric_limits<L>::infinity()));
+  EXPECT_FALSE(is_finite(-std::numeric_limits<L>::infinity()));
+  EXPECT_FALSE(is_finite(std::numeric_limits<L>::quiet_NaN()));
+  EXPECT_FALSE(all_finite(Eigen::Matrix<L, 2, 1>(L(1), std::numeric_limits<L>::quiet_NaN())));
+}
