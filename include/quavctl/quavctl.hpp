@@ -20,3 +20,5 @@
 #include "quavctl/actuator_limits.hpp"
 #include "quavctl/motor_mixer.hpp"
 #include "quavctl/cascade.hpp"
+#include "quavctl/frames.hpp"
+#include "quavctl/autopilot_interface.hpp"
