@@ -38,7 +38,7 @@ const std::pair<const char*, std::uint32_t> kFlagBits[] = {
     {"SAT_U1", fl::kSatU1},                    {"SAT_U2", fl::kSatU2},
     {"SAT_U3", fl::kSatU3},                    {"SAT_U4", fl::kSatU4},
     {"TILT_LIMIT", fl::kTiltLimit},            {"ADAPT_CLAMP", fl::kAdaptClamp},
-    {"MOTOR_SAT", fl::kMotorSat}};
+    {"MOTOR_SAT", fl::kMotorSat},              {"EULER_SINGULAR", fl::kEulerSingular}};
 
 /// Check a controller's parameters (names prefixed as `params_prefix` / "model") and
 /// raise ParamError listing them all.
@@ -238,7 +238,10 @@ void bind_controllers(py::module_& m) {
       .def_property_readonly("initialized", &Td::initialized, "False until reset(v0) or the first step.")
       .def_property_readonly("value", &Td::value, "x1")
       .def_property_readonly("rate", &Td::rate, "x2")
-      .def_property_readonly("accel", &Td::accel, "x3");
+      .def_property_readonly("accel", &Td::accel, "x3")
+      .def_property_readonly("mean_accel", &Td::mean_accel, "x3's mean over the last step: (x2 after - x2 before) / dt")
+      .def_property_readonly("reference_accel", &Td::reference_accel,
+                             "the acceleration reference: mean_accel, or accel when params.step_mean_accel is False");
 
   // ---- position loop ----
   py::class_<PositionAsmc>(m, "PositionAsmc", "Adaptive sliding-mode position loop, eqs. (35)-(48).")

@@ -97,7 +97,10 @@ void bind_params(py::module_& m) {
   }
   {
     StructBinder<TdParams> b(m, "TdParams", "Tracking differentiator of eq. (5).");
-    b.field("eps", [](TdParams& s) -> auto& { return s.eps; }, "time scale epsilon [s] (> 0)");
+    b.field("eps", [](TdParams& s) -> auto& { return s.eps; }, "time scale epsilon [s] (> 0)")
+        .field("step_mean_accel", [](TdParams& s) -> auto& { return s.step_mean_accel; },
+               "acceleration reference: x3's mean over the last step (True, default) or x3 (False, the paper's "
+               "reading; rate-sensitive, docs/rates.md)");
     b.finish();
   }
   {

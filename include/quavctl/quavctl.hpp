@@ -22,3 +22,4 @@
 #include "quavctl/cascade.hpp"
 #include "quavctl/frames.hpp"
 #include "quavctl/autopilot_interface.hpp"
+#include "quavctl/split_rate.hpp"

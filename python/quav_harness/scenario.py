@@ -214,6 +214,8 @@ class BsmcSection:
 @dataclass(frozen=True)
 class TdSection:
     eps: float = _f(0.04, unit="s", doc="time scale epsilon of the tracking differentiator (5)")
+    step_mean_accel: bool = _f(True, doc="acceleration reference = x3's mean over the control step (false: x3, "
+                               "the paper's reading, rate-sensitive; docs/rates.md)")
 
 
 @dataclass(frozen=True)
@@ -1012,6 +1014,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     for name in ("c1", "c2", "eta"):
         put(cp.bsmc, name, _vec(getattr(c.bsmc, name)), f"controller.bsmc.{name}")
     put(cp.td, "eps", c.td.eps, "controller.td.eps")
+    put(cp.td, "step_mean_accel", bool(c.td.step_mean_accel), "controller.td.step_mean_accel")
 
     pf = q.PrintedForms.all_as_printed() if c.variant == "as-printed" else q.PrintedForms()
     for name in PRINTED_FORM_NAMES:
