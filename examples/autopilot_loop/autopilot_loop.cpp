@@ -1,20 +1,40 @@
-// Minimal autopilot-style loop on quavctl: a 1 kHz controller task and a 10 kHz plant.
+// The integrator's reference: quavctl inside a PX4-style autopilot loop.
 //
-// The plant (eq. 4) integrates with RK4 at 10 kHz; every 10 plant steps the
-// controller samples the state, computes U1..U4 and holds them (zero-order hold),
-// as a flight controller's rate-monotonic loop would. The mission is the paper's
-// case 1 (trajectory eq. 50, load eq. 49: 2 kg -> 1 kg between 5 s and 25 s).
-// Built twice, with the scalar AUTOPILOT_SCALAR = float and = double.
-//
-// Exit status: 0 when the run stays finite, fault-free, and the tracking error stays
-// below these thresholds; 1 otherwise: max |p - p_d| after 5 s below 0.25 m (the mass
-// ramp alone costs ~0.2 m of z lag with Table 2's gains; measured 0.177 m), final
-// |p - p_d| below 0.20 m (measured 0.11 m), max |phi|, |theta| below 0.1 rad (measured
-// 0.006 rad), final |psi - psi_d| below 0.01 rad.
-// Rate: 1 kHz. At 500 Hz the loop stays bounded but the roll loop limit-cycles while
-// the yaw settles (measured max tilt 0.14 rad, max |p - p_d| 0.34 m): pass
-// -DAUTOPILOT_CONTROL_HZ=500 to see it (the thresholds then fail).
+// What runs, and in which frames:
+//  - the vehicle: quavctl::sim::RigidBody (Newton-Euler, quaternion attitude, four rotors
+//    with a first-order speed lag of 1 ms, see kRotorLag), in double at 5 kHz; the paper's case 1 (mass
+//    2 kg -> 1 kg between 5 s and 25 s, eq. 49; the sines disturbance of Fig. 3).
+//  - the "estimator" publishes what PX4 publishes: vehicle_local_position (x, y, z, vx,
+//    vy, vz in NED: x North, y East, z Down), vehicle_attitude.q (rotation FRD body ->
+//    NED world, [w, x, y, z]) and vehicle_angular_velocity.xyz (gyro rates in FRD:
+//    x Forward, y Right, z Down).
+//  - the setpoint: a PX4 trajectory setpoint in NED (position, velocity, acceleration,
+//    yaw 0 North, clockwise): case 1's path (eq. 50) flown with yaw pi/3 (= pi/6 in ENU).
+//  - quavctl's state is ENU/FLU with ZYX Euler angles and Euler rates
+//    (autopilot_interface.hpp: state_from_ned, reference_from_ned).
+//  - two tasks at their own rates (split_rate.hpp): the position task at 100 Hz
+//    (PositionAsmc -> eq. 3 -> tilt/thrust limits) and the attitude task at 500 Hz
+//    (TDs -> ARSMC -> torque limits); the attitude task holds the latest command.
+//  - the output is PX4's vehicle_thrust_setpoint.xyz and vehicle_torque_setpoint.xyz
+//    (FRD, normalised by the vehicle's 39.2 N and (1, 1, 0.3) N m), from U1..U4 by
+//    body_wrench_frd (inverse dynamics: the body moment that gives the Euler
+//    accelerations the controller's model assumes) and normalized_setpoint. The
+//    "allocator" turns them back into thrust and FLU moments for the rigid body, whose
+//    own mixer clips the rotor speeds.
+// Gains: the shipped tuned preset (python/quav_harness/presets/paper-vehicle-tuned.toml),
+// copied below, with its actuator limits. It was tuned on eq. (4)'s instant actuator and
+// does not tolerate real rotor lag (measured with this program, rotor lag / rates):
+// 1 ms: 100/500 Hz flies (0.0029 m); 2 ms and 5 ms: 100/500 Hz does not (tilt ~1 rad,
+// 0.10 m and 5.7 m), 250/500 Hz does (5 ms: 0.0034 m); 20 ms: single-rate 500 Hz diverges.
+// A preset tuned with the rotor lag is the real-vehicle issue's; kRotorLag = 1 ms here.
+// Built twice (controller scalar AUTOPILOT_SCALAR = float, double). Each build flies case 1
+// twice: single-rate (both tasks at 500 Hz) and split-rate (position 100 Hz, attitude
+// 500 Hz). Exit status 0 when both runs are finite and fault-free and the split-rate run's
+// max |p - p_d| after 5 s and final |p - p_d| are within 20 % of the single-rate run's
+// (the acceptance of issue 10; the final error, sub-mm, with 2 mm of slack), and the single-rate run's errors are below the
+// thresholds of check() (measured values beside them); 1 otherwise.
 #include <quavctl/quavctl.hpp>
+#include <quavctl/sim/sim.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -22,79 +42,152 @@
 #ifndef AUTOPILOT_SCALAR
 #define AUTOPILOT_SCALAR double
 #endif
-#ifndef AUTOPILOT_CONTROL_HZ
-#define AUTOPILOT_CONTROL_HZ 1000
-#endif
 
 namespace {
 
+using quavctl::frames::Vec3;
+constexpr double kRotorLag = 0.001;  ///< rotor-speed time constant [s] (see the header comment)
+
+/// paper-vehicle-tuned.toml, [controller.*]
 template <class T>
-quavctl::Reference<T> mission(T t) {
-  quavctl::Reference<T> r;
-  r.p << T(0.2) * std::cos(t / 4), T(0.2) * std::sin(t / 8), T(0.5) + T(0.4) * std::sin(t);
-  r.v << -T(0.05) * std::sin(t / 4), T(0.025) * std::cos(t / 8), T(0.4) * std::cos(t);
-  r.a << -T(0.0125) * std::cos(t / 4), -T(0.003125) * std::sin(t / 8), -T(0.4) * std::sin(t);
-  r.psi = quavctl::pi_v<T>() / 6;
-  return r;
+quavctl::CascadeParams<T> tuned_preset() {
+  quavctl::CascadeParams<T> p;
+  p.actuator.enabled = true;
+  p.actuator.u1_min = T(0);
+  p.actuator.u1_max = T(39.2);
+  p.actuator.torque_max << T(1), T(1), T(0.3);
+  p.actuator.tilt_max = T(1);
+  p.asmc.c1 = T(5.36147);
+  p.asmc.r << T(2.51901), T(2.51901), T(2.62428);
+  p.asmc.beta1 << T(80.4254), T(80.4254), T(0.0455756);
+  p.asmc.beta2 << T(6.64592), T(6.64592), T(6.64592);
+  p.td.eps = T(0.0260867);
+  p.arsmc.e_dot_floor = T(0.000633785);
+  for (int i = 0; i < 2; ++i)  // roll and pitch share their gains
+    p.arsmc.axis[i] = {T(0.0462383), T(1.24217), T(0.841232), T(8.79593), T(94.1776),
+                       T(2.10367),   T(0.666296), T(0.219194), T(9.49537), T(21.8858)};
+  p.arsmc.axis[2] = {T(0.0359871), T(1.36013), T(0.717924), T(11.5615), T(5.19208),
+                     T(62.2298),   T(0.944052), T(0.00357413), T(7.78003), T(0.0207728)};
+  return p;
 }
 
+/// The PX4 topics the controller reads (float on a flight computer).
 template <class T>
-T payload_mass(T t) {
-  return t < T(5) ? T(2) : (t < T(25) ? T(2) - T(0.05) * (t - T(5)) : T(1));
+struct Px4State {
+  Vec3<T> position_ned, velocity_ned;  ///< vehicle_local_position [m, m/s]
+  Eigen::Quaternion<T> q_ned_frd;      ///< vehicle_attitude.q (FRD -> NED)
+  Vec3<T> gyro_frd;                    ///< vehicle_angular_velocity.xyz [rad/s]
+};
+
+/// The "estimator": the rigid body's true state (ENU world, FLU body) as PX4 publishes it.
+template <class T>
+Px4State<T> publish(const quavctl::sim::RigidBody<double>& body) {
+  using namespace quavctl::frames;
+  const auto& b = body.body();
+  const Eigen::Quaterniond q_enu_flu(b[6], b[7], b[8], b[9]);
+  Px4State<T> s;
+  s.position_ned = enu_to_ned(Vec3<double>(b.segment<3>(0))).cast<T>();
+  s.velocity_ned = enu_to_ned(Vec3<double>(b.segment<3>(3))).cast<T>();
+  s.q_ned_frd = attitude_enu_to_ned(q_enu_flu).cast<T>();
+  s.gyro_frd = flu_to_frd(Vec3<double>(b.segment<3>(10))).cast<T>();
+  return s;
 }
 
+/// The trajectory setpoint in NED: case 1's path (given in ENU by sim::Trajectory), yaw pi/3.
 template <class T>
-int fly(const char* name) {
-  using Plant = quavctl::Plant<T>;
-  constexpr int kPlantHz = 10000, kControlHz = AUTOPILOT_CONTROL_HZ, kRatio = kPlantHz / kControlHz;
-  constexpr double kDuration = 30.0;
-  const T dt_plant = T(1) / T(kPlantHz), dt_ctl = T(1) / T(kControlHz);
+quavctl::Reference<T> setpoint(double t) {
+  using namespace quavctl::frames;
+  const quavctl::Reference<double> enu = quavctl::sim::Trajectory<double>::case1()(t);
+  const Vec3<T> p = enu_to_ned(enu.p).cast<T>(), v = enu_to_ned(enu.v).cast<T>(), a = enu_to_ned(enu.a).cast<T>();
+  const T yaw_ned = T(yaw_enu_to_ned(enu.psi));  // pi/2 - pi/6 = pi/3
+  return quavctl::reference_from_ned<T>(p, v, a, yaw_ned);
+}
 
-  quavctl::CascadeController<T> controller;
-  const quavctl::ValidationReport rep = controller.set_params(quavctl::CascadeParams<T>{});
-  if (!rep.ok()) {
-    for (std::size_t i = 0; i < rep.size(); ++i) std::printf("bad parameter %s: %g not in %s\n", rep[i].field, rep[i].value, rep[i].range);
-    return 1;
-  }
-  Plant plant;
-  typename Plant::State x = Plant::State::Zero();
-  x.template segment<3>(quavctl::idx::pos) = mission(T(0)).p;
-  typename Plant::Input u = Plant::Input::Zero();
-
+struct Result {
+  double max_err_after5 = 0, final_err = 0, max_tilt = 0, psi_err = 0;
   long faults = 0;
-  double max_err_after5 = 0, max_tilt = 0;
+  bool finite = true;
+};
+
+template <class T>
+Result fly(int position_hz, int attitude_hz) {
+  constexpr int kPlantHz = 5000;
+  constexpr double kDuration = 30.0;
+  const int pos_every = kPlantHz / position_hz, att_every = kPlantHz / attitude_hz;
+  const T dt_pos = T(1) / T(position_hz), dt_att = T(1) / T(attitude_hz);
+
+  const quavctl::CascadeParams<T> params = tuned_preset<T>();
+  quavctl::PositionTask<T> position_task;
+  quavctl::AttitudeTask<T> attitude_task;
+  Result res;
+  if (!position_task.set_params(params).ok() || !attitude_task.set_params(params).ok()) {
+    res.finite = false;
+    return res;
+  }
+  quavctl::SetpointLimits<T> limits;  // the vehicle's ceilings the setpoints are normalised by
+  limits.thrust_max = params.actuator.u1_max;
+  limits.torque_max = params.actuator.torque_max;
+
+  quavctl::sim::RigidBody<double> vehicle;  // the paper's vehicle, thrust-to-weight 2
+  quavctl::sim::RigidBodyParams<double> rotors;
+  rotors.motor_tau = kRotorLag;
+  if (!vehicle.set_params(quavctl::VehicleParams<double>{}, rotors).ok()) {
+    res.finite = false;
+    return res;
+  }
+  const quavctl::sim::MassProfile<double> mass = quavctl::sim::MassProfile<double>::case1();
+  const quavctl::sim::Disturbance<double> dist = quavctl::sim::Disturbance<double>::sines();
+  quavctl::Plantd::State x0 = quavctl::Plantd::State::Zero();
+  x0.segment<3>(quavctl::idx::pos) = quavctl::sim::Trajectory<double>::case1()(0).p;
+  vehicle.reset(x0, mass(0));
+
+  quavctl::AttitudeCommand<T> command;  // position task -> attitude task (held between runs)
+  quavctl::NormalizedSetpoint<T> out;   // attitude task -> allocator (held between runs)
+  out.thrust << T(0), T(0), T(-mass(0) * 9.8 / 39.2);
   const long steps = long(kDuration * kPlantHz + 0.5);
   for (long k = 0; k < steps; ++k) {
-    const T t = T(double(k) / kPlantHz);
-    if (k % kRatio == 0) {  // controller task
-      const quavctl::CascadeOutput<T> out = controller.step(x, mission(t), dt_ctl);
-      if (out.fault()) ++faults;
-      u = out.u;
+    const double t = double(k) / kPlantHz;
+    if (k % pos_every == 0) {  // ---- position task ----
+      const Px4State<T> s = publish<T>(vehicle);
+      const quavctl::ControllerState<T> cs = quavctl::state_from_ned(s.position_ned, s.velocity_ned, s.q_ned_frd, s.gyro_frd);
+      const quavctl::PositionTaskOutput<T> o = position_task.step(cs.x, setpoint<T>(t), dt_pos);
+      if (o.fault()) ++res.faults;
+      command = o.command;
     }
-    x = plant.rk4_step(x, u, t, dt_plant, [](T tt, T& m, typename Plant::Disturbance& d) {
-      m = payload_mass(tt);
-      d.setZero();
+    if (k % att_every == 0) {  // ---- attitude task ----
+      const Px4State<T> s = publish<T>(vehicle);
+      const quavctl::ControllerState<T> cs = quavctl::state_from_ned(s.position_ned, s.velocity_ned, s.q_ned_frd, s.gyro_frd);
+      const quavctl::AttitudeTaskOutput<T> o = attitude_task.step(cs.x, command, dt_att);
+      if (o.fault() || (cs.flags & quavctl::flag::kFaultMask)) ++res.faults;
+      const Vec3<T> eta = cs.x.template segment<3>(quavctl::idx::att), eta_dot = cs.x.template segment<3>(quavctl::idx::rate);
+      out = quavctl::normalized_setpoint(quavctl::body_wrench_frd<T>(o.u, eta, eta_dot, params.model.inertia), limits);
+    }
+    // ---- allocator and vehicle: normalised FRD setpoints -> thrust [N] and FLU moments ----
+    const quavctl::BodyWrench<T> w = quavctl::wrench_from_normalized(out, limits);
+    quavctl::Plantd::Input u;
+    u << -double(w.thrust[2]), quavctl::frames::frd_to_flu(Vec3<double>(w.moment.template cast<double>()));
+    vehicle.step(u, t, 1.0 / kPlantHz, [&](double tt, double& m, quavctl::Plantd::Disturbance& d) {
+      m = mass(tt);
+      d = dist(tt);
     });
-    if (!x.allFinite()) {
-      std::printf("[%s] state not finite at t = %.4f s\n", name, double(t));
-      return 1;
+    const quavctl::Plantd::State xs = vehicle.euler_state();
+    if (!xs.allFinite()) {
+      res.finite = false;
+      return res;
     }
     const double tn = double(k + 1) / kPlantHz;
-    const double err = double((x.template segment<3>(quavctl::idx::pos) - mission(T(tn)).p).norm());
-    if (tn > 5.0 && err > max_err_after5) max_err_after5 = err;
-    max_tilt = std::fmax(max_tilt, std::fmax(std::fabs(double(x[quavctl::idx::phi])), std::fabs(double(x[quavctl::idx::theta]))));
+    const double err = (xs.segment<3>(quavctl::idx::pos) - quavctl::sim::Trajectory<double>::case1()(tn).p).norm();
+    if (tn > 5.0) res.max_err_after5 = std::fmax(res.max_err_after5, err);
+    res.max_tilt = std::fmax(res.max_tilt, std::fmax(std::fabs(xs[quavctl::idx::phi]), std::fabs(xs[quavctl::idx::theta])));
+    res.final_err = err;
+    res.psi_err = std::fabs(quavctl::wrap_pi(xs[quavctl::idx::psi] - quavctl::pi_v<double>() / 6));
   }
-  const quavctl::Reference<T> end = mission(T(kDuration));
-  const auto e = (x.template segment<3>(quavctl::idx::pos) - end.p).eval();
-  const double final_err = double(e.norm());
-  const double psi_err = std::fabs(double(quavctl::wrap_pi(x[quavctl::idx::psi] - end.psi)));
-  std::printf("[%s] %d Hz control, %d Hz plant, %.0f s: final error x %+.4f y %+.4f z %+.4f m (|e| %.4f), "
-              "psi %.2e rad; max |e| after 5 s %.4f m, max tilt %.4f rad, m_hat %.3f kg, faults %ld\n",
-              name, kControlHz, kPlantHz, kDuration, double(e[0]), double(e[1]), double(e[2]), final_err, psi_err,
-              max_err_after5, max_tilt, double(controller.m_hat()), faults);
-  const bool ok = faults == 0 && max_err_after5 < 0.25 && final_err < 0.20 && max_tilt < 0.1 && psi_err < 0.01;
-  std::printf("[%s] %s\n", name, ok ? "PASS" : "FAIL: tracking error above threshold");
-  return ok ? 0 : 1;
+  return res;
+}
+
+void print(const char* name, const char* what, const Result& r) {
+  std::printf("[%s] %-34s max |e| after 5 s %.4f m, final |e| %.4f m, max tilt %.4f rad, final |psi err| %.2e rad, faults %ld%s\n",
+              name, what, r.max_err_after5, r.final_err, r.max_tilt, r.psi_err, r.faults, r.finite ? "" : ", NOT FINITE");
 }
 
 }  // namespace
@@ -102,4 +195,16 @@ int fly(const char* name) {
 #define AUTOPILOT_STR2(x) #x
 #define AUTOPILOT_STR(x) AUTOPILOT_STR2(x)
 
-int main() { return fly<AUTOPILOT_SCALAR>(AUTOPILOT_STR(AUTOPILOT_SCALAR)); }
+int main() {
+  using T = AUTOPILOT_SCALAR;
+  const char* name = AUTOPILOT_STR(AUTOPILOT_SCALAR);
+  const Result single = fly<T>(500, 500), split = fly<T>(100, 500);
+  print(name, "single-rate (position, attitude 500 Hz)", single);
+  print(name, "split-rate (position 100, attitude 500 Hz)", split);
+  const bool ok = single.finite && split.finite && single.faults == 0 && split.faults == 0 &&
+                  split.max_err_after5 <= 1.2 * single.max_err_after5 && split.final_err <= 1.2 * single.final_err + 2e-3 &&
+                  single.max_err_after5 < 0.005 /* measured 0.0028 */ && single.max_tilt < 0.1 /* 0.050 */ &&
+                  single.psi_err < 1e-3 /* 1.3e-6 */;
+  std::printf("[%s] %s\n", name, ok ? "PASS" : "FAIL");
+  return ok ? 0 : 1;
+}
