@@ -71,4 +71,4 @@ add_test(NAME example_autopilot_loop_installed
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example_install_test
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_example.cmake)
-set_tests_properties(example_autopilot_loop_installed PROPERTIES TIMEOUT 300)
+set_tests_properties(example_autopilot_loop_installed PROPERTIES TIMEOUT 600)  # two builds and four 30 s flights on a loaded 2-core machine
