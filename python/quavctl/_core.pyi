@@ -550,7 +550,7 @@ class TdParams:
     Tracking differentiator of eq. (5).
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('eps')
+    _fields: typing.ClassVar[tuple] = ('eps', 'step_mean_accel')
     def __copy__(self) -> TdParams:
         ...
     def __deepcopy__(self, memo: dict) -> TdParams:
@@ -586,6 +586,14 @@ class TdParams:
         """
     @eps.setter
     def eps(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def step_mean_accel(self) -> bool:
+        """
+        acceleration reference: x3's mean over the last step (True, default) or x3 (False, the paper's reading; rate-sensitive, docs/rates.md)
+        """
+    @step_mean_accel.setter
+    def step_mean_accel(self, value: bool) -> None:
         ...
 class PrintedForms:
     """
@@ -1403,6 +1411,7 @@ class flag:
     EDOT_FLOOR_PHI: typing.ClassVar[int] = 16
     EDOT_FLOOR_PSI: typing.ClassVar[int] = 64
     EDOT_FLOOR_THETA: typing.ClassVar[int] = 32
+    EULER_SINGULAR: typing.ClassVar[int] = 32768
     FAULT_MASK: typing.ClassVar[int] = 135
     MOTOR_SAT: typing.ClassVar[int] = 16384
     NON_FINITE_OUTPUT: typing.ClassVar[int] = 128
@@ -1478,6 +1487,11 @@ class TrackingDifferentiator:
         False until reset(v0) or the first step.
         """
     @property
+    def mean_accel(self) -> float:
+        """
+        x3's mean over the last step: (x2 after - x2 before) / dt
+        """
+    @property
     def params(self) -> TdParams:
         """
         The parameters (a copy).
@@ -1486,6 +1500,11 @@ class TrackingDifferentiator:
     def rate(self) -> float:
         """
         x2
+        """
+    @property
+    def reference_accel(self) -> float:
+        """
+        the acceleration reference: mean_accel, or accel when params.step_mean_accel is False
         """
     @property
     def state(self) -> numpy.typing.NDArray[numpy.float64]:
