@@ -256,7 +256,7 @@ class CascadeController {
     }
     y = td.value();
     yd = td.rate();
-    ydd = td.accel();
+    ydd = td.reference_accel();  // x3's mean over the last step by default (tracking_differentiator.hpp)
   }
 
   /// Hover thrust from the current mass estimate, zero torques, through the same

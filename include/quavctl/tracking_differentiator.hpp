@@ -8,6 +8,18 @@
 // and the printed form is unstable on its own. PrintedForms::td_eps_cubed
 // selects the printed form. Every fractional power is sign-preserving.
 // Integration: one RK4 step per call with v held over the step.
+// The acceleration reference (reference_accel()): x2's increment over the last step
+// divided by dt, the mean of x3 over that step, by default (TdParams::step_mean_accel);
+// x3 itself when it is false (the paper's reading). Why: at a control step dt the
+// explicit step of (5) does not resolve the stiff x3 mode (its gain grows like
+// |eps^2 x3|^(-2/5) near zero), so the sampled x3 sits on a spurious offset or a
+// period-2 cycle whose size grows roughly as (dt/eps)^2.5: at eps = 0.04 s and
+// dt = 2 ms, an offset of up to 0.8 rad/s^2 lasting seconds where the true acceleration
+// is 0.05 (docs/rates.md). The
+// attitude loop feeds it forward as J x3 (eq. 18), a torque disturbance that made
+// Table 2's gains rate-sensitive and non-monotonic (case 1: 0.48 m at 500 Hz, 0.20 m
+// at 250 Hz). The step mean is the acceleration consistent with the x2 samples the
+// loop tracks; x1 and x2 are unchanged. At dt = 1e-4 s both readings agree.
 #pragma once
 
 #include <Eigen/Core>
@@ -22,6 +34,7 @@ namespace quavctl {
 template <class T>
 struct TdParams {
   T eps = T(0.04);  ///< time scale epsilon of eq. (5) [s]
+  bool step_mean_accel = true;  ///< reference_accel(): mean of x3 over the last step (true) or x3 (false)
 
   ValidationReport validate(const char* prefix = "td") const noexcept {
     ValidationReport r;
@@ -53,6 +66,7 @@ class TrackingDifferentiator {
   /// Start at v0 with zero derivative estimates.
   void reset(T v0) noexcept {
     x_ << v0, T(0), T(0);
+    a_mean_ = T(0);
     initialized_ = true;
   }
   void reset() noexcept { initialized_ = false; }
@@ -63,6 +77,11 @@ class TrackingDifferentiator {
   T value() const noexcept { return x_[0]; }
   T rate() const noexcept { return x_[1]; }
   T accel() const noexcept { return x_[2]; }
+  /// (x2 after - x2 before) / dt of the last step: the mean of x3 over it (0 after reset).
+  T mean_accel() const noexcept { return a_mean_; }
+  /// The acceleration reference a loop should use: mean_accel() or, with
+  /// TdParams::step_mean_accel false, accel() (x3).
+  T reference_accel() const noexcept { return p_.step_mean_accel ? a_mean_ : x_[2]; }
 
   /// Right-hand side of eq. (5) for input v.
   Vec3 derivative(const Vec3& x, T v) const noexcept {
@@ -83,7 +102,9 @@ class TrackingDifferentiator {
     const Vec3 k2 = derivative(x_ + (dt / 2) * k1, v);
     const Vec3 k3 = derivative(x_ + (dt / 2) * k2, v);
     const Vec3 k4 = derivative(x_ + dt * k3, v);
+    const T x2_before = x_[1];
     x_ += (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+    a_mean_ = (x_[1] - x2_before) / dt;
     return x_;
   }
 
@@ -91,6 +112,7 @@ class TrackingDifferentiator {
   TdParams<T> p_{};
   bool eps_cubed_ = false;
   Vec3 x_ = Vec3::Zero();
+  T a_mean_ = T(0);
   bool initialized_ = false;
 };
 
