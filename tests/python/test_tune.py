@@ -491,3 +491,32 @@ def test_shipped_preset_holds_up_on_the_holdout_scenarios() -> None:
             assert f.ratios[term] <= 1.0, (f.scenario, term, f.values[term])
         assert max(f.usage.values()) <= 1.0, (f.scenario, f.usage)
         assert f.values["mass"] <= 1.03 * f.details["mass_floor_kg"]
+
+
+@needs_ext
+def test_relaxed_scenarios_and_the_rotor_clip_constraint(tmp_path: Path) -> None:
+    # a rigid-body file with 50 ms of motor lag, flown once as a primary scenario and once relaxed x4
+    from quav_harness.tune.study import evaluate_gains, prepare_scenarios
+
+    src = (Path(str(builtin_preset_path("paper-vehicle-tuned"))).parents[1]
+                                        / "cases" / "case1.toml").read_text()
+    text = src + '\n[plant]\nmodel = "rigid_body"\nmotor_tau = 0.05\n'
+    f = tmp_path / "case1-lag.toml"
+    f.write_text(text)
+    obj = Objective()
+    scen = prepare_scenarios([str(f)], obj, dt=5e-4, duration=6.0, relaxed=[str(f)], relax=4.0)
+    assert [ts.relax for ts in scen] == [1.0, 4.0] and scen[1].label == "case1-2"
+    ev = evaluate_gains({}, scen, obj)
+    primary, relaxed = ev.flights
+    assert primary.values == relaxed.values  # the same flight ...
+    for k, r in primary.ratios.items():      # ... scored against targets four times looser
+        assert relaxed.ratios[k] == pytest.approx(r / 4.0, rel=1e-12)
+    # the rigid body reports the share of plant steps with a rotor clipped, as a constraint
+    assert 0.0 <= primary.constraint_values["rotor_clip"] <= 1.0
+    assert primary.usage["rotor_clip"] == pytest.approx(primary.constraint_values["rotor_clip"]
+                                                        / obj.constraints.rotor_clip_max)
+    # eq. (4) has no rotors: no such constraint
+    ev0 = evaluate_gains({}, prepare_scenarios(["case1"], obj, dt=5e-4, duration=6.0), obj)
+    assert "rotor_clip" not in ev0.flights[0].usage
+    with pytest.raises(ValueError, match="--relax = 0.5 is outside the allowed range"):
+        prepare_scenarios(["case1"], obj, relaxed=["case1"], relax=0.5)

@@ -23,7 +23,10 @@ Constraints (value / limit = the constraint's *usage*; <= 1 is feasible):
 - ``chatter_U2`` .. ``chatter_U4``: sign reversals per second of the step-to-step
   increment of U_i, counting only increments larger than ``chatter_deadband`` times
   the torque limit (a smooth torque has none; a torque that flips every step has one
-  per step), over ``chatter_max_per_s``.
+  per step), over ``chatter_max_per_s``;
+- ``rotor_clip``: on the rigid-body plant (``[plant] model = "rigid_body"``), the share
+  of plant steps in which a rotor-speed command was clipped, over ``rotor_clip_max``
+  (gains that keep the rotors on their stops are not flyable, whatever the errors).
 
 Aggregate over every flight of a trial (:func:`aggregate`)::
 
@@ -113,6 +116,7 @@ class Constraints:
     torque_skip_s: float = 0.05                                #: torque peaks counted from here [s]
     chatter_deadband: float = 1e-4                             #: increments below this x torque limit are ignored
     chatter_max_per_s: float = 20.0                            #: allowed reversals per second per torque
+    rotor_clip_max: float = 0.02                               #: rigid body: share of steps with a rotor clipped
 
 
 @dataclass(frozen=True)

@@ -129,6 +129,7 @@ class TuneScenario:
     source: str
     scenario: Scenario
     gravity: float
+    relax: float = 1.0  #: accuracy ratios are divided by this (``--relaxed``: targets relax times looser)
 
 
 def _builtin_or_file(arg: str) -> Scenario:
@@ -145,10 +146,16 @@ def prepare_scenarios(
     duration: float | None = None,
     disturbance: str | None = None,
     disturbance_scale: float | None = None,
+    relaxed: Sequence[str] = (),
+    relax: float = 1.0,
 ) -> list[TuneScenario]:
     """Load the scenarios (paths, or ``case1``..``case3`` for the shipped ones) for tuning flights.
 
-    Raises TuneError for an empty list and ScenarioError for a bad file.
+    ``relaxed`` scenarios are flown after ``paths`` and scored against targets ``relax``
+    times looser (their accuracy ratios divided by ``relax``; constraints and pruning as
+    for every flight): e.g. 50 ms of motor lag, where the paper's claims are out of reach
+    but the gains must still fly well. Raises TuneError for an empty list and ScenarioError
+    for a bad file.
     """
     if not paths:
         raise TuneError("no scenario given: list at least one SCENARIO.toml (or case1, case2, case3)")
@@ -156,9 +163,11 @@ def prepare_scenarios(
         raise TuneError(f"--dt = {dt:g} is outside the allowed range (0, 0.01]")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise TuneError(f"--duration = {duration:g} is outside the allowed range (0, inf)")
+    if not (math.isfinite(relax) and relax >= 1):
+        raise TuneError(f"--relax = {relax:g} is outside the allowed range [1, inf)")
     out: list[TuneScenario] = []
     seen: dict[str, int] = {}
-    for arg in paths:
+    for arg, factor in [(a, 1.0) for a in paths] + [(a, relax) for a in relaxed]:
         sc = _builtin_or_file(arg)
         sim = sc.sim
         step = sim.dt if dt is None else dt
@@ -178,7 +187,7 @@ def prepare_scenarios(
         seen[sc.name] = n + 1
         label = sc.name if n == 0 else f"{sc.name}-{n + 1}"
         to_sim_config(sc, CONTROLLER)  # validate before any flight
-        out.append(TuneScenario(label, str(arg), sc, float(sc.vehicle.gravity)))
+        out.append(TuneScenario(label, str(arg), sc, float(sc.vehicle.gravity), factor))
     return out
 
 
@@ -192,10 +201,18 @@ def fly_gains(ts: TuneScenario, overlay: Mapping[str, Any], objective: Objective
         t_div = res.divergence_time
         raise FlightDiverged(ts.label, None if t_div is None else float(t_div), str(res.divergence_reason))
     cols = {c: np.array(res.column(c), dtype=float) for c in _COLUMNS}
+    clip_share = res.rotor_clip_steps / res.plant_steps if res.plant_steps else 0.0
+    rigid = ts.scenario.plant.model == "rigid_body"
     del res
     if not all(np.all(np.isfinite(v)) for v in cols.values()):
         raise FlightDiverged(ts.label, None, "non-finite recording")
-    return measure_flight(cols, ts.label, ts.gravity, objective)
+    f = measure_flight(cols, ts.label, ts.gravity, objective)
+    if rigid:
+        f.constraint_values["rotor_clip"] = clip_share
+        f.usage["rotor_clip"] = clip_share / objective.constraints.rotor_clip_max
+    if ts.relax != 1.0:
+        f.ratios = {k: r / ts.relax for k, r in f.ratios.items()}
+    return f
 
 
 def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario], objective: Objective,
@@ -301,6 +318,7 @@ def _signature(settings: TuneSettings) -> dict[str, Any]:
         "dt": [ts.scenario.sim.dt for ts in settings.scenarios],
         "duration": [ts.scenario.sim.duration for ts in settings.scenarios],
         "disturbance": [[ts.scenario.disturbance.kind, ts.scenario.disturbance.scale] for ts in settings.scenarios],
+        "relax": [ts.relax for ts in settings.scenarios],
         "objective": _jsonable(dataclasses.asdict(settings.objective)),
         "space": [[p.name, p.low, p.high, p.log, p.fixed] for p in settings.space],
     }
@@ -529,7 +547,8 @@ def _limits_of(obj: Objective) -> dict[str, str]:
     c = obj.constraints
     return {"thrust": f"{c.thrust_ratio:g} m0 g", "torque_U2": f"{c.torque_max[0]:g}",
             "torque_U3": f"{c.torque_max[1]:g}", "torque_U4": f"{c.torque_max[2]:g}",
-            **{f"chatter_{u}": f"{c.chatter_max_per_s:g}" for u in ("U2", "U3", "U4")}}
+            **{f"chatter_{u}": f"{c.chatter_max_per_s:g}" for u in ("U2", "U3", "U4")},
+            "rotor_clip": f"{c.rotor_clip_max:g}"}
 
 
 def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") -> str:
@@ -762,6 +781,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "docs/tuning.md describes the objective, the search space and the outputs.")
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO.toml",
                    help="scenario files tuned together (case1, case2, case3: the shipped cases)")
+    p.add_argument("--relaxed", nargs="+", default=[], metavar="SCENARIO.toml",
+                   help="more scenarios, scored against targets --relax times looser (e.g. 50 ms of motor lag)")
+    p.add_argument("--relax", type=number(float, 1), default=4.0, metavar="K",
+                   help="target factor of the --relaxed scenarios (default 4)")
     p.add_argument("--trials", type=number(int, 0), default=200, metavar="N",
                    help="trials to run in this invocation (default 200; 0: only write the outputs)")
     p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
@@ -832,7 +855,7 @@ def _print_space(space: Sequence[Param]) -> None:
 
 def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
-                             args.disturbance_scale)
+                             args.disturbance_scale, args.relaxed, args.relax)
     overlay: dict[str, Any] = load_partial(args.evaluate) if args.evaluate else {}
     if overlay:
         for ts in scen:  # check the preset against every scenario before flying
@@ -880,7 +903,7 @@ def cli_main(argv: Sequence[str]) -> int:
         if args.evaluate is not None:
             return _cmd_evaluate(args, objective)
         scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
-                                 args.disturbance_scale)
+                                 args.disturbance_scale, args.relaxed, args.relax)
         if args.start is not None:
             apply_preset(scen[0].scenario, args.start)
         space = _space_from_args(args, scen[0].scenario)
