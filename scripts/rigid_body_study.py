@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """The shipped gains on the rigid-body plant: motor lag x control rate x case.
 
-Flies the paper's cases 1-3 with Table 2's gains and with the tuned preset
-(python/quav_harness/scenario/presets/paper-vehicle-tuned.toml) on the rigid-body plant
+Flies the paper's cases 1-3 (and the hold-out scenarios with --cases) with Table 2's
+gains, the tuned preset (python/quav_harness/scenario/presets/paper-vehicle-tuned.toml),
+the motor-lag preset (paper-vehicle-lag.toml) or any preset file
+(--gains) on the rigid-body plant
 (include/quavctl/sim/rigid_body.hpp, [plant] model = "rigid_body") for each
 motor_tau and control rate, and on eq. (4) (the instant actuator) for reference,
-and prints one markdown table: max position / attitude / mass errors after 5 s,
-the divergence time, and the share of plant steps with a rotor command clipped.
+and prints one markdown table: max position / attitude / mass errors after 5 s, the
+worst mass error from 3 s after each payload step to the next one, the yaw's 10-90 %
+rise time (where psi_d steps), the divergence time, the share of recorded samples with
+U1 on its limit, and the share of plant steps with a rotor command clipped.
 
     .venv/bin/python scripts/rigid_body_study.py                      # 30 s flights, 2 threads
     .venv/bin/python scripts/rigid_body_study.py --taus 0 0.02 --rates 500 --cases 1
@@ -22,6 +26,8 @@ import dataclasses
 import math
 import sys
 import time
+from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -29,33 +35,69 @@ import numpy as np
 import quavctl
 from quav_harness.reproduce.metrics import compute_metrics, derived_errors
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
-from quav_harness.scenario.schema import PlantSection
+from quav_harness.scenario.schema import PlantSection, load_scenario
+from quav_harness.tune.objective import mass_steps
 
-GAINS = ("table2", "tuned")
+#: Named gain sets: the case files' own (Table 2) or a shipped preset.
+PRESETS = {"table2": None, "tuned": "paper-vehicle-tuned", "lag": "paper-vehicle-lag"}
+CASES = ("1", "2", "3", "holdout_figure8", "holdout_spiral")
+RECOVER_S = 3.0  # the mass estimate is judged from this long after each payload step
 
 
 @dataclasses.dataclass(frozen=True)
 class Flight:
     gains: str
-    case: int
+    case: str
     plant: str  # "paper" or "rigid_body"
     tau: float
     rate: float
 
 
-def scenario_of(f: Flight, dt: float, duration: float) -> Scenario:
-    sc = builtin_scenario(f.case)
-    if f.gains == "tuned":
-        sc = apply_preset(sc, builtin_preset_path("paper-vehicle-tuned"))
+def scenario_of(f: Flight, dt: float, duration: float | None) -> Scenario:
+    if f.case.isdigit():
+        sc = builtin_scenario(int(f.case))
+    else:
+        sc = load_scenario(builtin_scenario_path_named(f.case))
+    preset = PRESETS.get(f.gains, f.gains)
+    if preset is not None:
+        sc = apply_preset(sc, builtin_preset_path(preset) if f.gains in PRESETS else preset)
     every = int(round(1.0 / (f.rate * dt)))
-    sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, dt=dt, control_every=every, duration=duration))
+    sc = dataclasses.replace(sc, sim=dataclasses.replace(
+        sc.sim, dt=dt, control_every=every, duration=sc.sim.duration if duration is None else duration))
     if f.plant == "rigid_body":
         sc = dataclasses.replace(sc, plant=PlantSection(model="rigid_body", motor_tau=f.tau))
     return sc
 
 
-def fly(f: Flight, dt: float, duration: float) -> dict[str, Any]:
+def builtin_scenario_path_named(name: str) -> Path:
+    return Path(str(resources.files("quav_harness.scenario").joinpath("cases", f"{name}.toml")))
+
+
+def recovered_mass_error(t: np.ndarray, m: np.ndarray, m_hat: np.ndarray) -> float | None:
+    """Max |m_hat - m| from RECOVER_S after each payload step to the next step (None: no step)."""
+    steps = [tk for tk, _ in mass_steps(t, m)]
+    if not steps:
+        return None
+    worst = 0.0
+    for k, tk in enumerate(steps):
+        hi = steps[k + 1] if k + 1 < len(steps) else math.inf
+        w = (t >= tk + RECOVER_S) & (t < hi)
+        if np.any(w):
+            worst = max(worst, float(np.max(np.abs(m_hat[w] - m[w]))))
+    return worst
+
+
+def u1_on_limit(u1: np.ndarray, sc: Scenario) -> float | None:
+    """Percent of recorded samples with U1 on its upper limit (None: no actuator limits)."""
+    act = sc.controller.actuator
+    if act is None or not act.enabled or act.u1_max is None:
+        return None
+    return 100.0 * float(np.mean(u1 >= 0.999 * act.u1_max))
+
+
+def fly(f: Flight, dt: float, duration: float | None) -> dict[str, Any]:
     sc = scenario_of(f, dt, duration)
+    duration = sc.sim.duration
     res = quavctl.simulate(to_sim_config(sc, "asmc-arsmc"))
     cols = {c: np.asarray(res.column(c), dtype=float) for c in res.columns}
     m = compute_metrics({**cols, **derived_errors(cols)}, duration=duration, diverged=bool(res.diverged),
@@ -69,6 +111,9 @@ def fly(f: Flight, dt: float, duration: float) -> dict[str, Any]:
         "pos": worst(m["max_abs_pos_err_after_5s_m"]),
         "att": worst(m["max_abs_att_err_after_5s_deg"]),
         "mass": m["max_abs_mass_err_after_5s_kg"],
+        "mass_rec": recovered_mass_error(cols["t"], cols["m"], cols["m_hat"]),
+        "yaw_rise": m["psi_rise_time_s"] if np.ptp(cols["psi_d"]) > 1e-6 else None,
+        "u1_lim": u1_on_limit(cols["U1"], sc),
         "div": res.divergence_time if res.diverged else None,
         "clip": 100.0 * res.rotor_clip_steps / max(res.plant_steps, 1),
     }
@@ -82,10 +127,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--taus", type=float, nargs="+", default=[0.0, 0.02, 0.05], help="motor_tau values [s]")
     ap.add_argument("--rates", type=float, nargs="+", default=[250.0, 500.0, 1000.0], help="control rates [Hz]")
-    ap.add_argument("--cases", type=int, nargs="+", default=[1, 2, 3], choices=[1, 2, 3])
-    ap.add_argument("--gains", nargs="+", default=list(GAINS), choices=GAINS)
+    ap.add_argument("--cases", nargs="+", default=["1", "2", "3"], choices=CASES)
+    ap.add_argument("--gains", nargs="+", default=["table2", "tuned"],
+                    help=f"gain sets: {', '.join(PRESETS)} or a preset file (default table2 tuned)")
     ap.add_argument("--dt", type=float, default=1e-4, help="plant step [s] (default 1e-4)")
-    ap.add_argument("--duration", type=float, default=30.0, help="flight length [s]")
+    ap.add_argument("--duration", type=float, default=None, help="flight length [s] (default: each file's)")
     ap.add_argument("--jobs", type=int, default=2, help="threads (the simulator releases the GIL)")
     ap.add_argument("--no-paper", action="store_true", help="skip the eq. (4) reference rows")
     a = ap.parse_args(argv)
@@ -100,12 +146,13 @@ def main(argv: list[str] | None = None) -> int:
     with cf.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         results = list(pool.map(lambda f: fly(f, a.dt, a.duration), flights))
     wall = time.perf_counter() - t0
-    print(f"dt = {a.dt:g} s, {a.duration:g} s flights, errors are maxima after 5 s (any axis); "
+    print(f"dt = {a.dt:g} s, {'each file' if a.duration is None else a.duration}'s flight length, errors are maxima after 5 s (any axis); "
           f"{len(flights)} flights in {wall:.0f} s\n")
     print("| gains | case | plant | motor_tau [ms] | rate [Hz] | pos err [m] | att err [deg] | mass err [kg] "
-          "| diverged at [s] | rotors clipped [% steps] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    order = sorted(range(len(flights)), key=lambda i: (GAINS.index(flights[i].gains), flights[i].case,
+          f"| mass err {RECOVER_S:g} s after steps [kg] | yaw rise [s] | diverged at [s] | U1 on limit [%] "
+          "| rotors clipped [% steps] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    order = sorted(range(len(flights)), key=lambda i: (a.gains.index(flights[i].gains), CASES.index(flights[i].case),
                                                        flights[i].plant != "paper", flights[i].tau,
                                                        flights[i].rate))
     for i in order:
@@ -113,7 +160,8 @@ def main(argv: list[str] | None = None) -> int:
         plant = "eq. (4)" if f.plant == "paper" else "rigid body"
         tau = "-" if f.plant == "paper" else f"{1000 * f.tau:g}"
         print(f"| {f.gains} | {f.case} | {plant} | {tau} | {f.rate:g} | {fmt(r['pos'], '.4f')} | "
-              f"{fmt(r['att'], '.4f')} | {fmt(r['mass'], '.4f')} | {fmt(r['div'], '.2f')} | {r['clip']:.1f} |")
+              f"{fmt(r['att'], '.4f')} | {fmt(r['mass'], '.4f')} | {fmt(r['mass_rec'], '.4f')} | "
+              f"{fmt(r['yaw_rise'], '.3f')} | {fmt(r['div'], '.2f')} | {fmt(r['u1_lim'], '.1f')} | {r['clip']:.1f} |")
     return 0
 
 
