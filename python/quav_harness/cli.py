@@ -190,8 +190,11 @@ def _note(msg: str) -> None:
     print(msg, file=sys.stderr if bad else sys.stdout, flush=True)
 
 
-def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[str]]:
-    """plot_case for every case folder; (ok, messages). A missing module is not a failure."""
+def _figures(case_dirs: list[tuple[Path, int, list[str]]], recorded: Any = None) -> tuple[bool, list[str]]:
+    """plot_case for every case folder; (ok, messages). A missing module is not a failure.
+
+    ``recorded``: the flights of this run in memory (folder -> Run), so nothing is read back.
+    """
     try:
         from quav_harness.reproduce import figures
     except ImportError as exc:
@@ -200,7 +203,7 @@ def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[s
     ok = True
     for case_dir, case, controllers in case_dirs:
         try:
-            paths = figures.plot_case(case_dir, case, controllers)
+            paths = figures.plot_case(case_dir, case, controllers, recorded=recorded)
             msgs.append(f"figures: {len(paths)} written in {case_dir}")
         except Exception as exc:  # report and go on: the flights' files are written
             ok = False
@@ -208,14 +211,14 @@ def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[s
     return ok, msgs
 
 
-def _report(out_dir: Path, cases: list[int], variant: str, **tuned: Any) -> tuple[bool, str]:
+def _report(out_dir: Path, cases: list[int], variant: str, recorded: Any = None, **tuned: Any) -> tuple[bool, str]:
     try:
         from quav_harness.reproduce import report
     except ImportError as exc:
         return True, f"warning: report skipped: quav_harness.reproduce.report is not available ({exc})"
     try:
         # the tuned keywords only when tuned gains flew (the paper-gains call is unchanged)
-        path = report.write_report(out_dir, cases, variant, **tuned)
+        path = report.write_report(out_dir, cases, variant, recorded=recorded, **tuned)
     except Exception as exc:
         return False, f"report failed: {type(exc).__name__}: {exc}"
     return True, f"report: {path}"
@@ -273,15 +276,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
           flush=True)
     status = EXIT_OK
     if not args.no_figures:
-        ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios])
+        from quav_harness.reproduce.runner import recorded_runs
+
+        rec = recorded_runs(outcomes)
+        ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios], rec)
         for m in msgs:
             _note(m)
         if gains == "paper":
-            ok_r, msg_r = _report(args.out, cases, variant)
+            ok_r, msg_r = _report(args.out, cases, variant, rec)
         elif gains == "tuned":
-            ok_r, msg_r = _report(args.out, cases, variant, gains_note=f"the tuned preset `{preset_path}`")
+            ok_r, msg_r = _report(args.out, cases, variant, rec, gains_note=f"the tuned preset `{preset_path}`")
         else:
-            ok_r, msg_r = _report(args.out, cases, variant, tuned_dir=args.out / "tuned",
+            ok_r, msg_r = _report(args.out, cases, variant, rec, tuned_dir=args.out / "tuned",
                                   tuned_label=f"`{preset_path}`")
         _note(msg_r)
         if not (ok and ok_r):
@@ -303,7 +309,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"results in {folder}", flush=True)
     status = EXIT_OK
     if not args.no_figures:
-        ok, msgs = _figures([(folder, 0, list(sc.controllers))])
+        from quav_harness.reproduce.runner import recorded_runs
+
+        ok, msgs = _figures([(folder, 0, list(sc.controllers))], recorded_runs(outcomes))
         for m in msgs:
             _note(m)
         if not ok:

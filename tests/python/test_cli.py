@@ -134,7 +134,7 @@ def test_run_writes_the_layout_and_calls_plot_case(tmp_path, monkeypatch, capsys
     calls: list[tuple[Path, int, list[str]]] = []
     fake = types.ModuleType("quav_harness.reproduce.figures")
 
-    def plot_case(case_dir: Path, case: int, controllers: list[str]) -> list[Path]:
+    def plot_case(case_dir: Path, case: int, controllers: list[str], recorded: object = None) -> list[Path]:
         calls.append((case_dir, case, controllers))
         return [case_dir / "fake.png"]
 
@@ -211,3 +211,21 @@ def test_bounds_dispatches_to_bounds_cli_main(monkeypatch):
     monkeypatch.setattr(quav_harness.bounds, "command", fake, raising=False)
     assert cli.main(["bounds", "--case", "1", "--help"]) == 7
     assert seen == [["--case", "1", "--help"]]
+
+
+@needs_ext
+def test_one_data_path_nothing_reads_the_timeseries_back(tmp_path, monkeypatch):
+    """The figures of a run take the flights from memory: timeseries.csv is written, never read."""
+    from quav_harness.reproduce import series
+
+    def no_read(*a: object, **k: object) -> None:
+        raise AssertionError("timeseries.csv read back in the run that wrote it")
+
+    monkeypatch.setattr(series, "load_timeseries", no_read)
+    monkeypatch.setattr(np, "loadtxt", no_read)
+    p = tmp_path / "small.toml"
+    p.write_text(SMALL)
+    assert cli.main(["run", str(p), "--out", str(tmp_path / "res"), "-q"]) == 0
+    folder = tmp_path / "res" / "small"
+    assert (folder / "asmc-arsmc" / "timeseries.csv").stat().st_size > 0
+    assert (folder / "fig_pos_err.png").stat().st_size > 0

@@ -63,14 +63,14 @@ def _reproduce(out: Path, *extra: str, fake_plots: bool = True) -> Run:
     figures = types.ModuleType("quav_harness.reproduce.figures")
     report = types.ModuleType("quav_harness.reproduce.report")
 
-    def plot_case(case_dir: Path, case: int, controllers: list[str]) -> list[Path]:
+    def plot_case(case_dir: Path, case: int, controllers: list[str], recorded: object = None) -> list[Path]:
         # the flights' files exist when the figures are made
         for c in controllers:
             assert (case_dir / c / "metrics.json").is_file()
         calls["plot_case"].append((case_dir, case, list(controllers)))
         return []
 
-    def write_report(out_dir: Path, cases: list[int], variant: str) -> Path:
+    def write_report(out_dir: Path, cases: list[int], variant: str, recorded: object = None) -> Path:
         calls["write_report"].append((out_dir, list(cases), variant))
         return out_dir / "report.md"
 

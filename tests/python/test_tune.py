@@ -386,15 +386,17 @@ def test_reproduce_gains_both_writes_tuned_runs_and_asks_for_the_column(tmp_path
     import quav_harness.reproduce
 
     calls: list[tuple] = []
+    seen: list[list[Path]] = []
     report = types.ModuleType("quav_harness.reproduce.report")
 
-    def write_report(out_dir, cases, variant, **kw):
+    def write_report(out_dir, cases, variant, recorded=None, **kw):
         calls.append((out_dir, list(cases), variant, kw))
+        seen.append(sorted(recorded or {}))
         return out_dir / "report.md"
 
     report.write_report = write_report  # type: ignore[attr-defined]
     figures = types.ModuleType("quav_harness.reproduce.figures")
-    figures.plot_case = lambda case_dir, case, controllers: []  # type: ignore[attr-defined]
+    figures.plot_case = lambda case_dir, case, controllers, recorded=None: []  # type: ignore[attr-defined]
     for name, mod in (("report", report), ("figures", figures)):
         monkeypatch.setitem(sys.modules, f"quav_harness.reproduce.{name}", mod)
         monkeypatch.setattr(quav_harness.reproduce, name, mod, raising=False)
@@ -402,6 +404,10 @@ def test_reproduce_gains_both_writes_tuned_runs_and_asks_for_the_column(tmp_path
     assert cli.main(["reproduce", "--case", "1", "--gains", "both", "--dt", "5e-4", "--out", str(out), "-q"]) == 0
     assert calls == [(out, [1], "consistent", {"tuned_dir": out / "tuned",
                                                "tuned_label": f"`{builtin_preset_path('paper-vehicle-tuned')}`"})]
+    # the report gets both sets of flights in memory (one data path)
+    assert seen == [sorted(out / d / "case1" / c for d in ("", "tuned") for c in ("asmc-arsmc", "asmc-smc",
+                                                                                    "asmc-bsmc")
+                           if (out / d / "case1" / c).is_dir())]
     paper = json.loads((out / "case1" / "scenario.json").read_text())
     tuned = json.loads((out / "tuned" / "case1" / "scenario.json").read_text())
     assert paper["controller"]["asmc"]["c1"] == 6.0  # Table 2

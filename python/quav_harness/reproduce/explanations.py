@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .metrics import MASS_STEP_KG, mass_events
 from .series import FloatArray, Timeseries
 
 RAD2DEG = 180.0 / math.pi
@@ -140,13 +141,13 @@ class MassStep:
         return self.m_after - self.m_before
 
 
-STEP_KG = 0.05  # a change of the recorded mass larger than this between two samples is a step
+STEP_KG = MASS_STEP_KG  # a change of the recorded mass larger than this between two samples is a step
 
 
 def mass_steps(ts: Timeseries) -> list[MassStep]:
     m, t = ts["m"], ts.t
-    idx = np.flatnonzero(np.abs(np.diff(m)) > STEP_KG)
-    return [MassStep(float(t[i + 1]), float(m[i]), float(m[i + 1])) for i in idx]
+    steps, _ = mass_events(t, m)
+    return [MassStep(float(t[i + 1]), float(m[i]), float(m[i + 1])) for i in steps]
 
 
 def mass_ramps(ts: Timeseries, min_len_s: float = 0.5) -> list[MassRamp]:
@@ -154,25 +155,9 @@ def mass_ramps(ts: Timeseries, min_len_s: float = 0.5) -> list[MassRamp]:
     m, t = ts["m"], ts.t
     if m.size < 3:
         return []
-    dm = np.diff(m)
-    dt = np.diff(t)
-    rate = np.divide(dm, dt, out=np.zeros_like(dm), where=dt > 0)
-    moving = (np.abs(rate) > 1e-4) & (np.abs(dm) <= STEP_KG)
-    ramps: list[MassRamp] = []
-    i, n = 0, moving.size
-    while i < n:
-        if not moving[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and moving[j + 1]:
-            j += 1
-        a, b = i, j + 1  # samples a..b lie on the ramp
-        if t[b] - t[a] >= min_len_s:
-            slope = float(np.polyfit(t[a:b + 1], m[a:b + 1], 1)[0])
-            ramps.append(MassRamp(float(t[a]), float(t[b]), slope))
-        i = j + 1
-    return ramps
+    _, spans = mass_events(t, m)
+    return [MassRamp(float(t[a]), float(t[b]), float(np.polyfit(t[a:b + 1], m[a:b + 1], 1)[0]))
+            for a, b in spans if t[b] - t[a] >= min_len_s]
 
 
 # --------------------------------------------------------------------------------------

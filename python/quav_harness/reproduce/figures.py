@@ -37,8 +37,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
 
+from .metrics import mass_events
 from .paper_values import CONTROLLER_NUMBER, controller_label, figure_number
-from .series import FloatArray, Run, Timeseries, load_run
+from .series import FloatArray, Recorded, Run, Timeseries, has_run, load_run
 
 RAD2DEG = 180.0 / math.pi
 
@@ -122,30 +123,14 @@ def _mark_divergence(ax: Axes, flights: Sequence[_Flight]) -> None:
 
 
 def _mass_events(ts: Timeseries) -> tuple[list[float], list[tuple[float, float]]]:
-    """Mass steps (times) and ramps (spans) of the recorded true mass, for shading."""
+    """Mass steps (times) and ramps (spans longer than 0.05 s) of the recorded true mass, for shading."""
     m = ts.get("m")
     t = ts.t
     if m is None or m.size < 3:
         return [], []
-    dm = np.diff(m)
-    dt = np.diff(t)
-    steps = [float(t[i + 1]) for i in np.flatnonzero(np.abs(dm) > 0.05)]
-    rate = np.where(dt > 0, dm / np.where(dt > 0, dt, 1.0), 0.0)
-    ramp = (np.abs(rate) > 1e-4) & (np.abs(dm) <= 0.05)
-    spans: list[tuple[float, float]] = []
-    i = 0
-    n = ramp.size
-    while i < n:
-        if ramp[i]:
-            j = i
-            while j + 1 < n and ramp[j + 1]:
-                j += 1
-            if t[j + 1] - t[i] > 0.05:
-                spans.append((float(t[i]), float(t[j + 1])))
-            i = j + 1
-        else:
-            i += 1
-    return steps, spans
+    steps, ramps = mass_events(t, m)
+    return ([float(t[i + 1]) for i in steps],
+            [(float(t[a]), float(t[b])) for a, b in ramps if t[b] - t[a] > 0.05])
 
 
 def _shade_mass(ax: Axes, ts: Timeseries, label: bool) -> None:
@@ -281,20 +266,25 @@ def _mass(flights: Sequence[_Flight], case: int) -> Figure:
     return fig
 
 
-def _flights(case_dir: Path, controllers: Sequence[str]) -> list[_Flight]:
+def _flights(case_dir: Path, controllers: Sequence[str], recorded: Recorded | None) -> list[_Flight]:
     out: list[_Flight] = []
     for i, c in enumerate(controllers):
-        if not (case_dir / c / "timeseries.csv").is_file():
+        if not has_run(case_dir, c, recorded):
             continue
-        out.append(_Flight(load_run(case_dir, c, PLOT_COLUMNS), _color(c, i)))
+        out.append(_Flight(load_run(case_dir, c, PLOT_COLUMNS, recorded), _color(c, i)))
     # Paper order (controller 1, 2, 3) so legends match Tables 3-4.
     out.sort(key=lambda f: CONTROLLER_NUMBER.get(f.run.controller, 99))
     return out
 
 
-def make_figures(case_dir: Path, case: int, controllers: Sequence[str]) -> dict[str, Figure]:
-    """The case's figures by file name, not yet written (empty when no controller has a timeseries)."""
-    flights = _flights(Path(case_dir), controllers)
+def make_figures(case_dir: Path, case: int, controllers: Sequence[str], recorded: Recorded | None = None
+                 ) -> dict[str, Figure]:
+    """The case's figures by file name, not yet written (empty when no controller has a flight).
+
+    ``recorded``: flights of this process (see :mod:`quav_harness.reproduce.series`); the rest are read
+    from ``case_dir``.
+    """
+    flights = _flights(Path(case_dir), controllers, recorded)
     if not flights:
         return {}
     return {
@@ -328,12 +318,13 @@ def make_figures(case_dir: Path, case: int, controllers: Sequence[str]) -> dict[
     }
 
 
-def plot_case(case_dir: Path, case: int, controllers: list[str]) -> list[Path]:
-    """Write the case's figures into ``case_dir``; return the paths written."""
+def plot_case(case_dir: Path, case: int, controllers: list[str], recorded: Recorded | None = None) -> list[Path]:
+    """Write the case's figures into ``case_dir``; return the paths written (``recorded``: see make_figures)."""
     case_dir = Path(case_dir)
     written: list[Path] = []
-    for name, fig in make_figures(case_dir, case, controllers).items():
+    for name, fig in make_figures(case_dir, case, controllers, recorded).items():
         path = case_dir / name
-        fig.savefig(path)
+        # zlib level 1: the PNGs are ~10 % larger and written several times faster
+        fig.savefig(path, pil_kwargs={"compress_level": 1})
         written.append(path)
     return written

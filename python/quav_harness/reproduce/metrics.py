@@ -32,6 +32,8 @@ __all__ = [
     "psi_rise_time",
     "compute_metrics",
     "bang_bang_rise_time",
+    "mass_events",
+    "MASS_STEP_KG",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -220,3 +222,29 @@ def bang_bang_rise_time(inertia: float, torque: float, step: float, lo: float = 
     s = abs(step)
     total = 2.0 * math.sqrt(s / a)
     return (total - math.sqrt(2.0 * (1.0 - hi) * s / a)) - math.sqrt(2.0 * lo * s / a)
+
+
+#: a change of the recorded mass larger than this between two samples is a step [kg]
+MASS_STEP_KG = 0.05
+
+
+def mass_events(t: npt.ArrayLike, m: npt.ArrayLike, step_kg: float = MASS_STEP_KG
+                ) -> tuple[list[int], list[tuple[int, int]]]:
+    """The mass steps and ramps of a recorded mass: the one detector of the harness.
+
+    Returns ``(steps, ramps)``: ``steps`` the sample indices ``i`` with |m[i+1] - m[i]| > step_kg
+    (the step is at t[i+1]); ``ramps`` the index spans ``(a, b)`` over which the mass changes
+    steadily (rate above 1e-4 kg/s, no step), samples a..b on the ramp.
+    """
+    tt = np.asarray(t, dtype=float)
+    mm = np.asarray(m, dtype=float)
+    if mm.size < 2:
+        return [], []
+    dm = np.diff(mm)
+    dt = np.diff(tt)
+    steps = [int(i) for i in np.flatnonzero(np.abs(dm) > step_kg)]
+    rate = np.divide(dm, dt, out=np.zeros_like(dm), where=dt > 0)
+    moving = (np.abs(rate) > 1e-4) & (np.abs(dm) <= step_kg)
+    edges = np.diff(np.concatenate(([0], moving.astype(np.int8), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return steps, [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]

@@ -1,8 +1,10 @@
 """``report.md``: every number the paper states beside ours, and why they differ.
 
-``write_report(out_dir, cases, variant)`` reads ``out_dir/case<N>/<controller>/``
-``{timeseries.csv, metrics.json}`` (and ``case<N>/scenario.json``, the effective
-scenario the harness wrote), and writes ``out_dir/report.md`` with
+``write_report(out_dir, cases, variant, recorded=...)`` takes the flights of
+``out_dir/case<N>/<controller>/`` from ``recorded`` (the runner's in-memory recordings,
+:mod:`quav_harness.reproduce.series`) or, for a folder flown earlier, from their
+``{timeseries.csv, metrics.json}``; with ``case<N>/scenario.json`` (the effective scenario
+the harness wrote) it writes ``out_dir/report.md`` with
 
 1. a header naming the variant that ran;
 2. the setup (step, disturbance, initial state, mass profiles, controllers, gains);
@@ -51,7 +53,7 @@ from .explanations import (
     z_drops,
     z_ramp_floor,
 )
-from .series import Run, controllers_in, load_run, nested_get
+from .series import Recorded, Run, controllers_in, load_run, nested_get
 
 REPORT_NAME = "report.md"
 
@@ -181,10 +183,10 @@ def _max_of(d: Any, keys: Sequence[str]) -> float | None:
 # --------------------------------------------------------------------------------------
 
 
-def load_case_runs(out_dir: Path, case: int) -> dict[str, Run]:
+def load_case_runs(out_dir: Path, case: int, recorded: Recorded | None = None) -> dict[str, Run]:
     case_dir = out_dir / f"case{case}"
     order = CASE_CONTROLLERS.get(case, pv.CONTROLLERS)
-    return {c: load_run(case_dir, c, REPORT_COLUMNS) for c in controllers_in(case_dir, order)}
+    return {c: load_run(case_dir, c, REPORT_COLUMNS, recorded) for c in controllers_in(case_dir, order, recorded)}
 
 
 def load_scenario_dict(out_dir: Path, case: int) -> tuple[dict[str, Any] | None, str]:
@@ -1014,14 +1016,16 @@ def _figures(out_dir: Path, cases: Sequence[int]) -> list[str]:
 
 
 def build_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None,
-                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None) -> str:
+                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None,
+                 recorded: Recorded | None = None) -> str:
     """The report text (see module doc); ``attribution`` None = only for the as-printed variant.
 
     ``tuned_dir``: a folder with ``case<N>/`` flown with tuned gains (a column in the case tables);
-    ``gains_note``: say in the header which gains flew when they are not Table 2's.
+    ``gains_note``: say in the header which gains flew when they are not Table 2's;
+    ``recorded``: the flights of this process, by folder (the others are read from their files).
     """
     out_dir = Path(out_dir)
-    runs: dict[int, dict[str, Run]] = {case: load_case_runs(out_dir, case) for case in cases}
+    runs: dict[int, dict[str, Run]] = {case: load_case_runs(out_dir, case, recorded) for case in cases}
     scen = {case: load_scenario_dict(out_dir, case) for case in cases}
     gains = {case: gains_from_scenario(*scen[case]) for case in cases}
 
@@ -1031,7 +1035,7 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
                   "that flew.", ""]
     tuned_runs: dict[int, dict[str, Run]] = {}
     if tuned_dir is not None:
-        tuned_runs = {case: load_case_runs(Path(tuned_dir), case) for case in cases
+        tuned_runs = {case: load_case_runs(Path(tuned_dir), case, recorded) for case in cases
                       if (Path(tuned_dir) / f"case{case}").is_dir()}
         if tuned_runs:
             lines += [f"**Tuned gains:** the case 1, case 2 and Table 4 tables add a column for the same cases flown "
@@ -1128,11 +1132,11 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
 
 
 def write_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None,
-                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None
-                 ) -> Path:
-    """Write ``out_dir/report.md``; return its path (``tuned_dir``, ``gains_note``: see build_report)."""
+                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None,
+                 recorded: Recorded | None = None) -> Path:
+    """Write ``out_dir/report.md``; return its path (``tuned_dir``, ``gains_note``, ``recorded``: see build_report)."""
     out_dir = Path(out_dir)
-    text = build_report(out_dir, cases, variant, attribution, tuned_dir, gains_note, tuned_label)
+    text = build_report(out_dir, cases, variant, attribution, tuned_dir, gains_note, tuned_label, recorded)
     path = out_dir / REPORT_NAME
     path.write_text(text, encoding="utf-8")
     return path

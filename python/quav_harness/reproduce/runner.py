@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from quav_harness.reproduce import metrics as _metrics
+from quav_harness.reproduce.series import Run, Timeseries
 from quav_harness.scenario.schema import (
     Scenario,
     printed_forms_used,
@@ -48,6 +49,7 @@ __all__ = [
     "write_timeseries",
     "write_json",
     "default_workers",
+    "recorded_runs",
 ]
 
 
@@ -74,6 +76,9 @@ class FlightOutcome:
     divergence_time: float | None
     divergence_reason: str
     extra: dict[str, Any] = field(default_factory=dict)
+    #: the recording in memory (every simulator column and the derived errors) with ``metrics``:
+    #: what the figures and the report read in the same run (timeseries.csv is for users)
+    run: Run | None = None
 
 
 def default_workers(n_flights: int) -> int:
@@ -181,7 +186,13 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
     metrics_doc["total_time_s"] = total
     m_path = flight.out_dir / "metrics.json"
     write_json(m_path, metrics_doc)
-    return FlightOutcome(flight, metrics_doc, ts_path, m_path, wall, total, diverged, dtime, reason)
+    run = Run(flight.controller, flight.out_dir, Timeseries({**cols, **errs}, ts_path), metrics_doc)
+    return FlightOutcome(flight, metrics_doc, ts_path, m_path, wall, total, diverged, dtime, reason, run=run)
+
+
+def recorded_runs(outcomes: Sequence[FlightOutcome]) -> dict[Path, Run]:
+    """The outcomes' recordings by flight folder, for the figures and the report (one data path)."""
+    return {o.flight.out_dir: o.run for o in outcomes if o.run is not None}
 
 
 def run_flight(flight: Flight) -> FlightOutcome:

@@ -1,9 +1,12 @@
-"""Reading one recorded flight: ``<case_dir>/<controller>/timeseries.csv`` and ``metrics.json``.
+"""One recorded flight (:class:`Run`): its columns in memory and its metrics.
 
-The CSV is written by ``numpy.savetxt`` with a header row naming the columns
-(``# t,x,y,...`` or without the ``#``), comma- or whitespace-delimited. Loading
-only the columns a caller needs keeps the report fast (a 30 s flight is ~30 000
-rows by ~90 columns).
+Within one ``quav-harness`` run a flight's recording reaches the metrics, the
+figures and the report in memory: the runner hands its :class:`Run` objects on as a
+``recorded`` mapping (flight folder -> Run), and :func:`load_run` returns those
+without touching the disk. Only a folder flown by another process is read back from
+``<case_dir>/<controller>/timeseries.csv`` and ``metrics.json`` (written by
+``numpy.savetxt`` with a header row naming the columns, ``# t,x,y,...`` or without
+the ``#``, comma- or whitespace-delimited; only the columns a caller needs are parsed).
 """
 
 from __future__ import annotations
@@ -115,14 +118,31 @@ class Run:
         return f if math.isfinite(f) and f >= 0 else None
 
 
-def load_run(case_dir: Path, controller: str, columns: Iterable[str] | None = None) -> Run:
+#: Flights recorded in this process: flight folder (``<case_dir>/<controller>``) -> Run.
+Recorded = Mapping[Path, Run]
+
+
+def load_run(case_dir: Path, controller: str, columns: Iterable[str] | None = None,
+             recorded: Recorded | None = None) -> Run:
+    """The flight in ``case_dir/controller``: from ``recorded`` when it is there, else from its files."""
     d = case_dir / controller
+    if recorded is not None and d in recorded:
+        return recorded[d]
     return Run(controller, d, load_timeseries(d / TIMESERIES_NAME, columns), load_metrics(d / METRICS_NAME))
 
 
-def controllers_in(case_dir: Path, order: Iterable[str] = ()) -> list[str]:
-    """Controller sub-directories holding a timeseries, in ``order`` first, then by name."""
-    present = sorted(p.name for p in case_dir.iterdir() if (p / TIMESERIES_NAME).is_file()) if case_dir.is_dir() else []
+def has_run(case_dir: Path, controller: str, recorded: Recorded | None = None) -> bool:
+    """Whether ``case_dir/controller`` holds a flight (recorded in memory or a timeseries file)."""
+    d = case_dir / controller
+    return (recorded is not None and d in recorded) or (d / TIMESERIES_NAME).is_file()
+
+
+def controllers_in(case_dir: Path, order: Iterable[str] = (), recorded: Recorded | None = None) -> list[str]:
+    """Controller sub-directories holding a flight, in ``order`` first, then by name."""
+    found = {d.name for d in (recorded or {}) if d.parent == case_dir}
+    if case_dir.is_dir():
+        found |= {p.name for p in case_dir.iterdir() if (p / TIMESERIES_NAME).is_file()}
+    present = sorted(found)
     ordered = [c for c in order if c in present]
     return ordered + [c for c in present if c not in ordered]
 

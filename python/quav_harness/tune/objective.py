@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.reproduce.metrics import bang_bang_rise_time
+from quav_harness.reproduce.metrics import bang_bang_rise_time, mass_events
 
 try:
     import tomllib
@@ -263,9 +263,9 @@ def _wrap(a: Array) -> Array:
 
 def mass_steps(t: Array, m: Array, min_step: float = 0.01) -> list[tuple[float, float]]:
     """(time, |dm|) of each jump of the recorded mass by more than ``min_step`` kg between samples."""
-    d = np.diff(np.asarray(m, dtype=float))
-    idx = np.nonzero(np.abs(d) > min_step)[0]
-    return [(float(t[i + 1]), float(abs(d[i]))) for i in idx]
+    mm = np.asarray(m, dtype=float)
+    steps, _ = mass_events(t, mm, step_kg=min_step)
+    return [(float(t[i + 1]), float(abs(mm[i + 1] - mm[i]))) for i in steps]
 
 
 def rise_time(t: Array, y: Array, y_final: float, y_start: float | None = None) -> float | None:
