@@ -362,6 +362,7 @@ def closed_loop(quavctl: Any) -> dict[str, B.CheckResult]:
     return {r.name: r for r in B.closed_loop_checks()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis", ["phi", "theta", "psi"])
 def test_closed_loop_eq16_with_table2(closed_loop: dict[str, B.CheckResult], axis: str) -> None:
     r = closed_loop[f"eq16_closed_loop[{axis}, Table 2]"]
@@ -373,6 +374,7 @@ def test_closed_loop_eq16_with_table2(closed_loop: dict[str, B.CheckResult], axi
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis", ["phi", "theta", "psi"])
 def test_closed_loop_eq10_bound_with_table2(closed_loop: dict[str, B.CheckResult], axis: str) -> None:
     r = closed_loop[f"eq10_closed_loop[{axis}, Table 2]"]
@@ -382,6 +384,7 @@ def test_closed_loop_eq10_bound_with_table2(closed_loop: dict[str, B.CheckResult
     assert r.details["final_abs_e"] < 1e-6
 
 
+@pytest.mark.slow
 def test_closed_loop_with_other_valid_gains(closed_loop: dict[str, B.CheckResult]) -> None:
     others = [r for n, r in closed_loop.items() if "Table 2" not in n]
     assert len(others) == 6
@@ -393,6 +396,7 @@ def adaptive(quavctl: Any) -> dict[str, B.CheckResult]:
     return {r.name: r for r in B.adaptive_checks()}
 
 
+@pytest.mark.slow
 def test_adaptive_table2_slow_phase(adaptive: dict[str, B.CheckResult]) -> None:
     r = adaptive["eq20_adaptive_slow[phi, Table 2, Delta=0.5]"]
     assert r.passed, r.details
@@ -411,6 +415,7 @@ def test_adaptive_table2_slow_phase(adaptive: dict[str, B.CheckResult]) -> None:
         "eq20_adaptive_hold[psi, eta=20, Delta=-0.3]",
     ],
 )
+@pytest.mark.slow
 def test_adaptive_gains_grow_until_s_is_held(adaptive: dict[str, B.CheckResult], name: str) -> None:
     r = adaptive[name]
     assert r.passed, r.details

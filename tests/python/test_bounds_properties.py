@@ -46,6 +46,7 @@ def assert_measured(ht: B.HittingTime, predicted: float, predicted_event: float)
     assert 0.0 < ht.tail_s < ht.total_s
 
 
+@pytest.mark.slow
 @ODE
 @given(e0=inits, lam=gains, alpha=alphas)
 def test_eq10_corrected_holds(e0: float, lam: float, alpha: float) -> None:

@@ -29,6 +29,7 @@ def _assert_pngs(paths: list[Path], case_dir: Path) -> None:
         assert len(data) > 10_000, f"{p} looks empty ({len(data)} bytes)"
 
 
+@pytest.mark.slow
 def test_case1_writes_nonempty_pngs(tmp_path: Path) -> None:
     case_dir = tmp_path / "case1"
     write_run(case_dir, 1, "asmc-arsmc", dt=0.02)
@@ -36,6 +37,7 @@ def test_case1_writes_nonempty_pngs(tmp_path: Path) -> None:
     _assert_pngs(paths, case_dir)
 
 
+@pytest.mark.slow
 def test_case3_overlays_three_controllers_and_the_dashed_reference(tmp_path: Path) -> None:
     case_dir = tmp_path / "case3"
     for c in CASE3:
@@ -130,6 +132,7 @@ def test_no_timeseries_writes_nothing(tmp_path: Path) -> None:
     assert list((tmp_path / "case1").iterdir()) == []
 
 
+@pytest.mark.slow
 def test_real_short_flight(tmp_path: Path) -> None:
     quavctl = pytest.importorskip("quavctl")
     assert hasattr(quavctl, "simulate")

@@ -290,6 +290,7 @@ def _fuzz_cascade(ovs: list[Override], regime: Regime) -> None:
     STEPS["cascade"] += run_steps(ctl, cp, regime, STEPS_PER_EXAMPLE)
 
 
+@pytest.mark.slow
 def test_fuzz_cascade_controller() -> None:
     before = STEPS["cascade"]
     _fuzz_cascade()

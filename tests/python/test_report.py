@@ -239,6 +239,7 @@ def test_real_case1_report(real_case1: Path) -> None:
     assert f"{g4(m['max_abs_mass_err_after_5s_kg'])}" in text
 
 
+@pytest.mark.slow
 def test_real_attribution_flights(real_case1: Path) -> None:
     from quav_harness.scenario.schema import PRINTED_FORM_NAMES
 

@@ -29,7 +29,7 @@ try:
     HAVE_EXT = hasattr(quavctl, "simulate")
 except ImportError:  # pragma: no cover
     HAVE_EXT = False
-pytestmark = pytest.mark.skipif(not HAVE_EXT, reason="the quavctl extension is not built")
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(not HAVE_EXT, reason="the quavctl extension is not built")]
 
 FLIGHTS = [(1, "asmc-arsmc"), (2, "asmc-arsmc"), (3, "asmc-arsmc"), (3, "asmc-smc"), (3, "asmc-bsmc")]
 PSI_D = math.pi / 6

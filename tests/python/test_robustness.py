@@ -19,6 +19,8 @@ from quav_harness.studies import longflight
 from quav_harness.studies import robustness
 from quav_harness.studies.robustness import RANGES, Sample, StudySettings
 
+pytestmark = pytest.mark.slow
+
 q = pytest.importorskip("quavctl")
 if not hasattr(q, "simulate"):  # pragma: no cover
     pytest.skip("the quavctl extension is not built", allow_module_level=True)

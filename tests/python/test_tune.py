@@ -288,6 +288,7 @@ def test_a_bad_space_or_objective_file_exits_2(tmp_path: Path) -> None:
 
 # ----------------------------------------------------------------- a small study (CI-sized)
 
+@pytest.mark.slow
 @needs_ext
 @needs_optuna
 def test_small_study_improves_on_the_starting_gains_and_resumes(tmp_path: Path, capsys) -> None:
