@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
+
+from quav_harness.common.jsonio import dumps, json_safe
 
 import numpy as np
 
@@ -39,25 +40,8 @@ class CheckResult:
     details: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = _jsonable(asdict(self))
+        out: dict[str, Any] = json_safe(asdict(self))
         return out
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    return x
 
 
 def rel_diff(measured: float, predicted: float) -> float:
@@ -116,4 +100,4 @@ def format_table(rows: Sequence[CheckResult]) -> str:
 
 def to_json(rows: Sequence[CheckResult]) -> str:
     """The JSON list printed by ``quav-harness bounds --json`` (NaN written as null)."""
-    return json.dumps([r.to_dict() for r in rows], indent=2, allow_nan=False)
+    return dumps([r.to_dict() for r in rows])

@@ -11,7 +11,6 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
 
 EXIT_USAGE = 2
 
@@ -43,17 +42,3 @@ def number(kind: type = float, lo: float = -math.inf, hi: float = math.inf,
         return v
 
     return convert
-
-
-def json_safe(o: Any) -> Any:
-    """``o`` with numpy scalars made plain and non-finite floats made None (strict JSON)."""
-    if isinstance(o, dict):
-        return {str(k): json_safe(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [json_safe(v) for v in o]
-    if isinstance(o, (float, np.floating)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    return o

@@ -19,8 +19,6 @@ metrics say ``diverged: true`` and when.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import json
-import math
 import os
 import threading
 import time
@@ -31,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.common.jsonio import write_json
 from quav_harness.reproduce import metrics as _metrics
 from quav_harness.reproduce.series import Run, Timeseries
 from quav_harness.scenario.schema import (
@@ -92,31 +91,6 @@ def plan_flights(sc: Scenario, folder: Path, case: int | None = None, label_pref
     prefix = label_prefix if label_prefix is not None else folder.name
     c = sc.case if case is None else case
     return [Flight(sc, ctl, folder / ctl, f"{prefix}/{ctl}", c) for ctl in sc.controllers]
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.bool_,)):
-        return bool(o)
-    if isinstance(o, Path):
-        return str(o)
-    return o
-
-
-def write_json(path: Path, obj: Any) -> None:
-    """Write JSON (non-finite numbers become null), atomically."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def write_timeseries(path: Path, columns: Sequence[str], data: np.ndarray) -> None:

@@ -38,7 +38,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import csv
-import json
 import math
 import os
 import sys
@@ -51,7 +50,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.common.cli_args import OneLineParser, json_safe, number
+from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.jsonio import write_json
 
 __all__ = [
     "BOUNDED",
@@ -411,7 +411,7 @@ def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSett
                          "blocks": block_errors(r)} for v, r in results.items()},
     }
     p = out_dir / "summary.json"
-    p.write_text(json.dumps(json_safe(doc), indent=2) + "\n", encoding="utf-8")
+    write_json(p, doc)
     paths["json"] = p
     p = out_dir / "summary.md"
     p.write_text(summary_markdown(results, settings), encoding="utf-8")

@@ -60,7 +60,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import csv
-import json
 import math
 import os
 import sys
@@ -74,7 +73,8 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.common.cli_args import OneLineParser, json_safe, number
+from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.jsonio import write_json
 from quav_harness.scenario import disturbances as _dist
 from quav_harness.scenario.schema import builtin_scenario, to_sim_config
 
@@ -616,7 +616,7 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
         "wall_time_s": wall_s, "cpu_count": os.cpu_count(), "summary": summ,
     }
     p = out_dir / "study.json"
-    p.write_text(json.dumps(json_safe(doc), indent=2) + "\n", encoding="utf-8")
+    write_json(p, doc)
     paths["json"] = p
     if figures:
         paths["figure"] = plot_study(records, settings, out_dir / "robustness.png")

@@ -36,7 +36,6 @@ import argparse
 import concurrent.futures as cf
 import csv
 import dataclasses
-import json
 import math
 import os
 import sys
@@ -50,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.jsonio import json_safe, write_json
 from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
     Scenario,
@@ -301,19 +301,9 @@ def _signature(settings: TuneSettings) -> dict[str, Any]:
         "dt": [ts.scenario.sim.dt for ts in settings.scenarios],
         "duration": [ts.scenario.sim.duration for ts in settings.scenarios],
         "disturbance": [[ts.scenario.disturbance.kind, ts.scenario.disturbance.scale] for ts in settings.scenarios],
-        "objective": _jsonable(dataclasses.asdict(settings.objective)),
+        "objective": json_safe(dataclasses.asdict(settings.objective)),
         "space": [[p.name, p.low, p.high, p.log, p.fixed] for p in settings.space],
     }
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    return o
 
 
 def _trial_attrs(ev: TrialEval) -> dict[str, Any]:
@@ -323,7 +313,7 @@ def _trial_attrs(ev: TrialEval) -> dict[str, Any]:
     return {
         "margin": ev.margin, "worst": ev.worst, "worst_term": ev.worst_term, "violation": ev.violation,
         "binding_constraint": ev.binding_constraint, "max_usage": ev.max_usage, "feasible": ev.feasible,
-        "values": _jsonable(ev.flat()), "ratios": _jsonable(ratios), "usage": _jsonable(usage),
+        "values": json_safe(ev.flat()), "ratios": json_safe(ratios), "usage": json_safe(usage),
         "constraints": [u - 1.0 for u in usage.values()],
     }
 
@@ -395,8 +385,8 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
                         f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
     sig = _signature(settings)
     old = study.user_attrs.get("signature")
-    if old is not None and old != _jsonable(sig):
-        diff = [k for k in sig if _jsonable(sig[k]) != old.get(k)]
+    if old is not None and old != json_safe(sig):
+        diff = [k for k in sig if json_safe(sig[k]) != old.get(k)]
         raise TuneError(f"study {settings.study_name!r} in {url} was run with other settings ({', '.join(diff)}); "
                         "use another --study name or the same scenarios, overrides, objective and space")
     progress = _Progress(settings.trials, settings.quiet)
@@ -407,7 +397,7 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
     # the scenarios' own gains, once per study
     baseline = study.user_attrs.get("baseline")
     if old is None:
-        study.set_user_attr("signature", _jsonable(sig))
+        study.set_user_attr("signature", json_safe(sig))
         study.set_user_attr("command", settings.command)
         say(f"study {settings.study_name!r} created in {url}")
         t0 = time.perf_counter()
@@ -659,8 +649,6 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
             summary["pareto"] = str(out / "pareto.png")
         except Exception as exc:  # noqa: BLE001 - the plot is a convenience
             summary["pareto_error"] = f"{type(exc).__name__}: {exc}"
-    from quav_harness.reproduce.runner import write_json
-
     write_json(out / "summary.json", summary)
     return best_path
 
@@ -849,8 +837,6 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     print(text, flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "evaluation.md").write_text(text, encoding="utf-8")
-    from quav_harness.reproduce.runner import write_json
-
     write_json(args.out / "evaluation.json", {"preset": args.evaluate or None,
                                                "scenarios": [ts.source for ts in scen],
                                                "flights": [dataclasses.asdict(f) for f in ev.flights],
