@@ -23,6 +23,8 @@ constexpr std::uint32_t kSatU4 = 1u << 11;              ///< yaw torque limited
 constexpr std::uint32_t kTiltLimit = 1u << 12;          ///< commanded phi_d or theta_d limited
 constexpr std::uint32_t kAdaptClamp = 1u << 13;         ///< an adaptive estimate hit its projection bound
 constexpr std::uint32_t kMotorSat = 1u << 14;           ///< a motor thrust hit its limit in the mixer
+constexpr std::uint32_t kVelLimit = 1u << 15;           ///< PID baseline: velocity setpoint limited
+constexpr std::uint32_t kRateLimit = 1u << 16;          ///< PID baseline: body-rate setpoint limited
 constexpr std::uint32_t kSatMask = kSatU1 | kSatU2 | kSatU3 | kSatU4;
 /// Any flag that means the step was rejected and the safe output was returned.
 constexpr std::uint32_t kFaultMask = kNonFiniteState | kNonFiniteReference | kBadDt | kNonFiniteOutput;

@@ -20,3 +20,7 @@
 #include "quavctl/actuator_limits.hpp"
 #include "quavctl/motor_mixer.hpp"
 #include "quavctl/cascade.hpp"
+#include "quavctl/hover_thrust_estimator.hpp"
+#include "quavctl/pid_position.hpp"
+#include "quavctl/pid_attitude.hpp"
+#include "quavctl/pid_baseline.hpp"

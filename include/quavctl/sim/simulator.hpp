@@ -10,7 +10,12 @@
 // controller sees the state through `measurement` (noise, delay; none by default). The run stops early, with
 // `diverged` set and the time and reason recorded, when the state is not finite,
 // the position error exceeds max_pos_err, |phi| or |theta| exceeds max_tilt, or a
-// rate exceeds max_rate. This is simulation code: it allocates its result buffer
+// rate exceeds max_rate. `controller_kind` selects what flies: the cascade (`controller`)
+// or the PID baseline (`pid`, pid_baseline.hpp); the baseline's output is recorded in the
+// same columns (phi_cmd/theta_cmd its attitude command, *_ref its attitude command and
+// rate setpoint, Ux..Uz its thrust vector, m_hat = T_h / g, dhat = (T_h / g) i_v the
+// velocity integrator as a force, e_* and edot_* its attitude and rate errors; columns
+// of the sliding-mode laws stay zero). This is simulation code: it allocates its result buffer
 // once per run, before the loop.
 #pragma once
 
@@ -21,6 +26,7 @@
 #include <vector>
 
 #include "quavctl/cascade.hpp"
+#include "quavctl/pid_baseline.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/sim/disturbance.hpp"
 #include "quavctl/sim/mass_profile.hpp"
@@ -47,11 +53,16 @@ struct DivergenceLimits {
   }
 };
 
+/// Which controller flies the simulation.
+enum class ControllerKind : int { kCascade = 0, kPid = 1 };
+
 template <class T>
 struct SimConfig {
   using State = typename Plant<T>::State;
   VehicleParams<T> plant{};          ///< the true vehicle (its mass is replaced by `mass`)
   CascadeParams<T> controller{};     ///< controller gains, nominal model and printed forms
+  ControllerKind controller_kind = ControllerKind::kCascade;  ///< the cascade or the PID baseline
+  PidParams<T> pid{};                ///< the PID baseline (used when controller_kind is kPid)
   Trajectory<T> trajectory = Trajectory<T>::case1();
   MassProfile<T> mass = MassProfile<T>::case1();
   Disturbance<T> disturbance = Disturbance<T>::sines();
@@ -69,6 +80,10 @@ struct SimConfig {
   ValidationReport validate() const noexcept {
     ValidationReport r = plant.validate("plant");
     r.merge(controller.validate(), "controller");
+    r.merge(pid.validate(), "pid");
+    const int kind = int(controller_kind);
+    if (kind < 0 || kind > 1) r.add("", "controller_kind", "{0 cascade, 1 pid}", double(kind));
+    const T dt_max = controller_kind == ControllerKind::kPid ? pid.dt_max : controller.dt_max;
     r.merge(trajectory.validate());
     r.merge(mass.validate());
     r.merge(disturbance.validate());
@@ -76,8 +91,8 @@ struct SimConfig {
     r.merge(measurement.validate());
     if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
     if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
-    else if (std::isfinite(dt) && T(control_every) * dt > controller.dt_max)  // every controller step would fault
-      r.add("", "control_every", "control_every * dt <= controller.dt_max", double(control_every));
+    else if (std::isfinite(dt) && T(control_every) * dt > dt_max)  // every controller step would fault
+      r.add("", "control_every", "control_every * dt <= the controller's dt_max", double(control_every));
     if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
       r.add("", "duration", "(0, 36000]", double(duration));
     if (std::isfinite(dt) && dt > T(0)) {
@@ -154,8 +169,11 @@ class Simulator {
     }
     const SimConfig<T>& c = cfg_;
     Plant<T> plant(c.plant);
+    const bool use_pid = c.controller_kind == ControllerKind::kPid;
     CascadeController<T> ctl;
-    ctl.set_params(c.controller);
+    PidController<T> pid;
+    if (use_pid) pid.set_params(c.pid);
+    else ctl.set_params(c.controller);
 
     const long n_steps = long(std::lround(c.duration / c.dt));
     const int rec_every = c.record_every();
@@ -196,7 +214,7 @@ class Simulator {
       const T t = T(k) * c.dt;
       const Reference<T> ref = c.trajectory(t);
       if (k % c.control_every == 0) {
-        out = ctl.step(sensor(x), ref, dtc);
+        out = use_pid ? as_recorded(pid.step(sensor(x), ref, dtc), c.pid.model.gravity) : ctl.step(sensor(x), ref, dtc);
         if (out.fault()) ++res.fault_steps;
         res.flags_seen |= out.flags;
         flags_since_row |= out.flags;
@@ -220,6 +238,27 @@ class Simulator {
   }
 
  private:
+  /// The PID baseline's output in the recorded columns (see the header comment).
+  static CascadeOutput<T> as_recorded(const PidOutput<T>& p, T g) noexcept {
+    CascadeOutput<T> o;
+    o.u = p.u;
+    o.u_unlimited = p.u_unlimited;
+    o.motor_thrust = p.motor_thrust;
+    o.flags = p.flags;
+    o.command.phi_d = p.position.phi_d;
+    o.command.theta_d = p.position.theta_d;
+    o.command.u1 = p.position.u1;
+    o.attitude_ref.angle << p.position.phi_d, p.position.theta_d, p.psi_d;
+    o.attitude_ref.rate = p.attitude.rate_sp;
+    o.position.force = p.position.thrust;
+    o.position.m_hat = p.hover_thrust / g;
+    o.position.delta_hat = (p.hover_thrust / g) * p.position.vel_int;
+    o.attitude.e = -p.attitude.att_err;
+    o.attitude.e_dot = -p.attitude.rate_err;
+    o.attitude.torque = p.attitude.torque;
+    return o;
+  }
+
   static const char* check(const State& x, const Reference<T>& ref, const DivergenceLimits<T>& lim) noexcept {
     if (!x.allFinite()) return "non-finite state";
     if (((x.template segment<3>(idx::pos) - ref.p).cwiseAbs().array() > lim.max_pos_err).any())

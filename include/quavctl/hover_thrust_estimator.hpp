@@ -1,0 +1,109 @@
+// quavctl/hover_thrust_estimator.hpp - a one-state Kalman filter of the hover thrust,
+// the structure of PX4's mc_hover_thrust_estimator (beyond the paper: the PID
+// baseline's answer to a time-varying mass).
+//
+// State: the hover thrust T_h [N], the collective thrust that holds the vehicle
+// (T_h = m g for the plant of eq. 4 without disturbance). Random-walk model:
+//   predict:  P <- P + q^2 dt                          (q: process noise [N/sqrt(s)])
+// Measurement: the vertical acceleration a_z [m/s^2] (z up) for the vertical
+// thrust T_z = U1 cos(phi) cos(theta) [N] that produced it:
+//   a_z = g T_z / T_h - g + v,   v ~ N(0, r^2)          (drag and Delta_z neglected)
+//   H = d a_z / d T_h = -g T_z / T_h^2
+//   S = H P H + r^2,  K = P H / S,  innovation y = a_z - (g T_z / T_h - g)
+//   gate: the update is skipped (flagged) when y^2 > gate^2 S
+//   T_h <- clamp(T_h + K y, [th_min, th_max]),  P <- (1 - K H) P  (P floored at p_min)
+// Departures from PX4: units are newtons (PX4 normalises thrust to [0, 1]); no
+// adaptive measurement noise; a gate rejection is reported, not silently absorbed.
+// A payload change shows up as a change of T_h: m_hat = T_h / g.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "quavctl/math.hpp"
+#include "quavctl/validation.hpp"
+
+namespace quavctl {
+
+template <class T>
+struct HoverThrustParams {
+  T hover_thrust0 = T(2 * 9.8);  ///< initial estimate T_h(0) [N] (the nominal m g)
+  T std0 = T(2);                 ///< initial standard deviation of T_h [N]
+  T process_std = T(1);          ///< q, random-walk noise of T_h [N/sqrt(s)]
+  T accel_std = T(0.5);          ///< r, noise of the a_z measurement [m/s^2]
+  T gate = T(5);                 ///< innovation gate [standard deviations]
+  T th_min = T(1);               ///< lower bound of T_h [N]
+  T th_max = T(100);             ///< upper bound of T_h [N]
+
+  ValidationReport validate(const char* prefix = "hte") const noexcept {
+    ValidationReport r;
+    r.positive(prefix, "std0", std0);
+    r.positive(prefix, "process_std", process_std);
+    r.positive(prefix, "accel_std", accel_std);
+    r.positive(prefix, "gate", gate);
+    r.positive(prefix, "th_min", th_min);
+    if (!(std::isfinite(th_max) && th_max > th_min)) r.add(prefix, "th_max", "(th_min, inf)", double(th_max));
+    if (!(std::isfinite(hover_thrust0) && hover_thrust0 >= th_min && hover_thrust0 <= th_max))
+      r.add(prefix, "hover_thrust0", "[th_min, th_max]", double(hover_thrust0));
+    return r;
+  }
+};
+
+template <class T>
+class HoverThrustEstimator {
+ public:
+  /// Result of one update.
+  enum : std::uint32_t { kGated = 1u, kClamped = 2u, kSkipped = 4u };
+
+  ValidationReport set_params(const HoverThrustParams<T>& p) noexcept {
+    ValidationReport r = p.validate();
+    if (r.ok()) {
+      p_ = p;
+      reset();
+    }
+    return r;
+  }
+  const HoverThrustParams<T>& params() const noexcept { return p_; }
+
+  void reset() noexcept {
+    th_ = p_.hover_thrust0;
+    P_ = p_.std0 * p_.std0;
+  }
+
+  T hover_thrust() const noexcept { return th_; }
+  T stddev() const noexcept { return std::sqrt(P_); }
+
+  /// Predict over dt, then fuse a_z measured for the vertical thrust t_z. Returns
+  /// kSkipped (non-finite input or dt <= 0: nothing changes), kGated (innovation
+  /// outside the gate: predicted only) and kClamped (T_h hit a bound).
+  std::uint32_t update(T a_z, T t_z, T g, T dt) noexcept {
+    if (!(std::isfinite(a_z) && std::isfinite(t_z) && std::isfinite(dt) && dt > T(0) && std::isfinite(g) && g > T(0)))
+      return kSkipped;
+    P_ += p_.process_std * p_.process_std * dt;
+    const T H = -g * t_z / (th_ * th_);
+    const T S = H * P_ * H + p_.accel_std * p_.accel_std;
+    const T y = a_z - (g * t_z / th_ - g);
+    if (y * y > p_.gate * p_.gate * S) return kGated;
+    const T K = P_ * H / S;
+    const T th = th_ + K * y;
+    std::uint32_t f = 0;
+    th_ = sat(th, p_.th_min, p_.th_max);
+    if (th_ != th) f |= kClamped;
+    P_ = (T(1) - K * H) * P_;
+    const T p_min = T(1e-6) * p_.th_max * p_.th_max;  // keeps P > 0 in float
+    if (!(P_ > p_min)) P_ = p_min;
+    return f;
+  }
+
+ private:
+  HoverThrustParams<T> p_{};
+  T th_ = T(2 * 9.8);
+  T P_ = T(4);
+};
+
+using HoverThrustParamsd = HoverThrustParams<double>;
+using HoverThrustParamsf = HoverThrustParams<float>;
+using HoverThrustEstimatord = HoverThrustEstimator<double>;
+using HoverThrustEstimatorf = HoverThrustEstimator<float>;
+
+}  // namespace quavctl
