@@ -13,6 +13,7 @@ pybind11_add_module(_core MODULE
   module.cpp
   bind_params.cpp
   bind_controllers.cpp
+  bind_pid.cpp
   bind_sim.cpp)
 target_link_libraries(_core PRIVATE quavctl::quavctl)
 target_compile_features(_core PRIVATE cxx_std_17)

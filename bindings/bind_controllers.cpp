@@ -38,7 +38,8 @@ const std::pair<const char*, std::uint32_t> kFlagBits[] = {
     {"SAT_U1", fl::kSatU1},                    {"SAT_U2", fl::kSatU2},
     {"SAT_U3", fl::kSatU3},                    {"SAT_U4", fl::kSatU4},
     {"TILT_LIMIT", fl::kTiltLimit},            {"ADAPT_CLAMP", fl::kAdaptClamp},
-    {"MOTOR_SAT", fl::kMotorSat}};
+    {"MOTOR_SAT", fl::kMotorSat},              {"VEL_LIMIT", fl::kVelLimit},
+    {"RATE_LIMIT", fl::kRateLimit}};
 
 /// Check a controller's parameters (names prefixed as `params_prefix` / "model") and
 /// raise ParamError listing them all.

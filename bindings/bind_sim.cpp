@@ -4,6 +4,7 @@
 #include <optional>
 #include <tuple>
 
+#include <pybind11/native_enum.h>
 #include <pybind11/typing.h>
 
 #include "common.hpp"
@@ -350,6 +351,10 @@ void bind_sim(py::module_& m) {
       .def(
           "__call__", [](Measurement& meas, const ArrayIn& x) { return to_numpy(meas(vec_arg<12>(x, "x"))); },
           py::arg("x"), "Push the true state x (12,); returns what the controller sees (noisy, delayed).");
+  py::native_enum<quavctl::sim::ControllerKind>(m, "ControllerKind", "enum.IntEnum", "Which controller flies a SimConfig.")
+      .value("cascade", quavctl::sim::ControllerKind::kCascade, "the cascade of Fig. 1 (SimConfig.controller)")
+      .value("pid", quavctl::sim::ControllerKind::kPid, "the PID baseline (SimConfig.pid)")
+      .finalize();
   {
     StructBinder<SimConfig> b(m, "SimConfig",
                               "One closed-loop flight: true vehicle, controller, reference, mass profile, "
@@ -357,6 +362,9 @@ void bind_sim(py::module_& m) {
     b.field("plant", [](SimConfig& s) -> auto& { return s.plant; }, "the true vehicle (its mass is replaced by `mass`)")
         .field("controller", [](SimConfig& s) -> auto& { return s.controller; },
                "controller gains, nominal model and printed forms")
+        .field("controller_kind", [](SimConfig& s) -> auto& { return s.controller_kind; },
+               "what flies: the cascade (controller) or the PID baseline (pid)")
+        .field("pid", [](SimConfig& s) -> auto& { return s.pid; }, "the PID baseline's parameters (by reference)")
         .field("trajectory", [](SimConfig& s) -> auto& { return s.trajectory; }, "reference trajectory")
         .field("mass", [](SimConfig& s) -> auto& { return s.mass; }, "mass profile m(t)")
         .field("disturbance", [](SimConfig& s) -> auto& { return s.disturbance; }, "disturbances Delta(t)")

@@ -58,6 +58,10 @@ using Disturbance = quavctl::sim::Disturbance<double>;
 using DivergenceLimits = quavctl::sim::DivergenceLimits<double>;
 using MeasurementParams = quavctl::sim::MeasurementParams<double>;
 using SimConfig = quavctl::sim::SimConfig<double>;
+using PidPositionParams = quavctl::PidPositionParams<double>;
+using PidAttitudeParams = quavctl::PidAttitudeParams<double>;
+using HoverThrustParams = quavctl::HoverThrustParams<double>;
+using PidParams = quavctl::PidParams<double>;
 
 /// Array input: any 1-D or 2-D float64 array (any strides) maps without a copy;
 /// other dtypes and sequences are converted. A 1-D array arrives as (n, 1).
@@ -162,6 +166,10 @@ inline Issues validate_rel(const MassProfile& s) {
   return out;
 }
 inline Issues validate_rel(const SimConfig& s) { return issues_of(s.validate()); }
+inline Issues validate_rel(const PidPositionParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const PidAttitudeParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const HoverThrustParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const PidParams& s) { return issues_of(s.validate()); }
 
 template <class S, class = void>
 struct has_validate : std::false_type {};
@@ -409,6 +417,7 @@ class StructBinder {
 
 void bind_params(py::module_& m);
 void bind_controllers(py::module_& m);
+void bind_pid(py::module_& m);
 void bind_sim(py::module_& m);
 
 }  // namespace quavctl_py

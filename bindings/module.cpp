@@ -78,5 +78,6 @@ PYBIND11_MODULE(_core, m) {
 
   bind_params(m);
   bind_controllers(m);
+  bind_pid(m);
   bind_sim(m);
 }

@@ -26,13 +26,16 @@
 
 namespace quavctl {
 
+/// Defaults: the gains `quav-harness linear` designs for the vehicle of Table 1
+/// (python/quav_harness/linear.py): rate crossover 40 rad/s (yaw 20), attitude 10 (yaw 5),
+/// 2 ms loop delay; tests/python/test_linear.py checks them.
 template <class T>
 struct PidAttitudeParams {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
-  Vec3 kp_att{T(6), T(6), T(3)};          ///< attitude P [1/s]
-  Vec3 rate_max{T(10), T(10), T(5)};       ///< |w_sp| [rad/s]
-  Vec3 kp_rate{T(30), T(30), T(15)};       ///< rate P [1/s]
-  Vec3 ki_rate{T(10), T(10), T(5)};        ///< rate I [1/s^2]
+  Vec3 kp_att{T(8.86391), T(8.86391), T(4.44118)};     ///< attitude P [1/s]
+  Vec3 rate_max{T(10), T(10), T(5)};                    ///< |w_sp| [rad/s]
+  Vec3 kp_rate{T(39.2232), T(39.2232), T(19.6116)};    ///< rate P [1/s]
+  Vec3 ki_rate{T(313.786), T(313.786), T(78.4465)};    ///< rate I [1/s^2]
   Vec3 kd_rate{T(0), T(0), T(0)};          ///< rate D on the measured angular acceleration [-]
   Vec3 kff_rate{T(0), T(0), T(0)};         ///< rate feed-forward [1/s]
   Vec3 rate_int_max{T(5), T(5), T(5)};     ///< |i_w| [rad/s^2]

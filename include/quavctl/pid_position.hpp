@@ -31,12 +31,15 @@
 
 namespace quavctl {
 
+/// Defaults: the gains `quav-harness linear` designs for the vehicle of Table 1
+/// (python/quav_harness/linear.py; docs/controllers.md): velocity crossover 2.5 rad/s,
+/// position 0.625 rad/s, PI zero 5x below crossover; tests/python/test_linear.py checks them.
 template <class T>
 struct PidPositionParams {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
-  Vec3 kp_pos{T(1), T(1), T(1)};        ///< position P [1/s]
-  Vec3 kp_vel{T(4), T(4), T(4)};        ///< velocity P [1/s]
-  Vec3 ki_vel{T(2), T(2), T(2)};        ///< velocity I [1/s^2]
+  Vec3 kp_pos{T(0.550447), T(0.550447), T(0.555745)};  ///< position P [1/s]
+  Vec3 kp_vel{T(2.53985), T(2.53985), T(2.45145)};     ///< velocity P [1/s]
+  Vec3 ki_vel{T(1.26993), T(1.26993), T(1.22573)};     ///< velocity I [1/s^2]
   Vec3 kd_vel{T(0), T(0), T(0)};        ///< velocity D on the measured acceleration [-]
   Vec3 int_max{T(3), T(3), T(9.8)};     ///< |i_v| bound per axis [m/s^2]
   T vel_max_xy = T(5);                  ///< [m/s]

@@ -7,6 +7,7 @@
     quav-harness tune SCENARIO.toml ...  (see quav-harness tune --help, docs/tuning.md)
     quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S]  (docs/robustness.md)
     quav-harness longflight [--out DIR] [--hours H]                          (docs/robustness.md)
+    quav-harness linear [--out DIR] [--wc-rate W] [--ratio R] [--delay S]   (docs/controllers.md)
 
 Exit status: 0 success (a diverging flight is a result, not a failure; a
 missing figures/report module is a warning), 1 when making the figures or the
@@ -68,7 +69,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="quav-harness",
                      description="Reproduce and explore the ASMC/ARSMC cascaded quadrotor controller.")
-    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune,robustness,longflight}",
+    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune,robustness,longflight,linear}",
                                 parser_class=OneLineParser)
     sub.required = True
 
@@ -103,6 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
                    add_help=False)
     sub.add_parser("longflight", help="an hour of flight: adaptation drift with and without bounds "
                                       "(quav-harness longflight --help)", add_help=False)
+    sub.add_parser("linear", help="the PID baseline's linear design: margins and rise times per loop "
+                                  "(quav-harness linear --help)", add_help=False)
     return parser
 
 
@@ -332,7 +335,7 @@ def _cmd_tune(argv: list[str]) -> int:
 
 
 def _cmd_module(name: str, argv: list[str]) -> int:
-    """``quav-harness robustness|longflight ...``: quav_harness.<name>.cli_main."""
+    """``quav-harness robustness|longflight|linear ...``: quav_harness.<name>.cli_main."""
     import importlib
 
     try:
@@ -345,7 +348,7 @@ def _cmd_module(name: str, argv: list[str]) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
-    if args_list and args_list[0] in ("robustness", "longflight"):
+    if args_list and args_list[0] in ("robustness", "longflight", "linear"):
         return _cmd_module(args_list[0], args_list[1:])
     if args_list and args_list[0] == "bounds":
         return _cmd_bounds(args_list[1:])

@@ -71,8 +71,9 @@ __all__ = [
     "schema_keys",
 ]
 
-#: Attitude laws a scenario may fly, in the order of the paper (controllers 1, 2, 3).
-CONTROLLERS: tuple[str, ...] = ("asmc-smc", "asmc-bsmc", "asmc-arsmc")
+#: Controllers a scenario may fly: the paper's (controllers 1, 2, 3, in its order) and the PX4-style
+#: PID baseline ``pid`` (beyond the paper; include/quavctl/pid_baseline.hpp).
+CONTROLLERS: tuple[str, ...] = ("asmc-smc", "asmc-bsmc", "asmc-arsmc", "pid")
 _LAW_NAMES = {"asmc-arsmc": "arsmc", "asmc-smc": "smc", "asmc-bsmc": "bsmc"}
 
 #: The printed-form switches (fields of quavctl.PrintedForms), in header order.
@@ -212,6 +213,56 @@ class BsmcSection:
 
 
 @dataclass(frozen=True)
+class PidPositionSection:
+    """PID baseline, position half; ``None`` = the designed default (``quav-harness linear``)."""
+
+    kp_pos: Vec3 | None = _f(None, unit="1/s", doc="position P per axis (x, y, z)")
+    kp_vel: Vec3 | None = _f(None, unit="1/s", doc="velocity P per axis")
+    ki_vel: Vec3 | None = _f(None, unit="1/s^2", doc="velocity I per axis")
+    kd_vel: Vec3 | None = _f(None, unit="", doc="velocity D on the measured acceleration (default 0)")
+    int_max: Vec3 | None = _f(None, unit="m/s^2", doc="bound of the velocity integrator (default 3, 3, 9.8)")
+    vel_max_xy: float | None = _f(None, unit="m/s", doc="horizontal velocity setpoint limit (default 5)")
+    vel_max_up: float | None = _f(None, unit="m/s", doc="climb velocity setpoint limit (default 3)")
+    vel_max_down: float | None = _f(None, unit="m/s", doc="descent velocity setpoint limit (default 2)")
+
+
+@dataclass(frozen=True)
+class PidAttitudeSection:
+    """PID baseline, attitude half (gains per unit inertia); ``None`` = the designed default."""
+
+    kp_att: Vec3 | None = _f(None, unit="1/s", doc="attitude P per axis (roll, pitch, yaw)")
+    rate_max: Vec3 | None = _f(None, unit="rad/s", doc="rate setpoint limit (default 10, 10, 5)")
+    kp_rate: Vec3 | None = _f(None, unit="1/s", doc="rate P per axis")
+    ki_rate: Vec3 | None = _f(None, unit="1/s^2", doc="rate I per axis")
+    kd_rate: Vec3 | None = _f(None, unit="", doc="rate D on the measured angular acceleration (default 0)")
+    kff_rate: Vec3 | None = _f(None, unit="1/s", doc="rate feed-forward (default 0)")
+    rate_int_max: Vec3 | None = _f(None, unit="rad/s^2", doc="bound of the rate integrator (default 5)")
+
+
+@dataclass(frozen=True)
+class PidHteSection:
+    """Hover-thrust estimator of the PID baseline (a one-state Kalman filter)."""
+
+    enabled: bool = _f(True, doc="estimate the hover thrust (false: hover_thrust0 throughout)")
+    hover_thrust0: float | None = _f(None, unit="N", doc="initial estimate (default: the model's mass times g)")
+    std0: float | None = _f(None, unit="N", doc="initial standard deviation (default 2)")
+    process_std: float | None = _f(None, unit="N/sqrt(s)", doc="random-walk noise (default 1)")
+    accel_std: float | None = _f(None, unit="m/s^2", doc="vertical acceleration noise (default 0.5)")
+
+
+@dataclass(frozen=True)
+class PidSection:
+    """The PX4-style PID baseline (controller ``pid``; beyond the paper). It flies with the same
+    [controller.model], [controller.actuator] and [controller.mixer] as the cascade."""
+
+    position: PidPositionSection = _f(PidPositionSection, doc="position P -> velocity PID")
+    attitude: PidAttitudeSection = _f(PidAttitudeSection, doc="attitude P -> rate PID")
+    hte: PidHteSection = _f(PidHteSection, doc="hover-thrust estimator")
+    accel_lpf_hz: float | None = _f(None, unit="Hz", doc="measured-acceleration filter cut-off (default 20)")
+    dterm_lpf_hz: float | None = _f(None, unit="Hz", doc="rate-derivative filter cut-off (default 30)")
+
+
+@dataclass(frozen=True)
 class TdSection:
     eps: float = _f(0.04, unit="s", doc="time scale epsilon of the tracking differentiator (5)")
 
@@ -267,6 +318,7 @@ class ControllerSection:
     smc: SmcSection = _f(SmcSection, doc="comparison controller 1 (SMC) gains")
     bsmc: BsmcSection = _f(BsmcSection, doc="comparison controller 2 (backstepping SMC) gains")
     td: TdSection = _f(TdSection, doc="tracking differentiator")
+    pid: PidSection = _f(PidSection, doc="the PID baseline (controller \"pid\", beyond the paper)")
     actuator: ActuatorSection | None = _f(None, doc="actuator limits (default: none, the paper's actuator)")
     mixer: MixerSection | None = _f(None, doc="motor mixer (default: none)")
     windup_scale: float | None = _f(None, unit="",
@@ -353,7 +405,8 @@ class Scenario:
     name: str = _f("scenario", doc="output folder name (letters, digits, . _ -)")
     description: str = _f("", doc="free text")
     case: int = _f(0, doc="paper case number 1-3, 0 for none", range=(0, 3, True, True))
-    controllers: tuple[str, ...] = _f(("asmc-arsmc",), doc="attitude laws to fly", choices=CONTROLLERS)
+    controllers: tuple[str, ...] = _f(("asmc-arsmc",), doc="controllers to fly (the cascade's attitude laws, "
+                                                            "or the PID baseline \"pid\")", choices=CONTROLLERS)
     sim: SimSection = _f(SimSection, doc="time step and duration")
     vehicle: VehicleSection = _f(VehicleSection, doc="the true plant (Table 1)")
     controller: ControllerSection = _f(ControllerSection, doc="controller gains and forms")
@@ -753,11 +806,12 @@ _TOP_MAP: dict[str, str] = {
     "control_every": "sim.control_every",
     "record_interval": "sim.record_interval",
     "x0": "initial.state",
+    "controller_kind": "controllers",
     "x0_at_reference": "initial.at_reference",
 }
 # Names of a quavctl.CascadeParams (as they may appear without "controller.").
 _CONTROLLER_NAMES = frozenset({"model", "asmc", "arsmc", "smc", "bsmc", "td", "printed", "uz_min", "actuator",
-                               "mixer", "windup_scale", "td_on_position", "td_on_yaw", "attitude_law"})
+                               "mixer", "windup_scale", "td_on_position", "td_on_yaw", "attitude_law", "pid"})
 _ISSUE_RE = re.compile(r"^(?P<field>[A-Za-z_][\w.\[\]]*)\s*(?P<rest>(?:=|:).*)$")
 _HEAD_RE = re.compile(r"^([A-Za-z_]\w*)(.*)$")
 
@@ -964,6 +1018,37 @@ def make_disturbance(q: Any, sc: Scenario) -> Any:
     return disturbances.make(d.kind, scale=d.scale, seed=d.seed, band=d.band, rms=d.rms, n_sines=d.n_sines)
 
 
+def _apply_pid(q: Any, put: _Setter, cfg: Any, sec: PidSection, model: VehicleSection) -> None:
+    """Fly the PID baseline: its gains from [controller.pid], and the cascade's model, limits and mixer."""
+    pp = _get(cfg, "pid", "controller.pid")
+    cp = cfg.controller
+    put(pp, "model", cp.model, "controller.model")
+    put(pp, "actuator", cp.actuator, "controller.actuator")
+    put(pp, "mixer", cp.mixer, "controller.mixer")
+    for half, cls in (("position", PidPositionSection), ("attitude", PidAttitudeSection)):
+        src = getattr(sec, half)
+        dst = getattr(pp, half)
+        for f in dataclasses.fields(cls):
+            v = getattr(src, f.name)
+            if v is not None:
+                put(dst, f.name, _vec(v) if isinstance(v, tuple) else v, f"controller.pid.{half}.{f.name}")
+        put(pp, half, dst, f"controller.pid.{half}")
+    hte = pp.hte
+    th0 = sec.hte.hover_thrust0 if sec.hte.hover_thrust0 is not None else model.mass * model.gravity
+    put(hte, "hover_thrust0", th0, "controller.pid.hte.hover_thrust0")
+    for name in ("std0", "process_std", "accel_std"):
+        if getattr(sec.hte, name) is not None:
+            put(hte, name, getattr(sec.hte, name), f"controller.pid.hte.{name}")
+    put(pp, "hte", hte, "controller.pid.hte")
+    put(pp, "hte_enabled", sec.hte.enabled, "controller.pid.hte.enabled")
+    for name in ("accel_lpf_hz", "dterm_lpf_hz"):
+        if getattr(sec, name) is not None:
+            put(pp, name, getattr(sec, name), f"controller.pid.{name}")
+    put(pp, "dt_max", cp.dt_max, "controller.dt_max")
+    put(cfg, "pid", pp, "controller.pid")
+    put(cfg, "controller_kind", q.ControllerKind.pid, "controllers")
+
+
 def to_sim_config(sc: Scenario, controller: str) -> Any:
     """The ``quavctl.SimConfig`` of a scenario flown with one attitude law.
 
@@ -1019,7 +1104,8 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
         if override is not None:
             put(pf, name, bool(override), f"controller.printed.{name}")
     cp.printed = pf
-    cp.attitude_law = getattr(q.AttitudeLaw, _LAW_NAMES[controller])
+    if controller in _LAW_NAMES:
+        cp.attitude_law = getattr(q.AttitudeLaw, _LAW_NAMES[controller])
     put(cp, "td_on_position", c.td_on_position, "controller.td_on_position")
     put(cp, "td_on_yaw", c.td_on_yaw, "controller.td_on_yaw")
     put(cp, "uz_min", c.uz_min, "controller.uz_min")
@@ -1040,6 +1126,8 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
                 put(mix, f.name, getattr(c.mixer, f.name), f"controller.mixer.{f.name}")
         put(mix, "enabled", c.mixer.enabled, "controller.mixer.enabled")
         put(cp, "mixer", mix, "controller.mixer")
+    if controller == "pid":
+        _apply_pid(q, put, cfg, c.pid, model)
 
     tr = q.Trajectory()
     for axis in ("x", "y", "z", "psi"):

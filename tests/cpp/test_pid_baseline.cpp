@@ -1,8 +1,10 @@
 // quavctl/pid_baseline.hpp (+ pid_position.hpp, pid_attitude.hpp, hover_thrust_estimator.hpp):
 // the PX4-style cascaded PID baseline.
 #include <quavctl/pid_baseline.hpp>
+#include <quavctl/sim/simulator.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "test_common.hpp"
@@ -190,9 +192,9 @@ TYPED_TEST(PidTest, HoverThrustEstimatorConvergesOnSyntheticData) {
     if (t_conv < T(0) && std::abs(e.hover_thrust() - th) < T(0.01) * th) t_conv = t;
   }
   EXPECT_NEAR(e.hover_thrust(), th, T(1e-3) * th);
-  // measured: 0.13 s from 19.6 N to within 1 % of 15 N (std0 2 N, accel_std 0.5 m/s^2)
-  EXPECT_GT(t_conv, T(0.08)) << t_conv;
-  EXPECT_LT(t_conv, T(0.2)) << t_conv;
+  // measured (float and double): 0.081 s from 19.6 N to within 1 % of 15 N
+  EXPECT_GT(t_conv, T(0.07)) << t_conv;
+  EXPECT_LT(t_conv, T(0.095)) << t_conv;
   EXPECT_EQ(e.update(nan<T>(), T(15), g, T(1e-3)), HoverThrustEstimator<T>::kSkipped);
   EXPECT_EQ(e.update(T(0), T(15), g, T(0)), HoverThrustEstimator<T>::kSkipped);
   EXPECT_NEAR(e.hover_thrust(), th, T(1e-3) * th);
@@ -224,11 +226,14 @@ TYPED_TEST(PidTest, HoverThrustConvergesAfterMassStep) {
     x = plant.rk4_step(x, out.u, m, d, dt);
   }
   EXPECT_NEAR(th_end, T(1.5) * this->g(), T(0.005) * T(1.5) * this->g());
-  // measured (double and float): within 2 % for good 0.074 s after the step; peak climb 17 mm
-  EXPECT_GT(t_conv, T(0.055)) << t_conv;
-  EXPECT_LT(t_conv, T(0.095)) << t_conv;
-  EXPECT_LT(z_peak, T(0.021)) << z_peak;
-  EXPECT_GT(z_peak, T(0.013)) << z_peak;
+  std::printf("measured: hover thrust within 2 %% %.3f s after the step, peak climb %.4f m\n", double(t_conv),
+              double(z_peak));
+  // measured (double and float, designed gains): within 2 % for good 0.073 s after the step,
+  // peak climb 26.3 mm
+  EXPECT_GT(t_conv, T(0.06)) << t_conv;
+  EXPECT_LT(t_conv, T(0.09)) << t_conv;
+  EXPECT_LT(z_peak, T(0.030)) << z_peak;
+  EXPECT_GT(z_peak, T(0.023)) << z_peak;
   EXPECT_LT(std::abs(x[idx::z]), T(0.01));
   EXPECT_NEAR(this->c.m_hat(), T(1.5), T(0.01));
 }
@@ -303,11 +308,54 @@ TYPED_TEST(PidTest, ClosedLoopStepSettles) {
   ref.p << T(1), T(0), T(1);
   ref.psi = T(0.5);
   const T dt = T(1e-3);
-  for (int k = 0; k < 15000; ++k) {
+  for (int k = 0; k < 30000; ++k) {
     const auto out = this->c.step(x, ref, dt);
     ASSERT_FALSE(out.fault());
     x = plant.rk4_step(x, out.u, T(2), d, dt);
   }
   EXPECT_LT((x.template segment<3>(idx::pos) - ref.p).norm(), T(1e-3));
   EXPECT_NEAR(x[idx::psi], T(0.5), T(1e-3));
+}
+
+/// The simulator flies the baseline when asked (controller_kind), records its hover-thrust
+/// estimate as m_hat, and checks the baseline's dt_max.
+TEST(PidSimulator, FliesCase2WithMassDrops) {
+  using namespace quavctl::sim;
+  SimConfig<double> cfg;
+  cfg.controller_kind = ControllerKind::kPid;
+  cfg.trajectory = Trajectory<double>::case2();
+  cfg.mass = MassProfile<double>::case2();
+  cfg.dt = 1e-3;
+  cfg.duration = 30.0;
+  cfg.record_interval = 1e-2;
+  Simulator<double> sim;
+  ASSERT_TRUE(sim.configure(cfg).ok());
+  const SimResult<double> res = sim.run();
+  ASSERT_FALSE(res.diverged) << res.divergence_reason;
+  EXPECT_EQ(res.fault_steps, 0u);
+  std::size_t n = 0;
+  const char* const* names = column_names(n);
+  std::size_t c_m = 0, c_mhat = 0, c_z = 0, c_zd = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (std::strcmp(names[j], "m") == 0) c_m = j;
+    if (std::strcmp(names[j], "m_hat") == 0) c_mhat = j;
+    if (std::strcmp(names[j], "z") == 0) c_z = j;
+    if (std::strcmp(names[j], "z_d") == 0) c_zd = j;
+  }
+  const std::size_t last = res.rows() - 1;
+  // after the two 0.5 kg drops the estimate is the 1 kg vehicle (within the disturbance's share)
+  EXPECT_NEAR(res.data[last * n + c_m], 1.0, 1e-12);
+  EXPECT_NEAR(res.data[last * n + c_mhat], 1.0, 0.05);
+  double z_err_max = 0;
+  for (std::size_t i = 0; i < res.rows(); ++i)
+    z_err_max = std::max(z_err_max, std::abs(res.data[i * n + c_z] - res.data[i * n + c_zd]));
+  std::printf("measured: case 2 (dt 1 ms) max |z - z_d| %.4f m, final m_hat %.4f kg\n", z_err_max,
+              res.data[last * n + c_mhat]);
+  EXPECT_LT(z_err_max, 0.2);
+  cfg.dt = 0.01;
+  cfg.record_interval = 0.01;
+  cfg.control_every = 11;  // 0.11 s > pid.dt_max
+  const auto r = sim.configure(cfg);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].range, "control_every * dt <= pid.dt_max");
 }

@@ -83,7 +83,8 @@ struct SimConfig {
     r.merge(pid.validate(), "pid");
     const int kind = int(controller_kind);
     if (kind < 0 || kind > 1) r.add("", "controller_kind", "{0 cascade, 1 pid}", double(kind));
-    const T dt_max = controller_kind == ControllerKind::kPid ? pid.dt_max : controller.dt_max;
+    const bool pid_flies = controller_kind == ControllerKind::kPid;
+    const T dt_max = pid_flies ? pid.dt_max : controller.dt_max;
     r.merge(trajectory.validate());
     r.merge(mass.validate());
     r.merge(disturbance.validate());
@@ -92,7 +93,8 @@ struct SimConfig {
     if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
     if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
     else if (std::isfinite(dt) && T(control_every) * dt > dt_max)  // every controller step would fault
-      r.add("", "control_every", "control_every * dt <= the controller's dt_max", double(control_every));
+      r.add("", "control_every", pid_flies ? "control_every * dt <= pid.dt_max" : "control_every * dt <= controller.dt_max",
+            double(control_every));
     if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
       r.add("", "duration", "(0, 36000]", double(duration));
     if (std::isfinite(dt) && dt > T(0)) {

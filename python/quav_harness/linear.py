@@ -1,0 +1,384 @@
+"""Linear design and analysis of the PID baseline with python-control (``quav-harness linear``).
+
+The plant of eq. (4) is a :class:`control.NonlinearIOSystem` whose right-hand side is
+``quavctl.Plant.derivative`` (the C++ model, not a copy); :func:`control.linearize` at
+hover gives (A, B). Each loop of the baseline (include/quavctl/pid_baseline.hpp) is then
+closed on that linear model, innermost first:
+
+====================  =====================================  ===============================
+loop                  plant seen by the loop                 law
+====================  =====================================  ===============================
+rate (per axis i)     U_i -> w_i: B/(s - A) of the model,    J_i (kp + ki/s), ki = kp wc/z
+                      times the loop delay
+attitude (per axis)   w_sp -> angle: T_rate(s) / s           kp_att
+velocity xy           a_sp -> v_x: T_att(s) A[vx,theta]/g    kp + ki/s, ki = kp wc/z
+                      / (s - A[vx,vx]), times the delay
+velocity z            a_sp -> v_z: m B[vz,U1] / (s -         kp + ki/s, ki = kp wc/z
+                      A[vz,vz]), times the delay
+position (per axis)   v_sp -> p: T_vel(s) / s                kp_pos
+====================  =====================================  ===============================
+
+Design rule (:class:`DesignRule`): the rate loop crosses over at ``wc_rate``; every outer
+loop crosses over ``ratio`` times lower than the loop inside it (attitude, velocity,
+position); the PI zeros sit ``pi_zero`` times below the crossover; the loop delay
+(``delay``, a Pade approximation) stands for the sampling and computation of a real
+autopilot. Each gain is the one that puts the loop's crossover exactly at its target
+(the loop gain is linear in the gain). The rule asks for a phase margin of at least
+``pm_min`` degrees in every loop; :func:`design` measures the margins with
+:func:`control.margin` and the closed-loop step responses with :func:`control.step_info`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["DesignRule", "LoopResult", "Design", "plant_system", "linearize_hover", "design", "preset_text",
+           "write_report", "cli_main"]
+
+FloatArray = npt.NDArray[np.float64]
+AXES = ("roll", "pitch", "yaw")
+
+
+@dataclass(frozen=True)
+class DesignRule:
+    """The stated design rule of the baseline (see the module docstring)."""
+
+    wc_rate: float = 40.0          # rate-loop crossover [rad/s] (roll and pitch)
+    wc_rate_yaw: float = 20.0      # yaw rate-loop crossover [rad/s] (yaw torque is weak on a real rotor)
+    ratio: float = 4.0             # each outer loop's crossover is inner / ratio
+    pi_zero: float = 5.0           # PI zero at crossover / pi_zero (rate and velocity loops)
+    delay: float = 2e-3            # loop delay [s]: sampling + computation of a 1 kHz autopilot
+    pade_order: int = 3
+    pm_min: float = 45.0           # required phase margin [deg] of every loop
+
+    def validate(self) -> None:
+        for name in ("wc_rate", "wc_rate_yaw", "ratio", "pi_zero"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} = {v:g} is outside the allowed range (0, inf)")
+        if self.ratio < 2:
+            raise ValueError(f"ratio = {self.ratio:g} is outside the allowed range [2, inf): loops must separate")
+        if not (math.isfinite(self.delay) and 0 <= self.delay <= 0.05):
+            raise ValueError(f"delay = {self.delay:g} is outside the allowed range [0, 0.05]")
+        if not (1 <= self.pade_order <= 8):
+            raise ValueError(f"pade_order = {self.pade_order} is outside the allowed range [1, 8]")
+        if not (0 < self.pm_min < 90):
+            raise ValueError(f"pm_min = {self.pm_min:g} is outside the allowed range (0, 90)")
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    """Margins and step response of one loop, measured on the linear model."""
+
+    name: str
+    gains: dict[str, float]
+    wc_target: float        # [rad/s]
+    wc: float               # measured gain crossover [rad/s]
+    pm: float               # phase margin [deg]
+    gm_db: float            # gain margin [dB] (inf when the phase never crosses -180 deg)
+    rise_time: float        # 10-90 % of the closed-loop step [s]
+    settling_time: float    # 2 % [s]
+    overshoot: float        # [%]
+
+    def meets(self, pm_min: float) -> bool:
+        return self.pm >= pm_min and abs(self.wc / self.wc_target - 1.0) < 0.01
+
+
+@dataclass(frozen=True)
+class Design:
+    rule: DesignRule
+    mass: float
+    loops: tuple[LoopResult, ...]
+    a: FloatArray
+    b: FloatArray
+    #: each loop's open-loop transfer function L(s), by loop name (for figures)
+    systems: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+
+    def loop(self, name: str) -> LoopResult:
+        for lp in self.loops:
+            if lp.name == name:
+                return lp
+        raise KeyError(name)
+
+    def ok(self) -> bool:
+        return all(lp.meets(self.rule.pm_min) for lp in self.loops)
+
+
+def _control() -> Any:
+    import control
+
+    return control
+
+
+def _quavctl() -> Any:
+    import quavctl
+
+    return quavctl
+
+
+def plant_system(vehicle: Any = None, mass: float | None = None) -> Any:
+    """Eq. (4) as a control.NonlinearIOSystem: inputs U1..U4, outputs the 12 states.
+
+    The right-hand side is ``quavctl.Plant.derivative`` with the mass ``mass``
+    (default: the vehicle's) and no disturbance.
+    """
+    ct, q = _control(), _quavctl()
+    vp = vehicle if vehicle is not None else q.VehicleParams()
+    plant = q.Plant(vp)
+    m = float(vp.mass if mass is None else mass)
+    zero6 = np.zeros(6)
+
+    def rhs(t: float, x: FloatArray, u: FloatArray, params: dict[str, Any]) -> FloatArray:
+        return np.asarray(plant.derivative(x, u, m, zero6), dtype=float)
+
+    states = ["x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r"]
+    return ct.nlsys(rhs, None, inputs=["U1", "U2", "U3", "U4"], outputs=states, states=states, name="plant")
+
+
+def linearize_hover(vehicle: Any = None, mass: float | None = None) -> tuple[FloatArray, FloatArray, float]:
+    """(A, B, m) of eq. (4) linearized at hover (origin, level, psi = 0, U1 = m g)."""
+    ct, q = _control(), _quavctl()
+    vp = vehicle if vehicle is not None else q.VehicleParams()
+    m = float(vp.mass if mass is None else mass)
+    sys_nl = plant_system(vp, m)
+    xeq = np.zeros(12)
+    ueq = np.array([m * vp.gravity, 0.0, 0.0, 0.0])
+    resid = np.asarray(sys_nl.dynamics(0.0, xeq, ueq), dtype=float)
+    if np.max(np.abs(resid)) > 1e-9:
+        raise RuntimeError(f"hover is not an equilibrium of the model (|dx/dt| = {np.max(np.abs(resid)):g})")
+    lin = ct.linearize(sys_nl, xeq, ueq)
+    return np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float), m
+
+
+def _crossing_gain(ct: Any, loop1: Any, wc: float) -> float:
+    """The gain k with |k loop1(j wc)| = 1."""
+    mag = float(np.abs(loop1(1j * wc)))
+    return 1.0 / mag
+
+
+def _measure(ct: Any, name: str, gains: dict[str, float], loop: Any, closed: Any, wc_target: float,
+             systems: dict[str, Any]) -> LoopResult:
+    systems[name] = loop
+    gm, pm, _wcg, wcp = ct.margin(loop)
+    t_end = 40.0 / wc_target
+    t = np.linspace(0.0, t_end, 4000)
+    info = ct.step_info(closed, timepts=t, SettlingTimeThreshold=0.02, RiseTimeLimits=(0.1, 0.9))
+    gm_db = math.inf if not math.isfinite(gm) else 20.0 * math.log10(gm)
+    return LoopResult(name=name, gains=gains, wc_target=wc_target, wc=float(wcp), pm=float(pm), gm_db=gm_db,
+                      rise_time=float(info["RiseTime"]), settling_time=float(info["SettlingTime"]),
+                      overshoot=float(info["Overshoot"]))
+
+
+def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
+    """Gains of every loop by the rule, with their margins and step responses."""
+    rule = rule or DesignRule()
+    rule.validate()
+    ct = _control()
+    vp = vehicle if vehicle is not None else _quavctl().VehicleParams()
+    A, B, m = linearize_hover(vp)
+    g = float(vp.gravity)
+    s = ct.tf("s")
+    num, den = ct.pade(rule.delay, rule.pade_order) if rule.delay > 0 else ([1.0], [1.0])
+    delay = ct.tf(num, den)
+    loops: list[LoopResult] = []
+    systems: dict[str, Any] = {}
+    rate_closed: dict[int, Any] = {}
+    att_closed: dict[int, Any] = {}
+    inertia = np.asarray(vp.inertia, dtype=float)
+
+    # rate loops: U_i -> w_i is B[9+i, 1+i] / (s - A[9+i, 9+i]); law J_i (kp + ki/s)
+    for i in range(3):
+        wc = rule.wc_rate_yaw if i == 2 else rule.wc_rate
+        g_rate = B[9 + i, 1 + i] / (s - A[9 + i, 9 + i])
+        z = wc / rule.pi_zero
+        loop1 = inertia[i] * (1 + z / s) * g_rate * delay
+        kp = _crossing_gain(ct, loop1, wc)
+        loop = kp * loop1
+        closed = ct.feedback(loop, 1)
+        rate_closed[i] = closed
+        loops.append(_measure(ct, f"rate_{AXES[i]}", {"kp_rate": kp, "ki_rate": kp * z}, loop, closed, wc, systems))
+
+    # attitude loops: w_sp -> angle is T_rate / s; law kp_att
+    for i in range(3):
+        wc = (rule.wc_rate_yaw if i == 2 else rule.wc_rate) / rule.ratio
+        loop1 = rate_closed[i] / s
+        kp = _crossing_gain(ct, loop1, wc)
+        loop = ct.minreal(kp * loop1, verbose=False)
+        closed = ct.feedback(loop, 1)
+        att_closed[i] = closed
+        loops.append(_measure(ct, f"attitude_{AXES[i]}", {"kp_att": kp}, loop, closed, wc, systems))
+
+    # velocity loops. Horizontal: a_sp -> theta_d = a_sp / g -> T_att -> a = A[vx, theta] theta.
+    wc_v = rule.wc_rate / rule.ratio**2
+    g_vx = att_closed[1] * (A[3, 7] / g) / (s - A[3, 3]) * delay
+    g_vz = (m * B[5, 0]) / (s - A[5, 5]) * delay
+    vel_closed: dict[str, Any] = {}
+    for name, g_v in (("xy", g_vx), ("z", g_vz)):
+        z = wc_v / rule.pi_zero
+        loop1 = (1 + z / s) * g_v
+        kp = _crossing_gain(ct, loop1, wc_v)
+        loop = ct.minreal(kp * loop1, verbose=False)
+        closed = ct.feedback(loop, 1)
+        vel_closed[name] = closed
+        loops.append(_measure(ct, f"velocity_{name}", {"kp_vel": kp, "ki_vel": kp * z}, loop, closed, wc_v, systems))
+
+    # position loops: v_sp -> p is T_vel / s; law kp_pos
+    wc_p = wc_v / rule.ratio
+    for name in ("xy", "z"):
+        loop1 = vel_closed[name] / s
+        kp = _crossing_gain(ct, loop1, wc_p)
+        loop = ct.minreal(kp * loop1, verbose=False)
+        closed = ct.feedback(loop, 1)
+        loops.append(_measure(ct, f"position_{name}", {"kp_pos": kp}, loop, closed, wc_p, systems))
+
+    return Design(rule=rule, mass=m, loops=tuple(loops), a=A, b=B, systems=systems)
+
+
+def _gain_vectors(d: Design) -> dict[str, tuple[float, float, float]]:
+    """The designed gains as the (x/roll, y/pitch, z/yaw) vectors of quavctl.PidParams."""
+    out: dict[str, tuple[float, float, float]] = {}
+    for key in ("kp_rate", "ki_rate"):
+        out[key] = tuple(d.loop(f"rate_{a}").gains[key] for a in AXES)  # type: ignore[assignment]
+    out["kp_att"] = tuple(d.loop(f"attitude_{a}").gains["kp_att"] for a in AXES)  # type: ignore[assignment]
+    for key in ("kp_vel", "ki_vel"):
+        xy, z = d.loop("velocity_xy").gains[key], d.loop("velocity_z").gains[key]
+        out[key] = (xy, xy, z)
+    xy, z = d.loop("position_xy").gains["kp_pos"], d.loop("position_z").gains["kp_pos"]
+    out["kp_pos"] = (xy, xy, z)
+    return out
+
+
+def preset_text(d: Design) -> str:
+    """A preset (partial scenario, TOML) with the designed gains of [controller.pid]."""
+    gv = _gain_vectors(d)
+    r = d.rule
+    lines = [
+        "# The PID baseline's gains designed on the linear model of eq. (4) at hover by",
+        f"# `quav-harness linear` (python/quav_harness/linear.py): rate crossover {r.wc_rate:g} rad/s",
+        f"# (yaw {r.wc_rate_yaw:g}), each outer loop {r.ratio:g}x slower, PI zeros {r.pi_zero:g}x below",
+        f"# crossover, loop delay {r.delay * 1e3:g} ms, phase margin >= {r.pm_min:g} deg in every loop.",
+        "",
+        "[controller.pid.position]",
+    ]
+    fmt = ", ".join
+    for key in ("kp_pos", "kp_vel", "ki_vel"):
+        lines.append(f"{key} = [{fmt(f'{v:.6g}' for v in gv[key])}]")
+    lines += ["", "[controller.pid.attitude]"]
+    for key in ("kp_att", "kp_rate", "ki_rate"):
+        lines.append(f"{key} = [{fmt(f'{v:.6g}' for v in gv[key])}]")
+    return "\n".join(lines) + "\n"
+
+
+def _table(d: Design) -> str:
+    head = "| loop | gains | target wc [rad/s] | wc [rad/s] | PM [deg] | GM [dB] | rise [s] | settle 2 % [s] | overshoot [%] |"
+    rows = [head, "|" + "---|" * 9]
+    for lp in d.loops:
+        gains = ", ".join(f"{k} {v:.4g}" for k, v in lp.gains.items())
+        gm = "inf" if not math.isfinite(lp.gm_db) else f"{lp.gm_db:.1f}"
+        rows.append(f"| {lp.name} | {gains} | {lp.wc_target:.3g} | {lp.wc:.3g} | {lp.pm:.1f} | {gm} | "
+                    f"{lp.rise_time:.3g} | {lp.settling_time:.3g} | {lp.overshoot:.1f} |")
+    return "\n".join(rows)
+
+
+def write_report(d: Design, out: Path, figure: bool = True) -> list[Path]:
+    """DIR/linear.md, linear.json, pid-designed.toml and (with figure) linear_bode.png."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    doc = {"rule": dataclasses.asdict(d.rule), "mass": d.mass, "meets_rule": d.ok(),
+           "loops": [dataclasses.asdict(lp) for lp in d.loops]}
+    pj = out / "linear.json"
+    pj.write_text(json.dumps(doc, indent=2, default=lambda o: None if o != o or o in (math.inf, -math.inf) else o)
+                  + "\n")
+    paths.append(pj)
+    pm = out / "linear.md"
+    verdict = "meets" if d.ok() else "does NOT meet"
+    pm.write_text(f"# PID baseline: linear design at hover\n\nRule: {d.rule}\n\n{_table(d)}\n\n"
+                  f"Every loop {verdict} the rule (crossover within 1 % of target, PM >= {d.rule.pm_min:g} deg).\n")
+    paths.append(pm)
+    pp = out / "pid-designed.toml"
+    pp.write_text(preset_text(d))
+    paths.append(pp)
+    if figure:
+        paths.append(_bode_figure(d, out / "linear_bode.png"))
+    return paths
+
+
+def _bode_figure(d: Design, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ct = _control()
+    loops = d.systems
+    fig, axs = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    omega = np.logspace(-2, 3.5, 600)
+    names = ["rate_roll", "attitude_roll", "velocity_xy", "position_xy", "velocity_z", "position_z"]
+    resp = ct.frequency_response([loops[n] for n in names], omega)
+    ct.bode_plot(resp, ax=np.asarray(axs).reshape(2, 1), label=names, dB=True, deg=True,
+                 title="PID baseline: open loops L(s) at hover")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _print(d: Design, file: Any = sys.stdout) -> None:
+    print(f"PID baseline, linear design at hover (m = {d.mass:g} kg): rule {d.rule}", file=file)
+    print(f"{'loop':<15} {'wc [rad/s]':>10} {'PM [deg]':>9} {'GM [dB]':>8} {'rise [s]':>9} {'settle [s]':>10}"
+          f" {'OS [%]':>7}  gains", file=file)
+    for lp in d.loops:
+        gm = "inf" if not math.isfinite(lp.gm_db) else f"{lp.gm_db:.1f}"
+        gains = ", ".join(f"{k}={v:.4g}" for k, v in lp.gains.items())
+        print(f"{lp.name:<15} {lp.wc:>10.3g} {lp.pm:>9.1f} {gm:>8} {lp.rise_time:>9.3g} {lp.settling_time:>10.3g}"
+              f" {lp.overshoot:>7.1f}  {gains}", file=file)
+    print(f"rule {'met' if d.ok() else 'NOT met'}: every crossover within 1 % of its target, "
+          f"PM >= {d.rule.pm_min:g} deg", file=file)
+
+
+def cli_main(argv: Sequence[str] | None = None) -> int:
+    """``quav-harness linear``: print margins and rise times; write the report with --out."""
+    from quav_harness.cli_args import OneLineParser, number
+
+    p = OneLineParser(prog="quav-harness linear",
+                      description="Design the PID baseline's gains on eq. (4) linearized at hover "
+                                  "(python-control) and print every loop's margins and step response.")
+    d0 = DesignRule()
+    p.add_argument("--wc-rate", type=number(float, 0, lo_closed=False), default=d0.wc_rate, metavar="W",
+                   help=f"rate-loop crossover [rad/s] (default {d0.wc_rate:g})")
+    p.add_argument("--wc-rate-yaw", type=number(float, 0, lo_closed=False), default=d0.wc_rate_yaw, metavar="W",
+                   help=f"yaw rate-loop crossover [rad/s] (default {d0.wc_rate_yaw:g})")
+    p.add_argument("--ratio", type=number(float, 2), default=d0.ratio, metavar="R",
+                   help=f"crossover ratio between a loop and the one around it (default {d0.ratio:g})")
+    p.add_argument("--delay", type=number(float, 0), default=d0.delay, metavar="S",
+                   help=f"loop delay [s] (default {d0.delay:g})")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="write DIR/linear.md, linear.json, pid-designed.toml and linear_bode.png")
+    p.add_argument("--no-figures", action="store_true", help="no Bode figure")
+    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    rule = dataclasses.replace(d0, wc_rate=args.wc_rate, wc_rate_yaw=args.wc_rate_yaw, ratio=args.ratio,
+                               delay=args.delay)
+    try:
+        rule.validate()
+    except ValueError as exc:
+        print(f"quav-harness linear: {exc}", file=sys.stderr)
+        return 2
+    d = design(rule)
+    _print(d)
+    if args.out is not None:
+        for path in write_report(d, args.out, figure=not args.no_figures):
+            print(f"wrote {path}")
+    return 0 if d.ok() else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(cli_main())
