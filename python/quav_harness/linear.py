@@ -332,7 +332,8 @@ def _bode_figure(d: Design, path: Path) -> Path:
     return path
 
 
-def _print(d: Design, file: Any = sys.stdout) -> None:
+def _print(d: Design, file: Any = None) -> None:
+    file = sys.stdout if file is None else file
     print(f"PID baseline, linear design at hover (m = {d.mass:g} kg): rule {d.rule}", file=file)
     print(f"{'loop':<15} {'wc [rad/s]':>10} {'PM [deg]':>9} {'GM [dB]':>8} {'rise [s]':>9} {'settle [s]':>10}"
           f" {'OS [%]':>7}  gains", file=file)

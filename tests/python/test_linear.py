@@ -109,7 +109,8 @@ def test_cli_linear_prints_every_loop(tmp_path: Path, capsys: pytest.CaptureFixt
 
 
 def test_cli_linear_bad_argument_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
-    rc = cli_main(["linear", "--ratio", "1"])
+    with pytest.raises(SystemExit) as exc:
+        cli_main(["linear", "--ratio", "1"])
     err = capsys.readouterr().err
-    assert rc == 2
+    assert exc.value.code == 2
     assert "ratio" in err and len(err.strip().splitlines()) == 1
