@@ -27,7 +27,7 @@
 namespace quavctl {
 
 /// Defaults: the gains `quav-harness linear` designs for the vehicle of Table 1
-/// (python/quav_harness/linear.py): rate crossover 40 rad/s (yaw 20), attitude 10 (yaw 5),
+/// (python/quav_harness/studies/linear.py): rate crossover 40 rad/s (yaw 20), attitude 10 (yaw 5),
 /// 2 ms loop delay; tests/python/test_linear.py checks them.
 template <class T>
 struct PidAttitudeParams {

@@ -32,7 +32,7 @@
 namespace quavctl {
 
 /// Defaults: the gains `quav-harness linear` designs for the vehicle of Table 1
-/// (python/quav_harness/linear.py; docs/controllers.md): velocity crossover 2.5 rad/s,
+/// (python/quav_harness/studies/linear.py; docs/controllers.md): velocity crossover 2.5 rad/s,
 /// position 0.625 rad/s, PI zero 5x below crossover; tests/python/test_linear.py checks them.
 template <class T>
 struct PidPositionParams {

@@ -11,7 +11,7 @@ import pytest
 control = pytest.importorskip("control")
 quavctl = pytest.importorskip("quavctl")
 
-from quav_harness import linear  # noqa: E402
+from quav_harness.studies import linear  # noqa: E402
 from quav_harness.cli import main as cli_main  # noqa: E402
 
 

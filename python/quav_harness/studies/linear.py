@@ -264,7 +264,7 @@ def preset_text(d: Design) -> str:
     r = d.rule
     lines = [
         "# The PID baseline's gains designed on the linear model of eq. (4) at hover by",
-        f"# `quav-harness linear` (python/quav_harness/linear.py): rate crossover {r.wc_rate:g} rad/s",
+        f"# `quav-harness linear` (python/quav_harness/studies/linear.py): rate crossover {r.wc_rate:g} rad/s",
         f"# (yaw {r.wc_rate_yaw:g}), each outer loop {r.ratio:g}x slower, PI zeros {r.pi_zero:g}x below",
         f"# crossover, loop delay {r.delay * 1e3:g} ms, phase margin >= {r.pm_min:g} deg in every loop.",
         "",
@@ -348,7 +348,7 @@ def _print(d: Design, file: Any = None) -> None:
 
 def cli_main(argv: Sequence[str] | None = None) -> int:
     """``quav-harness linear``: print margins and rise times; write the report with --out."""
-    from quav_harness.cli_args import OneLineParser, number
+    from quav_harness.common.cli_args import OneLineParser, number
 
     p = OneLineParser(prog="quav-harness linear",
                       description="Design the PID baseline's gains on eq. (4) linearized at hover "
