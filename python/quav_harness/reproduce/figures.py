@@ -49,7 +49,7 @@ PLOT_COLUMNS: tuple[str, ...] = (
     "ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd",
 )
 
-_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red"}
+_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red", "pid": "black"}
 _FALLBACK_COLORS = ("tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 REF_STYLE = {"color": "black", "linestyle": "--", "linewidth": 1.2}
 

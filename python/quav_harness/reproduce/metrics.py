@@ -68,6 +68,16 @@ def wrap_angle(a: npt.ArrayLike) -> Array:
     return np.asarray(w, dtype=float)
 
 
+def _roughness(t: np.ndarray, cols: Mapping[str, np.ndarray]) -> float | None:
+    """Mean |dU/dt| of the roll and pitch torques [N m/s]: how hard the law works the motors."""
+    if t.size < 2:
+        return None
+    dt = np.diff(t)
+    ok = dt > 0
+    rough = [np.mean(np.abs(np.diff(_arr(cols, k))[ok] / dt[ok])) for k in ("U2", "U3")]
+    return float(np.mean(rough))
+
+
 def derived_errors(cols: Mapping[str, Any]) -> dict[str, Array]:
     """The columns of :data:`ERROR_COLUMNS`: ex, ey, ez [m]; e_phi_cmd, e_theta_cmd, e_psi_cmd [rad]."""
     return {
@@ -203,6 +213,10 @@ def compute_metrics(
         "peak_abs_U2_Nm": float(np.max(np.abs(_arr(cols, "U2")))),
         "peak_abs_U3_Nm": float(np.max(np.abs(_arr(cols, "U3")))),
         "peak_abs_U4_Nm": float(np.max(np.abs(_arr(cols, "U4")))),
+        # beyond the paper (the baseline comparison): mass-estimate error and torque roughness
+        "rms_mass_err_after_5s_kg": (float(np.sqrt(np.mean(m_err[window_mask(t, AFTER)] ** 2)))
+                                     if np.any(window_mask(t, AFTER)) else None),
+        "torque_roughness_Nm_per_s": _roughness(t, cols),
     }
     return out
 

@@ -15,13 +15,17 @@ from typing import Final
 CONTROLLERS: Final[tuple[str, ...]] = ("asmc-smc", "asmc-bsmc", "asmc-arsmc")
 """Case-3 controllers in the paper's order (controller 1, 2, 3)."""
 
-CONTROLLER_NUMBER: Final[dict[str, int]] = {"asmc-smc": 1, "asmc-bsmc": 2, "asmc-arsmc": 3}
+CONTROLLER_NUMBER: Final[dict[str, int]] = {"asmc-smc": 1, "asmc-bsmc": 2, "asmc-arsmc": 3, "pid": 4}
 
 CONTROLLER_LABEL: Final[dict[str, str]] = {
     "asmc-smc": "controller 1 (ASMC + SMC)",
     "asmc-bsmc": "controller 2 (ASMC + BSMC)",
     "asmc-arsmc": "controller 3 (ASMC + ARSMC, paper)",
+    "pid": "PID baseline (PX4-style, beyond the paper)",
 }
+
+BASELINE: Final[str] = "pid"
+"""The PX4-style cascaded PID baseline (include/quavctl/pid_baseline.hpp): not in the paper."""
 
 
 def controller_label(controller: str) -> str:

@@ -77,7 +77,8 @@ FIGURES: tuple[tuple[str, str], ...] = (
     ("fig_inputs.png", "control inputs U1..U4"),
 )
 
-CASE_CONTROLLERS: dict[int, tuple[str, ...]] = {1: ("asmc-arsmc",), 2: ("asmc-arsmc",), 3: pv.CONTROLLERS}
+CASE_CONTROLLERS: dict[int, tuple[str, ...]] = {1: ("asmc-arsmc",), 2: ("asmc-arsmc",),
+                                                3: (*pv.CONTROLLERS, pv.BASELINE)}
 
 
 # --------------------------------------------------------------------------------------
@@ -451,6 +452,42 @@ def _table4(runs: Mapping[str, Run], tuned: Mapping[str, Run] | None = None, jz:
         notes += _diverged_note(*tuned.values())
         extra = _yaw_limit_note(tuned, jz)
     return ["### Case 3, Table 4", "", *notes, *_table(head, rows), "", *extra]
+
+
+def _baseline_table(runs: Mapping[str, Run]) -> list[str]:
+    """Case 3 beyond the paper: the three laws and the PID baseline side by side (from the runs)."""
+    order = [c for c in (*pv.CONTROLLERS, pv.BASELINE) if c in runs]
+    if pv.BASELINE not in runs:
+        return []
+
+    def norm3(d: Any) -> float | None:
+        if not isinstance(d, Mapping):
+            return None
+        v = [_fnum(d.get(a)) for a in "xyz"]
+        return None if any(x is None for x in v) else math.sqrt(sum(x * x for x in v if x is not None))
+
+    quantities: list[tuple[str, Any]] = [
+        ("RMS position error after 5 s, |(x, y, z)| [m]", lambda r: norm3(r.metrics.get("rms_pos_err_after_5s_m"))),
+        ("max abs position error after 5 s, worst axis [m]",
+         lambda r: _max_of(r.metrics.get("max_abs_pos_err_after_5s_m") or {}, "xyz")),
+        ("max abs z error in 10-13 s (the mass step at 10 s) [m]",
+         lambda r: _fnum((r.metrics.get("max_abs_z_err_m") or {}).get("10-13"))),
+        ("RMS mass-estimate error after 5 s [kg] (PID: T_h / g)",
+         lambda r: _fnum(r.metrics.get("rms_mass_err_after_5s_kg"))),
+        ("yaw rise time [s]", lambda r: _fnum(r.metrics.get("psi_rise_time_s"))),
+        ("torque roughness, mean abs dU2/dt, dU3/dt [N m/s]",
+         lambda r: _fnum(r.metrics.get("torque_roughness_Nm_per_s"))),
+        ("peak abs roll torque U2 [N m]", lambda r: _fnum(r.metrics.get("peak_abs_U2_Nm"))),
+    ]
+    head = ["Quantity", *[pv.controller_label(c) for c in order]]
+    rows = []
+    for label, get in quantities:
+        rows.append([label, *[("diverged" if runs[c].diverged else num(get(runs[c]))) for c in order]])
+    return ["### Case 3 beyond the paper: the PID baseline", "",
+            "The PX4-style cascaded PID (`pid`, docs/controllers.md; gains designed on the linear model by "
+            "`quav-harness linear`) flies the same plant, reference, mass profile, disturbance and limits as the "
+            "paper's three controllers. Its column is **not in the paper**: there is no paper value to compare with.",
+            "", *_diverged_note(*runs.values()), *_table(head, rows), ""]
 
 
 def _yaw_limit_note(tuned: Mapping[str, Run], jz: float) -> list[str]:
@@ -1055,6 +1092,7 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
             inertia = nested_get(d3, "vehicle", "inertia") if d3 else None
             jz = _fnum(inertia[2]) or jz if isinstance(inertia, list) and len(inertia) == 3 else jz
         lines += _table4(r3s, tuned_runs.get(3) or None, jz)
+        lines += _baseline_table(r3s)
     for case in cases:
         if case not in (1, 2, 3) and runs.get(case):
             lines += [f"### Case {case} (user scenario: no paper values)", ""]

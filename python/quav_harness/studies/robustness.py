@@ -1,17 +1,19 @@
-"""``quav-harness robustness``: a seeded Monte Carlo study of the three controllers under faults.
+"""``quav-harness robustness``: a seeded Monte Carlo study of the controllers under faults.
 
     quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S] [--duration S]
-                            [--controllers LIST] [--no-figures] [--quiet]
+                            [--controllers LIST] [--preset FILE] [--no-figures] [--quiet]
 
 Each *sample* is one draw of the flight conditions; every controller
-(``asmc-arsmc``, ``asmc-smc``, ``asmc-bsmc``) flies the same sample (a paired
+(``asmc-arsmc``, ``asmc-smc``, ``asmc-bsmc``, and the PX4-style PID baseline ``pid``, beyond
+the paper, with the same limits and mixer) flies the same sample (a paired
 design: the controllers see identical conditions, noise included). Sample ``k``
 of seed ``S`` depends only on ``(S, k)`` (``numpy.random.default_rng([S, k])``),
 so a bigger study extends a smaller one. What a sample draws
 (:func:`draw_sample`, ranges in :data:`RANGES`):
 
 - the reference: the trajectory, vehicle and gains of one of the shipped
-  scenario files ``case1.toml``, ``case2.toml``, ``case3.toml`` (uniform);
+  scenario files ``case1.toml``, ``case2.toml``, ``case3.toml`` (uniform), with
+  ``--preset`` overlaid (e.g. ``paper-vehicle-tuned``: the tuned gains judged here too);
 - the disturbance: the ``sines`` preset (docs/scenarios.md) with every term's
   phase redrawn uniform in [0, 2 pi) and a scale uniform in [0, 3];
 - the true mass profile (the controller always assumes m_hat0 = 2 kg): initial
@@ -76,7 +78,7 @@ import numpy.typing as npt
 
 from quav_harness.common.cli_args import OneLineParser, json_safe, number
 from quav_harness.scenario import disturbances as _dist
-from quav_harness.scenario.schema import builtin_scenario, to_sim_config
+from quav_harness.scenario.schema import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 
 __all__ = [
     "CONTROLLERS",
@@ -103,8 +105,9 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The attitude laws compared (the paper's controller 3, then 1 and 2).
-CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc")
+#: The controllers compared: the paper's controller 3, then 1 and 2, then the PX4-style PID
+#: baseline (beyond the paper; docs/controllers.md).
+CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc", "pid")
 #: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
 FLY_THRESHOLD_M = 0.5
 #: The error window starts here [s].
@@ -165,6 +168,7 @@ class StudySettings:
     record_interval: float = 0.01
     threshold_m: float = FLY_THRESHOLD_M
     settle_s: float = SETTLE_S
+    preset: str | None = None  # a preset (partial scenario) overlaid on every case, e.g. tuned gains
 
 
 @dataclass(frozen=True)
@@ -251,7 +255,10 @@ def sample_config(sample: Sample, controller: str, settings: StudySettings = Stu
     """The ``quavctl.SimConfig`` of one sample flown by one controller."""
     import quavctl
 
-    cfg = to_sim_config(builtin_scenario(sample.case), controller)
+    sc = builtin_scenario(sample.case)
+    if settings.preset is not None:
+        sc = apply_preset(sc, settings.preset)
+    cfg = to_sim_config(sc, controller)
     cfg.dt = settings.dt
     cfg.control_every = settings.control_every
     cfg.duration = settings.duration
@@ -260,6 +267,10 @@ def sample_config(sample: Sample, controller: str, settings: StudySettings = Stu
     cp.actuator = realistic_actuator()
     cp.mixer = realistic_mixer()
     cfg.controller = cp
+    pp = cfg.pid  # the baseline flies with the same limits and mixer
+    pp.actuator = realistic_actuator()
+    pp.mixer = realistic_mixer()
+    cfg.pid = pp
     mp = quavctl.MassProfile()
     mp.points = np.asarray(sample.mass_points, dtype=float)
     cfg.mass = mp
@@ -520,7 +531,7 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
 
 # ------------------------------------------------------------------------- figure
 
-_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red"}
+_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red", "pid": "black"}
 
 
 def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: Path) -> Path:
@@ -687,6 +698,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"flight length [s] (default {d.duration:g})")
     p.add_argument("--controllers", type=_controllers, default=d.controllers, metavar="LIST",
                    help="comma-separated subset of " + ", ".join(CONTROLLERS))
+    p.add_argument("--preset", default=None, metavar="FILE",
+                   help="overlay a preset (a partial scenario, e.g. paper-vehicle-tuned) on every case, so tuned "
+                        "gains are judged here too")
     p.add_argument("--no-figures", action="store_true", help="no robustness.png")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     return p
@@ -695,8 +709,20 @@ def build_parser() -> argparse.ArgumentParser:
 def cli_main(argv: Sequence[str]) -> int:
     """``quav-harness robustness ...``; returns the exit status (0 done, 2 bad command line)."""
     args = build_parser().parse_args(list(argv))
+    preset = args.preset
+    if preset is not None and not Path(preset).exists():
+        try:
+            preset = str(builtin_preset_path(preset))  # a shipped preset by name
+        except (OSError, ValueError):
+            pass
     settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
-                             controllers=args.controllers)
+                             controllers=args.controllers, preset=preset)
+    if settings.preset is not None:
+        try:
+            apply_preset(builtin_scenario(1), settings.preset)
+        except (OSError, ValueError) as exc:
+            print(f"quav-harness robustness: --preset {settings.preset}: {str(exc).splitlines()[0]}", file=sys.stderr)
+            return 2
     n = settings.samples * len(settings.controllers)
     jobs = args.jobs or os.cpu_count() or 1
     if not args.quiet:
