@@ -144,7 +144,7 @@ def test_study_writes_its_tables_and_figure(small_study: tuple[Path, int]) -> No
         assert (d / name).is_file(), name
     assert (d / "robustness.png").stat().st_size < 300_000
     flights = list(csv.DictReader((d / "flights.csv").open()))
-    assert len(flights) == 4 * 3
+    assert len(flights) == 4 * len(robustness.CONTROLLERS)  # 4 samples, every controller
     assert {f["controller"] for f in flights} == set(robustness.CONTROLLERS)
     assert {f["outcome"] for f in flights} <= {"flies", "degraded", "diverges"}
     # paired design: every controller flew the same draws

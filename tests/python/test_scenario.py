@@ -312,9 +312,17 @@ def test_case_configs_validate_and_match_the_simulator_presets(case):
 @needs_ext
 def test_controller_names_select_the_attitude_law():
     sc = builtin_scenario(3)
-    laws = {ctl: to_sim_config(sc, ctl).controller.attitude_law for ctl in sc.controllers}
+    cfgs = {ctl: to_sim_config(sc, ctl) for ctl in sc.controllers}
+    laws = {ctl: c.controller.attitude_law for ctl, c in cfgs.items() if ctl != "pid"}
     assert laws == {"asmc-arsmc": quavctl.AttitudeLaw.arsmc, "asmc-smc": quavctl.AttitudeLaw.smc,
                     "asmc-bsmc": quavctl.AttitudeLaw.bsmc}
+    kinds = {ctl: c.controller_kind for ctl, c in cfgs.items()}
+    assert kinds == {"asmc-arsmc": quavctl.ControllerKind.cascade, "asmc-smc": quavctl.ControllerKind.cascade,
+                     "asmc-bsmc": quavctl.ControllerKind.cascade, "pid": quavctl.ControllerKind.pid}
+    # the baseline flies the cascade's model, limits and mixer, and starts at the model's hover thrust
+    pid = cfgs["pid"].pid
+    assert pid.model == cfgs["pid"].controller.model and pid.actuator == cfgs["pid"].controller.actuator
+    assert pid.hte.hover_thrust0 == pytest.approx(sc.vehicle.mass * sc.vehicle.gravity)
 
 
 @needs_ext
