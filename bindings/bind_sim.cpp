@@ -1,12 +1,15 @@
 // bindings/bind_sim.cpp - the closed-loop simulator (include/quavctl/sim): SineSeries,
 // Trajectory, MassProfile, Disturbance, DivergenceLimits, SimConfig, Simulator, simulate,
-// SimResult.
+// SimResult; and (its own block at the end) simulate_batch, SummaryParams.
 #include <optional>
+#include <string>
 #include <tuple>
+#include <vector>
 
 #include <pybind11/typing.h>
 
 #include "common.hpp"
+#include "quavctl/sim/batch.hpp"
 
 namespace quavctl_py {
 
@@ -112,6 +115,8 @@ std::vector<std::string> column_list() {
   return std::vector<std::string>(names, names + n);
 }
 
+PySimResult wrap_result(quavctl::sim::SimResult<double>&& res);
+
 /// Run a configured simulator without the GIL and wrap the result.
 PySimResult run_released(const Simulator& sim_in) {
   const Simulator sim = sim_in;  // private copy: the caller's object may change meanwhile
@@ -120,6 +125,11 @@ PySimResult run_released(const Simulator& sim_in) {
     py::gil_scoped_release release;
     res = sim.run();
   }
+  return wrap_result(std::move(res));
+}
+
+/// The Python SimResult of a C++ one (the table's buffer moves into the numpy array).
+PySimResult wrap_result(quavctl::sim::SimResult<double>&& res) {
   PySimResult out;
   out.columns = column_list();
   const std::size_t cols = res.n_cols, rows = res.rows();
@@ -149,6 +159,8 @@ struct PySimulator {
 };
 
 }  // namespace
+
+void bind_sim_batch(py::module_& m);  // at the end of this file
 
 void bind_sim(py::module_& m) {
   // ---- SineSeries ----
@@ -434,6 +446,233 @@ void bind_sim(py::module_& m) {
       "Validate config and run the flight, releasing the GIL while the C++ loop runs (threads can fly in "
       "parallel). ParamError (a ValueError) listing every issue with its dotted name if config is invalid.");
   m.def("column_names", &column_list, "Names of the columns every SimResult records, in order.");
+  bind_sim_batch(m);
+}
+
+
+// ---------------------------------------------------------------- batch simulation
+// simulate_batch: many flights on a C++ thread pool (quavctl/sim/batch.hpp), the GIL
+// released once for the whole batch; full results, stacked columns or summaries.
+
+namespace {
+
+using Summary = quavctl::sim::FlightSummary<double>;
+using SummaryParams = quavctl::sim::SummaryParams<double>;
+using CResult = quavctl::sim::SimResult<double>;
+
+/// The configurations of a sequence, validated; issues are named configs[i].<field>.
+std::vector<Simulator> batch_simulators(const py::sequence& configs) {
+  const std::size_t n = py::len(configs);
+  std::vector<Simulator> sims(n);
+  Issues all;
+  for (std::size_t i = 0; i < n; ++i) {
+    py::handle item = configs[i];
+    const std::string name = "configs[" + std::to_string(i) + "]";
+    if (!py::isinstance<SimConfig>(item))
+      throw py::type_error(name + " must be a quavctl.SimConfig, got " +
+                           py::type::of(item).attr("__name__").cast<std::string>());
+    const SimConfig& cfg = item.cast<const SimConfig&>();
+    Issues is = prefixed(validate_rel(cfg), name);
+    if (is.empty()) sims[i].configure(cfg);
+    append(all, is);
+  }
+  raise_if(all, "simulate_batch configs");
+  return sims;
+}
+
+template <class V>
+py::array_t<V> array1(const std::vector<V>& v) {
+  py::array_t<V> a(py::ssize_t(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+/// Meta data of each flight (divergence, faults, flags) as arrays in d.
+void put_meta(py::dict& d, const std::vector<CResult>& meta) {
+  const std::size_t n = meta.size();
+  std::vector<bool> div(n);
+  std::vector<double> dt(n);
+  std::vector<std::int64_t> faults(n);
+  std::vector<std::uint32_t> flags(n);
+  py::list reasons;
+  for (std::size_t i = 0; i < n; ++i) {
+    div[i] = meta[i].diverged;
+    dt[i] = meta[i].diverged ? meta[i].divergence_time : std::numeric_limits<double>::quiet_NaN();
+    faults[i] = std::int64_t(meta[i].fault_steps);
+    flags[i] = meta[i].flags_seen;
+    reasons.append(py::str(meta[i].divergence_reason ? meta[i].divergence_reason : ""));
+  }
+  py::array_t<bool> dv{py::ssize_t(n)};
+  for (std::size_t i = 0; i < n; ++i) dv.mutable_data()[i] = div[i];
+  d["diverged"] = dv;
+  d["divergence_time"] = array1(dt);
+  d["divergence_reason"] = py::module_::import("numpy").attr("array")(reasons, py::arg("dtype") = "str");
+  d["fault_steps"] = array1(faults);
+  d["flags_seen"] = array1(flags);
+}
+
+/// One summary field of every flight: shape (n,) or (n, k).
+template <class V, class Get>
+py::array_t<V> gather(const std::vector<Summary>& s, int k, Get get) {
+  const py::ssize_t n = py::ssize_t(s.size());
+  py::array_t<V> a = k == 0 ? py::array_t<V>(n) : py::array_t<V>({n, py::ssize_t(k)});
+  V* w = a.mutable_data();
+  for (py::ssize_t i = 0; i < n; ++i) {
+    if (k == 0) w[i] = V(get(s[std::size_t(i)], 0));
+    else
+      for (int j = 0; j < k; ++j) w[i * k + j] = V(get(s[std::size_t(i)], j));
+  }
+  return a;
+}
+
+py::dict summary_dict(const std::vector<Summary>& s, const std::vector<CResult>& meta) {
+  py::dict d;
+  const int S = Summary::kMaxSteps;
+  auto f0 = [&](const char* key, double Summary::*m) {
+    d[key] = gather<double>(s, 0, [m](const Summary& x, int) { return x.*m; });
+  };
+  auto i0 = [&](const char* key, long Summary::*m) {
+    d[key] = gather<std::int64_t>(s, 0, [m](const Summary& x, int) { return x.*m; });
+  };
+  auto b0 = [&](const char* key, bool Summary::*m) {
+    d[key] = gather<bool>(s, 0, [m](const Summary& x, int) { return x.*m; });
+  };
+  f0("t_end", &Summary::t_end);
+  i0("rows", &Summary::rows);
+  f0("final_err_norm", &Summary::final_err_norm);
+  d["max_abs_pos_err"] = gather<double>(s, 3, [](const Summary& x, int j) { return x.max_abs_pos_err[j]; });
+  f0("max_abs_mass_err", &Summary::max_abs_mass_err);
+  b0("nonfinite_u", &Summary::nonfinite_u);
+  d["peak_abs_u"] = gather<double>(s, 4, [](const Summary& x, int j) { return x.peak_abs_u[j]; });
+  f0("max_u1", &Summary::max_u1);
+  f0("m0", &Summary::m0);
+  i0("rows_after_settle", &Summary::rows_after_settle);
+  f0("max_err_norm_after_settle", &Summary::max_err_norm_after_settle);
+  d["max_abs_pos_err_after_settle"] =
+      gather<double>(s, 3, [](const Summary& x, int j) { return x.max_abs_pos_err_after_settle[j]; });
+  d["rms_pos_err_after_settle"] =
+      gather<double>(s, 3, [](const Summary& x, int j) { return x.rms_pos_err_after_settle[j]; });
+  d["max_abs_att_err_after_settle"] =
+      gather<double>(s, 3, [](const Summary& x, int j) { return x.max_abs_att_err_after_settle[j]; });
+  f0("max_abs_mass_err_after_settle", &Summary::max_abs_mass_err_after_settle);
+  i0("rows_quiet", &Summary::rows_quiet);
+  d["max_abs_pos_err_quiet"] = gather<double>(s, 3, [](const Summary& x, int j) { return x.max_abs_pos_err_quiet[j]; });
+  d["max_abs_att_err_quiet"] = gather<double>(s, 3, [](const Summary& x, int j) { return x.max_abs_att_err_quiet[j]; });
+  f0("max_abs_mass_err_quiet", &Summary::max_abs_mass_err_quiet);
+  f0("max_abs_m_dist_z_quiet", &Summary::max_abs_m_dist_z_quiet);
+  d["n_steps"] = gather<std::int64_t>(s, 0, [](const Summary& x, int) { return x.n_steps; });
+  d["steps_dropped"] = gather<std::int64_t>(s, 0, [](const Summary& x, int) { return x.steps_dropped; });
+  d["step_t"] = gather<double>(s, S, [](const Summary& x, int j) {
+    return j < x.n_steps ? x.step_t[j] : std::numeric_limits<double>::quiet_NaN(); });
+  d["step_dm"] = gather<double>(s, S, [](const Summary& x, int j) {
+    return j < x.n_steps ? x.step_dm[j] : std::numeric_limits<double>::quiet_NaN(); });
+  d["step_max_abs_ez"] = gather<double>(s, S, [](const Summary& x, int j) {
+    return j < x.n_steps ? x.step_max_abs_ez[j] : std::numeric_limits<double>::quiet_NaN(); });
+  b0("yaw_const_ref", &Summary::yaw_const_ref);
+  f0("yaw_step", &Summary::yaw_step);
+  f0("yaw_t10", &Summary::yaw_t10);
+  f0("yaw_t90", &Summary::yaw_t90);
+  f0("yaw_overshoot", &Summary::yaw_overshoot);
+  i0("rows_torque", &Summary::rows_torque);
+  d["peak_abs_torque_late"] = gather<double>(s, 3, [](const Summary& x, int j) { return x.peak_abs_torque_late[j]; });
+  d["chatter_reversals"] = gather<std::int64_t>(s, 3, [](const Summary& x, int j) { return x.chatter_reversals[j]; });
+  f0("torque_span_s", &Summary::torque_span_s);
+  put_meta(d, meta);
+  return d;
+}
+
+py::object simulate_batch(const py::sequence& configs, int threads, const std::optional<std::vector<std::string>>& columns,
+                          const py::object& summary) {
+  if (threads < 0 || threads > 1024) raise_if({{"threads", "[0, 1024] (0: every core)", double(threads)}});
+  const bool want_summary = !summary.is_none() && !(py::isinstance<py::bool_>(summary) && !summary.cast<bool>());
+  if (want_summary && columns) throw py::value_error("simulate_batch: give columns or summary, not both");
+  SummaryParams params;
+  if (want_summary && !py::isinstance<py::bool_>(summary)) {
+    if (!py::isinstance<SummaryParams>(summary))
+      throw py::type_error("summary must be True, False, None or a quavctl.SummaryParams, got " +
+                           py::type::of(summary).attr("__name__").cast<std::string>());
+    params = summary.cast<SummaryParams>();
+    raise_if(prefixed(validate_rel(params), "summary"), "simulate_batch summary");
+  }
+  std::vector<int> cols;
+  if (columns) {
+    const std::vector<std::string> names = column_list();
+    for (std::size_t j = 0; j < columns->size(); ++j) {
+      auto it = std::find(names.begin(), names.end(), (*columns)[j]);
+      if (it == names.end())
+        throw py::value_error("columns[" + std::to_string(j) + "] = '" + (*columns)[j] +
+                              "' is not a column (see quavctl.column_names())");
+      cols.push_back(int(it - names.begin()));
+    }
+  }
+  const std::vector<Simulator> sims = batch_simulators(configs);
+  const unsigned nt = unsigned(threads);
+  if (want_summary) {
+    std::vector<CResult> meta;
+    std::vector<Summary> out;
+    {
+      py::gil_scoped_release release;
+      out = quavctl::sim::summarize_batch(sims, params, meta, nt);
+    }
+    return summary_dict(out, meta);
+  }
+  if (columns) {
+    std::vector<std::vector<double>> data;
+    std::vector<CResult> meta;
+    {
+      py::gil_scoped_release release;
+      quavctl::sim::columns_batch(sims, cols, data, meta, nt);
+    }
+    const std::size_t n = sims.size(), k = cols.size();
+    std::size_t max_rows = 0;
+    std::vector<std::int64_t> rows(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      rows[i] = k ? std::int64_t(data[i].size() / k) : 0;
+      max_rows = std::max(max_rows, std::size_t(rows[i]));
+    }
+    py::array_t<double> arr({py::ssize_t(n), py::ssize_t(max_rows), py::ssize_t(k)});
+    double* w = arr.mutable_data();
+    std::fill(w, w + n * max_rows * k, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t i = 0; i < n; ++i) std::copy(data[i].begin(), data[i].end(), w + i * max_rows * k);
+    py::dict d;
+    d["data"] = arr;
+    d["rows"] = array1(rows);
+    d["columns"] = py::cast(*columns);
+    put_meta(d, meta);
+    return d;
+  }
+  std::vector<CResult> res;
+  {
+    py::gil_scoped_release release;
+    res = quavctl::sim::run_batch(sims, nt);
+  }
+  py::list out;
+  for (CResult& r : res) out.append(py::cast(wrap_result(std::move(r))));
+  return out;
+}
+
+}  // namespace
+
+void bind_sim_batch(py::module_& m) {
+  {
+    StructBinder<SummaryParams> b(m, "SummaryParams",
+                                  "What simulate_batch(summary=...) measures: the settle time, payload-step "
+                                  "windows and torque counting of the study metrics.");
+    b.field("settle_s", [](SummaryParams& s) -> auto& { return s.settle_s; }, "[s] after-settle rows start here (>= 0)")
+        .field("event_window_s", [](SummaryParams& s) -> auto& { return s.event_window_s; },
+               "[s] window after each payload step (>= 0)")
+        .field("mass_step_min", [](SummaryParams& s) -> auto& { return s.mass_step_min; },
+               "[kg] a jump of the recorded m between rows larger than this is a payload step (>= 0)")
+        .field("torque_skip_s", [](SummaryParams& s) -> auto& { return s.torque_skip_s; },
+               "[s] torque peaks and chatter count from here (>= 0)")
+        .field("chatter_deadband", [](SummaryParams& s) -> auto& { return s.chatter_deadband; },
+               "(3,) [N m] increments of U2, U3, U4 below these are not counted as chatter (>= 0)");
+    b.finish();
+  }
+  m.def("_simulate_batch", &simulate_batch, py::arg("configs"), py::arg("threads") = 0,
+        py::arg("columns") = py::none(), py::arg("summary") = py::none(),
+        "The C++ side of quavctl.simulate_batch (which see): a list of SimResult, or a dict of stacked "
+        "columns, or a dict of summaries.");
 }
 
 }  // namespace quavctl_py

@@ -28,6 +28,7 @@
 
 #include "quavctl/quavctl.hpp"
 #include "quavctl/sim/sim.hpp"
+#include "quavctl/sim/flight_summary.hpp"
 
 namespace quavctl_py {
 
@@ -152,6 +153,7 @@ inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate(""
 inline Issues validate_rel(const Disturbance& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const DivergenceLimits& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const MeasurementParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const quavctl::sim::SummaryParams<double>& s) { return issues_of(s.validate("")); }
 /// MassProfile: the header names t[k], m[k]; Python sees them as rows of `points`.
 inline Issues validate_rel(const MassProfile& s) {
   Issues out = issues_of(s.validate(""));

@@ -3,7 +3,8 @@
 The C++ library (include/quavctl) in double precision, from the extension module
 ``quavctl._core``: parameter structs (validated when set; invalid values raise
 :class:`ParamError`, a ``ValueError``), the plant of eq. (4), the control loops and
-the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`).
+the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`, and
+:func:`simulate_batch` for many flights on a C++ thread pool).
 """
 
 from quavctl._core import (
@@ -42,6 +43,7 @@ from quavctl._core import (
     Simulator,
     SineSeries,
     SmcParams,
+    SummaryParams,
     TdParams,
     TrackingDifferentiator,
     Trajectory,
@@ -52,6 +54,7 @@ from quavctl._core import (
     simulate,
     __version__,
 )
+from quavctl.batch import simulate_batch
 
 __all__ = [
     "ActuatorLimits",
@@ -89,6 +92,7 @@ __all__ = [
     "Simulator",
     "SineSeries",
     "SmcParams",
+    "SummaryParams",
     "TdParams",
     "TrackingDifferentiator",
     "Trajectory",
@@ -97,5 +101,6 @@ __all__ = [
     "desired_attitude",
     "flag",
     "simulate",
+    "simulate_batch",
     "__version__",
 ]

@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'Plant', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'Plant', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -2419,6 +2419,84 @@ class Simulator:
         """
         True after a successful configure()
         """
+class SummaryParams:
+    """
+    What simulate_batch(summary=...) measures: the settle time, payload-step windows and torque counting of the study metrics.
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('settle_s', 'event_window_s', 'mass_step_min', 'torque_skip_s', 'chatter_deadband')
+    def __copy__(self) -> SummaryParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> SummaryParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> SummaryParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def chatter_deadband(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [N m] increments of U2, U3, U4 below these are not counted as chatter (>= 0)
+        """
+    @chatter_deadband.setter
+    def chatter_deadband(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def event_window_s(self) -> float:
+        """
+        [s] window after each payload step (>= 0)
+        """
+    @event_window_s.setter
+    def event_window_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def mass_step_min(self) -> float:
+        """
+        [kg] a jump of the recorded m between rows larger than this is a payload step (>= 0)
+        """
+    @mass_step_min.setter
+    def mass_step_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def settle_s(self) -> float:
+        """
+        [s] after-settle rows start here (>= 0)
+        """
+    @settle_s.setter
+    def settle_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def torque_skip_s(self) -> float:
+        """
+        [s] torque peaks and chatter count from here (>= 0)
+        """
+    @torque_skip_s.setter
+    def torque_skip_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+def _simulate_batch(configs: collections.abc.Sequence, threads: typing.SupportsInt | typing.SupportsIndex = 0, columns: collections.abc.Sequence[str] | None = None, summary: typing.Any = None) -> typing.Any:
+    """
+    The C++ side of quavctl.simulate_batch (which see): a list of SimResult, or a dict of stacked columns, or a dict of summaries.
+    """
 def column_names() -> list[str]:
     """
     Names of the columns every SimResult records, in order.

@@ -49,6 +49,9 @@ endforeach()
 foreach(t IN LISTS quavctl_component_tests)
   quavctl_add_gtest(${t})
 endforeach()
+# The batch simulator runs a std::thread pool.
+find_package(Threads REQUIRED)
+target_link_libraries(test_batch PRIVATE Threads::Threads)
 
 # Heap-free hot loop: global operator new/delete replaced by counting versions, and
 # Eigen's own runtime malloc check (EIGEN_RUNTIME_NO_MALLOC) armed around the steps.

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -91,6 +92,9 @@ struct SimConfig {
   }
 };
 
+/// Number of recorded columns.
+constexpr std::size_t kColumnCount = 77;
+
 /// Names of the recorded columns, in order.
 inline const char* const* column_names(std::size_t& n) noexcept {
   static const char* const names[] = {
@@ -108,6 +112,7 @@ inline const char* const* column_names(std::size_t& n) noexcept {
       "b0_phi", "b1_phi", "b2_phi", "b0_theta", "b1_theta", "b2_theta", "b0_psi", "b1_psi", "b2_psi",
       "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
       "flags"};
+  static_assert(sizeof(names) / sizeof(names[0]) == kColumnCount, "kColumnCount must match the column list");
   n = sizeof(names) / sizeof(names[0]);
   return names;
 }
@@ -141,16 +146,29 @@ class Simulator {
   }
   const SimConfig<T>& config() const noexcept { return cfg_; }
 
+  /// Number of recorded columns (the length of one row).
+  static constexpr std::size_t kCols = kColumnCount;
+
   /// Run the configured flight. Requires a successful configure().
   SimResult<T> run() const {
     SimResult<T> res;
-    std::size_t ncols = 0;
-    column_names(ncols);
-    res.n_cols = ncols;
+    const long n_steps = configured_ ? long(std::lround(cfg_.duration / cfg_.dt)) : 0;
+    const int rec_every = configured_ ? cfg_.record_every() : 1;
+    res.data.reserve(std::size_t(n_steps / rec_every + 2) * kCols);
+    run_rows(res, [&res](const T* row) { res.data.insert(res.data.end(), row, row + kCols); });
+    return res;
+  }
+
+  /// Run the configured flight, handing each recorded row (kCols values, the order of
+  /// column_names()) to sink(const T* row) instead of storing it; `res` gets everything
+  /// but the data (which stays empty). Lets a caller reduce a flight without holding it.
+  template <class Sink>
+  void run_rows(SimResult<T>& res, Sink&& sink) const {
+    res.n_cols = kCols;
     if (!configured_) {
       res.diverged = true;
       res.divergence_reason = "not configured";
-      return res;
+      return;
     }
     const SimConfig<T>& c = cfg_;
     Plant<T> plant(c.plant);
@@ -159,7 +177,7 @@ class Simulator {
 
     const long n_steps = long(std::lround(c.duration / c.dt));
     const int rec_every = c.record_every();
-    res.data.reserve(std::size_t(n_steps / rec_every + 2) * ncols);
+    T row[kCols];
 
     State x = c.x0;
     if (c.x0_at_reference) {
@@ -206,17 +224,18 @@ class Simulator {
         res.diverged = true;
         res.divergence_time = t;
         res.divergence_reason = why;
-        record(res, t, x, ref, out, flags_since_row, c);
+        record(row, t, x, ref, out, flags_since_row, c);
+        sink(static_cast<const T*>(row));
         break;
       }
       if (k % rec_every == 0 || k == n_steps) {
-        record(res, t, x, ref, out, flags_since_row, c);
+        record(row, t, x, ref, out, flags_since_row, c);
+        sink(static_cast<const T*>(row));
         flags_since_row = 0;
       }
       if (k == n_steps) break;
       x = plant.rk4_step(x, out.u, t, c.dt, env);
     }
-    return res;
   }
 
  private:
@@ -231,9 +250,13 @@ class Simulator {
     return nullptr;
   }
 
-  static void record(SimResult<T>& res, T t, const State& x, const Reference<T>& ref, const CascadeOutput<T>& o,
+  /// Fill one row (kCols values) in the order of column_names().
+  static void record(T* row, T t, const State& x, const Reference<T>& ref, const CascadeOutput<T>& o,
                      std::uint32_t flags, const SimConfig<T>& c) {
-    std::vector<T>& d = res.data;
+    struct Row {
+      T* p;
+      void push_back(T v) noexcept { *p++ = v; }
+    } d{row};
     d.push_back(t);
     for (int i = 0; i < 12; ++i) d.push_back(x[i]);
     for (int i = 0; i < 3; ++i) d.push_back(ref.p[i]);
@@ -260,6 +283,7 @@ class Simulator {
     const Dist dist = c.disturbance(t);
     for (int i = 0; i < 6; ++i) d.push_back(dist[i]);
     d.push_back(T(flags));
+    assert(d.p == row + kCols);
   }
 
   SimConfig<T> cfg_{};
