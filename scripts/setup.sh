@@ -46,4 +46,4 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 echo "setup: building and installing quavctl into .venv"
-"$venv/bin/python" -m pip install -q "$repo[test]"
+"$venv/bin/python" -m pip install -q "$repo[test,dask]"

@@ -1,7 +1,7 @@
 """``quav-harness robustness``: a seeded Monte Carlo study of the three controllers under faults.
 
     quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S] [--duration S]
-                            [--controllers LIST] [--no-figures] [--quiet]
+                            [--controllers LIST] [--scheduler ADDRESS] [--chunk K] [--no-figures] [--quiet]
 
 Each *sample* is one draw of the flight conditions; every controller
 (``asmc-arsmc``, ``asmc-smc``, ``asmc-bsmc``) flies the same sample (a paired
@@ -51,14 +51,17 @@ controller step's flags, not only the recorded rows) contains any of
 Outputs in ``DIR/robustness/``: ``flights.csv`` (one row per flight: the draw,
 the outcome, the metrics), ``summary.csv`` and ``summary.md`` (per controller:
 rates with Wilson 95 % intervals), ``study.json`` (settings, ranges, summary,
-wall time) and ``robustness.png``. Flights run in threads (``quavctl.simulate``
-releases the GIL) with a progress bar (tqdm on a terminal) or progress lines.
+wall time) and ``robustness.png``. Flights run in chunks of ``--chunk`` on the batch
+simulator (``quavctl.simulate_batch`` with summaries: no recording is kept), on
+``--jobs`` local threads or, with ``--scheduler``, on a Dask cluster
+(:mod:`quav_harness.cluster`, docs/scale.md), with a progress bar (tqdm on a
+terminal) or progress lines on the client. The records do not depend on where they
+were flown: the same seed gives the same tables.
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import csv
 import json
 import math
@@ -66,7 +69,7 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -75,6 +78,7 @@ import numpy as np
 import numpy.typing as npt
 
 from quav_harness.cli_args import OneLineParser, json_safe, number
+from quav_harness.cluster import ClusterError, Executor, map_items, open_executor
 from quav_harness import disturbances as _dist
 from quav_harness.scenario import builtin_scenario, to_sim_config
 
@@ -93,6 +97,9 @@ __all__ = [
     "realistic_mixer",
     "sample_config",
     "classify",
+    "classify_summary",
+    "fly_chunk",
+    "chunks_of",
     "run_study",
     "summarize",
     "write_outputs",
@@ -109,6 +116,8 @@ CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc")
 FLY_THRESHOLD_M = 0.5
 #: The error window starts here [s].
 SETTLE_S = 5.0
+#: Rows at t >= SETTLE_S - SETTLE_TOL are in the window (the harness's window tolerance).
+SETTLE_TOL = 1e-9
 
 #: Sampling ranges of :func:`draw_sample` (documented in the module docstring and docs/robustness.md).
 RANGES: dict[str, Any] = {
@@ -317,7 +326,7 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
     nonfinite_u = bool(u.size and not np.all(np.isfinite(u)))
     err = np.sqrt((col["x"] - col["x_d"]) ** 2 + (col["y"] - col["y_d"]) ** 2 + (col["z"] - col["z_d"]) ** 2) \
         if data.size else np.zeros(0)
-    late = col["t"] >= settings.settle_s if data.size else np.zeros(0, dtype=bool)
+    late = col["t"] >= settings.settle_s - SETTLE_TOL if data.size else np.zeros(0, dtype=bool)
     diverged = bool(result.diverged) or nonfinite_u
     max_err = float(np.max(err[late])) if np.any(late) else math.inf
     if diverged:
@@ -345,34 +354,90 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
 ProgressFn = Callable[[FlightRecord, int, int], None]
 
 
-def _fly(sample: Sample, controller: str, settings: StudySettings) -> FlightRecord:
+def classify_summary(summ: Mapping[str, Any], i: int, sample: Sample, controller: str,
+                     settings: StudySettings = StudySettings(), wall_s: float = 0.0) -> FlightRecord:
+    """:func:`classify` from flight ``i`` of a ``quavctl.simulate_batch(..., summary=...)`` result
+    (the same record as from the full recording: tests/python/test_batch.py)."""
     import quavctl
 
-    cfg = sample_config(sample, controller, settings)
+    rows = int(summ["rows"][i])
+    nonfinite_u = bool(summ["nonfinite_u"][i])
+    sim_div = bool(summ["diverged"][i])
+    diverged = sim_div or nonfinite_u
+    max_err = float(summ["max_err_norm_after_settle"][i]) if int(summ["rows_after_settle"][i]) else math.inf
+    if diverged:
+        outcome = "diverges"
+        if not np.isfinite(max_err):
+            max_err = math.inf
+    elif max_err <= settings.threshold_m:
+        outcome = "flies"
+    else:
+        outcome = "degraded"
+    seen = int(summ["flags_seen"][i])
+    sat = seen & SAT_FLAGS
+    reason = str(summ["divergence_reason"][i]) if sim_div else ("non-finite U" if nonfinite_u else "")
+    return FlightRecord(
+        sample=sample, controller=controller, outcome=outcome, saturates=bool(sat),
+        sat_flags=list(quavctl.flag.names(sat)), max_err_m=max_err,
+        final_err_m=float(summ["final_err_norm"][i]) if rows else math.nan,
+        divergence_time=(float(summ["divergence_time"][i]) if sim_div else None),
+        divergence_reason=reason, fault_steps=int(summ["fault_steps"][i]), nonfinite_u=nonfinite_u,
+        adapt_clamp=bool(seen & 8192), wall_s=wall_s)
+
+
+#: One unit of work: the study settings and (sample index, controller) pairs. Only these
+#: small values travel to a worker, which redraws the samples from (seed, index).
+Chunk = tuple[StudySettings, tuple[tuple[int, str], ...]]
+
+
+def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
+    """Fly a chunk with the batch simulator (summaries only, one C++ thread) and classify."""
+    import quavctl
+
+    settings, pairs = chunk
+    samples = {k: draw_sample(settings.seed, k) for k in sorted({k for k, _ in pairs})}
+    configs = [sample_config(samples[k], c, settings) for k, c in pairs]
     t0 = time.perf_counter()
-    res = quavctl.simulate(cfg)
-    return classify(res, sample, controller, settings, time.perf_counter() - t0)
+    summ = quavctl.simulate_batch(configs, threads=1, summary=quavctl.SummaryParams(settle_s=settings.settle_s))
+    per = (time.perf_counter() - t0) / len(pairs)
+    return [classify_summary(summ, i, samples[k], c, settings, per) for i, (k, c) in enumerate(pairs)]
 
 
-def run_study(settings: StudySettings, jobs: int | None = None, progress: ProgressFn | None = None
-              ) -> list[FlightRecord]:
-    """Fly every (sample, controller) pair in threads; records in (sample, controller) order."""
-    samples = draw_samples(settings.samples, settings.seed)
-    tasks = [(s, c) for s in samples for c in settings.controllers]
-    for s, c in tasks[: len(settings.controllers)]:
-        sample_config(s, c, settings)  # fail early on a bad setting
-    workers = max(1, min(len(tasks), jobs if jobs else (os.cpu_count() or 1)))
-    out: list[FlightRecord | None] = [None] * len(tasks)
-    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="robustness") as pool:
-        futs = {pool.submit(_fly, s, c, settings): i for i, (s, c) in enumerate(tasks)}
-        n_done = 0
-        for fut in cf.as_completed(futs):
-            rec = fut.result()
-            out[futs[fut]] = rec
+def chunks_of(settings: StudySettings, size: int) -> list[Chunk]:
+    """Every (sample, controller) pair in (sample, controller) order, in chunks of ``size`` pairs."""
+    pairs = [(k, c) for k in range(settings.samples) for c in settings.controllers]
+    return [(settings, tuple(pairs[i:i + size])) for i in range(0, len(pairs), max(1, size))]
+
+
+def run_study(settings: StudySettings, jobs: int | None = None, progress: ProgressFn | None = None,
+              executor: Executor | None = None, chunk: int = 4) -> list[FlightRecord]:
+    """Fly every (sample, controller) pair; records in (sample, controller) order.
+
+    Chunks of ``chunk`` flights run on ``executor`` (default: ``jobs`` local threads,
+    :mod:`quav_harness.cluster`); the records do not depend on the executor, the
+    chunk size or the order the chunks finish in.
+    """
+    for c in settings.controllers[:1]:
+        sample_config(draw_sample(settings.seed, 0), c, settings)  # fail early on a bad setting
+    ex = executor or Executor(jobs or os.cpu_count() or 1)
+    chunks = chunks_of(settings, chunk)
+    results: list[list[FlightRecord] | None] = [None] * len(chunks)
+    total = settings.samples * len(settings.controllers)
+    n_done = 0
+
+    def got(i: int, recs: list[FlightRecord]) -> None:
+        nonlocal n_done
+        results[i] = recs
+        for rec in recs:
             n_done += 1
             if progress is not None:
-                progress(rec, n_done, len(tasks))
-    return [r for r in out if r is not None]
+                progress(rec, n_done, total)
+
+    map_items(ex, fly_chunk, chunks, got)
+    out = [r for recs in results if recs is not None for r in recs]
+    if len(out) != total:  # pragma: no cover - map_items yields every item or raises
+        raise RuntimeError(f"robustness: {len(out)} of {total} flights came back")
+    return out
 
 
 # ------------------------------------------------------------------------- summary
@@ -687,6 +752,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"flight length [s] (default {d.duration:g})")
     p.add_argument("--controllers", type=_controllers, default=d.controllers, metavar="LIST",
                    help="comma-separated subset of " + ", ".join(CONTROLLERS))
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="fly on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' for a "
+                        "LocalCluster of --jobs workers (default: local threads; docs/scale.md)")
+    p.add_argument("--chunk", type=number(int, 1, 10_000), default=4, metavar="K",
+                   help="flights per task (default 4); the results do not depend on it")
     p.add_argument("--no-figures", action="store_true", help="no robustness.png")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     return p
@@ -699,15 +769,20 @@ def cli_main(argv: Sequence[str]) -> int:
                              controllers=args.controllers)
     n = settings.samples * len(settings.controllers)
     jobs = args.jobs or os.cpu_count() or 1
-    if not args.quiet:
-        print(f"robustness: {settings.samples} samples x {len(settings.controllers)} controllers = {n} flights of "
-              f"{settings.duration:g} s on {min(jobs, n)} threads (seed {settings.seed})", flush=True)
-    prog = _Progress(n, args.quiet)
-    t0 = time.perf_counter()
     try:
-        records = run_study(settings, jobs=jobs, progress=prog)
-    finally:
-        prog.close()
+        with open_executor(args.scheduler, jobs) as ex:
+            if not args.quiet:
+                print(f"robustness: {settings.samples} samples x {len(settings.controllers)} controllers = {n} "
+                      f"flights of {settings.duration:g} s on {ex.description} (seed {settings.seed})", flush=True)
+            prog = _Progress(n, args.quiet)
+            t0 = time.perf_counter()
+            try:
+                records = run_study(settings, jobs=jobs, progress=prog, executor=ex, chunk=args.chunk)
+            finally:
+                prog.close()
+    except ClusterError as exc:
+        print(f"quav-harness robustness: error: {exc}", file=sys.stderr, flush=True)
+        return 2
     wall = time.perf_counter() - t0
     out_dir = args.out / "robustness"
     paths = write_outputs(records, settings, out_dir, wall, figures=not args.no_figures,

@@ -4,7 +4,8 @@
                       [--storage URL] [--out DIR] [--sampler cmaes|tpe] [--seed S] [--timeout S]
                       [--objective FILE] [--space FILE] [--bound NAME=LO:HI] [--fix NAME=V]
                       [--start PRESET] [--dt DT] [--duration S] [--disturbance KIND]
-                      [--disturbance-scale K] [--evaluate [PRESET]] [--quiet]
+                      [--disturbance-scale K] [--evaluate [PRESET]] [--scheduler ADDRESS] [--batch B]
+                      [--quiet]
 
 Every trial flies each scenario with the ASMC + ARSMC controller and one set of
 gains (:mod:`quav_harness.tuning_space`), recording at every plant step, and
@@ -12,7 +13,10 @@ scores the flights together (:mod:`quav_harness.tuning_objective`): the
 objective is the worst ratio value/target over every scenario and accuracy
 term, plus a penalty for constraint excess. A trial whose flight diverges is
 *pruned*. Trials run in parallel threads (``quavctl.simulate`` releases the
-GIL). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
+GIL), or, with ``--scheduler`` (or ``--batch``), in rounds of B trials asked by the
+client and flown on Dask workers (or local threads), each worker recording its trial
+in the shared storage; the client waits for a round before asking the next, so a
+seed and B give the same study on any cluster (docs/scale.md). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
 so a study can be resumed (run the same command again) and inspected; any RDB
 URL (``postgresql://...``) lets several machines work on one study.
 
@@ -50,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from quav_harness.cli_args import OneLineParser, number
+from quav_harness.cluster import ClusterError, Executor, map_items, open_executor
 from quav_harness.scenario import (
     DISTURBANCE_KINDS,
     Scenario,
@@ -72,6 +77,8 @@ from quav_harness.tuning_objective import (
     aggregate,
     load_objective,
     measure_flight,
+    measure_summary,
+    summary_params,
 )
 from quav_harness.tuning_space import (
     DEFAULT_SPACE,
@@ -200,12 +207,33 @@ def fly_gains(ts: TuneScenario, overlay: Mapping[str, Any], objective: Objective
 
 def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario], objective: Objective,
                    jobs: int = 1) -> TrialEval:
-    """Fly every scenario with the gains (in ``jobs`` threads) and aggregate; FlightDiverged on divergence."""
-    if jobs <= 1 or len(scenarios) == 1:
-        flights = [fly_gains(ts, overlay, objective) for ts in scenarios]
-    else:
-        with cf.ThreadPoolExecutor(max_workers=min(jobs, len(scenarios))) as pool:
-            flights = list(pool.map(lambda ts: fly_gains(ts, overlay, objective), scenarios))
+    """Fly every scenario with the gains and aggregate; FlightDiverged on divergence.
+
+    The flights run as one batch on ``jobs`` C++ threads (``quavctl.simulate_batch``) in
+    summary mode: the objective's numbers are reduced while each flight runs
+    (:func:`~quav_harness.tuning_objective.measure_summary`, equal to
+    :func:`~quav_harness.tuning_objective.measure_flight` on the recording), so a trial
+    holds no recording. A flight with a non-finite measured value counts as diverged.
+    """
+    import quavctl
+
+    configs = []
+    for ts in scenarios:
+        sc = overlay_scenario(ts.scenario, dict(overlay), "gains") if overlay else ts.scenario
+        configs.append(to_sim_config(sc, CONTROLLER))
+    summ = quavctl.simulate_batch(configs, threads=max(1, min(jobs, len(configs))),
+                                  summary=summary_params(objective))
+    flights = []
+    for i, ts in enumerate(scenarios):
+        if bool(summ["diverged"][i]):
+            raise FlightDiverged(ts.label, float(summ["divergence_time"][i]), str(summ["divergence_reason"][i]))
+        used = ("max_abs_pos_err_quiet", "max_abs_att_err_quiet", "max_abs_mass_err_quiet", "max_abs_m_dist_z_quiet",
+                "yaw_overshoot", "max_u1", "peak_abs_u", "peak_abs_torque_late")
+        vals = np.concatenate([np.ravel(np.asarray(summ[k][i], dtype=float)) for k in used]
+                              + [np.asarray(summ["step_max_abs_ez"][i][: int(summ["n_steps"][i])], dtype=float)])
+        if bool(summ["nonfinite_u"][i]) or np.any(np.isnan(vals)) or np.any(vals == math.inf):
+            raise FlightDiverged(ts.label, None, "non-finite recording")
+        flights.append(measure_summary(summ, i, ts.label, ts.gravity, objective))
     return aggregate(flights, objective)
 
 
@@ -231,6 +259,8 @@ class TuneSettings:
     sigma0: float | None = None        #: CMA-ES initial step in the [0, 1]-scaled space (default 1/6)
     quiet: bool = False
     command: str = ""
+    scheduler: str | None = None       #: Dask scheduler address or "local" (None: local threads)
+    batch: int = 0                     #: trials asked per round (0: asynchronous threads; Dask default 8)
 
 
 @dataclass
@@ -366,6 +396,104 @@ def _short(ev: TrialEval) -> str:
     return f"J = {ev.objective:.4g}, margin {ev.margin:+.3f} (worst {ev.worst_term} x{ev.worst:.3g}), {feas}"
 
 
+@dataclass(frozen=True)
+class TrialTask:
+    """What a worker gets for one trial: where the study lives, the trial and the inputs of its flights."""
+
+    storage: str
+    study_name: str
+    number: int
+    values: dict[str, float]
+    scenarios: tuple[TuneScenario, ...]
+    objective: Objective
+    space: tuple[Param, ...]
+
+
+@dataclass(frozen=True)
+class TrialReport:
+    number: int
+    state: str                 #: COMPLETE | PRUNED
+    objective: float | None
+    text: str
+    wall_s: float
+
+
+_STORAGES: dict[str, Any] = {}
+_STORAGE_LOCK = threading.Lock()
+
+
+def _shared_storage(url: str) -> Any:
+    """One RDB storage per URL and process (a worker reuses its connection pool)."""
+    with _STORAGE_LOCK:
+        st = _STORAGES.get(url)
+        if st is None:
+            st = _STORAGES[url] = open_storage(url)
+        return st
+
+
+def run_trial_task(task: TrialTask) -> TrialReport:
+    """Fly one trial on a worker and record it in the shared storage (idempotent: a trial
+    finished already, e.g. by a worker that died after telling, is reported, not flown again)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = _shared_storage(task.storage)
+    study = optuna.load_study(study_name=task.study_name, storage=storage)
+    trial_id = storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(task.study_name),
+                                                               task.number)
+    done = storage.get_trial(trial_id)
+    if done.state.is_finished():
+        return TrialReport(task.number, done.state.name, done.value, "already recorded", 0.0)
+    t0 = time.perf_counter()
+    overlay = overlay_from_values(task.values, task.space, task.scenarios[0].scenario)
+    ev: TrialEval | None = None
+    try:
+        ev = evaluate_gains(overlay, task.scenarios, task.objective, jobs=1)
+        msg = _short(ev)
+    except FlightDiverged as exc:
+        msg = f"pruned: {exc}"
+    except ScenarioError as exc:
+        msg = f"pruned: gains rejected: {exc}"
+    if ev is not None:
+        for k, v in _trial_attrs(ev).items():
+            storage.set_trial_user_attr(trial_id, k, v)
+        study.tell(task.number, ev.objective)
+        return TrialReport(task.number, "COMPLETE", ev.objective, msg, time.perf_counter() - t0)
+    storage.set_trial_user_attr(trial_id, "pruned_reason", msg)
+    storage.set_trial_user_attr(trial_id, "constraints", [1.0])
+    study.tell(task.number, state=TrialState.PRUNED)
+    return TrialReport(task.number, "PRUNED", None, msg, time.perf_counter() - t0)
+
+
+def _run_rounds(study: Any, settings: TuneSettings, url: str, dists: Mapping[str, Any], ex: Executor,
+                say: Callable[[str], None], progress: "_Progress") -> int:
+    """Ask ``settings.batch`` trials, fly them wherever ``ex`` runs, wait for all, repeat.
+
+    The client asks every trial, in trial-number order, only once the previous round is
+    told; so the sampler sees the same history, and a seed gives the same study, whatever
+    the number of workers and whichever finishes first.
+    """
+    done = 0
+    t_start = time.perf_counter()
+    while done < settings.trials:
+        if settings.timeout_s is not None and time.perf_counter() - t_start > settings.timeout_s:
+            break
+        k = min(settings.batch, settings.trials - done)
+        asked = [study.ask(fixed_distributions=dict(dists)) for _ in range(k)]
+        tasks = [TrialTask(url, settings.study_name, tr.number, dict(tr.params), tuple(settings.scenarios),
+                           settings.objective, tuple(settings.space)) for tr in asked]
+
+        def got(i: int, rep: TrialReport) -> None:
+            nonlocal done
+            done += 1
+            progress.step()
+            say(f"[{done}/{settings.trials}] trial #{rep.number}: {rep.text} [{rep.wall_s:.1f} s]")
+
+        map_items(ex, run_trial_task, tasks, got)
+    return done
+
+
 def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) -> StudyOutcome:
     """Create or resume the study and run ``settings.trials`` more trials (module doc)."""
     import optuna
@@ -426,6 +554,18 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
     else:
         n_done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
         say(f"study {settings.study_name!r} resumed from {url}: {n_done} finished trials")
+
+    if settings.scheduler is not None or settings.batch > 0:
+        if settings.batch <= 0:
+            settings = dataclasses.replace(settings, batch=8)
+        t_start = time.perf_counter()
+        with open_executor(settings.scheduler, jobs) as ex:
+            say(f"trials in rounds of {settings.batch} on {ex.description}")
+            n_new = _run_rounds(study, settings, url, dists, ex, say, progress)
+        progress.close()
+        wall = time.perf_counter() - t_start
+        best_path = write_outputs(study, settings, baseline, wall)
+        return StudyOutcome(study, baseline, n_new, wall, best_path, False)
 
     lock = threading.Lock()
     stop = threading.Event()
@@ -794,6 +934,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="disturbance factor override")
     p.add_argument("--evaluate", nargs="?", const="", default=None, metavar="PRESET",
                    help="only score the scenarios with PRESET (without PRESET: their own gains)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the trials on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' for a "
+                        "LocalCluster of --jobs workers; the workers share the --storage (docs/scale.md)")
+    p.add_argument("--batch", type=number(int, 1, 10_000), default=None, metavar="B",
+                   help="ask B trials per round and wait for them (default with --scheduler: 8): the same seed "
+                        "and B give the same study whatever the cluster")
     p.add_argument("--list-space", action="store_true", help="print the search space and exit")
     p.add_argument("--quiet", "-q", action="store_true", help="no per-trial lines")
     return p
@@ -888,7 +1034,7 @@ def cli_main(argv: Sequence[str]) -> int:
             scenarios=scen, objective=objective, space=space, trials=args.trials, jobs=args.jobs or 0,
             study_name=args.study, storage=args.storage, out_dir=args.out, sampler=args.sampler, seed=args.seed,
             timeout_s=args.timeout, start=args.start, sigma0=args.sigma0, quiet=args.quiet,
-            command="quav-harness tune " + " ".join(argv))
+            command="quav-harness tune " + " ".join(argv), scheduler=args.scheduler, batch=args.batch or 0)
         t0 = time.perf_counter()
         res = run_study(settings)
         st = res.study
@@ -902,6 +1048,6 @@ def cli_main(argv: Sequence[str]) -> int:
               f"baseline J = {_fmt(base)}; outputs in {settings.out_dir}"
               + (f" (preset {res.best_path})" if res.best_path else ""), flush=True)
         return EXIT_OK
-    except (TuneError, SpaceError, ObjectiveError, ScenarioError) as exc:
+    except (TuneError, SpaceError, ObjectiveError, ScenarioError, ClusterError) as exc:
         _err(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
         return EXIT_USAGE

@@ -66,6 +66,8 @@ __all__ = [
     "TrialEval",
     "load_objective",
     "measure_flight",
+    "measure_summary",
+    "summary_params",
     "aggregate",
     "mass_steps",
     "rise_time",
@@ -385,6 +387,78 @@ def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objec
         cvals[f"torque_{u}"] = float(np.max(np.abs(x)))
         usage[f"torque_{u}"] = cvals[f"torque_{u}"] / cs.torque_max[i]
         cvals[f"chatter_{u}"] = _chatter_rate(t[late], x, cs.chatter_deadband * cs.torque_max[i])
+        usage[f"chatter_{u}"] = cvals[f"chatter_{u}"] / cs.chatter_max_per_s
+    return FlightEval(scenario, values, ratios, usage, cvals, details)
+
+
+def summary_params(objective: Objective) -> Any:
+    """The ``quavctl.SummaryParams`` that make a batch summary measure what :func:`measure_flight` does."""
+    import quavctl
+
+    tg, cs = objective.targets, objective.constraints
+    return quavctl.SummaryParams(settle_s=tg.settle_s, event_window_s=tg.event_window_s, mass_step_min=0.01,
+                                 torque_skip_s=cs.torque_skip_s,
+                                 chatter_deadband=np.asarray(cs.torque_max, dtype=float) * cs.chatter_deadband)
+
+
+def measure_summary(summ: Mapping[str, Any], i: int, scenario: str, gravity: float, objective: Objective
+                    ) -> FlightEval:
+    """:func:`measure_flight` from flight ``i`` of ``quavctl.simulate_batch(..., summary=summary_params(objective))``
+    (no recording needed; equal to :func:`measure_flight` on the same rows: tests/python/test_batch.py)."""
+    tg, cs = objective.targets, objective.constraints
+    if int(summ["rows"][i]) < 2:
+        raise ValueError(f"{scenario}: the recording has {int(summ['rows'][i])} samples; a flight needs at least 2")
+    if int(summ["steps_dropped"][i]):
+        raise ValueError(f"{scenario}: more payload steps than a summary keeps "
+                         f"({int(summ['n_steps'][i]) + int(summ['steps_dropped'][i])})")
+    n_steps = int(summ["n_steps"][i])
+    steps = [(float(summ["step_t"][i][k]), float(summ["step_dm"][i][k])) for k in range(n_steps)]
+    values: dict[str, float | None] = {k: None for k in TERMS}
+    details: dict[str, Any] = {"mass_steps": steps}
+    if int(summ["rows_quiet"][i]):
+        pos = [float(v) for v in summ["max_abs_pos_err_quiet"][i]]
+        att = [float(np.degrees(v)) for v in summ["max_abs_att_err_quiet"][i]]
+        values["pos"] = max(pos)
+        values["att"] = max(att)
+        values["mass"] = float(summ["max_abs_mass_err_quiet"][i])
+        details["pos_xyz_m"] = pos
+        details["att_deg"] = att
+        details["mass_floor_kg"] = float(summ["max_abs_m_dist_z_quiet"][i]) / gravity
+    drops = []
+    for k, (ts, dm) in enumerate(steps):
+        z = float(summ["step_max_abs_ez"][i][k])
+        drops.append({"t": ts, "dm_kg": dm, "max_abs_ez_m": z, "m_per_kg": z / dm})
+    if drops:
+        values["drop_z"] = max(d["m_per_kg"] for d in drops)
+        details["drops"] = drops
+    step = float(summ["yaw_step"][i])
+    if bool(summ["yaw_const_ref"][i]) and abs(step) > 1e-6:
+        t10, t90 = float(summ["yaw_t10"][i]), float(summ["yaw_t90"][i])
+        rt = t90 - t10 if math.isfinite(t90) and math.isfinite(t10) else None
+        values["yaw_rise"] = float(summ["t_end"][i]) if rt is None else rt  # never reached 90 %: the whole flight
+        values["yaw_overshoot"] = max(0.0, float(np.degrees(summ["yaw_overshoot"][i])))
+        details["yaw_reached_90pct"] = rt is not None
+    ratios: dict[str, float] = {}
+    target_of = {"pos": tg.pos_m, "att": tg.att_deg, "mass": tg.mass_kg, "drop_z": tg.drop_z_m_per_kg,
+                 "yaw_rise": tg.yaw_rise_s, "yaw_overshoot": tg.yaw_overshoot_deg}
+    for k in objective.terms:
+        v = values[k]
+        if v is not None:
+            ratios[k] = v / target_of[k]
+    cvals: dict[str, float] = {}
+    usage: dict[str, float] = {}
+    m0 = float(summ["m0"][i])
+    cvals["thrust"] = float(summ["max_u1"][i])
+    usage["thrust"] = cvals["thrust"] / (cs.thrust_ratio * m0 * gravity)
+    if not int(summ["rows_torque"][i]):
+        raise ValueError(f"{scenario}: no row after torque_skip_s = {cs.torque_skip_s:g} s")
+    details["peak_torque_incl_start_Nm"] = [float(v) for v in summ["peak_abs_u"][i][1:]]
+    span = float(summ["torque_span_s"][i])
+    for j, u in enumerate(("U2", "U3", "U4")):
+        cvals[f"torque_{u}"] = float(summ["peak_abs_torque_late"][i][j])
+        usage[f"torque_{u}"] = cvals[f"torque_{u}"] / cs.torque_max[j]
+        rev = int(summ["chatter_reversals"][i][j])
+        cvals[f"chatter_{u}"] = float(rev) / span if span > 0 and rev else 0.0
         usage[f"chatter_{u}"] = cvals[f"chatter_{u}"] / cs.chatter_max_per_s
     return FlightEval(scenario, values, ratios, usage, cvals, details)
 
