@@ -70,9 +70,11 @@ def open_executor(scheduler: str | None, jobs: int | None = None) -> Iterator[Ex
         yield Executor(n)
         return
     try:
-        from distributed import Client, LocalCluster
+        import distributed
     except ImportError:
         raise ClusterError("--scheduler needs Dask: pip install 'quavctl[dask]' (dask[distributed])") from None
+    dd: Any = distributed  # untyped
+    Client, LocalCluster = dd.Client, dd.LocalCluster
     if scheduler == "local":
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
@@ -112,8 +114,9 @@ def map_items(ex: Executor, fn: Callable[[Item], Result], items: Sequence[Item],
                     f.cancel()
                 raise
         return
-    from distributed import as_completed
+    import distributed
 
+    as_completed: Any = getattr(distributed, "as_completed")
     futures = ex.client.map(fn, list(items), pure=True)
     index = {f.key: i for i, f in enumerate(futures)}
     try:

@@ -425,8 +425,8 @@ def measure_summary(summ: Mapping[str, Any], i: int, scenario: str, gravity: flo
         details["att_deg"] = att
         details["mass_floor_kg"] = float(summ["max_abs_m_dist_z_quiet"][i]) / gravity
     drops = []
-    for k, (ts, dm) in enumerate(steps):
-        z = float(summ["step_max_abs_ez"][i][k])
+    for j, (ts, dm) in enumerate(steps):
+        z = float(summ["step_max_abs_ez"][i][j])
         drops.append({"t": ts, "dm_kg": dm, "max_abs_ez_m": z, "m_per_kg": z / dm})
     if drops:
         values["drop_z"] = max(d["m_per_kg"] for d in drops)
