@@ -2,7 +2,7 @@
 stacked columns; the summary against the metrics computed from the full recording; bad input.
 
 The summary is checked against the harness's own measurement code run on the full
-recording (robustness.classify, tuning_objective.measure_flight) and against direct
+recording (studies.robustness.classify, tune.objective.measure_flight) and against direct
 numpy reductions of the recorded columns, on flights chosen to exercise every branch:
 payload steps (case 2), a yaw step, measurement noise, and a flight that diverges.
 """
@@ -19,9 +19,9 @@ q = pytest.importorskip("quavctl")
 if not hasattr(q, "simulate_batch"):  # pragma: no cover
     pytest.skip("the quavctl extension is not built", allow_module_level=True)
 
-from quav_harness import robustness  # noqa: E402
-from quav_harness.scenario import builtin_scenario, to_sim_config  # noqa: E402
-from quav_harness.tuning_objective import Objective, measure_flight, measure_summary, summary_params  # noqa: E402
+from quav_harness.studies import robustness  # noqa: E402
+from quav_harness.scenario.schema import builtin_scenario, to_sim_config  # noqa: E402
+from quav_harness.tune.objective import Objective, measure_flight, measure_summary, summary_params  # noqa: E402
 
 
 def _configs() -> list[Any]:

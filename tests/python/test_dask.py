@@ -23,8 +23,9 @@ q = pytest.importorskip("quavctl")
 if not hasattr(q, "simulate_batch"):  # pragma: no cover
     pytest.skip("the quavctl extension is not built", allow_module_level=True)
 
-from quav_harness import cli, robustness  # noqa: E402
-from quav_harness.cluster import ClusterError, Executor, open_executor  # noqa: E402
+from quav_harness import cli  # noqa: E402
+from quav_harness.studies import robustness  # noqa: E402
+from quav_harness.common.cluster import ClusterError, Executor, open_executor  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,8 @@
                       [--quiet]
 
 Every trial flies each scenario with the ASMC + ARSMC controller and one set of
-gains (:mod:`quav_harness.tuning_space`), recording at every plant step, and
-scores the flights together (:mod:`quav_harness.tuning_objective`): the
+gains (:mod:`quav_harness.tune.space`), as one batch in summary mode (no recording
+kept), and scores the flights together (:mod:`quav_harness.tune.objective`): the
 objective is the worst ratio value/target over every scenario and accuracy
 term, plus a penalty for constraint excess. A trial whose flight diverges is
 *pruned*. Trials run in parallel threads (``quavctl.simulate`` releases the
@@ -53,9 +53,9 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness.cli_args import OneLineParser, number
-from quav_harness.cluster import ClusterError, Executor, map_items, open_executor
-from quav_harness.scenario import (
+from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
+from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
     Scenario,
     ScenarioError,
@@ -66,7 +66,7 @@ from quav_harness.scenario import (
     overlay_scenario,
     to_sim_config,
 )
-from quav_harness.tuning_objective import (
+from quav_harness.tune.objective import (
     CONSTRAINTS,
     TERMS,
     UNITS,
@@ -80,7 +80,7 @@ from quav_harness.tuning_objective import (
     measure_summary,
     summary_params,
 )
-from quav_harness.tuning_space import (
+from quav_harness.tune.space import (
     DEFAULT_SPACE,
     Param,
     SpaceError,
@@ -211,8 +211,8 @@ def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario]
 
     The flights run as one batch on ``jobs`` C++ threads (``quavctl.simulate_batch``) in
     summary mode: the objective's numbers are reduced while each flight runs
-    (:func:`~quav_harness.tuning_objective.measure_summary`, equal to
-    :func:`~quav_harness.tuning_objective.measure_flight` on the recording), so a trial
+    (:func:`~quav_harness.tune.objective.measure_summary`, equal to
+    :func:`~quav_harness.tune.objective.measure_flight` on the recording), so a trial
     holds no recording. A flight with a non-finite measured value counts as diverged.
     """
     import quavctl
@@ -772,7 +772,7 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
         overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
         header = [f"Tuned gains: study {settings.study_name!r}, trial #{best.number}, J = {best.value:.6g}",
                   "(quav-harness tune; docs/tuning.md). A partial scenario: overlay it on a scenario file with",
-                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.apply_preset.",
+                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.schema.apply_preset.",
                   f"Tuned on: {', '.join(ts.source for ts in settings.scenarios)}",
                   f"Command: {settings.command}" if settings.command else ""]
         best_path = out / "best.toml"
@@ -799,7 +799,7 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
             summary["pareto"] = str(out / "pareto.png")
         except Exception as exc:  # noqa: BLE001 - the plot is a convenience
             summary["pareto_error"] = f"{type(exc).__name__}: {exc}"
-    from quav_harness.runner import write_json
+    from quav_harness.reproduce.runner import write_json
 
     write_json(out / "summary.json", summary)
     return best_path
@@ -995,7 +995,7 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     print(text, flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "evaluation.md").write_text(text, encoding="utf-8")
-    from quav_harness.runner import write_json
+    from quav_harness.reproduce.runner import write_json
 
     write_json(args.out / "evaluation.json", {"preset": args.evaluate or None,
                                                "scenarios": [ts.source for ts in scen],

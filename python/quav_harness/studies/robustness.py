@@ -54,7 +54,7 @@ rates with Wilson 95 % intervals), ``study.json`` (settings, ranges, summary,
 wall time) and ``robustness.png``. Flights run in chunks of ``--chunk`` on the batch
 simulator (``quavctl.simulate_batch`` with summaries: no recording is kept), on
 ``--jobs`` local threads or, with ``--scheduler``, on a Dask cluster
-(:mod:`quav_harness.cluster`, docs/scale.md), with a progress bar (tqdm on a
+(:mod:`quav_harness.common.cluster`, docs/scale.md), with a progress bar (tqdm on a
 terminal) or progress lines on the client. The records do not depend on where they
 were flown: the same seed gives the same tables.
 """
@@ -77,10 +77,10 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.cli_args import OneLineParser, json_safe, number
-from quav_harness.cluster import ClusterError, Executor, map_items, open_executor
-from quav_harness import disturbances as _dist
-from quav_harness.scenario import builtin_scenario, to_sim_config
+from quav_harness.common.cli_args import OneLineParser, json_safe, number
+from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
+from quav_harness.scenario import disturbances as _dist
+from quav_harness.scenario.schema import builtin_scenario, to_sim_config
 
 __all__ = [
     "CONTROLLERS",
@@ -414,7 +414,7 @@ def run_study(settings: StudySettings, jobs: int | None = None, progress: Progre
     """Fly every (sample, controller) pair; records in (sample, controller) order.
 
     Chunks of ``chunk`` flights run on ``executor`` (default: ``jobs`` local threads,
-    :mod:`quav_harness.cluster`); the records do not depend on the executor, the
+    :mod:`quav_harness.common.cluster`); the records do not depend on the executor, the
     chunk size or the order the chunks finish in.
     """
     for c in settings.controllers[:1]:
