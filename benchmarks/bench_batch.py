@@ -62,6 +62,10 @@ def main() -> int:
     print(f"date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print(f"batch: {args.flights} flights of {args.duration:g} s at dt = {args.dt:g} s "
           f"({steps / 1e6:.2f} M plant+controller steps), mode {args.mode}; configs built in {t_build:.2f} s")
+    c0, w0 = time.process_time(), time.perf_counter()
+    quavctl.simulate(quavctl.SimConfig())
+    print(f"reference flight quavctl.simulate(SimConfig()) (30 s at dt = 1e-4): cpu {time.process_time() - c0:.2f} s, "
+          f"wall {time.perf_counter() - w0:.2f} s (README: 0.44 s on the idle machine)")
     kw: dict[str, Any] = {"summary": True} if args.mode == "summary" else {}
     rows = []
     for th in threads:
