@@ -30,7 +30,7 @@ from quav_harness.common.cluster import ClusterError, Executor, open_executor  #
 
 @pytest.fixture(scope="module")
 def cluster() -> Any:
-    lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
     client = distributed.Client(lc)
     yield lc, client
     client.close()

@@ -76,7 +76,7 @@ def open_executor(scheduler: str | None, jobs: int | None = None) -> Iterator[Ex
     dd: Any = distributed  # untyped
     Client, LocalCluster = dd.Client, dd.LocalCluster
     if scheduler == "local":
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
         try:
             yield Executor(n, client, f"a LocalCluster of {n} worker processes")
