@@ -3,7 +3,8 @@
 The C++ library (include/quavctl) in double precision, from the extension module
 ``quavctl._core``: parameter structs (validated when set; invalid values raise
 :class:`ParamError`, a ``ValueError``), the plant of eq. (4), the control loops and
-the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`).
+the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`, and
+:func:`simulate_batch` for many flights on a C++ thread pool).
 """
 
 from quavctl._core import (
@@ -44,6 +45,7 @@ from quavctl._core import (
     Simulator,
     SineSeries,
     SmcParams,
+    SummaryParams,
     TdParams,
     TrackingDifferentiator,
     Trajectory,
@@ -63,6 +65,7 @@ from quavctl._core import (
     simulate,
     __version__,
 )
+from quavctl.batch import simulate_batch
 
 __all__ = [
     "ActuatorLimits",
@@ -102,6 +105,7 @@ __all__ = [
     "Simulator",
     "SineSeries",
     "SmcParams",
+    "SummaryParams",
     "TdParams",
     "TrackingDifferentiator",
     "Trajectory",
@@ -110,6 +114,7 @@ __all__ = [
     "desired_attitude",
     "flag",
     "simulate",
+    "simulate_batch",
     "__version__",
     "ControllerKind",
     "HoverThrustParams",
