@@ -367,12 +367,10 @@ void bind_sim(py::module_& m) {
       .def(
           "__call__", [](Measurement& meas, const ArrayIn& x) { return to_numpy(meas(vec_arg<12>(x, "x"))); },
           py::arg("x"), "Push the true state x (12,); returns what the controller sees (noisy, delayed).");
-<<<<<<< HEAD
   py::native_enum<quavctl::sim::ControllerKind>(m, "ControllerKind", "enum.IntEnum", "Which controller flies a SimConfig.")
       .value("cascade", quavctl::sim::ControllerKind::kCascade, "the cascade of Fig. 1 (SimConfig.controller)")
       .value("pid", quavctl::sim::ControllerKind::kPid, "the PID baseline (SimConfig.pid)")
       .finalize();
-=======
   py::native_enum<quavctl::sim::PlantModel>(m, "PlantModel", "enum.IntEnum", "Which model is the true plant.")
       .value("paper", quavctl::sim::PlantModel::kPaper, "eq. (4): Euler angles, U1..U4 act instantly (the reproduction)")
       .value("rigid_body", quavctl::sim::PlantModel::kRigidBody,
@@ -394,7 +392,6 @@ void bind_sim(py::module_& m) {
     b.cls().def("max_rotor_thrust", &RigidBodyParams::max_rotor_thrust, "k_f w_max^2 [N], per rotor.");
     b.finish();
   }
->>>>>>> main
   {
     StructBinder<SimConfig> b(m, "SimConfig",
                               "One closed-loop flight: true vehicle, controller, reference, mass profile, "
