@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -1408,6 +1408,7 @@ class flag:
     NON_FINITE_OUTPUT: typing.ClassVar[int] = 128
     NON_FINITE_REFERENCE: typing.ClassVar[int] = 2
     NON_FINITE_STATE: typing.ClassVar[int] = 1
+    RATE_LIMIT: typing.ClassVar[int] = 65536
     SAT_MASK: typing.ClassVar[int] = 3840
     SAT_U1: typing.ClassVar[int] = 256
     SAT_U2: typing.ClassVar[int] = 512
@@ -1415,6 +1416,7 @@ class flag:
     SAT_U4: typing.ClassVar[int] = 2048
     TILT_LIMIT: typing.ClassVar[int] = 4096
     UZ_GUARD: typing.ClassVar[int] = 8
+    VEL_LIMIT: typing.ClassVar[int] = 32768
     @staticmethod
     def names(flags: typing.SupportsInt | typing.SupportsIndex) -> list[str]:
         """
@@ -1667,6 +1669,620 @@ class CascadeController:
         """
     @property
     def params(self) -> CascadeParams:
+        """
+        The parameters (a copy).
+        """
+class PidPositionParams:
+    """
+    PID baseline, position half (PX4 PositionControl): position P -> velocity PID -> thrust vector (pid_position.hpp).
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('kp_pos', 'kp_vel', 'ki_vel', 'kd_vel', 'int_max', 'vel_max_xy', 'vel_max_up', 'vel_max_down')
+    def __copy__(self) -> PidPositionParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> PidPositionParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> PidPositionParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def int_max(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        bound of the velocity integrator [m/s^2] (each > 0)
+        """
+    @int_max.setter
+    def int_max(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def kd_vel(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        velocity D on the measured acceleration [-] (each >= 0)
+        """
+    @kd_vel.setter
+    def kd_vel(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def ki_vel(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        velocity I [1/s^2] (each >= 0)
+        """
+    @ki_vel.setter
+    def ki_vel(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def kp_pos(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        position P [1/s] (each > 0)
+        """
+    @kp_pos.setter
+    def kp_pos(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def kp_vel(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        velocity P [1/s] (each > 0)
+        """
+    @kp_vel.setter
+    def kp_vel(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def vel_max_down(self) -> float:
+        """
+        [m/s] (> 0)
+        """
+    @vel_max_down.setter
+    def vel_max_down(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def vel_max_up(self) -> float:
+        """
+        [m/s] (> 0)
+        """
+    @vel_max_up.setter
+    def vel_max_up(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def vel_max_xy(self) -> float:
+        """
+        [m/s] (> 0)
+        """
+    @vel_max_xy.setter
+    def vel_max_xy(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PidAttitudeParams:
+    """
+    PID baseline, attitude half (PX4 AttitudeControl + RateControl); gains per unit inertia (pid_attitude.hpp).
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('kp_att', 'rate_max', 'kp_rate', 'ki_rate', 'kd_rate', 'kff_rate', 'rate_int_max')
+    def __copy__(self) -> PidAttitudeParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> PidAttitudeParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> PidAttitudeParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def kd_rate(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate D on the measured angular acceleration [-] (each >= 0)
+        """
+    @kd_rate.setter
+    def kd_rate(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def kff_rate(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate feed-forward [1/s] (each >= 0)
+        """
+    @kff_rate.setter
+    def kff_rate(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def ki_rate(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate I [1/s^2] (each >= 0)
+        """
+    @ki_rate.setter
+    def ki_rate(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def kp_att(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        attitude P [1/s] (each > 0)
+        """
+    @kp_att.setter
+    def kp_att(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def kp_rate(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate P [1/s] (each > 0)
+        """
+    @kp_rate.setter
+    def kp_rate(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def rate_int_max(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        bound of the rate integrator [rad/s^2] (each > 0)
+        """
+    @rate_int_max.setter
+    def rate_int_max(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def rate_max(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        |rate setpoint| [rad/s] (each > 0)
+        """
+    @rate_max.setter
+    def rate_max(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+class HoverThrustParams:
+    """
+    One-state Kalman filter of the hover thrust (PX4 mc_hover_thrust_estimator; hover_thrust_estimator.hpp).
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('hover_thrust0', 'std0', 'process_std', 'accel_std', 'gate', 'th_min', 'th_max')
+    def __copy__(self) -> HoverThrustParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> HoverThrustParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> HoverThrustParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def accel_std(self) -> float:
+        """
+        vertical acceleration noise [m/s^2] (> 0)
+        """
+    @accel_std.setter
+    def accel_std(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gate(self) -> float:
+        """
+        innovation gate [std devs] (> 0)
+        """
+    @gate.setter
+    def gate(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hover_thrust0(self) -> float:
+        """
+        initial estimate [N], in [th_min, th_max]
+        """
+    @hover_thrust0.setter
+    def hover_thrust0(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def process_std(self) -> float:
+        """
+        random-walk noise [N/sqrt(s)] (> 0)
+        """
+    @process_std.setter
+    def process_std(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def std0(self) -> float:
+        """
+        initial standard deviation [N] (> 0)
+        """
+    @std0.setter
+    def std0(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def th_max(self) -> float:
+        """
+        upper bound [N] (> th_min)
+        """
+    @th_max.setter
+    def th_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def th_min(self) -> float:
+        """
+        lower bound [N] (> 0)
+        """
+    @th_min.setter
+    def th_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PidParams:
+    """
+    The PID baseline (beyond the paper): nominal model, both halves, the hover-thrust estimator, derivative filters, and the same limits and mixer as the cascade.
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('model', 'position', 'attitude', 'hte', 'hte_enabled', 'accel_lpf_hz', 'dterm_lpf_hz', 'actuator', 'mixer', 'dt_max')
+    def __copy__(self) -> PidParams:
+        ...
+    def __deepcopy__(self, memo: dict) -> PidParams:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> PidParams:
+        """
+        A deep copy.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def accel_lpf_hz(self) -> float:
+        """
+        cut-off of the measured acceleration filter [Hz] (> 0)
+        """
+    @accel_lpf_hz.setter
+    def accel_lpf_hz(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def actuator(self) -> ActuatorLimits:
+        """
+        thrust, torque and tilt limits
+        """
+    @actuator.setter
+    def actuator(self, value: ActuatorLimits) -> None:
+        ...
+    @property
+    def attitude(self) -> PidAttitudeParams:
+        """
+        attitude half (by reference)
+        """
+    @attitude.setter
+    def attitude(self, value: PidAttitudeParams) -> None:
+        ...
+    @property
+    def dt_max(self) -> float:
+        """
+        longest accepted step [s] (> 0)
+        """
+    @dt_max.setter
+    def dt_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dterm_lpf_hz(self) -> float:
+        """
+        cut-off of the rate derivative filter [Hz] (> 0)
+        """
+    @dterm_lpf_hz.setter
+    def dterm_lpf_hz(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hte(self) -> HoverThrustParams:
+        """
+        hover-thrust estimator (by reference)
+        """
+    @hte.setter
+    def hte(self, value: HoverThrustParams) -> None:
+        ...
+    @property
+    def hte_enabled(self) -> bool:
+        """
+        estimate the hover thrust (False: hte.hover_thrust0 throughout)
+        """
+    @hte_enabled.setter
+    def hte_enabled(self, value: bool) -> None:
+        ...
+    @property
+    def mixer(self) -> MixerParams:
+        """
+        motor mixing with per-motor limits
+        """
+    @mixer.setter
+    def mixer(self, value: MixerParams) -> None:
+        ...
+    @property
+    def model(self) -> VehicleParams:
+        """
+        the vehicle the controller assumes (by reference)
+        """
+    @model.setter
+    def model(self, value: VehicleParams) -> None:
+        ...
+    @property
+    def position(self) -> PidPositionParams:
+        """
+        position half (by reference)
+        """
+    @position.setter
+    def position(self, value: PidPositionParams) -> None:
+        ...
+class PidPositionOutput:
+    """
+    Position half of a PidController step.
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('vel_sp', 'vel_err', 'acc_sp', 'thrust', 'vel_int', 'phi_d', 'theta_d', 'u1', 'flags')
+    def __copy__(self) -> PidPositionOutput:
+        ...
+    def __deepcopy__(self, memo: dict) -> PidPositionOutput:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def copy(self) -> PidPositionOutput:
+        """
+        A deep copy.
+        """
+    @property
+    def acc_sp(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        acceleration setpoint [m/s^2]
+        """
+    @property
+    def flags(self) -> int:
+        """
+        bit flags
+        """
+    @property
+    def phi_d(self) -> float:
+        """
+        commanded roll [rad]
+        """
+    @property
+    def theta_d(self) -> float:
+        """
+        commanded pitch [rad]
+        """
+    @property
+    def thrust(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        thrust vector after the tilt and thrust limits [N], world frame
+        """
+    @property
+    def u1(self) -> float:
+        """
+        collective thrust |F| [N]
+        """
+    @property
+    def vel_err(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        v_sp - v [m/s]
+        """
+    @property
+    def vel_int(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        velocity integrator [m/s^2]
+        """
+    @property
+    def vel_sp(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        velocity setpoint [m/s]
+        """
+class PidAttitudeOutput:
+    """
+    Attitude half of a PidController step.
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('att_err', 'rate_sp', 'rate_err', 'rate_int', 'torque', 'flags')
+    def __copy__(self) -> PidAttitudeOutput:
+        ...
+    def __deepcopy__(self, memo: dict) -> PidAttitudeOutput:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def copy(self) -> PidAttitudeOutput:
+        """
+        A deep copy.
+        """
+    @property
+    def att_err(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        commanded - measured angles [rad]
+        """
+    @property
+    def flags(self) -> int:
+        """
+        bit flags
+        """
+    @property
+    def rate_err(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate error [rad/s]
+        """
+    @property
+    def rate_int(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate integrator [rad/s^2]
+        """
+    @property
+    def rate_sp(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        rate setpoint [rad/s]
+        """
+    @property
+    def torque(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        U2..U4 before the limits [N m]
+        """
+class PidOutput:
+    """
+    Output of PidController.step.
+    """
+    __hash__: typing.ClassVar[None] = None
+    _fields: typing.ClassVar[tuple] = ('u', 'u_unlimited', 'motor_thrust', 'position', 'attitude', 'psi_d', 'hover_thrust', 'hover_thrust_std', 'accel', 'rate_dot', 'flags', 'fault')
+    def __copy__(self) -> PidOutput:
+        ...
+    def __deepcopy__(self, memo: dict) -> PidOutput:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def copy(self) -> PidOutput:
+        """
+        A deep copy.
+        """
+    @property
+    def accel(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        filtered measured acceleration [m/s^2]
+        """
+    @property
+    def attitude(self) -> PidAttitudeOutput:
+        """
+        attitude half
+        """
+    @property
+    def fault(self) -> bool:
+        """
+        True when the step was rejected (safe output).
+        """
+    @property
+    def flags(self) -> int:
+        """
+        OR of every stage's flags
+        """
+    @property
+    def hover_thrust(self) -> float:
+        """
+        hover thrust used [N]
+        """
+    @property
+    def hover_thrust_std(self) -> float:
+        """
+        its std dev [N]
+        """
+    @property
+    def motor_thrust(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        per-motor thrusts [N]
+        """
+    @property
+    def position(self) -> PidPositionOutput:
+        """
+        position half
+        """
+    @property
+    def psi_d(self) -> float:
+        """
+        yaw setpoint [rad]
+        """
+    @property
+    def rate_dot(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        filtered rate derivative [rad/s^2]
+        """
+    @property
+    def u(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        U1 [N], U2, U3, U4 [N m]
+        """
+    @property
+    def u_unlimited(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        before limits and mixing
+        """
+class PidController:
+    """
+    The PID baseline: position P -> velocity PID -> thrust vector -> attitude P -> rate PID.
+    """
+    def __init__(self, params: PidParams = PidParams()) -> None:
+        ...
+    def reset(self) -> None:
+        """
+        Integrators to zero, hover thrust to hte.hover_thrust0.
+        """
+    def set_params(self, params: PidParams) -> None:
+        """
+        Validate and apply (resets every internal state); ParamError if invalid.
+        """
+    def step(self, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], ref: Reference, dt: typing.SupportsFloat | typing.SupportsIndex) -> PidOutput:
+        """
+        One control step for the 12-state x and the reference; a non-finite input or a bad dt returns the safe output (U1 = hover thrust, zero torques) with fault flags.
+        """
+    @property
+    def hover_thrust(self) -> float:
+        """
+        Current hover-thrust estimate [N].
+        """
+    @property
+    def m_hat(self) -> float:
+        """
+        hover_thrust / g [kg].
+        """
+    @property
+    def params(self) -> PidParams:
         """
         The parameters (a copy).
         """
@@ -2199,6 +2815,17 @@ class Measurement:
         """
     def __init__(self, params: MeasurementParams = MeasurementParams()) -> None:
         ...
+class ControllerKind(enum.IntEnum):
+    """
+    Which controller flies a SimConfig.
+    """
+    cascade: typing.ClassVar[ControllerKind]
+    pid: typing.ClassVar[ControllerKind]
+    @classmethod
+    def __new__(cls, value):
+        ...
+    def __format__(self, format_spec):
+        ...
 class PlantModel(enum.IntEnum):
     """
     Which model is the true plant.
@@ -2301,7 +2928,7 @@ class SimConfig:
     One closed-loop flight: true vehicle, controller, reference, mass profile, disturbance, integration and recording settings. Defaults: case 1.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement', 'plant_model', 'rigid_body')
+    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'controller_kind', 'pid', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement', 'plant_model', 'rigid_body')
     def __copy__(self) -> SimConfig:
         ...
     def __deepcopy__(self, memo: dict) -> SimConfig:
@@ -2351,6 +2978,14 @@ class SimConfig:
     def controller(self, value: CascadeParams) -> None:
         ...
     @property
+    def controller_kind(self) -> ControllerKind:
+        """
+        what flies: the cascade (controller) or the PID baseline (pid)
+        """
+    @controller_kind.setter
+    def controller_kind(self, value: ControllerKind) -> None:
+        ...
+    @property
     def disturbance(self) -> Disturbance:
         """
         disturbances Delta(t)
@@ -2397,6 +3032,14 @@ class SimConfig:
         """
     @measurement.setter
     def measurement(self, value: MeasurementParams) -> None:
+        ...
+    @property
+    def pid(self) -> PidParams:
+        """
+        the PID baseline's parameters (by reference)
+        """
+    @pid.setter
+    def pid(self, value: PidParams) -> None:
         ...
     @property
     def plant(self) -> VehicleParams:
