@@ -54,7 +54,7 @@ def test_same_seed_same_robustness_table_with_threads_and_dask(cluster: Any, thr
     ex = Executor(2, client, "test cluster")
     seen: list[int] = []
     on_dask = robustness.run_study(SETTINGS, executor=ex, chunk=2, progress=lambda r, n, t: seen.append(n))
-    assert seen == list(range(1, 13))  # progress on the client, one call per flight
+    assert seen == list(range(1, SETTINGS.samples * len(SETTINGS.controllers) + 1))  # one call per flight, on the client
     assert _plain(on_dask) == _plain(threaded)
     assert robustness.summarize(on_dask) == robustness.summarize(threaded)
     a = robustness.write_outputs(threaded, SETTINGS, tmp_path / "a", 1.0, figures=False)
