@@ -28,6 +28,7 @@
 
 #include "quavctl/quavctl.hpp"
 #include "quavctl/sim/sim.hpp"
+#include "quavctl/sim/flight_summary.hpp"
 
 namespace quavctl_py {
 
@@ -59,6 +60,10 @@ using DivergenceLimits = quavctl::sim::DivergenceLimits<double>;
 using MeasurementParams = quavctl::sim::MeasurementParams<double>;
 using RigidBodyParams = quavctl::sim::RigidBodyParams<double>;
 using SimConfig = quavctl::sim::SimConfig<double>;
+using PidPositionParams = quavctl::PidPositionParams<double>;
+using PidAttitudeParams = quavctl::PidAttitudeParams<double>;
+using HoverThrustParams = quavctl::HoverThrustParams<double>;
+using PidParams = quavctl::PidParams<double>;
 
 /// Array input: any 1-D or 2-D float64 array (any strides) maps without a copy;
 /// other dtypes and sequences are converted. A 1-D array arrives as (n, 1).
@@ -153,6 +158,7 @@ inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate(""
 inline Issues validate_rel(const Disturbance& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const DivergenceLimits& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const MeasurementParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const quavctl::sim::SummaryParams<double>& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const RigidBodyParams& s) { return issues_of(s.validate("")); }
 /// MassProfile: the header names t[k], m[k]; Python sees them as rows of `points`.
 inline Issues validate_rel(const MassProfile& s) {
@@ -164,6 +170,10 @@ inline Issues validate_rel(const MassProfile& s) {
   return out;
 }
 inline Issues validate_rel(const SimConfig& s) { return issues_of(s.validate()); }
+inline Issues validate_rel(const PidPositionParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const PidAttitudeParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const HoverThrustParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const PidParams& s) { return issues_of(s.validate()); }
 
 template <class S, class = void>
 struct has_validate : std::false_type {};
@@ -411,6 +421,7 @@ class StructBinder {
 
 void bind_params(py::module_& m);
 void bind_controllers(py::module_& m);
+void bind_pid(py::module_& m);
 void bind_sim(py::module_& m);
 
 }  // namespace quavctl_py

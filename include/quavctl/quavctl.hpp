@@ -23,3 +23,7 @@
 #include "quavctl/frames.hpp"
 #include "quavctl/autopilot_interface.hpp"
 #include "quavctl/split_rate.hpp"
+#include "quavctl/hover_thrust_estimator.hpp"
+#include "quavctl/pid_position.hpp"
+#include "quavctl/pid_attitude.hpp"
+#include "quavctl/pid_baseline.hpp"

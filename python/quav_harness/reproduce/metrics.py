@@ -32,6 +32,8 @@ __all__ = [
     "psi_rise_time",
     "compute_metrics",
     "bang_bang_rise_time",
+    "mass_events",
+    "MASS_STEP_KG",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -66,6 +68,16 @@ def wrap_angle(a: npt.ArrayLike) -> Array:
     w = np.mod(x + math.pi, 2.0 * math.pi) - math.pi
     w = np.where(w == -math.pi, math.pi, w)
     return np.asarray(w, dtype=float)
+
+
+def _roughness(t: np.ndarray, cols: Mapping[str, np.ndarray]) -> float | None:
+    """Mean |dU/dt| of the roll and pitch torques [N m/s]: how hard the law works the motors."""
+    if t.size < 2:
+        return None
+    dt = np.diff(t)
+    ok = dt > 0
+    rough = [np.mean(np.abs(np.diff(_arr(cols, k))[ok] / dt[ok])) for k in ("U2", "U3")]
+    return float(np.mean(rough))
 
 
 def derived_errors(cols: Mapping[str, Any]) -> dict[str, Array]:
@@ -203,6 +215,10 @@ def compute_metrics(
         "peak_abs_U2_Nm": float(np.max(np.abs(_arr(cols, "U2")))),
         "peak_abs_U3_Nm": float(np.max(np.abs(_arr(cols, "U3")))),
         "peak_abs_U4_Nm": float(np.max(np.abs(_arr(cols, "U4")))),
+        # beyond the paper (the baseline comparison): mass-estimate error and torque roughness
+        "rms_mass_err_after_5s_kg": (float(np.sqrt(np.mean(m_err[window_mask(t, AFTER)] ** 2)))
+                                     if np.any(window_mask(t, AFTER)) else None),
+        "torque_roughness_Nm_per_s": _roughness(t, cols),
     }
     return out
 
@@ -220,3 +236,29 @@ def bang_bang_rise_time(inertia: float, torque: float, step: float, lo: float = 
     s = abs(step)
     total = 2.0 * math.sqrt(s / a)
     return (total - math.sqrt(2.0 * (1.0 - hi) * s / a)) - math.sqrt(2.0 * lo * s / a)
+
+
+#: a change of the recorded mass larger than this between two samples is a step [kg]
+MASS_STEP_KG = 0.05
+
+
+def mass_events(t: npt.ArrayLike, m: npt.ArrayLike, step_kg: float = MASS_STEP_KG
+                ) -> tuple[list[int], list[tuple[int, int]]]:
+    """The mass steps and ramps of a recorded mass: the one detector of the harness.
+
+    Returns ``(steps, ramps)``: ``steps`` the sample indices ``i`` with |m[i+1] - m[i]| > step_kg
+    (the step is at t[i+1]); ``ramps`` the index spans ``(a, b)`` over which the mass changes
+    steadily (rate above 1e-4 kg/s, no step), samples a..b on the ramp.
+    """
+    tt = np.asarray(t, dtype=float)
+    mm = np.asarray(m, dtype=float)
+    if mm.size < 2:
+        return [], []
+    dm = np.diff(mm)
+    dt = np.diff(tt)
+    steps = [int(i) for i in np.flatnonzero(np.abs(dm) > step_kg)]
+    rate = np.divide(dm, dt, out=np.zeros_like(dm), where=dt > 0)
+    moving = (np.abs(rate) > 1e-4) & (np.abs(dm) <= step_kg)
+    edges = np.diff(np.concatenate(([0], moving.astype(np.int8), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return steps, [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]

@@ -1,8 +1,10 @@
 """``report.md``: every number the paper states beside ours, and why they differ.
 
-``write_report(out_dir, cases, variant)`` reads ``out_dir/case<N>/<controller>/``
-``{timeseries.csv, metrics.json}`` (and ``case<N>/scenario.json``, the effective
-scenario the harness wrote), and writes ``out_dir/report.md`` with
+``write_report(out_dir, cases, variant, recorded=...)`` takes the flights of
+``out_dir/case<N>/<controller>/`` from ``recorded`` (the runner's in-memory recordings,
+:mod:`quav_harness.reproduce.series`) or, for a folder flown earlier, from their
+``{timeseries.csv, metrics.json}``; with ``case<N>/scenario.json`` (the effective scenario
+the harness wrote) it writes ``out_dir/report.md`` with
 
 1. a header naming the variant that ran;
 2. the setup (step, disturbance, initial state, mass profiles, controllers, gains);
@@ -51,7 +53,7 @@ from .explanations import (
     z_drops,
     z_ramp_floor,
 )
-from .series import Run, controllers_in, load_run, nested_get
+from .series import Recorded, Run, controllers_in, load_run, nested_get
 
 REPORT_NAME = "report.md"
 
@@ -77,7 +79,8 @@ FIGURES: tuple[tuple[str, str], ...] = (
     ("fig_inputs.png", "control inputs U1..U4"),
 )
 
-CASE_CONTROLLERS: dict[int, tuple[str, ...]] = {1: ("asmc-arsmc",), 2: ("asmc-arsmc",), 3: pv.CONTROLLERS}
+CASE_CONTROLLERS: dict[int, tuple[str, ...]] = {1: ("asmc-arsmc",), 2: ("asmc-arsmc",),
+                                                3: (*pv.CONTROLLERS, pv.BASELINE)}
 
 
 # --------------------------------------------------------------------------------------
@@ -181,10 +184,10 @@ def _max_of(d: Any, keys: Sequence[str]) -> float | None:
 # --------------------------------------------------------------------------------------
 
 
-def load_case_runs(out_dir: Path, case: int) -> dict[str, Run]:
+def load_case_runs(out_dir: Path, case: int, recorded: Recorded | None = None) -> dict[str, Run]:
     case_dir = out_dir / f"case{case}"
     order = CASE_CONTROLLERS.get(case, pv.CONTROLLERS)
-    return {c: load_run(case_dir, c, REPORT_COLUMNS) for c in controllers_in(case_dir, order)}
+    return {c: load_run(case_dir, c, REPORT_COLUMNS, recorded) for c in controllers_in(case_dir, order, recorded)}
 
 
 def load_scenario_dict(out_dir: Path, case: int) -> tuple[dict[str, Any] | None, str]:
@@ -451,6 +454,42 @@ def _table4(runs: Mapping[str, Run], tuned: Mapping[str, Run] | None = None, jz:
         notes += _diverged_note(*tuned.values())
         extra = _yaw_limit_note(tuned, jz)
     return ["### Case 3, Table 4", "", *notes, *_table(head, rows), "", *extra]
+
+
+def _baseline_table(runs: Mapping[str, Run]) -> list[str]:
+    """Case 3 beyond the paper: the three laws and the PID baseline side by side (from the runs)."""
+    order = [c for c in (*pv.CONTROLLERS, pv.BASELINE) if c in runs]
+    if pv.BASELINE not in runs:
+        return []
+
+    def norm3(d: Any) -> float | None:
+        if not isinstance(d, Mapping):
+            return None
+        v = [_fnum(d.get(a)) for a in "xyz"]
+        return None if any(x is None for x in v) else math.sqrt(sum(x * x for x in v if x is not None))
+
+    quantities: list[tuple[str, Any]] = [
+        ("RMS position error after 5 s, |(x, y, z)| [m]", lambda r: norm3(r.metrics.get("rms_pos_err_after_5s_m"))),
+        ("max abs position error after 5 s, worst axis [m]",
+         lambda r: _max_of(r.metrics.get("max_abs_pos_err_after_5s_m") or {}, "xyz")),
+        ("max abs z error in 10-13 s (the mass step at 10 s) [m]",
+         lambda r: _fnum((r.metrics.get("max_abs_z_err_m") or {}).get("10-13"))),
+        ("RMS mass-estimate error after 5 s [kg] (PID: T_h / g)",
+         lambda r: _fnum(r.metrics.get("rms_mass_err_after_5s_kg"))),
+        ("yaw rise time [s]", lambda r: _fnum(r.metrics.get("psi_rise_time_s"))),
+        ("torque roughness, mean abs dU2/dt, dU3/dt [N m/s]",
+         lambda r: _fnum(r.metrics.get("torque_roughness_Nm_per_s"))),
+        ("peak abs roll torque U2 [N m]", lambda r: _fnum(r.metrics.get("peak_abs_U2_Nm"))),
+    ]
+    head = ["Quantity", *[pv.controller_label(c) for c in order]]
+    rows = []
+    for label, get in quantities:
+        rows.append([label, *[("diverged" if runs[c].diverged else num(get(runs[c]))) for c in order]])
+    return ["### Case 3 beyond the paper: the PID baseline", "",
+            "The PX4-style cascaded PID (`pid`, docs/controllers.md; gains designed on the linear model by "
+            "`quav-harness linear`) flies the same plant, reference, mass profile, disturbance and limits as the "
+            "paper's three controllers. Its column is **not in the paper**: there is no paper value to compare with.",
+            "", *_diverged_note(*runs.values()), *_table(head, rows), ""]
 
 
 def _yaw_limit_note(tuned: Mapping[str, Run], jz: float) -> list[str]:
@@ -1014,14 +1053,16 @@ def _figures(out_dir: Path, cases: Sequence[int]) -> list[str]:
 
 
 def build_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None,
-                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None) -> str:
+                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None,
+                 recorded: Recorded | None = None) -> str:
     """The report text (see module doc); ``attribution`` None = only for the as-printed variant.
 
     ``tuned_dir``: a folder with ``case<N>/`` flown with tuned gains (a column in the case tables);
-    ``gains_note``: say in the header which gains flew when they are not Table 2's.
+    ``gains_note``: say in the header which gains flew when they are not Table 2's;
+    ``recorded``: the flights of this process, by folder (the others are read from their files).
     """
     out_dir = Path(out_dir)
-    runs: dict[int, dict[str, Run]] = {case: load_case_runs(out_dir, case) for case in cases}
+    runs: dict[int, dict[str, Run]] = {case: load_case_runs(out_dir, case, recorded) for case in cases}
     scen = {case: load_scenario_dict(out_dir, case) for case in cases}
     gains = {case: gains_from_scenario(*scen[case]) for case in cases}
 
@@ -1031,7 +1072,7 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
                   "that flew.", ""]
     tuned_runs: dict[int, dict[str, Run]] = {}
     if tuned_dir is not None:
-        tuned_runs = {case: load_case_runs(Path(tuned_dir), case) for case in cases
+        tuned_runs = {case: load_case_runs(Path(tuned_dir), case, recorded) for case in cases
                       if (Path(tuned_dir) / f"case{case}").is_dir()}
         if tuned_runs:
             lines += [f"**Tuned gains:** the case 1, case 2 and Table 4 tables add a column for the same cases flown "
@@ -1055,6 +1096,7 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
             inertia = nested_get(d3, "vehicle", "inertia") if d3 else None
             jz = _fnum(inertia[2]) or jz if isinstance(inertia, list) and len(inertia) == 3 else jz
         lines += _table4(r3s, tuned_runs.get(3) or None, jz)
+        lines += _baseline_table(r3s)
     for case in cases:
         if case not in (1, 2, 3) and runs.get(case):
             lines += [f"### Case {case} (user scenario: no paper values)", ""]
@@ -1128,11 +1170,11 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
 
 
 def write_report(out_dir: Path, cases: list[int], variant: str, attribution: bool | None = None,
-                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None
-                 ) -> Path:
-    """Write ``out_dir/report.md``; return its path (``tuned_dir``, ``gains_note``: see build_report)."""
+                 tuned_dir: Path | None = None, gains_note: str | None = None, tuned_label: str | None = None,
+                 recorded: Recorded | None = None) -> Path:
+    """Write ``out_dir/report.md``; return its path (``tuned_dir``, ``gains_note``, ``recorded``: see build_report)."""
     out_dir = Path(out_dir)
-    text = build_report(out_dir, cases, variant, attribution, tuned_dir, gains_note, tuned_label)
+    text = build_report(out_dir, cases, variant, attribution, tuned_dir, gains_note, tuned_label, recorded)
     path = out_dir / REPORT_NAME
     path.write_text(text, encoding="utf-8")
     return path
