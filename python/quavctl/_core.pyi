@@ -1417,7 +1417,7 @@ class flag:
     NON_FINITE_OUTPUT: typing.ClassVar[int] = 128
     NON_FINITE_REFERENCE: typing.ClassVar[int] = 2
     NON_FINITE_STATE: typing.ClassVar[int] = 1
-    RATE_LIMIT: typing.ClassVar[int] = 65536
+    RATE_LIMIT: typing.ClassVar[int] = 131072
     SAT_MASK: typing.ClassVar[int] = 3840
     SAT_U1: typing.ClassVar[int] = 256
     SAT_U2: typing.ClassVar[int] = 512
@@ -1425,7 +1425,7 @@ class flag:
     SAT_U4: typing.ClassVar[int] = 2048
     TILT_LIMIT: typing.ClassVar[int] = 4096
     UZ_GUARD: typing.ClassVar[int] = 8
-    VEL_LIMIT: typing.ClassVar[int] = 32768
+    VEL_LIMIT: typing.ClassVar[int] = 65536
     @staticmethod
     def names(flags: typing.SupportsInt | typing.SupportsIndex) -> list[str]:
         """

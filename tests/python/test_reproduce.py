@@ -32,6 +32,8 @@ except ImportError:  # pragma: no cover
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(not HAVE_EXT, reason="the quavctl extension is not built")]
 
 FLIGHTS = [(1, "asmc-arsmc"), (2, "asmc-arsmc"), (3, "asmc-arsmc"), (3, "asmc-smc"), (3, "asmc-bsmc")]
+# case 3 also flies the PID baseline (beyond the paper; its own tests: test_linear.py, test_pid_baseline.cpp)
+N_RUNS = len(FLIGHTS) + 1
 PSI_D = math.pi / 6
 
 
@@ -125,14 +127,14 @@ def test_reproduce_exits_0_and_writes_every_flight(consistent: Run):
         assert (d / "timeseries.csv").stat().st_size > 1_000_000
         assert (d / "metrics.json").is_file()
     assert sorted(p.name for p in (consistent.out / "case3").iterdir() if p.is_dir()) == sorted(
-        ["asmc-arsmc", "asmc-bsmc", "asmc-smc"])
+        ["asmc-arsmc", "asmc-bsmc", "asmc-smc", "pid"])
     assert [p.name for p in (consistent.out / "case1").iterdir() if p.is_dir()] == ["asmc-arsmc"]
 
 
 def test_reproduce_shows_progress_and_total_wall_time(consistent: Run):
     lines = consistent.stdout.splitlines()
-    for k in range(1, 6):
-        assert any(ln.startswith(f"[{k}/5] ") for ln in lines), consistent.stdout
+    for k in range(1, N_RUNS + 1):
+        assert any(ln.startswith(f"[{k}/{N_RUNS}] ") for ln in lines), consistent.stdout
     assert any(ln.startswith("total wall time: ") and ln.endswith(" s") for ln in lines)
     labels = {f"case{c}/{ctl}" for c, ctl in FLIGHTS}
     assert labels <= {ln.split(" ")[1].rstrip(":") for ln in lines if ln.startswith("[")}
@@ -150,7 +152,7 @@ def test_reproduce_calls_the_figure_and_report_interfaces(consistent: Run):
     assert consistent.calls["plot_case"] == [
         (out / "case1", 1, ["asmc-arsmc"]),
         (out / "case2", 2, ["asmc-arsmc"]),
-        (out / "case3", 3, ["asmc-smc", "asmc-bsmc", "asmc-arsmc"]),
+        (out / "case3", 3, ["asmc-smc", "asmc-bsmc", "asmc-arsmc", "pid"]),
     ]
     assert consistent.calls["write_report"] == [(out, [1, 2, 3], "consistent")]
 
@@ -279,4 +281,5 @@ def test_as_printed_reports_divergence_with_its_time(printed: Run, case: int, ct
 
 def test_as_printed_run_is_fast(printed: Run):
     assert printed.wall < 30.0
-    assert "5 in" in printed.stdout and "(5 diverged)" in printed.stdout
+    # the five paper flights diverge as printed; the PID baseline has no printed form and flies
+    assert f"{N_RUNS} in" in printed.stdout and "(5 diverged)" in printed.stdout
