@@ -82,8 +82,8 @@ TYPED_TEST(SplitRateTest, SameOutputAsTheCascadeAtOneRate) {
   EXPECT_TRUE(seen & (flag::kSatU2 | flag::kSatU4));  // the limits were active at some point
 }
 
-// Position at 100 Hz, attitude at 500 Hz: within 20 % of both at 500 Hz; and at the
-XX
+// Position at 100 Hz, attitude at 500 Hz: within 20 % of the single-rate run at 500 Hz,
+// which itself stays at Table 2's 0.196 m.
 TEST(SplitRate, Case1PositionAt100HzAttitudeAt500Hz) {
   const CascadeParams<double> p;
   const double single = split_flight(10, 10, p), split = split_flight(50, 10, p);
