@@ -25,8 +25,10 @@ torque moves a 250-step mean by 3e-6) and 0.2 (M4F, software double has no FMA).
 double floor covers cancellation: U4 at t = 0 on the M7 differs from the host's by 1,400
 ulp of its scale (terms ~10^3 times the result cancel), where the long-double envelope is
 near zero. The sampled torques U2, U3 switch sign around zero from sample to sample (a
-sliding-mode law), so their sample tolerance is as wide as that switching; the states and
-the mean torques are the sharp part of the check. A wrong result (a miscompiled law, a
+sliding-mode law), so their sample tolerance covers one switch out of phase (twice the
+largest |U2|, |U3| after 1 s; their 250-step means: one flipped step), which the emulated
+run hits with the TD's step-mean acceleration (issue 10); the states, U1, U4 and the mean
+U1, U4 are the sharp part of the check. A wrong result (a miscompiled law, a
 broken FPU set-up) moves the trace by far more than these tolerances.
 """
 from __future__ import annotations
@@ -117,6 +119,15 @@ def main() -> int:
         scale = [max(abs(r[1 + j]) for r in host) for j in range(ncol)]
         envelope = [max(abs(a[1 + j] - b[1 + j]) for a, b in zip(host, wider)) for j in range(ncol)]
         tol[scalar] = [factor[scalar] * envelope[j] + floor_ulps[scalar] * eps[scalar] * scale[j] for j in range(ncol)]
+        # The roll and pitch torques switch sign from step to step once settled (the
+        # sliding-mode law): a sample taken one switch out of phase differs by twice the
+        # switching amplitude, and a 250-step mean by that over 250 per flipped step. Their
+        # tolerance covers one flip (amplitude: the largest |U| on the host after 1 s).
+        for k in ("U2", "U3"):
+            j, jm = COLUMNS.index(k), COLUMNS.index(f"mean {k}")
+            amp = max(abs(r[1 + j]) for r in host if r[0] >= 1.0)
+            tol[scalar][j] = max(tol[scalar][j], 2.0 * amp)
+            tol[scalar][jm] = max(tol[scalar][jm], 2.0 * 2.0 * amp / 250.0)
         print(f"host {scalar} vs wider, max |diff| per column: " +
               ", ".join(f"{c} {e:.2g}" for c, e in zip(COLUMNS, envelope)))
     host_res = {"float": result_fields(hf_res), "double": result_fields(hd_res)}
