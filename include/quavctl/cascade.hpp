@@ -266,11 +266,11 @@ class CascadeController {
       fl |= arsmc_.integrate(att_rates_, dt, scale, reseat);
     }
     if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) td_pos_[i].set_state(pos_next[i]);
-    td_att_[0].set_state(att_next[0]);
-    td_att_[1].set_state(att_next[1]);
+      for (int i = 0; i < 3; ++i) td_pos_[i].commit(pos_next[i], dt);
+    td_att_[0].commit(att_next[0], dt);
+    td_att_[1].commit(att_next[1], dt);
     if (p_.td_on_yaw) {
-      td_att_[2].set_state(att_next[2]);
+      td_att_[2].commit(att_next[2], dt);
       yaw_in_ = pending_psi_;
     }
     out_.flags |= fl;
@@ -309,7 +309,7 @@ class CascadeController {
     }
     y = td.value();
     yd = td.rate();
-    ydd = td.accel();
+    ydd = td.reference_accel();  // x3's mean over the last step by default (tracking_differentiator.hpp)
   }
 
   /// Hover thrust from the current mass estimate, zero torques, through the same

@@ -8,9 +8,21 @@
 // and the printed form is unstable on its own. PrintedForms::td_eps_cubed
 // selects the printed form. Every fractional power is sign-preserving.
 // Integration: one RK4 step per call with v held over the step.
+// The acceleration reference (reference_accel()): x2's increment over the last step
+// divided by dt, the mean of x3 over that step, by default (TdParams::step_mean_accel);
+// x3 itself when it is false (the paper's reading). Why: at a control step dt the
+// explicit step of (5) does not resolve the stiff x3 mode (its gain grows like
+// |eps^2 x3|^(-2/5) near zero), so the sampled x3 sits on a spurious offset or a
+// period-2 cycle whose size grows roughly as (dt/eps)^2.5: at eps = 0.04 s and
+// dt = 2 ms, an offset of up to 0.8 rad/s^2 lasting seconds where the true acceleration
+// is 0.05 (docs/rates.md). The
+// attitude loop feeds it forward as J x3 (eq. 18), a torque disturbance that made
+// Table 2's gains rate-sensitive and non-monotonic (case 1: 0.48 m at 500 Hz, 0.20 m
+// at 250 Hz). The step mean is the acceleration consistent with the x2 samples the
+// loop tracks; x1 and x2 are unchanged. At dt = 1e-4 s both readings agree.
 // Cost: the constants (2^(3/5) 4, eps^3 and the z3 scale) are folded when the
 // parameters are set. next() computes the step without committing it, so a caller can
-// check the result before keeping it (set_state()).
+// check the result before keeping it (commit()).
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +37,7 @@ namespace quavctl {
 template <class T>
 struct TdParams {
   T eps = T(0.04);  ///< time scale epsilon of eq. (5) [s]
+  bool step_mean_accel = true;  ///< reference_accel(): mean of x3 over the last step (true) or x3 (false)
 
   ValidationReport validate(const char* prefix = "td") const noexcept {
     ValidationReport r;
@@ -59,6 +72,7 @@ class TrackingDifferentiator {
   /// Start at v0 with zero derivative estimates.
   void reset(T v0) noexcept {
     x_ << v0, T(0), T(0);
+    a_mean_ = T(0);
     initialized_ = true;
   }
   void reset() noexcept { initialized_ = false; }
@@ -69,6 +83,11 @@ class TrackingDifferentiator {
   T value() const noexcept { return x_[0]; }
   T rate() const noexcept { return x_[1]; }
   T accel() const noexcept { return x_[2]; }
+  /// (x2 after - x2 before) / dt of the last step: the mean of x3 over it (0 after reset).
+  T mean_accel() const noexcept { return a_mean_; }
+  /// The acceleration reference a loop should use: mean_accel() or, with
+  /// TdParams::step_mean_accel false, accel() (x3).
+  T reference_accel() const noexcept { return p_.step_mean_accel ? a_mean_ : x_[2]; }
 
   /// Right-hand side of eq. (5) for input v.
   Vec3 derivative(const Vec3& x, T v) const noexcept {
@@ -92,16 +111,19 @@ class TrackingDifferentiator {
     return x0 + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
   }
 
-  /// Take x as the state (from next()).
-  void set_state(const Vec3& x) noexcept {
+  /// Take x, what next(v, dt) returned, as the state after a step of dt; the step mean
+  /// of x3 is the x2 increment over it / dt (from x2 = 0 if the TD was uninitialized).
+  void commit(const Vec3& x, T dt) noexcept {
+    const T x2_before = initialized_ ? x_[1] : T(0);
     x_ = x;
+    a_mean_ = (x_[1] - x2_before) / dt;
     initialized_ = true;
   }
 
   /// Advance over dt with the input v held; returns the new (x1, x2, x3).
   /// An uninitialized TD starts at v (reset(v)) before the step.
   const Vec3& step(T v, T dt) noexcept {
-    set_state(next(v, dt));
+    commit(next(v, dt), dt);
     return x_;
   }
 
@@ -117,6 +139,7 @@ class TrackingDifferentiator {
   bool eps_cubed_ = false;
   T k1_ = T(0), e3_ = T(1), z3_scale_ = T(0);
   Vec3 x_ = Vec3::Zero();
+  T a_mean_ = T(0);
   bool initialized_ = false;
 };
 

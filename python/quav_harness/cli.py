@@ -8,6 +8,7 @@
     quav-harness tune SCENARIO.toml ...  (see quav-harness tune --help, docs/tuning.md)
     quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S]  (docs/robustness.md)
     quav-harness longflight [--out DIR] [--hours H]                          (docs/robustness.md)
+    quav-harness linear [--out DIR] [--wc-rate W] [--ratio R] [--delay S]   (docs/controllers.md)
 
 Exit status: 0 success (a diverging flight is a result, not a failure; a
 missing figures/report module is a warning), 1 when making the figures or the
@@ -69,7 +70,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="quav-harness",
                      description="Reproduce and explore the ASMC/ARSMC cascaded quadrotor controller.")
-    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune,robustness,longflight}",
+    sub = parser.add_subparsers(dest="command", metavar="{reproduce,run,bounds,tune,robustness,longflight,linear}",
                                 parser_class=OneLineParser)
     sub.required = True
 
@@ -112,6 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
                    add_help=False)
     sub.add_parser("longflight", help="an hour of flight: adaptation drift with and without bounds "
                                       "(quav-harness longflight --help)", add_help=False)
+    sub.add_parser("linear", help="the PID baseline's linear design: margins and rise times per loop "
+                                  "(quav-harness linear --help)", add_help=False)
     return parser
 
 
@@ -201,8 +204,11 @@ def _note(msg: str) -> None:
     print(msg, file=sys.stderr if bad else sys.stdout, flush=True)
 
 
-def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[str]]:
-    """plot_case for every case folder; (ok, messages). A missing module is not a failure."""
+def _figures(case_dirs: list[tuple[Path, int, list[str]]], recorded: Any = None) -> tuple[bool, list[str]]:
+    """plot_case for every case folder; (ok, messages). A missing module is not a failure.
+
+    ``recorded``: the flights of this run in memory (folder -> Run), so nothing is read back.
+    """
     try:
         from quav_harness.reproduce import figures
     except ImportError as exc:
@@ -211,7 +217,7 @@ def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[s
     ok = True
     for case_dir, case, controllers in case_dirs:
         try:
-            paths = figures.plot_case(case_dir, case, controllers)
+            paths = figures.plot_case(case_dir, case, controllers, recorded=recorded)
             msgs.append(f"figures: {len(paths)} written in {case_dir}")
         except Exception as exc:  # report and go on: the flights' files are written
             ok = False
@@ -219,14 +225,14 @@ def _figures(case_dirs: list[tuple[Path, int, list[str]]]) -> tuple[bool, list[s
     return ok, msgs
 
 
-def _report(out_dir: Path, cases: list[int], variant: str, **tuned: Any) -> tuple[bool, str]:
+def _report(out_dir: Path, cases: list[int], variant: str, recorded: Any = None, **tuned: Any) -> tuple[bool, str]:
     try:
         from quav_harness.reproduce import report
     except ImportError as exc:
         return True, f"warning: report skipped: quav_harness.reproduce.report is not available ({exc})"
     try:
         # the tuned keywords only when tuned gains flew (the paper-gains call is unchanged)
-        path = report.write_report(out_dir, cases, variant, **tuned)
+        path = report.write_report(out_dir, cases, variant, recorded=recorded, **tuned)
     except Exception as exc:
         return False, f"report failed: {type(exc).__name__}: {exc}"
     return True, f"report: {path}"
@@ -284,15 +290,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
           flush=True)
     status = EXIT_OK
     if not args.no_figures:
-        ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios])
+        from quav_harness.reproduce.runner import recorded_runs
+
+        rec = recorded_runs(outcomes)
+        ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios], rec)
         for m in msgs:
             _note(m)
         if gains == "paper":
-            ok_r, msg_r = _report(args.out, cases, variant)
+            ok_r, msg_r = _report(args.out, cases, variant, rec)
         elif gains == "tuned":
-            ok_r, msg_r = _report(args.out, cases, variant, gains_note=f"the tuned preset `{preset_path}`")
+            ok_r, msg_r = _report(args.out, cases, variant, rec, gains_note=f"the tuned preset `{preset_path}`")
         else:
-            ok_r, msg_r = _report(args.out, cases, variant, tuned_dir=args.out / "tuned",
+            ok_r, msg_r = _report(args.out, cases, variant, rec, tuned_dir=args.out / "tuned",
                                   tuned_label=f"`{preset_path}`")
         _note(msg_r)
         if not (ok and ok_r):
@@ -326,7 +335,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"results in {folder}", flush=True)
     status = EXIT_OK
     if not args.no_figures:
-        ok, msgs = _figures([(folder, 0, list(sc.controllers))])
+        from quav_harness.reproduce.runner import recorded_runs
+
+        ok, msgs = _figures([(folder, 0, list(sc.controllers))], recorded_runs(outcomes))
         for m in msgs:
             _note(m)
         if not ok:
@@ -355,7 +366,7 @@ def _cmd_tune(argv: list[str]) -> int:
 
 
 def _cmd_module(name: str, argv: list[str]) -> int:
-    """``quav-harness robustness|longflight ...``: quav_harness.<name>.cli_main."""
+    """``quav-harness robustness|longflight|linear ...``: quav_harness.<name>.cli_main."""
     import importlib
 
     try:
@@ -368,7 +379,7 @@ def _cmd_module(name: str, argv: list[str]) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
-    if args_list and args_list[0] in ("robustness", "longflight"):
+    if args_list and args_list[0] in ("robustness", "longflight", "linear"):
         return _cmd_module(args_list[0], args_list[1:])
     if args_list and args_list[0] == "bounds":
         return _cmd_bounds(args_list[1:])

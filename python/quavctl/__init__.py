@@ -3,7 +3,8 @@
 The C++ library (include/quavctl) in double precision, from the extension module
 ``quavctl._core``: parameter structs (validated when set; invalid values raise
 :class:`ParamError`, a ``ValueError``), the plant of eq. (4), the control loops and
-the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`).
+the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`, and
+:func:`simulate_batch` for many flights on a C++ thread pool).
 """
 
 from quavctl._core import (
@@ -44,16 +45,27 @@ from quavctl._core import (
     Simulator,
     SineSeries,
     SmcParams,
+    SummaryParams,
     TdParams,
     TrackingDifferentiator,
     Trajectory,
     VehicleParams,
+    ControllerKind,
+    HoverThrustParams,
+    PidAttitudeOutput,
+    PidAttitudeParams,
+    PidController,
+    PidOutput,
+    PidParams,
+    PidPositionOutput,
+    PidPositionParams,
     column_names,
     desired_attitude,
     flag,
     simulate,
     __version__,
 )
+from quavctl.batch import simulate_batch
 
 __all__ = [
     "ActuatorLimits",
@@ -93,6 +105,7 @@ __all__ = [
     "Simulator",
     "SineSeries",
     "SmcParams",
+    "SummaryParams",
     "TdParams",
     "TrackingDifferentiator",
     "Trajectory",
@@ -101,5 +114,15 @@ __all__ = [
     "desired_attitude",
     "flag",
     "simulate",
+    "simulate_batch",
     "__version__",
+    "ControllerKind",
+    "HoverThrustParams",
+    "PidAttitudeOutput",
+    "PidAttitudeParams",
+    "PidController",
+    "PidOutput",
+    "PidParams",
+    "PidPositionOutput",
+    "PidPositionParams",
 ]

@@ -49,6 +49,9 @@ endforeach()
 foreach(t IN LISTS quavctl_component_tests)
   quavctl_add_gtest(${t})
 endforeach()
+# The batch simulator runs a std::thread pool.
+find_package(Threads REQUIRED)
+target_link_libraries(test_batch PRIVATE Threads::Threads)
 
 # Heap-free hot loop: global operator new/delete replaced by counting versions, and
 # Eigen's own runtime malloc check (EIGEN_RUNTIME_NO_MALLOC) armed around the steps.
@@ -71,7 +74,7 @@ add_test(NAME example_autopilot_loop_installed
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example_install_test
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_example.cmake)
-set_tests_properties(example_autopilot_loop_installed PROPERTIES TIMEOUT 300)
+set_tests_properties(example_autopilot_loop_installed PROPERTIES TIMEOUT 600)  # two builds and four 30 s flights on a loaded 2-core machine
 
 # Golden replay (golden_replay.hpp): record_golden writes tests/data/golden_*.bin (by hand,
 # not a test); test_golden_replay (picked up by the glob above) reads them from here.

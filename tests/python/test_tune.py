@@ -288,6 +288,7 @@ def test_a_bad_space_or_objective_file_exits_2(tmp_path: Path) -> None:
 
 # ----------------------------------------------------------------- a small study (CI-sized)
 
+@pytest.mark.slow
 @needs_ext
 @needs_optuna
 def test_small_study_improves_on_the_starting_gains_and_resumes(tmp_path: Path, capsys) -> None:
@@ -386,15 +387,17 @@ def test_reproduce_gains_both_writes_tuned_runs_and_asks_for_the_column(tmp_path
     import quav_harness.reproduce
 
     calls: list[tuple] = []
+    seen: list[list[Path]] = []
     report = types.ModuleType("quav_harness.reproduce.report")
 
-    def write_report(out_dir, cases, variant, **kw):
+    def write_report(out_dir, cases, variant, recorded=None, **kw):
         calls.append((out_dir, list(cases), variant, kw))
+        seen.append(sorted(recorded or {}))
         return out_dir / "report.md"
 
     report.write_report = write_report  # type: ignore[attr-defined]
     figures = types.ModuleType("quav_harness.reproduce.figures")
-    figures.plot_case = lambda case_dir, case, controllers: []  # type: ignore[attr-defined]
+    figures.plot_case = lambda case_dir, case, controllers, recorded=None: []  # type: ignore[attr-defined]
     for name, mod in (("report", report), ("figures", figures)):
         monkeypatch.setitem(sys.modules, f"quav_harness.reproduce.{name}", mod)
         monkeypatch.setattr(quav_harness.reproduce, name, mod, raising=False)
@@ -402,6 +405,10 @@ def test_reproduce_gains_both_writes_tuned_runs_and_asks_for_the_column(tmp_path
     assert cli.main(["reproduce", "--case", "1", "--gains", "both", "--dt", "5e-4", "--out", str(out), "-q"]) == 0
     assert calls == [(out, [1], "consistent", {"tuned_dir": out / "tuned",
                                                "tuned_label": f"`{builtin_preset_path('paper-vehicle-tuned')}`"})]
+    # the report gets both sets of flights in memory (one data path)
+    assert seen == [sorted(out / d / "case1" / c for d in ("", "tuned") for c in ("asmc-arsmc", "asmc-smc",
+                                                                                    "asmc-bsmc")
+                           if (out / d / "case1" / c).is_dir())]
     paper = json.loads((out / "case1" / "scenario.json").read_text())
     tuned = json.loads((out / "tuned" / "case1" / "scenario.json").read_text())
     assert paper["controller"]["asmc"]["c1"] == 6.0  # Table 2
@@ -491,3 +498,32 @@ def test_shipped_preset_holds_up_on_the_holdout_scenarios() -> None:
             assert f.ratios[term] <= 1.0, (f.scenario, term, f.values[term])
         assert max(f.usage.values()) <= 1.0, (f.scenario, f.usage)
         assert f.values["mass"] <= 1.03 * f.details["mass_floor_kg"]
+
+
+@needs_ext
+def test_relaxed_scenarios_and_the_rotor_clip_constraint(tmp_path: Path) -> None:
+    # a rigid-body file with 50 ms of motor lag, flown once as a primary scenario and once relaxed x4
+    from quav_harness.tune.study import evaluate_gains, prepare_scenarios
+
+    src = (Path(str(builtin_preset_path("paper-vehicle-tuned"))).parents[1]
+                                        / "cases" / "case1.toml").read_text()
+    text = src + '\n[plant]\nmodel = "rigid_body"\nmotor_tau = 0.05\n'
+    f = tmp_path / "case1-lag.toml"
+    f.write_text(text)
+    obj = Objective()
+    scen = prepare_scenarios([str(f)], obj, dt=5e-4, duration=6.0, relaxed=[str(f)], relax=4.0)
+    assert [ts.relax for ts in scen] == [1.0, 4.0] and scen[1].label == "case1-2"
+    ev = evaluate_gains({}, scen, obj)
+    primary, relaxed = ev.flights
+    assert primary.values == relaxed.values  # the same flight ...
+    for k, r in primary.ratios.items():      # ... scored against targets four times looser
+        assert relaxed.ratios[k] == pytest.approx(r / 4.0, rel=1e-12)
+    # the rigid body reports the share of plant steps with a rotor clipped, as a constraint
+    assert 0.0 <= primary.constraint_values["rotor_clip"] <= 1.0
+    assert primary.usage["rotor_clip"] == pytest.approx(primary.constraint_values["rotor_clip"]
+                                                        / obj.constraints.rotor_clip_max)
+    # eq. (4) has no rotors: no such constraint
+    ev0 = evaluate_gains({}, prepare_scenarios(["case1"], obj, dt=5e-4, duration=6.0), obj)
+    assert "rotor_clip" not in ev0.flights[0].usage
+    with pytest.raises(ValueError, match="--relax = 0.5 is outside the allowed range"):
+        prepare_scenarios(["case1"], obj, relaxed=["case1"], relax=0.5)

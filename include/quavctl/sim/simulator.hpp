@@ -17,17 +17,24 @@
 // controller sees the state through `measurement` (noise, delay; none by default). The run stops early, with
 // `diverged` set and the time and reason recorded, when the state is not finite,
 // the position error exceeds max_pos_err, |phi| or |theta| exceeds max_tilt, or a
-// rate exceeds max_rate. This is simulation code: it allocates its result buffer
+// rate exceeds max_rate. `controller_kind` selects what flies: the cascade (`controller`)
+// or the PID baseline (`pid`, pid_baseline.hpp); the baseline's output is recorded in the
+// same columns (phi_cmd/theta_cmd its attitude command, *_ref its attitude command and
+// rate setpoint, Ux..Uz its thrust vector, m_hat = T_h / g, dhat = (T_h / g) i_v the
+// velocity integrator as a force, e_* and edot_* its attitude and rate errors; columns
+// of the sliding-mode laws stay zero). This is simulation code: it allocates its result buffer
 // once per run, before the loop.
 #pragma once
 
 #include <Eigen/Core>
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include "quavctl/cascade.hpp"
+#include "quavctl/pid_baseline.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/sim/disturbance.hpp"
 #include "quavctl/sim/mass_profile.hpp"
@@ -55,6 +62,8 @@ struct DivergenceLimits {
   }
 };
 
+/// Which controller flies the simulation.
+enum class ControllerKind : int { kCascade = 0, kPid = 1 };
 /// Which model is the true plant.
 enum class PlantModel : int { kPaper = 0, kRigidBody = 1 };
 
@@ -63,6 +72,8 @@ struct SimConfig {
   using State = typename Plant<T>::State;
   VehicleParams<T> plant{};          ///< the true vehicle (its mass is replaced by `mass`)
   CascadeParams<T> controller{};     ///< controller gains, nominal model and printed forms
+  ControllerKind controller_kind = ControllerKind::kCascade;  ///< the cascade or the PID baseline
+  PidParams<T> pid{};                ///< the PID baseline (used when controller_kind is kPid)
   Trajectory<T> trajectory = Trajectory<T>::case1();
   MassProfile<T> mass = MassProfile<T>::case1();
   Disturbance<T> disturbance = Disturbance<T>::sines();
@@ -82,6 +93,11 @@ struct SimConfig {
   ValidationReport validate() const noexcept {
     ValidationReport r = plant.validate("plant");
     r.merge(controller.validate(), "controller");
+    r.merge(pid.validate(), "pid");
+    const int kind = int(controller_kind);
+    if (kind < 0 || kind > 1) r.add("", "controller_kind", "{0 cascade, 1 pid}", double(kind));
+    const bool pid_flies = controller_kind == ControllerKind::kPid;
+    const T dt_max = pid_flies ? pid.dt_max : controller.dt_max;
     r.merge(trajectory.validate());
     r.merge(mass.validate());
     r.merge(disturbance.validate());
@@ -92,8 +108,9 @@ struct SimConfig {
       r.add("", "plant_model", "{paper, rigid_body}", double(int(plant_model)));
     if (!(std::isfinite(dt) && dt > T(0) && dt <= T(0.01))) r.add("", "dt", "(0, 0.01]", double(dt));
     if (control_every < 1 || control_every > 1000) r.add("", "control_every", "[1, 1000]", double(control_every));
-    else if (std::isfinite(dt) && T(control_every) * dt > controller.dt_max)  // every controller step would fault
-      r.add("", "control_every", "control_every * dt <= controller.dt_max", double(control_every));
+    else if (std::isfinite(dt) && T(control_every) * dt > dt_max)  // every controller step would fault
+      r.add("", "control_every", pid_flies ? "control_every * dt <= pid.dt_max" : "control_every * dt <= controller.dt_max",
+            double(control_every));
     if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
       r.add("", "duration", "(0, 36000]", double(duration));
     if (std::isfinite(dt) && dt > T(0)) {
@@ -106,6 +123,9 @@ struct SimConfig {
     return r;
   }
 };
+
+/// Number of recorded columns.
+constexpr std::size_t kColumnCount = 77;
 
 /// Names of the recorded columns, in order.
 inline const char* const* column_names(std::size_t& n) noexcept {
@@ -124,6 +144,7 @@ inline const char* const* column_names(std::size_t& n) noexcept {
       "b0_phi", "b1_phi", "b2_phi", "b0_theta", "b1_theta", "b2_theta", "b0_psi", "b1_psi", "b2_psi",
       "dist_x", "dist_y", "dist_z", "dist_phi", "dist_theta", "dist_psi",
       "flags"};
+  static_assert(sizeof(names) / sizeof(names[0]) == kColumnCount, "kColumnCount must match the column list");
   n = sizeof(names) / sizeof(names[0]);
   return names;
 }
@@ -159,27 +180,43 @@ class Simulator {
   }
   const SimConfig<T>& config() const noexcept { return cfg_; }
 
+  /// Number of recorded columns (the length of one row).
+  static constexpr std::size_t kCols = kColumnCount;
+
   /// Run the configured flight. Requires a successful configure().
   SimResult<T> run() const {
     SimResult<T> res;
-    std::size_t ncols = 0;
-    column_names(ncols);
-    res.n_cols = ncols;
+    const long n_steps = configured_ ? long(std::lround(cfg_.duration / cfg_.dt)) : 0;
+    const int rec_every = configured_ ? cfg_.record_every() : 1;
+    res.data.reserve(std::size_t(n_steps / rec_every + 2) * kCols);
+    run_rows(res, [&res](const T* row) { res.data.insert(res.data.end(), row, row + kCols); });
+    return res;
+  }
+
+  /// Run the configured flight, handing each recorded row (kCols values, the order of
+  /// column_names()) to sink(const T* row) instead of storing it; `res` gets everything
+  /// but the data (which stays empty). Lets a caller reduce a flight without holding it.
+  template <class Sink>
+  void run_rows(SimResult<T>& res, Sink&& sink) const {
+    res.n_cols = kCols;
     if (!configured_) {
       res.diverged = true;
       res.divergence_reason = "not configured";
-      return res;
+      return;
     }
     const SimConfig<T>& c = cfg_;
     Plant<T> plant(c.plant);
+    const bool use_pid = c.controller_kind == ControllerKind::kPid;
     const bool rigid = c.plant_model == PlantModel::kRigidBody;
     RigidBody<T> body;
     CascadeController<T> ctl;
-    ctl.set_params(c.controller);
+    PidController<T> pid;
+    if (use_pid) pid.set_params(c.pid);
+    else ctl.set_params(c.controller);
 
     const long n_steps = long(std::lround(c.duration / c.dt));
     const int rec_every = c.record_every();
-    res.data.reserve(std::size_t(n_steps / rec_every + 2) * ncols);
+    T row[kCols];
 
     State x = c.x0;
     if (c.x0_at_reference) {
@@ -221,7 +258,7 @@ class Simulator {
       const T t = T(k) * c.dt;
       const Reference<T> ref = c.trajectory(t);
       if (k % c.control_every == 0) {
-        out = ctl.step(sensor(x), ref, dtc);
+        out = use_pid ? as_recorded(pid.step(sensor(x), ref, dtc), c.pid.model.gravity) : ctl.step(sensor(x), ref, dtc);
         if (out.fault()) ++res.fault_steps;
         res.flags_seen |= out.flags;
         flags_since_row |= out.flags;
@@ -231,11 +268,13 @@ class Simulator {
         res.diverged = true;
         res.divergence_time = t;
         res.divergence_reason = why;
-        record(res, t, x, ref, out, flags_since_row, c);
+        record(row, t, x, ref, out, flags_since_row, c);
+        sink(static_cast<const T*>(row));
         break;
       }
       if (k % rec_every == 0 || k == n_steps) {
-        record(res, t, x, ref, out, flags_since_row, c);
+        record(row, t, x, ref, out, flags_since_row, c);
+        sink(static_cast<const T*>(row));
         flags_since_row = 0;
       }
       if (k == n_steps) break;
@@ -248,10 +287,30 @@ class Simulator {
       ++res.plant_steps;
     }
     if (rigid) res.rotor_clip_steps = std::size_t(body.clip_steps());
-    return res;
   }
 
  private:
+  /// The PID baseline's output in the recorded columns (see the header comment).
+  static CascadeOutput<T> as_recorded(const PidOutput<T>& p, T g) noexcept {
+    CascadeOutput<T> o;
+    o.u = p.u;
+    o.u_unlimited = p.u_unlimited;
+    o.motor_thrust = p.motor_thrust;
+    o.flags = p.flags;
+    o.command.phi_d = p.position.phi_d;
+    o.command.theta_d = p.position.theta_d;
+    o.command.u1 = p.position.u1;
+    o.attitude_ref.angle << p.position.phi_d, p.position.theta_d, p.psi_d;
+    o.attitude_ref.rate = p.attitude.rate_sp;
+    o.position.force = p.position.thrust;
+    o.position.m_hat = p.hover_thrust / g;
+    o.position.delta_hat = (p.hover_thrust / g) * p.position.vel_int;
+    o.attitude.e = -p.attitude.att_err;
+    o.attitude.e_dot = -p.attitude.rate_err;
+    o.attitude.torque = p.attitude.torque;
+    return o;
+  }
+
   static const char* check(const State& x, const Reference<T>& ref, const DivergenceLimits<T>& lim) noexcept {
     if (!x.allFinite()) return "non-finite state";
     if (((x.template segment<3>(idx::pos) - ref.p).cwiseAbs().array() > lim.max_pos_err).any())
@@ -263,9 +322,13 @@ class Simulator {
     return nullptr;
   }
 
-  static void record(SimResult<T>& res, T t, const State& x, const Reference<T>& ref, const CascadeOutput<T>& o,
+  /// Fill one row (kCols values) in the order of column_names().
+  static void record(T* row, T t, const State& x, const Reference<T>& ref, const CascadeOutput<T>& o,
                      std::uint32_t flags, const SimConfig<T>& c) {
-    std::vector<T>& d = res.data;
+    struct Row {
+      T* p;
+      void push_back(T v) noexcept { *p++ = v; }
+    } d{row};
     d.push_back(t);
     for (int i = 0; i < 12; ++i) d.push_back(x[i]);
     for (int i = 0; i < 3; ++i) d.push_back(ref.p[i]);
@@ -292,6 +355,7 @@ class Simulator {
     const Dist dist = c.disturbance(t);
     for (int i = 0; i < 6; ++i) d.push_back(dist[i]);
     d.push_back(T(flags));
+    assert(d.p == row + kCols);
   }
 
   SimConfig<T> cfg_{};

@@ -1,4 +1,6 @@
-"""Helpers every command shares, one of each: argument types and the one-line parser.
+"""Helpers every command shares, one of each: argument types and the one-line parser
+(:mod:`~quav_harness.common.cli_args`); where a study's work runs, local threads or a
+Dask cluster (:mod:`~quav_harness.common.cluster`).
 
 Imports nothing else from ``quav_harness`` (the bottom of the package).
 """

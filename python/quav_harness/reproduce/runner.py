@@ -24,8 +24,6 @@ attributes of ``quavctl.SimResult`` and ``extra_metrics``) and ``describe()``, e
 from __future__ import annotations
 
 import concurrent.futures as cf
-import json
-import math
 import os
 import threading
 import time
@@ -36,7 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.common.jsonio import write_json
 from quav_harness.reproduce import metrics as _metrics
+from quav_harness.reproduce.series import Run, Timeseries
 from quav_harness.scenario.schema import (
     Scenario,
     printed_forms_used,
@@ -53,6 +53,7 @@ __all__ = [
     "write_timeseries",
     "write_json",
     "default_workers",
+    "recorded_runs",
 ]
 
 
@@ -80,6 +81,9 @@ class FlightOutcome:
     divergence_time: float | None
     divergence_reason: str
     extra: dict[str, Any] = field(default_factory=dict)
+    #: the recording in memory (every simulator column and the derived errors) with ``metrics``:
+    #: what the figures and the report read in the same run (timeseries.csv is for users)
+    run: Run | None = None
 
 
 def default_workers(n_flights: int) -> int:
@@ -100,31 +104,6 @@ def _configure(flight: Flight) -> Any:
     if flight.plant is None:
         return to_sim_config(flight.scenario, flight.controller)
     return flight.plant.configure(flight.scenario, flight.controller)
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.bool_,)):
-        return bool(o)
-    if isinstance(o, Path):
-        return str(o)
-    return o
-
-
-def write_json(path: Path, obj: Any) -> None:
-    """Write JSON (non-finite numbers become null), atomically."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def write_timeseries(path: Path, columns: Sequence[str], data: np.ndarray) -> None:
@@ -199,7 +178,13 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
     metrics_doc["total_time_s"] = total
     m_path = flight.out_dir / "metrics.json"
     write_json(m_path, metrics_doc)
-    return FlightOutcome(flight, metrics_doc, ts_path, m_path, wall, total, diverged, dtime, reason)
+    run = Run(flight.controller, flight.out_dir, Timeseries({**cols, **errs}, ts_path), metrics_doc)
+    return FlightOutcome(flight, metrics_doc, ts_path, m_path, wall, total, diverged, dtime, reason, run=run)
+
+
+def recorded_runs(outcomes: Sequence[FlightOutcome]) -> dict[Path, Run]:
+    """The outcomes' recordings by flight folder, for the figures and the report (one data path)."""
+    return {o.flight.out_dir: o.run for o in outcomes if o.run is not None}
 
 
 def run_flight(flight: Flight) -> FlightOutcome:

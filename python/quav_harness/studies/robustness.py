@@ -1,17 +1,20 @@
-"""``quav-harness robustness``: a seeded Monte Carlo study of the three controllers under faults.
+"""``quav-harness robustness``: a seeded Monte Carlo study of the controllers under faults.
 
     quav-harness robustness [--out DIR] [--samples N] [--jobs J] [--seed S] [--duration S]
-                            [--controllers LIST] [--no-figures] [--quiet]
+                            [--controllers LIST] [--preset FILE] [--scheduler ADDRESS] [--chunk K]
+                            [--no-figures] [--quiet]
 
 Each *sample* is one draw of the flight conditions; every controller
-(``asmc-arsmc``, ``asmc-smc``, ``asmc-bsmc``) flies the same sample (a paired
+(``asmc-arsmc``, ``asmc-smc``, ``asmc-bsmc``, and the PX4-style PID baseline ``pid``, beyond
+the paper, with the same limits and mixer) flies the same sample (a paired
 design: the controllers see identical conditions, noise included). Sample ``k``
 of seed ``S`` depends only on ``(S, k)`` (``numpy.random.default_rng([S, k])``),
 so a bigger study extends a smaller one. What a sample draws
 (:func:`draw_sample`, ranges in :data:`RANGES`):
 
 - the reference: the trajectory, vehicle and gains of one of the shipped
-  scenario files ``case1.toml``, ``case2.toml``, ``case3.toml`` (uniform);
+  scenario files ``case1.toml``, ``case2.toml``, ``case3.toml`` (uniform), with
+  ``--preset`` overlaid (e.g. ``paper-vehicle-tuned``: the tuned gains judged here too);
 - the disturbance: the ``sines`` preset (docs/scenarios.md) with every term's
   phase redrawn uniform in [0, 2 pi) and a scale uniform in [0, 3];
 - the true mass profile (the controller always assumes m_hat0 = 2 kg): initial
@@ -51,22 +54,24 @@ controller step's flags, not only the recorded rows) contains any of
 Outputs in ``DIR/robustness/``: ``flights.csv`` (one row per flight: the draw,
 the outcome, the metrics), ``summary.csv`` and ``summary.md`` (per controller:
 rates with Wilson 95 % intervals), ``study.json`` (settings, ranges, summary,
-wall time) and ``robustness.png``. Flights run in threads (``quavctl.simulate``
-releases the GIL) with a progress bar (tqdm on a terminal) or progress lines.
+wall time) and ``robustness.png``. Flights run in chunks of ``--chunk`` on the batch
+simulator (``quavctl.simulate_batch`` with summaries: no recording is kept), on
+``--jobs`` local threads or, with ``--scheduler``, on a Dask cluster
+(:mod:`quav_harness.common.cluster`, docs/scale.md), with a progress bar (tqdm on a
+terminal) or progress lines on the client. The records do not depend on where they
+were flown: the same seed gives the same tables.
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import csv
-import json
 import math
 import os
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -74,9 +79,11 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.common.cli_args import OneLineParser, json_safe, number
+from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
+from quav_harness.common.jsonio import write_json
 from quav_harness.scenario import disturbances as _dist
-from quav_harness.scenario.schema import builtin_scenario, to_sim_config
+from quav_harness.scenario.schema import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 
 __all__ = [
     "CONTROLLERS",
@@ -93,6 +100,9 @@ __all__ = [
     "realistic_mixer",
     "sample_config",
     "classify",
+    "classify_summary",
+    "fly_chunk",
+    "chunks_of",
     "run_study",
     "summarize",
     "write_outputs",
@@ -103,12 +113,15 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The attitude laws compared (the paper's controller 3, then 1 and 2).
-CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc")
+#: The controllers compared: the paper's controller 3, then 1 and 2, then the PX4-style PID
+#: baseline (beyond the paper; docs/controllers.md).
+CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc", "pid")
 #: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
 FLY_THRESHOLD_M = 0.5
 #: The error window starts here [s].
 SETTLE_S = 5.0
+#: Rows at t >= SETTLE_S - SETTLE_TOL are in the window (the harness's window tolerance).
+SETTLE_TOL = 1e-9
 
 #: Sampling ranges of :func:`draw_sample` (documented in the module docstring and docs/robustness.md).
 RANGES: dict[str, Any] = {
@@ -165,6 +178,7 @@ class StudySettings:
     record_interval: float = 0.01
     threshold_m: float = FLY_THRESHOLD_M
     settle_s: float = SETTLE_S
+    preset: str | None = None  # a preset (partial scenario) overlaid on every case, e.g. tuned gains
 
 
 @dataclass(frozen=True)
@@ -251,7 +265,10 @@ def sample_config(sample: Sample, controller: str, settings: StudySettings = Stu
     """The ``quavctl.SimConfig`` of one sample flown by one controller."""
     import quavctl
 
-    cfg = to_sim_config(builtin_scenario(sample.case), controller)
+    sc = builtin_scenario(sample.case)
+    if settings.preset is not None:
+        sc = apply_preset(sc, settings.preset)
+    cfg = to_sim_config(sc, controller)
     cfg.dt = settings.dt
     cfg.control_every = settings.control_every
     cfg.duration = settings.duration
@@ -260,6 +277,10 @@ def sample_config(sample: Sample, controller: str, settings: StudySettings = Stu
     cp.actuator = realistic_actuator()
     cp.mixer = realistic_mixer()
     cfg.controller = cp
+    pp = cfg.pid  # the baseline flies with the same limits and mixer
+    pp.actuator = realistic_actuator()
+    pp.mixer = realistic_mixer()
+    cfg.pid = pp
     mp = quavctl.MassProfile()
     mp.points = np.asarray(sample.mass_points, dtype=float)
     cfg.mass = mp
@@ -317,7 +338,7 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
     nonfinite_u = bool(u.size and not np.all(np.isfinite(u)))
     err = np.sqrt((col["x"] - col["x_d"]) ** 2 + (col["y"] - col["y_d"]) ** 2 + (col["z"] - col["z_d"]) ** 2) \
         if data.size else np.zeros(0)
-    late = col["t"] >= settings.settle_s if data.size else np.zeros(0, dtype=bool)
+    late = col["t"] >= settings.settle_s - SETTLE_TOL if data.size else np.zeros(0, dtype=bool)
     diverged = bool(result.diverged) or nonfinite_u
     max_err = float(np.max(err[late])) if np.any(late) else math.inf
     if diverged:
@@ -345,34 +366,90 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
 ProgressFn = Callable[[FlightRecord, int, int], None]
 
 
-def _fly(sample: Sample, controller: str, settings: StudySettings) -> FlightRecord:
+def classify_summary(summ: Mapping[str, Any], i: int, sample: Sample, controller: str,
+                     settings: StudySettings = StudySettings(), wall_s: float = 0.0) -> FlightRecord:
+    """:func:`classify` from flight ``i`` of a ``quavctl.simulate_batch(..., summary=...)`` result
+    (the same record as from the full recording: tests/python/test_batch.py)."""
     import quavctl
 
-    cfg = sample_config(sample, controller, settings)
+    rows = int(summ["rows"][i])
+    nonfinite_u = bool(summ["nonfinite_u"][i])
+    sim_div = bool(summ["diverged"][i])
+    diverged = sim_div or nonfinite_u
+    max_err = float(summ["max_err_norm_after_settle"][i]) if int(summ["rows_after_settle"][i]) else math.inf
+    if diverged:
+        outcome = "diverges"
+        if not np.isfinite(max_err):
+            max_err = math.inf
+    elif max_err <= settings.threshold_m:
+        outcome = "flies"
+    else:
+        outcome = "degraded"
+    seen = int(summ["flags_seen"][i])
+    sat = seen & SAT_FLAGS
+    reason = str(summ["divergence_reason"][i]) if sim_div else ("non-finite U" if nonfinite_u else "")
+    return FlightRecord(
+        sample=sample, controller=controller, outcome=outcome, saturates=bool(sat),
+        sat_flags=list(quavctl.flag.names(sat)), max_err_m=max_err,
+        final_err_m=float(summ["final_err_norm"][i]) if rows else math.nan,
+        divergence_time=(float(summ["divergence_time"][i]) if sim_div else None),
+        divergence_reason=reason, fault_steps=int(summ["fault_steps"][i]), nonfinite_u=nonfinite_u,
+        adapt_clamp=bool(seen & 8192), wall_s=wall_s)
+
+
+#: One unit of work: the study settings and (sample index, controller) pairs. Only these
+#: small values travel to a worker, which redraws the samples from (seed, index).
+Chunk = tuple[StudySettings, tuple[tuple[int, str], ...]]
+
+
+def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
+    """Fly a chunk with the batch simulator (summaries only, one C++ thread) and classify."""
+    import quavctl
+
+    settings, pairs = chunk
+    samples = {k: draw_sample(settings.seed, k) for k in sorted({k for k, _ in pairs})}
+    configs = [sample_config(samples[k], c, settings) for k, c in pairs]
     t0 = time.perf_counter()
-    res = quavctl.simulate(cfg)
-    return classify(res, sample, controller, settings, time.perf_counter() - t0)
+    summ = quavctl.simulate_batch(configs, threads=1, summary=quavctl.SummaryParams(settle_s=settings.settle_s))
+    per = (time.perf_counter() - t0) / len(pairs)
+    return [classify_summary(summ, i, samples[k], c, settings, per) for i, (k, c) in enumerate(pairs)]
 
 
-def run_study(settings: StudySettings, jobs: int | None = None, progress: ProgressFn | None = None
-              ) -> list[FlightRecord]:
-    """Fly every (sample, controller) pair in threads; records in (sample, controller) order."""
-    samples = draw_samples(settings.samples, settings.seed)
-    tasks = [(s, c) for s in samples for c in settings.controllers]
-    for s, c in tasks[: len(settings.controllers)]:
-        sample_config(s, c, settings)  # fail early on a bad setting
-    workers = max(1, min(len(tasks), jobs if jobs else (os.cpu_count() or 1)))
-    out: list[FlightRecord | None] = [None] * len(tasks)
-    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="robustness") as pool:
-        futs = {pool.submit(_fly, s, c, settings): i for i, (s, c) in enumerate(tasks)}
-        n_done = 0
-        for fut in cf.as_completed(futs):
-            rec = fut.result()
-            out[futs[fut]] = rec
+def chunks_of(settings: StudySettings, size: int) -> list[Chunk]:
+    """Every (sample, controller) pair in (sample, controller) order, in chunks of ``size`` pairs."""
+    pairs = [(k, c) for k in range(settings.samples) for c in settings.controllers]
+    return [(settings, tuple(pairs[i:i + size])) for i in range(0, len(pairs), max(1, size))]
+
+
+def run_study(settings: StudySettings, jobs: int | None = None, progress: ProgressFn | None = None,
+              executor: Executor | None = None, chunk: int = 4) -> list[FlightRecord]:
+    """Fly every (sample, controller) pair; records in (sample, controller) order.
+
+    Chunks of ``chunk`` flights run on ``executor`` (default: ``jobs`` local threads,
+    :mod:`quav_harness.common.cluster`); the records do not depend on the executor, the
+    chunk size or the order the chunks finish in.
+    """
+    for c in settings.controllers[:1]:
+        sample_config(draw_sample(settings.seed, 0), c, settings)  # fail early on a bad setting
+    ex = executor or Executor(jobs or os.cpu_count() or 1)
+    chunks = chunks_of(settings, chunk)
+    results: list[list[FlightRecord] | None] = [None] * len(chunks)
+    total = settings.samples * len(settings.controllers)
+    n_done = 0
+
+    def got(i: int, recs: list[FlightRecord]) -> None:
+        nonlocal n_done
+        results[i] = recs
+        for rec in recs:
             n_done += 1
             if progress is not None:
-                progress(rec, n_done, len(tasks))
-    return [r for r in out if r is not None]
+                progress(rec, n_done, total)
+
+    map_items(ex, fly_chunk, chunks, got)
+    out = [r for recs in results if recs is not None for r in recs]
+    if len(out) != total:  # pragma: no cover - map_items yields every item or raises
+        raise RuntimeError(f"robustness: {len(out)} of {total} flights came back")
+    return out
 
 
 # ------------------------------------------------------------------------- summary
@@ -520,7 +597,7 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
 
 # ------------------------------------------------------------------------- figure
 
-_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red"}
+_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red", "pid": "black"}
 
 
 def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: Path) -> Path:
@@ -616,7 +693,7 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
         "wall_time_s": wall_s, "cpu_count": os.cpu_count(), "summary": summ,
     }
     p = out_dir / "study.json"
-    p.write_text(json.dumps(json_safe(doc), indent=2) + "\n", encoding="utf-8")
+    write_json(p, doc)
     paths["json"] = p
     if figures:
         paths["figure"] = plot_study(records, settings, out_dir / "robustness.png")
@@ -687,6 +764,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"flight length [s] (default {d.duration:g})")
     p.add_argument("--controllers", type=_controllers, default=d.controllers, metavar="LIST",
                    help="comma-separated subset of " + ", ".join(CONTROLLERS))
+    p.add_argument("--preset", default=None, metavar="FILE",
+                   help="overlay a preset (a partial scenario, e.g. paper-vehicle-tuned) on every case, so tuned "
+                        "gains are judged here too")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="fly on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' for a "
+                        "LocalCluster of --jobs workers (default: local threads; docs/scale.md)")
+    p.add_argument("--chunk", type=number(int, 1, 10_000), default=4, metavar="K",
+                   help="flights per task (default 4); the results do not depend on it")
     p.add_argument("--no-figures", action="store_true", help="no robustness.png")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     return p
@@ -695,19 +780,36 @@ def build_parser() -> argparse.ArgumentParser:
 def cli_main(argv: Sequence[str]) -> int:
     """``quav-harness robustness ...``; returns the exit status (0 done, 2 bad command line)."""
     args = build_parser().parse_args(list(argv))
+    preset = args.preset
+    if preset is not None and not Path(preset).exists():
+        try:
+            preset = str(builtin_preset_path(preset))  # a shipped preset by name
+        except (OSError, ValueError):
+            pass
     settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
-                             controllers=args.controllers)
+                             controllers=args.controllers, preset=preset)
+    if settings.preset is not None:
+        try:
+            apply_preset(builtin_scenario(1), settings.preset)
+        except (OSError, ValueError) as exc:
+            print(f"quav-harness robustness: --preset {settings.preset}: {str(exc).splitlines()[0]}", file=sys.stderr)
+            return 2
     n = settings.samples * len(settings.controllers)
     jobs = args.jobs or os.cpu_count() or 1
-    if not args.quiet:
-        print(f"robustness: {settings.samples} samples x {len(settings.controllers)} controllers = {n} flights of "
-              f"{settings.duration:g} s on {min(jobs, n)} threads (seed {settings.seed})", flush=True)
-    prog = _Progress(n, args.quiet)
-    t0 = time.perf_counter()
     try:
-        records = run_study(settings, jobs=jobs, progress=prog)
-    finally:
-        prog.close()
+        with open_executor(args.scheduler, jobs) as ex:
+            if not args.quiet:
+                print(f"robustness: {settings.samples} samples x {len(settings.controllers)} controllers = {n} "
+                      f"flights of {settings.duration:g} s on {ex.description} (seed {settings.seed})", flush=True)
+            prog = _Progress(n, args.quiet)
+            t0 = time.perf_counter()
+            try:
+                records = run_study(settings, jobs=jobs, progress=prog, executor=ex, chunk=args.chunk)
+            finally:
+                prog.close()
+    except ClusterError as exc:
+        print(f"quav-harness robustness: error: {exc}", file=sys.stderr, flush=True)
+        return 2
     wall = time.perf_counter() - t0
     out_dir = args.out / "robustness"
     paths = write_outputs(records, settings, out_dir, wall, figures=not args.no_figures,

@@ -4,15 +4,19 @@
                       [--storage URL] [--out DIR] [--sampler cmaes|tpe] [--seed S] [--timeout S]
                       [--objective FILE] [--space FILE] [--bound NAME=LO:HI] [--fix NAME=V]
                       [--start PRESET] [--dt DT] [--duration S] [--disturbance KIND]
-                      [--disturbance-scale K] [--evaluate [PRESET]] [--quiet]
+                      [--disturbance-scale K] [--evaluate [PRESET]] [--scheduler ADDRESS] [--batch B]
+                      [--quiet]
 
 Every trial flies each scenario with the ASMC + ARSMC controller and one set of
-gains (:mod:`quav_harness.tune.space`), recording at every plant step, and
-scores the flights together (:mod:`quav_harness.tune.objective`): the
+gains (:mod:`quav_harness.tune.space`), as one batch in summary mode (no recording
+kept), and scores the flights together (:mod:`quav_harness.tune.objective`): the
 objective is the worst ratio value/target over every scenario and accuracy
 term, plus a penalty for constraint excess. A trial whose flight diverges is
 *pruned*. Trials run in parallel threads (``quavctl.simulate`` releases the
-GIL). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
+GIL), or, with ``--scheduler`` (or ``--batch``), in rounds of B trials asked by the
+client and flown on Dask workers (or local threads), each worker recording its trial
+in the shared storage; the client waits for a round before asking the next, so a
+seed and B give the same study on any cluster (docs/scale.md). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
 so a study can be resumed (run the same command again) and inspected; any RDB
 URL (``postgresql://...``) lets several machines work on one study.
 
@@ -36,7 +40,6 @@ import argparse
 import concurrent.futures as cf
 import csv
 import dataclasses
-import json
 import math
 import os
 import sys
@@ -50,6 +53,8 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.jsonio import json_safe, write_json
+from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
 from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
     Scenario,
@@ -72,6 +77,8 @@ from quav_harness.tune.objective import (
     aggregate,
     load_objective,
     measure_flight,
+    measure_summary,
+    summary_params,
 )
 from quav_harness.tune.space import (
     DEFAULT_SPACE,
@@ -129,6 +136,7 @@ class TuneScenario:
     source: str
     scenario: Scenario
     gravity: float
+    relax: float = 1.0  #: accuracy ratios are divided by this (``--relaxed``: targets relax times looser)
 
 
 def _builtin_or_file(arg: str) -> Scenario:
@@ -145,10 +153,16 @@ def prepare_scenarios(
     duration: float | None = None,
     disturbance: str | None = None,
     disturbance_scale: float | None = None,
+    relaxed: Sequence[str] = (),
+    relax: float = 1.0,
 ) -> list[TuneScenario]:
     """Load the scenarios (paths, or ``case1``..``case3`` for the shipped ones) for tuning flights.
 
-    Raises TuneError for an empty list and ScenarioError for a bad file.
+    ``relaxed`` scenarios are flown after ``paths`` and scored against targets ``relax``
+    times looser (their accuracy ratios divided by ``relax``; constraints and pruning as
+    for every flight): e.g. 50 ms of motor lag, where the paper's claims are out of reach
+    but the gains must still fly well. Raises TuneError for an empty list and ScenarioError
+    for a bad file.
     """
     if not paths:
         raise TuneError("no scenario given: list at least one SCENARIO.toml (or case1, case2, case3)")
@@ -156,9 +170,11 @@ def prepare_scenarios(
         raise TuneError(f"--dt = {dt:g} is outside the allowed range (0, 0.01]")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise TuneError(f"--duration = {duration:g} is outside the allowed range (0, inf)")
+    if not (math.isfinite(relax) and relax >= 1):
+        raise TuneError(f"--relax = {relax:g} is outside the allowed range [1, inf)")
     out: list[TuneScenario] = []
     seen: dict[str, int] = {}
-    for arg in paths:
+    for arg, factor in [(a, 1.0) for a in paths] + [(a, relax) for a in relaxed]:
         sc = _builtin_or_file(arg)
         sim = sc.sim
         step = sim.dt if dt is None else dt
@@ -178,7 +194,7 @@ def prepare_scenarios(
         seen[sc.name] = n + 1
         label = sc.name if n == 0 else f"{sc.name}-{n + 1}"
         to_sim_config(sc, CONTROLLER)  # validate before any flight
-        out.append(TuneScenario(label, str(arg), sc, float(sc.vehicle.gravity)))
+        out.append(TuneScenario(label, str(arg), sc, float(sc.vehicle.gravity), factor))
     return out
 
 
@@ -192,20 +208,54 @@ def fly_gains(ts: TuneScenario, overlay: Mapping[str, Any], objective: Objective
         t_div = res.divergence_time
         raise FlightDiverged(ts.label, None if t_div is None else float(t_div), str(res.divergence_reason))
     cols = {c: np.array(res.column(c), dtype=float) for c in _COLUMNS}
+    plant_steps, clip_steps = int(res.plant_steps), int(res.rotor_clip_steps)
     del res
     if not all(np.all(np.isfinite(v)) for v in cols.values()):
         raise FlightDiverged(ts.label, None, "non-finite recording")
-    return measure_flight(cols, ts.label, ts.gravity, objective)
+    return _scored(measure_flight(cols, ts.label, ts.gravity, objective), ts, objective, plant_steps, clip_steps)
+
+
+def _scored(f: FlightEval, ts: TuneScenario, objective: Objective, plant_steps: int, clip_steps: int) -> FlightEval:
+    """``f`` with the rigid body's rotor-clip constraint and a --relaxed scenario's looser targets."""
+    if ts.scenario.plant.model == "rigid_body":  # share of plant steps with a rotor command clipped
+        share = clip_steps / plant_steps if plant_steps else 0.0
+        f.constraint_values["rotor_clip"] = share
+        f.usage["rotor_clip"] = share / objective.constraints.rotor_clip_max
+    if ts.relax != 1.0:
+        f.ratios = {k: r / ts.relax for k, r in f.ratios.items()}
+    return f
 
 
 def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario], objective: Objective,
                    jobs: int = 1) -> TrialEval:
-    """Fly every scenario with the gains (in ``jobs`` threads) and aggregate; FlightDiverged on divergence."""
-    if jobs <= 1 or len(scenarios) == 1:
-        flights = [fly_gains(ts, overlay, objective) for ts in scenarios]
-    else:
-        with cf.ThreadPoolExecutor(max_workers=min(jobs, len(scenarios))) as pool:
-            flights = list(pool.map(lambda ts: fly_gains(ts, overlay, objective), scenarios))
+    """Fly every scenario with the gains and aggregate; FlightDiverged on divergence.
+
+    The flights run as one batch on ``jobs`` C++ threads (``quavctl.simulate_batch``) in
+    summary mode: the objective's numbers are reduced while each flight runs
+    (:func:`~quav_harness.tune.objective.measure_summary`, equal to
+    :func:`~quav_harness.tune.objective.measure_flight` on the recording), so a trial
+    holds no recording. A flight with a non-finite measured value counts as diverged.
+    """
+    import quavctl
+
+    configs = []
+    for ts in scenarios:
+        sc = overlay_scenario(ts.scenario, dict(overlay), "gains") if overlay else ts.scenario
+        configs.append(to_sim_config(sc, CONTROLLER))
+    summ = quavctl.simulate_batch(configs, threads=max(1, min(jobs, len(configs))),
+                                  summary=summary_params(objective))
+    flights = []
+    for i, ts in enumerate(scenarios):
+        if bool(summ["diverged"][i]):
+            raise FlightDiverged(ts.label, float(summ["divergence_time"][i]), str(summ["divergence_reason"][i]))
+        used = ("max_abs_pos_err_quiet", "max_abs_att_err_quiet", "max_abs_mass_err_quiet", "max_abs_m_dist_z_quiet",
+                "yaw_overshoot", "max_u1", "peak_abs_u", "peak_abs_torque_late")
+        vals = np.concatenate([np.ravel(np.asarray(summ[k][i], dtype=float)) for k in used]
+                              + [np.asarray(summ["step_max_abs_ez"][i][: int(summ["n_steps"][i])], dtype=float)])
+        if bool(summ["nonfinite_u"][i]) or np.any(np.isnan(vals)) or np.any(vals == math.inf):
+            raise FlightDiverged(ts.label, None, "non-finite recording")
+        flights.append(_scored(measure_summary(summ, i, ts.label, ts.gravity, objective), ts, objective,
+                               int(summ["plant_steps"][i]), int(summ["rotor_clip_steps"][i])))
     return aggregate(flights, objective)
 
 
@@ -231,6 +281,8 @@ class TuneSettings:
     sigma0: float | None = None        #: CMA-ES initial step in the [0, 1]-scaled space (default 1/6)
     quiet: bool = False
     command: str = ""
+    scheduler: str | None = None       #: Dask scheduler address or "local" (None: local threads)
+    batch: int = 0                     #: trials asked per round (0: asynchronous threads; Dask default 8)
 
 
 @dataclass
@@ -301,19 +353,10 @@ def _signature(settings: TuneSettings) -> dict[str, Any]:
         "dt": [ts.scenario.sim.dt for ts in settings.scenarios],
         "duration": [ts.scenario.sim.duration for ts in settings.scenarios],
         "disturbance": [[ts.scenario.disturbance.kind, ts.scenario.disturbance.scale] for ts in settings.scenarios],
-        "objective": _jsonable(dataclasses.asdict(settings.objective)),
+        "relax": [ts.relax for ts in settings.scenarios],
+        "objective": json_safe(dataclasses.asdict(settings.objective)),
         "space": [[p.name, p.low, p.high, p.log, p.fixed] for p in settings.space],
     }
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    return o
 
 
 def _trial_attrs(ev: TrialEval) -> dict[str, Any]:
@@ -323,7 +366,7 @@ def _trial_attrs(ev: TrialEval) -> dict[str, Any]:
     return {
         "margin": ev.margin, "worst": ev.worst, "worst_term": ev.worst_term, "violation": ev.violation,
         "binding_constraint": ev.binding_constraint, "max_usage": ev.max_usage, "feasible": ev.feasible,
-        "values": _jsonable(ev.flat()), "ratios": _jsonable(ratios), "usage": _jsonable(usage),
+        "values": json_safe(ev.flat()), "ratios": json_safe(ratios), "usage": json_safe(usage),
         "constraints": [u - 1.0 for u in usage.values()],
     }
 
@@ -366,6 +409,104 @@ def _short(ev: TrialEval) -> str:
     return f"J = {ev.objective:.4g}, margin {ev.margin:+.3f} (worst {ev.worst_term} x{ev.worst:.3g}), {feas}"
 
 
+@dataclass(frozen=True)
+class TrialTask:
+    """What a worker gets for one trial: where the study lives, the trial and the inputs of its flights."""
+
+    storage: str
+    study_name: str
+    number: int
+    values: dict[str, float]
+    scenarios: tuple[TuneScenario, ...]
+    objective: Objective
+    space: tuple[Param, ...]
+
+
+@dataclass(frozen=True)
+class TrialReport:
+    number: int
+    state: str                 #: COMPLETE | PRUNED
+    objective: float | None
+    text: str
+    wall_s: float
+
+
+_STORAGES: dict[str, Any] = {}
+_STORAGE_LOCK = threading.Lock()
+
+
+def _shared_storage(url: str) -> Any:
+    """One RDB storage per URL and process (a worker reuses its connection pool)."""
+    with _STORAGE_LOCK:
+        st = _STORAGES.get(url)
+        if st is None:
+            st = _STORAGES[url] = open_storage(url)
+        return st
+
+
+def run_trial_task(task: TrialTask) -> TrialReport:
+    """Fly one trial on a worker and record it in the shared storage (idempotent: a trial
+    finished already, e.g. by a worker that died after telling, is reported, not flown again)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = _shared_storage(task.storage)
+    study = optuna.load_study(study_name=task.study_name, storage=storage)
+    trial_id = storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(task.study_name),
+                                                               task.number)
+    done = storage.get_trial(trial_id)
+    if done.state.is_finished():
+        return TrialReport(task.number, done.state.name, done.value, "already recorded", 0.0)
+    t0 = time.perf_counter()
+    overlay = overlay_from_values(task.values, task.space, task.scenarios[0].scenario)
+    ev: TrialEval | None = None
+    try:
+        ev = evaluate_gains(overlay, task.scenarios, task.objective, jobs=1)
+        msg = _short(ev)
+    except FlightDiverged as exc:
+        msg = f"pruned: {exc}"
+    except ScenarioError as exc:
+        msg = f"pruned: gains rejected: {exc}"
+    if ev is not None:
+        for k, v in _trial_attrs(ev).items():
+            storage.set_trial_user_attr(trial_id, k, v)
+        study.tell(task.number, ev.objective)
+        return TrialReport(task.number, "COMPLETE", ev.objective, msg, time.perf_counter() - t0)
+    storage.set_trial_user_attr(trial_id, "pruned_reason", msg)
+    storage.set_trial_user_attr(trial_id, "constraints", [1.0])
+    study.tell(task.number, state=TrialState.PRUNED)
+    return TrialReport(task.number, "PRUNED", None, msg, time.perf_counter() - t0)
+
+
+def _run_rounds(study: Any, settings: TuneSettings, url: str, dists: Mapping[str, Any], ex: Executor,
+                say: Callable[[str], None], progress: "_Progress") -> int:
+    """Ask ``settings.batch`` trials, fly them wherever ``ex`` runs, wait for all, repeat.
+
+    The client asks every trial, in trial-number order, only once the previous round is
+    told; so the sampler sees the same history, and a seed gives the same study, whatever
+    the number of workers and whichever finishes first.
+    """
+    done = 0
+    t_start = time.perf_counter()
+    while done < settings.trials:
+        if settings.timeout_s is not None and time.perf_counter() - t_start > settings.timeout_s:
+            break
+        k = min(settings.batch, settings.trials - done)
+        asked = [study.ask(fixed_distributions=dict(dists)) for _ in range(k)]
+        tasks = [TrialTask(url, settings.study_name, tr.number, dict(tr.params), tuple(settings.scenarios),
+                           settings.objective, tuple(settings.space)) for tr in asked]
+
+        def got(i: int, rep: TrialReport) -> None:
+            nonlocal done
+            done += 1
+            progress.step()
+            say(f"[{done}/{settings.trials}] trial #{rep.number}: {rep.text} [{rep.wall_s:.1f} s]")
+
+        map_items(ex, run_trial_task, tasks, got)
+    return done
+
+
 def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) -> StudyOutcome:
     """Create or resume the study and run ``settings.trials`` more trials (module doc)."""
     import optuna
@@ -395,8 +536,8 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
                         f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
     sig = _signature(settings)
     old = study.user_attrs.get("signature")
-    if old is not None and old != _jsonable(sig):
-        diff = [k for k in sig if _jsonable(sig[k]) != old.get(k)]
+    if old is not None and old != json_safe(sig):
+        diff = [k for k in sig if json_safe(sig[k]) != old.get(k)]
         raise TuneError(f"study {settings.study_name!r} in {url} was run with other settings ({', '.join(diff)}); "
                         "use another --study name or the same scenarios, overrides, objective and space")
     progress = _Progress(settings.trials, settings.quiet)
@@ -407,7 +548,7 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
     # the scenarios' own gains, once per study
     baseline = study.user_attrs.get("baseline")
     if old is None:
-        study.set_user_attr("signature", _jsonable(sig))
+        study.set_user_attr("signature", json_safe(sig))
         study.set_user_attr("command", settings.command)
         say(f"study {settings.study_name!r} created in {url}")
         t0 = time.perf_counter()
@@ -426,6 +567,18 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
     else:
         n_done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
         say(f"study {settings.study_name!r} resumed from {url}: {n_done} finished trials")
+
+    if settings.scheduler is not None or settings.batch > 0:
+        if settings.batch <= 0:
+            settings = dataclasses.replace(settings, batch=8)
+        t_start = time.perf_counter()
+        with open_executor(settings.scheduler, jobs) as ex:
+            say(f"trials in rounds of {settings.batch} on {ex.description}")
+            n_new = _run_rounds(study, settings, url, dists, ex, say, progress)
+        progress.close()
+        wall = time.perf_counter() - t_start
+        best_path = write_outputs(study, settings, baseline, wall)
+        return StudyOutcome(study, baseline, n_new, wall, best_path, False)
 
     lock = threading.Lock()
     stop = threading.Event()
@@ -529,7 +682,8 @@ def _limits_of(obj: Objective) -> dict[str, str]:
     c = obj.constraints
     return {"thrust": f"{c.thrust_ratio:g} m0 g", "torque_U2": f"{c.torque_max[0]:g}",
             "torque_U3": f"{c.torque_max[1]:g}", "torque_U4": f"{c.torque_max[2]:g}",
-            **{f"chatter_{u}": f"{c.chatter_max_per_s:g}" for u in ("U2", "U3", "U4")}}
+            **{f"chatter_{u}": f"{c.chatter_max_per_s:g}" for u in ("U2", "U3", "U4")},
+            "rotor_clip": f"{c.rotor_clip_max:g}"}
 
 
 def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") -> str:
@@ -659,8 +813,6 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
             summary["pareto"] = str(out / "pareto.png")
         except Exception as exc:  # noqa: BLE001 - the plot is a convenience
             summary["pareto_error"] = f"{type(exc).__name__}: {exc}"
-    from quav_harness.reproduce.runner import write_json
-
     write_json(out / "summary.json", summary)
     return best_path
 
@@ -762,6 +914,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "docs/tuning.md describes the objective, the search space and the outputs.")
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO.toml",
                    help="scenario files tuned together (case1, case2, case3: the shipped cases)")
+    p.add_argument("--relaxed", nargs="+", default=[], metavar="SCENARIO.toml",
+                   help="more scenarios, scored against targets --relax times looser (e.g. 50 ms of motor lag)")
+    p.add_argument("--relax", type=number(float, 1), default=4.0, metavar="K",
+                   help="target factor of the --relaxed scenarios (default 4)")
     p.add_argument("--trials", type=number(int, 0), default=200, metavar="N",
                    help="trials to run in this invocation (default 200; 0: only write the outputs)")
     p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
@@ -794,6 +950,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="disturbance factor override")
     p.add_argument("--evaluate", nargs="?", const="", default=None, metavar="PRESET",
                    help="only score the scenarios with PRESET (without PRESET: their own gains)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the trials on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' for a "
+                        "LocalCluster of --jobs workers; the workers share the --storage (docs/scale.md)")
+    p.add_argument("--batch", type=number(int, 1, 10_000), default=None, metavar="B",
+                   help="ask B trials per round and wait for them (default with --scheduler: 8): the same seed "
+                        "and B give the same study whatever the cluster")
     p.add_argument("--list-space", action="store_true", help="print the search space and exit")
     p.add_argument("--quiet", "-q", action="store_true", help="no per-trial lines")
     return p
@@ -832,7 +994,7 @@ def _print_space(space: Sequence[Param]) -> None:
 
 def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
-                             args.disturbance_scale)
+                             args.disturbance_scale, args.relaxed, args.relax)
     overlay: dict[str, Any] = load_partial(args.evaluate) if args.evaluate else {}
     if overlay:
         for ts in scen:  # check the preset against every scenario before flying
@@ -849,8 +1011,6 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     print(text, flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "evaluation.md").write_text(text, encoding="utf-8")
-    from quav_harness.reproduce.runner import write_json
-
     write_json(args.out / "evaluation.json", {"preset": args.evaluate or None,
                                                "scenarios": [ts.source for ts in scen],
                                                "flights": [dataclasses.asdict(f) for f in ev.flights],
@@ -880,7 +1040,7 @@ def cli_main(argv: Sequence[str]) -> int:
         if args.evaluate is not None:
             return _cmd_evaluate(args, objective)
         scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
-                                 args.disturbance_scale)
+                                 args.disturbance_scale, args.relaxed, args.relax)
         if args.start is not None:
             apply_preset(scen[0].scenario, args.start)
         space = _space_from_args(args, scen[0].scenario)
@@ -888,7 +1048,7 @@ def cli_main(argv: Sequence[str]) -> int:
             scenarios=scen, objective=objective, space=space, trials=args.trials, jobs=args.jobs or 0,
             study_name=args.study, storage=args.storage, out_dir=args.out, sampler=args.sampler, seed=args.seed,
             timeout_s=args.timeout, start=args.start, sigma0=args.sigma0, quiet=args.quiet,
-            command="quav-harness tune " + " ".join(argv))
+            command="quav-harness tune " + " ".join(argv), scheduler=args.scheduler, batch=args.batch or 0)
         t0 = time.perf_counter()
         res = run_study(settings)
         st = res.study
@@ -902,6 +1062,6 @@ def cli_main(argv: Sequence[str]) -> int:
               f"baseline J = {_fmt(base)}; outputs in {settings.out_dir}"
               + (f" (preset {res.best_path})" if res.best_path else ""), flush=True)
         return EXIT_OK
-    except (TuneError, SpaceError, ObjectiveError, ScenarioError) as exc:
+    except (TuneError, SpaceError, ObjectiveError, ScenarioError, ClusterError) as exc:
         _err(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
         return EXIT_USAGE
