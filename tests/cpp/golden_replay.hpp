@@ -3,7 +3,9 @@
 // in tests/data/golden_*.bin, so any change of the step's arithmetic that changes a
 // result beyond rounding fails test_golden_replay.
 //
-// Recording (tools/record_golden, run by hand, once, before an optimisation):
+// Recording (scripts/record_golden.sh <commit>: record_golden.cpp built against that
+// commit's headers, run by hand, before an optimisation; the stored files were recorded
+// from main 02ec375, the unoptimised step with TdParams::step_mean_accel):
 //  1. a closed-loop flight (paper case 1, 2 or 3; plant RK4 at 1e-4 s with the case's mass
 //     profile and the `sines` disturbance; the cascade at 1 kHz with the actuator limits
 //     and the motor mixer on) records the controller's inputs, rounded to float so the

@@ -1,5 +1,6 @@
 // Records the golden replay data of golden_replay.hpp into a directory (tests/data):
-//   build/tests/cpp/record_golden tests/data
+//   bash scripts/record_golden.sh <commit>   (builds this file against <commit>'s headers)
+//   build/tests/cpp/record_golden tests/data  (against the working tree's headers)
 // Run by hand, only when a change of results is intended and understood (then say so in
 // the commit); test_golden_replay reads what this writes.
 #include <cstdio>
