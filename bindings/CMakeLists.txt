@@ -16,6 +16,8 @@ pybind11_add_module(_core MODULE
   bind_pid.cpp
   bind_sim.cpp)
 target_link_libraries(_core PRIVATE quavctl::quavctl)
+# The harness reproduces the paper's printed forms: compile them (printed_forms.hpp).
+target_compile_definitions(_core PRIVATE QUAVCTL_PRINTED_FORMS)
 target_compile_features(_core PRIVATE cxx_std_17)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(_core PRIVATE $<$<CONFIG:Release>:-O2>)

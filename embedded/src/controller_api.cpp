@@ -9,7 +9,7 @@ extern "C" {
 
 fw::Controller& quav_controller(unsigned i) { return g_controllers[i & 1u]; }
 
-fw::Output quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt) {
+const fw::Output& quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt) {
   return c.step(x, r, dt);
 }
 

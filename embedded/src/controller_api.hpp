@@ -28,8 +28,9 @@ extern "C" {
 /// The firmware's controllers (static storage in controller_api.cpp, constructed at start-up
 /// with the default parameters): 0 flies, 1 runs the paper's configuration beside it.
 fw::Controller& quav_controller(unsigned i);
-/// CascadeController::step.
-fw::Output quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt);
+/// CascadeController::step: the output the controller holds (valid until its next step),
+/// as the library returns it, so no copy of it sits in the step's stack.
+const fw::Output& quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt);
 /// CascadeController::set_params; returns the report's issue count (stored + dropped).
 /// The report lives in this function's frame, as it would at a firmware call site.
 unsigned quav_ctl_set_params(fw::Controller& c, const fw::Params& p);

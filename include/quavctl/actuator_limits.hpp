@@ -27,12 +27,16 @@ struct ActuatorLimits {
   Vec3 torque_max{T(1), T(1), T(0.3)};   ///< |U2|, |U3|, |U4| [N m]
   T tilt_max = T(1.0);                   ///< |phi_d|, |theta_d| [rad], in (0, pi/2)
 
-  ValidationReport validate(const char* prefix = "actuator") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "actuator") const noexcept {
     r.nonnegative(prefix, "u1_min", u1_min);
     if (!(is_finite(u1_max) && u1_max > u1_min)) r.add(prefix, "u1_max", "(u1_min, inf)", double(u1_max));
     r.positive_each(prefix, "torque_max", torque_max);
     r.open_interval(prefix, "tilt_max", tilt_max, T(0), pi_v<T>() / 2, "(0, pi/2)");
+  }
+  ValidationReport validate(const char* prefix = "actuator") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 

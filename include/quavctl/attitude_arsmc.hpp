@@ -54,8 +54,8 @@ struct ArsmcAxisParams {
   T nu = T(0.8);           ///< reaching exponent v of (19), in (0, 1)
   T eta0 = T(0.5), eta1 = T(0.5), eta2 = T(0.5);  ///< adaptation rates of (20) (>= 0)
 
-  ValidationReport validate(const char* prefix) const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix) const noexcept {
     r.positive(prefix, "lam", lambda);
     r.open_interval(prefix, "alpha", alpha, T(1), T(2), "(1, 2)");
     r.open_interval(prefix, "beta", beta, T(0), T(1), "(0, 1)");
@@ -66,6 +66,10 @@ struct ArsmcAxisParams {
     r.nonnegative(prefix, "eta0", eta0);
     r.nonnegative(prefix, "eta1", eta1);
     r.nonnegative(prefix, "eta2", eta2);
+  }
+  ValidationReport validate(const char* prefix) const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -82,17 +86,21 @@ struct ArsmcParams {
   T b_hat_max = T(1000);    ///< projection of every b_hat into [0, b_hat_max]
   T leak_b = T(0);          ///< sigma-modification: -leak_b b_hat [1/s]
 
-  ValidationReport validate(const char* prefix = "arsmc") const noexcept {
+  /// Append the violated constraints to r (names "<prefix>.<axis>.<field>", "<prefix>.<field>").
+  void validate_into(ValidationReport& r, const char* prefix = "arsmc") const noexcept {
     static const char* names[3] = {"phi", "theta", "psi"};
-    ValidationReport r;
     char buf[ParamIssue::kNameLen];
     for (int i = 0; i < 3; ++i) {
       ValidationReport::join(buf, prefix, names[i]);  // "<prefix>.<axis>"
-      r.merge(axis[i].validate(buf));
+      axis[i].validate_into(r, buf);
     }
     r.positive(prefix, "e_dot_floor", e_dot_floor);
     r.positive(prefix, "b_hat_max", b_hat_max);
     r.nonnegative(prefix, "leak_b", leak_b);
+  }
+  ValidationReport validate(const char* prefix = "arsmc") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -113,16 +121,24 @@ class AttitudeArsmc {
   /// Invalid input keeps the old parameters and returns the issues.
   ValidationReport set_params(const ArsmcParams<T>& p, const VehicleParams<T>& model = {},
                               const PrintedForms& f = {}) noexcept {
-    ValidationReport r = p.validate();
-    r.merge(model.validate());
-    if (r.ok()) {
-      p_ = p;
-      model_ = model;
-      f_ = f;
-      fold();
-      reset();
-    }
+    ValidationReport r;
+    set_params_into(r, p, model, f);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const ArsmcParams<T>& p, const VehicleParams<T>& model,
+                       const PrintedForms& f) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    model.validate_into(r);
+    f.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    model_ = model;
+    f_ = f;
+    fold();
+    reset();
+    return true;
   }
   const ArsmcParams<T>& params() const noexcept { return p_; }
 
@@ -200,7 +216,7 @@ class AttitudeArsmc {
       const T pw = aed > T(0) ? std::pow(aed, a.alpha - T(1)) : T(0);
       const T sig_a = sg * (aed * pw);
       const T sig_2ma = pw > T(0) ? sg * (aed / pw) : T(0);
-      const T eps = f_.ntsm_e_power ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;
+      const T eps = printed(f_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;
       if (!initialized_) rates.sigma[i] = -eps / c.sigma0_div;  // eq. (13); (14) as printed: omega^2
       const T s = eps + a.omega * rates.sigma[i];
       const T sig_eps = c.beta_half ? sgn(eps) * std::sqrt(std::abs(eps)) : sig(eps, a.beta);
@@ -274,7 +290,7 @@ class AttitudeArsmc {
   /// The NTSM surface eps of eq. (9) (or its printed form) for axis i.
   T surface(int i, T e, T ed) const noexcept {
     const ArsmcAxisParams<T>& a = p_.axis[i];
-    return f_.ntsm_e_power ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lambda * sig(ed, a.alpha);
+    return printed(f_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lambda * sig(ed, a.alpha);
   }
 
  private:
@@ -296,9 +312,9 @@ class AttitudeArsmc {
       c.inertia = model_.inertia[i];
       c.gain = c.inertia / (a.lambda * a.alpha);
       c.floor_pow = std::pow(p_.e_dot_floor, T(1) - a.alpha);
-      c.drag = f_.eq18_drag_plus ? model_.arm_length * model_.rot_drag[i] : -kd[i];
-      c.adapt = (f_.eq19_plus_sign ? T(1) : T(-1)) * (f_.eq19_no_inertia ? T(1) : c.inertia);
-      c.sigma0_div = f_.sigma0_stray_omega ? a.omega * a.omega : a.omega;
+      c.drag = printed(f_.eq18_drag_plus) ? model_.arm_length * model_.rot_drag[i] : -kd[i];
+      c.adapt = (printed(f_.eq19_plus_sign) ? T(1) : T(-1)) * (printed(f_.eq19_no_inertia) ? T(1) : c.inertia);
+      c.sigma0_div = printed(f_.sigma0_stray_omega) ? a.omega * a.omega : a.omega;
       c.beta_half = a.beta == T(0.5);
     }
   }

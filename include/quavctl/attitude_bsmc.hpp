@@ -27,11 +27,15 @@ struct BsmcParams {
   Vec3 c2{T(3), T(3), T(1.5)};    ///< second-step gain [1/s] (> 0)
   Vec3 eta{T(1), T(1), T(0.5)};   ///< switching gain [rad/s^2] (>= 0)
 
-  ValidationReport validate(const char* prefix = "bsmc") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "bsmc") const noexcept {
     r.positive_each(prefix, "c1", c1);
     r.positive_each(prefix, "c2", c2);
     r.nonnegative_each(prefix, "eta", eta);
+  }
+  ValidationReport validate(const char* prefix = "bsmc") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };

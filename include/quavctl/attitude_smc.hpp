@@ -27,11 +27,15 @@ struct SmcParams {
   Vec3 k{T(4), T(4), T(2)};        ///< linear reaching gain [1/s] (> 0)
   Vec3 eta{T(1), T(1), T(0.5)};    ///< switching gain [rad/s^2] (>= 0)
 
-  ValidationReport validate(const char* prefix = "smc") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "smc") const noexcept {
     r.positive_each(prefix, "c", c);
     r.positive_each(prefix, "k", k);
     r.nonnegative_each(prefix, "eta", eta);
+  }
+  ValidationReport validate(const char* prefix = "smc") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };

@@ -151,10 +151,14 @@ struct SetpointLimits {
   T thrust_max = T(39.2);              ///< collective thrust at setpoint 1 [N] (default: 2 x weight of 2 kg)
   Vec3 torque_max{T(1), T(1), T(0.3)}; ///< |moment| at setpoint +-1 about FRD x, y, z [N m]
 
-  ValidationReport validate(const char* prefix = "setpoint_limits") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "setpoint_limits") const noexcept {
     r.positive(prefix, "thrust_max", thrust_max);
     r.positive_each(prefix, "torque_max", torque_max);
+  }
+  ValidationReport validate(const char* prefix = "setpoint_limits") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };

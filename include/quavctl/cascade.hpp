@@ -15,7 +15,7 @@
 // TDs follow "use, then advance": the reference used at time t is the TD state at
 // t, and the TD then integrates its input over [t, t + dt]. A TD starts at its
 // input's first value with zero derivatives. The attitude TDs take the commanded
-// angles after the tilt limit (phi_d is still the one of the unlimited theta_d: open).
+// angles after the tilt limit (phi_d computed with the limited theta_d).
 // output() computes the command (U1..U4 and every diagnostic) without advancing any
 // state, update() then advances them; step() = output() + update(). The inputs are
 // checked once per step, constants are folded at set_params, and only the TDs in use
@@ -45,6 +45,7 @@
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/desired_attitude.hpp"
 #include "quavctl/flags.hpp"
+#include "quavctl/in_place.hpp"
 #include "quavctl/motor_mixer.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/position_asmc.hpp"
@@ -77,20 +78,29 @@ struct CascadeParams {
   T windup_scale = T(0);        ///< adaptation rate factor while saturated, in [0, 1] (0 freezes)
   T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt is a fault (kBadDt)
 
-  ValidationReport validate() const noexcept {
-    ValidationReport r = model.validate("model");  // names are relative to CascadeParams
-    r.merge(asmc.validate());
-    r.merge(arsmc.validate());
-    r.merge(smc.validate());
-    r.merge(bsmc.validate());
-    r.merge(td.validate());
-    r.positive("", "uz_min", uz_min);
-    r.merge(actuator.validate());
-    r.merge(mixer.validate());
-    r.positive("", "dt_max", dt_max);
-    if (!(windup_scale >= T(0) && windup_scale <= T(1))) r.add("", "windup_scale", "[0, 1]", double(windup_scale));
+  /// Append the violated constraints to r; names are relative to CascadeParams
+  /// ("asmc.c1", "uz_min"), under `prefix` when it is not empty ("controller.asmc.c1").
+  /// One report for the whole tree: the stack holds one name buffer, no nested reports.
+  void validate_into(ValidationReport& r, const char* prefix = "") const noexcept {
+    char b[ParamIssue::kNameLen];
+    model.validate_into(r, ValidationReport::join(b, prefix, "model"));
+    asmc.validate_into(r, ValidationReport::join(b, prefix, "asmc"));
+    arsmc.validate_into(r, ValidationReport::join(b, prefix, "arsmc"));
+    smc.validate_into(r, ValidationReport::join(b, prefix, "smc"));
+    bsmc.validate_into(r, ValidationReport::join(b, prefix, "bsmc"));
+    td.validate_into(r, ValidationReport::join(b, prefix, "td"));
+    printed.validate_into(r, ValidationReport::join(b, prefix, "printed"));
+    r.positive(prefix, "uz_min", uz_min);
+    actuator.validate_into(r, ValidationReport::join(b, prefix, "actuator"));
+    mixer.validate_into(r, ValidationReport::join(b, prefix, "mixer"));
+    r.positive(prefix, "dt_max", dt_max);
+    if (!(windup_scale >= T(0) && windup_scale <= T(1))) r.add(prefix, "windup_scale", "[0, 1]", double(windup_scale));
     const int law = int(attitude_law);
-    if (law < 0 || law > 2) r.add("", "attitude_law", "{0 arsmc, 1 smc, 2 bsmc}", double(law));
+    if (law < 0 || law > 2) r.add(prefix, "attitude_law", "{0 arsmc, 1 smc, 2 bsmc}", double(law));
+  }
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    validate_into(r);
     return r;
   }
 };
@@ -129,13 +139,25 @@ class CascadeController {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 
-  CascadeController() { apply(CascadeParams<T>{}); }
+  CascadeController() {
+    ValidationReport r;
+    apply(CascadeParams<T>{}, r);
+  }
 
   /// Validate and apply; invalid parameters leave the controller as it was.
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
-    ValidationReport r = p.validate();
-    if (r.ok()) apply(p);
+    ValidationReport r;
+    set_params_into(r, p);
     return r;
+  }
+  /// As set_params(), with the issues appended to r: the whole call holds no report of its
+  /// own (the caller's may be static), so its stack stays small (scripts/check_stack.sh).
+  bool set_params_into(ValidationReport& r, const CascadeParams<T>& p) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    apply(p, r);
+    return true;
   }
   const CascadeParams<T>& params() const noexcept { return p_; }
 
@@ -160,7 +182,7 @@ class CascadeController {
     std::uint32_t in_flags = input_faults(x, ref, dt);  // the one input check of the step
     if (!(dt <= p_.dt_max)) in_flags |= flag::kBadDt;
     if (in_flags) {
-      out = CascadeOutput<T>{};
+      reset_in_place(out);
       out.flags = in_flags;
       return safe(out);
     }
@@ -174,15 +196,11 @@ class CascadeController {
       for (int i = 0; i < 3; ++i) current(td_pos_[i], ref.p[i], pr.p[i], pr.v[i], pr.a[i]);
     asmc_.compute_into(x, pr, dt, out.position, pos_rates_, false);
 
-    // eq. (3), then the tilt limit
+    // eq. (3) with the tilt limit: phi_d from the clamped theta_d (desired_attitude.hpp)
     const Vec3& f = out.position.force;
     out.command = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min,
-                                   p_.printed.eq3_measured_theta);
-    std::uint32_t tilt = 0;
-    out.command.phi_d = p_.actuator.limit_tilt(out.command.phi_d, tilt);
-    out.command.theta_d = p_.actuator.limit_tilt(out.command.theta_d, tilt);
-    if (tilt) out.command.u1 = out.command.uz / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
-    out.command.flags |= tilt;
+                                   printed(p_.printed.eq3_measured_theta), p_.actuator.enabled ? p_.actuator.tilt_max : T(0));
+    const std::uint32_t tilt = out.command.flags & flag::kTiltLimit;
 
     // attitude reference: the current TD states
     AttitudeReference<T>& ar = out.attitude_ref;
@@ -199,8 +217,8 @@ class CascadeController {
     }
 
     switch (p_.attitude_law) {
-      case AttitudeLaw::kSmc: out.attitude = smc_.step(x, ar, dt); break;
-      case AttitudeLaw::kBsmc: out.attitude = bsmc_.step(x, ar, dt); break;
+      case AttitudeLaw::kSmc: smc_.step_into(x, ar, dt, out.attitude); break;
+      case AttitudeLaw::kBsmc: bsmc_.step_into(x, ar, dt, out.attitude); break;
       default: arsmc_.compute_into(x, ar, dt, out.attitude, att_rates_, false); break;
     }
 
@@ -286,16 +304,18 @@ class CascadeController {
   }
 
  private:
-  void apply(const CascadeParams<T>& p) noexcept {
+  /// p is valid (checked by the caller); the components check their parts again into r,
+  /// which therefore stays as it was.
+  void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
     p_ = p;
-    asmc_.set_params(p.asmc, p.model, p.printed);
-    arsmc_.set_params(p.arsmc, p.model, p.printed);
-    smc_.set_params(p.smc, p.model);
-    bsmc_.set_params(p.bsmc, p.model);
-    mixer_.set_params(p.mixer, p.model.arm_length);
-    for (auto& td : td_pos_) td.set_params(p.td, p.printed);
-    for (auto& td : td_att_) td.set_params(p.td, p.printed);
-    out_ = CascadeOutput<T>{};
+    asmc_.set_params_into(r, p.asmc, p.model, p.printed);
+    arsmc_.set_params_into(r, p.arsmc, p.model, p.printed);
+    smc_.set_params_into(r, p.smc, p.model);
+    bsmc_.set_params_into(r, p.bsmc, p.model);
+    mixer_.set_params_into(r, p.mixer, p.model.arm_length);
+    for (auto& td : td_pos_) td.set_params_into(r, p.td, p.printed);
+    for (auto& td : td_att_) td.set_params_into(r, p.td, p.printed);
+    reset_in_place(out_);
     reset();
   }
 

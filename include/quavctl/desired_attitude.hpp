@@ -4,10 +4,15 @@
 //   phi_d   = atan(cos(theta_d) (U_x sin psi - U_y cos psi) / U_z)
 //   U1      = U_z / (cos theta_d cos phi_d)
 // which inverts eq. (2) exactly. Departures: the paper prints cos(theta) (the
-// measured pitch) in phi_d (PrintedForms::eq3_measured_theta selects it); and a
+// measured pitch) in phi_d (PrintedForms::eq3_measured_theta selects it, in builds with
+// QUAVCTL_PRINTED_FORMS only: printed_forms.hpp); and a
 // U_z below uz_min (a demand for more than free fall, which a rotor cannot
 // produce) is raised to uz_min and flagged instead of being divided through.
 // Since theta_d, phi_d lie in (-pi/2, pi/2), the cosines in U1 are positive.
+// Tilt limit (beyond the paper; tilt_max > 0): theta_d is clamped to +-tilt_max first, and
+// phi_d is then computed with the clamped theta_d (its cos enters phi_d), then clamped;
+// U1 uses both clamped angles, so U1 cos(theta_d) cos(phi_d) = U_z still holds
+// (flag::kTiltLimit when a clamp binds). Without a binding clamp nothing changes.
 // Non-finite input returns level angles and U1 = 0 with flag::kNonFiniteReference.
 #pragma once
 
@@ -16,6 +21,7 @@
 
 #include "quavctl/flags.hpp"
 #include "quavctl/math.hpp"
+#include "quavctl/printed_forms.hpp"
 
 namespace quavctl {
 
@@ -29,7 +35,7 @@ struct DesiredAttitude {
 /// Eq. (3). `psi` is the measured yaw; `theta` the measured pitch (printed form only).
 template <class T>
 DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
-                                    bool printed_measured_theta = false) noexcept {
+                                    bool printed_measured_theta = false, T tilt_max = T(0)) noexcept {
   DesiredAttitude<T> d;
   if (!(is_finite(ux) && is_finite(uy) && is_finite(uz) && is_finite(psi) && is_finite(theta))) {
     d.flags |= flag::kNonFiniteReference;  // level, zero thrust: the caller decides
@@ -42,8 +48,17 @@ DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
   d.uz = uz;
   const T c = std::cos(psi), s = std::sin(psi);
   d.theta_d = std::atan((ux * c + uy * s) / uz);
-  const T cth = printed_measured_theta ? std::cos(theta) : std::cos(d.theta_d);
+  const bool limited = tilt_max > T(0);
+  if (limited && !(std::abs(d.theta_d) <= tilt_max)) {
+    d.theta_d = sat(d.theta_d, tilt_max);
+    d.flags |= flag::kTiltLimit;
+  }
+  const T cth = printed(printed_measured_theta) ? std::cos(theta) : std::cos(d.theta_d);
   d.phi_d = std::atan(cth * (ux * s - uy * c) / uz);
+  if (limited && !(std::abs(d.phi_d) <= tilt_max)) {
+    d.phi_d = sat(d.phi_d, tilt_max);
+    d.flags |= flag::kTiltLimit;
+  }
   d.u1 = uz / (std::cos(d.theta_d) * std::cos(d.phi_d));
   return d;
 }

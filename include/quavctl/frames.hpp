@@ -119,9 +119,13 @@ template <class T>
 struct EulerGuard {
   T theta_max = T(1.48352986419518);  ///< [rad] (85 deg), in (0, pi/2)
 
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "euler_guard") const noexcept {
+    r.open_interval(prefix, "theta_max", theta_max, T(0), pi_v<T>() / 2, "(0, pi/2)");
+  }
   ValidationReport validate(const char* prefix = "euler_guard") const noexcept {
     ValidationReport r;
-    r.open_interval(prefix, "theta_max", theta_max, T(0), pi_v<T>() / 2, "(0, pi/2)");
+    validate_into(r, prefix);
     return r;
   }
 };

@@ -35,8 +35,8 @@ struct HoverThrustParams {
   T th_min = T(1);               ///< lower bound of T_h [N]
   T th_max = T(100);             ///< upper bound of T_h [N]
 
-  ValidationReport validate(const char* prefix = "hte") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "hte") const noexcept {
     r.positive(prefix, "std0", std0);
     r.positive(prefix, "process_std", process_std);
     r.positive(prefix, "accel_std", accel_std);
@@ -45,6 +45,10 @@ struct HoverThrustParams {
     if (!(std::isfinite(th_max) && th_max > th_min)) r.add(prefix, "th_max", "(th_min, inf)", double(th_max));
     if (!(std::isfinite(hover_thrust0) && hover_thrust0 >= th_min && hover_thrust0 <= th_max))
       r.add(prefix, "hover_thrust0", "[th_min, th_max]", double(hover_thrust0));
+  }
+  ValidationReport validate(const char* prefix = "hte") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -56,12 +60,18 @@ class HoverThrustEstimator {
   enum : std::uint32_t { kGated = 1u, kClamped = 2u, kSkipped = 4u };
 
   ValidationReport set_params(const HoverThrustParams<T>& p) noexcept {
-    ValidationReport r = p.validate();
-    if (r.ok()) {
-      p_ = p;
-      reset();
-    }
+    ValidationReport r;
+    set_params_into(r, p);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const HoverThrustParams<T>& p) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    reset();
+    return true;
   }
   const HoverThrustParams<T>& params() const noexcept { return p_; }
 

@@ -13,6 +13,7 @@
 
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/flags.hpp"
+#include "quavctl/in_place.hpp"
 #include "quavctl/math.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/validation.hpp"
@@ -28,21 +29,33 @@ class MemorylessAttitudeLaw {
 
   /// Set gains and nominal vehicle; invalid input keeps the old ones.
   ValidationReport set_params(const Params& p, const VehicleParams<T>& model = {}) noexcept {
-    ValidationReport r = p.validate();
-    r.merge(model.validate());
-    if (r.ok()) {
-      p_ = p;
-      model_ = model;
-    }
+    ValidationReport r;
+    set_params_into(r, p, model);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const Params& p, const VehicleParams<T>& model) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    model.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    model_ = model;
+    return true;
   }
   const Params& params() const noexcept { return p_; }
   void reset() noexcept {}  // memoryless
 
   AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) const noexcept {
     AttitudeOutput<T> out;
+    step_into(x, ref, dt, out);
+    return out;
+  }
+  /// step() written into out (reset first), without a temporary output on the stack.
+  void step_into(const State& x, const AttitudeReference<T>& ref, T dt, AttitudeOutput<T>& out) const noexcept {
+    reset_in_place(out);
     out.flags = input_faults(x, ref, dt);
-    if (out.flags) return out;
+    if (out.flags) return;
     const Vec3 rate = x.template segment<3>(idx::rate);
     out.e = x.template segment<3>(idx::att) - ref.angle;
     out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
@@ -56,7 +69,6 @@ class MemorylessAttitudeLaw {
       out.flags |= flag::kNonFiniteOutput;
       out.torque.setZero();
     }
-    return out;
   }
 
  private:

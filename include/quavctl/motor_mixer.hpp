@@ -42,12 +42,16 @@ struct MixerParams {
   T f_min = T(0);             ///< per-motor thrust [N]
   T f_max = T(9.8);           ///< per-motor thrust [N] (4 f_max = 2x the weight of 2 kg)
 
-  ValidationReport validate(const char* prefix = "mixer") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "mixer") const noexcept {
     r.positive(prefix, "k_f", k_f);
     r.positive(prefix, "k_m", k_m);
     r.nonnegative(prefix, "f_min", f_min);
     if (!(is_finite(f_max) && f_max > f_min)) r.add(prefix, "f_max", "(f_min, inf)", double(f_max));
+  }
+  ValidationReport validate(const char* prefix = "mixer") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -59,13 +63,19 @@ class MotorMixer {
 
   /// Mixer parameters and the arm length d of the vehicle model (Table 1).
   ValidationReport set_params(const MixerParams<T>& p, T arm_length) noexcept {
-    ValidationReport r = p.validate();
-    r.positive("mixer", "arm_length", arm_length);
-    if (r.ok()) {
-      p_ = p;
-      arm_ = arm_length;
-    }
+    ValidationReport r;
+    set_params_into(r, p, arm_length);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const MixerParams<T>& p, T arm_length) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    r.positive("mixer", "arm_length", arm_length);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    arm_ = arm_length;
+    return true;
   }
   const MixerParams<T>& params() const noexcept { return p_; }
 

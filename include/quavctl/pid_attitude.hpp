@@ -40,8 +40,8 @@ struct PidAttitudeParams {
   Vec3 kff_rate{T(0), T(0), T(0)};         ///< rate feed-forward [1/s]
   Vec3 rate_int_max{T(5), T(5), T(5)};     ///< |i_w| [rad/s^2]
 
-  ValidationReport validate(const char* prefix = "attitude") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "attitude") const noexcept {
     r.positive_each(prefix, "kp_att", kp_att);
     r.positive_each(prefix, "rate_max", rate_max);
     r.positive_each(prefix, "kp_rate", kp_rate);
@@ -49,6 +49,10 @@ struct PidAttitudeParams {
     r.nonnegative_each(prefix, "kd_rate", kd_rate);
     r.nonnegative_each(prefix, "kff_rate", kff_rate);
     r.positive_each(prefix, "rate_int_max", rate_int_max);
+  }
+  ValidationReport validate(const char* prefix = "attitude") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -70,14 +74,20 @@ class PidAttitude {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
 
   ValidationReport set_params(const PidAttitudeParams<T>& p, const Vec3& inertia) noexcept {
-    ValidationReport r = p.validate();
-    r.positive_each("model", "inertia", inertia);
-    if (r.ok()) {
-      p_ = p;
-      J_ = inertia;
-      reset();
-    }
+    ValidationReport r;
+    set_params_into(r, p, inertia);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const PidAttitudeParams<T>& p, const Vec3& inertia) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    r.positive_each("model", "inertia", inertia);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    J_ = inertia;
+    reset();
+    return true;
   }
   const PidAttitudeParams<T>& params() const noexcept { return p_; }
   void reset() noexcept { i_w_.setZero(); }

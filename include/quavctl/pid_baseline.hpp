@@ -47,16 +47,23 @@ struct PidParams {
   MixerParams<T> mixer{};            ///< motor mixing with per-motor limits (off by default)
   T dt_max = T(0.1);                 ///< longest accepted step [s]
 
+  /// Append the violated constraints to r, names relative to PidParams under `prefix`
+  /// (one report for the whole tree, as CascadeParams::validate_into).
+  void validate_into(ValidationReport& r, const char* prefix = "") const noexcept {
+    char b[ParamIssue::kNameLen];
+    model.validate_into(r, ValidationReport::join(b, prefix, "model"));
+    position.validate_into(r, ValidationReport::join(b, prefix, "position"));
+    attitude.validate_into(r, ValidationReport::join(b, prefix, "attitude"));
+    hte.validate_into(r, ValidationReport::join(b, prefix, "hte"));
+    r.positive(prefix, "accel_lpf_hz", accel_lpf_hz);
+    r.positive(prefix, "dterm_lpf_hz", dterm_lpf_hz);
+    actuator.validate_into(r, ValidationReport::join(b, prefix, "actuator"));
+    mixer.validate_into(r, ValidationReport::join(b, prefix, "mixer"));
+    r.positive(prefix, "dt_max", dt_max);
+  }
   ValidationReport validate() const noexcept {
-    ValidationReport r = model.validate("model");
-    r.merge(position.validate());
-    r.merge(attitude.validate());
-    r.merge(hte.validate());
-    r.positive("", "accel_lpf_hz", accel_lpf_hz);
-    r.positive("", "dterm_lpf_hz", dterm_lpf_hz);
-    r.merge(actuator.validate());
-    r.merge(mixer.validate());
-    r.positive("", "dt_max", dt_max);
+    ValidationReport r;
+    validate_into(r);
     return r;
   }
 };
@@ -86,12 +93,23 @@ class PidController {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 
-  PidController() { apply(PidParams<T>{}); }
+  PidController() {
+    ValidationReport r;
+    apply(PidParams<T>{}, r);
+  }
 
   ValidationReport set_params(const PidParams<T>& p) noexcept {
-    ValidationReport r = p.validate();
-    if (r.ok()) apply(p);
+    ValidationReport r;
+    set_params_into(r, p);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const PidParams<T>& p) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    apply(p, r);
+    return true;
   }
   const PidParams<T>& params() const noexcept { return p_; }
 
@@ -184,12 +202,13 @@ class PidController {
     return dt / (dt + tau);
   }
 
-  void apply(const PidParams<T>& p) noexcept {
+  /// p is valid (checked by the caller); the components check their parts again into r.
+  void apply(const PidParams<T>& p, ValidationReport& r) noexcept {
     p_ = p;
-    pos_.set_params(p.position);
-    att_.set_params(p.attitude, p.model.inertia);
-    hte_.set_params(p.hte);
-    mixer_.set_params(p.mixer, p.model.arm_length);
+    pos_.set_params_into(r, p.position);
+    att_.set_params_into(r, p.attitude, p.model.inertia);
+    hte_.set_params_into(r, p.hte);
+    mixer_.set_params_into(r, p.mixer, p.model.arm_length);
     reset();
   }
 

@@ -46,8 +46,8 @@ struct PidPositionParams {
   T vel_max_up = T(3);                  ///< [m/s]
   T vel_max_down = T(2);                ///< [m/s]
 
-  ValidationReport validate(const char* prefix = "position") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "position") const noexcept {
     r.positive_each(prefix, "kp_pos", kp_pos);
     r.positive_each(prefix, "kp_vel", kp_vel);
     r.nonnegative_each(prefix, "ki_vel", ki_vel);
@@ -56,6 +56,10 @@ struct PidPositionParams {
     r.positive(prefix, "vel_max_xy", vel_max_xy);
     r.positive(prefix, "vel_max_up", vel_max_up);
     r.positive(prefix, "vel_max_down", vel_max_down);
+  }
+  ValidationReport validate(const char* prefix = "position") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -80,12 +84,18 @@ class PidPosition {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
 
   ValidationReport set_params(const PidPositionParams<T>& p) noexcept {
-    ValidationReport r = p.validate();
-    if (r.ok()) {
-      p_ = p;
-      reset();
-    }
+    ValidationReport r;
+    set_params_into(r, p);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const PidPositionParams<T>& p) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    reset();
+    return true;
   }
   const PidPositionParams<T>& params() const noexcept { return p_; }
   void reset() noexcept { i_v_.setZero(); }

@@ -51,8 +51,8 @@ struct AsmcParams {
   T leak_m = T(0);                               ///< sigma-modification: -leak_m (m_hat - m_hat0) [1/s]
   T leak_delta = T(0);                           ///< sigma-modification: -leak_delta Delta_hat [1/s]
 
-  ValidationReport validate(const char* prefix = "asmc") const noexcept {
-    ValidationReport rep;
+  /// Append the violated constraints to rep (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& rep, const char* prefix = "asmc") const noexcept {
     rep.positive(prefix, "c1", c1);
     rep.positive_each(prefix, "r", r);
     rep.nonnegative_each(prefix, "beta1", beta1);
@@ -65,6 +65,10 @@ struct AsmcParams {
     rep.positive_each(prefix, "delta_hat_max", delta_hat_max);
     rep.nonnegative(prefix, "leak_m", leak_m);
     rep.nonnegative(prefix, "leak_delta", leak_delta);
+  }
+  ValidationReport validate(const char* prefix = "asmc") const noexcept {
+    ValidationReport rep;
+    validate_into(rep, prefix);
     return rep;
   }
 };
@@ -99,15 +103,23 @@ class PositionAsmc {
   /// Set gains, nominal vehicle and printed-form switches; invalid input keeps the old ones.
   ValidationReport set_params(const AsmcParams<T>& p, const VehicleParams<T>& model = {},
                               const PrintedForms& f = {}) noexcept {
-    ValidationReport r = p.validate();
-    r.merge(model.validate());
-    if (r.ok()) {
-      p_ = p;
-      model_ = model;
-      f_ = f;
-      reset();
-    }
+    ValidationReport r;
+    set_params_into(r, p, model, f);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const AsmcParams<T>& p, const VehicleParams<T>& model,
+                       const PrintedForms& f) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    model.validate_into(r);
+    f.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    model_ = model;
+    f_ = f;
+    reset();
+    return true;
   }
   const AsmcParams<T>& params() const noexcept { return p_; }
 
@@ -153,7 +165,7 @@ class PositionAsmc {
     const Vec3 e = pos - ref.p;
     const Vec3 ed = vel - ref.v;
     const Vec3 s = ed + p_.r.cwiseProduct(e);
-    const Vec3& kgain = f_.asmc_k_for_r ? model_.trans_drag : p_.r;
+    const Vec3& kgain = printed(f_.asmc_k_for_r) ? model_.trans_drag : p_.r;
     Vec3 u_virtual = ref.a - kgain.cwiseProduct(ed) - p_.c1 * s;
     u_virtual[2] += model_.gravity;
     const Vec3 ua = m_hat_ * u_virtual - delta_hat_;
@@ -168,8 +180,8 @@ class PositionAsmc {
     }
     // adaptive laws (38) in the form (47) requires, with optional leakage
     Vec3 drive = s;
-    if (f_.eq38_xy_swap) std::swap(drive[0], drive[1]);
-    if (f_.eq38_abs_s) drive = drive.cwiseAbs();
+    if (printed(f_.eq38_xy_swap)) std::swap(drive[0], drive[1]);
+    if (printed(f_.eq38_abs_s)) drive = drive.cwiseAbs();
     rates.delta_hat_dot = p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
     rates.m_hat_dot = -p_.beta2[2] * s[2] * u_virtual[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
     // the step must leave finite estimates: overflow here is a fault, not a new state

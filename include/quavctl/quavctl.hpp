@@ -4,8 +4,10 @@
 
 #include "quavctl/version.hpp"
 #include "quavctl/math.hpp"
+#include "quavctl/fast_cbrt.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/flags.hpp"
+#include "quavctl/in_place.hpp"
 #include "quavctl/printed_forms.hpp"
 #include "quavctl/vehicle_params.hpp"
 #include "quavctl/plant.hpp"

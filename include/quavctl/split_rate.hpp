@@ -65,7 +65,8 @@ struct AttitudeTaskOutput {
 /// The task-split parameters are the cascade's; td_on_position is not supported.
 template <class T>
 inline ValidationReport validate_split_rate(const CascadeParams<T>& p) noexcept {
-  ValidationReport r = p.validate();
+  ValidationReport r;
+  p.validate_into(r);
   if (p.td_on_position) r.add("", "td_on_position", "false (split-rate tasks)", 1.0);
   return r;
 }
@@ -75,10 +76,13 @@ class PositionTask {
  public:
   using State = typename Plant<T>::State;
 
-  PositionTask() { apply(CascadeParams<T>{}); }
+  PositionTask() {
+    ValidationReport r;
+    apply(CascadeParams<T>{}, r);
+  }
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
     ValidationReport r = validate_split_rate(p);
-    if (r.ok()) apply(p);
+    if (r.ok()) apply(p, r);
     return r;
   }
   const CascadeParams<T>& params() const noexcept { return p_; }
@@ -101,12 +105,19 @@ class PositionTask {
     typename PositionAsmc<T>::Rates rates;
     out.position = asmc_.compute(x, pr, dt, rates);
     const Eigen::Matrix<T, 3, 1>& f = out.position.force;
-    out.desired = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min, p_.printed.eq3_measured_theta);
+    out.desired = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min, printed(p_.printed.eq3_measured_theta));
     AttitudeCommand<T>& c = out.command;
     std::uint32_t lim = 0;
     c.phi_d = p_.actuator.limit_tilt(out.desired.phi_d, lim);
     c.theta_d = p_.actuator.limit_tilt(out.desired.theta_d, lim);
-    c.u1 = lim ? out.desired.uz / (std::cos(c.theta_d) * std::cos(c.phi_d)) : out.desired.u1;
+    c.u1 = out.desired.u1;
+    if (lim) {  // eq. (3) again with the tilt limit: phi_d from the clamped theta_d
+      const DesiredAttitude<T> dl = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min,
+                                                     printed(p_.printed.eq3_measured_theta), p_.actuator.tilt_max);
+      c.phi_d = dl.phi_d;
+      c.theta_d = dl.theta_d;
+      c.u1 = dl.u1;
+    }
     if (p_.actuator.enabled && (c.u1 < p_.actuator.u1_min || c.u1 > p_.actuator.u1_max)) {
       c.u1 = sat(c.u1, p_.actuator.u1_min, p_.actuator.u1_max);
       lim |= flag::kSatU1;
@@ -122,9 +133,9 @@ class PositionTask {
   }
 
  private:
-  void apply(const CascadeParams<T>& p) noexcept {
+  void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {  // p valid: r stays as it was
     p_ = p;
-    asmc_.set_params(p.asmc, p.model, p.printed);
+    asmc_.set_params_into(r, p.asmc, p.model, p.printed);
   }
   PositionTaskOutput<T>& safe(PositionTaskOutput<T>& out) const noexcept {
     out.command.phi_d = out.command.theta_d = T(0);
@@ -146,10 +157,13 @@ class AttitudeTask {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 
-  AttitudeTask() { apply(CascadeParams<T>{}); }
+  AttitudeTask() {
+    ValidationReport r;
+    apply(CascadeParams<T>{}, r);
+  }
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
     ValidationReport r = validate_split_rate(p);
-    if (r.ok()) apply(p);
+    if (r.ok()) apply(p, r);
     return r;
   }
   const CascadeParams<T>& params() const noexcept { return p_; }
@@ -212,12 +226,12 @@ class AttitudeTask {
   }
 
  private:
-  void apply(const CascadeParams<T>& p) noexcept {
+  void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {  // p valid: r stays as it was
     p_ = p;
-    arsmc_.set_params(p.arsmc, p.model, p.printed);
-    smc_.set_params(p.smc, p.model);
-    bsmc_.set_params(p.bsmc, p.model);
-    for (auto& td : td_) td.set_params(p.td, p.printed);
+    arsmc_.set_params_into(r, p.arsmc, p.model, p.printed);
+    smc_.set_params_into(r, p.smc, p.model);
+    bsmc_.set_params_into(r, p.bsmc, p.model);
+    for (auto& td : td_) td.set_params_into(r, p.td, p.printed);
     reset();
   }
   static void current(const TrackingDifferentiator<T>& td, T v, T& y, T& yd, T& ydd) noexcept {

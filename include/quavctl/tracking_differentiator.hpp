@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "quavctl/fast_cbrt.hpp"
 #include "quavctl/math.hpp"
 #include "quavctl/printed_forms.hpp"
 #include "quavctl/validation.hpp"
@@ -39,9 +40,13 @@ struct TdParams {
   T eps = T(0.04);  ///< time scale epsilon of eq. (5) [s]
   bool step_mean_accel = true;  ///< reference_accel(): mean of x3 over the last step (true) or x3 (false)
 
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "td") const noexcept {
+    r.positive(prefix, "eps", eps);
+  }
   ValidationReport validate(const char* prefix = "td") const noexcept {
     ValidationReport r;
-    r.positive(prefix, "eps", eps);
+    validate_into(r, prefix);
     return r;
   }
 };
@@ -59,13 +64,20 @@ class TrackingDifferentiator {
 
   /// Set the parameters; keeps the old ones and returns the issues if invalid.
   ValidationReport set_params(const TdParams<T>& p, const PrintedForms& f = {}) noexcept {
-    ValidationReport r = p.validate();
-    if (r.ok()) {
-      p_ = p;
-      eps_cubed_ = f.td_eps_cubed;
-      fold();
-    }
+    ValidationReport r;
+    set_params_into(r, p, f);
     return r;
+  }
+  /// As set_params(), with the issues appended to r (no report of its own); true when applied.
+  bool set_params_into(ValidationReport& r, const TdParams<T>& p, const PrintedForms& f) noexcept {
+    const std::size_t before = r.size() + r.dropped();
+    p.validate_into(r);
+    f.validate_into(r);
+    if (r.size() + r.dropped() != before) return false;
+    p_ = p;
+    eps_cubed_ = f.td_eps_cubed;
+    fold();
+    return true;
   }
   const TdParams<T>& params() const noexcept { return p_; }
 
@@ -90,25 +102,26 @@ class TrackingDifferentiator {
   T reference_accel() const noexcept { return p_.step_mean_accel ? a_mean_ : x_[2]; }
 
   /// Right-hand side of eq. (5) for input v.
-  Vec3 derivative(const Vec3& x, T v) const noexcept {
-    const T z2 = p_.eps * x[1];
-    const T z3 = z3_scale_ * x[2];
-    // cbrt = sig^(1/3). std::cbrt and std::pow stay: the TD is non-Lipschitz at 0 (sig^(1/3)),
-    // so even 1-ulp differences of a faster root grow to 6e-12 (double) and 1e-5 (float) of
-    // the torque scale in the golden replay (tests/cpp/test_golden_replay.cpp).
-    const T x3dot = (-k1_ * std::cbrt(x[0] - v + sig(z2, T(9) / T(7))) - T(4) * sig(z3, T(0.6))) / e3_;
-    return Vec3(x[1], x[2], x3dot);
-  }
+  Vec3 derivative(const Vec3& x, T v) const noexcept { return Vec3(x[1], x[2], x3_dot(x[0], x[1], x[2], v)); }
 
   /// The state one RK4 step of length dt ahead with the input v held; changes nothing.
-  /// An uninitialized TD starts at (v, 0, 0).
+  /// An uninitialized TD starts at (v, 0, 0). Written on scalars (x1' = x2 and x2' = x3
+  /// make two of each stage's three slopes the previous stage's state) with the same
+  /// operations in the same order as the vector form x0 + dt/6 (k1 + 2 k2 + 2 k3 + k4),
+  /// so the results are the same; no vector temporaries on the stack.
   Vec3 next(T v, T dt) const noexcept {
-    const Vec3 x0 = initialized_ ? x_ : Vec3(v, T(0), T(0));
-    const Vec3 k1 = derivative(x0, v);
-    const Vec3 k2 = derivative(x0 + (dt / 2) * k1, v);
-    const Vec3 k3 = derivative(x0 + (dt / 2) * k2, v);
-    const Vec3 k4 = derivative(x0 + dt * k3, v);
-    return x0 + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+    const T a0 = initialized_ ? x_[0] : v, b0 = initialized_ ? x_[1] : T(0), c0 = initialized_ ? x_[2] : T(0);
+    const T h = dt / 2;
+    const T d1 = x3_dot(a0, b0, c0, v);                            // k1 = (b0, c0, d1)
+    const T a1 = a0 + h * b0, b1 = b0 + h * c0, c1 = c0 + h * d1;
+    const T d2 = x3_dot(a1, b1, c1, v);                            // k2 = (b1, c1, d2)
+    const T a2 = a0 + h * b1, b2 = b0 + h * c1, c2 = c0 + h * d2;
+    const T d3 = x3_dot(a2, b2, c2, v);                            // k3 = (b2, c2, d3)
+    const T a3 = a0 + dt * b2, b3 = b0 + dt * c2, c3 = c0 + dt * d3;
+    const T d4 = x3_dot(a3, b3, c3, v);                            // k4 = (b3, c3, d4)
+    const T s = dt / 6;
+    return Vec3(a0 + s * (b0 + T(2) * b1 + T(2) * b2 + b3), b0 + s * (c0 + T(2) * c1 + T(2) * c2 + c3),
+                c0 + s * (d1 + T(2) * d2 + T(2) * d3 + d4));
   }
 
   /// Take x, what next(v, dt) returned, as the state after a step of dt; the step mean
@@ -128,11 +141,18 @@ class TrackingDifferentiator {
   }
 
  private:
+  /// x3' of eq. (5) at (x1, x2, x3) for input v. fast_cbrt = sig^(1/3) (fast_cbrt.hpp).
+  T x3_dot(T x1, T x2, T x3, T v) const noexcept {
+    const T z2 = p_.eps * x2;
+    const T z3 = z3_scale_ * x3;
+    return (-k1_ * fast_cbrt(x1 - v + sig(z2, T(9) / T(7))) - T(4) * sig(z3, T(0.6))) / e3_;
+  }
+
   void fold() noexcept {
     const T e = p_.eps, e2 = e * e, e3 = e2 * e;
     k1_ = T(4) * std::pow(T(2), T(0.6));  // 2^(3/5) * 4
     e3_ = e3;
-    z3_scale_ = eps_cubed_ ? e3 : e2;
+    z3_scale_ = printed(eps_cubed_) ? e3 : e2;
   }
 
   TdParams<T> p_{};

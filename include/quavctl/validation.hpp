@@ -4,6 +4,11 @@
 // the hot loop. A report lists every violated constraint by field name, the
 // allowed range as text, and the offending value. No heap, no exceptions: the
 // field name is copied into a small fixed buffer.
+// Stack: a report is 12 issues of 56 bytes (688 B on x86-64, 680 B on Cortex-M), and a
+// parameter tree is checked into ONE report: each params struct's validate_into(r, prefix)
+// appends to the caller's report (validate() is its by-value form for the top level), and
+// set_params_into(r, ...) applies through the same report, so set_params holds one report
+// and a name buffer per level, never a report per sub-struct (scripts/check_stack.sh).
 #pragma once
 
 #include <cmath>
@@ -13,7 +18,7 @@
 namespace quavctl {
 
 struct ParamIssue {
-  static constexpr std::size_t kNameLen = 48;
+  static constexpr std::size_t kNameLen = 40;
   char field[kNameLen] = {0};   ///< dotted field path, e.g. "arsmc.phi.alpha"
   const char* range = "";       ///< allowed range, e.g. "(1, 2)"
   double value = 0.0;           ///< offending value (NaN shown as nan)
@@ -21,7 +26,7 @@ struct ParamIssue {
 
 class ValidationReport {
  public:
-  static constexpr std::size_t kCapacity = 32;
+  static constexpr std::size_t kCapacity = 12;  ///< stored issues; more are counted (dropped())
 
   bool ok() const noexcept { return count_ == 0 && dropped_ == 0; }
   std::size_t size() const noexcept { return count_; }
@@ -31,38 +36,42 @@ class ValidationReport {
 
   /// Record a violated constraint. `prefix` and `name` are joined with '.'.
   void add(const char* prefix, const char* name, const char* range, double value) noexcept {
+    add_indexed(prefix, name, -1, range, value);
+  }
+
+  /// Record an issue for element i of a vector field: "<prefix>.<name>[i]".
+  void add_elem(const char* prefix, const char* name, int i, const char* range, double value) noexcept {
+    add_indexed(prefix, name, i < 0 ? 0 : i, range, value);
+  }
+
+  /// "<prefix>.<name>" and, for i >= 0, "[i]", written straight into the stored issue
+  /// (no name buffer on the stack); the index always fits (the name is cut before it).
+  void add_indexed(const char* prefix, const char* name, int i, const char* range, double value) noexcept {
     if (count_ >= kCapacity) {
       ++dropped_;
       return;
     }
     ParamIssue& is = issues_[count_++];
+    const std::size_t end = ParamIssue::kNameLen - 1 - (i >= 0 ? 6 : 0);  // room for "[999]"
     std::size_t n = 0;
     auto put = [&](const char* s) {
-      for (; s && *s && n + 1 < ParamIssue::kNameLen; ++s) is.field[n++] = *s;
+      for (; s && *s && n < end; ++s) is.field[n++] = *s;
     };
     if (prefix && *prefix) {
       put(prefix);
       put(".");
     }
     put(name);
+    if (i >= 0) {
+      is.field[n++] = '[';
+      if (i >= 100) is.field[n++] = char('0' + (i / 100) % 10);
+      if (i >= 10) is.field[n++] = char('0' + (i / 10) % 10);
+      is.field[n++] = char('0' + i % 10);
+      is.field[n++] = ']';
+    }
     is.field[n] = '\0';
     is.range = range;
     is.value = value;
-  }
-
-  /// Record an issue for element i of a vector field: "<prefix>.<name>[i]".
-  void add_elem(const char* prefix, const char* name, int i, const char* range, double value) noexcept {
-    char buf[ParamIssue::kNameLen];
-    std::size_t n = 0;
-    for (const char* c = name; *c && n + 8 < sizeof(buf); ++c) buf[n++] = *c;
-    buf[n++] = '[';
-    if (i < 0) i = 0;
-    if (i >= 100) buf[n++] = char('0' + (i / 100) % 10);
-    if (i >= 10) buf[n++] = char('0' + (i / 10) % 10);
-    buf[n++] = char('0' + i % 10);
-    buf[n++] = ']';
-    buf[n] = '\0';
-    add(prefix, buf, range, value);
   }
 
   /// Append another report's issues, their names prefixed with `prefix` (if any).
@@ -71,13 +80,14 @@ class ValidationReport {
     dropped_ += o.dropped_;
   }
 
-  /// "<a>.<b>" into buf (just b when a is empty), truncated to the buffer.
-  static void join(char (&buf)[ParamIssue::kNameLen], const char* a, const char* b) noexcept {
+  /// "<a>.<b>" into buf (just b when a is empty), truncated to the buffer; returns buf.
+  static const char* join(char (&buf)[ParamIssue::kNameLen], const char* a, const char* b) noexcept {
     std::size_t n = 0;
     for (; a && *a && n + 1 < sizeof(buf); ++a) buf[n++] = *a;
     if (n > 0 && n + 1 < sizeof(buf)) buf[n++] = '.';
     for (; b && *b && n + 1 < sizeof(buf); ++b) buf[n++] = *b;
     buf[n] = '\0';
+    return buf;
   }
 
   // ---- checks: each records an issue and returns false when violated ----

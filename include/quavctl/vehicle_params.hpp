@@ -30,8 +30,8 @@ struct VehicleParams {
   /// Rotational drag gain per axis as it enters J*i_ddot: rot_drag_sign * k_i * d.
   Vec3 rot_drag_gain() const noexcept { return rot_drag_sign * arm_length * rot_drag; }
 
-  ValidationReport validate(const char* prefix = "vehicle") const noexcept {
-    ValidationReport r;
+  /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  void validate_into(ValidationReport& r, const char* prefix = "vehicle") const noexcept {
     r.positive(prefix, "mass", mass);
     r.positive_each(prefix, "inertia", inertia);
     r.positive(prefix, "arm_length", arm_length);
@@ -40,6 +40,10 @@ struct VehicleParams {
     r.positive(prefix, "gravity", gravity);
     if (!(rot_drag_sign == T(1) || rot_drag_sign == T(-1)))
       r.add(prefix, "rot_drag_sign", "{-1, +1}", double(rot_drag_sign));
+  }
+  ValidationReport validate(const char* prefix = "vehicle") const noexcept {
+    ValidationReport r;
+    validate_into(r, prefix);
     return r;
   }
 };

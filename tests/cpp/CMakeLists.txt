@@ -18,6 +18,9 @@ include(GoogleTest)
 add_library(quavctl_test_options INTERFACE)
 target_compile_features(quavctl_test_options INTERFACE cxx_std_17)
 target_compile_options(quavctl_test_options INTERFACE -Wall -Wextra -Wpedantic -Werror -O2)
+# The tests exercise the paper's printed forms, so they compile them (printed_forms.hpp);
+# test_flight_build checks a build without them.
+target_compile_definitions(quavctl_test_options INTERFACE QUAVCTL_PRINTED_FORMS)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
 function(quavctl_add_gtest name)
@@ -42,7 +45,8 @@ set(quavctl_component_tests
 file(GLOB quavctl_other_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src IN LISTS quavctl_other_test_sources)
   get_filename_component(t ${src} NAME_WE)
-  if(NOT t IN_LIST quavctl_component_tests AND NOT t STREQUAL "test_no_alloc" AND NOT t STREQUAL "test_compile_noexcept")
+  if(NOT t IN_LIST quavctl_component_tests AND NOT t STREQUAL "test_no_alloc" AND NOT t STREQUAL "test_compile_noexcept"
+     AND NOT t STREQUAL "test_flight_build")
     list(APPEND quavctl_component_tests ${t})
   endif()
 endforeach()
@@ -57,6 +61,15 @@ target_link_libraries(test_batch PRIVATE Threads::Threads)
 # Eigen's own runtime malloc check (EIGEN_RUNTIME_NO_MALLOC) armed around the steps.
 quavctl_add_gtest(test_no_alloc)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+
+# A flight build: no QUAVCTL_PRINTED_FORMS (selecting a printed form is a validation error;
+# the golden replay still matches), so not quavctl_test_options' definition.
+add_executable(test_flight_build test_flight_build.cpp)
+target_link_libraries(test_flight_build PRIVATE quavctl::quavctl GTest::gtest_main)
+target_compile_features(test_flight_build PRIVATE cxx_std_17)
+target_compile_options(test_flight_build PRIVATE -Wall -Wextra -Wpedantic -Werror -O2)
+target_compile_definitions(test_flight_build PRIVATE QUAVCTL_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+gtest_discover_tests(test_flight_build DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
 
 # The umbrella header compiles without exceptions and RTTI (embedded targets), in float and double.
 add_executable(test_compile_noexcept test_compile_noexcept.cpp)
@@ -88,3 +101,9 @@ endif()
 add_test(NAME fast_math_faults
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_fast_math.sh ${CMAKE_CURRENT_BINARY_DIR}/fast_math)
 set_tests_properties(fast_math_faults PROPERTIES TIMEOUT 600)
+
+# Bounded stack: set_params / validate <= 1 KB, step() / output() / update() in float
+# <= 512 B, from -fstack-usage frames and GCC's call graph (scripts/check_stack.sh).
+add_test(NAME stack_bounds
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_stack.sh ${CMAKE_CURRENT_BINARY_DIR}/stack)
+set_tests_properties(stack_bounds PROPERTIES TIMEOUT 600)

@@ -124,3 +124,35 @@ TYPED_TEST(DesiredAttitudeTest, NonFiniteInputIsFlaggedNotGuarded) {
   }
   EXPECT_EQ(desired_attitude(T(1), T(-1), T(0.11), T(0.2), T(0), T(0.1)).flags, 0u);
 }
+
+// Issue 11, item 6: with the tilt limit, phi_d is computed from the CLAMPED theta_d
+// (cos(theta_d) enters phi_d), and U1 from both clamped angles keeps U1 cos cos = U_z.
+TYPED_TEST(DesiredAttitudeTest, TiltLimitComputesPhiFromTheClampedTheta) {
+  using T = TypeParam;
+  const T tilt_max = T(0.5), psi = T(0.3), uz = T(19.6);
+  // a pitch demand far beyond the limit and a roll demand inside it
+  const T a = T(2.0) * uz, b = T(-0.35) * uz;  // ux cos psi + uy sin psi, ux sin psi - uy cos psi
+  const T ux = a * std::cos(psi) + b * std::sin(psi), uy = a * std::sin(psi) - b * std::cos(psi);
+  const DesiredAttitude<T> free = desired_attitude(ux, uy, uz, psi, T(0), T(0.1));
+  const DesiredAttitude<T> d = desired_attitude(ux, uy, uz, psi, T(0), T(0.1), false, tilt_max);
+  ASSERT_GT(free.theta_d, tilt_max);
+  EXPECT_EQ(d.flags, flag::kTiltLimit);
+  EXPECT_EQ(d.theta_d, tilt_max);
+  const T tol = quavctl_test::is_float<T>() ? T(2e-6) : T(1e-14);
+  const T phi_expected = std::atan(std::cos(tilt_max) * b / uz);  // from the clamped theta_d
+  EXPECT_NEAR(d.phi_d, phi_expected, tol);
+  EXPECT_GT(std::abs(d.phi_d - free.phi_d), T(0.1)) << "phi_d of the unclamped theta_d: " << free.phi_d;
+  ASSERT_LT(std::abs(d.phi_d), tilt_max);
+  EXPECT_NEAR(d.u1 * std::cos(d.theta_d) * std::cos(d.phi_d), uz, tol * uz);
+  // inside the limit nothing changes, bit for bit
+  const DesiredAttitude<T> in = desired_attitude(T(1), T(-2), uz, psi, T(0), T(0.1), false, tilt_max);
+  const DesiredAttitude<T> off = desired_attitude(T(1), T(-2), uz, psi, T(0), T(0.1));
+  EXPECT_EQ(in.flags, 0u);
+  EXPECT_EQ(in.phi_d, off.phi_d);
+  EXPECT_EQ(in.theta_d, off.theta_d);
+  EXPECT_EQ(in.u1, off.u1);
+  // a roll demand beyond the limit is clamped too
+  const DesiredAttitude<T> r = desired_attitude(T(0), T(-3) * uz, uz, T(0), T(0), T(0.1), false, tilt_max);
+  EXPECT_EQ(r.flags, flag::kTiltLimit);
+  EXPECT_EQ(r.phi_d, tilt_max);
+}

@@ -1,9 +1,12 @@
-// quavctl/math.hpp: sgn, sig, sat, wrap_pi.
+// quavctl/math.hpp: sgn, sig, sat, wrap_pi; quavctl/fast_cbrt.hpp.
+#include <quavctl/fast_cbrt.hpp>
 #include <quavctl/math.hpp>
 
 #include <Eigen/Core>
 
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "test_common.hpp"
 
@@ -117,4 +120,59 @@ TEST(MathLongDouble, IsFiniteOnTheFormatsBits) {
   EXPECT_FALSE(is_finite(-std::numeric_limits<L>::infinity()));
   EXPECT_FALSE(is_finite(std::numeric_limits<L>::quiet_NaN()));
   EXPECT_FALSE(all_finite(Eigen::Matrix<L, 2, 1>(L(1), std::numeric_limits<L>::quiet_NaN())));
+}
+
+// fast_cbrt.hpp: the TD's cube root against a long double reference over the whole range
+// (subnormal to huge, both signs): double within 1 ulp (>= 85 % correctly rounded), float
+// within 1 ulp and correctly rounded (all sampled inputs with the residual in double, as on
+// x86-64; all but < 0.01 % with the fma residual of FPUs that have fma); special values pass
+// through; odd.
+TEST(FastCbrt, AccurateOverTheWholeRange) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mant(1.0, 2.0);
+  std::uniform_int_distribution<int> exd(-1074, 1023), exf(-149, 127);
+  int over1ulp = 0, rounded_d = 0, wrong_f = 0, over1ulp_f = 0;
+  const int n = 200000;
+  for (int k = 0; k < n; ++k) {
+    const double x = std::ldexp(mant(rng), exd(rng)) * (k % 2 ? -1.0 : 1.0);
+    if (!(std::isfinite(x) && x != 0.0)) continue;
+    const long double ref = std::cbrt(static_cast<long double>(x));
+    const double y = fast_cbrt(x);
+    const double ulp = std::abs(std::nextafter(double(ref), 0.0) - double(ref));
+    if (std::abs(static_cast<long double>(y) - ref) > ulp) ++over1ulp;
+    if (y == double(ref)) ++rounded_d;
+    const float xf = float(std::ldexp(mant(rng), exf(rng))) * (k % 2 ? -1.0f : 1.0f);
+    if (!(std::isfinite(xf) && xf != 0.0f)) continue;
+    const long double ref_f = std::cbrt(static_cast<long double>(xf));
+    const float yf = fast_cbrt(xf);
+    if (yf != float(ref_f)) ++wrong_f;
+    if (std::abs(static_cast<long double>(yf) - ref_f) > std::abs(std::nextafter(float(ref_f), 0.0f) - float(ref_f)))
+      ++over1ulp_f;
+  }
+  EXPECT_EQ(over1ulp, 0) << "double results more than 1 ulp off";
+  EXPECT_GT(rounded_d, n * 85 / 100) << "double: correctly rounded share";
+  EXPECT_EQ(over1ulp_f, 0) << "float results more than 1 ulp off";
+#if defined(__FP_FAST_FMAF)
+  EXPECT_LE(wrong_f, n / 10000) << "float results not correctly rounded";
+#else
+  EXPECT_EQ(wrong_f, 0) << "float results not correctly rounded";
+#endif
+}
+
+TEST(FastCbrt, SpecialValuesAndSymmetry) {
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(fast_cbrt(0.0), 0.0);
+  EXPECT_TRUE(std::signbit(fast_cbrt(-0.0)));
+  EXPECT_EQ(fast_cbrt(inf), inf);
+  EXPECT_EQ(fast_cbrt(-inf), -inf);
+  EXPECT_TRUE(std::isnan(fast_cbrt(std::nan(""))));
+  EXPECT_TRUE(std::isnan(fast_cbrt(std::nanf(""))));
+  EXPECT_EQ(fast_cbrt(std::numeric_limits<float>::infinity()), std::numeric_limits<float>::infinity());
+  EXPECT_EQ(fast_cbrt(27.0), 3.0);
+  EXPECT_EQ(fast_cbrt(-8.0f), -2.0f);
+  EXPECT_EQ(fast_cbrt(std::numeric_limits<double>::max()), std::cbrt(std::numeric_limits<double>::max()));
+  EXPECT_EQ(fast_cbrt(std::numeric_limits<float>::denorm_min()),
+            float(std::cbrt(static_cast<long double>(std::numeric_limits<float>::denorm_min()))));
+  for (double x : {1e-300, 3.7, 1e200, 5e-324})
+    EXPECT_EQ(fast_cbrt(-x), -fast_cbrt(x)) << x;
 }

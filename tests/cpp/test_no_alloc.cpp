@@ -51,11 +51,21 @@ void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
   if (posix_memalign(&p, a, n ? n : 1) != 0) return nullptr;
   return p;
 }
+// The replaced operator new (below) allocates with malloc, so free is its matching
+// deallocation; GCC 12, seeing both inlined into a new/delete pair of the test, reports a
+// mismatch (-Wmismatched-new-delete, a false positive here).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void counted_free(void* p) noexcept {
   if (!p) return;
   g_deletes.fetch_add(1, std::memory_order_relaxed);
   std::free(p);
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 }  // namespace
 
 void* operator new(std::size_t n) {
