@@ -44,7 +44,10 @@ void bind_params(py::module_& m) {
         .field("leak_m", [](AsmcParams& s) -> auto& { return s.leak_m; },
                "sigma-modification -leak_m (m_hat - m_hat0) [1/s] (>= 0; 0 is the paper's law)")
         .field("leak_delta", [](AsmcParams& s) -> auto& { return s.leak_delta; },
-               "sigma-modification -leak_delta Delta_hat [1/s] (>= 0)");
+               "sigma-modification -leak_delta Delta_hat [1/s] (>= 0)")
+        .field("scale_rates_by_mass", [](AsmcParams& s) -> auto& { return s.scale_rates_by_mass; },
+               "adaptation rates times m_hat / m_hat0, so their loop gain does not grow as the payload "
+               "is dropped (not in the paper; default False)");
     b.finish();
   }
   {

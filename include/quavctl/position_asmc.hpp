@@ -16,7 +16,14 @@
 //    treat Delta_z as a force); one m_hat, driven by the z channel, serves all axes
 //    (beta2[0], beta2[1] of Table 2 are kept for completeness and unused).
 // Beyond the paper: projection of m_hat into [m_hat_min, m_hat_max] and of Delta_hat
-// into +-delta_hat_max, optional leakage, and an anti-windup scale (integrate()).
+// into +-delta_hat_max, optional leakage, an anti-windup scale (integrate()), and
+// mass-scaled adaptation rates (scale_rates_by_mass):
+//   Delta_hat_j' = k beta_j1 s_j,   m_hat' = -k beta_z2 s_z Ubar_z,   k = m_hat / m_hat0.
+// With fixed rates the adaptation acts on the acceleration through 1/m, so its loop gain
+// doubles when half the mass is dropped (measured: with 50 ms of rotor lag, gains that fly
+// at 2 kg oscillate or diverge at 1 kg, docs/rigid-body.md); k keeps it as tuned at m_hat0.
+// The proof (47) takes constant rates; with k the rates are positive and bounded by the
+// projection, and V_dot gains a term in k' that the proof does not cover.
 // The estimates integrate with forward Euler over the dt given to step();
 // compute() + integrate() split the step for a caller (the cascade) that decides
 // the anti-windup scale between the two.
@@ -50,6 +57,7 @@ struct AsmcParams {
   Vec3 delta_hat_max{T(1000), T(1000), T(1000)}; ///< |Delta_hat_j| bound [N]
   T leak_m = T(0);                               ///< sigma-modification: -leak_m (m_hat - m_hat0) [1/s]
   T leak_delta = T(0);                           ///< sigma-modification: -leak_delta Delta_hat [1/s]
+  bool scale_rates_by_mass = false;              ///< adaptation rates times m_hat / m_hat0 (not in the paper)
 
   ValidationReport validate(const char* prefix = "asmc") const noexcept {
     ValidationReport rep;
@@ -159,8 +167,9 @@ class PositionAsmc {
     Vec3 drive = s;
     if (f_.eq38_xy_swap) std::swap(drive[0], drive[1]);
     if (f_.eq38_abs_s) drive = drive.cwiseAbs();
-    rates.delta_hat_dot = p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
-    rates.m_hat_dot = -p_.beta2[2] * s[2] * ubar[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
+    const T k = p_.scale_rates_by_mass ? m_hat_ / p_.m_hat0 : T(1);
+    rates.delta_hat_dot = k * p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
+    rates.m_hat_dot = -k * p_.beta2[2] * s[2] * ubar[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
     // the step must leave finite estimates: overflow here is a fault, not a new state
     if (!std::isfinite(m_hat_ + dt * rates.m_hat_dot) || !(delta_hat_ + dt * rates.delta_hat_dot).allFinite()) {
       out.flags |= flag::kNonFiniteOutput;

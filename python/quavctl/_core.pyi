@@ -112,7 +112,7 @@ class AsmcParams:
     Gains of the adaptive sliding-mode position loop, eqs. (36)-(48); Table 2.
     """
     __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta')
+    _fields: typing.ClassVar[tuple] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta', 'scale_rates_by_mass')
     def __copy__(self) -> AsmcParams:
         ...
     def __deepcopy__(self, memo: dict) -> AsmcParams:
@@ -228,6 +228,14 @@ class AsmcParams:
         """
     @r.setter
     def r(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def scale_rates_by_mass(self) -> bool:
+        """
+        adaptation rates times m_hat / m_hat0, so their loop gain does not grow as the payload is dropped (not in the paper; default False)
+        """
+    @scale_rates_by_mass.setter
+    def scale_rates_by_mass(self, value: bool) -> None:
         ...
 class ArsmcAxisParams:
     """

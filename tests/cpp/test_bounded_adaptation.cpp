@@ -74,6 +74,41 @@ TYPED_TEST(BoundedAdaptationTest, LeakagePullsEstimatesBack) {
   EXPECT_LT(a.delta_hat().norm(), T(0.01));
 }
 
+TYPED_TEST(BoundedAdaptationTest, MassScaledRatesFollowTheEstimate) {
+  // scale_rates_by_mass: Delta_hat' and m_hat' are the fixed-rate laws times m_hat / m_hat0
+  using T = TypeParam;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  AsmcParams<T> p;
+  p.beta1 = Vec3(T(0.8), T(0.6), T(0.4));
+  p.beta2 = Vec3::Constant(T(5));
+  p.m_hat0 = T(2);
+  PositionAsmc<T> fixed, scaled;
+  ASSERT_TRUE(fixed.set_params(p).ok());
+  p.scale_rates_by_mass = true;
+  ASSERT_TRUE(scaled.set_params(p).ok());
+  typename PositionAsmc<T>::State x = PositionAsmc<T>::State::Zero();
+  PositionReference<T> r;
+  x[idx::z] = T(0.5);  // high: s_z > 0 -> m_hat falls
+  typename PositionAsmc<T>::Rates rf, rs;
+  fixed.compute(x, r, T(1e-3), rf);
+  scaled.compute(x, r, T(1e-3), rs);
+  EXPECT_EQ(rs.m_hat_dot, rf.m_hat_dot);  // m_hat = m_hat0: k = 1
+  EXPECT_LT(rs.m_hat_dot, T(0));
+  for (int k = 0; k < 100; ++k) scaled.step(x, r, T(1e-3));
+  const T ratio = scaled.m_hat() / T(2);
+  ASSERT_LT(ratio, T(0.9));
+  ASSERT_GT(ratio, T(0.3));
+  // the same state: the fixed law's rates do not depend on m_hat, the scaled ones by m_hat / m_hat0
+  x << T(0.1), T(-0.2), T(0.3), T(0.4), T(-0.1), T(0.2), T(0), T(0), T(0), T(0), T(0), T(0);
+  fixed.compute(x, r, T(1e-3), rf);
+  scaled.compute(x, r, T(1e-3), rs);
+  EXPECT_NEAR(rs.m_hat_dot, ratio * rf.m_hat_dot, tight<T>(10) * std::abs(rf.m_hat_dot));
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_NE(rf.delta_hat_dot[i], T(0));
+    EXPECT_NEAR(rs.delta_hat_dot[i], ratio * rf.delta_hat_dot[i], tight<T>(10) * std::abs(rf.delta_hat_dot[i]));
+  }
+}
+
 TYPED_TEST(BoundedAdaptationTest, ArsmcGainsProjected) {
   using T = TypeParam;
   ArsmcParams<T> p;

@@ -182,6 +182,7 @@ def test_unknown_key_lists_the_allowed_ones():
         ("[mass]\npreset = 'case1'\npoints = [[0, 1]]", "mass.points", "exclusive"),
         ("[mass]\npreset = 'case1'\nvalue = 1.0", "mass.value", "constant"),
         ("[mass]\npoints = []", "mass.points", "1 to 32"),
+        ("[controller.asmc]\nscale_rates_by_mass = 1", "controller.asmc.scale_rates_by_mass", "true or false"),
         ("[disturbance]\nkind = 'gusts'", "disturbance.kind", "'random'"),
         ("[disturbance]\nscale = -1", "disturbance.scale", "[0, inf)"),
         ("[disturbance]\nband = [5, 1]", "disturbance.band", "0 < lo < hi"),
@@ -432,3 +433,10 @@ def test_features_beyond_the_paper_apply_or_fail_clearly():
             to_sim_config(sc, "asmc-arsmc")
     # absent sections leave the simulator defaults alone, whatever the build
     assert list(to_sim_config(loads_scenario(""), "asmc-arsmc").validate()) == []
+
+
+def test_mass_scaled_adaptation_reaches_the_controller():
+    pytest.importorskip("quavctl")
+    off = to_sim_config(loads_scenario(""), "asmc-arsmc").controller.asmc
+    on = to_sim_config(loads_scenario("[controller.asmc]\nscale_rates_by_mass = true\n"), "asmc-arsmc").controller.asmc
+    assert off.scale_rates_by_mass is False and on.scale_rates_by_mass is True

@@ -169,6 +169,8 @@ class AsmcSection:
     delta_hat_max: Vec3 | None = _f(None, unit="N", doc="bound of |Delta_hat_j| (simulator default 1000 each)")
     leak_m: float | None = _f(None, unit="1/s", doc="sigma-modification of m_hat towards m_hat0 (default 0)")
     leak_delta: float | None = _f(None, unit="1/s", doc="sigma-modification of Delta_hat towards 0 (default 0)")
+    scale_rates_by_mass: bool = _f(False, doc="adaptation rates times m_hat / m_hat0: their loop gain stays as "
+                                               "tuned when the payload changes (beyond the paper)")
 
 
 @dataclass(frozen=True)
@@ -760,8 +762,16 @@ def overlay_scenario(sc: Scenario, data: dict[str, Any], source: str = "") -> Sc
 
 
 def load_partial(path: str | Path) -> dict[str, Any]:
-    """Read a partial scenario (preset) file as a TOML table; ScenarioError if unreadable."""
+    """Read a partial scenario (preset) file as a TOML table; ScenarioError if unreadable.
+
+    A bare file name that does not exist here but names a shipped preset
+    (``paper-vehicle-ideal.toml``) reads the shipped one.
+    """
     p = Path(path)
+    if not p.exists() and p.parent == Path(".") and p.suffix == ".toml":
+        shipped = Path(str(resources.files("quav_harness.scenario").joinpath("presets", p.name)))
+        if shipped.is_file():
+            p = shipped
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
@@ -1130,6 +1140,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
             put(cp.asmc, name, getattr(a, name), f"controller.asmc.{name}")
     if a.delta_hat_max is not None:
         put(cp.asmc, "delta_hat_max", _vec(a.delta_hat_max), "controller.asmc.delta_hat_max")
+    put(cp.asmc, "scale_rates_by_mass", bool(a.scale_rates_by_mass), "controller.asmc.scale_rates_by_mass")
 
     for axis in ("phi", "theta", "psi"):
         src: ArsmcAxisSection = getattr(c.arsmc, axis)
