@@ -17,8 +17,10 @@
 // Odd: fast_cbrt(-x) = -fast_cbrt(x).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #include "quavctl/math.hpp"
 
@@ -83,9 +85,13 @@ struct CbrtRange<float> {
 }  // namespace detail
 
 /// Real cube root (sig^(1/3)), float or double; see the header comment for its accuracy.
-template <class T>
+/// Other scalars (the long double host reference of scripts/embedded.sh) use std::cbrt.
+template <class T, typename std::enable_if<!std::is_same<T, float>::value && !std::is_same<T, double>::value, int>::type = 0>
 inline T fast_cbrt(T x) noexcept {
-  static_assert(std::is_same<T, float>::value || std::is_same<T, double>::value, "fast_cbrt: float or double");
+  return std::cbrt(x);
+}
+template <class T, typename std::enable_if<std::is_same<T, float>::value || std::is_same<T, double>::value, int>::type = 0>
+inline T fast_cbrt(T x) noexcept {
   if (x == T(0) || !is_finite(x)) return x + x;  // +-0, +-inf, NaN
   using R = detail::CbrtRange<T>;
   const T a = x < T(0) ? -x : x;
