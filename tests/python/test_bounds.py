@@ -9,6 +9,7 @@ from __future__ import annotations
 import inspect
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -246,7 +247,7 @@ def test_reaching_law_is_faster_than_its_power_term_alone(reduced: dict[str, B.C
 
 
 # ---------------------------------------------------------------------------------------
-# the report, the JSON and cli_main
+# the report, the JSON and the command
 
 
 def _row(passed: bool = True, must_pass: bool = True) -> B.CheckResult:
@@ -302,15 +303,52 @@ def test_table_lists_every_row(reduced: dict[str, B.CheckResult]) -> None:
     assert "summary: 16/16 required checks pass; 6/6 printed-formula rows behave as expected" in text
 
 
-def test_cli_main_exit_status_and_output(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setattr(B, "run_all_checks", lambda: [_row(), _row(passed=False, must_pass=False)])
-    assert B.cli_main(["--json"]) == 0  # an informational row does not fail the command
-    assert len(json.loads(capsys.readouterr().out)) == 2
-    monkeypatch.setattr(B, "run_all_checks", lambda: [_row(), _row(passed=False)])
-    assert B.cli_main([]) == 1
+def test_command_exit_status_output_and_files(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+                                              tmp_path: Path) -> None:
+    from quav_harness import cli
+
+    seen: list[int | None] = []
+
+    def fake(rows: list[B.CheckResult]) -> Any:
+        def run_all_checks(jobs: int | None = 1, progress: Any = None) -> list[B.CheckResult]:
+            seen.append(jobs)
+            return rows
+        return run_all_checks
+
+    monkeypatch.setattr(B, "run_all_checks", fake([_row(), _row(passed=False, must_pass=False)]))
+    assert cli.main(["bounds", "--json", "--out", str(tmp_path)]) == 0  # an informational row does not fail
+    out = capsys.readouterr().out
+    assert len(json.loads(out[: out.rindex("]") + 1])) == 2
+    assert len(json.loads((tmp_path / "bounds" / "checks.json").read_text())) == 2
+    assert "summary: 1/1 required checks pass" in (tmp_path / "bounds" / "checks.txt").read_text()
+    monkeypatch.setattr(B, "run_all_checks", fake([_row(), _row(passed=False)]))
+    assert cli.main(["bounds", "--out", str(tmp_path), "--jobs", "3"]) == 1
     assert "FAIL" in capsys.readouterr().out
-    with pytest.raises(SystemExit):
-        B.cli_main(["--bogus"])
+    # --quiet: the summary line and where the files are, nothing else
+    assert cli.main(["-q", "bounds", "--out", str(tmp_path)]) == 1
+    assert capsys.readouterr().out.splitlines() == [
+        "summary: 1/2 required checks pass; 0/0 printed-formula rows behave as expected",
+        f"bounds: results in {tmp_path / 'bounds'}"]
+    assert seen == [None, 3, None]
+    for bad in (["--bogus"], ["--jobs", "0"]):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(["bounds", *bad])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert len(err.splitlines()) == 1 and err.startswith("quav-harness") and bad[0] in err
+
+
+def test_parallel_checks_give_the_same_rows_in_the_same_order(monkeypatch: pytest.MonkeyPatch) -> None:
+    import functools
+
+    calls = [B.reduced_checks, functools.partial(B._as_rows, B.check_lyapunov, 1.0, 1.0),
+             functools.partial(B._as_rows, B.check_reaching, 1.0, 0.5, 0.5, 0.8, "s0=1")]
+    monkeypatch.setattr(B, "check_calls", lambda: calls)
+    done: list[int] = []
+    one = B.run_all_checks(jobs=1)
+    two = B.run_all_checks(jobs=2, progress=lambda n, total: done.append(n))
+    assert [r.to_dict() for r in two] == [r.to_dict() for r in one]
+    assert len(one) == len(B.reduced_checks()) + 2 and done == [1, 2, 3]
 
 
 def test_closed_loop_rows_fail_loudly_without_the_extension(monkeypatch: pytest.MonkeyPatch) -> None:

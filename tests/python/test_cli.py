@@ -1,12 +1,17 @@
-"""The quav-harness command line: exit codes, one-line errors, run, dispatch, figure hooks."""
+"""The quav-harness command line: subparsers, exit codes, one-line errors, --jobs/--out/--quiet, Ctrl-C, run."""
 
 from __future__ import annotations
 
+import importlib
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 import types
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -198,19 +203,209 @@ def test_dt_override_must_divide_the_recording_interval(tmp_path, capsys):
     assert rc == 2 and "--dt = 0.0003" in err and "whole multiple" in err and len(err.splitlines()) == 1
 
 
-def test_bounds_dispatches_to_bounds_cli_main(monkeypatch):
-    seen: list[list[str]] = []
-    fake = types.ModuleType("quav_harness.bounds.command")
+# ------------------------------------------------------------------ one parser, the same options everywhere
 
-    def cli_main(argv: list[str]) -> int:
-        seen.append(list(argv))
-        return 7
+def test_every_command_is_a_real_subparser_with_its_function() -> None:
+    parser = cli.build_parser()
+    for name, (module, _setup, run, _help) in cli.COMMANDS.items():
+        extra = ["x.toml"] if name == "run" else []
+        args = parser.parse_args([name, *extra])
+        assert args.command == name and args.func is getattr(importlib.import_module(module), run)
+    args = parser.parse_args(["-q", "robustness", "--samples", "4"])
+    assert args.quiet_all and args.samples == 4 and args.func.__module__ == "quav_harness.studies.robustness"
 
-    fake.cli_main = cli_main  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "quav_harness.bounds.command", fake)
-    monkeypatch.setattr(quav_harness.bounds, "command", fake, raising=False)
-    assert cli.main(["bounds", "--case", "1", "--help"]) == 7
-    assert seen == [["--case", "1", "--help"]]
+
+def test_only_the_named_command_is_imported() -> None:
+    code = ("import sys; from quav_harness import cli; cli.build_parser(['reproduce']); "
+            "print(sorted(m for m in ('quav_harness.bounds.command', 'quav_harness.tune.study', 'scipy.integrate', "
+            "'quav_harness.studies.linear', 'control') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stderr
+
+
+@pytest.mark.parametrize("name", list(cli.COMMANDS))
+def test_every_help_lists_the_exit_codes(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cli.main([name, "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    table = text[text.index("exit status:"):]
+    codes = [ln.split()[0] for ln in table.splitlines()[1:] if ln.startswith("  ") and not ln.startswith("   ")]
+    assert codes == ["0", "1", "2", "130"], table
+    assert "pip install" in table and "bad input" in table
+    for opt in ("--quiet",):
+        assert opt in text
+
+
+COMMON = {name: ["x.toml"] if name == "run" else [] for name in cli.COMMANDS}
+
+
+@pytest.mark.parametrize("name", [n for n in cli.COMMANDS if n != "linear"])
+def test_out_jobs_and_quiet_mean_the_same_everywhere(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+    args = cli.build_parser([name]).parse_args([name, *COMMON[name]])
+    assert args.jobs is None and args.quiet is False
+    assert str(args.out).startswith("results")
+    with pytest.raises(SystemExit) as exc:
+        cli.main([name, *COMMON[name], "--jobs", "0"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and err.splitlines() == [
+        f"quav-harness {name}: error: argument --jobs/-j: 0 is outside the allowed range [1, inf)"]
+    with pytest.raises(SystemExit):
+        cli.main([name, "--help"])
+    helptext = " ".join(capsys.readouterr().out.split())
+    assert "at once (default: the cpu count; never more than there are" in helptext
+
+
+def test_resolve_jobs() -> None:
+    from quav_harness.common.cli_args import resolve_jobs
+
+    cpus = os.cpu_count() or 1
+    assert resolve_jobs(None, 1000) == cpus and resolve_jobs(None, 1) == 1
+    assert resolve_jobs(8, 3) == 3 and resolve_jobs(3, 8) == 3 and resolve_jobs(2, 0) == 1
+
+
+def test_version_is_the_package_metadata() -> None:
+    from importlib.metadata import version
+
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"quav-harness {version('quavctl')}"
+    assert quav_harness.__version__ == version("quavctl")
+
+
+@needs_ext
+def test_global_quiet_before_the_command(tmp_path: Path) -> None:
+    """The acceptance command as typed: ``quav-harness -q robustness --samples 4`` (writes ./results)."""
+    r = run_cli("-q", "robustness", "--samples", "4", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == [
+        f"robustness: 16 flights in {r.stdout.split(' in ')[1].split(' s ')[0]} s wall time; results in "
+        "results/robustness"]
+    assert r.stderr == ""
+    for name in ("flights.csv", "summary.md", "study.json", "robustness.png"):
+        assert (tmp_path / "results" / "robustness" / name).is_file()
+
+
+# ------------------------------------------------------------------ a missing optional dependency: exit 1
+
+@needs_ext
+def test_missing_optuna_exits_1_with_the_install_command(monkeypatch, capsys, tmp_path) -> None:
+    monkeypatch.setitem(sys.modules, "optuna", None)
+    assert cli.main(["tune", "case1", "--trials", "1", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "pip install 'quavctl[tune]'" in err
+    assert not (tmp_path / "study.db").exists()
+
+
+@needs_ext
+def test_missing_dask_exits_1_with_the_install_command(monkeypatch, capsys, tmp_path) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    rc = cli.main(["robustness", "--samples", "1", "--scheduler", "local", "--out", str(tmp_path), "-q"])
+    err = capsys.readouterr().err
+    assert rc == 1 and err.splitlines() == [
+        "quav-harness: error: --scheduler needs Dask (dask[distributed]): pip install 'quavctl[dask]'"]
+
+
+@needs_ext
+def test_missing_rotorpy_exits_1_with_the_install_command(monkeypatch, capsys, tmp_path) -> None:
+    from quav_harness.reproduce import rotorpy_plant
+
+    monkeypatch.setattr(rotorpy_plant, "available", lambda: False)
+    p = tmp_path / "small.toml"
+    p.write_text(SMALL)
+    assert cli.main(["run", str(p), "--plant", "rotorpy", "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "pip install 'quavctl[rotorpy]'" in err
+
+
+@needs_ext
+def test_tune_writes_under_results_by_default(monkeypatch, tmp_path) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["tune", "case1", "--evaluate", "--duration", "2", "--dt", "5e-4", "-q"]) == 0
+    assert (tmp_path / "results" / "tuning" / "evaluation.md").is_file()
+
+
+# ------------------------------------------------------------------ Ctrl-C: write what there is, exit 130
+
+def _interrupt_after(cmd: list[str], cwd: Path, wait_for: str, extra_s: float) -> tuple[int, str, str]:
+    """Start the console script, wait for a line starting with ``wait_for``, then SIGINT after ``extra_s``."""
+    p = subprocess.Popen(command() + cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         # a shell's background job ignores SIGINT: give the child the default back
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert p.stdout is not None
+    first = p.stdout.readline()
+    assert first.startswith(wait_for), first
+    time.sleep(extra_s)
+    t0 = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert time.perf_counter() - t0 < 20  # no waiting for the rest of the study
+    return p.returncode, first + out, err
+
+
+@needs_ext
+def test_ctrl_c_in_robustness_writes_the_finished_flights(tmp_path: Path) -> None:
+    rc, out, err = _interrupt_after(["robustness", "--samples", "200", "--chunk", "1", "--jobs", "2",
+                                     "--no-figures", "--out", "o"], tmp_path, "robustness: 200 samples", 2.0)
+    assert rc == 130, err
+    assert "robustness: interrupted after" in err and "marked as interrupted" in err
+    d = tmp_path / "o" / "robustness"
+    doc = json.loads((d / "study.json").read_text())
+    assert doc["interrupted"] is True and doc["flights_planned"] == 800 and 0 < doc["flights_done"] < 800
+    rows = (d / "flights.csv").read_text().splitlines()
+    assert len(rows) == 1 + doc["flights_done"]
+    assert (d / "summary.md").read_text().startswith(f"**Interrupted** (Ctrl-C) after {doc['flights_done']} of 800")
+
+
+@needs_ext
+def test_ctrl_c_in_robustness_keeps_the_records_in_order(monkeypatch, tmp_path, capsys) -> None:
+    from quav_harness.studies import robustness
+
+    real = robustness.fly_chunk
+
+    def fly_chunk(chunk: Any) -> Any:
+        if any(k == 2 for k, _ in chunk[1]):
+            raise KeyboardInterrupt
+        return real(chunk)
+
+    monkeypatch.setattr(robustness, "fly_chunk", fly_chunk)
+    rc = cli.main(["robustness", "--samples", "5", "--duration", "6", "--jobs", "1", "--no-figures",
+                   "--out", str(tmp_path), "-q"])
+    assert rc == 130
+    flights = (tmp_path / "robustness" / "flights.csv").read_text().splitlines()[1:]
+    n = len(robustness.CONTROLLERS)
+    assert [int(r.split(",")[0]) for r in flights] == [0] * n + [1] * n
+    assert "interrupted after 8 of 20 flights" in capsys.readouterr().err
+
+
+@needs_ext
+def test_ctrl_c_in_longflight_writes_the_finished_flight(monkeypatch, tmp_path, capsys) -> None:
+    from quav_harness.studies import longflight
+
+    real = longflight._fly
+
+    def fly(settings: Any, variant: str) -> Any:
+        if variant == "bounded":
+            raise KeyboardInterrupt
+        return real(settings, variant)
+
+    monkeypatch.setattr(longflight, "_fly", fly)
+    rc = cli.main(["longflight", "--hours", "0.005", "--jobs", "1", "--out", str(tmp_path), "-q"])
+    assert rc == 130
+    d = tmp_path / "longflight"
+    assert (d / "estimates_paper.csv").is_file() and not (d / "estimates_bounded.csv").exists()
+    doc = json.loads((d / "summary.json").read_text())
+    assert doc["interrupted"] is True and list(doc["variants"]) == ["paper"]
+    assert (d / "summary.md").read_text().startswith("**Interrupted** (Ctrl-C) with 1 of 2 flights finished (paper)")
+    assert (d / "longflight.png").is_file()
+    assert "longflight: interrupted after" in capsys.readouterr().err
+
+
+@needs_ext
+def test_ctrl_c_in_longflight_does_not_wait_for_the_flights_in_the_air(tmp_path: Path) -> None:
+    rc, out, err = _interrupt_after(["longflight", "--hours", "1", "--out", "o"], tmp_path, "longflight: 1 h", 1.0)
+    assert rc == 130, err
+    doc = json.loads((tmp_path / "o" / "longflight" / "summary.json").read_text())
+    assert doc["interrupted"] is True and doc["variants"] == {}
 
 
 @needs_ext

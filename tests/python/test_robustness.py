@@ -199,7 +199,7 @@ def test_a_thrown_start_saturates_and_a_calm_one_does_not() -> None:
 def test_robustness_command_line_errors_exit_2() -> None:
     for argv in (["--samples", "0"], ["--seed", "-1"], ["--controllers", "asmc-pid"], ["--duration", "3"]):
         with pytest.raises(SystemExit) as exc:
-            robustness.cli_main(argv)
+            cli.main(["robustness", *argv])
         assert exc.value.code == 2
 
 

@@ -1,6 +1,6 @@
 """Numerical verification of the finite-time convergence claims of section III.A (eqs. 10, 16, 32, 19).
 
-``quav-harness bounds [--json]`` runs :func:`run_all_checks` and prints one row per check:
+``quav-harness bounds [--json] [--out DIR] [--jobs N] [--quiet]`` runs :func:`run_all_checks` and prints one row per check:
 the parameters, the predicted time, the measured time, their relative difference
 ``rel_err = (measured - predicted) / predicted`` and whether the row behaved as expected.
 
@@ -23,9 +23,12 @@ Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see :mod:`quav_har
 from __future__ import annotations
 
 import argparse
+import functools
 import math
-import sys
+from collections.abc import Callable
 from typing import Any
+
+from quav_harness.common.cli_args import add_jobs, add_out, add_quiet, exit_codes, resolve_jobs
 
 from .closed_loop import AXES, quavctl_available
 from .closed_loop_checks import (
@@ -78,7 +81,7 @@ __all__ = [
     "check_lyapunov",
     "check_ntsm",
     "check_reaching",
-    "cli_main",
+    "check_calls",
     "closed_loop_e_tol",
     "format_table",
     "measure_integral_time",
@@ -87,7 +90,9 @@ __all__ = [
     "measure_reaching_time",
     "ntsm_coincidence_e0",
     "quasi_static_duration",
+    "run",
     "run_all_checks",
+    "setup_parser",
     "t_integral_surface",
     "t_lyapunov_bound",
     "t_ntsm_corrected",
@@ -373,67 +378,123 @@ def reduced_checks() -> list[CheckResult]:
     return rows
 
 
+def _closed_loop_calls() -> list[Callable[[], list[CheckResult]]]:
+    """Check 5, one call per closed loop (Table 2 for phi, theta, psi, then other valid gains)."""
+    targets = {"phi": 0.2, "theta": -0.2, "psi": math.pi / 6}
+    calls: list[Callable[[], list[CheckResult]]] = [
+        functools.partial(check_closed_loop, axis, targets[axis], f"{axis}, Table 2") for axis in AXES]
+    calls += [functools.partial(check_closed_loop, axis, target, label, over)
+              for axis, target, label, over in OTHER_GAINS]
+    return calls
+
+
+def _adaptive_calls() -> list[Callable[[], list[CheckResult]]]:
+    """Check 6, one call per run (phi: Table 2 adaptation rates, then faster rates eta = 20; psi)."""
+    fast = dict(eta0=20.0, eta1=20.0, eta2=20.0)
+    one = functools.partial
+    return [
+        one(_as_rows, check_adaptive, "phi", 0.2, "phi, Table 2, Delta=0.5", disturbance=0.5, delta_bound=0.5,
+            t_final=40.0, t_quasi=10.0),
+        one(_as_rows, check_adaptive, "phi", 0.2, "phi, eta=20, Delta=0.5", disturbance=0.5, delta_bound=0.5,
+            t_final=10.0, gains=fast),
+        one(_as_rows, check_adaptive, "phi", 0.2, "phi, eta=20, Delta=0.3+0.2sin2t",
+            disturbance=_sine_disturbance, delta_bound=0.5, t_final=10.0, gains=fast),
+        one(_as_rows, check_adaptive, "psi", math.pi / 6, "psi, eta=20, Delta=-0.3", disturbance=-0.3,
+            delta_bound=0.3, t_final=15.0, gains=fast),
+    ]
+
+
+def _as_rows(check: Callable[..., CheckResult], *args: Any, **kwargs: Any) -> list[CheckResult]:
+    """``[check(*args, **kwargs)]``: a check that returns one row, as a call that returns rows."""
+    return [check(*args, **kwargs)]
+
+
 def closed_loop_checks() -> list[CheckResult]:
     """Check 5 (Table 2 for phi, theta, psi and other valid gains)."""
-    targets = {"phi": 0.2, "theta": -0.2, "psi": math.pi / 6}
     names = [f"eq{n}_closed_loop[{a}]" for a in (*AXES, *(o[2] for o in OTHER_GAINS)) for n in (16, 10)]
     ok, why = quavctl_available()
     if not ok:
         return not_importable_rows(names, why, "closed_loop")
-    rows: list[CheckResult] = []
-    for axis in AXES:
-        rows += check_closed_loop(axis, targets[axis], f"{axis}, Table 2")
-    for axis, target, label, over in OTHER_GAINS:
-        rows += check_closed_loop(axis, target, label, over)
-    return rows
+    return [row for call in _closed_loop_calls() for row in call()]
 
 
 def adaptive_checks() -> list[CheckResult]:
-    """Check 6 (phi: Table 2 adaptation rates, then faster rates eta = 20)."""
+    """Check 6 (phi: Table 2 adaptation rates, then faster rates eta = 20; psi)."""
     ok, why = quavctl_available()
     if not ok:
         return not_importable_rows(["eq20_adaptive[phi]"], why, "adaptive")
-    fast = dict(eta0=20.0, eta1=20.0, eta2=20.0)
-    return [
-        check_adaptive(
-            "phi", 0.2, "phi, Table 2, Delta=0.5", disturbance=0.5, delta_bound=0.5, t_final=40.0, t_quasi=10.0
-        ),
-        check_adaptive(
-            "phi", 0.2, "phi, eta=20, Delta=0.5", disturbance=0.5, delta_bound=0.5, t_final=10.0, gains=fast
-        ),
-        check_adaptive(
-            "phi",
-            0.2,
-            "phi, eta=20, Delta=0.3+0.2sin2t",
-            disturbance=_sine_disturbance,
-            delta_bound=0.5,
-            t_final=10.0,
-            gains=fast,
-        ),
-        check_adaptive(
-            "psi", math.pi / 6, "psi, eta=20, Delta=-0.3", disturbance=-0.3, delta_bound=0.3, t_final=15.0, gains=fast
-        ),
-    ]
+    return [row for call in _adaptive_calls() for row in call()]
 
 
-def run_all_checks() -> list[CheckResult]:
-    """Every check of the issue, in order 1-6."""
-    return reduced_checks() + closed_loop_checks() + adaptive_checks()
+def check_calls() -> list[Callable[[], list[CheckResult]]]:
+    """The suite as independent calls, in the order of the report (checks 1-6); each returns rows."""
+    if not quavctl_available()[0]:  # the closed-loop groups become their "not importable" rows
+        return [reduced_checks, closed_loop_checks, adaptive_checks]
+    return [reduced_checks, *_closed_loop_calls(), *_adaptive_calls()]
 
 
-def cli_main(argv: list[str] | None = None) -> int:
-    """``quav-harness bounds [--json]``: 0 when every required check passes, 1 otherwise."""
-    parser = argparse.ArgumentParser(
-        prog="quav-harness bounds",
-        description="Verify the paper's finite-time convergence claims (eqs. 10, 16, 32, 19) numerically, "
-        "including closed-loop runs of the C++ ARSMC (docs/bounds.md).",
-    )
-    parser.add_argument("--json", action="store_true", help="print a JSON list of check objects")
-    if argv is None:
-        argv = sys.argv[1:]
-        if argv[:1] == ["bounds"]:
-            argv = argv[1:]
-    args = parser.parse_args(argv)
-    rows = run_all_checks()
-    print(to_json(rows) if args.json else format_table(rows))
+def _call(fn: Callable[[], list[CheckResult]]) -> list[CheckResult]:
+    return fn()
+
+
+def run_all_checks(jobs: int | None = 1, progress: Callable[[int, int], None] | None = None) -> list[CheckResult]:
+    """Every check of the issue, in order 1-6.
+
+    ``jobs`` > 1 runs the calls of :func:`check_calls` in that many processes (the
+    closed loops step the extension from Python, so threads would share one GIL);
+    ``None``: the cpu count. ``progress(n_done, n_total)`` after each call.
+    """
+    calls = check_calls()
+    workers = resolve_jobs(jobs, len(calls))
+    out: list[list[CheckResult] | None] = [None] * len(calls)
+    if workers == 1:
+        for i, fn in enumerate(calls):
+            out[i] = fn()
+            if progress is not None:
+                progress(i + 1, len(calls))
+    else:
+        import concurrent.futures as cf
+
+        with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+            # the long adaptive runs first, so the short ones fill in around them
+            futs = {pool.submit(_call, calls[i]): i for i in reversed(range(len(calls)))}
+            for n, fut in enumerate(cf.as_completed(futs), 1):
+                out[futs[fut]] = fut.result()
+                if progress is not None:
+                    progress(n, len(calls))
+    return [row for rows in out if rows is not None for row in rows]
+
+
+def setup_parser(p: argparse.ArgumentParser) -> None:
+    """``quav-harness bounds``: the arguments (see :func:`run`)."""
+    p.description = ("Verify the paper's finite-time convergence claims (eqs. 10, 16, 32, 19) numerically, "
+                     "including closed-loop runs of the C++ ARSMC (docs/bounds.md); prints the table and "
+                     "writes DIR/bounds/{checks.txt,checks.json}.")
+    p.add_argument("--json", action="store_true", help="print the JSON list of check objects instead of the table")
+    add_out(p, "bounds/checks.txt (the table) and bounds/checks.json")
+    add_jobs(p, "check groups")
+    add_quiet(p, "the summary line")
+    p.epilog = exit_codes("a required check failed")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``quav-harness bounds``: 0 when every required check passes, 1 otherwise."""
+    from quav_harness.common.jsonio import write_json
+    from quav_harness.common.progress import Progress
+
+    n_calls = len(check_calls())
+    with Progress(n_calls, "group", args.quiet) as prog:
+        rows = run_all_checks(jobs=args.jobs, progress=lambda n, total: prog.advance())
+    table = format_table(rows)
+    out_dir = args.out / "bounds"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "checks.txt").write_text(table + "\n", encoding="utf-8")
+    write_json(out_dir / "checks.json", [r.to_dict() for r in rows])
+    if args.json:
+        print(to_json(rows))
+    elif args.quiet:
+        print(table.splitlines()[-1])
+    else:
+        print(table)
+    print(f"bounds: results in {out_dir}", flush=True)
     return 0 if all(r.passed for r in rows if r.must_pass) else 1

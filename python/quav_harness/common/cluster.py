@@ -14,7 +14,7 @@ depend on where or in which order its items ran.
 On Dask every item is submitted as its own task with a key derived from its content
 (``pure=True``): when a worker dies, the scheduler runs its lost tasks again on the
 others, so every item still yields exactly one result. Dask is optional
-(``pip install .[dask]``); asking for a scheduler without it is a one-line error.
+(``pip install .[dask]``); asking for a scheduler without it is a one-line error, exit status 1.
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
+from quav_harness.common.cli_args import MissingDependency
+
 __all__ = ["ClusterError", "Executor", "open_executor", "map_items", "dask_available"]
 
 Item = TypeVar("Item")
@@ -32,7 +34,8 @@ Result = TypeVar("Result")
 
 
 class ClusterError(RuntimeError):
-    """The scheduler cannot be reached or Dask is missing (one line)."""
+    """The scheduler cannot be reached (one line; bad input). Dask missing is
+    :class:`~quav_harness.common.cli_args.MissingDependency`."""
 
 
 def dask_available() -> bool:
@@ -72,7 +75,7 @@ def open_executor(scheduler: str | None, jobs: int | None = None) -> Iterator[Ex
     try:
         import distributed
     except ImportError:
-        raise ClusterError("--scheduler needs Dask: pip install 'quavctl[dask]' (dask[distributed])") from None
+        raise MissingDependency("--scheduler needs Dask (dask[distributed])", "'quavctl[dask]'") from None
     dd: Any = distributed  # untyped
     Client, LocalCluster = dd.Client, dd.LocalCluster
     if scheduler == "local":

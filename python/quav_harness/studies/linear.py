@@ -30,11 +30,12 @@ autopilot. Each gain is the one that puts the loop's crossover exactly at its ta
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import io
 import json
 import math
 import sys
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,8 +43,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from quav_harness.common.cli_args import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number
+
 __all__ = ["DesignRule", "LoopResult", "Design", "plant_system", "linearize_hover", "design", "preset_text",
-           "write_report", "cli_main"]
+           "write_report", "setup_parser", "run"]
 
 FloatArray = npt.NDArray[np.float64]
 AXES = ("roll", "pitch", "yaw")
@@ -346,13 +349,10 @@ def _print(d: Design, file: Any = None) -> None:
           f"PM >= {d.rule.pm_min:g} deg", file=file)
 
 
-def cli_main(argv: Sequence[str] | None = None) -> int:
-    """``quav-harness linear``: print margins and rise times; write the report with --out."""
-    from quav_harness.common.cli_args import OneLineParser, number
-
-    p = OneLineParser(prog="quav-harness linear",
-                      description="Design the PID baseline's gains on eq. (4) linearized at hover "
-                                  "(python-control) and print every loop's margins and step response.")
+def setup_parser(p: argparse.ArgumentParser) -> None:
+    """``quav-harness linear``: the arguments (see :func:`run`)."""
+    p.description = ("Design the PID baseline's gains on eq. (4) linearized at hover (python-control) and print "
+                     "every loop's margins and step response.")
     d0 = DesignRule()
     p.add_argument("--wc-rate", type=number(float, 0, lo_closed=False), default=d0.wc_rate, metavar="W",
                    help=f"rate-loop crossover [rad/s] (default {d0.wc_rate:g})")
@@ -363,23 +363,32 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--delay", type=number(float, 0), default=d0.delay, metavar="S",
                    help=f"loop delay [s] (default {d0.delay:g})")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
-                   help="write DIR/linear.md, linear.json, pid-designed.toml and linear_bode.png")
+                   help="write DIR/linear.md, linear.json, pid-designed.toml and linear_bode.png "
+                        "(default: print only)")
     p.add_argument("--no-figures", action="store_true", help="no Bode figure")
-    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    add_quiet(p, "the rule line")
+    p.epilog = exit_codes("the design rule is not met (a crossover off its target or a phase margin too small)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``quav-harness linear``: print margins and rise times; write the report with --out."""
+    d0 = DesignRule()
     rule = dataclasses.replace(d0, wc_rate=args.wc_rate, wc_rate_yaw=args.wc_rate_yaw, ratio=args.ratio,
                                delay=args.delay)
     try:
         rule.validate()
     except ValueError as exc:
-        print(f"quav-harness linear: {exc}", file=sys.stderr)
-        return 2
+        print(f"quav-harness linear: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     d = design(rule)
-    _print(d)
+    if args.quiet:
+        buf = io.StringIO()
+        _print(d, file=buf)
+        print(buf.getvalue().splitlines()[-1])
+    else:
+        _print(d)
     if args.out is not None:
         for path in write_report(d, args.out, figure=not args.no_figures):
-            print(f"wrote {path}")
-    return 0 if d.ok() else 1
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(cli_main())
+            if not args.quiet:
+                print(f"wrote {path}")
+    return EXIT_OK if d.ok() else EXIT_FAILED

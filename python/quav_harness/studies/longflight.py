@@ -36,11 +36,11 @@ flight, and the least-squares slope over the second half [unit per hour].
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import csv
 import math
-import os
+import queue
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -50,7 +50,17 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.cli_args import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    Interrupted,
+    add_jobs,
+    add_out,
+    add_quiet,
+    exit_codes,
+    number,
+    resolve_jobs,
+)
 from quav_harness.common.jsonio import write_json
 
 __all__ = [
@@ -64,8 +74,8 @@ __all__ = [
     "block_errors",
     "plot_longflight",
     "write_outputs",
-    "build_parser",
-    "cli_main",
+    "setup_parser",
+    "run",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -202,11 +212,51 @@ def _fly(settings: LongFlightSettings, variant: str) -> LongFlightResult:
 
 def run_longflight(settings: LongFlightSettings = LongFlightSettings(), jobs: int | None = None
                    ) -> dict[str, LongFlightResult]:
-    """Fly both variants (in parallel threads when jobs > 1)."""
-    workers = max(1, min(len(VARIANTS), jobs if jobs else (os.cpu_count() or 1)))
-    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="longflight") as pool:
-        futs = {v: pool.submit(_fly, settings, v) for v in VARIANTS}
-        return {v: f.result() for v, f in futs.items()}
+    """Fly both variants, ``jobs`` at a time (threads: the simulator releases the GIL).
+
+    Ctrl-C raises :class:`~quav_harness.common.cli_args.Interrupted` whose ``partial`` holds
+    the variants finished by then. A flight cannot be stopped inside the C++ loop, so the
+    threads are daemons: an interrupted command exits without waiting for them.
+    """
+    workers = resolve_jobs(jobs, len(VARIANTS))
+    todo: queue.SimpleQueue[str] = queue.SimpleQueue()
+    for v in VARIANTS:
+        todo.put(v)
+    finished: queue.SimpleQueue[tuple[str, LongFlightResult | None, BaseException | None]] = queue.SimpleQueue()
+
+    def worker() -> None:
+        while True:
+            try:
+                v = todo.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                finished.put((v, _fly(settings, v), None))
+            except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+                finished.put((v, None, exc))
+
+    for i in range(workers):
+        threading.Thread(target=worker, name=f"longflight-{i}", daemon=True).start()
+    done: dict[str, LongFlightResult] = {}
+    try:
+        while len(done) < len(VARIANTS):
+            try:
+                v, res, exc = finished.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            if exc is not None:
+                raise exc
+            assert res is not None
+            done[v] = res
+    except KeyboardInterrupt:
+        while True:  # start no other flight
+            try:
+                todo.get_nowait()
+            except queue.Empty:
+                break
+        partial = {v: done[v] for v in VARIANTS if v in done}
+        raise Interrupted(partial, f"{len(partial)} of {len(VARIANTS)} flights finished") from None
+    return {v: done[v] for v in VARIANTS}
 
 
 def _slope_per_hour(t: FloatArray, y: FloatArray) -> float:
@@ -388,7 +438,13 @@ def summary_markdown(results: dict[str, LongFlightResult], settings: LongFlightS
 
 
 def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSettings, out_dir: Path,
-                  wall_s: float, figures: bool = True, command: str = "") -> dict[str, Path]:
+                  wall_s: float, figures: bool = True, command: str = "", interrupted: bool = False
+                  ) -> dict[str, Path]:
+    """estimates_<variant>.csv, summary.json, summary.md and (figures) longflight.png in out_dir.
+
+    ``interrupted``: stopped by Ctrl-C, ``results`` holds the variants finished by then (maybe
+    none); summary.md and summary.json say so.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     for v, r in results.items():
@@ -405,6 +461,8 @@ def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSett
         "settings": {**asdict(settings), "duration_s": settings.duration},
         "bounded": BOUNDED,
         "wall_time_s": wall_s,
+        "interrupted": interrupted,
+        "variants_planned": list(VARIANTS),
         "variants": {v: {"diverged": r.diverged, "divergence_time": r.divergence_time,
                          "divergence_reason": r.divergence_reason, "flags_seen": r.flags_seen,
                          "fault_steps": r.fault_steps, "wall_s": r.wall_s, "drift": drift_table(r),
@@ -414,9 +472,13 @@ def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSett
     write_json(p, doc)
     paths["json"] = p
     p = out_dir / "summary.md"
-    p.write_text(summary_markdown(results, settings), encoding="utf-8")
+    md = summary_markdown(results, settings) if results else "No flight finished.\n"
+    if interrupted:
+        md = (f"**Interrupted** (Ctrl-C) with {len(results)} of {len(VARIANTS)} flights finished"
+              + (f" ({', '.join(results)})" if results else "") + ".\n\n" + md)
+    p.write_text(md, encoding="utf-8")
     paths["summary_md"] = p
-    if figures:
+    if figures and results:
         paths["figure"] = plot_longflight(results, out_dir / "longflight.png")
     return paths
 
@@ -434,45 +496,50 @@ def _dt(text: str) -> float:
     return v
 
 
-def build_parser() -> argparse.ArgumentParser:
+def setup_parser(p: argparse.ArgumentParser) -> None:
+    """``quav-harness longflight``: the arguments (see :func:`run`)."""
     d = LongFlightSettings()
-    p = OneLineParser(prog="quav-harness longflight",
-                description="Fly hover and circling for H simulated hours with measurement noise and the default "
-                            "disturbance, with the paper's adaptive laws and with projection bounds + leakage; "
-                            "writes DIR/longflight/{estimates_paper.csv,estimates_bounded.csv,summary.json,"
-                            "summary.md,longflight.png}. See docs/robustness.md.")
-    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder (default: results)")
+    p.description = ("Fly hover and circling for H simulated hours with measurement noise and the default "
+                     "disturbance, with the paper's adaptive laws and with projection bounds + leakage; "
+                     "writes DIR/longflight/{estimates_paper.csv,estimates_bounded.csv,summary.json,"
+                     "summary.md,longflight.png}. See docs/robustness.md.")
+    add_out(p, "longflight/")
     p.add_argument("--hours", type=number(float, 0, 10, lo_closed=False), default=d.hours, metavar="H",
                    help=f"simulated hours (default {d.hours:g})")
     p.add_argument("--dt", type=_dt, default=d.dt, metavar="DT", help=f"plant step [s] (default {d.dt:g})")
     p.add_argument("--seed", type=number(int, 0), default=d.seed, metavar="S",
                    help=f"noise seed (default {d.seed})")
-    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
-                   help="parallel flights (threads; default: cpu count, at most 2)")
+    add_jobs(p, "flights")
     p.add_argument("--no-figures", action="store_true", help="no longflight.png")
-    p.add_argument("--quiet", "-q", action="store_true", help="only the last line")
-    return p
+    add_quiet(p, "the last line")
+    p.epilog = exit_codes(done="done (a diverging flight is a result, not a failure)",
+                          interrupted="the flights finished by then are written, marked as interrupted "
+                                      "(a flight still in the air is lost: the C++ loop cannot be stopped midway)")
 
 
-def cli_main(argv: Sequence[str]) -> int:
-    """``quav-harness longflight ...``; returns the exit status (0 done, 2 bad command line)."""
-    args = build_parser().parse_args(list(argv))
+def run(args: argparse.Namespace) -> int:
+    """``quav-harness longflight ...``; the exit status (the epilog of :func:`setup_parser`)."""
     settings = LongFlightSettings(hours=args.hours, dt=args.dt, seed=args.seed)
     if not args.quiet:
         print(f"longflight: {settings.hours:g} h ({settings.duration:g} s) x {len(VARIANTS)} variants "
               f"({', '.join(VARIANTS)}), dt = {settings.dt:g} s ...", flush=True)
     t0 = time.perf_counter()
-    results = run_longflight(settings, jobs=args.jobs)
+    interrupted = False
+    try:
+        results = run_longflight(settings, jobs=args.jobs)
+    except Interrupted as exc:
+        results, interrupted = dict(exc.partial), True
     wall = time.perf_counter() - t0
     out_dir = args.out / "longflight"
     paths = write_outputs(results, settings, out_dir, wall, figures=not args.no_figures,
-                          command="quav-harness longflight " + " ".join(argv))
+                          command=getattr(args, "command_line", "quav-harness longflight"), interrupted=interrupted)
+    if interrupted:
+        print(f"longflight: interrupted after {wall:.1f} s with {len(results)} of {len(VARIANTS)} flights finished"
+              f"{' (' + ', '.join(results) + ')' if results else ''}; written in {out_dir} (marked as interrupted)",
+              file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
     if not args.quiet:
         print(paths["summary_md"].read_text(encoding="utf-8"), end="")
     print(f"longflight: {len(results)} flights of {settings.duration:g} s in {wall:.1f} s wall time; results in "
           f"{out_dir}", flush=True)
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(cli_main(sys.argv[1:]))
+    return EXIT_OK

@@ -69,19 +69,30 @@ import csv
 import math
 import os
 import sys
-import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.cli_args import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    Interrupted,
+    add_jobs,
+    add_out,
+    add_quiet,
+    exit_codes,
+    number,
+    resolve_jobs,
+)
 from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
 from quav_harness.common.jsonio import write_json
+from quav_harness.common.progress import Progress
 from quav_harness.scenario import disturbances as _dist
 from quav_harness.scenario.schema import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 
@@ -107,8 +118,8 @@ __all__ = [
     "summarize",
     "write_outputs",
     "plot_study",
-    "build_parser",
-    "cli_main",
+    "setup_parser",
+    "run",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -427,7 +438,9 @@ def run_study(settings: StudySettings, jobs: int | None = None, progress: Progre
 
     Chunks of ``chunk`` flights run on ``executor`` (default: ``jobs`` local threads,
     :mod:`quav_harness.common.cluster`); the records do not depend on the executor, the
-    chunk size or the order the chunks finish in.
+    chunk size or the order the chunks finish in. Ctrl-C raises
+    :class:`~quav_harness.common.cli_args.Interrupted` whose ``partial`` is the records
+    of the chunks finished by then (in the same order).
     """
     for c in settings.controllers[:1]:
         sample_config(draw_sample(settings.seed, 0), c, settings)  # fail early on a bad setting
@@ -445,7 +458,11 @@ def run_study(settings: StudySettings, jobs: int | None = None, progress: Progre
             if progress is not None:
                 progress(rec, n_done, total)
 
-    map_items(ex, fly_chunk, chunks, got)
+    try:
+        map_items(ex, fly_chunk, chunks, got)
+    except KeyboardInterrupt:
+        done = [r for recs in results if recs is not None for r in recs]
+        raise Interrupted(done, f"{len(done)} of {total} flights finished") from None
     out = [r for recs in results if recs is not None for r in recs]
     if len(out) != total:  # pragma: no cover - map_items yields every item or raises
         raise RuntimeError(f"robustness: {len(out)} of {total} flights came back")
@@ -665,8 +682,12 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
 # ------------------------------------------------------------------------- outputs
 
 def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_dir: Path, wall_s: float,
-                  figures: bool = True, command: str = "") -> dict[str, Path]:
-    """flights.csv, summary.csv, summary.md, study.json and (figures) robustness.png in out_dir."""
+                  figures: bool = True, command: str = "", interrupted: bool = False) -> dict[str, Path]:
+    """flights.csv, summary.csv, summary.md, study.json and (figures) robustness.png in out_dir.
+
+    ``interrupted``: the study was stopped (Ctrl-C) and ``records`` are the flights finished
+    by then; summary.md and study.json say so.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     rows = [r.row() for r in records]
@@ -684,6 +705,10 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
         w.writerows(summ)
     paths["summary_csv"] = p
     md = summary_markdown(summ, records, settings)
+    planned = settings.samples * len(settings.controllers)
+    if interrupted:
+        md = (f"**Interrupted** (Ctrl-C) after {len(records)} of {planned} flights: the tables below cover "
+              "the finished flights only.\n\n" + md)
     p = out_dir / "summary.md"
     p.write_text(md, encoding="utf-8")
     paths["summary_md"] = p
@@ -691,53 +716,17 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
         "command": command, "settings": asdict(settings), "ranges": RANGES,
         "actuator": repr(realistic_actuator()), "mixer": repr(realistic_mixer()),
         "wall_time_s": wall_s, "cpu_count": os.cpu_count(), "summary": summ,
+        "interrupted": interrupted, "flights_done": len(records), "flights_planned": planned,
     }
     p = out_dir / "study.json"
     write_json(p, doc)
     paths["json"] = p
-    if figures:
+    if figures and records:
         paths["figure"] = plot_study(records, settings, out_dir / "robustness.png")
     return paths
 
 
 # ------------------------------------------------------------------------- command line
-
-class _Progress:
-    """A tqdm bar on a terminal, else a line every ~10 % of the flights."""
-
-    def __init__(self, total: int, quiet: bool, stream: TextIO = sys.stdout) -> None:
-        self.total = total
-        self.quiet = quiet
-        self.stream = stream
-        self.t0 = time.perf_counter()
-        self.lock = threading.Lock()
-        self.bar: Any = None
-        self.step = max(1, total // 10)
-        if not quiet and sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-
-                self.bar = tqdm(total=total, unit="flight", file=sys.stderr)
-            except ImportError:
-                self.bar = None
-
-    def __call__(self, rec: FlightRecord, n_done: int, n_total: int) -> None:
-        if self.quiet:
-            return
-        with self.lock:
-            if self.bar is not None:
-                self.bar.update(1)
-                return
-            if n_done % self.step == 0 or n_done == n_total:
-                el = time.perf_counter() - self.t0
-                eta = el / n_done * (n_total - n_done)
-                print(f"[{n_done}/{n_total}] {el:.0f} s elapsed, ~{eta:.0f} s to go (last: sample "
-                      f"{rec.sample.index} {rec.controller}: {rec.outcome})", file=self.stream, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
 
 def _controllers(text: str) -> tuple[str, ...]:
     names = tuple(t.strip() for t in text.split(",") if t.strip())
@@ -747,18 +736,17 @@ def _controllers(text: str) -> tuple[str, ...]:
     return names
 
 
-def build_parser() -> argparse.ArgumentParser:
+def setup_parser(p: argparse.ArgumentParser) -> None:
+    """``quav-harness robustness``: the arguments (see :func:`run`)."""
     d = StudySettings()
-    p = OneLineParser(prog="quav-harness robustness",
-                description="Seeded Monte Carlo of the three controllers over disturbance scale and phase, mass "
-                            "profile, initial offset, measurement noise and delay, with the actuator limits of a "
-                            "realistic 2 kg quad; writes DIR/robustness/{flights.csv,summary.csv,summary.md,"
-                            "study.json,robustness.png}. See docs/robustness.md.")
-    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder (default: results)")
+    p.description = ("Seeded Monte Carlo of the controllers over disturbance scale and phase, mass "
+                     "profile, initial offset, measurement noise and delay, with the actuator limits of a "
+                     "realistic 2 kg quad; writes DIR/robustness/{flights.csv,summary.csv,summary.md,"
+                     "study.json,robustness.png}. See docs/robustness.md.")
+    add_out(p, "robustness/")
     p.add_argument("--samples", type=number(int, 1), default=d.samples, metavar="N",
                    help=f"samples (each flown by every controller; default {d.samples})")
-    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
-                   help="parallel flights (threads; default: cpu count)")
+    add_jobs(p, "flight chunks")
     p.add_argument("--seed", type=number(int, 0), default=d.seed, metavar="S", help=f"study seed (default {d.seed})")
     p.add_argument("--duration", type=number(float, SETTLE_S, 3600, lo_closed=False), default=d.duration, metavar="S",
                    help=f"flight length [s] (default {d.duration:g})")
@@ -773,13 +761,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--chunk", type=number(int, 1, 10_000), default=4, metavar="K",
                    help="flights per task (default 4); the results do not depend on it")
     p.add_argument("--no-figures", action="store_true", help="no robustness.png")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
-    return p
+    add_quiet(p, "the last line")
+    p.epilog = exit_codes(done="done (a diverging flight is a result, not a failure)",
+                          interrupted="the flights finished by then are written, marked as interrupted")
 
 
-def cli_main(argv: Sequence[str]) -> int:
-    """``quav-harness robustness ...``; returns the exit status (0 done, 2 bad command line)."""
-    args = build_parser().parse_args(list(argv))
+def run(args: argparse.Namespace) -> int:
+    """``quav-harness robustness ...``; the exit status (the epilog of :func:`setup_parser`)."""
     preset = args.preset
     if preset is not None and not Path(preset).exists():
         try:
@@ -793,32 +781,42 @@ def cli_main(argv: Sequence[str]) -> int:
             apply_preset(builtin_scenario(1), settings.preset)
         except (OSError, ValueError) as exc:
             print(f"quav-harness robustness: --preset {settings.preset}: {str(exc).splitlines()[0]}", file=sys.stderr)
-            return 2
+            return EXIT_USAGE
     n = settings.samples * len(settings.controllers)
-    jobs = args.jobs or os.cpu_count() or 1
+    # local threads: at most one per chunk; a LocalCluster: --jobs worker processes (a scheduler: its own workers)
+    jobs = resolve_jobs(args.jobs, math.ceil(n / args.chunk) if args.scheduler is None else n)
+    interrupted = False
     try:
         with open_executor(args.scheduler, jobs) as ex:
             if not args.quiet:
                 print(f"robustness: {settings.samples} samples x {len(settings.controllers)} controllers = {n} "
                       f"flights of {settings.duration:g} s on {ex.description} (seed {settings.seed})", flush=True)
-            prog = _Progress(n, args.quiet)
-            t0 = time.perf_counter()
-            try:
-                records = run_study(settings, jobs=jobs, progress=prog, executor=ex, chunk=args.chunk)
-            finally:
-                prog.close()
+            with Progress(n, "flight", args.quiet) as prog:
+                every = max(1, n // 10)
+
+                def on_flight(rec: FlightRecord, n_done: int, n_total: int) -> None:
+                    prog.advance()
+                    if not prog.has_bar and (n_done % every == 0 or n_done == n_total):
+                        prog.line(f"[{n_done}/{n_total}] {prog.elapsed:.0f} s elapsed, ~{prog.eta():.0f} s to go "
+                                  f"(last: sample {rec.sample.index} {rec.controller}: {rec.outcome})")
+
+                try:
+                    t0 = time.perf_counter()
+                    records = run_study(settings, jobs=jobs, progress=on_flight, executor=ex, chunk=args.chunk)
+                except Interrupted as exc:
+                    records, interrupted = list(exc.partial), True
     except ClusterError as exc:
         print(f"quav-harness robustness: error: {exc}", file=sys.stderr, flush=True)
-        return 2
+        return EXIT_USAGE
     wall = time.perf_counter() - t0
     out_dir = args.out / "robustness"
     paths = write_outputs(records, settings, out_dir, wall, figures=not args.no_figures,
-                          command="quav-harness robustness " + " ".join(argv))
+                          command=getattr(args, "command_line", "quav-harness robustness"), interrupted=interrupted)
+    if interrupted:
+        print(f"robustness: interrupted after {len(records)} of {n} flights ({wall:.1f} s); the finished flights "
+              f"are written in {out_dir} (marked as interrupted)", file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
     if not args.quiet:
         print(paths["summary_md"].read_text(encoding="utf-8"), end="")
     print(f"robustness: {n} flights in {wall:.1f} s wall time; results in {out_dir}", flush=True)
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(cli_main(sys.argv[1:]))
+    return EXIT_OK

@@ -29,9 +29,10 @@ cases) are scored once as the *baseline*. At the end DIR holds ``best.toml``
 ``--evaluate [PRESET]`` flies the scenarios once with the preset (or, without
 one, their own gains) and prints the scores; nothing is tuned.
 
-Exit status: 0 done, 1 a flight failed unexpectedly, 2 bad input (no
-scenario, a bad scenario/objective/space file, bad bounds, a storage URL that
-cannot be opened): one line on stderr.
+Exit status: 0 done, 1 a flight failed unexpectedly or Optuna (or Dask for
+--scheduler) is missing, 2 bad input (no scenario, a bad scenario/objective/space
+file, bad bounds, a storage URL that cannot be opened): one line on stderr; 130
+Ctrl-C (the running trials finish and the outputs are written).
 """
 
 from __future__ import annotations
@@ -52,7 +53,18 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness.common.cli_args import OneLineParser, number
+from quav_harness.common.cli_args import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    MissingDependency,
+    add_jobs,
+    add_quiet,
+    exit_codes,
+    number,
+    resolve_jobs,
+)
+from quav_harness.common.progress import Progress
 from quav_harness.common.jsonio import json_safe, write_json
 from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
 from quav_harness.scenario.schema import (
@@ -104,7 +116,8 @@ __all__ = [
     "run_study",
     "write_outputs",
     "evaluation_markdown",
-    "cli_main",
+    "setup_parser",
+    "run",
     "CONTROLLER",
 ]
 
@@ -114,7 +127,6 @@ CONTROLLER = "asmc-arsmc"
 _COLUMNS = ("t", "x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "psi", "phi_cmd", "theta_cmd", "psi_d",
             "m", "m_hat", "U1", "U2", "U3", "U4", "dist_z")
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
 class TuneError(ValueError):
@@ -375,35 +387,6 @@ def _eval_dict(ev: TrialEval) -> dict[str, Any]:
     return {"objective": ev.objective, **_trial_attrs(ev)}
 
 
-class _Progress:
-    def __init__(self, total: int, quiet: bool) -> None:
-        self.quiet = quiet
-        self.bar: Any = None
-        if not quiet and sys.stderr.isatty() and total > 1:
-            try:
-                from tqdm import tqdm
-
-                self.bar = tqdm(total=total, unit="trial", leave=False, file=sys.stderr)
-            except ImportError:
-                self.bar = None
-
-    def line(self, text: str) -> None:
-        if self.quiet:
-            return
-        if self.bar is not None:
-            self.bar.write(text, file=sys.stdout)
-        else:
-            print(text, flush=True)
-
-    def step(self) -> None:
-        if self.bar is not None:
-            self.bar.update(1)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def _short(ev: TrialEval) -> str:
     feas = "feasible" if ev.feasible else f"violates {ev.binding_constraint} (x{ev.max_usage:.3g})"
     return f"J = {ev.objective:.4g}, margin {ev.margin:+.3f} (worst {ev.worst_term} x{ev.worst:.3g}), {feas}"
@@ -480,7 +463,7 @@ def run_trial_task(task: TrialTask) -> TrialReport:
 
 
 def _run_rounds(study: Any, settings: TuneSettings, url: str, dists: Mapping[str, Any], ex: Executor,
-                say: Callable[[str], None], progress: "_Progress") -> int:
+                say: Callable[[str], None], progress: Progress) -> int:
     """Ask ``settings.batch`` trials, fly them wherever ``ex`` runs, wait for all, repeat.
 
     The client asks every trial, in trial-number order, only once the previous round is
@@ -500,7 +483,7 @@ def _run_rounds(study: Any, settings: TuneSettings, url: str, dists: Mapping[str
         def got(i: int, rep: TrialReport) -> None:
             nonlocal done
             done += 1
-            progress.step()
+            progress.advance()
             say(f"[{done}/{settings.trials}] trial #{rep.number}: {rep.text} [{rep.wall_s:.1f} s]")
 
         map_items(ex, run_trial_task, tasks, got)
@@ -540,7 +523,7 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
         diff = [k for k in sig if json_safe(sig[k]) != old.get(k)]
         raise TuneError(f"study {settings.study_name!r} in {url} was run with other settings ({', '.join(diff)}); "
                         "use another --study name or the same scenarios, overrides, objective and space")
-    progress = _Progress(settings.trials, settings.quiet)
+    progress = Progress(settings.trials, "trial", settings.quiet)
     say = log or progress.line
     base_sc = settings.scenarios[0].scenario
     jobs = settings.jobs or (os.cpu_count() or 1)
@@ -630,7 +613,7 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
                 counter["done"] += 1
                 n = counter["done"]
                 text = _short(ev) if ev is not None else msg
-                progress.step()
+                progress.advance()
                 say(f"[{n}/{settings.trials}] trial #{trial.number}: {text}; {best_text()} "
                     f"[{time.perf_counter() - t0:.1f} s]")
 
@@ -908,10 +891,12 @@ def plot_pareto(study: Any, path: Path, objective: Objective) -> Path:
 # --------------------------------------------------------------------------------------
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="quav-harness tune",
-                description="Tune the ASMC + ARSMC gains over several scenarios at once (Optuna); "
-                            "docs/tuning.md describes the objective, the search space and the outputs.")
+def setup_parser(p: argparse.ArgumentParser) -> None:
+    """``quav-harness tune``: the arguments (see :func:`run`)."""
+    p.description = ("Tune the ASMC + ARSMC gains over several scenarios at once (Optuna); "
+                     "docs/tuning.md describes the objective, the search space and the outputs.")
+    p.epilog = exit_codes("a flight failed unexpectedly",
+                          interrupted="the running trials finish and the outputs are written")
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO.toml",
                    help="scenario files tuned together (case1, case2, case3: the shipped cases)")
     p.add_argument("--relaxed", nargs="+", default=[], metavar="SCENARIO.toml",
@@ -920,12 +905,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="target factor of the --relaxed scenarios (default 4)")
     p.add_argument("--trials", type=number(int, 0), default=200, metavar="N",
                    help="trials to run in this invocation (default 200; 0: only write the outputs)")
-    p.add_argument("--jobs", "-j", type=number(int, 1), default=None, metavar="J",
-                   help="parallel trials (default: cpu count)")
+    add_jobs(p, "trials")
     p.add_argument("--study", default="quavctl-tune", metavar="NAME", help="study name (default quavctl-tune)")
     p.add_argument("--storage", default=None, metavar="URL",
                    help="Optuna RDB storage URL (default sqlite:///DIR/study.db)")
-    p.add_argument("--out", type=Path, default=Path("tuning"), metavar="DIR", help="output folder (default ./tuning)")
+    p.add_argument("--out", type=Path, default=Path("results/tuning"), metavar="DIR",
+                   help="the study's folder (default: results/tuning): study.db, best.toml, best.md, trials.csv, "
+                        "summary.json, pareto.png")
     p.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="Optuna sampler (default cmaes)")
     p.add_argument("--seed", type=number(int, 0), default=0, metavar="S", help="sampler seed (default 0)")
     p.add_argument("--timeout", type=number(float, 0, lo_closed=False), default=None, metavar="S",
@@ -957,8 +943,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ask B trials per round and wait for them (default with --scheduler: 8): the same seed "
                         "and B give the same study whatever the cluster")
     p.add_argument("--list-space", action="store_true", help="print the search space and exit")
-    p.add_argument("--quiet", "-q", action="store_true", help="no per-trial lines")
-    return p
+    add_quiet(p, "the last line")
 
 
 def _err(msg: str) -> None:
@@ -1001,7 +986,7 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
             to_sim_config(overlay_scenario(ts.scenario, overlay, args.evaluate), CONTROLLER)
     t0 = time.perf_counter()
     try:
-        ev = evaluate_gains(overlay, scen, objective, jobs=args.jobs or os.cpu_count() or 1)
+        ev = evaluate_gains(overlay, scen, objective, jobs=resolve_jobs(args.jobs, len(scen)))
     except FlightDiverged as exc:
         print(f"DIVERGED: {exc}", flush=True)
         return EXIT_OK
@@ -1019,9 +1004,8 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     return EXIT_OK
 
 
-def cli_main(argv: Sequence[str]) -> int:
+def run(args: argparse.Namespace) -> int:
     """``quav-harness tune ...``; returns the exit status."""
-    args = build_parser().parse_args(list(argv))
     try:
         if args.evaluate is None and not args.list_space:
             try:
@@ -1030,9 +1014,8 @@ def cli_main(argv: Sequence[str]) -> int:
                 if args.sampler == "cmaes":
                     import cmaes  # noqa: F401
             except ImportError as exc:
-                _err(f"quav-harness tune needs Optuna and, for --sampler cmaes, cmaes ({exc}): "
-                     "pip install 'optuna>=4' 'cmaes>=0.10'")
-                return EXIT_USAGE
+                raise MissingDependency(f"quav-harness tune needs Optuna and, for --sampler cmaes, cmaes ({exc})",
+                                        "'quavctl[tune]'") from None
         objective = load_objective(args.objective)
         if args.list_space:
             _print_space(_space_from_args(args))
@@ -1045,10 +1028,12 @@ def cli_main(argv: Sequence[str]) -> int:
             apply_preset(scen[0].scenario, args.start)
         space = _space_from_args(args, scen[0].scenario)
         settings = TuneSettings(
-            scenarios=scen, objective=objective, space=space, trials=args.trials, jobs=args.jobs or 0,
+            scenarios=scen, objective=objective, space=space, trials=args.trials,
+            jobs=resolve_jobs(args.jobs, max(1, args.trials, len(scen))),
             study_name=args.study, storage=args.storage, out_dir=args.out, sampler=args.sampler, seed=args.seed,
             timeout_s=args.timeout, start=args.start, sigma0=args.sigma0, quiet=args.quiet,
-            command="quav-harness tune " + " ".join(argv), scheduler=args.scheduler, batch=args.batch or 0)
+            command=getattr(args, "command_line", "quav-harness tune"), scheduler=args.scheduler,
+            batch=args.batch or 0)
         t0 = time.perf_counter()
         res = run_study(settings)
         st = res.study
@@ -1061,6 +1046,9 @@ def cli_main(argv: Sequence[str]) -> int:
         print(f"{res.n_new} trials in {res.wall_s:.1f} s ({time.perf_counter() - t0:.1f} s total); {best}; "
               f"baseline J = {_fmt(base)}; outputs in {settings.out_dir}"
               + (f" (preset {res.best_path})" if res.best_path else ""), flush=True)
+        if res.interrupted:
+            _err(f"interrupted: the running trials finished and the outputs are written in {settings.out_dir}")
+            return EXIT_INTERRUPTED
         return EXIT_OK
     except (TuneError, SpaceError, ObjectiveError, ScenarioError, ClusterError) as exc:
         _err(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
