@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.18)
-project(quavctl VERSION 0.1.0 LANGUAGES CXX
+include(cmake/quavctlVersion.cmake)  # QUAVCTL_VERSION from include/quavctl/version.hpp, the one place it is written
+project(quavctl VERSION ${QUAVCTL_VERSION} LANGUAGES CXX
         DESCRIPTION "Adaptive sliding-mode cascaded flight control for quadrotors with time-varying load")
 
 include(GNUInstallDirs)

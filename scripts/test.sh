@@ -18,5 +18,8 @@ bash scripts/sanitize.sh
 echo "== Embedded: Cortex-M7 and Cortex-M4F under QEMU =="
 bash scripts/embedded.sh
 
+echo "== Python types: mypy --strict on python/ ([tool.mypy] in pyproject.toml) =="
+.venv/bin/python -m mypy
+
 echo "== Python tests =="
 .venv/bin/python -m pytest tests/python -q

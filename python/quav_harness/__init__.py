@@ -14,6 +14,8 @@ Importing the package does not need the compiled extension; flying does.
 
 from __future__ import annotations
 
+from importlib import metadata as _metadata
+
 from quav_harness.scenario.schema import (
     CONTROLLERS,
     Scenario,
@@ -25,7 +27,11 @@ from quav_harness.scenario.schema import (
     to_sim_config,
 )
 
-__version__ = "0.1.0"
+try:
+    # the installed distribution's version, which pyproject.toml reads from include/quavctl/version.hpp
+    __version__: str = _metadata.version("quavctl")
+except _metadata.PackageNotFoundError:  # run from a source tree that is not installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "CONTROLLERS",

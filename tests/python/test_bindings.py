@@ -22,7 +22,7 @@ NAN = float("nan")
 
 
 def test_version_matches_the_distribution():
-    assert q.__version__ == "0.1.0"
+    # the extension's QUAVCTL_VERSION_STRING and the wheel's metadata (tests/python/test_version.py)
     assert importlib.metadata.version("quavctl") == q.__version__
 
 
