@@ -10,15 +10,28 @@ sources. Usage:
     python scripts/gen_stubs.py -o FILE    # write elsewhere
 
 The output is deterministic as it comes from stubgen (members sorted, no object
-addresses); the only post-processing is a generated-file header and normalized
-whitespace at line ends.
+addresses). Post-processing (:func:`postprocess`) adds a generated-file header, normalizes
+whitespace at line ends and makes the stub pass ``mypy --strict`` without hiding anything:
+
+- the parameter structs' ``__init__(self, **kwargs)`` (the bindings take each field by
+  keyword) becomes a keyword-only constructor with one parameter per ``_fields`` entry,
+  typed as that field's property setter accepts;
+- bare generics get their arguments (``dict`` -> ``dict[str, typing.Any]``, ``tuple`` ->
+  ``tuple[typing.Any, ...]``, ``Sequence`` -> ``Sequence[typing.Any]``; ``_fields`` is
+  ``tuple[str, ...]`` and written as the tuple it is);
+- ``__hash__: ClassVar[None] = None`` (pybind11 unsets the hash of a class with ``__eq__``)
+  is written as typeshed writes it;
+- enum members become ``name = ...`` (the typing spec's form in stubs) and stubgen's untyped
+  copies of ``IntEnum.__new__``/``__format__`` are dropped (the base class types them).
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import difflib
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -36,11 +49,83 @@ STUBGEN_ARGS = [
 ]
 
 
+_BARE = [
+    (re.compile(r"\bmemo: dict\b(?!\[)"), "memo: dict[int, typing.Any]"),
+    (re.compile(r"\bdict\b(?!\[)"), "dict[str, typing.Any]"),
+    (re.compile(r"(?<![\w.])tuple\b(?!\[)"), "tuple[typing.Any, ...]"),
+    (re.compile(r"\bcollections\.abc\.Sequence\b(?!\[)"), "collections.abc.Sequence[typing.Any]"),
+]
+
+
+def _keyword_init(cls: ast.ClassDef) -> str | None:
+    """The keyword-only ``__init__`` line of a struct class (``_fields`` and ``__init__(self, **kwargs)``)."""
+    fields: list[str] = []
+    init = None
+    setters: dict[str, str] = {}
+    getters: dict[str, str] = {}
+    for node in cls.body:
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and node.target.id == "_fields"
+                and node.value is not None):
+            value = ast.literal_eval(node.value)
+            fields = [value] if isinstance(value, str) else list(value)
+        elif isinstance(node, ast.FunctionDef):
+            decos = [ast.unparse(d) for d in node.decorator_list]
+            if node.name == "__init__" and node.args.kwarg is not None and not node.args.args[1:]:
+                init = node
+            elif f"{node.name}.setter" in decos and len(node.args.args) == 2 and node.args.args[1].annotation:
+                setters[node.name] = ast.unparse(node.args.args[1].annotation)
+            elif "property" in decos and node.returns is not None:
+                getters[node.name] = ast.unparse(node.returns)
+    if init is None or not fields:
+        return None
+    params = ", ".join(f"{f}: {setters.get(f, getters.get(f, 'typing.Any'))} = ..." for f in fields)
+    return f"    def __init__(self, *, {params}) -> None:"
+
+
 def postprocess(text: str) -> str:
     lines = [line.rstrip() for line in text.replace("\r\n", "\n").split("\n")]
     while lines and not lines[-1]:
         lines.pop()
-    return HEADER + "\n".join(lines) + "\n"
+    tree = ast.parse("\n".join(lines))
+    replace: dict[int, str] = {}  # 0-based line -> new text
+    drop: set[int] = set()
+    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef)):
+        is_enum = any(ast.unparse(b).endswith("Enum") for b in cls.bases)
+        if (new := _keyword_init(cls)) is not None:
+            init = next(n for n in cls.body if isinstance(n, ast.FunctionDef) and n.name == "__init__")
+            replace[init.lineno - 1] = new
+        for node in cls.body:
+            if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                name = node.target.id
+                if name == "__hash__" and isinstance(node.value, ast.Constant) and node.value.value is None:
+                    replace[node.lineno - 1] = "    __hash__: typing.ClassVar[None]  # type: ignore[assignment]"
+                elif name == "_fields" and node.value is not None:
+                    value = ast.literal_eval(node.value)
+                    names = (value,) if isinstance(value, str) else tuple(value)
+                    replace[node.lineno - 1] = f"    _fields: typing.ClassVar[tuple[str, ...]] = {names!r}"
+                elif is_enum and ast.unparse(node.annotation) == f"typing.ClassVar[{cls.name}]":
+                    replace[node.lineno - 1] = f"    {name} = ..."
+            elif is_enum and isinstance(node, ast.FunctionDef) and node.name in ("__new__", "__format__"):
+                first = min([node.lineno] + [d.lineno for d in node.decorator_list])
+                drop.update(range(first - 1, (node.end_lineno or node.lineno)))
+    out: list[str] = []
+    in_doc = False
+    for i, line in enumerate(lines):
+        if i in drop:
+            continue
+        if i in replace:
+            out.append(replace[i])
+            continue
+        quotes = line.count('"""')
+        if in_doc or quotes:
+            if quotes % 2:
+                in_doc = not in_doc
+            out.append(line)  # docstrings as they are
+            continue
+        for pattern, repl in _BARE:
+            line = pattern.sub(repl, line)
+        out.append(line)
+    return HEADER + "\n".join(out) + "\n"
 
 
 def generate() -> str:

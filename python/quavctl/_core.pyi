@@ -17,23 +17,23 @@ class VehicleParams:
     """
     The vehicle of Table 1 and the model of eq. (4). Units: kg, m, s, rad.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('mass', 'inertia', 'arm_length', 'trans_drag', 'rot_drag', 'gravity', 'rot_drag_sign')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('mass', 'inertia', 'arm_length', 'trans_drag', 'rot_drag', 'gravity', 'rot_drag_sign')
     def __copy__(self) -> VehicleParams:
         ...
-    def __deepcopy__(self, memo: dict) -> VehicleParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> VehicleParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, mass: typing.SupportsFloat | typing.SupportsIndex = ..., inertia: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., arm_length: typing.SupportsFloat | typing.SupportsIndex = ..., trans_drag: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., rot_drag: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., gravity: typing.SupportsFloat | typing.SupportsIndex = ..., rot_drag_sign: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -111,23 +111,23 @@ class AsmcParams:
     """
     Gains of the adaptive sliding-mode position loop, eqs. (36)-(48); Table 2.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta')
     def __copy__(self) -> AsmcParams:
         ...
-    def __deepcopy__(self, memo: dict) -> AsmcParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> AsmcParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, c1: typing.SupportsFloat | typing.SupportsIndex = ..., r: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., beta1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., beta2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., m_hat0: typing.SupportsFloat | typing.SupportsIndex = ..., delta_hat0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., m_hat_min: typing.SupportsFloat | typing.SupportsIndex = ..., m_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., delta_hat_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., leak_m: typing.SupportsFloat | typing.SupportsIndex = ..., leak_delta: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -233,23 +233,23 @@ class ArsmcAxisParams:
     """
     ARSMC gains of one attitude axis, eqs. (9)-(20); Table 2.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('lam', 'alpha', 'beta', 'omega', 'k1', 'k2', 'nu', 'eta0', 'eta1', 'eta2')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('lam', 'alpha', 'beta', 'omega', 'k1', 'k2', 'nu', 'eta0', 'eta1', 'eta2')
     def __copy__(self) -> ArsmcAxisParams:
         ...
-    def __deepcopy__(self, memo: dict) -> ArsmcAxisParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> ArsmcAxisParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, lam: typing.SupportsFloat | typing.SupportsIndex = ..., alpha: typing.SupportsFloat | typing.SupportsIndex = ..., beta: typing.SupportsFloat | typing.SupportsIndex = ..., omega: typing.SupportsFloat | typing.SupportsIndex = ..., k1: typing.SupportsFloat | typing.SupportsIndex = ..., k2: typing.SupportsFloat | typing.SupportsIndex = ..., nu: typing.SupportsFloat | typing.SupportsIndex = ..., eta0: typing.SupportsFloat | typing.SupportsIndex = ..., eta1: typing.SupportsFloat | typing.SupportsIndex = ..., eta2: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -347,23 +347,23 @@ class ArsmcParams:
     """
     Gains of the adaptive recursive sliding-mode attitude loop (Table 2).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b')
     def __copy__(self) -> ArsmcParams:
         ...
-    def __deepcopy__(self, memo: dict) -> ArsmcParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> ArsmcParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, phi: ArsmcAxisParams = ..., theta: ArsmcAxisParams = ..., psi: ArsmcAxisParams = ..., e_dot_floor: typing.SupportsFloat | typing.SupportsIndex = ..., b_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., leak_b: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -433,23 +433,23 @@ class SmcParams:
     """
     Gains of the comparison sliding-mode attitude loop (docs/controllers.md).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('c', 'k', 'eta')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('c', 'k', 'eta')
     def __copy__(self) -> SmcParams:
         ...
-    def __deepcopy__(self, memo: dict) -> SmcParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> SmcParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, c: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., k: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -491,23 +491,23 @@ class BsmcParams:
     """
     Gains of the comparison backstepping sliding-mode attitude loop.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('c1', 'c2', 'eta')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('c1', 'c2', 'eta')
     def __copy__(self) -> BsmcParams:
         ...
-    def __deepcopy__(self, memo: dict) -> BsmcParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> BsmcParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, c1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., c2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -549,23 +549,23 @@ class TdParams:
     """
     Tracking differentiator of eq. (5).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('eps', 'step_mean_accel')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('eps', 'step_mean_accel')
     def __copy__(self) -> TdParams:
         ...
-    def __deepcopy__(self, memo: dict) -> TdParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> TdParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, eps: typing.SupportsFloat | typing.SupportsIndex = ..., step_mean_accel: bool = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -599,8 +599,8 @@ class PrintedForms:
     """
     Switches that select the paper's printed (inconsistent) forms; all False is the library's consistent form (docs/paper-errata.md).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('td_eps_cubed', 'ntsm_e_power', 'sigma0_stray_omega', 'eq18_drag_plus', 'eq19_plus_sign', 'eq19_no_inertia', 'eq38_abs_s', 'eq38_xy_swap', 'asmc_k_for_r', 'eq3_measured_theta')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('td_eps_cubed', 'ntsm_e_power', 'sigma0_stray_omega', 'eq18_drag_plus', 'eq19_plus_sign', 'eq19_no_inertia', 'eq38_abs_s', 'eq38_xy_swap', 'asmc_k_for_r', 'eq3_measured_theta')
     @staticmethod
     def all_as_printed() -> PrintedForms:
         """
@@ -613,19 +613,19 @@ class PrintedForms:
         """
     def __copy__(self) -> PrintedForms:
         ...
-    def __deepcopy__(self, memo: dict) -> PrintedForms:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PrintedForms:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, td_eps_cubed: bool = ..., ntsm_e_power: bool = ..., sigma0_stray_omega: bool = ..., eq18_drag_plus: bool = ..., eq19_plus_sign: bool = ..., eq19_no_inertia: bool = ..., eq38_abs_s: bool = ..., eq38_xy_swap: bool = ..., asmc_k_for_r: bool = ..., eq3_measured_theta: bool = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -723,35 +723,30 @@ class AttitudeLaw(enum.IntEnum):
     """
     Which law closes the attitude loop.
     """
-    arsmc: typing.ClassVar[AttitudeLaw]
-    bsmc: typing.ClassVar[AttitudeLaw]
-    smc: typing.ClassVar[AttitudeLaw]
-    @classmethod
-    def __new__(cls, value):
-        ...
-    def __format__(self, format_spec):
-        ...
+    arsmc = ...
+    bsmc = ...
+    smc = ...
 class ActuatorLimits:
     """
     Collective-thrust, torque and commanded-tilt limits (not in the paper; off by default).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('enabled', 'u1_min', 'u1_max', 'torque_max', 'tilt_max')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('enabled', 'u1_min', 'u1_max', 'torque_max', 'tilt_max')
     def __copy__(self) -> ActuatorLimits:
         ...
-    def __deepcopy__(self, memo: dict) -> ActuatorLimits:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> ActuatorLimits:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, enabled: bool = ..., u1_min: typing.SupportsFloat | typing.SupportsIndex = ..., u1_max: typing.SupportsFloat | typing.SupportsIndex = ..., torque_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., tilt_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -813,23 +808,23 @@ class MixerParams:
     """
     X-configuration motor mixer with per-motor thrust limits (not in the paper; off by default).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('enabled', 'k_f', 'k_m', 'f_min', 'f_max')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('enabled', 'k_f', 'k_m', 'f_min', 'f_max')
     def __copy__(self) -> MixerParams:
         ...
-    def __deepcopy__(self, memo: dict) -> MixerParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> MixerParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, enabled: bool = ..., k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., f_min: typing.SupportsFloat | typing.SupportsIndex = ..., f_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -887,23 +882,23 @@ class CascadeParams:
     """
     Everything the cascade of Fig. 1 needs: nominal model, gains of every loop, TD, printed-form switches and routing options.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('model', 'asmc', 'arsmc', 'smc', 'bsmc', 'td', 'printed', 'attitude_law', 'td_on_position', 'td_on_yaw', 'uz_min', 'actuator', 'mixer', 'windup_scale', 'dt_max')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('model', 'asmc', 'arsmc', 'smc', 'bsmc', 'td', 'printed', 'attitude_law', 'td_on_position', 'td_on_yaw', 'uz_min', 'actuator', 'mixer', 'windup_scale', 'dt_max')
     def __copy__(self) -> CascadeParams:
         ...
-    def __deepcopy__(self, memo: dict) -> CascadeParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> CascadeParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, model: VehicleParams = ..., asmc: AsmcParams = ..., arsmc: ArsmcParams = ..., smc: SmcParams = ..., bsmc: BsmcParams = ..., td: TdParams = ..., printed: PrintedForms = ..., attitude_law: AttitudeLaw = ..., td_on_position: bool = ..., td_on_yaw: bool = ..., uz_min: typing.SupportsFloat | typing.SupportsIndex = ..., actuator: ActuatorLimits = ..., mixer: MixerParams = ..., windup_scale: typing.SupportsFloat | typing.SupportsIndex = ..., dt_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -1041,11 +1036,11 @@ class AsmcOutput:
     """
     Output of PositionAsmc.step (eqs. 36-48).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('force', 's', 'ubar', 'm_hat', 'delta_hat', 'flags')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('force', 's', 'ubar', 'm_hat', 'delta_hat', 'flags')
     def __copy__(self) -> AsmcOutput:
         ...
-    def __deepcopy__(self, memo: dict) -> AsmcOutput:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> AsmcOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -1089,11 +1084,11 @@ class DesiredAttitude:
     """
     Output of desired_attitude (eq. 3).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('phi_d', 'theta_d', 'u1', 'uz', 'flags')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('phi_d', 'theta_d', 'u1', 'uz', 'flags')
     def __copy__(self) -> DesiredAttitude:
         ...
-    def __deepcopy__(self, memo: dict) -> DesiredAttitude:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> DesiredAttitude:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -1132,11 +1127,11 @@ class PositionReference:
     """
     Position reference used by the outer loop.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('p', 'v', 'a')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('p', 'v', 'a')
     def __copy__(self) -> PositionReference:
         ...
-    def __deepcopy__(self, memo: dict) -> PositionReference:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PositionReference:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -1165,11 +1160,11 @@ class AttitudeReference:
     """
     Desired attitude with derivatives (TD outputs).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('angle', 'rate', 'accel')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('angle', 'rate', 'accel')
     def __copy__(self) -> AttitudeReference:
         ...
-    def __deepcopy__(self, memo: dict) -> AttitudeReference:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> AttitudeReference:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -1198,11 +1193,11 @@ class AttitudeOutput:
     """
     Output of the attitude laws (ARSMC, SMC, BSMC).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('torque', 'e', 'e_dot', 'eps', 's', 'sigma', 'b_hat', 'flags')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('torque', 'e', 'e_dot', 'eps', 's', 'sigma', 'b_hat', 'flags')
     def __copy__(self) -> AttitudeOutput:
         ...
-    def __deepcopy__(self, memo: dict) -> AttitudeOutput:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> AttitudeOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -1256,23 +1251,23 @@ class Reference:
     """
     Position and yaw reference with derivatives, the input of CascadeController.step. Not validated: non-finite values reach the controller (which flags them).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('p', 'v', 'a', 'psi', 'psi_dot', 'psi_ddot')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('p', 'v', 'a', 'psi', 'psi_dot', 'psi_ddot')
     def __copy__(self) -> Reference:
         ...
-    def __deepcopy__(self, memo: dict) -> Reference:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> Reference:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., v: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., a: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., psi: typing.SupportsFloat | typing.SupportsIndex = ..., psi_dot: typing.SupportsFloat | typing.SupportsIndex = ..., psi_ddot: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -1338,11 +1333,11 @@ class CascadeOutput:
     """
     Output of CascadeController.step.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('u', 'position_ref', 'position', 'command', 'attitude_ref', 'attitude', 'u_unlimited', 'motor_thrust', 'flags', 'fault')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('u', 'position_ref', 'position', 'command', 'attitude_ref', 'attitude', 'u_unlimited', 'motor_thrust', 'flags', 'fault')
     def __copy__(self) -> CascadeOutput:
         ...
-    def __deepcopy__(self, memo: dict) -> CascadeOutput:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> CascadeOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -1695,23 +1690,23 @@ class PidPositionParams:
     """
     PID baseline, position half (PX4 PositionControl): position P -> velocity PID -> thrust vector (pid_position.hpp).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('kp_pos', 'kp_vel', 'ki_vel', 'kd_vel', 'int_max', 'vel_max_xy', 'vel_max_up', 'vel_max_down')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('kp_pos', 'kp_vel', 'ki_vel', 'kd_vel', 'int_max', 'vel_max_xy', 'vel_max_up', 'vel_max_down')
     def __copy__(self) -> PidPositionParams:
         ...
-    def __deepcopy__(self, memo: dict) -> PidPositionParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PidPositionParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, kp_pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., kp_vel: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., ki_vel: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., kd_vel: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., int_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., vel_max_xy: typing.SupportsFloat | typing.SupportsIndex = ..., vel_max_up: typing.SupportsFloat | typing.SupportsIndex = ..., vel_max_down: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -1793,23 +1788,23 @@ class PidAttitudeParams:
     """
     PID baseline, attitude half (PX4 AttitudeControl + RateControl); gains per unit inertia (pid_attitude.hpp).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('kp_att', 'rate_max', 'kp_rate', 'ki_rate', 'kd_rate', 'kff_rate', 'rate_int_max')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('kp_att', 'rate_max', 'kp_rate', 'ki_rate', 'kd_rate', 'kff_rate', 'rate_int_max')
     def __copy__(self) -> PidAttitudeParams:
         ...
-    def __deepcopy__(self, memo: dict) -> PidAttitudeParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PidAttitudeParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, kp_att: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., rate_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., kp_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., ki_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., kd_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., kff_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., rate_int_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -1883,23 +1878,23 @@ class HoverThrustParams:
     """
     One-state Kalman filter of the hover thrust (PX4 mc_hover_thrust_estimator; hover_thrust_estimator.hpp).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('hover_thrust0', 'std0', 'process_std', 'accel_std', 'gate', 'th_min', 'th_max')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('hover_thrust0', 'std0', 'process_std', 'accel_std', 'gate', 'th_min', 'th_max')
     def __copy__(self) -> HoverThrustParams:
         ...
-    def __deepcopy__(self, memo: dict) -> HoverThrustParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> HoverThrustParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, hover_thrust0: typing.SupportsFloat | typing.SupportsIndex = ..., std0: typing.SupportsFloat | typing.SupportsIndex = ..., process_std: typing.SupportsFloat | typing.SupportsIndex = ..., accel_std: typing.SupportsFloat | typing.SupportsIndex = ..., gate: typing.SupportsFloat | typing.SupportsIndex = ..., th_min: typing.SupportsFloat | typing.SupportsIndex = ..., th_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -1973,23 +1968,23 @@ class PidParams:
     """
     The PID baseline (beyond the paper): nominal model, both halves, the hover-thrust estimator, derivative filters, and the same limits and mixer as the cascade.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('model', 'position', 'attitude', 'hte', 'hte_enabled', 'accel_lpf_hz', 'dterm_lpf_hz', 'actuator', 'mixer', 'dt_max')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('model', 'position', 'attitude', 'hte', 'hte_enabled', 'accel_lpf_hz', 'dterm_lpf_hz', 'actuator', 'mixer', 'dt_max')
     def __copy__(self) -> PidParams:
         ...
-    def __deepcopy__(self, memo: dict) -> PidParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PidParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, model: VehicleParams = ..., position: PidPositionParams = ..., attitude: PidAttitudeParams = ..., hte: HoverThrustParams = ..., hte_enabled: bool = ..., accel_lpf_hz: typing.SupportsFloat | typing.SupportsIndex = ..., dterm_lpf_hz: typing.SupportsFloat | typing.SupportsIndex = ..., actuator: ActuatorLimits = ..., mixer: MixerParams = ..., dt_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2087,11 +2082,11 @@ class PidPositionOutput:
     """
     Position half of a PidController step.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('vel_sp', 'vel_err', 'acc_sp', 'thrust', 'vel_int', 'phi_d', 'theta_d', 'u1', 'flags')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('vel_sp', 'vel_err', 'acc_sp', 'thrust', 'vel_int', 'phi_d', 'theta_d', 'u1', 'flags')
     def __copy__(self) -> PidPositionOutput:
         ...
-    def __deepcopy__(self, memo: dict) -> PidPositionOutput:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PidPositionOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -2150,11 +2145,11 @@ class PidAttitudeOutput:
     """
     Attitude half of a PidController step.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('att_err', 'rate_sp', 'rate_err', 'rate_int', 'torque', 'flags')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('att_err', 'rate_sp', 'rate_err', 'rate_int', 'torque', 'flags')
     def __copy__(self) -> PidAttitudeOutput:
         ...
-    def __deepcopy__(self, memo: dict) -> PidAttitudeOutput:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PidAttitudeOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -2198,11 +2193,11 @@ class PidOutput:
     """
     Output of PidController.step.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('u', 'u_unlimited', 'motor_thrust', 'position', 'attitude', 'psi_d', 'hover_thrust', 'hover_thrust_std', 'accel', 'rate_dot', 'flags', 'fault')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('u', 'u_unlimited', 'motor_thrust', 'position', 'attitude', 'psi_d', 'hover_thrust', 'hover_thrust_std', 'accel', 'rate_dot', 'flags', 'fault')
     def __copy__(self) -> PidOutput:
         ...
-    def __deepcopy__(self, memo: dict) -> PidOutput:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PidOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
@@ -2309,21 +2304,21 @@ class SineSeries:
     """
     f(t) = offset + rate t + sum_k amp_k sin(omega_k t + phase_k), at most 8 terms, with analytic derivatives.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('offset', 'rate', 'terms')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('offset', 'rate', 'terms')
     def __copy__(self) -> SineSeries:
         ...
-    def __deepcopy__(self, memo: dict) -> SineSeries:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> SineSeries:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
     def __init__(self, offset: typing.SupportsFloat | typing.SupportsIndex = 0.0, rate: typing.SupportsFloat | typing.SupportsIndex = 0.0, terms: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex]] = []) -> None:
         ...
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2389,8 +2384,8 @@ class Trajectory:
     """
     Reference p_d(t) = (x, y, z)(t) and psi_d(t), each a SineSeries (by reference).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('x', 'y', 'z', 'psi')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('x', 'y', 'z', 'psi')
     @staticmethod
     def case1() -> Trajectory:
         """
@@ -2412,19 +2407,19 @@ class Trajectory:
         """
     def __copy__(self) -> Trajectory:
         ...
-    def __deepcopy__(self, memo: dict) -> Trajectory:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> Trajectory:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, x: SineSeries = ..., y: SineSeries = ..., z: SineSeries = ..., psi: SineSeries = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2474,8 +2469,8 @@ class MassProfile:
     """
     Vehicle mass m(t), piecewise linear through (t, m) breakpoints, constant outside; two breakpoints at the same t make a step.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('points')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('points',)
     @staticmethod
     def case1() -> MassProfile:
         """
@@ -2513,19 +2508,19 @@ class MassProfile:
         """
     def __copy__(self) -> MassProfile:
         ...
-    def __deepcopy__(self, memo: dict) -> MassProfile:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> MassProfile:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2565,8 +2560,8 @@ class Disturbance:
     """
     Disturbances Delta_j of eq. (4): one SineSeries per channel (x, y, z in m/s^2; phi, theta, psi in rad/s^2), times scale.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'scale')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'scale')
     @staticmethod
     def bias_sines() -> Disturbance:
         """
@@ -2594,19 +2589,19 @@ class Disturbance:
         """
     def __copy__(self) -> Disturbance:
         ...
-    def __deepcopy__(self, memo: dict) -> Disturbance:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> Disturbance:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, x: SineSeries = ..., y: SineSeries = ..., z: SineSeries = ..., phi: SineSeries = ..., theta: SineSeries = ..., psi: SineSeries = ..., scale: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2688,23 +2683,23 @@ class DivergenceLimits:
     """
     When a flight counts as diverged (the run stops).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('max_pos_err', 'max_tilt', 'max_rate')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('max_pos_err', 'max_tilt', 'max_rate')
     def __copy__(self) -> DivergenceLimits:
         ...
-    def __deepcopy__(self, memo: dict) -> DivergenceLimits:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> DivergenceLimits:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, max_pos_err: typing.SupportsFloat | typing.SupportsIndex = ..., max_tilt: typing.SupportsFloat | typing.SupportsIndex = ..., max_rate: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2746,23 +2741,23 @@ class MeasurementParams:
     """
     What the controller sees: the true state with seeded Gaussian noise, delayed by whole controller periods (none by default).
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay')
     def __copy__(self) -> MeasurementParams:
         ...
-    def __deepcopy__(self, memo: dict) -> MeasurementParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> MeasurementParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, pos_std: typing.SupportsFloat | typing.SupportsIndex = ..., vel_std: typing.SupportsFloat | typing.SupportsIndex = ..., att_std: typing.SupportsFloat | typing.SupportsIndex = ..., rate_std: typing.SupportsFloat | typing.SupportsIndex = ..., seed: typing.SupportsInt | typing.SupportsIndex = ..., delay: typing.SupportsInt | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2838,45 +2833,35 @@ class ControllerKind(enum.IntEnum):
     """
     Which controller flies a SimConfig.
     """
-    cascade: typing.ClassVar[ControllerKind]
-    pid: typing.ClassVar[ControllerKind]
-    @classmethod
-    def __new__(cls, value):
-        ...
-    def __format__(self, format_spec):
-        ...
+    cascade = ...
+    pid = ...
 class PlantModel(enum.IntEnum):
     """
     Which model is the true plant.
     """
-    paper: typing.ClassVar[PlantModel]
-    rigid_body: typing.ClassVar[PlantModel]
-    @classmethod
-    def __new__(cls, value):
-        ...
-    def __format__(self, format_spec):
-        ...
+    paper = ...
+    rigid_body = ...
 class RigidBodyParams:
     """
     Rotors of the rigid-body plant (sim/rigid_body.hpp); the body is SimConfig.plant. Defaults: thrust-to-weight 2 for the 2 kg vehicle, motor_tau 20 ms.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('k_f', 'k_m', 'motor_tau', 'w_min', 'w_max', 'drag')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('k_f', 'k_m', 'motor_tau', 'w_min', 'w_max', 'drag')
     def __copy__(self) -> RigidBodyParams:
         ...
-    def __deepcopy__(self, memo: dict) -> RigidBodyParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> RigidBodyParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., motor_tau: typing.SupportsFloat | typing.SupportsIndex = ..., w_min: typing.SupportsFloat | typing.SupportsIndex = ..., w_max: typing.SupportsFloat | typing.SupportsIndex = ..., drag: bool = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -2946,23 +2931,23 @@ class SimConfig:
     """
     One closed-loop flight: true vehicle, controller, reference, mass profile, disturbance, integration and recording settings. Defaults: case 1.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('plant', 'controller', 'controller_kind', 'pid', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement', 'plant_model', 'rigid_body')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('plant', 'controller', 'controller_kind', 'pid', 'trajectory', 'mass', 'disturbance', 'dt', 'control_every', 'duration', 'record_interval', 'x0_at_reference', 'x0', 'limits', 'measurement', 'plant_model', 'rigid_body')
     def __copy__(self) -> SimConfig:
         ...
-    def __deepcopy__(self, memo: dict) -> SimConfig:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> SimConfig:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, plant: VehicleParams = ..., controller: CascadeParams = ..., controller_kind: ControllerKind = ..., pid: PidParams = ..., trajectory: Trajectory = ..., mass: MassProfile = ..., disturbance: Disturbance = ..., dt: typing.SupportsFloat | typing.SupportsIndex = ..., control_every: typing.SupportsInt | typing.SupportsIndex = ..., duration: typing.SupportsFloat | typing.SupportsIndex = ..., record_interval: typing.SupportsFloat | typing.SupportsIndex = ..., x0_at_reference: bool = ..., x0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., limits: DivergenceLimits = ..., measurement: MeasurementParams = ..., plant_model: PlantModel = ..., rigid_body: RigidBodyParams = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -3208,23 +3193,23 @@ class SummaryParams:
     """
     What simulate_batch(summary=...) measures: the settle time, payload-step windows and torque counting of the study metrics.
     """
-    __hash__: typing.ClassVar[None] = None
-    _fields: typing.ClassVar[tuple] = ('settle_s', 'event_window_s', 'mass_step_min', 'torque_skip_s', 'chatter_deadband')
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('settle_s', 'event_window_s', 'mass_step_min', 'torque_skip_s', 'chatter_deadband')
     def __copy__(self) -> SummaryParams:
         ...
-    def __deepcopy__(self, memo: dict) -> SummaryParams:
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> SummaryParams:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, settle_s: typing.SupportsFloat | typing.SupportsIndex = ..., event_window_s: typing.SupportsFloat | typing.SupportsIndex = ..., mass_step_min: typing.SupportsFloat | typing.SupportsIndex = ..., torque_skip_s: typing.SupportsFloat | typing.SupportsIndex = ..., chatter_deadband: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict) -> None:
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
         ...
     def _set_unchecked(self, name: str, value: typing.Any) -> None:
         """
@@ -3278,7 +3263,7 @@ class SummaryParams:
     @torque_skip_s.setter
     def torque_skip_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-def _simulate_batch(configs: collections.abc.Sequence, threads: typing.SupportsInt | typing.SupportsIndex = 0, columns: collections.abc.Sequence[str] | None = None, summary: typing.Any = None) -> typing.Any:
+def _simulate_batch(configs: collections.abc.Sequence[typing.Any], threads: typing.SupportsInt | typing.SupportsIndex = 0, columns: collections.abc.Sequence[str] | None = None, summary: typing.Any = None) -> typing.Any:
     """
     The C++ side of quavctl.simulate_batch (which see): a list of SimResult, or a dict of stacked columns, or a dict of summaries.
     """

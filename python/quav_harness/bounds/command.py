@@ -484,7 +484,10 @@ def run(args: argparse.Namespace) -> int:
 
     n_calls = len(check_calls())
     with Progress(n_calls, "group", args.quiet) as prog:
-        rows = run_all_checks(jobs=args.jobs, progress=lambda n, total: prog.advance())
+        def tick(n_done: int, n_total: int) -> None:
+            prog.advance()
+
+        rows = run_all_checks(jobs=args.jobs, progress=tick)
     table = format_table(rows)
     out_dir = args.out / "bounds"
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1161,8 +1161,8 @@ def build_report(out_dir: Path, cases: list[int], variant: str, attribution: boo
                   "before the windows this explanation needs. See [Divergence](#divergence).", ""]
 
     dt = None
-    for rs in runs.values():
-        for r in rs.values():
+    for case_runs in runs.values():
+        for r in case_runs.values():
             dt = dt or _fnum(r.metrics.get("dt"))
     lines += _divergence(variant, runs, attribution, dt or 1e-4)
     lines += _figures(out_dir, cases)

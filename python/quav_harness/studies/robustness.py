@@ -645,7 +645,7 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
     ax.legend(fontsize=7, loc="upper center", ncol=4, handletextpad=0.3, columnspacing=0.8)
 
     top = 30.0
-    factors = [
+    factors: list[tuple[str, Callable[[Sample], float]]] = [
         ("disturbance scale", lambda s: s.disturbance_scale),
         ("initial-offset level", lambda s: s.offset_level),
         ("noise level", lambda s: s.noise_level),
