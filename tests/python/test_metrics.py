@@ -100,6 +100,36 @@ def test_psi_rise_time_none_when_never_reaching_90_percent_or_no_step():
     assert M.psi_rise_time(t, np.zeros_like(t), 0.0) is None
 
 
+def test_step_response_of_an_underdamped_second_order_step():
+    """Rise, overshoot and settling against the closed form of y = 1 - e^(-z wn t) sin(wd t + acos z) / sqrt(1 - z^2)."""
+    z, wn = 0.5, 2.0
+    wd = wn * math.sqrt(1 - z * z)
+    t = np.linspace(0.0, 10.0, 100001)
+    y = 1 - np.exp(-z * wn * t) * np.sin(wd * t + math.acos(z)) / math.sqrt(1 - z * z)
+    for y0, k in ((0.0, 1.0), (0.3, -0.7)):  # from rest at 0, and a downward step from 0.3
+        info = M.step_response(t, y0 + k * y, y0 + k)
+        assert info is not None
+        assert info.overshoot_pct == pytest.approx(100 * math.exp(-z * math.pi / math.sqrt(1 - z * z)), rel=1e-6)
+        assert info.overshoot == pytest.approx(info.overshoot_pct / 100 * abs(k), rel=1e-12)
+        # first crossings of 10 % and 90 %, and the last exit from the 2 % band, by bisection on the closed form
+        def cross(level: float, lo: float, hi: float) -> float:
+            f = lambda x: 1 - math.exp(-z * wn * x) * math.sin(wd * x + math.acos(z)) / math.sqrt(1 - z * z) - level
+            for _ in range(80):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if (f(lo) < 0) == (f(mid) < 0) else (lo, mid)
+            return 0.5 * (lo + hi)
+        t10, t90 = cross(0.1, 0.0, 1.0), cross(0.9, 0.5, 1.5)
+        assert info.rise_time == pytest.approx(t90 - t10, abs=2e-4)
+        assert info.t_90 == pytest.approx(t90, abs=2e-4)
+        # the envelope e^(-z wn t)/sqrt(1-z^2) passes 2 % near 4.06 s; the last band exit is the peak or trough
+        # of the oscillation before it, where |y - 1| = 0.02 exactly
+        outside = np.flatnonzero(np.abs(y - 1) >= 0.02)
+        assert info.settling_time == pytest.approx(t[outside[-1] + 1], abs=1e-9)
+        assert 3.0 < info.settling_time < 4.1
+    assert M.step_response(t, 0.5 * y, 1.0) == M.StepInfo(None, 0.0, 0.0, None, None)  # never at 90 %
+    assert M.step_response(t, y, 0.0) is None  # no step
+
+
 def test_compute_metrics_closed_forms():
     c = synthetic()
     m = M.compute_metrics(c, duration=30.0)

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from quav_harness import cli
+from quav_harness.reproduce.metrics import step_response
 from quav_harness.scenario.schema import (
     ScenarioError,
     apply_preset,
@@ -36,7 +37,6 @@ from quav_harness.tune.objective import (
     bang_bang_rise_time,
     load_objective,
     measure_flight,
-    rise_time,
 )
 from quav_harness.tune.space import (
     DEFAULT_SPACE,
@@ -154,9 +154,9 @@ def test_rise_time_and_bang_bang_limit() -> None:
     T = 2 * math.sqrt(step / a)
     t = np.linspace(0.0, T, 200001)
     psi = np.where(t < T / 2, 0.5 * a * t**2, step - 0.5 * a * (T - t) ** 2)
-    assert rise_time(t, psi, step) == pytest.approx(bang_bang_rise_time(jz, u, step), abs=1e-4)
+    assert step_response(t, psi, step).rise_time == pytest.approx(bang_bang_rise_time(jz, u, step), abs=1e-4)
     assert bang_bang_rise_time(jz, u, step) == pytest.approx(0.1307, abs=1e-3)  # below Table 4's 0.17 s
-    assert rise_time(t, psi * 0.5, step) is None  # never reaches 90 %
+    assert step_response(t, psi * 0.5, step).rise_time is None  # never reaches 90 %
 
 
 def test_objective_file_and_its_errors(tmp_path: Path) -> None:

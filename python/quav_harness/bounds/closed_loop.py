@@ -143,8 +143,9 @@ def simulate_axis(
 
     rec = np.empty((n, 9))
     bh = np.empty((n, 3))
-    floor_bit = 1 << (4 + ai)  # flag::kEdotFloorPhi << i
-    fault_mask = (1 << 0) | (1 << 1) | (1 << 2) | (1 << 7)
+    flag = quavctl.flag
+    floor_bit = int((flag.EDOT_FLOOR_PHI, flag.EDOT_FLOOR_THETA, flag.EDOT_FLOOR_PSI)[ai])
+    fault_mask = int(flag.FAULT_MASK)
     other = [j for j in range(3) if j != ai]
     other_max = 0.0
     step = ctl.step

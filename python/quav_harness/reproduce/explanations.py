@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import MASS_STEP_KG, mass_events
+from .metrics import MASS_STEP_KG, mass_events, step_response
 from .series import FloatArray, Timeseries
 
 RAD2DEG = 180.0 / math.pi
@@ -305,20 +305,6 @@ def mass_recoveries(ts: Timeseries, after_s: float = 3.0, frac: float = 0.1) -> 
 # --------------------------------------------------------------------------------------
 
 
-def rise_time_10_90(t: FloatArray, y: FloatArray, y_final: float, y_start: float | None = None) -> float | None:
-    """First sample at or past 90 % minus first at or past 10 % of the step y_start -> y_final."""
-    y0 = float(y[0]) if y_start is None else y_start
-    step = y_final - y0
-    if t.size < 2 or not math.isfinite(step) or abs(step) < 1e-12:
-        return None
-    frac = (y - y0) / step
-    hi = np.flatnonzero(frac >= 0.9)
-    lo = np.flatnonzero(frac >= 0.1)
-    if hi.size == 0 or lo.size == 0:
-        return None
-    return float(t[hi[0]] - t[lo[0]])
-
-
 @dataclass(frozen=True)
 class YawRise:
     eps0: float            # eps_psi(0) [rad] (from the CSV's eps_psi, else psi(0) - psi_d(0))
@@ -350,18 +336,15 @@ def yaw_rise(ts: Timeseries, gains: Gains, paper_t_psi: float) -> YawRise:
     t_eps = abs(eps0) ** (1.0 - b) / (w * (1.0 - b))
     t_e = lam ** (1.0 / alpha) * abs(eps0) ** (1.0 - 1.0 / alpha) / ((alpha - 1.0) / alpha)
     omega_paper = abs(eps0) ** (1.0 - b) / ((1.0 - b) * paper_t_psi)
-    final = float(psi_d[-1])
-    rt = rise_time_10_90(t, psi, final)
-    frac = (psi - psi[0]) / (final - psi[0]) if abs(final - psi[0]) > 1e-12 else np.zeros_like(psi)
-    hit = np.flatnonzero(frac >= 0.9)
+    info = step_response(t, psi, float(psi_d[-1]))
     i5 = int(np.argmin(np.abs(t - 5.0)))
     return YawRise(
         eps0=eps0,
         t_eps_pred=t_eps,
         t_e_pred=t_e,
         omega_for_paper=omega_paper,
-        rise_time=rt,
-        t_90=float(t[hit[0]]) if hit.size else None,
+        rise_time=None if info is None else info.rise_time,
+        t_90=None if info is None else info.t_90,
         psi_err_at_5s_deg=abs(float(psi[i5] - psi_d[i5])) * RAD2DEG,
     )
 
@@ -552,11 +535,13 @@ def distance_start_to_end(ts: Timeseries) -> tuple[float, float]:
 # --------------------------------------------------------------------------------------
 
 #: Bits of the recorded ``flags`` column (include/quavctl/flags.hpp).
-FLAG_BITS: dict[int, str] = {
-    0: "non-finite state", 1: "non-finite reference", 2: "bad dt", 3: "U_z guard",
-    4: "e_dot floor phi", 5: "e_dot floor theta", 6: "e_dot floor psi", 7: "non-finite output",
-    8: "U1 limited", 9: "U2 limited", 10: "U3 limited", 11: "U4 limited", 12: "tilt command limited",
-    13: "adaptive estimate clamped", 14: "motor saturated",
+#: What the report calls each ``quavctl.flag`` (in the order it lists them).
+FLAG_TEXT: dict[str, str] = {
+    "NON_FINITE_STATE": "non-finite state", "NON_FINITE_REFERENCE": "non-finite reference", "BAD_DT": "bad dt",
+    "UZ_GUARD": "U_z guard", "EDOT_FLOOR_PHI": "e_dot floor phi", "EDOT_FLOOR_THETA": "e_dot floor theta",
+    "EDOT_FLOOR_PSI": "e_dot floor psi", "NON_FINITE_OUTPUT": "non-finite output", "SAT_U1": "U1 limited",
+    "SAT_U2": "U2 limited", "SAT_U3": "U3 limited", "SAT_U4": "U4 limited", "TILT_LIMIT": "tilt command limited",
+    "ADAPT_CLAMP": "adaptive estimate clamped", "MOTOR_SAT": "motor saturated",
 }
 
 
@@ -582,9 +567,11 @@ def chatter(ts: Timeseries, t0: float = 10.0) -> Chatter | None:
     shares: dict[str, float] = {}
     fl = ts.get("flags")
     if fl is not None and fl.size:
+        import quavctl
+
         bits = fl.astype(np.int64)
-        for b, name in FLAG_BITS.items():
-            share = float(np.mean((bits >> b) & 1))
+        for flag_name, name in FLAG_TEXT.items():
+            share = float(np.mean((bits & int(getattr(quavctl.flag, flag_name))) != 0))
             if share > 0:
                 shares[name] = share
     return Chatter(t0, (rough[0], rough[1], rough[2]), (rms[0], rms[1], rms[2]), shares)

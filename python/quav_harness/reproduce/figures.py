@@ -38,6 +38,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
 
+from quav_harness.common.palette import REFERENCE_COLOR, controller_color
+
 from .metrics import mass_events
 from .paper_values import CONTROLLER_NUMBER, controller_label, figure_number
 from .series import FloatArray, Recorded, Run, Timeseries, has_run, load_run
@@ -51,13 +53,7 @@ PLOT_COLUMNS: tuple[str, ...] = (
     "ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd",
 )
 
-_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red", "pid": "black"}
-_FALLBACK_COLORS = ("tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
-REF_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.2}
-
-
-def _color(controller: str, index: int) -> str:
-    return _COLORS.get(controller, _FALLBACK_COLORS[index % len(_FALLBACK_COLORS)])
+REF_STYLE: dict[str, Any] = {"color": REFERENCE_COLOR, "linestyle": "--", "linewidth": 1.2}
 
 
 def error_column(ts: Timeseries, name: str) -> FloatArray:
@@ -272,7 +268,7 @@ def _flights(case_dir: Path, controllers: Sequence[str], recorded: Recorded | No
     for i, c in enumerate(controllers):
         if not has_run(case_dir, c, recorded):
             continue
-        out.append(_Flight(load_run(case_dir, c, PLOT_COLUMNS, recorded), _color(c, i)))
+        out.append(_Flight(load_run(case_dir, c, PLOT_COLUMNS, recorded), controller_color(c, i)))
     # Paper order (controller 1, 2, 3) so legends match Tables 3-4.
     out.sort(key=lambda f: CONTROLLER_NUMBER.get(f.run.controller, 99))
     return out

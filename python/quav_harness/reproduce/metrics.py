@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,8 @@ __all__ = [
     "derived_errors",
     "window_mask",
     "max_abs_in_window",
+    "StepInfo",
+    "step_response",
     "psi_rise_time",
     "compute_metrics",
     "bang_bang_rise_time",
@@ -106,33 +109,62 @@ def max_abs_in_window(t: npt.ArrayLike, y: npt.ArrayLike, lo: float, hi: float =
     return float(np.max(np.abs(np.asarray(y, dtype=float)[m])))
 
 
-def psi_rise_time(t: npt.ArrayLike, psi: npt.ArrayLike, psi_final: float, psi_start: float | None = None
-                  ) -> float | None:
-    """Yaw rise time, 10 % to 90 % of the step from ``psi_start`` (default psi[0]) to ``psi_final``.
+@dataclass(frozen=True)
+class StepInfo:
+    """Step-response measures of a recorded step (:func:`step_response`)."""
 
-    Computed with ``control.step_info(psi - psi_start, T=t, yfinal=psi_final - psi_start,
-    RiseTimeLimits=(0.1, 0.9))``. python-control measures the levels as fractions
-    of ``yfinal`` from zero (not from the first sample) and takes the first
-    sample at or past each level; the shift by ``psi_start`` makes it a rise time of
-    the step whatever psi starts at (for Section IV, psi(0) = 0). None when the
-    response never reaches 90 % or the step is zero.
+    #: 10 % to 90 % of the step [s]; None when the response never reached 90 %
+    rise_time: float | None
+    #: the largest excursion past the final value, in the units of y (0 when there is none)
+    overshoot: float
+    #: the same in % of the step
+    overshoot_pct: float
+    #: when the response entered, for good, the band of ``settling`` x the step around the final value [s]
+    #: (None when it never did)
+    settling_time: float | None
+    #: when the response first reached 90 % of the step [s] (None: never)
+    t_90: float | None
+
+
+def step_response(t: npt.ArrayLike, y: npt.ArrayLike, y_final: float, y_start: float | None = None,
+                  settling: float = 0.02) -> StepInfo | None:
+    """Rise time (10-90 %), overshoot and settling time of the step ``y_start`` (default y[0]) -> ``y_final``.
+
+    All three from python-control's ``step_info(y - y_start, T=t, yfinal=y_final - y_start,
+    RiseTimeLimits=(0.1, 0.9), SettlingTimeThreshold=settling)``: it measures the levels as
+    fractions of ``yfinal`` from zero and takes the first sample at or past each level; the
+    shift by ``y_start`` makes them the measures of the step whatever y starts at. None when
+    the step is zero or there are fewer than two samples; a response that never reaches 90 %
+    has no rise or settling time and no overshoot.
     """
     tt = np.asarray(t, dtype=float)
-    y = np.asarray(psi, dtype=float)
-    if tt.size < 2 or y.size != tt.size:
+    yy = np.asarray(y, dtype=float)
+    if tt.size < 2 or yy.size != tt.size:
         return None
-    y0 = float(y[0]) if psi_start is None else float(psi_start)
-    step = float(psi_final) - y0
+    y0 = float(yy[0]) if y_start is None else float(y_start)
+    step = float(y_final) - y0
     if not math.isfinite(step) or abs(step) < 1e-12:
         return None
-    yy = y - y0
-    if not np.any(np.sign(step) * (yy - 0.9 * step) >= 0):
-        return None  # never reached 90 %: step_info would raise IndexError
+    rel = yy - y0
+    hit = np.flatnonzero(np.sign(step) * (rel - 0.9 * step) >= 0)
+    if hit.size == 0:
+        return StepInfo(None, 0.0, 0.0, None, None)  # step_info's rise time would raise IndexError
     import control
 
-    info = control.step_info(yy, T=tt, yfinal=step, RiseTimeLimits=(0.1, 0.9))
-    rt = float(info["RiseTime"])
-    return rt if math.isfinite(rt) else None
+    info = control.step_info(rel, T=tt, yfinal=step, RiseTimeLimits=(0.1, 0.9), SettlingTimeThreshold=settling)
+    pct = float(info["Overshoot"])
+    settle = float(info["SettlingTime"])
+    return StepInfo(rise_time=_opt(float(info["RiseTime"])), overshoot=pct / 100.0 * abs(step), overshoot_pct=pct,
+                    settling_time=settle if math.isfinite(settle) else None, t_90=float(tt[hit[0]]))
+
+
+def psi_rise_time(t: npt.ArrayLike, psi: npt.ArrayLike, psi_final: float, psi_start: float | None = None
+                  ) -> float | None:
+    """Yaw rise time, 10 % to 90 % of the step from ``psi_start`` (default psi[0]) to ``psi_final``
+    (:func:`step_response`, python-control's ``step_info``); None when the response never
+    reaches 90 % or the step is zero."""
+    info = step_response(t, psi, psi_final, psi_start)
+    return None if info is None else info.rise_time
 
 
 def _opt(x: float | None) -> float | None:

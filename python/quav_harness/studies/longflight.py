@@ -62,6 +62,7 @@ from quav_harness.common.cli_args import (
     resolve_jobs,
 )
 from quav_harness.common.jsonio import write_json
+from quav_harness.common.palette import AXIS_COLORS, controller_color
 
 __all__ = [
     "BOUNDED",
@@ -357,8 +358,8 @@ def plot_longflight(results: dict[str, LongFlightResult], path: Path) -> Path:
     FigureCanvasAgg(fig)
     axs = fig.subplots(5, 1, sharex=True)
     styles = {"paper": "-", "bounded": "--"}
-    axes_c = {"phi": "tab:red", "theta": "tab:blue", "psi": "tab:green"}
-    xyz_c = {"x": "tab:red", "y": "tab:blue", "z": "tab:green"}
+    axes_c = {a: AXIS_COLORS[a] for a in ("phi", "theta", "psi")}
+    xyz_c = {a: AXIS_COLORS[a] for a in ("x", "y", "z")}
     for v, res in results.items():
         d = _decimate(res, 2.0)
         tm = d["t"] / 60.0
@@ -372,7 +373,7 @@ def plot_longflight(results: dict[str, LongFlightResult], path: Path) -> Path:
             axs[2].plot(tmm, means[f"dhat_{a}"], ls, color=c, label=f"Delta_hat {a} ({v})")
         axs[3].plot(tmm, means["m_hat"], ls, color="k", label=f"m_hat ({v})")
         tme, rms = _window_rms_err(res, 10.0)
-        axs[4].plot(tme, rms, ls, color="tab:purple" if v == "paper" else "tab:orange", label=f"{v}")
+        axs[4].plot(tme, rms, ls, color=controller_color(v, VARIANTS.index(v)), label=f"{v}")
     axs[0].set_ylabel("b0_hat [rad/s^2]")
     axs[1].set_ylabel("b2_hat [1/s]")
     axs[2].set_ylabel("Delta_hat [N], 60 s mean")

@@ -92,16 +92,25 @@ from quav_harness.common.cli_args import (
 )
 from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
 from quav_harness.common.jsonio import write_json
+from quav_harness.common.palette import OUTCOME_COLORS, controller_color
 from quav_harness.common.progress import Progress
 from quav_harness.scenario import disturbances as _dist
-from quav_harness.scenario.schema import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
+# CONTROLLERS: the controllers compared, the harness's one list (the paper's controllers 1-3,
+# then the PX4-style PID baseline, beyond the paper; docs/controllers.md)
+from quav_harness.scenario.schema import (
+    CONTROLLERS,
+    apply_preset,
+    builtin_preset_path,
+    builtin_scenario,
+    to_sim_config,
+)
 
 __all__ = [
     "CONTROLLERS",
     "FLY_THRESHOLD_M",
     "SETTLE_S",
     "RANGES",
-    "SAT_FLAGS",
+    "sat_flags",
     "StudySettings",
     "Sample",
     "FlightRecord",
@@ -124,9 +133,6 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The controllers compared: the paper's controller 3, then 1 and 2, then the PX4-style PID
-#: baseline (beyond the paper; docs/controllers.md).
-CONTROLLERS: tuple[str, ...] = ("asmc-arsmc", "asmc-smc", "asmc-bsmc", "pid")
 #: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
 FLY_THRESHOLD_M = 0.5
 #: The error window starts here [s].
@@ -156,11 +162,14 @@ RANGES: dict[str, Any] = {
     "delay_periods": (0, 50),
 }
 
-# Flags that count as saturation (quavctl.flag values; see flags.hpp).
-_SAT_U1, _SAT_U2, _SAT_U3, _SAT_U4 = 256, 512, 1024, 2048
-_TILT_LIMIT, _MOTOR_SAT = 4096, 16384
-SAT_FLAGS = _SAT_U1 | _SAT_U2 | _SAT_U3 | _SAT_U4 | _TILT_LIMIT | _MOTOR_SAT
-_FAULT_MASK = 135
+
+
+def sat_flags() -> int:
+    """The flags that count as saturation: SAT_U1..SAT_U4, TILT_LIMIT and MOTOR_SAT (``quavctl.flag``)."""
+    import quavctl
+
+    f = quavctl.flag
+    return int(f.SAT_U1 | f.SAT_U2 | f.SAT_U3 | f.SAT_U4 | f.TILT_LIMIT | f.MOTOR_SAT)
 
 
 def realistic_actuator() -> Any:
@@ -361,7 +370,7 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
     else:
         outcome = "degraded"
     seen = int(result.flags_seen)
-    sat = seen & SAT_FLAGS
+    sat = seen & sat_flags()
     reason = str(result.divergence_reason) if result.diverged else ("non-finite U" if nonfinite_u else "")
     return FlightRecord(
         sample=sample, controller=controller, outcome=outcome, saturates=bool(sat),
@@ -369,7 +378,7 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
         final_err_m=float(err[-1]) if err.size else math.nan,
         divergence_time=(float(result.divergence_time) if result.diverged else None),
         divergence_reason=reason, fault_steps=int(result.fault_steps), nonfinite_u=nonfinite_u,
-        adapt_clamp=bool(seen & 8192), wall_s=wall_s)
+        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s)
 
 
 # ------------------------------------------------------------------------- running
@@ -397,7 +406,7 @@ def classify_summary(summ: Mapping[str, Any], i: int, sample: Sample, controller
     else:
         outcome = "degraded"
     seen = int(summ["flags_seen"][i])
-    sat = seen & SAT_FLAGS
+    sat = seen & sat_flags()
     reason = str(summ["divergence_reason"][i]) if sim_div else ("non-finite U" if nonfinite_u else "")
     return FlightRecord(
         sample=sample, controller=controller, outcome=outcome, saturates=bool(sat),
@@ -405,7 +414,7 @@ def classify_summary(summ: Mapping[str, Any], i: int, sample: Sample, controller
         final_err_m=float(summ["final_err_norm"][i]) if rows else math.nan,
         divergence_time=(float(summ["divergence_time"][i]) if sim_div else None),
         divergence_reason=reason, fault_steps=int(summ["fault_steps"][i]), nonfinite_u=nonfinite_u,
-        adapt_clamp=bool(seen & 8192), wall_s=wall_s)
+        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s)
 
 
 #: One unit of work: the study settings and (sample index, controller) pairs. Only these
@@ -614,7 +623,6 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
 
 # ------------------------------------------------------------------------- figure
 
-_COLORS = {"asmc-smc": "tab:blue", "asmc-bsmc": "tab:green", "asmc-arsmc": "tab:red", "pid": "black"}
 
 
 def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: Path) -> Path:
@@ -629,7 +637,7 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
     ax = axs[0, 0]
     x = np.arange(len(ctls))
     bottoms = np.zeros(len(ctls))
-    for name, color in (("flies", "tab:green"), ("degraded", "tab:orange"), ("diverges", "tab:red")):
+    for name, color in OUTCOME_COLORS.items():
         vals = np.array([sum(1 for r in records if r.controller == c and r.outcome == name) for c in ctls], float)
         n = np.array([sum(1 for r in records if r.controller == c) for c in ctls], float)
         ax.bar(x, vals / n, bottom=bottoms, color=color, label=name, width=0.6)
@@ -662,9 +670,9 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
             ys = np.where(ys > 0, ys, 1e-3)
             jitter = rng.uniform(-0.1, 0.1, ys.size) * (top / 10) * (ys >= top)
             div = np.array([r.outcome == "diverges" for r in rs])
-            ax.scatter(xs[~div], ys[~div], s=12, color=_COLORS.get(c, "gray"), alpha=0.7,
+            ax.scatter(xs[~div], ys[~div], s=12, color=controller_color(c, j), alpha=0.7,
                        label=c.replace("asmc-", "") if k == 0 else None)
-            ax.scatter(xs[div], ys[div] + jitter[div], s=22, marker="x", color=_COLORS.get(c, "gray"))
+            ax.scatter(xs[div], ys[div] + jitter[div], s=22, marker="x", color=controller_color(c, j))
         ax.axhline(settings.threshold_m, color="k", linestyle="--", linewidth=1)
         ax.set_yscale("log")
         ax.set_ylim(1e-2, top * 1.6)

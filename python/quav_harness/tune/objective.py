@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.reproduce.metrics import bang_bang_rise_time, mass_events
+from quav_harness.reproduce.metrics import bang_bang_rise_time, mass_events, step_response, wrap_angle
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -264,35 +264,11 @@ class _ObjectiveScalars:
 # --------------------------------------------------------------------------------------
 
 
-def _wrap(a: Array) -> Array:
-    return np.asarray(np.mod(a + math.pi, 2.0 * math.pi) - math.pi, dtype=float)
-
-
 def mass_steps(t: Array, m: Array, min_step: float = 0.01) -> list[tuple[float, float]]:
     """(time, |dm|) of each jump of the recorded mass by more than ``min_step`` kg between samples."""
     mm = np.asarray(m, dtype=float)
     steps, _ = mass_events(t, mm, step_kg=min_step)
     return [(float(t[i + 1]), float(abs(mm[i + 1] - mm[i]))) for i in steps]
-
-
-def rise_time(t: Array, y: Array, y_final: float, y_start: float | None = None) -> float | None:
-    """10-90 % rise time: first sample at or past 90 % minus first at or past 10 % of the step.
-
-    The same definition as ``quav_harness.reproduce.metrics.psi_rise_time`` (python-control's
-    ``step_info``); None when the response never reaches 90 % or the step is zero.
-    """
-    tt = np.asarray(t, dtype=float)
-    yy = np.asarray(y, dtype=float)
-    y0 = float(yy[0]) if y_start is None else float(y_start)
-    step = float(y_final) - y0
-    if not math.isfinite(step) or abs(step) < 1e-12 or tt.size < 2:
-        return None
-    frac = np.sign(step) * (yy - y0) / abs(step)
-    i10 = np.nonzero(frac >= 0.1)[0]
-    i90 = np.nonzero(frac >= 0.9)[0]
-    if i90.size == 0 or i10.size == 0:
-        return None
-    return float(tt[i90[0]] - tt[i10[0]])
 
 
 def _chatter_rate(t: Array, u: Array, deadband: float) -> float:
@@ -320,8 +296,8 @@ def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objec
 
     m, m_hat = col("m"), col("m_hat")
     ex, ey, ez = col("x") - col("x_d"), col("y") - col("y_d"), col("z") - col("z_d")
-    e_att = [_wrap(col("phi") - col("phi_cmd")), _wrap(col("theta") - col("theta_cmd")),
-             _wrap(col("psi") - col("psi_d"))]
+    e_att = [wrap_angle(col("phi") - col("phi_cmd")), wrap_angle(col("theta") - col("theta_cmd")),
+             wrap_angle(col("psi") - col("psi_d"))]
     steps = mass_steps(t, m)
     quiet = t >= tg.settle_s - 1e-9
     for ts, _ in steps:
@@ -352,10 +328,11 @@ def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objec
         details["drops"] = drops
     psi, psi_d = col("psi"), col("psi_d")
     if float(np.ptp(psi_d)) < 1e-12 and abs(float(psi_d[-1] - psi[0])) > 1e-6:
-        step = float(psi_d[-1] - psi[0])
-        rt = rise_time(t, psi, float(psi_d[-1]))
+        info = step_response(t, psi, float(psi_d[-1]))
+        assert info is not None  # a non-zero step on >= 2 samples
+        rt = info.rise_time
         values["yaw_rise"] = float(t[-1] - t[0]) if rt is None else rt  # never reached 90 %: the whole flight
-        values["yaw_overshoot"] = max(0.0, float(np.degrees(np.max(np.sign(step) * (psi - psi_d)))))
+        values["yaw_overshoot"] = math.degrees(info.overshoot)
         details["yaw_reached_90pct"] = rt is not None
     ratios: dict[str, float] = {}
     target_of = {"pos": tg.pos_m, "att": tg.att_deg, "mass": tg.mass_kg, "drop_z": tg.drop_z_m_per_kg,
