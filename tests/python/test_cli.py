@@ -272,6 +272,7 @@ def test_version_is_the_package_metadata() -> None:
     assert quav_harness.__version__ == version("quavctl")
 
 
+@pytest.mark.slow  # 16 flights and robustness.png: ~8 s (the parse alone is in the test above)
 @needs_ext
 def test_global_quiet_before_the_command(tmp_path: Path) -> None:
     """The acceptance command as typed: ``quav-harness -q robustness --samples 4`` (writes ./results)."""

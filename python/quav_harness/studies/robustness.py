@@ -57,9 +57,11 @@ rates with Wilson 95 % intervals), ``study.json`` (settings, ranges, summary,
 wall time) and ``robustness.png``. Flights run in chunks of ``--chunk`` on the batch
 simulator (``quavctl.simulate_batch`` with summaries: no recording is kept), on
 ``--jobs`` local threads or, with ``--scheduler``, on a Dask cluster
-(:mod:`quav_harness.common.cluster`, docs/scale.md), with a progress bar (tqdm on a
-terminal) or progress lines on the client. The records do not depend on where they
-were flown: the same seed gives the same tables.
+(:mod:`quav_harness.common.cluster`, docs/scale.md), with a progress bar
+(:mod:`quav_harness.common.progress`: tqdm on stderr on a terminal) or a progress line
+every 10 % of the flights on the client. The records do not depend on where they were
+flown: the same seed gives the same tables. Ctrl-C writes the flights finished by then
+(marked as interrupted) and exits with status 130.
 """
 
 from __future__ import annotations
