@@ -78,6 +78,7 @@ def test_struct_constructors_are_keyword_only_with_the_runtime_fields():
         assert cls(**{f: getattr(default, f) for f in cls._fields}) == default
 
 
+@pytest.mark.slow  # two mypy --strict runs over the stub (~15 s); CI also runs mypy on python/
 def test_keyword_constructors_type_check(tmp_path, monkeypatch):
     api = pytest.importorskip("mypy.api")
     monkeypatch.setenv("MYPYPATH", str(REPO / "python"))  # the stub beside the sources
