@@ -3,13 +3,16 @@
 motor time constants and control rates, for `quav-harness tune` and for checking a preset.
 
     python scripts/lag_grid.py OUT_DIR [--cases case1,case2,case3] [--motor-tau 0.02,0.05]
-                               [--rate 250,500,1000] [--dt 5e-4]
+                               [--rate 250,500,1000] [--dt 5e-4] [--mass-scaled-rates]
 
 Each file is the shipped case file with `[sim] dt` and `control_every` set for the rate
 (control_every = 1 / (rate dt), which must be a whole number) and a `[plant]` section
 `model = "rigid_body"` with the motor time constant; everything else (trajectory, mass
 profile, disturbance, gains, limits) is the case's own, and the vehicle's actuator limits
-are switched on (those of the shipped preset) where the case has none. Prints the paths.
+are switched on (those of the shipped preset) where the case has none. With
+--mass-scaled-rates the ASMC's adaptation rates scale with m_hat / m_hat0
+(`[controller.asmc] scale_rates_by_mass = true`, as in paper-vehicle-tuned.toml: a tune
+draws gains, not that switch). Prints the paths.
 """
 from __future__ import annotations
 
@@ -38,7 +41,8 @@ def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v.strip()]
 
 
-def grid_file(case: str, motor_tau: float, rate_hz: float, dt: float) -> tuple[str, str]:
+def grid_file(case: str, motor_tau: float, rate_hz: float, dt: float,
+              mass_scaled_rates: bool = False) -> tuple[str, str]:
     """(file name, TOML text) of one grid point."""
     every = 1.0 / (rate_hz * dt)
     if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
@@ -53,6 +57,10 @@ def grid_file(case: str, motor_tau: float, rate_hz: float, dt: float) -> tuple[s
     text += f'\n[plant]\nmodel = "rigid_body"\nmotor_tau = {motor_tau!r}\n'
     if not re.search(r"(?m)^\[controller\.actuator\]", text):
         text += _ACTUATOR
+    if mass_scaled_rates:
+        text, n_asmc = re.subn(r"(?m)^(\[controller\.asmc\][^\n]*\n)", r"\1scale_rates_by_mass = true\n", text, count=1)
+        if n_asmc != 1:
+            raise SystemExit(f"lag_grid: {case}: expected one [controller.asmc] section")
     return name + ".toml", text
 
 
@@ -63,12 +71,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--motor-tau", default="0.02,0.05", help="motor time constants [s]")
     ap.add_argument("--rate", default="250,500,1000", help="control rates [Hz]")
     ap.add_argument("--dt", type=float, default=5e-4, help="plant step [s]")
+    ap.add_argument("--mass-scaled-rates", action="store_true",
+                    help="[controller.asmc] scale_rates_by_mass = true in every file")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     for case in a.cases.split(","):
         for tau in _floats(a.motor_tau):
             for rate in _floats(a.rate):
-                fname, text = grid_file(case.strip(), tau, rate, a.dt)
+                fname, text = grid_file(case.strip(), tau, rate, a.dt, a.mass_scaled_rates)
                 path = a.out / fname
                 path.write_text(text, encoding="utf-8")
                 print(path)

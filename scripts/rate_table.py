@@ -1,7 +1,7 @@
 """Control-rate sensitivity of each shipped preset (docs/rates.md).
 
 Flies cases 1 and 2 with Table 2's gains (the case files) and with the tuned preset
-(paper-vehicle-tuned.toml) on eq. (4) at dt = 1e-4 s, the controller every
+(paper-vehicle-ideal.toml, the instant-actuator gains) on eq. (4) at dt = 1e-4 s, the controller every
 `control_every` plant steps, with the TD's acceleration reference as the step mean
 (default) and as the raw x3 (the paper's reading). Prints a Markdown table of the max
 |p - p_d| after 5 s [m] ("div t" when the flight diverged at t).
@@ -26,7 +26,7 @@ RATES_HZ = (1000, 500, 400, 333, 250, 200, 100, 50)
 def max_error(case: int, tuned: bool, step_mean: bool, hz: int) -> str:
     sc = builtin_scenario(case)
     if tuned:
-        sc = apply_preset(sc, builtin_preset_path("paper-vehicle-tuned"))
+        sc = apply_preset(sc, builtin_preset_path("paper-vehicle-ideal"))
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, control_every=int(round(1e4 / hz))))
     cfg = to_sim_config(sc, "asmc-arsmc")
     cfg.controller.td.step_mean_accel = step_mean
@@ -48,7 +48,7 @@ def main() -> int:
     print("|---|---|---|" + "---|" * len(RATES_HZ))
     for case, tuned, sm in rows:
         cells = [next(out) for _ in RATES_HZ]
-        name = "paper-vehicle-tuned" if tuned else "Table 2 (case files)"
+        name = "paper-vehicle-ideal" if tuned else "Table 2 (case files)"
         ref = "step mean (default)" if sm else "x3 (paper)"
         print(f"| {name} | {case} | {ref} | " + " | ".join(cells) + " |")
     return 0

@@ -2,14 +2,14 @@
 """The shipped gains on the rigid-body plant: motor lag x control rate x case.
 
 Flies the paper's cases 1-3 (and the hold-out scenarios with --cases) with Table 2's
-gains, the tuned preset (python/quav_harness/scenario/presets/paper-vehicle-tuned.toml),
-the motor-lag preset (paper-vehicle-lag.toml) or any preset file
-(--gains) on the rigid-body plant
+gains, the shipped tuned preset (python/quav_harness/scenario/presets/paper-vehicle-tuned.toml,
+tuned with motor lag in the loop), the instant-actuator preset (paper-vehicle-ideal.toml)
+or any preset file (--gains) on the rigid-body plant
 (include/quavctl/sim/rigid_body.hpp, [plant] model = "rigid_body") for each
 motor_tau and control rate, and on eq. (4) (the instant actuator) for reference,
 and prints one markdown table: max position / attitude / mass errors after 5 s, the
 worst mass error from 3 s after each payload step to the next one, the yaw's 10-90 %
-rise time (where psi_d steps), the divergence time, the share of recorded samples with
+rise time (from psi(0) to a constant psi_d), the divergence time, the share of recorded samples with
 U1 on its limit, and the share of plant steps with a rotor command clipped.
 
     .venv/bin/python scripts/rigid_body_study.py                      # 30 s flights, 2 threads
@@ -33,13 +33,12 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.reproduce.metrics import compute_metrics, derived_errors
+from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 from quav_harness.scenario.schema import PlantSection, load_scenario
-from quav_harness.tune.objective import mass_steps
 
 #: Named gain sets: the case files' own (Table 2) or a shipped preset.
-PRESETS = {"table2": None, "tuned": "paper-vehicle-tuned", "lag": "paper-vehicle-lag"}
+PRESETS = {"table2": None, "tuned": "paper-vehicle-tuned", "ideal": "paper-vehicle-ideal"}
 CASES = ("1", "2", "3", "holdout_figure8", "holdout_spiral")
 RECOVER_S = 3.0  # the mass estimate is judged from this long after each payload step
 
@@ -73,20 +72,6 @@ def builtin_scenario_path_named(name: str) -> Path:
     return Path(str(resources.files("quav_harness.scenario").joinpath("cases", f"{name}.toml")))
 
 
-def recovered_mass_error(t: np.ndarray, m: np.ndarray, m_hat: np.ndarray) -> float | None:
-    """Max |m_hat - m| from RECOVER_S after each payload step to the next step (None: no step)."""
-    steps = [tk for tk, _ in mass_steps(t, m)]
-    if not steps:
-        return None
-    worst = 0.0
-    for k, tk in enumerate(steps):
-        hi = steps[k + 1] if k + 1 < len(steps) else math.inf
-        w = (t >= tk + RECOVER_S) & (t < hi)
-        if np.any(w):
-            worst = max(worst, float(np.max(np.abs(m_hat[w] - m[w]))))
-    return worst
-
-
 def u1_on_limit(u1: np.ndarray, sc: Scenario) -> float | None:
     """Percent of recorded samples with U1 on its upper limit (None: no actuator limits)."""
     act = sc.controller.actuator
@@ -111,8 +96,8 @@ def fly(f: Flight, dt: float, duration: float | None) -> dict[str, Any]:
         "pos": worst(m["max_abs_pos_err_after_5s_m"]),
         "att": worst(m["max_abs_att_err_after_5s_deg"]),
         "mass": m["max_abs_mass_err_after_5s_kg"],
-        "mass_rec": recovered_mass_error(cols["t"], cols["m"], cols["m_hat"]),
-        "yaw_rise": m["psi_rise_time_s"] if np.ptp(cols["psi_d"]) > 1e-6 else None,
+        "mass_rec": mass_error_after_steps(cols["t"], cols["m"], cols["m_hat"], RECOVER_S),
+        "yaw_rise": m["psi_rise_time_s"] if np.ptp(cols["psi_d"]) < 1e-12 else None,  # the step from psi(0) to a constant psi_d
         "u1_lim": u1_on_limit(cols["U1"], sc),
         "div": res.divergence_time if res.diverged else None,
         "clip": 100.0 * res.rotor_clip_steps / max(res.plant_steps, 1),
@@ -128,8 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--taus", type=float, nargs="+", default=[0.0, 0.02, 0.05], help="motor_tau values [s]")
     ap.add_argument("--rates", type=float, nargs="+", default=[250.0, 500.0, 1000.0], help="control rates [Hz]")
     ap.add_argument("--cases", nargs="+", default=["1", "2", "3"], choices=CASES)
-    ap.add_argument("--gains", nargs="+", default=["table2", "tuned"],
-                    help=f"gain sets: {', '.join(PRESETS)} or a preset file (default table2 tuned)")
+    ap.add_argument("--gains", nargs="+", default=["table2", "ideal"],
+                    help=f"gain sets: {', '.join(PRESETS)} or a preset file (default table2 ideal)")
     ap.add_argument("--dt", type=float, default=1e-4, help="plant step [s] (default 1e-4)")
     ap.add_argument("--duration", type=float, default=None, help="flight length [s] (default: each file's)")
     ap.add_argument("--jobs", type=int, default=2, help="threads (the simulator releases the GIL)")

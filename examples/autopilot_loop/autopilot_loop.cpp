@@ -2,7 +2,7 @@
 //
 // What runs, and in which frames:
 //  - the vehicle: quavctl::sim::RigidBody (Newton-Euler, quaternion attitude, four rotors
-//    with a first-order speed lag of 1 ms, see kRotorLag), in double at 5 kHz; the paper's case 1 (mass
+//    with a first-order speed lag of 20 ms, see kRotorLag), in double at 5 kHz; the paper's case 1 (mass
 //    2 kg -> 1 kg between 5 s and 25 s, eq. 49; the sines disturbance of Fig. 3).
 //  - the "estimator" publishes what PX4 publishes: vehicle_local_position (x, y, z, vx,
 //    vy, vz in NED: x North, y East, z Down), vehicle_attitude.q (rotation FRD body ->
@@ -21,12 +21,10 @@
 //    accelerations the controller's model assumes) and normalized_setpoint. The
 //    "allocator" turns them back into thrust and FLU moments for the rigid body, whose
 //    own mixer clips the rotor speeds.
-// Gains: the shipped tuned preset (python/quav_harness/presets/paper-vehicle-tuned.toml),
-// copied below, with its actuator limits. It was tuned on eq. (4)'s instant actuator and
-// does not tolerate real rotor lag (measured with this program, rotor lag / rates):
-// 1 ms: 100/500 Hz flies (0.0029 m); 2 ms and 5 ms: 100/500 Hz does not (tilt ~1 rad,
-// 0.10 m and 5.7 m), 250/500 Hz does (5 ms: 0.0034 m); 20 ms: single-rate 500 Hz diverges.
-// A preset tuned with the rotor lag is the real-vehicle issue's; kRotorLag = 1 ms here.
+// Gains: the shipped tuned preset (python/quav_harness/scenario/presets/paper-vehicle-tuned.toml,
+// tuned with 20-50 ms of rotor lag in the loop, mass-scaled adaptation rates), copied below
+// with its actuator limits; the rotors lag by 20 ms (kRotorLag), a realistic motor. The
+// instant-actuator gains (paper-vehicle-ideal.toml) diverge here (docs/rigid-body.md).
 // Built twice (controller scalar AUTOPILOT_SCALAR = float, double). Each build flies case 1
 // twice: single-rate (both tasks at 500 Hz) and split-rate (position 100 Hz, attitude
 // 500 Hz). Exit status 0 when both runs are finite and fault-free and the split-rate run's
@@ -46,7 +44,7 @@
 namespace {
 
 using quavctl::frames::Vec3;
-constexpr double kRotorLag = 0.001;  ///< rotor-speed time constant [s] (see the header comment)
+constexpr double kRotorLag = 0.02;  ///< rotor-speed time constant [s] (see the header comment)
 
 /// paper-vehicle-tuned.toml, [controller.*]
 template <class T>
@@ -57,17 +55,16 @@ quavctl::CascadeParams<T> tuned_preset() {
   p.actuator.u1_max = T(39.2);
   p.actuator.torque_max << T(1), T(1), T(0.3);
   p.actuator.tilt_max = T(1);
-  p.asmc.c1 = T(5.36147);
-  p.asmc.r << T(2.51901), T(2.51901), T(2.62428);
-  p.asmc.beta1 << T(80.4254), T(80.4254), T(0.0455756);
-  p.asmc.beta2 << T(6.64592), T(6.64592), T(6.64592);
-  p.td.eps = T(0.0260867);
-  p.arsmc.e_dot_floor = T(0.000633785);
+  p.asmc.c1 = T(9.12564812);
+  p.asmc.r << T(1.61068606), T(1.61068606), T(1.02348134);
+  p.asmc.beta1 << T(2.97783169), T(2.97783169), T(0.152916883);
+  p.asmc.beta2 << T(3), T(3), T(3);
+  p.asmc.scale_rates_by_mass = true;
+  p.td.eps = T(0.0597487795);
+  p.arsmc.e_dot_floor = T(0.00267843204);
   for (int i = 0; i < 2; ++i)  // roll and pitch share their gains
-    p.arsmc.axis[i] = {T(0.0462383), T(1.24217), T(0.841232), T(8.79593), T(94.1776),
-                       T(2.10367),   T(0.666296), T(0.219194), T(9.49537), T(21.8858)};
-  p.arsmc.axis[2] = {T(0.0359871), T(1.36013), T(0.717924), T(11.5615), T(5.19208),
-                     T(62.2298),   T(0.944052), T(0.00357413), T(7.78003), T(0.0207728)};
+    p.arsmc.axis[i] = {T(0.613595466), T(1.27086183), T(0.687090699), T(0.43009601), T(192.038983), T(0.648507626), T(0.861856308), T(1.21100429), T(0.27730613), T(0.0336743911)};
+  p.arsmc.axis[2] = {T(0.369683445), T(1.09780933), T(0.748162816), T(4.02877359), T(20.4381437), T(10.8302273), T(0.806510115), T(0.00565893108), T(0.517277002), T(6.61076128)};
   return p;
 }
 
@@ -203,8 +200,8 @@ int main() {
   print(name, "split-rate (position 100, attitude 500 Hz)", split);
   const bool ok = single.finite && split.finite && single.faults == 0 && split.faults == 0 &&
                   split.max_err_after5 <= 1.2 * single.max_err_after5 && split.final_err <= 1.2 * single.final_err + 2e-3 &&
-                  single.max_err_after5 < 0.005 /* measured 0.0028 */ && single.max_tilt < 0.1 /* 0.050 */ &&
-                  single.psi_err < 1e-3 /* 1.3e-6 */;
+                  single.max_err_after5 < 0.0215 /* measured 0.0206 */ && single.max_tilt < 0.040 /* 0.0383 */ &&
+                  single.psi_err < 1e-5 /* 5.4e-6 */;
   std::printf("[%s] %s\n", name, ok ? "PASS" : "FAIL");
   return ok ? 0 : 1;
 }

@@ -1,6 +1,8 @@
-"""The motor-lag preset (paper-vehicle-lag.toml) on the rigid-body plant: it flies case 1
-with 20 and 50 ms of rotor lag at 250 Hz and 1 kHz with the errors docs/rigid-body.md
-prints (thresholds a few percent above them), where the instant-actuator preset diverges."""
+"""The shipped tuned preset (paper-vehicle-tuned.toml, tuned with motor lag in the loop) on the
+rigid-body plant, as docs/rigid-body.md prints it: case 1 meets the paper's claims with 20 ms
+of rotor lag at 250, 500 and 1000 Hz; it flies with 50 ms; a payload step is recovered; the
+instant-actuator preset (paper-vehicle-ideal.toml) diverges with 20 ms. Thresholds sit a few
+percent above the measured values (beside them), so a regression fails."""
 
 from __future__ import annotations
 
@@ -11,42 +13,102 @@ import pytest
 
 quavctl = pytest.importorskip("quavctl")
 
-from quav_harness.reproduce.metrics import compute_metrics, derived_errors  # noqa: E402
+from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps  # noqa: E402
 from quav_harness.scenario import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config  # noqa: E402
 from quav_harness.scenario.schema import PlantSection  # noqa: E402
 
+#: the paper's case-1 claims (after 5 s): position [m], attitude [deg], mass [kg]
+CLAIMS = (0.02, 0.03, 0.08)
 
-def _fly(preset: str, tau: float, rate: float) -> tuple[bool, float, float, float, float]:
-    sc = apply_preset(builtin_scenario(1), builtin_preset_path(preset))
+
+@dataclasses.dataclass(frozen=True)
+class Flown:
+    diverged: bool
+    pos: float
+    att: float
+    mass: float
+    mass_after_steps: float | None
+    clip: float
+    u1_at_max: float
+
+
+def _fly(preset: str, case: int, tau: float, rate: float) -> Flown:
+    sc = apply_preset(builtin_scenario(case), builtin_preset_path(preset))
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, control_every=int(round(1.0 / (rate * sc.sim.dt)))),
                              plant=PlantSection(model="rigid_body", motor_tau=tau))
     res = quavctl.simulate(to_sim_config(sc, "asmc-arsmc"))
     cols = {c: np.asarray(res.column(c), dtype=float) for c in res.columns}
     m = compute_metrics({**cols, **derived_errors(cols)}, duration=sc.sim.duration, diverged=bool(res.diverged),
                         divergence_time=res.divergence_time)
-    pos = max(v for v in m["max_abs_pos_err_after_5s_m"].values() if v is not None)
-    att = max(v for v in m["max_abs_att_err_after_5s_deg"].values() if v is not None)
-    clip = res.rotor_clip_steps / max(res.plant_steps, 1)
-    return bool(res.diverged), pos, att, float(m["max_abs_mass_err_after_5s_kg"]), clip
+    return Flown(
+        diverged=bool(res.diverged),
+        pos=max(v for v in m["max_abs_pos_err_after_5s_m"].values() if v is not None),
+        att=max(v for v in m["max_abs_att_err_after_5s_deg"].values() if v is not None),
+        mass=float(m["max_abs_mass_err_after_5s_kg"]),
+        mass_after_steps=mass_error_after_steps(cols["t"], cols["m"], cols["m_hat"]),
+        clip=res.rotor_clip_steps / max(res.plant_steps, 1),
+        u1_at_max=float(np.mean(cols["U1"] >= 0.999 * 39.2)),
+    )
 
 
 @pytest.mark.parametrize(
-    "tau, rate, pos_max, att_max, mass_max",
+    "rate, pos_max, att_max, mass_max, att_claim_met",
     [
-        (0.02, 250.0, 0.0410, 0.0740, 0.0980),   # measured 0.0399 m, 0.0716 deg, 0.0954 kg
-        (0.02, 1000.0, 0.0410, 0.0700, 0.0980),  # measured 0.0398 m, 0.0679 deg, 0.0952 kg
-        (0.05, 250.0, 0.0416, 0.2590, 0.0960),   # measured 0.0404 m, 0.2511 deg, 0.0933 kg
-        (0.05, 1000.0, 0.0410, 0.1240, 0.0960),  # measured 0.0398 m, 0.1201 deg, 0.0932 kg
+        (250.0, 0.0184, 0.0315, 0.0800, False),   # measured 0.0178 m, 0.0305 deg (2 % over the claim), 0.0797 kg
+        (500.0, 0.0184, 0.0280, 0.0800, True),    # measured 0.0178 m, 0.0271 deg, 0.0797 kg
+        (1000.0, 0.0184, 0.0266, 0.0800, True),   # measured 0.0178 m, 0.0258 deg, 0.0797 kg
     ],
 )
-def test_lag_preset_flies_case1_with_motor_lag(tau: float, rate: float, pos_max: float, att_max: float,
-                                               mass_max: float) -> None:
-    diverged, pos, att, mass, clip = _fly("paper-vehicle-lag", tau, rate)
-    assert not diverged
-    assert pos < pos_max and att < att_max and mass < mass_max
-    assert clip == 0.0
+def test_tuned_preset_meets_the_case1_claims_with_20ms_of_motor_lag(rate: float, pos_max: float, att_max: float,
+                                                                    mass_max: float, att_claim_met: bool) -> None:
+    f = _fly("paper-vehicle-tuned", 1, 0.02, rate)
+    assert not f.diverged and f.clip == 0.0 and f.u1_at_max == 0.0
+    assert f.pos <= CLAIMS[0] and f.mass <= CLAIMS[2]
+    assert (f.att <= CLAIMS[1]) == att_claim_met
+    assert f.pos < pos_max and f.att < att_max and f.mass < mass_max
+
+
+@pytest.mark.parametrize(
+    "case, rate, pos_max, att_max, mass_after_max",
+    [
+        (1, 250.0, 0.0200, 1.17, None),     # measured 0.0194 m, 1.137 deg
+        (2, 250.0, 0.0536, 1.43, 0.162),    # measured 0.0520 m, 1.388 deg, m_hat 0.157 kg off 3 s after the drops
+    ],
+)
+def test_tuned_preset_flies_with_50ms_of_motor_lag(case: int, rate: float, pos_max: float, att_max: float,
+                                                   mass_after_max: float | None) -> None:
+    f = _fly("paper-vehicle-tuned", case, 0.05, rate)
+    # not pinned: U1 touches its 39.2 N limit in under 0.1 % of the samples (measured 0.03 % in case 1)
+    assert not f.diverged and f.clip < 0.005 and f.u1_at_max < 1e-3
+    assert f.pos < pos_max and f.att < att_max
+    if mass_after_max is not None:  # m_hat back within 0.3 kg of the truth 3 s after each drop (issue 9)
+        assert f.mass_after_steps is not None and f.mass_after_steps < min(mass_after_max, 0.3)
 
 
 def test_instant_actuator_preset_diverges_with_20ms_of_lag() -> None:
-    diverged, *_ = _fly("paper-vehicle-tuned", 0.02, 1000.0)
-    assert diverged
+    assert _fly("paper-vehicle-ideal", 1, 0.02, 1000.0).diverged
+
+
+@pytest.mark.parametrize("scaled", [True, False])
+def test_mass_scaled_rates_carry_the_preset_through_a_1kg_drop_with_50ms_of_lag(scaled: bool) -> None:
+    # case 1's path with half the vehicle's mass dropped at 5 s (2 -> 1 kg), 50 ms of rotor lag, 250 Hz
+    # (plant step 1 ms): with fixed adaptation rates the loop gain of m_hat doubles after the drop and the
+    # flight diverges (measured at 7.19 s); with scale_rates_by_mass (the preset's) it flies, m_hat within
+    # 0.073 kg of the truth from 10 s on (docs/rigid-body.md)
+    from quav_harness.scenario.schema import MassSection
+
+    sc = apply_preset(builtin_scenario(1), builtin_preset_path("paper-vehicle-tuned"))
+    assert sc.controller.asmc.scale_rates_by_mass
+    sc = dataclasses.replace(
+        sc, sim=dataclasses.replace(sc.sim, dt=1e-3, control_every=4),
+        plant=PlantSection(model="rigid_body", motor_tau=0.05),
+        mass=MassSection(points=((0.0, 2.0), (5.0, 2.0), (5.0, 1.0), (30.0, 1.0))),
+        controller=dataclasses.replace(sc.controller,
+                                       asmc=dataclasses.replace(sc.controller.asmc, scale_rates_by_mass=scaled)))
+    res = quavctl.simulate(to_sim_config(sc, "asmc-arsmc"))
+    if not scaled:
+        assert res.diverged and 6.5 < res.divergence_time < 8.0
+        return
+    assert not res.diverged
+    t, m, m_hat = (np.asarray(res.column(c), dtype=float) for c in ("t", "m", "m_hat"))
+    assert float(np.max(np.abs(m_hat - m)[t >= 10.0])) < 0.077  # measured 0.0733 kg

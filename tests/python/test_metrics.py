@@ -183,3 +183,17 @@ def test_compute_metrics_rejects_bad_input():
     bad["U1"] = bad["U1"][:-1]
     with pytest.raises(ValueError, match="U1"):
         M.compute_metrics(bad, duration=1.0)
+
+
+def test_mass_error_after_steps_judges_each_step_from_3_s_after_it() -> None:
+    from quav_harness.reproduce.metrics import mass_error_after_steps
+
+    t = np.arange(0.0, 30.0, 1e-3)
+    m = np.where(t < 10.0, 2.0, np.where(t < 20.0, 1.5, 1.0))
+    m_hat = m.copy()
+    m_hat[(t >= 10.0) & (t < 12.9)] += 0.4   # inside the 3 s after the first step: not counted
+    m_hat[(t >= 14.0) & (t < 14.5)] += 0.12  # counted
+    m_hat[(t >= 25.0)] -= 0.05               # counted, after the second step
+    assert mass_error_after_steps(t, m, m_hat) == pytest.approx(0.12)
+    assert mass_error_after_steps(t, m, m_hat, after_s=5.0) == pytest.approx(0.05)
+    assert mass_error_after_steps(t, np.full_like(t, 2.0), m_hat) is None  # no payload step

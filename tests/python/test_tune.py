@@ -345,10 +345,11 @@ def test_diverging_trials_are_pruned_not_crashed(tmp_path: Path, capsys) -> None
 
 # ----------------------------------------------------------------- presets on the CLI
 
-def test_shipped_preset_only_sets_gains_and_the_actuator_limits() -> None:
+@pytest.mark.parametrize("name", ["paper-vehicle-tuned", "paper-vehicle-ideal"])
+def test_shipped_preset_only_sets_gains_and_the_actuator_limits(name: str) -> None:
     import tomllib
 
-    path = builtin_preset_path("paper-vehicle-tuned")
+    path = builtin_preset_path(name)
     data = tomllib.loads(path.read_text())
     assert list(data) == ["controller"]
     assert set(data["controller"]) <= {"asmc", "arsmc", "td", "actuator"}
@@ -365,6 +366,17 @@ def test_shipped_preset_only_sets_gains_and_the_actuator_limits() -> None:
     assert len(HOLDOUTS) >= 2
     with pytest.raises(ScenarioError, match="is not shipped"):
         builtin_preset_path("no-such-preset")
+
+
+def test_a_bare_preset_name_reads_the_shipped_file(tmp_path: Path, monkeypatch) -> None:
+    from quav_harness.scenario.schema import load_partial
+
+    monkeypatch.chdir(tmp_path)  # no such file here: the shipped one is read
+    assert load_partial("paper-vehicle-ideal.toml") == load_partial(builtin_preset_path("paper-vehicle-ideal"))
+    (tmp_path / "paper-vehicle-ideal.toml").write_text("[controller.asmc]\nc1 = 3.0\n")
+    assert load_partial("paper-vehicle-ideal.toml") == {"controller": {"asmc": {"c1": 3.0}}}  # a local file wins
+    with pytest.raises(ScenarioError, match="cannot read preset file 'nope.toml'"):
+        load_partial("nope.toml")
 
 
 @needs_ext
@@ -455,14 +467,14 @@ DOCS = ROOT / "docs" / "tuning.md"
 
 
 @needs_ext
-def test_shipped_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> None:
+def test_ideal_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> None:
     from quav_harness.scenario.schema import load_partial
     from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
     obj = Objective()
     scen = prepare_scenarios(["case1", "case2"], obj)  # the files' dt = 1e-4 s, 30 s, sines
     assert all(ts.scenario.sim.dt == 1e-4 and ts.scenario.sim.duration == 30.0 for ts in scen)
-    ev = evaluate_gains(load_partial(builtin_preset_path("paper-vehicle-tuned")), scen, obj, jobs=2)
+    ev = evaluate_gains(load_partial(builtin_preset_path("paper-vehicle-ideal")), scen, obj, jobs=2)
     c1, c2 = ev.flights
     # case 1: the paper's claims
     assert c1.values["pos"] <= 0.02 and c1.values["att"] <= 0.03 and c1.values["mass"] <= 0.08
@@ -483,7 +495,7 @@ def test_shipped_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> No
 
 
 @needs_ext
-def test_shipped_preset_holds_up_on_the_holdout_scenarios() -> None:
+def test_ideal_preset_holds_up_on_the_holdout_scenarios() -> None:
     from quav_harness.scenario.schema import load_partial
     from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
@@ -492,7 +504,7 @@ def test_shipped_preset_holds_up_on_the_holdout_scenarios() -> None:
     scen = prepare_scenarios([str(h) for h in HOLDOUTS], obj)
     # other trajectories and payload profiles than cases 1-3 (a pick-up, three drops, another yaw step)
     assert all(ts.scenario.trajectory != builtin_scenario(c).trajectory for ts in scen for c in (1, 2, 3))
-    ev = evaluate_gains(load_partial(builtin_preset_path("paper-vehicle-tuned")), scen, obj, jobs=2)
+    ev = evaluate_gains(load_partial(builtin_preset_path("paper-vehicle-ideal")), scen, obj, jobs=2)
     for f in ev.flights:
         for term in ("pos", "att", "drop_z", "yaw_rise", "yaw_overshoot"):
             assert f.ratios[term] <= 1.0, (f.scenario, term, f.values[term])

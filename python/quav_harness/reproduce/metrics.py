@@ -30,6 +30,7 @@ __all__ = [
     "window_mask",
     "max_abs_in_window",
     "psi_rise_time",
+    "mass_error_after_steps",
     "compute_metrics",
     "bang_bang_rise_time",
     "mass_events",
@@ -262,3 +263,26 @@ def mass_events(t: npt.ArrayLike, m: npt.ArrayLike, step_kg: float = MASS_STEP_K
     edges = np.diff(np.concatenate(([0], moving.astype(np.int8), [0])))
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
     return steps, [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+
+def mass_error_after_steps(t: npt.ArrayLike, m: npt.ArrayLike, m_hat: npt.ArrayLike,
+                           after_s: float = 3.0, step_kg: float = MASS_STEP_KG) -> float | None:
+    """Worst |m_hat - m| from ``after_s`` after each payload step to the next step (or the end).
+
+    The recovery figure of issue 9 (m_hat within 0.3 kg of the truth 3 s after each mass
+    change); None when the recorded mass has no step.
+    """
+    tt = np.asarray(t, dtype=float)
+    mm = np.asarray(m, dtype=float)
+    err = np.abs(np.asarray(m_hat, dtype=float) - mm)
+    steps, _ = mass_events(tt, mm, step_kg)
+    if not steps:
+        return None
+    starts = [float(tt[i + 1]) for i in steps]
+    worst = 0.0
+    for k, tk in enumerate(starts):
+        hi = starts[k + 1] if k + 1 < len(starts) else math.inf
+        w = (tt >= tk + after_s) & (tt < hi)
+        if np.any(w):
+            worst = max(worst, float(np.max(err[w])))
+    return worst

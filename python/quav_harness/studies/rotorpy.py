@@ -1,8 +1,8 @@
 """The RotorPy column of issue 9: gains x scenario x motor_tau x control rate on RotorPy.
 
     python -m quav_harness.studies.rotorpy [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
-                                         [--rates 1000,500,250] [--gains paper,tuned]
-                                         [--scenarios case1,hover-drop]
+                                         [--rates 1000,500,250] [--gains paper,tuned,ideal]
+                                         [--scenarios case1,hover-drop,case2,...]
     python -m quav_harness.studies.rotorpy --check-integrator [--duration 3]
 
 Flies every combination on RotorPy (:mod:`quav_harness.reproduce.rotorpy_plant`) and, for
@@ -15,11 +15,13 @@ run in processes (``--jobs``), not threads.
 RotorPy's integrator at :data:`~quav_harness.reproduce.rotorpy_plant.INTEGRATOR`, at rtol 1e-9 and
 at scipy's defaults, and prints how far the z error and m_hat move.
 
-Scenarios: ``case1`` is the shipped case 1 file (30 s); ``hover-drop`` is a hover at
-z = 1 m (psi_d = pi/6, the default disturbance) with a 0.5 kg drop at 5 s, 10 s long.
-``paper`` gains are the files' (Table 2); ``tuned`` overlays the shipped preset
-``paper-vehicle-tuned.toml``. The control rate sets ``sim.control_every`` on the
-1e-4 s grid (10, 20, 40 for 1000, 500, 250 Hz).
+Scenarios: ``case1`` .. ``case3`` and ``holdout_figure8``, ``holdout_spiral`` are the
+shipped files; ``hover-drop`` is a hover at z = 1 m (psi_d = pi/6, the default
+disturbance) with a 0.5 kg drop at 5 s, 10 s long. ``paper`` gains are the files' (Table
+2); ``tuned`` overlays the shipped preset ``paper-vehicle-tuned.toml`` (tuned with motor
+lag in the loop), ``ideal`` the instant-actuator preset ``paper-vehicle-ideal.toml``. The
+control rate sets ``sim.control_every`` on the 1e-4 s grid (10, 20, 40 for 1000, 500,
+250 Hz).
 """
 
 from __future__ import annotations
@@ -31,12 +33,14 @@ import json
 import math
 import time
 from collections.abc import Sequence
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser
+from quav_harness.reproduce.metrics import mass_error_after_steps
 from quav_harness.scenario.schema import (
     MassSection,
     Scenario,
@@ -45,19 +49,25 @@ from quav_harness.scenario.schema import (
     apply_preset,
     builtin_preset_path,
     builtin_scenario,
+    load_scenario,
 )
 
 __all__ = ["scenario", "fly_one", "cli_main"]
 
-SCENARIOS = ("case1", "hover-drop")
-GAINS = ("paper", "tuned")
+SCENARIOS = ("case1", "hover-drop", "case2", "case3", "holdout_figure8", "holdout_spiral")
+GAINS = ("paper", "tuned", "ideal")
+#: the shipped preset of each named gain set (``paper``: the files' own gains)
+PRESET_OF = {"tuned": "paper-vehicle-tuned", "ideal": "paper-vehicle-ideal"}
+RECOVER_S = 3.0  # [s] the mass estimate is judged from this long after each payload step
 DROP_T = 5.0  # [s] hover-drop: the mass change
 
 
 def scenario(name: str, gains: str, rate_hz: float) -> Scenario:
     """One study scenario (see the module doc)."""
-    if name == "case1":
-        sc = builtin_scenario(1)
+    if name in ("case1", "case2", "case3"):
+        sc = builtin_scenario(int(name[-1]))
+    elif name.startswith("holdout_"):
+        sc = load_scenario(Path(str(resources.files("quav_harness.scenario").joinpath("cases", f"{name}.toml"))))
     elif name == "hover-drop":
         base = builtin_scenario(2)
         sc = dataclasses.replace(
@@ -68,8 +78,8 @@ def scenario(name: str, gains: str, rate_hz: float) -> Scenario:
             sim=dataclasses.replace(base.sim, duration=10.0))
     else:
         raise ValueError(f"scenario {name!r} is not one of {SCENARIOS}")
-    if gains == "tuned":
-        sc = apply_preset(sc, builtin_preset_path("paper-vehicle-tuned"))
+    if gains in PRESET_OF:
+        sc = apply_preset(sc, builtin_preset_path(PRESET_OF[gains]))
     elif gains != "paper":
         raise ValueError(f"gains {gains!r} is not one of {GAINS}")
     every = 1.0 / (rate_hz * sc.sim.dt)
@@ -83,8 +93,6 @@ def _summary(m: dict[str, Any], ts: Path, name: str) -> dict[str, Any]:
     pe = m["max_abs_pos_err_after_5s_m"]
     ae = m["max_abs_att_err_after_5s_deg"]
     data = np.genfromtxt(ts, delimiter=",", names=True)
-    t, err = data["t"], np.abs(data["m_hat"] - data["m"])
-    late = (t >= DROP_T + 3.0) & (name == "hover-drop")
     vals = [v for v in pe.values() if v is not None]
     att = [ae[a] for a in ("phi", "theta") if ae[a] is not None]
     return {
@@ -94,7 +102,8 @@ def _summary(m: dict[str, Any], ts: Path, name: str) -> dict[str, Any]:
         "att_err_after_5s_deg": max(att) if att else None,
         "psi_err_after_5s_deg": ae["psi"],
         "mass_err_after_5s_kg": m["max_abs_mass_err_after_5s_kg"],
-        "mass_err_3s_after_drop_kg": float(np.max(err[late])) if np.any(late) else None,
+        "mass_err_3s_after_drop_kg": mass_error_after_steps(data["t"], data["m"], data["m_hat"], RECOVER_S),
+        "yaw_rise_s": m.get("psi_rise_time_s") if np.ptp(data["psi_d"]) < 1e-12 else None,  # psi(0) -> constant psi_d
         "rotor_clip_fraction": m.get("rotor_clip_fraction"),
         "u1_at_max_fraction": m.get("u1_at_max_fraction"),
         "wall_time_s": m["wall_time_s"],
@@ -149,8 +158,10 @@ def _cell(r: dict[str, Any]) -> str:
         return s + (f" (rotors clipped {100 * clip:.0f} % of the steps)" if clip else "")
     s = (f"{_fmt(r['pos_err_after_5s_m'], '.3f')} m / {_fmt(r['att_err_after_5s_deg'], '.2f')} deg / "
          f"{_fmt(r['mass_err_after_5s_kg'], '.3f')} kg")
-    if r["scenario"] == "hover-drop":
-        s += f" (m 3 s after: {_fmt(r['mass_err_3s_after_drop_kg'], '.3f')} kg)"
+    if r.get("mass_err_3s_after_drop_kg") is not None:
+        s += f" (m 3 s after steps: {_fmt(r['mass_err_3s_after_drop_kg'], '.3f')} kg)"
+    if r.get("yaw_rise_s") is not None:
+        s += f", yaw rise {r['yaw_rise_s']:.2f} s"
     clip = r.get("rotor_clip_fraction")
     if clip:
         s += f", clip {100 * clip:.0f} %"
@@ -248,7 +259,8 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--taus", type=_floats, default=[0.0, 0.02, 0.05], metavar="S,S,...")
     p.add_argument("--rates", type=_floats, default=[1000.0, 500.0, 250.0], metavar="HZ,HZ,...")
     p.add_argument("--gains", type=_names(GAINS), default=list(GAINS), metavar="G,G")
-    p.add_argument("--scenarios", type=_names(SCENARIOS), default=list(SCENARIOS), metavar="S,S")
+    p.add_argument("--scenarios", type=_names(SCENARIOS), default=["case1", "hover-drop"], metavar="S,S",
+                   help=f"from {', '.join(SCENARIOS)} (default case1,hover-drop)")
     p.add_argument("--check-integrator", action="store_true", help="only the integrator tolerance check")
     p.add_argument("--duration", type=float, default=3.0, help="--check-integrator: flight length [s]")
     a = p.parse_args(argv)
