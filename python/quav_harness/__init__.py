@@ -7,12 +7,14 @@ Reproduces Section IV of the paper with the ``quavctl`` simulator:
 - :mod:`quav_harness.scenario.disturbances`: disturbance presets and the seeded random one;
 - :mod:`quav_harness.reproduce.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
 - :mod:`quav_harness.reproduce.metrics`: the flight metrics;
-- :mod:`quav_harness.cli`: ``quav-harness reproduce | run | bounds``.
+- :mod:`quav_harness.cli`: ``quav-harness reproduce | run | bounds | tune | robustness | longflight | linear``.
 
 Importing the package does not need the compiled extension; flying does.
 """
 
 from __future__ import annotations
+
+from importlib import metadata as _metadata
 
 from quav_harness.scenario.schema import (
     CONTROLLERS,
@@ -25,7 +27,11 @@ from quav_harness.scenario.schema import (
     to_sim_config,
 )
 
-__version__ = "0.1.0"
+try:
+    # the installed distribution's version, which pyproject.toml reads from include/quavctl/version.hpp
+    __version__: str = _metadata.version("quavctl")
+except _metadata.PackageNotFoundError:  # run from a source tree that is not installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "CONTROLLERS",
