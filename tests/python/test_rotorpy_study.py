@@ -39,3 +39,15 @@ def test_the_table_cell_names_the_recovery_and_the_yaw_rise() -> None:
     assert cell == "0.012 m / 0.05 deg / 0.500 kg (m 3 s after steps: 0.068 kg), yaw rise 0.81 s"
     table = study.markdown([row])
     assert "| tuned | case2 | 250 Hz | - | " + cell + " |" in table
+
+
+def test_the_long_table_has_one_line_per_rotorpy_flight() -> None:
+    row = {"gains": "tuned", "scenario": "case2", "plant": "rotorpy", "motor_tau_s": 0.05, "rate_hz": 500.0,
+           "diverged": False, "divergence_time_s": None, "pos_err_after_5s_m": 0.05311,
+           "att_err_after_5s_deg": 0.1987, "psi_err_after_5s_deg": 0.0021, "mass_err_after_5s_kg": 0.5396,
+           "mass_err_3s_after_drop_kg": 0.1164, "yaw_rise_s": 0.844, "rotor_clip_fraction": 0.005,
+           "u1_at_max_fraction": 0.0}
+    ref = {**row, "plant": "quavctl", "motor_tau_s": 0.0}
+    lines = study.long_markdown([row, ref]).splitlines()
+    assert len(lines) == 3  # header, rule, the one RotorPy flight
+    assert lines[2] == "| tuned | case2 | 50 | 500 | 0.0531 | 0.1987 | 0.5396 | 0.1164 | 0.844 | no | 0.5 | 0.0 |"

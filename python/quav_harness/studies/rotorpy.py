@@ -187,6 +187,37 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def long_markdown(rows: list[dict[str, Any]]) -> str:
+    """One line per RotorPy flight: the figures of docs/rigid-body.md's RotorPy table."""
+    def f(v: Any, spec: str) -> str:
+        return "-" if v is None else format(v, spec)
+
+    lines = ["| gains | scenario | motor_tau [ms] | rate [Hz] | pos err [m] | att err [deg] | mass err [kg] | "
+             "mass err 3 s after steps [kg] | yaw rise [s] | diverged | rotors clipped [% steps] | U1 on limit [%] |",
+             "|" + "---|" * 12]
+    sel = [r for r in rows if r["plant"] == "rotorpy"]
+    for r in sorted(sel, key=lambda r: (GAINS.index(r["gains"]), SCENARIOS.index(r["scenario"]), r["motor_tau_s"],
+                                        r["rate_hz"])):
+        att = [v for v in (r["att_err_after_5s_deg"], r.get("psi_err_after_5s_deg")) if v is not None]
+        div = f"at {r['divergence_time_s']:.1f} s" if r["diverged"] else "no"
+        lines.append(f"| {r['gains']} | {r['scenario']} | {r['motor_tau_s'] * 1e3:g} | {r['rate_hz']:g} | "
+                     f"{f(r['pos_err_after_5s_m'], '.4f')} | {f(max(att) if att else None, '.4f')} | "
+                     f"{f(r['mass_err_after_5s_kg'], '.4f')} | {f(r.get('mass_err_3s_after_drop_kg'), '.4f')} | "
+                     f"{f(r.get('yaw_rise_s'), '.3f')} | {div} | {100 * (r.get('rotor_clip_fraction') or 0):.1f} | "
+                     f"{100 * (r.get('u1_at_max_fraction') or 0):.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def resummarize(out: Path) -> list[dict[str, Any]]:
+    """The rows of ``out/summary.json`` summarised again from each flight's folder (no flying)."""
+    rows = json.loads((out / "summary.json").read_text(encoding="utf-8"))["rows"]
+    for r in rows:
+        folder = Path(r["folder"])
+        m = json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
+        r.update(_summary(m, folder / "timeseries.csv", r["scenario"]))
+    return list(rows)
+
+
 def _floats(text: str) -> list[float]:
     try:
         out = [float(x) for x in text.split(",") if x.strip()]
@@ -248,7 +279,7 @@ def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "summary.json", {"rows": rows, "wall_time_s": wall})
     table = markdown(rows)
-    (out / "summary.md").write_text(table, encoding="utf-8")
+    (out / "summary.md").write_text(table + "\n" + long_markdown(rows), encoding="utf-8")
     return table
 
 
@@ -263,7 +294,18 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
                    help=f"from {', '.join(SCENARIOS)} (default case1,hover-drop)")
     p.add_argument("--check-integrator", action="store_true", help="only the integrator tolerance check")
     p.add_argument("--duration", type=float, default=3.0, help="--check-integrator: flight length [s]")
+    p.add_argument("--resummarize", action="store_true",
+                   help="fly nothing: summarise DIR's flights again from their folders and rewrite its summary")
     a = p.parse_args(argv)
+    if a.resummarize:
+        if not (a.out / "summary.json").is_file():
+            print(f"rotorpy_study: no {a.out / 'summary.json'} to summarise", flush=True)
+            return 2
+        rows = resummarize(a.out)
+        wall = float(json.loads((a.out / "summary.json").read_text(encoding="utf-8")).get("wall_time_s", 0.0))
+        _write(a.out, rows, wall)
+        print(long_markdown(rows), flush=True)
+        return 0
     from quav_harness.reproduce import rotorpy_plant
 
     if not rotorpy_plant.available():
