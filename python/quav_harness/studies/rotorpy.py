@@ -301,10 +301,10 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
         if not (a.out / "summary.json").is_file():
             print(f"rotorpy_study: no {a.out / 'summary.json'} to summarise", flush=True)
             return 2
-        rows = resummarize(a.out)
+        again = resummarize(a.out)
         wall = float(json.loads((a.out / "summary.json").read_text(encoding="utf-8")).get("wall_time_s", 0.0))
-        _write(a.out, rows, wall)
-        print(long_markdown(rows), flush=True)
+        _write(a.out, again, wall)
+        print(long_markdown(again), flush=True)
         return 0
     from quav_harness.reproduce import rotorpy_plant
 
