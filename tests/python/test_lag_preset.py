@@ -7,48 +7,24 @@ percent above the measured values (beside them), so a regression fails."""
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 import pytest
 
 quavctl = pytest.importorskip("quavctl")
 
-from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps  # noqa: E402
 from quav_harness.scenario import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config  # noqa: E402
 from quav_harness.scenario.schema import PlantSection  # noqa: E402
+from quav_harness.studies.rigid_body import Flight, fly  # noqa: E402
 
 #: the paper's case-1 claims (after 5 s): position [m], attitude [deg], mass [kg]
 CLAIMS = (0.02, 0.03, 0.08)
 
 
-@dataclasses.dataclass(frozen=True)
-class Flown:
-    diverged: bool
-    pos: float
-    att: float
-    mass: float
-    mass_after_steps: float | None
-    clip: float
-    u1_at_max: float
-
-
-def _fly(preset: str, case: int, tau: float, rate: float) -> Flown:
-    sc = apply_preset(builtin_scenario(case), builtin_preset_path(preset))
-    sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, control_every=int(round(1.0 / (rate * sc.sim.dt)))),
-                             plant=PlantSection(model="rigid_body", motor_tau=tau))
-    res = quavctl.simulate(to_sim_config(sc, "asmc-arsmc"))
-    cols = {c: np.asarray(res.column(c), dtype=float) for c in res.columns}
-    m = compute_metrics({**cols, **derived_errors(cols)}, duration=sc.sim.duration, diverged=bool(res.diverged),
-                        divergence_time=res.divergence_time)
-    return Flown(
-        diverged=bool(res.diverged),
-        pos=max(v for v in m["max_abs_pos_err_after_5s_m"].values() if v is not None),
-        att=max(v for v in m["max_abs_att_err_after_5s_deg"].values() if v is not None),
-        mass=float(m["max_abs_mass_err_after_5s_kg"]),
-        mass_after_steps=mass_error_after_steps(cols["t"], cols["m"], cols["m_hat"]),
-        clip=res.rotor_clip_steps / max(res.plant_steps, 1),
-        u1_at_max=float(np.mean(cols["U1"] >= 0.999 * 39.2)),
-    )
+def _fly(gains: str, case: int, tau: float, rate: float) -> dict[str, Any]:
+    """One flight of docs/rigid-body.md's study (plant step 1e-4 s, the case file's length)."""
+    return fly(Flight(gains, str(case), "rigid_body", tau, rate), 1e-4, None)
 
 
 @pytest.mark.parametrize(
@@ -61,11 +37,11 @@ def _fly(preset: str, case: int, tau: float, rate: float) -> Flown:
 )
 def test_tuned_preset_meets_the_case1_claims_with_20ms_of_motor_lag(rate: float, pos_max: float, att_max: float,
                                                                     mass_max: float, att_claim_met: bool) -> None:
-    f = _fly("paper-vehicle-tuned", 1, 0.02, rate)
-    assert not f.diverged and f.clip == 0.0 and f.u1_at_max == 0.0
-    assert f.pos <= CLAIMS[0] and f.mass <= CLAIMS[2]
-    assert (f.att <= CLAIMS[1]) == att_claim_met
-    assert f.pos < pos_max and f.att < att_max and f.mass < mass_max
+    f = _fly("tuned", 1, 0.02, rate)
+    assert f["div"] is None and f["clip"] == 0.0 and f["u1_lim"] == 0.0
+    assert f["pos"] <= CLAIMS[0] and f["mass"] <= CLAIMS[2]
+    assert (f["att"] <= CLAIMS[1]) == att_claim_met
+    assert f["pos"] < pos_max and f["att"] < att_max and f["mass"] < mass_max
 
 
 @pytest.mark.parametrize(
@@ -77,16 +53,16 @@ def test_tuned_preset_meets_the_case1_claims_with_20ms_of_motor_lag(rate: float,
 )
 def test_tuned_preset_flies_with_50ms_of_motor_lag(case: int, rate: float, pos_max: float, att_max: float,
                                                    mass_after_max: float | None) -> None:
-    f = _fly("paper-vehicle-tuned", case, 0.05, rate)
+    f = _fly("tuned", case, 0.05, rate)
     # not pinned: U1 touches its 39.2 N limit in under 0.1 % of the samples (measured 0.03 % in case 1)
-    assert not f.diverged and f.clip < 0.005 and f.u1_at_max < 1e-3
-    assert f.pos < pos_max and f.att < att_max
+    assert f["div"] is None and f["clip"] < 0.5 and f["u1_lim"] < 0.1  # both in %
+    assert f["pos"] < pos_max and f["att"] < att_max
     if mass_after_max is not None:  # m_hat back within 0.3 kg of the truth 3 s after each drop (issue 9)
-        assert f.mass_after_steps is not None and f.mass_after_steps < min(mass_after_max, 0.3)
+        assert f["mass_rec"] is not None and f["mass_rec"] < min(mass_after_max, 0.3)
 
 
 def test_instant_actuator_preset_diverges_with_20ms_of_lag() -> None:
-    assert _fly("paper-vehicle-ideal", 1, 0.02, 1000.0).diverged
+    assert _fly("ideal", 1, 0.02, 1000.0)["div"] is not None
 
 
 @pytest.mark.parametrize("scaled", [True, False])

@@ -168,6 +168,17 @@ def psi_rise_time(t: npt.ArrayLike, psi: npt.ArrayLike, psi_final: float, psi_st
     return None if info is None else info.rise_time
 
 
+def yaw_step(t: npt.ArrayLike, psi: npt.ArrayLike, psi_d: npt.ArrayLike) -> StepInfo | None:
+    """The yaw step of a flight whose yaw reference is constant: :func:`step_response` of psi from
+    psi(0) to that psi_d. None when psi_d varies (a tracking flight has no step to measure) or
+    the step is under 1e-6 rad. The one rule behind every yaw rise of the studies and the tuner."""
+    ref = np.asarray(psi_d, dtype=float)
+    yy = np.asarray(psi, dtype=float)
+    if ref.size == 0 or yy.size == 0 or float(np.ptp(ref)) >= 1e-12 or abs(float(ref[-1] - yy[0])) <= 1e-6:
+        return None
+    return step_response(t, yy, float(ref[-1]))
+
+
 def _opt(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser
-from quav_harness.reproduce.metrics import mass_error_after_steps
+from quav_harness.reproduce.metrics import mass_error_after_steps, yaw_step
 from quav_harness.scenario.schema import (
     MassSection,
     Scenario,
@@ -103,7 +103,7 @@ def _summary(m: dict[str, Any], ts: Path, name: str) -> dict[str, Any]:
         "psi_err_after_5s_deg": ae["psi"],
         "mass_err_after_5s_kg": m["max_abs_mass_err_after_5s_kg"],
         "mass_err_3s_after_drop_kg": mass_error_after_steps(data["t"], data["m"], data["m_hat"], RECOVER_S),
-        "yaw_rise_s": m.get("psi_rise_time_s") if np.ptp(data["psi_d"]) < 1e-12 else None,  # psi(0) -> constant psi_d
+        "yaw_rise_s": None if (ys := yaw_step(data["t"], data["psi"], data["psi_d"])) is None else ys.rise_time,
         "rotor_clip_fraction": m.get("rotor_clip_fraction"),
         "u1_at_max_fraction": m.get("u1_at_max_fraction"),
         "wall_time_s": m["wall_time_s"],

@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.reproduce.metrics import bang_bang_rise_time, mass_events, step_response, wrap_angle
+from quav_harness.reproduce.metrics import bang_bang_rise_time, mass_events, wrap_angle, yaw_step
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -326,10 +326,8 @@ def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objec
     if drops:
         values["drop_z"] = max(d["m_per_kg"] for d in drops)
         details["drops"] = drops
-    psi, psi_d = col("psi"), col("psi_d")
-    if float(np.ptp(psi_d)) < 1e-12 and abs(float(psi_d[-1] - psi[0])) > 1e-6:
-        info = step_response(t, psi, float(psi_d[-1]))
-        assert info is not None  # a non-zero step on >= 2 samples
+    info = yaw_step(t, col("psi"), col("psi_d"))
+    if info is not None:
         rt = info.rise_time
         values["yaw_rise"] = float(t[-1] - t[0]) if rt is None else rt  # never reached 90 %: the whole flight
         values["yaw_overshoot"] = math.degrees(info.overshoot)

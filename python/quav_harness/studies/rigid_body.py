@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """The shipped gains on the rigid-body plant: motor lag x control rate x case.
 
 Flies the paper's cases 1-3 (and the hold-out scenarios with --cases) with Table 2's
@@ -12,8 +11,8 @@ worst mass error from 3 s after each payload step to the next one, the yaw's 10-
 rise time (from psi(0) to a constant psi_d), the divergence time, the share of recorded samples with
 U1 on its limit, and the share of plant steps with a rotor command clipped.
 
-    .venv/bin/python scripts/rigid_body_study.py                      # 30 s flights, 2 threads
-    .venv/bin/python scripts/rigid_body_study.py --taus 0 0.02 --rates 500 --cases 1
+    .venv/bin/python -m quav_harness.studies.rigid_body                      # 30 s flights, 2 threads
+    .venv/bin/python -m quav_harness.studies.rigid_body --taus 0 0.02 --rates 500 --cases 1
 
 The control rate is set through [sim] control_every = round(1 / (rate dt)).
 """
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps
+from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps, yaw_step
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 from quav_harness.scenario.schema import PlantSection, load_scenario
 
@@ -97,7 +96,7 @@ def fly(f: Flight, dt: float, duration: float | None) -> dict[str, Any]:
         "att": worst(m["max_abs_att_err_after_5s_deg"]),
         "mass": m["max_abs_mass_err_after_5s_kg"],
         "mass_rec": mass_error_after_steps(cols["t"], cols["m"], cols["m_hat"], RECOVER_S),
-        "yaw_rise": m["psi_rise_time_s"] if np.ptp(cols["psi_d"]) < 1e-12 else None,  # the step from psi(0) to a constant psi_d
+        "yaw_rise": None if (ys := yaw_step(cols["t"], cols["psi"], cols["psi_d"])) is None else ys.rise_time,
         "u1_lim": u1_on_limit(cols["U1"], sc),
         "div": res.divergence_time if res.diverged else None,
         "clip": 100.0 * res.rotor_clip_steps / max(res.plant_steps, 1),
