@@ -56,11 +56,9 @@ class TrackingDifferentiator {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;
 
+  /// Default parameters; others only through set_params(), which validates them (no
+  /// constructor takes parameters: it could not report them invalid).
   TrackingDifferentiator() noexcept { fold(); }
-  explicit TrackingDifferentiator(const TdParams<T>& p, const PrintedForms& f = {}) noexcept
-      : p_(p), eps_cubed_(f.td_eps_cubed) {
-    fold();
-  }
 
   /// Set the parameters; keeps the old ones and returns the issues if invalid.
   ValidationReport set_params(const TdParams<T>& p, const PrintedForms& f = {}) noexcept {

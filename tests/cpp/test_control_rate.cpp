@@ -19,7 +19,8 @@ QUAVCTL_TYPED_SUITE(TdStepMeanTest);
 TYPED_TEST(TdStepMeanTest, ReferenceAccelIsTheRateIncrementOverDt) {
   using T = TypeParam;
   TdParams<T> p;
-  TrackingDifferentiator<T> td(p);
+  TrackingDifferentiator<T> td;
+  ASSERT_TRUE(td.set_params(p).ok());
   EXPECT_EQ(td.reference_accel(), T(0));
   td.reset(T(0));
   const T dt = T(2e-3);
@@ -32,7 +33,8 @@ TYPED_TEST(TdStepMeanTest, ReferenceAccelIsTheRateIncrementOverDt) {
   td.reset(T(1));
   EXPECT_EQ(td.mean_accel(), T(0));
   p.step_mean_accel = false;  // the paper's reading: x3
-  TrackingDifferentiator<T> raw(p);
+  TrackingDifferentiator<T> raw;
+  ASSERT_TRUE(raw.set_params(p).ok());
   raw.step(T(1), dt);
   raw.step(T(1), dt);
   EXPECT_EQ(raw.reference_accel(), raw.accel());
@@ -42,7 +44,7 @@ TYPED_TEST(TdStepMeanTest, ReferenceAccelIsTheRateIncrementOverDt) {
 // 0.8 rad/s^2 (16 times the signal's 0.05 rad/s^2) that lasts for seconds; the step mean
 // has brief spikes but no lasting offset: compare rms and 20 ms window means after 2 s.
 TEST(TdStepMean, RemovesTheSampledX3Offset) {
-  TrackingDifferentiatord td(TdParamsd{});
+  TrackingDifferentiatord td;
   const double dt = 2e-3;
   const int window = 10;  // 20 ms
   double ss3 = 0, ssm = 0, w3 = 0, wm = 0, lf3 = 0, lfm = 0;

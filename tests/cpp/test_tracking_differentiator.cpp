@@ -70,7 +70,8 @@ TYPED_TEST(TdTest, IsScaleInvariantInEps) {
   TdParams<T> pa, pb;
   pa.eps = eps_a;
   pb.eps = eps_b;
-  TrackingDifferentiator<T> a(pa), b(pb);
+  TrackingDifferentiator<T> a, b;
+  ASSERT_TRUE(a.set_params(pa).ok() && b.set_params(pb).ok());
   a.reset(T(0));
   b.reset(T(0));
   const T dtau = T(2.5e-3);
@@ -95,7 +96,11 @@ struct SineErrors {
 template <class T>
 SineErrors track_sine(const PrintedForms& f, T w, T dt, double tend, double settle) {
   TdParams<T> p;  // eps = 0.04 s
-  TrackingDifferentiator<T> td(p, f);
+  TrackingDifferentiator<T> td;
+  if (!td.set_params(p, f).ok()) {
+    ADD_FAILURE() << "the forms are not valid in this build";
+    return {};
+  }
   td.reset(T(0));
   SineErrors out;
   double sum3 = 0;
@@ -187,7 +192,8 @@ TYPED_TEST(TdTest, PrintedEpsCubedFormDiverges) {
   // consistent form settles; on sin t its x1 error reaches ~6e5 within 10 s.
   PrintedForms printed;
   printed.td_eps_cubed = true;
-  TrackingDifferentiator<T> bad(TdParams<T>{}, printed), good;
+  TrackingDifferentiator<T> bad, good;
+  ASSERT_TRUE(bad.set_params(TdParams<T>{}, printed).ok());
   bad.reset(T(0));
   good.reset(T(0));
   const T dt = T(1e-4);
