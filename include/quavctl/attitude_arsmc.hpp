@@ -36,7 +36,7 @@
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/flags.hpp"
 #include "quavctl/math.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/printed_forms.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
@@ -110,7 +110,7 @@ class AttitudeArsmc {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Mat3 = Eigen::Matrix<T, 3, 3>;
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
 
   AttitudeArsmc() {
     fold();

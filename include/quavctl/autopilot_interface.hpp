@@ -3,7 +3,7 @@
 // rates) or its ENU/FLU twin -> the controller's 12-state; U1..U4 -> body thrust and
 // moments in FLU or FRD; PX4's normalised thrust and torque setpoints.
 //
-// Frames (frames.hpp states them exactly): the controller state of plant.hpp is
+// Frames (frames.hpp states them exactly): the controller state of state.hpp is
 //   (x, y, z, vx, vy, vz) in ENU [m, m/s],  (phi, theta, psi) ZYX of R_enu_flu [rad],
 //   (phi_dot, theta_dot, psi_dot) Euler rates [rad/s] (NOT gyro rates),
 // and U1 is the thrust along +z_FLU [N], U2..U4 the torques of eq. (4) [N m], which
@@ -41,15 +41,15 @@
 #include "quavctl/flags.hpp"
 #include "quavctl/frames.hpp"
 #include "quavctl/math.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/validation.hpp"
 
 namespace quavctl {
 
-/// The controller's 12-state (plant.hpp layout) and the flags of the conversion.
+/// The controller's 12-state (state.hpp layout) and the flags of the conversion.
 template <class T>
 struct ControllerState {
-  typename Plant<T>::State x = Plant<T>::State::Zero();
+  StateVector<T> x = StateVector<T>::Zero();
   std::uint32_t flags = 0;  ///< kEulerSingular, kNonFiniteState (x then holds NaN: a controller rejects it)
 };
 

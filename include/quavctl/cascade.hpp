@@ -47,7 +47,7 @@
 #include "quavctl/flags.hpp"
 #include "quavctl/in_place.hpp"
 #include "quavctl/motor_mixer.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/position_asmc.hpp"
 #include "quavctl/printed_forms.hpp"
 #include "quavctl/tracking_differentiator.hpp"
@@ -135,7 +135,7 @@ struct CascadeOutput {
 template <class T>
 class CascadeController {
  public:
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 

@@ -15,7 +15,7 @@
 #include "quavctl/flags.hpp"
 #include "quavctl/in_place.hpp"
 #include "quavctl/math.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
 
@@ -25,7 +25,7 @@ template <class T, class Params, class Law>
 class MemorylessAttitudeLaw {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
 
   /// Set gains and nominal vehicle; invalid input keeps the old ones.
   ValidationReport set_params(const Params& p, const VehicleParams<T>& model = {}) noexcept {

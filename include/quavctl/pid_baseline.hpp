@@ -28,7 +28,7 @@
 #include "quavctl/motor_mixer.hpp"
 #include "quavctl/pid_attitude.hpp"
 #include "quavctl/pid_position.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
 
@@ -89,7 +89,7 @@ struct PidOutput {
 template <class T>
 class PidController {
  public:
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 

@@ -15,21 +15,15 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "quavctl/state.hpp"
 #include "quavctl/vehicle_params.hpp"
 
 namespace quavctl {
 
-/// Index layout of the 12-element state vector.
-namespace idx {
-constexpr int x = 0, y = 1, z = 2, vx = 3, vy = 4, vz = 5;
-constexpr int phi = 6, theta = 7, psi = 8, p = 9, q = 10, r = 11;
-constexpr int pos = 0, vel = 3, att = 6, rate = 9;
-}  // namespace idx
-
 template <class T>
 class Plant {
  public:
-  using State = Eigen::Matrix<T, 12, 1>;
+  using State = StateVector<T>;
   using Input = Eigen::Matrix<T, 4, 1>;
   using Disturbance = Eigen::Matrix<T, 6, 1>;
 

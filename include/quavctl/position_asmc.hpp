@@ -35,7 +35,7 @@
 
 #include "quavctl/flags.hpp"
 #include "quavctl/math.hpp"
-#include "quavctl/plant.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/printed_forms.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
@@ -104,7 +104,7 @@ template <class T>
 class PositionAsmc {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
 
   PositionAsmc() { reset(); }
 

@@ -10,6 +10,7 @@
 #include "quavctl/in_place.hpp"
 #include "quavctl/printed_forms.hpp"
 #include "quavctl/vehicle_params.hpp"
+#include "quavctl/state.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/tracking_differentiator.hpp"
 #include "quavctl/position_asmc.hpp"

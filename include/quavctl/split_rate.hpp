@@ -74,7 +74,7 @@ inline ValidationReport validate_split_rate(const CascadeParams<T>& p) noexcept 
 template <class T>
 class PositionTask {
  public:
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
 
   PositionTask() {
     ValidationReport r;
@@ -153,7 +153,7 @@ class PositionTask {
 template <class T>
 class AttitudeTask {
  public:
-  using State = typename Plant<T>::State;
+  using State = StateVector<T>;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 

@@ -78,6 +78,13 @@ target_compile_features(test_compile_noexcept PRIVATE cxx_std_17)
 target_compile_options(test_compile_noexcept PRIVATE -fno-exceptions -fno-rtti -Wall -Wextra -Wpedantic -Werror -O2)
 add_test(NAME compile_noexcept_nortti COMMAND test_compile_noexcept)
 
+# The controller headers do not pull in the simulator's plant (State and idx live in state.hpp).
+get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+list(GET _eigen_inc 0 _eigen_dir)
+add_test(NAME controller_headers_without_plant
+  COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include
+    -DEIGEN_DIR=${_eigen_dir} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_controller_includes.cmake)
+
 # Install the library into a temporary prefix, then configure, build and run the
 # separate examples/autopilot_loop project against it (find_package(quavctl CONFIG)).
 add_test(NAME example_autopilot_loop_installed

@@ -1,5 +1,6 @@
 // quavctl/attitude_arsmc.hpp: the adaptive recursive sliding-mode attitude loop, eqs. (8)-(21).
 #include <quavctl/attitude_arsmc.hpp>
+#include <quavctl/plant.hpp>
 
 #include <algorithm>
 #include <cmath>

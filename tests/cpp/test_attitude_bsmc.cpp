@@ -1,5 +1,6 @@
 // quavctl/attitude_bsmc.hpp: comparison controller 2, a backstepping sliding-mode attitude loop.
 #include <quavctl/attitude_bsmc.hpp>
+#include <quavctl/plant.hpp>
 
 #include <cmath>
 

@@ -1,5 +1,6 @@
 // quavctl/attitude_smc.hpp: comparison controller 1, a conventional sliding-mode attitude loop.
 #include <quavctl/attitude_smc.hpp>
+#include <quavctl/plant.hpp>
 
 #include <cmath>
 

@@ -1,5 +1,6 @@
 // quavctl/cascade.hpp: the cascaded controller of Fig. 1 (TD -> ASMC -> eq. (3) -> TD -> ARSMC).
 #include <quavctl/cascade.hpp>
+#include <quavctl/plant.hpp>
 
 #include <algorithm>
 #include <cmath>

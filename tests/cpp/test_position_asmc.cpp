@@ -1,5 +1,6 @@
 // quavctl/position_asmc.hpp: the adaptive sliding-mode position loop, eqs. (35)-(48).
 #include <quavctl/position_asmc.hpp>
+#include <quavctl/plant.hpp>
 
 #include <cmath>
 
