@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -196,8 +197,40 @@ def test_a_thrown_start_saturates_and_a_calm_one_does_not() -> None:
     assert rec.outcome != "diverges" and rec.fault_steps == 0
 
 
+def test_rotor_lag_is_one_more_factor_and_leaves_the_other_draws_alone() -> None:
+    plain = robustness.draw_samples(40, seed=5)
+    lagged = robustness.draw_samples(40, seed=5, motor_tau_max=0.05)
+    assert all(s.motor_tau is None for s in plain)
+    taus = [s.motor_tau for s in lagged]
+    assert all(t is not None and 0.0 <= t <= 0.05 for t in taus)
+    assert max(t for t in taus if t is not None) - min(t for t in taus if t is not None) > 0.03  # spread over the range
+    assert [dataclasses.replace(s, motor_tau=None) for s in lagged] == plain
+    cfg = robustness.sample_config(lagged[0], "asmc-arsmc", StudySettings(motor_tau_max=0.05))
+    assert cfg.plant_model == q.PlantModel.rigid_body and cfg.rigid_body.motor_tau == pytest.approx(taus[0])
+    assert robustness.sample_config(plain[0], "asmc-arsmc").plant_model == q.PlantModel.paper
+
+
+def test_a_rotor_lag_study_flies_the_rigid_body_and_bins_the_lag(tmp_path: Path) -> None:
+    rc = cli.main(["robustness", "--out", str(tmp_path), "--samples", "3", "--duration", "6", "--seed", "11",
+                   "--controllers", "asmc-arsmc,pid", "--motor-tau-max", "0.05", "--no-figures", "--quiet"])
+    assert rc == 0
+    d = tmp_path / "robustness"
+    flights = list(csv.DictReader((d / "flights.csv").open()))
+    assert len(flights) == 6 and all(0.0 <= float(f["motor_tau_s"]) <= 0.05 for f in flights)
+    # a rotor lag changes the flight: the same draw on eq. (4) ends elsewhere
+    settings = StudySettings(samples=3, seed=11, duration=6.0, motor_tau_max=0.05)
+    s = robustness.draw_sample(11, 0, 0.05)
+    lag = q.simulate(robustness.sample_config(s, "asmc-arsmc", settings))
+    ideal = q.simulate(robustness.sample_config(dataclasses.replace(s, motor_tau=None), "asmc-arsmc", settings))
+    assert not np.allclose(np.asarray(lag.column("x")), np.asarray(ideal.column("x")), rtol=0, atol=1e-6)
+    md = (d / "summary.md").read_text()
+    assert "rotor lag uniform in [0, 50] ms" in md and "| rotor lag [ms] |" in md
+    assert json.loads((d / "study.json").read_text())["settings"]["motor_tau_max"] == 0.05
+
+
 def test_robustness_command_line_errors_exit_2() -> None:
-    for argv in (["--samples", "0"], ["--seed", "-1"], ["--controllers", "asmc-pid"], ["--duration", "3"]):
+    for argv in (["--samples", "0"], ["--seed", "-1"], ["--controllers", "asmc-pid"], ["--duration", "3"],
+                 ["--motor-tau-max", "-0.01"], ["--motor-tau-max", "0.5"]):
         with pytest.raises(SystemExit) as exc:
             cli.main(["robustness", *argv])
         assert exc.value.code == 2

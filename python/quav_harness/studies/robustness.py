@@ -201,6 +201,8 @@ class StudySettings:
     threshold_m: float = FLY_THRESHOLD_M
     settle_s: float = SETTLE_S
     preset: str | None = None  # a preset (partial scenario) overlaid on every case, e.g. tuned gains
+    #: > 0: fly the rigid-body plant with a rotor lag drawn per sample, uniform in [0, motor_tau_max] s
+    motor_tau_max: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -218,6 +220,7 @@ class Sample:
     noise_level: float
     noise_seed: int
     delay: int
+    motor_tau: float | None = None  # rotor lag [s] on the rigid-body plant; None: eq. (4)
 
     def row(self) -> dict[str, Any]:
         """Flat columns for flights.csv."""
@@ -229,6 +232,7 @@ class Sample:
             "offset_level": self.offset_level,
             **{f"x0_{n}": v for n, v in zip(_STATE_NAMES, self.x0_offset)},
             "noise_level": self.noise_level, "noise_seed": self.noise_seed, "delay_periods": self.delay,
+            "motor_tau_s": "" if self.motor_tau is None else self.motor_tau,
         }
 
 
@@ -255,8 +259,15 @@ def _mass_points(rng: np.random.Generator) -> tuple[str, tuple[tuple[float, floa
     return kind, ((0.0, m0), (t1, m0), (t1, m1), (t2, m1), (t2, m0 - dm))
 
 
-def draw_sample(seed: int, index: int) -> Sample:
-    """Sample ``index`` of the study with ``seed`` (independent of how many are drawn)."""
+def draw_sample(seed: int, index: int, motor_tau_max: float = 0.0) -> Sample:
+    """Sample ``index`` of the study with ``seed`` (independent of how many are drawn).
+
+    ``motor_tau_max`` > 0 also draws the rotor lag, uniform in [0, motor_tau_max] s, from a
+    stream of its own: every other factor is the draw of the eq. (4) study with the same seed.
+    """
+    tau = None
+    if motor_tau_max > 0.0:
+        tau = float(np.random.default_rng([int(seed), int(index), 1]).uniform(0.0, motor_tau_max))
     rng = np.random.default_rng([int(seed), int(index)])
     case = int(rng.choice(RANGES["case"]))
     scale = float(rng.uniform(*RANGES["disturbance_scale"]))
@@ -270,11 +281,11 @@ def draw_sample(seed: int, index: int) -> Sample:
     lo, hi = RANGES["delay_periods"]
     delay = int(rng.integers(lo, hi + 1))
     return Sample(index, case, scale, phases, kind, points, level, tuple(float(v) for v in x0), noise, noise_seed,
-                  delay)
+                  delay, tau)
 
 
-def draw_samples(n: int, seed: int) -> list[Sample]:
-    return [draw_sample(seed, k) for k in range(n)]
+def draw_samples(n: int, seed: int, motor_tau_max: float = 0.0) -> list[Sample]:
+    return [draw_sample(seed, k, motor_tau_max) for k in range(n)]
 
 
 def _disturbance(sample: Sample) -> Any:
@@ -315,6 +326,11 @@ def sample_config(sample: Sample, controller: str, settings: StudySettings = Stu
     sd = np.asarray(RANGES["noise_std_max"], dtype=float) * sample.noise_level
     cfg.measurement = quavctl.MeasurementParams(pos_std=float(sd[0]), vel_std=float(sd[1]), att_std=float(sd[2]),
                                                 rate_std=float(sd[3]), seed=sample.noise_seed, delay=sample.delay)
+    if sample.motor_tau is not None:  # the rigid body with its default rotors (thrust to weight 2 at 2 kg)
+        rb = cfg.rigid_body
+        rb.motor_tau = sample.motor_tau
+        cfg.rigid_body = rb
+        cfg.plant_model = quavctl.PlantModel.rigid_body
     issues = list(cfg.validate())
     if issues:  # pragma: no cover - the ranges above are valid by construction
         raise ValueError("; ".join(str(i) for i in issues))
@@ -429,7 +445,7 @@ def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
     import quavctl
 
     settings, pairs = chunk
-    samples = {k: draw_sample(settings.seed, k) for k in sorted({k for k, _ in pairs})}
+    samples = {k: draw_sample(settings.seed, k, settings.motor_tau_max) for k in sorted({k for k, _ in pairs})}
     configs = [sample_config(samples[k], c, settings) for k, c in pairs]
     t0 = time.perf_counter()
     summ = quavctl.simulate_batch(configs, threads=1, summary=quavctl.SummaryParams(settle_s=settings.settle_s))
@@ -454,7 +470,7 @@ def run_study(settings: StudySettings, jobs: int | None = None, progress: Progre
     of the chunks finished by then (in the same order).
     """
     for c in settings.controllers[:1]:
-        sample_config(draw_sample(settings.seed, 0), c, settings)  # fail early on a bad setting
+        sample_config(draw_sample(settings.seed, 0, settings.motor_tau_max), c, settings)  # fail early on a bad setting
     ex = executor or Executor(jobs or os.cpu_count() or 1)
     chunks = chunks_of(settings, chunk)
     results: list[list[FlightRecord] | None] = [None] * len(chunks)
@@ -575,6 +591,19 @@ def factor_table(records: Sequence[FlightRecord], controllers: Sequence[str]) ->
         lines.append(f"| mass profile | {kind} | {cells(is_kind(kind))} |")
     for case in RANGES["case"]:
         lines.append(f"| reference | case {case} | {cells(is_case(case))} |")
+    taus = [r.sample.motor_tau for r in records if r.sample.motor_tau is not None]
+    if taus:  # the rigid-body study: the rotor lag in three bins of its drawn range
+        edges = np.linspace(0.0, max(max(taus), 1e-12), 4)
+        for i in range(3):
+            a, b = float(edges[i]), float(edges[i + 1])
+            last = i == 2
+
+            def in_bin(s: Sample, a: float = a, b: float = b, last: bool = last) -> bool:
+                v = s.motor_tau if s.motor_tau is not None else -1.0
+                return a <= v < b or (last and v == b)
+
+            lines.append(f"| rotor lag [ms] | [{1000 * a:.3g}, {1000 * b:.3g}{']' if last else ')'} | "
+                         f"{cells(in_bin)} |")
     return lines
 
 
@@ -587,7 +616,9 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
     lines = [
         f"{settings.samples} samples x {len(settings.controllers)} controllers, seed {settings.seed}, "
         f"{settings.duration:g} s flights; flies = no divergence and max ||p - p_d|| <= "
-        f"{settings.threshold_m:g} m for t >= {settings.settle_s:g} s. Brackets: Wilson 95 % interval.",
+        f"{settings.threshold_m:g} m for t >= {settings.settle_s:g} s. Brackets: Wilson 95 % interval."
+        + ("" if settings.motor_tau_max <= 0 else
+           f" Plant: the rigid body with a rotor lag uniform in [0, {1000 * settings.motor_tau_max:g}] ms."),
         "",
         "| controller | flies | degraded | diverges | saturates | flies when saturated | median / p90 max error "
         "after 5 s [m] |",
@@ -765,6 +796,10 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default=None, metavar="FILE",
                    help="overlay a preset (a partial scenario, e.g. paper-vehicle-tuned) on every case, so tuned "
                         "gains are judged here too")
+    p.add_argument("--motor-tau-max", type=number(float, 0.0, 0.2), default=d.motor_tau_max, metavar="S",
+                   help="fly the rigid-body plant ([plant] model = \"rigid_body\", its default rotors) with a rotor "
+                        "lag drawn per sample, uniform in [0, S] s; the other draws stay those of the same seed "
+                        "(default 0: eq. (4))")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="fly on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' for a "
                         "LocalCluster of --jobs workers (default: local threads; docs/scale.md)")
@@ -785,7 +820,7 @@ def run(args: argparse.Namespace) -> int:
         except (OSError, ValueError):
             pass
     settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
-                             controllers=args.controllers, preset=preset)
+                             controllers=args.controllers, preset=preset, motor_tau_max=args.motor_tau_max)
     if settings.preset is not None:
         try:
             apply_preset(builtin_scenario(1), settings.preset)
