@@ -18,6 +18,7 @@ message starts with that path, e.g.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
 import sys
@@ -605,10 +606,17 @@ def _convert(value: Any, tp: Any, path: str, md: typing.Mapping[str, Any]) -> An
     raise TypeError(f"unsupported schema type {tp!r} at {path}")  # pragma: no cover - schema bug
 
 
+@functools.cache
+def _table_schema(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]:
+    """The type hints and the public fields of table class `cls` (resolved once per class:
+    typing.get_type_hints was most of the time of loading a scenario)."""
+    hints = typing.get_type_hints(cls)
+    return hints, {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
+
+
 def _checked_keys(data: dict[str, Any], cls: type, path: str) -> tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]:
     """The type hints and the public fields of table class `cls`; ScenarioError for a key it lacks."""
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
+    hints, fields = _table_schema(cls)
     unknown = [k for k in data if k not in fields]
     if unknown:
         key = _join(path, unknown[0])
@@ -716,7 +724,13 @@ def builtin_scenario_path(case: int) -> Path:
 
 
 def builtin_scenario(case: int) -> Scenario:
-    """The shipped scenario of paper case 1, 2 or 3."""
+    """The shipped scenario of paper case 1, 2 or 3 (parsed once per process: a Scenario is
+    immutable, and a Monte Carlo asks for it once per flight)."""
+    return _builtin_scenario(int(case)) if case in (1, 2, 3) else load_scenario(builtin_scenario_path(case))
+
+
+@functools.cache
+def _builtin_scenario(case: int) -> Scenario:
     return load_scenario(builtin_scenario_path(case))
 
 
