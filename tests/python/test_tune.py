@@ -162,16 +162,19 @@ def test_rise_time_and_bang_bang_limit() -> None:
 def test_objective_file_and_its_errors(tmp_path: Path) -> None:
     p = tmp_path / "obj.toml"
     p.write_text("[targets]\nmass_kg = 0.12\n[constraints]\ntorque_max = [2, 2, 0.5]\n"
-                 "[objective]\nterms = [\"pos\", \"mass\"]\npenalty = 3\n")
+                 "[objective]\nterms = [\"pos\", \"mass\"]\npenalty = 3\n[relaxed]\nmass = 3.75\n")
     o = load_objective(p)
     assert o.targets.mass_kg == 0.12 and o.constraints.torque_max == (2.0, 2.0, 0.5)
+    assert o.relax_of("mass", 40.0) == 3.75 and o.relax_of("mass", 2.0) == 2.0 and o.relax_of("pos", 40.0) == 40.0
     assert o.terms == ("pos", "mass") and o.penalty == 3.0 and o.targets.pos_m == 0.02
     f = measure_flight(_flight(), "syn", 9.8, o)
     assert set(f.ratios) == {"pos", "mass"}
     for text, frag in (("[targets]\nmass = 1\n", "unknown key 'targets.mass'"),
                        ("[targets]\npos_m = -1\n", "targets.pos_m = -1 is outside the allowed range (0, inf)"),
                        ("[objective]\nterms = [\"speed\"]\n", "choose a non-empty subset"),
-                       ("[weights]\n", "unknown table [weights]")):
+                       ("[weights]\n", "unknown table [weights]"),
+                       ("[relaxed]\nspeed = 2\n", "unknown key 'relaxed.speed'"),
+                       ("[relaxed]\nmass = 0.5\n", "relaxed.mass = 0.5 is outside the allowed range [1, inf)")):
         p.write_text(text)
         with pytest.raises(ObjectiveError, match=re.escape(frag)):
             load_objective(p)
@@ -522,14 +525,20 @@ def test_relaxed_scenarios_and_the_rotor_clip_constraint(tmp_path: Path) -> None
     text = src + '\n[plant]\nmodel = "rigid_body"\nmotor_tau = 0.05\n'
     f = tmp_path / "case1-lag.toml"
     f.write_text(text)
-    obj = Objective()
-    scen = prepare_scenarios([str(f)], obj, dt=5e-4, duration=6.0, relaxed=[str(f)], relax=4.0)
-    assert [ts.relax for ts in scen] == [1.0, 4.0] and scen[1].label == "case1-2"
+    # [relaxed] mass = 3: a relaxed file's mass target is at most 3 times looser, whatever its factor
+    obj = Objective(relaxed_max=(("mass", 3.0),))
+    scen = prepare_scenarios([str(f)], obj, dt=5e-4, duration=6.0, relaxed=[str(f), f"{f}@2"], relax=4.0)
+    assert [ts.relax for ts in scen] == [1.0, 4.0, 2.0] and scen[1].label == "case1-2"
     ev = evaluate_gains({}, scen, obj)
-    primary, relaxed = ev.flights
-    assert primary.values == relaxed.values  # the same flight ...
-    for k, r in primary.ratios.items():      # ... scored against targets four times looser
-        assert relaxed.ratios[k] == pytest.approx(r / 4.0, rel=1e-12)
+    primary, relaxed, own = ev.flights
+    assert primary.values == relaxed.values == own.values  # the same flight ...
+    assert "mass" in primary.ratios
+    for k, r in primary.ratios.items():      # ... scored against targets 4 (mass: 3) and 2 times looser
+        assert relaxed.ratios[k] == pytest.approx(r / (3.0 if k == "mass" else 4.0), rel=1e-12)
+        assert own.ratios[k] == pytest.approx(r / 2.0, rel=1e-12)
+    for bad, msg in ((f"{f}@0.5", "factor 0.5 is outside the allowed range"), (f"{f}@x", "must be a number")):
+        with pytest.raises(ValueError, match=msg):
+            prepare_scenarios([str(f)], obj, relaxed=[bad])
     # the rigid body reports the share of plant steps with a rotor clipped, as a constraint
     assert 0.0 <= primary.constraint_values["rotor_clip"] <= 1.0
     assert primary.usage["rotor_clip"] == pytest.approx(primary.constraint_values["rotor_clip"]

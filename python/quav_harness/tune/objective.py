@@ -133,6 +133,13 @@ class Objective:
     prune_pos_err_m: float = 2.0       #: a tuning flight stops (trial pruned) beyond these
     prune_tilt_rad: float = 1.2
     prune_rate_rad_s: float = 50.0
+    #: ``[relaxed]``: term -> the most a --relaxed scenario's target of that term is loosened,
+    #: whatever its factor (e.g. mass = 3.75: m_hat within 0.3 kg however loose the rest)
+    relaxed_max: tuple[tuple[str, float], ...] = ()
+
+    def relax_of(self, term: str, factor: float) -> float:
+        """The factor a relaxed scenario's ``term`` target is loosened by: ``factor``, capped by ``[relaxed]``."""
+        return min(factor, dict(self.relaxed_max).get(term, math.inf))
 
 
 @dataclass
@@ -227,9 +234,10 @@ def load_objective(path: str | Path | None) -> Objective:
         raise ObjectiveError(f"cannot read objective file {str(p)!r}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ObjectiveError(f"{p}: TOML syntax error: {exc}") from None
-    bad = [k for k in data if k not in ("targets", "constraints", "objective")]
+    bad = [k for k in data if k not in ("targets", "constraints", "objective", "relaxed")]
     if bad:
-        raise ObjectiveError(f"{p}: unknown table [{bad[0]}]; allowed: [targets], [constraints], [objective]")
+        raise ObjectiveError(f"{p}: unknown table [{bad[0]}]; allowed: [targets], [constraints], [objective], "
+                             "[relaxed]")
     try:
         t = _section(Targets, data.get("targets", {}), "targets")
         c = _section(Constraints, data.get("constraints", {}), "constraints")
@@ -243,9 +251,16 @@ def load_objective(path: str | Path | None) -> Objective:
             raise ObjectiveError(f"objective.hard = {list(base.hard)} must be a subset of objective.terms")
         if not set(base.terms) - set(base.hard):
             raise ObjectiveError("objective.hard takes every term: leave at least one term to minimise")
+        caps = []
+        for k, v in data.get("relaxed", {}).items():
+            if k not in TERMS:
+                raise ObjectiveError(f"unknown key 'relaxed.{k}'; allowed keys: " + ", ".join(TERMS))
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 1):
+                raise ObjectiveError(f"relaxed.{k} = {v!r} is outside the allowed range [1, inf)")
+            caps.append((k, float(v)))
     except ObjectiveError as exc:
         raise ObjectiveError(f"{p}: {exc}") from None
-    return Objective(targets=t, constraints=c, **dataclasses.asdict(base))
+    return Objective(targets=t, constraints=c, relaxed_max=tuple(caps), **dataclasses.asdict(base))
 
 
 @dataclass(frozen=True)

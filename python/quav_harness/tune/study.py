@@ -158,6 +158,20 @@ def _builtin_or_file(arg: str) -> Scenario:
     return load_scenario(p)
 
 
+def _relaxed_factor(arg: str, default: float) -> tuple[str, float]:
+    """``FILE.toml@K`` -> (FILE.toml, K); a bare file takes ``default`` (--relax)."""
+    path, at, k = arg.rpartition("@")
+    if not at or Path(arg).exists():
+        return arg, default
+    try:
+        factor = float(k)
+    except ValueError:
+        raise TuneError(f"--relaxed {arg}: the factor after '@' must be a number >= 1") from None
+    if not (math.isfinite(factor) and factor >= 1):
+        raise TuneError(f"--relaxed {arg}: factor {factor:g} is outside the allowed range [1, inf)")
+    return path, factor
+
+
 def prepare_scenarios(
     paths: Sequence[str],
     objective: Objective,
@@ -173,8 +187,9 @@ def prepare_scenarios(
     ``relaxed`` scenarios are flown after ``paths`` and scored against targets ``relax``
     times looser (their accuracy ratios divided by ``relax``; constraints and pruning as
     for every flight): e.g. 50 ms of motor lag, where the paper's claims are out of reach
-    but the gains must still fly well. Raises TuneError for an empty list and ScenarioError
-    for a bad file.
+    but the gains must still fly well. ``FILE.toml@K`` gives one file its own factor K;
+    the objective's ``[relaxed]`` table caps the factor per term (:meth:`Objective.relax_of`).
+    Raises TuneError for an empty list or a bad factor and ScenarioError for a bad file.
     """
     if not paths:
         raise TuneError("no scenario given: list at least one SCENARIO.toml (or case1, case2, case3)")
@@ -186,7 +201,7 @@ def prepare_scenarios(
         raise TuneError(f"--relax = {relax:g} is outside the allowed range [1, inf)")
     out: list[TuneScenario] = []
     seen: dict[str, int] = {}
-    for arg, factor in [(a, 1.0) for a in paths] + [(a, relax) for a in relaxed]:
+    for arg, factor in [(a, 1.0) for a in paths] + [_relaxed_factor(a, relax) for a in relaxed]:
         sc = _builtin_or_file(arg)
         sim = sc.sim
         step = sim.dt if dt is None else dt
@@ -234,7 +249,7 @@ def _scored(f: FlightEval, ts: TuneScenario, objective: Objective, plant_steps: 
         f.constraint_values["rotor_clip"] = share
         f.usage["rotor_clip"] = share / objective.constraints.rotor_clip_max
     if ts.relax != 1.0:
-        f.ratios = {k: r / ts.relax for k, r in f.ratios.items()}
+        f.ratios = {k: r / objective.relax_of(k, ts.relax) for k, r in f.ratios.items()}
     return f
 
 
@@ -900,7 +915,8 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO.toml",
                    help="scenario files tuned together (case1, case2, case3: the shipped cases)")
     p.add_argument("--relaxed", nargs="+", default=[], metavar="SCENARIO.toml",
-                   help="more scenarios, scored against targets --relax times looser (e.g. 50 ms of motor lag)")
+                   help="more scenarios, scored against targets --relax times looser (e.g. 50 ms of motor lag); "
+                        "FILE.toml@K: this file K times looser; the objective's [relaxed] table caps a term's factor")
     p.add_argument("--relax", type=number(float, 1), default=4.0, metavar="K",
                    help="target factor of the --relaxed scenarios (default 4)")
     p.add_argument("--trials", type=number(int, 0), default=200, metavar="N",
