@@ -151,3 +151,24 @@ def test_real_short_flight(tmp_path: Path) -> None:
     line = figs["fig_pos_err.png"].axes[2].get_lines()[-1]
     ts = load_timeseries(case_dir / "asmc-arsmc" / "timeseries.csv", ["z", "z_d"])
     np.testing.assert_allclose(line.get_ydata(), ts["z"] - ts["z_d"], atol=1e-6)
+
+
+def test_envelope_thins_a_long_line_but_keeps_its_extremes() -> None:
+    from quav_harness.reproduce.figures import _envelope
+
+    t = np.linspace(0.0, 30.0, 30_001)
+    y = np.sin(3.0 * t) + 0.01 * np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0)  # a chattering signal
+    tt, yy = _envelope(t, y, bins=1500)
+    k = -(-t.size // 1500)  # 21 samples per bin: 1,428 bins and a tail of 13
+    assert 2 * (t.size // k) <= tt.size <= 2 * (t.size // k) + k + 2 < 3_000
+    assert np.all(np.diff(tt) > 0) and tt[0] == t[0] and tt[-1] == t[-1]
+    assert yy.max() == y.max() and yy.min() == y.min()
+    for b in (0, 700, t.size // k - 1):  # every bin keeps its own min and max
+        seg = y[b * k:(b + 1) * k]
+        inside = yy[(tt >= t[b * k]) & (tt <= t[min((b + 1) * k, t.size) - 1])]
+        assert inside.min() == seg.min() and inside.max() == seg.max()
+    short = np.arange(100.0)
+    assert _envelope(short, short)[0] is short
+    bad = y.copy()
+    bad[5] = np.nan
+    assert _envelope(t, bad)[1] is bad

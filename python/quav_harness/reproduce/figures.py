@@ -167,9 +167,9 @@ def _time_panels(
             y = error_column(ts, col) if col in ("ex", "ey", "ez", "e_phi_cmd", "e_theta_cmd", "e_psi_cmd") else ts.get(col)
             if y is None:
                 continue
-            ax.plot(ts.t, y * scale, color=fl.color, linewidth=0.9, label=fl.label if row == 0 else None)
+            ax.plot(*_envelope(ts.t, y * scale), color=fl.color, linewidth=0.9, label=fl.label if row == 0 else None)
             if reference and col in reference and reference[col] in ts:
-                ax.plot(ts.t, ts[reference[col]] * scale, color=fl.color if len(flights) > 1 else "black",
+                ax.plot(*_envelope(ts.t, ts[reference[col]] * scale), color=fl.color if len(flights) > 1 else "black",
                         linestyle="--", linewidth=1.0, alpha=0.9)
         _mark_divergence(ax, flights)
         ax.set_ylabel(ylabel)
@@ -191,6 +191,25 @@ def _figure_legend(fig: Figure, ax: Axes, extra: Sequence[Line2D] = ()) -> None:
     labels = list(labels) + [str(h.get_label()) for h in extra]
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncols=min(3, len(handles)), fontsize=8)
+
+
+def _envelope(t: FloatArray, y: FloatArray, bins: int = 1500) -> tuple[FloatArray, FloatArray]:
+    """(t, y) thinned for a line plot without changing its look: per bin of consecutive
+    samples, the minimum and the maximum in time order (a chattering torque keeps its
+    envelope, which plain decimation would lose). A 9-inch panel is ~1,000 pixels wide; a
+    30 s recording at 1 ms has 30,001 samples. Recordings that are short or not finite
+    are returned as they are."""
+    n = int(t.size)
+    k = -(-n // bins)
+    if n <= 2 * bins or k < 2 or not np.all(np.isfinite(y)):
+        return t, y
+    m = (n // k) * k
+    rows = y[:m].reshape(-1, k)
+    base = np.arange(0, m, k)
+    lo, hi = base + np.argmin(rows, axis=1), base + np.argmax(rows, axis=1)
+    idx = np.concatenate([np.sort(np.stack([lo, hi], axis=1), axis=1).ravel(), np.arange(m, n)])
+    idx = np.unique(np.concatenate([[0], idx, [n - 1]]))
+    return t[idx], y[idx]
 
 
 def _step(n: int, target: int = 6000) -> int:
@@ -247,10 +266,10 @@ def _mass(flights: Sequence[_Flight], case: int) -> Figure:
     ax_err.axhline(0.0, color="black", linewidth=0.5, alpha=0.5)
     for fl in flights:
         s = fl.run.series
-        ax_err.plot(s.t, s["m_hat"] - s["m"], color=fl.color, linewidth=0.9, label=fl.label)
-        ax_m.plot(s.t, s["m_hat"], color=fl.color, linewidth=0.9, label=f"m_hat, {fl.run.controller}")
+        ax_err.plot(*_envelope(s.t, s["m_hat"] - s["m"]), color=fl.color, linewidth=0.9, label=fl.label)
+        ax_m.plot(*_envelope(s.t, s["m_hat"]), color=fl.color, linewidth=0.9, label=f"m_hat, {fl.run.controller}")
     longest = max(flights, key=lambda f: len(f.run.series)).run.series
-    ax_m.plot(longest.t, longest["m"], label="true mass m", **REF_STYLE)
+    ax_m.plot(*_envelope(longest.t, longest["m"]), label="true mass m", **REF_STYLE)
     for ax in axes:
         _mark_divergence(ax, flights)
         ax.grid(True, alpha=0.3)
