@@ -55,16 +55,16 @@ quavctl::CascadeParams<T> tuned_preset() {
   p.actuator.u1_max = T(39.2);
   p.actuator.torque_max << T(1), T(1), T(0.3);
   p.actuator.tilt_max = T(1);
-  p.asmc.c1 = T(9.12564812);
-  p.asmc.r << T(1.61068606), T(1.61068606), T(1.02348134);
-  p.asmc.beta1 << T(2.97783169), T(2.97783169), T(0.152916883);
-  p.asmc.beta2 << T(3), T(3), T(3);
+  p.asmc.c1 = T(9.35286477);
+  p.asmc.r << T(1.8455088), T(1.8455088), T(0.480710546);
+  p.asmc.beta1 << T(2.59999237), T(2.59999237), T(0.128676967);
+  p.asmc.beta2 << T(3.23287064), T(3.23287064), T(3.23287064);
   p.asmc.scale_rates_by_mass = true;
-  p.td.eps = T(0.0597487795);
-  p.arsmc.e_dot_floor = T(0.00267843204);
+  p.td.eps = T(0.0602503734);
+  p.arsmc.e_dot_floor = T(0.000931679327);
   for (int i = 0; i < 2; ++i)  // roll and pitch share their gains
-    p.arsmc.axis[i] = {T(0.613595466), T(1.27086183), T(0.687090699), T(0.43009601), T(192.038983), T(0.648507626), T(0.861856308), T(1.21100429), T(0.27730613), T(0.0336743911)};
-  p.arsmc.axis[2] = {T(0.369683445), T(1.09780933), T(0.748162816), T(4.02877359), T(20.4381437), T(10.8302273), T(0.806510115), T(0.00565893108), T(0.517277002), T(6.61076128)};
+    p.arsmc.axis[i] = {T(0.706609877), T(1.31770386), T(0.734806581), T(0.481154545), T(153.992881), T(0.651058199), T(0.842575689), T(0.550876112), T(0.0626054725), T(0.110303725)};
+  p.arsmc.axis[2] = {T(0.375969503), T(1.12612397), T(0.685676144), T(3.55808267), T(29.4609075), T(5.66541294), T(0.800043384), T(0.0111641124), T(0.256226906), T(5.51665557)};
   return p;
 }
 
@@ -200,8 +200,8 @@ int main() {
   print(name, "split-rate (position 100, attitude 500 Hz)", split);
   const bool ok = single.finite && split.finite && single.faults == 0 && split.faults == 0 &&
                   split.max_err_after5 <= 1.2 * single.max_err_after5 && split.final_err <= 1.2 * single.final_err + 2e-3 &&
-                  single.max_err_after5 < 0.0215 /* measured 0.0206 */ && single.max_tilt < 0.040 /* 0.0383 */ &&
-                  single.psi_err < 1e-5 /* 5.4e-6 */;
+                  single.max_err_after5 < 0.0197 /* measured 0.0188 */ && single.max_tilt < 0.040 /* 0.0382 */ &&
+                  single.psi_err < 5e-6 /* 3.1e-6 */;
   std::printf("[%s] %s\n", name, ok ? "PASS" : "FAIL");
   return ok ? 0 : 1;
 }

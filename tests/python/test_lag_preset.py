@@ -28,33 +28,32 @@ def _fly(gains: str, case: int, tau: float, rate: float) -> dict[str, Any]:
 
 
 @pytest.mark.parametrize(
-    "rate, pos_max, att_max, mass_max, att_claim_met",
+    "rate, pos_max, att_max, mass_max",
     [
-        (250.0, 0.0184, 0.0315, 0.0800, False),   # measured 0.0178 m, 0.0305 deg (2 % over the claim), 0.0797 kg
-        (500.0, 0.0184, 0.0280, 0.0800, True),    # measured 0.0178 m, 0.0271 deg, 0.0797 kg
-        (1000.0, 0.0184, 0.0266, 0.0800, True),   # measured 0.0178 m, 0.0258 deg, 0.0797 kg
+        (250.0, 0.0163, 0.0300, 0.0800),   # measured 0.0157 m, 0.0297 deg, 0.0793 kg
+        (500.0, 0.0163, 0.0280, 0.0800),   # measured 0.0157 m, 0.0271 deg, 0.0792 kg
+        (1000.0, 0.0163, 0.0267, 0.0800),  # measured 0.0157 m, 0.0259 deg, 0.0792 kg
     ],
 )
 def test_tuned_preset_meets_the_case1_claims_with_20ms_of_motor_lag(rate: float, pos_max: float, att_max: float,
-                                                                    mass_max: float, att_claim_met: bool) -> None:
+                                                                    mass_max: float) -> None:
     f = _fly("tuned", 1, 0.02, rate)
     assert f["div"] is None and f["clip"] == 0.0 and f["u1_lim"] == 0.0
-    assert f["pos"] <= CLAIMS[0] and f["mass"] <= CLAIMS[2]
-    assert (f["att"] <= CLAIMS[1]) == att_claim_met
+    assert f["pos"] <= CLAIMS[0] and f["att"] <= CLAIMS[1] and f["mass"] <= CLAIMS[2]
     assert f["pos"] < pos_max and f["att"] < att_max and f["mass"] < mass_max
 
 
 @pytest.mark.parametrize(
     "case, rate, pos_max, att_max, mass_after_max",
     [
-        (1, 250.0, 0.0200, 1.17, None),     # measured 0.0194 m, 1.137 deg
-        (2, 250.0, 0.0536, 1.43, 0.162),    # measured 0.0520 m, 1.388 deg, m_hat 0.157 kg off 3 s after the drops
+        (1, 250.0, 0.0180, 1.22, None),     # measured 0.0174 m, 1.183 deg
+        (2, 250.0, 0.0555, 1.63, 0.197),    # measured 0.0535 m, 1.587 deg, m_hat 0.191 kg off 3 s after the drops
     ],
 )
 def test_tuned_preset_flies_with_50ms_of_motor_lag(case: int, rate: float, pos_max: float, att_max: float,
                                                    mass_after_max: float | None) -> None:
     f = _fly("tuned", case, 0.05, rate)
-    # not pinned: U1 touches its 39.2 N limit in under 0.1 % of the samples (measured 0.03 % in case 1)
+    # not pinned: U1 on its 39.2 N limit in under 0.1 % of the samples (measured: never, in both flights)
     assert f["div"] is None and f["clip"] < 0.5 and f["u1_lim"] < 0.1  # both in %
     assert f["pos"] < pos_max and f["att"] < att_max
     if mass_after_max is not None:  # m_hat back within 0.3 kg of the truth 3 s after each drop (issue 9)
@@ -69,8 +68,8 @@ def test_instant_actuator_preset_diverges_with_20ms_of_lag() -> None:
 def test_mass_scaled_rates_carry_the_preset_through_a_1kg_drop_with_50ms_of_lag(scaled: bool) -> None:
     # case 1's path with half the vehicle's mass dropped at 5 s (2 -> 1 kg), 50 ms of rotor lag, 250 Hz
     # (plant step 1 ms): with fixed adaptation rates the loop gain of m_hat doubles after the drop and the
-    # flight diverges (measured at 7.19 s); with scale_rates_by_mass (the preset's) it flies, m_hat within
-    # 0.073 kg of the truth from 10 s on (docs/rigid-body.md)
+    # flight diverges (measured at 5.85 s); with scale_rates_by_mass (the preset's) it flies, m_hat within
+    # 0.093 kg of the truth from 10 s on (docs/rigid-body.md)
     from quav_harness.scenario.schema import MassSection
 
     sc = apply_preset(builtin_scenario(1), builtin_preset_path("paper-vehicle-tuned"))
@@ -83,8 +82,8 @@ def test_mass_scaled_rates_carry_the_preset_through_a_1kg_drop_with_50ms_of_lag(
                                        asmc=dataclasses.replace(sc.controller.asmc, scale_rates_by_mass=scaled)))
     res = quavctl.simulate(to_sim_config(sc, "asmc-arsmc"))
     if not scaled:
-        assert res.diverged and 6.5 < res.divergence_time < 8.0
+        assert res.diverged and 5.5 < res.divergence_time < 6.5
         return
     assert not res.diverged
     t, m, m_hat = (np.asarray(res.column(c), dtype=float) for c in ("t", "m", "m_hat"))
-    assert float(np.max(np.abs(m_hat - m)[t >= 10.0])) < 0.077  # measured 0.0733 kg
+    assert float(np.max(np.abs(m_hat - m)[t >= 10.0])) < 0.096  # measured 0.0926 kg
