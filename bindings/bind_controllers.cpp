@@ -214,7 +214,9 @@ void bind_controllers(py::module_& m) {
                  "Third-order tracking differentiator of eq. (5): x1 tracks v, x2 and x3 estimate v' and v''.")
       .def(py::init([](const TdParams& p, const PrintedForms& f) {
              check_params(p, "td", nullptr, "TdParams");
-             return Td(p, f);
+             Td t;
+             t.set_params(p, f);  // p checked above; every form is valid in the bindings' build
+             return t;
            }),
            py::arg_v("params", TdParams{}, "TdParams()"), py::arg_v("printed", PrintedForms{}, "PrintedForms()"))
       .def_property_readonly(
