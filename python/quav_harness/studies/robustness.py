@@ -569,7 +569,12 @@ def factor_table(records: Sequence[FlightRecord], controllers: Sequence[str]) ->
             out.append(f"{k}/{len(rs)}" + (f" ({100 * k / len(rs):.0f} %)" if rs else ""))
         return " | ".join(out)
 
-    for label, get, lo, hi in FACTORS:
+    factors = list(FACTORS)
+    taus = [r.sample.motor_tau for r in records if r.sample.motor_tau is not None]
+    if taus:  # the rigid-body study: the rotor lag is one more factor, binned over its drawn range
+        factors.append(("rotor lag [ms]", lambda s: -1.0 if s.motor_tau is None else 1000.0 * s.motor_tau,
+                        0.0, 1000.0 * max(max(taus), 1e-12)))
+    for label, get, lo, hi in factors:
         edges = np.linspace(lo, hi, 4)
         for i in range(3):
             a, b = float(edges[i]), float(edges[i + 1])
@@ -590,19 +595,6 @@ def factor_table(records: Sequence[FlightRecord], controllers: Sequence[str]) ->
         lines.append(f"| mass profile | {kind} | {cells(is_kind(kind))} |")
     for case in RANGES["case"]:
         lines.append(f"| reference | case {case} | {cells(is_case(case))} |")
-    taus = [r.sample.motor_tau for r in records if r.sample.motor_tau is not None]
-    if taus:  # the rigid-body study: the rotor lag in three bins of its drawn range
-        edges = np.linspace(0.0, max(max(taus), 1e-12), 4)
-        for i in range(3):
-            a, b = float(edges[i]), float(edges[i + 1])
-            last = i == 2
-
-            def in_bin(s: Sample, a: float = a, b: float = b, last: bool = last) -> bool:
-                v = s.motor_tau if s.motor_tau is not None else -1.0
-                return a <= v < b or (last and v == b)
-
-            lines.append(f"| rotor lag [ms] | [{1000 * a:.3g}, {1000 * b:.3g}{']' if last else ')'} | "
-                         f"{cells(in_bin)} |")
     return lines
 
 
