@@ -530,6 +530,8 @@ def run(args: argparse.Namespace) -> int:
         results = run_longflight(settings, jobs=args.jobs)
     except Interrupted as exc:
         results, interrupted = dict(exc.partial), True
+    except KeyboardInterrupt:  # Ctrl-C before run_longflight's own handler was entered: nothing finished
+        results, interrupted = {}, True
     wall = time.perf_counter() - t0
     out_dir = args.out / "longflight"
     paths = write_outputs(results, settings, out_dir, wall, figures=not args.no_figures,
