@@ -182,6 +182,42 @@ def test_study_records_match_a_direct_flight(small_study: tuple[Path, int]) -> N
     assert rec.max_err_m == pytest.approx(float(f["max_err_after_settle_m"]), rel=1e-9)
 
 
+def test_every_sample_is_a_scenario_file_that_run_flies_again(small_study: tuple[Path, int],
+                                                               tmp_path: Path) -> None:
+    from quav_harness.scenario import load_scenario, to_sim_config
+
+    d, _ = small_study
+    flights = list(csv.DictReader((d / "flights.csv").open()))
+    settings = StudySettings(samples=4, seed=11, duration=7.0)
+    files = sorted((d / "scenarios").glob("*.toml"))
+    assert [f.name for f in files] == [f"sample-{k:04d}.toml" for k in range(4)]
+    s = robustness.draw_sample(11, 2)
+    sc = load_scenario(files[2])
+    assert sc == robustness.sample_scenario(s, settings)  # every value reads back exactly
+    assert sc.controllers == robustness.CONTROLLERS and sc.controller.mixer is not None
+    for c in ("asmc-arsmc", "pid"):
+        a = q.simulate(to_sim_config(sc, c))
+        b = q.simulate(robustness.sample_config(s, c, settings))
+        np.testing.assert_array_equal(np.asarray(a.data), np.asarray(b.data))
+    # `quav-harness run` on the file: the same flights as the study's rows
+    assert cli.main(["-q", "run", str(files[2]), "--out", str(tmp_path), "--no-figures"]) == 0
+    for row in (f for f in flights if f["sample"] == "2"):
+        ts = list(csv.DictReader((tmp_path / sc.name / row["controller"] / "timeseries.csv").open()))
+        last = ts[-1]
+        err = math.dist([float(last[k]) for k in "xyz"], [float(last[f"{k}_d"]) for k in "xyz"])
+        assert err == pytest.approx(float(row["final_err_m"]), rel=1e-6, abs=1e-8), row["controller"]
+
+
+def test_the_realistic_vehicle_is_the_shipped_preset() -> None:
+    from quav_harness.scenario import apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
+
+    cfg = to_sim_config(apply_preset(builtin_scenario(1), builtin_preset_path(robustness.VEHICLE_PRESET)), "pid")
+    study = robustness.sample_config(robustness.draw_sample(3, 0), "pid")
+    for part in ("actuator", "mixer"):
+        assert repr(getattr(cfg.controller, part)) == repr(getattr(study.controller, part))
+        assert repr(getattr(cfg.pid, part)) == repr(getattr(study.controller, part))  # the PID flies the same limits
+
+
 def test_a_thrown_start_saturates_and_a_calm_one_does_not() -> None:
     settings = StudySettings(duration=6.0)
     calm = robustness.draw_sample(0, 0)
@@ -254,7 +290,8 @@ def _estimates(d: Path, variant: str) -> dict[str, np.ndarray]:
 def test_longflight_outputs(short_longflight: tuple[Path, int]) -> None:
     d, rc = short_longflight
     assert rc == 0
-    for name in ("estimates_paper.csv", "estimates_bounded.csv", "summary.json", "summary.md", "longflight.png"):
+    for name in ("estimates_paper.csv", "estimates_bounded.csv", "scenario_paper.toml", "scenario_bounded.toml",
+                 "summary.json", "summary.md", "longflight.png"):
         assert (d / name).is_file(), name
     assert (d / "longflight.png").stat().st_size < 300_000
     doc = json.loads((d / "summary.json").read_text())
@@ -294,6 +331,17 @@ def test_longflight_config_variants_differ_only_in_the_bounds() -> None:
     assert a == b
     with pytest.raises(ValueError, match="variant"):
         longflight.longflight_config(s, "tight")
+
+
+def test_longflight_scenario_file_reads_back_as_the_flight(short_longflight: tuple[Path, int]) -> None:
+    from quav_harness.scenario import load_scenario, to_sim_config
+
+    d, _ = short_longflight
+    s = longflight.LongFlightSettings(hours=0.05)
+    for v in longflight.VARIANTS:
+        sc = load_scenario(d / f"scenario_{v}.toml")
+        assert sc == longflight.longflight_scenario(s, v)
+        assert to_sim_config(sc, "asmc-arsmc") == longflight.longflight_config(s, v)
 
 
 def test_longflight_reference_alternates_hover_and_circle() -> None:

@@ -440,3 +440,22 @@ def test_mass_scaled_adaptation_reaches_the_controller():
     off = to_sim_config(loads_scenario(""), "asmc-arsmc").controller.asmc
     on = to_sim_config(loads_scenario("[controller.asmc]\nscale_rates_by_mass = true\n"), "asmc-arsmc").controller.asmc
     assert off.scale_rates_by_mass is False and on.scale_rates_by_mass is True
+
+
+def test_scenario_files_written_back_read_as_the_same_scenario() -> None:
+    import tomllib
+
+    from quav_harness.scenario import load_scenario, loads_scenario
+    from quav_harness.scenario.writer import dumps_toml, scenario_toml
+
+    cases = Path(__file__).resolve().parents[2] / "python" / "quav_harness" / "scenario" / "cases"
+    for path in sorted(cases.glob("*.toml")):
+        sc = load_scenario(path)
+        assert loads_scenario(scenario_toml(sc, ["a header"])) == sc, path.name
+    data = {"s": 'say "hi"\n\\', "t": True, "i": 3, "f": 0.1 + 0.2, "big": 1e300, "neg": -2.5e-7,
+            "arr": [[1.0, 2], [3.0, 4]], "tab": {"x": 1.0, "sub": {"y": [0.5]}, "none": None}}
+    back = tomllib.loads(dumps_toml(data))
+    assert back == {**data, "tab": {"x": 1.0, "sub": {"y": [0.5]}}}  # None: the key is left out
+    assert isinstance(back["i"], int) and isinstance(back["f"], float)
+    with pytest.raises(TypeError, match="obj: cannot write a object"):
+        dumps_toml({"obj": object()})

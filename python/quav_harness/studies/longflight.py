@@ -21,11 +21,13 @@ The true mass is a constant 2 kg (= m_hat0), the disturbance the default
 ``sines`` preset at scale 1, the measurement noise 0.01 m, 0.025 m/s,
 0.0025 rad, 0.025 rad/s (half the robustness study's maximum, seed 1), no delay;
 the actuator limits and mixer of the robustness study's 2 kg quad are on
-(:func:`quav_harness.studies.robustness.realistic_actuator`). Plant step 2e-4 s,
+(the shipped preset ``realistic-vehicle.toml``). Each flight is a scenario
+(:func:`longflight_scenario`). Plant step 2e-4 s,
 controller every 2 steps (0.4 ms), recorded every 0.1 s.
 
 Outputs in ``DIR/longflight/``: ``estimates_<variant>.csv`` (1 s grid: t,
-m_hat, Delta_hat, b_hat, position error), ``summary.json``, ``summary.md`` and
+m_hat, Delta_hat, b_hat, position error), ``scenario_<variant>.toml`` (the flight as a
+scenario file: ``quav-harness run`` flies it again), ``summary.json``, ``summary.md`` and
 ``longflight.png`` (b_hat, Delta_hat, m_hat and the tracking error over the flight).
 
 Drift numbers (:func:`drift_table`): for every estimate, the value at the end
@@ -63,12 +65,15 @@ from quav_harness.common.cli_args import (
 )
 from quav_harness.common.jsonio import write_json
 from quav_harness.common.palette import AXIS_COLORS, controller_color
+from quav_harness.scenario.schema import Scenario, apply_preset, builtin_preset_path, overlay_scenario, to_sim_config
+from quav_harness.scenario.writer import scenario_toml
 
 __all__ = [
     "BOUNDED",
     "ESTIMATES",
     "LongFlightSettings",
     "LongFlightResult",
+    "longflight_scenario",
     "longflight_config",
     "run_longflight",
     "drift_table",
@@ -122,57 +127,53 @@ class LongFlightSettings:
         return 3600.0 * self.hours
 
 
-def _trajectory(s: LongFlightSettings) -> Any:
-    import quavctl
-
+def _trajectory(s: LongFlightSettings) -> dict[str, Any]:
+    """The [trajectory] table: hover and circling as sums of sines."""
     r0, w, big_w = s.radius_m, s.omega, 2.0 * math.pi / s.period_s
     half = math.pi / 2
-    tr = quavctl.Trajectory()
-    # R(t) cos(wt) = R0/2 cos(wt) - R0/4 cos((w-W)t) - R0/4 cos((w+W)t)
-    tr.x = quavctl.SineSeries(0.0, 0.0, [(r0 / 2, w, half), (r0 / 4, w - big_w, -half), (r0 / 4, w + big_w, -half)])
-    # R(t) sin(wt) = R0/2 sin(wt) - R0/4 sin((w+W)t) - R0/4 sin((w-W)t)
-    tr.y = quavctl.SineSeries(0.0, 0.0, [(r0 / 2, w, 0.0), (r0 / 4, w + big_w, math.pi), (r0 / 4, w - big_w, math.pi)])
-    tr.z = quavctl.SineSeries(s.altitude_m, 0.0, [])
-    tr.psi = quavctl.SineSeries(math.pi / 6, 0.0, [])
-    return tr
+    return {
+        # R(t) cos(wt) = R0/2 cos(wt) - R0/4 cos((w-W)t) - R0/4 cos((w+W)t)
+        "x": {"terms": [[r0 / 2, w, half], [r0 / 4, w - big_w, -half], [r0 / 4, w + big_w, -half]]},
+        # R(t) sin(wt) = R0/2 sin(wt) - R0/4 sin((w+W)t) - R0/4 sin((w-W)t)
+        "y": {"terms": [[r0 / 2, w, 0.0], [r0 / 4, w + big_w, math.pi], [r0 / 4, w - big_w, math.pi]]},
+        "z": {"offset": s.altitude_m},
+        "psi": {"offset": math.pi / 6},
+    }
 
 
-def longflight_config(settings: LongFlightSettings, variant: str) -> Any:
-    """The ``quavctl.SimConfig`` of one variant (``paper`` or ``bounded``)."""
-    import quavctl
-
-    from quav_harness.studies.robustness import realistic_actuator, realistic_mixer
+def longflight_scenario(settings: LongFlightSettings, variant: str) -> Scenario:
+    """The scenario of one variant (``paper`` or ``bounded``): Table 1-2 defaults, the
+    realistic vehicle's limits (``realistic-vehicle.toml``) and the flight above; written to
+    ``scenario_<variant>.toml`` so that ``quav-harness run`` flies it again."""
+    from quav_harness.studies.robustness import VEHICLE_PRESET
 
     if variant not in VARIANTS:
         raise ValueError(f"variant = {variant!r} is not allowed: choose one of {', '.join(VARIANTS)}")
-    cfg = quavctl.SimConfig()
-    cfg.trajectory = _trajectory(settings)
-    cfg.mass = quavctl.MassProfile.constant(2.0)
-    dist = quavctl.Disturbance.sines()
-    dist.scale = settings.disturbance_scale
-    cfg.disturbance = dist
-    cfg.dt = settings.dt
-    cfg.control_every = settings.control_every
-    cfg.duration = settings.duration
-    cfg.record_interval = settings.record_interval
-    cp = cfg.controller
-    cp.attitude_law = quavctl.AttitudeLaw.arsmc
-    cp.actuator = realistic_actuator()
-    cp.mixer = realistic_mixer()
+    ctl: dict[str, Any] = {}
     if variant == "bounded":
         for key, value in BOUNDED.items():
             section, name = key.split(".")
-            sub = getattr(cp, section)
-            setattr(sub, name, np.asarray(value, dtype=float) if isinstance(value, tuple) else value)
-            setattr(cp, section, sub)
-    cfg.controller = cp
-    cfg.measurement = quavctl.MeasurementParams(pos_std=settings.pos_std, vel_std=settings.vel_std,
-                                                att_std=settings.att_std, rate_std=settings.rate_std,
-                                                seed=settings.seed, delay=0)
-    issues = list(cfg.validate())
-    if issues:
-        raise ValueError("; ".join(str(i) for i in issues))
-    return cfg
+            ctl.setdefault(section, {})[name] = list(value) if isinstance(value, tuple) else value
+    overlay: dict[str, Any] = {
+        "name": f"longflight-{variant}",
+        "description": f"quav-harness longflight, variant {variant}: {settings.hours:g} h of hover and circling",
+        "controllers": ["asmc-arsmc"],
+        "sim": {"dt": settings.dt, "control_every": settings.control_every, "duration": settings.duration,
+                "record_interval": settings.record_interval},
+        "trajectory": _trajectory(settings),
+        "mass": {"preset": "constant", "value": 2.0},
+        "disturbance": {"kind": "sines", "scale": settings.disturbance_scale},
+        "measurement": {"pos_std": settings.pos_std, "vel_std": settings.vel_std, "att_std": settings.att_std,
+                        "rate_std": settings.rate_std, "seed": settings.seed, "delay": 0},
+        "controller": ctl,
+    }
+    base = apply_preset(Scenario(), builtin_preset_path(VEHICLE_PRESET))
+    return overlay_scenario(base, overlay, f"longflight {variant}")
+
+
+def longflight_config(settings: LongFlightSettings, variant: str) -> Any:
+    """The ``quavctl.SimConfig`` of one variant (:func:`longflight_scenario`)."""
+    return to_sim_config(longflight_scenario(settings, variant), "asmc-arsmc")
 
 
 @dataclass
@@ -441,7 +442,8 @@ def summary_markdown(results: dict[str, LongFlightResult], settings: LongFlightS
 def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSettings, out_dir: Path,
                   wall_s: float, figures: bool = True, command: str = "", interrupted: bool = False
                   ) -> dict[str, Path]:
-    """estimates_<variant>.csv, summary.json, summary.md and (figures) longflight.png in out_dir.
+    """estimates_<variant>.csv, scenario_<variant>.toml, summary.json, summary.md and (figures)
+    longflight.png in out_dir.
 
     ``interrupted``: stopped by Ctrl-C, ``results`` holds the variants finished by then (maybe
     none); summary.md and summary.json say so.
@@ -472,6 +474,12 @@ def write_outputs(results: dict[str, LongFlightResult], settings: LongFlightSett
     p = out_dir / "summary.json"
     write_json(p, doc)
     paths["json"] = p
+    for v in VARIANTS:
+        p = out_dir / f"scenario_{v}.toml"
+        p.write_text(scenario_toml(longflight_scenario(settings, v),
+                                   [f"The {v} flight of {command or 'quav-harness longflight'}. Fly it again:",
+                                    f"    quav-harness run {p.name}"]), encoding="utf-8")
+        paths[f"scenario_{v}"] = p
     p = out_dir / "summary.md"
     md = summary_markdown(results, settings) if results else "No flight finished.\n"
     if interrupted:

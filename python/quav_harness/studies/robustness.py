@@ -31,8 +31,8 @@ so a bigger study extends a smaller one. What a sample draws
 - the measurement delay: an integer uniform in [0, 50] controller periods
   (0-20 ms at the study's 0.4 ms controller period).
 
-The vehicle is a realistic 2 kg quadrotor (:func:`realistic_actuator`,
-:func:`realistic_mixer`): X motor mixer with 0.4-9.8 N per motor (thrust to
+The vehicle is a realistic 2 kg quadrotor (the shipped preset ``realistic-vehicle.toml``,
+:data:`VEHICLE_PRESET`): X motor mixer with 0.4-9.8 N per motor (thrust to
 weight 2 at 2 kg), collective thrust U1 in [1.6, 39.2] N, |U2|, |U3| <= 1 N m,
 |U4| <= 0.3 N m, commanded tilt <= 0.6 rad (34 deg). Plant RK4 step 2e-4 s,
 controller every 2 steps (0.4 ms, 2.5 kHz), 15 s flights recorded every 10 ms.
@@ -54,7 +54,9 @@ controller step's flags, not only the recorded rows) contains any of
 Outputs in ``DIR/robustness/``: ``flights.csv`` (one row per flight: the draw,
 the outcome, the metrics), ``summary.csv`` and ``summary.md`` (per controller:
 rates with Wilson 95 % intervals), ``study.json`` (settings, ranges, summary,
-wall time) and ``robustness.png``. Flights run in chunks of ``--chunk`` on the batch
+wall time), ``robustness.png`` and ``scenarios/sample-NNNN.toml``: every sample as a
+scenario file (:func:`sample_scenario`) that ``quav-harness run`` flies again, bit for bit,
+with the study's controllers (a row of ``flights.csv`` names its sample). Flights run in chunks of ``--chunk`` on the batch
 simulator (``quavctl.simulate_batch`` with summaries: no recording is kept), on
 ``--jobs`` local threads or, with ``--scheduler``, on a Dask cluster
 (:mod:`quav_harness.common.cluster`, docs/scale.md), with a progress bar
@@ -68,6 +70,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import math
 import os
 import sys
@@ -101,11 +104,15 @@ from quav_harness.scenario import disturbances as _dist
 # then the PX4-style PID baseline, beyond the paper; docs/controllers.md)
 from quav_harness.scenario.schema import (
     CONTROLLERS,
+    Scenario,
     apply_preset,
     builtin_preset_path,
     builtin_scenario,
+    load_partial,
+    overlay_scenario,
     to_sim_config,
 )
+from quav_harness.scenario.writer import scenario_toml
 
 __all__ = [
     "CONTROLLERS",
@@ -118,8 +125,8 @@ __all__ = [
     "FlightRecord",
     "draw_sample",
     "draw_samples",
-    "realistic_actuator",
-    "realistic_mixer",
+    "VEHICLE_PRESET",
+    "sample_scenario",
     "sample_config",
     "classify",
     "classify_summary",
@@ -128,6 +135,7 @@ __all__ = [
     "run_study",
     "summarize",
     "write_outputs",
+    "write_sample_scenarios",
     "plot_study",
     "setup_parser",
     "run",
@@ -174,19 +182,8 @@ def sat_flags() -> int:
     return int(f.SAT_U1 | f.SAT_U2 | f.SAT_U3 | f.SAT_U4 | f.TILT_LIMIT | f.MOTOR_SAT)
 
 
-def realistic_actuator() -> Any:
-    """``quavctl.ActuatorLimits`` of the study's 2 kg quadrotor (enabled)."""
-    import quavctl
-
-    return quavctl.ActuatorLimits(enabled=True, u1_min=1.6, u1_max=39.2,
-                                  torque_max=np.array([1.0, 1.0, 0.3]), tilt_max=0.6)
-
-
-def realistic_mixer() -> Any:
-    """``quavctl.MixerParams`` of the study's 2 kg quadrotor (enabled): 0.4-9.8 N per motor."""
-    import quavctl
-
-    return quavctl.MixerParams(enabled=True, k_f=1e-5, k_m=1.6e-7, f_min=0.4, f_max=9.8)
+#: The shipped preset with the limits of the study's 2 kg quadrotor (thrust, torque, tilt, mixer).
+VEHICLE_PRESET = "realistic-vehicle"
 
 
 @dataclass(frozen=True)
@@ -288,53 +285,57 @@ def draw_samples(n: int, seed: int, motor_tau_max: float = 0.0) -> list[Sample]:
     return [draw_sample(seed, k, motor_tau_max) for k in range(n)]
 
 
-def _disturbance(sample: Sample) -> Any:
-    chans = [_dist.ChannelSpec(0.0, 0.0, tuple((a, w, p) for (a, w, _), p in zip(terms, ph)))
-             for terms, ph in zip(_dist.SINES, sample.disturbance_phases)]
-    return _dist.to_quavctl(chans, sample.disturbance_scale)
+@functools.cache
+def _base_scenario(case: int, preset: str | None) -> Scenario:
+    """The shipped case, the study's preset (gains) if any, then the realistic vehicle's limits."""
+    sc = builtin_scenario(case)
+    if preset is not None:
+        sc = apply_preset(sc, preset)
+    return apply_preset(sc, builtin_preset_path(VEHICLE_PRESET))
+
+
+@functools.cache
+def _start_position(case: int, preset: str | None) -> tuple[float, float, float]:
+    """p_d(0) of the case's reference, as the simulator evaluates it."""
+    cfg = to_sim_config(_base_scenario(case, preset), "asmc-arsmc")
+    p = cfg.trajectory(0.0).p
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def sample_scenario(sample: Sample, settings: StudySettings = StudySettings()) -> Scenario:
+    """The scenario of one sample: its case with the realistic vehicle (:data:`VEHICLE_PRESET`)
+    and the draw (disturbance phases and scale, mass profile, initial offset, sensor noise and
+    delay, rotor lag). Written as a file (:func:`write_outputs`), ``quav-harness run`` flies it
+    again with every controller of the study, bit for bit."""
+    base = _base_scenario(sample.case, settings.preset)
+    p0 = _start_position(sample.case, settings.preset)
+    start = [p + o for p, o in zip(p0, sample.x0_offset[:3])] + [0.0 + o for o in sample.x0_offset[3:]]
+    sd = [float(v) * sample.noise_level for v in RANGES["noise_std_max"]]
+    dist: dict[str, Any] = {"kind": "custom", "scale": sample.disturbance_scale}
+    for axis, terms, phases in zip(_dist.CHANNELS, _dist.SINES, sample.disturbance_phases):
+        dist[axis] = {"terms": [[a, w, p] for (a, w, _), p in zip(terms, phases)]}
+    overlay: dict[str, Any] = {
+        "name": f"robustness-{settings.seed}-{sample.index:04d}",
+        "description": (f"robustness study, seed {settings.seed}, sample {sample.index}: case {sample.case}, "
+                        f"{sample.mass_kind} mass, realistic vehicle"
+                        + (f", preset {settings.preset}" if settings.preset else "")),
+        "controllers": list(settings.controllers),
+        "sim": {"dt": settings.dt, "control_every": settings.control_every, "duration": settings.duration,
+                "record_interval": settings.record_interval},
+        "mass": {"points": [list(p) for p in sample.mass_points]},
+        "disturbance": dist,
+        "initial": {"at_reference": False, "state": start},
+        "measurement": {"pos_std": sd[0], "vel_std": sd[1], "att_std": sd[2], "rate_std": sd[3],
+                        "seed": sample.noise_seed, "delay": sample.delay},
+    }
+    if sample.motor_tau is not None:  # the rigid body with its default rotors (thrust to weight 2 at 2 kg)
+        overlay["plant"] = {"model": "rigid_body", "motor_tau": sample.motor_tau}
+    return overlay_scenario(base, overlay, f"robustness sample {sample.index}")
 
 
 def sample_config(sample: Sample, controller: str, settings: StudySettings = StudySettings()) -> Any:
-    """The ``quavctl.SimConfig`` of one sample flown by one controller."""
-    import quavctl
-
-    sc = builtin_scenario(sample.case)
-    if settings.preset is not None:
-        sc = apply_preset(sc, settings.preset)
-    cfg = to_sim_config(sc, controller)
-    cfg.dt = settings.dt
-    cfg.control_every = settings.control_every
-    cfg.duration = settings.duration
-    cfg.record_interval = settings.record_interval
-    cp = cfg.controller
-    cp.actuator = realistic_actuator()
-    cp.mixer = realistic_mixer()
-    cfg.controller = cp
-    pp = cfg.pid  # the baseline flies with the same limits and mixer
-    pp.actuator = realistic_actuator()
-    pp.mixer = realistic_mixer()
-    cfg.pid = pp
-    mp = quavctl.MassProfile()
-    mp.points = np.asarray(sample.mass_points, dtype=float)
-    cfg.mass = mp
-    cfg.disturbance = _disturbance(sample)
-    r0 = cfg.trajectory(0.0)
-    x0 = np.zeros(12)
-    x0[:3] = np.asarray(r0.p)
-    cfg.x0_at_reference = False
-    cfg.x0 = x0 + np.asarray(sample.x0_offset)
-    sd = np.asarray(RANGES["noise_std_max"], dtype=float) * sample.noise_level
-    cfg.measurement = quavctl.MeasurementParams(pos_std=float(sd[0]), vel_std=float(sd[1]), att_std=float(sd[2]),
-                                                rate_std=float(sd[3]), seed=sample.noise_seed, delay=sample.delay)
-    if sample.motor_tau is not None:  # the rigid body with its default rotors (thrust to weight 2 at 2 kg)
-        rb = cfg.rigid_body
-        rb.motor_tau = sample.motor_tau
-        cfg.rigid_body = rb
-        cfg.plant_model = quavctl.PlantModel.rigid_body
-    issues = list(cfg.validate())
-    if issues:  # pragma: no cover - the ranges above are valid by construction
-        raise ValueError("; ".join(str(i) for i in issues))
-    return cfg
+    """The ``quavctl.SimConfig`` of one sample flown by one controller (:func:`sample_scenario`)."""
+    return to_sim_config(sample_scenario(sample, settings), controller)
 
 
 @dataclass
@@ -746,16 +747,31 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
     paths["summary_md"] = p
     doc = {
         "command": command, "settings": asdict(settings), "ranges": RANGES,
-        "actuator": repr(realistic_actuator()), "mixer": repr(realistic_mixer()),
+        "vehicle_preset": f"{VEHICLE_PRESET}.toml", "vehicle": load_partial(builtin_preset_path(VEHICLE_PRESET)),
         "wall_time_s": wall_s, "cpu_count": os.cpu_count(), "summary": summ,
         "interrupted": interrupted, "flights_done": len(records), "flights_planned": planned,
     }
     p = out_dir / "study.json"
     write_json(p, doc)
     paths["json"] = p
+    paths["scenarios"] = write_sample_scenarios(records, settings, out_dir / "scenarios", command)
     if figures and records:
         paths["figure"] = plot_study(records, settings, out_dir / "robustness.png")
     return paths
+
+
+def write_sample_scenarios(records: Sequence[FlightRecord], settings: StudySettings, folder: Path,
+                           command: str = "") -> Path:
+    """``folder/sample-NNNN.toml`` for every sample in ``records`` (:func:`sample_scenario`)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for sample in {r.sample.index: r.sample for r in records}.values():
+        outcomes = ", ".join(f"{r.controller} {r.outcome}" for r in records if r.sample.index == sample.index)
+        header = [f"Sample {sample.index} of the robustness study ({command or 'quav-harness robustness'}):",
+                  f"{outcomes}. Fly it again:",
+                  f"    quav-harness run {folder.name}/sample-{sample.index:04d}.toml"]
+        text = scenario_toml(sample_scenario(sample, settings), header)
+        (folder / f"sample-{sample.index:04d}.toml").write_text(text, encoding="utf-8")
+    return folder
 
 
 # ------------------------------------------------------------------------- command line

@@ -28,7 +28,6 @@ line naming the parameter.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 import re
@@ -44,6 +43,7 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from quav_harness.scenario.schema import Scenario
+from quav_harness.scenario.writer import dumps_toml
 
 __all__ = [
     "SpaceError",
@@ -339,31 +339,7 @@ def values_from_scenario(sc: Scenario, space: Sequence[Param] = DEFAULT_SPACE) -
     return out
 
 
-def _fmt(v: float) -> str:
-    """The shortest text that reads back as exactly v (a preset flies exactly the trial's gains)."""
-    s = repr(float(v))
-    return s if any(c in s for c in ".en") else s + ".0"
-
-
 def preset_toml(overlay: Mapping[str, Any], header: Sequence[str] = ()) -> str:
-    """A preset file (partial scenario) for the nested dict ``overlay``, with ``# header`` lines."""
-    lines = [f"# {h}" if h else "#" for h in header]
-    if lines:
-        lines.append("")
-
-    def table(path: str, node: Mapping[str, Any]) -> None:
-        scalars = {k: v for k, v in node.items() if not isinstance(v, dict)}
-        if scalars:
-            lines.append(f"[{path}]")
-            for k, v in scalars.items():
-                if isinstance(v, list):
-                    lines.append(f"{k} = [" + ", ".join(_fmt(float(x)) for x in v) + "]")
-                else:
-                    lines.append(f"{k} = {_fmt(float(v))}")
-            lines.append("")
-        for k, v in node.items():
-            if isinstance(v, dict):
-                table(f"{path}.{k}" if path else k, v)
-
-    table("", copy.deepcopy(dict(overlay)))
-    return "\n".join(lines).rstrip() + "\n"
+    """A preset file (partial scenario) for the nested dict ``overlay``, with ``# header`` lines;
+    floats are written so that they read back exactly (a preset flies exactly the trial's gains)."""
+    return dumps_toml(overlay, header)
