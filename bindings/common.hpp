@@ -423,5 +423,6 @@ void bind_params(py::module_& m);
 void bind_controllers(py::module_& m);
 void bind_pid(py::module_& m);
 void bind_sim(py::module_& m);
+void bind_axis_run(py::module_& m);
 
 }  // namespace quavctl_py

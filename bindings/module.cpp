@@ -80,4 +80,5 @@ PYBIND11_MODULE(_core, m) {
   bind_controllers(m);
   bind_pid(m);
   bind_sim(m);
+  bind_axis_run(m);
 }

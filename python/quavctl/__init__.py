@@ -4,7 +4,8 @@ The C++ library (include/quavctl) in double precision, from the extension module
 ``quavctl._core``: parameter structs (validated when set; invalid values raise
 :class:`ParamError`, a ``ValueError``), the plant of eq. (4), the control loops and
 the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`, and
-:func:`simulate_batch` for many flights on a C++ thread pool).
+:func:`simulate_batch` for many flights on a C++ thread pool; :func:`run_attitude_axis`, the
+single-axis ARSMC loop of the bounds checks).
 """
 
 from quavctl._core import (
@@ -19,6 +20,7 @@ from quavctl._core import (
     AttitudeOutput,
     AttitudeReference,
     AttitudeSmc,
+    AxisRun,
     BsmcParams,
     CascadeController,
     CascadeOutput,
@@ -62,6 +64,7 @@ from quavctl._core import (
     column_names,
     desired_attitude,
     flag,
+    run_attitude_axis,
     simulate,
     __version__,
 )
@@ -79,6 +82,7 @@ __all__ = [
     "AttitudeOutput",
     "AttitudeReference",
     "AttitudeSmc",
+    "AxisRun",
     "BsmcParams",
     "CascadeController",
     "CascadeOutput",
@@ -113,6 +117,7 @@ __all__ = [
     "column_names",
     "desired_attitude",
     "flag",
+    "run_attitude_axis",
     "simulate",
     "simulate_batch",
     "__version__",

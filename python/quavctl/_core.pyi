@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'simulate']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'run_attitude_axis', 'simulate']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -3271,6 +3271,75 @@ class SummaryParams:
     @torque_skip_s.setter
     def torque_skip_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class AxisRun:
+    """
+    A recorded run of run_attitude_axis: row k holds what the controller saw at t = k dt.
+    """
+    @property
+    def b_hat(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n, 3) b0_hat, b1_hat, b2_hat of (20) used in the step
+        """
+    @property
+    def disturbance(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) Delta_i [rad/s^2] applied over [t, t + dt)
+        """
+    @property
+    def e(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) e of (8) on the axis [rad]
+        """
+    @property
+    def e_dot(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) e_dot of (8) [rad/s]
+        """
+    @property
+    def eps(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) eps of (9)
+        """
+    @property
+    def flags_seen(self) -> int:
+        """
+        OR of every step's flags
+        """
+    @property
+    def floor_active(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) 1.0 where |e_dot| < e_dot_floor, else 0.0
+        """
+    @property
+    def other_axes_max_abs_e(self) -> float:
+        """
+        max |e| [rad] of the two axes with zero reference over the run
+        """
+    @property
+    def rows(self) -> int:
+        """
+        number of recorded rows n
+        """
+    @property
+    def s(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) s of (11)
+        """
+    @property
+    def sigma(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) sigma of (12) used in the step
+        """
+    @property
+    def t(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) k dt [s]
+        """
+    @property
+    def torque(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (n,) the axis torque [N m], held over [t, t + dt)
+        """
 def _simulate_batch(configs: collections.abc.Sequence[typing.Any], threads: typing.SupportsInt | typing.SupportsIndex = 0, columns: collections.abc.Sequence[str] | None = None, summary: typing.Any = None) -> typing.Any:
     """
     The C++ side of quavctl.simulate_batch (which see): a list of SimResult, or a dict of stacked columns, or a dict of summaries.
@@ -3282,6 +3351,10 @@ def column_names() -> list[str]:
 def desired_attitude(ux: typing.SupportsFloat | typing.SupportsIndex, uy: typing.SupportsFloat | typing.SupportsIndex, uz: typing.SupportsFloat | typing.SupportsIndex, psi: typing.SupportsFloat | typing.SupportsIndex, theta: typing.SupportsFloat | typing.SupportsIndex, uz_min: typing.SupportsFloat | typing.SupportsIndex, printed_measured_theta: bool = False) -> DesiredAttitude:
     """
     Eq. (3): commanded force (ux, uy, uz) [N] and measured yaw psi -> phi_d, theta_d, U1. uz below uz_min is raised to it (flag UZ_GUARD). theta (measured pitch) is used only with printed_measured_theta.
+    """
+def run_attitude_axis(params: ArsmcParams, vehicle: VehicleParams, axis: typing.SupportsInt | typing.SupportsIndex, target: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, steps: typing.SupportsInt | typing.SupportsIndex, disturbance: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], printed: PrintedForms = PrintedForms()) -> AxisRun:
+    """
+    The single-axis closed loop of the bounds checks (quavctl/sim/attitude_axis_run.hpp), in C++ without the GIL: a fresh AttitudeArsmc(params, vehicle, printed) on axis (0 phi, 1 theta, 2 psi) from rest at 0 towards the constant angle target [rad]; per step k: step() at t = k dt, record, then Plant(vehicle).rk4_step with the torque held over dt, U1 = m g and Delta_i = disturbance (a number, or one value per step: shape (1,) or (steps,)) [rad/s^2]. Returns an AxisRun. ParamError (a ValueError) naming every invalid argument and its allowed range; RuntimeError naming the step and its flags if the controller rejects a step (a fault).
     """
 def simulate(config: SimConfig) -> SimResult:
     """

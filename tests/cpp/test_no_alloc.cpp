@@ -26,8 +26,10 @@ inline void eigen_assert_failed(const char* what, const char* file, int line) {
 #endif
 
 #include <quavctl/quavctl.hpp>
+#include <quavctl/sim/attitude_axis_run.hpp>
 
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <vector>
 
@@ -280,4 +282,38 @@ TYPED_TEST(NoAllocTest, ParamsAndValidationAreHeapFree) {
   EXPECT_TRUE(ok.ok());
   EXPECT_EQ(bad.size(), 2u);
   EXPECT_TRUE(vr.ok());
+}
+
+// The verification loop of the bounds checks (sim/attitude_axis_run.hpp) writes into the
+// caller's buffers and allocates nothing itself, including its fault and bad-spec returns.
+TYPED_TEST(NoAllocTest, AxisRunIsHeapFree) {
+  using T = TypeParam;
+  const long n = 2000;
+  const std::size_t un = std::size_t(n);
+  std::vector<T> dist(un, T(0.3)), s(un), e(un), b(3 * un);
+  dist[1500] = std::numeric_limits<T>::max();  // overflows the state: step 1501 faults
+  AttitudeArsmc<T> ctl;
+  ASSERT_TRUE(ctl.set_params(ArsmcParams<T>{}).ok());
+  const Plant<T> plant;
+  sim::AxisRunSpec<T> spec;
+  spec.target = T(0.2);
+  spec.steps = n;
+  spec.disturbance = dist.data();
+  spec.n_disturbance = n;
+  sim::AxisRunBuffers<T> buf;
+  buf.s = s.data();
+  buf.e = e.data();
+  buf.b_hat = b.data();
+  NoHeapScope scope;
+  const sim::AxisRunResult<T> res = sim::run_attitude_axis(ctl, plant, spec, buf);
+  spec.dt = T(-1);
+  const sim::AxisRunResult<T> bad = sim::run_attitude_axis(ctl, plant, spec, buf);
+  scope.stop();
+  EXPECT_EQ(scope.news(), 0);
+  EXPECT_EQ(scope.deletes(), 0);
+  EXPECT_EQ(scope.eigen(), 0);
+  EXPECT_EQ(res.status, sim::AxisRunStatus::kFault);
+  EXPECT_EQ(res.fault_step, 1501);
+  EXPECT_EQ(bad.status, sim::AxisRunStatus::kBadSpec);
+  EXPECT_GT(b[3 * 1500], T(0));  // b0_hat grew: the loop ran
 }

@@ -2,6 +2,7 @@
 // it allocates its result buffer per run).
 #pragma once
 
+#include "quavctl/sim/attitude_axis_run.hpp"
 #include "quavctl/sim/disturbance.hpp"
 #include "quavctl/sim/mass_profile.hpp"
 #include "quavctl/sim/measurement.hpp"
