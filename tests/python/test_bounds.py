@@ -379,11 +379,114 @@ def test_closed_loop_goes_through_the_compiled_controller(quavctl: Any) -> None:
 
     assert not inspect.isfunction(quavctl.AttitudeArsmc.step)  # a C++ method, not Python
     assert not inspect.isfunction(quavctl.Plant.rk4_step)
+    assert not inspect.isfunction(quavctl.run_attitude_axis)  # and so is the loop over them
     tr = simulate_axis("phi", 0.2, t_final=0.01)
     assert tr.controller_type.startswith("quavctl")
     assert tr.other_axes_max_abs_e == 0.0  # only the commanded axis moves
     assert tr.eps[0] == pytest.approx(-0.2) and tr.s[0] == pytest.approx(0.0, abs=1e-15)  # eq. (13)
     assert tr.sigma[0] == pytest.approx(0.2 / 0.5)
+
+
+def _python_loop(quavctl: Any, axis: str, target: float, dist: np.ndarray, gains: dict[str, float],
+                 dt: float = 1e-4) -> dict[str, np.ndarray]:
+    """The loop simulate_axis ran in Python before the C++ one: step, record, rk4_step."""
+    ai = ("phi", "theta", "psi").index(axis)
+    vp, ap = quavctl.VehicleParams(), quavctl.ArsmcParams()
+    axp = getattr(ap, axis)
+    for k, v in gains.items():
+        setattr(axp, k, v)
+    setattr(ap, axis, axp)
+    ctl, plant = quavctl.AttitudeArsmc(ap, vp, quavctl.PrintedForms()), quavctl.Plant(vp)
+    ctl.reset()
+    x, ref, zero3, d = np.zeros(12), np.zeros(3), np.zeros(3), np.zeros(6)
+    ref[ai] = target
+    u = np.array([vp.mass * vp.gravity, 0.0, 0.0, 0.0])
+    cols: dict[str, list[Any]] = {c: [] for c in ("e", "e_dot", "eps", "s", "sigma", "torque", "floor", "b_hat")}
+    bit = (quavctl.flag.EDOT_FLOOR_PHI, quavctl.flag.EDOT_FLOOR_THETA, quavctl.flag.EDOT_FLOOR_PSI)[ai]
+    for k in range(len(dist)):
+        out = ctl.step(x, ref, zero3, zero3, dt)
+        assert not out.flags & quavctl.flag.FAULT_MASK
+        for c, v in (("e", out.e), ("e_dot", out.e_dot), ("eps", out.eps), ("s", out.s), ("sigma", out.sigma),
+                     ("torque", out.torque), ("b_hat", np.asarray(out.b_hat))):
+            cols[c].append(v[ai])
+        cols["floor"].append(1.0 if out.flags & bit else 0.0)
+        u[1:4] = out.torque
+        d[3 + ai] = dist[k]
+        x = plant.rk4_step(x, u, vp.mass, d, dt)
+    return {c: np.array(v) for c, v in cols.items()}
+
+
+@pytest.mark.parametrize(
+    ("axis", "target", "gains", "varying"),
+    [("phi", 0.2, {"eta0": 20.0, "eta1": 20.0, "eta2": 20.0}, False),
+     ("psi", math.pi / 6, {}, True),
+     ("theta", -0.4, dict(lam=1.5, alpha=1.2, beta=0.7, omega=1.0, k1=2.0, k2=1.0, nu=0.3), True)],
+)
+def test_the_cpp_loop_is_the_python_loop(quavctl: Any, axis: str, target: float, gains: dict[str, float],
+                                         varying: bool) -> None:
+    from quav_harness.bounds.closed_loop import simulate_axis
+
+    n, dt = 2000, 1e-4
+    t = np.arange(n) * dt
+    dist = 0.3 + 0.2 * np.sin(40.0 * t) if varying else np.full(n, -0.3)
+    ref = _python_loop(quavctl, axis, target, dist, gains)
+    tr = simulate_axis(axis, target, t_final=n * dt, gains=gains,
+                       disturbance=(lambda tk: 0.3 + 0.2 * math.sin(40.0 * tk)) if varying else -0.3)
+    assert len(tr.t) == n and tr.t[-1] == (n - 1) * dt
+    np.testing.assert_array_equal(tr.disturbance, dist)
+    got = {"e": tr.e, "e_dot": tr.e_dot, "eps": tr.eps, "s": tr.s, "sigma": tr.sigma, "torque": tr.torque,
+           "floor": tr.floor_active, "b_hat": tr.b_hat}
+    for c, want in ref.items():  # the same arithmetic: 1e-12 of each column's scale
+        np.testing.assert_allclose(got[c], want, rtol=1e-12, atol=1e-12 * float(np.max(np.abs(want))), err_msg=c)
+    assert 0 < tr.floor_active.sum() < n and tr.b_hat[-1, 0] > 0  # both branches of the law ran
+    assert tr.other_axes_max_abs_e == 0.0
+
+
+def test_disturbances_are_sampled_once_per_step(quavctl: Any) -> None:
+    from quav_harness.bounds.closed_loop import sample_disturbance, simulate_axis
+
+    calls: list[Any] = []
+
+    def scalar_only(t: float) -> float:
+        calls.append(t)
+        return 0.5 if t < 0.01 else -0.5  # an array raises ("truth value ... is ambiguous")
+
+    d = sample_disturbance(scalar_only, 300, 1e-4)
+    # one try with the whole time array, then one call per step with a float k dt
+    assert isinstance(calls[0], np.ndarray) and calls[1:] == list(np.arange(300) * 1e-4)
+    assert all(type(c) is float for c in calls[1:]) and isinstance(d, np.ndarray)
+    assert d[99] == 0.5 and d[100] == -0.5
+    vec = sample_disturbance(lambda t: np.cos(t), 5, 0.1)  # vectorised: one call with every t
+    np.testing.assert_array_equal(vec, np.cos(np.arange(5) * 0.1))
+    assert sample_disturbance(0.25, 5, 0.1) == 0.25
+    with pytest.raises(ValueError, match=r"one value per step, shape \(5,\)"):
+        sample_disturbance(np.zeros(4), 5, 0.1)
+    tr = simulate_axis("phi", 0.2, t_final=0.03, disturbance=scalar_only)
+    np.testing.assert_array_equal(tr.disturbance, d)
+
+
+def test_run_attitude_axis_names_bad_arguments_and_faults(quavctl: Any) -> None:
+    from quav_harness.bounds.closed_loop import simulate_axis
+
+    ap, vp = quavctl.ArsmcParams(), quavctl.VehicleParams()
+    for kw, msg in [({"axis": 3}, r"axis = 3 is outside the allowed range \{0, 1, 2\}"),
+                    ({"dt": -1.0}, r"dt = -1 is outside the allowed range \(0, inf\)"),
+                    ({"steps": 0}, r"steps = 0 is outside the allowed range \[1, 100000000\]"),
+                    ({"disturbance": np.zeros(7)}, r"len\(disturbance\) = 7 is outside the allowed range 1 or steps"),
+                    ({"disturbance": np.array([0.0, np.nan, 0.0])}, r"disturbance\[1\] = nan is outside"),
+                    ({"target": math.inf}, r"target = inf is outside the allowed range \(-inf, inf\)")]:
+        args = {"axis": 0, "target": 0.2, "dt": 1e-4, "steps": 3, "disturbance": 0.0} | kw
+        with pytest.raises(ValueError, match=msg):
+            quavctl.run_attitude_axis(ap, vp, **args)
+    # a finite disturbance that overflows the state: the next controller step is rejected
+    d = np.zeros(100)
+    d[3] = np.finfo(float).max
+    with pytest.raises(RuntimeError, match=r"rejected step 4 \(t = 0.0004 s\), flags = 0x1 \(NON_FINITE_STATE\)"):
+        simulate_axis("theta", 0.1, t_final=0.01, disturbance=d)
+    with pytest.raises(ValueError, match="printed form 'eq99' is not one of"):
+        simulate_axis("theta", 0.1, t_final=0.01, printed=("eq99",))
+    r = quavctl.run_attitude_axis(ap, vp, 2, 0.5, 1e-4, 10, 0.0)
+    assert r.rows == 10 and r.b_hat.shape == (10, 3) and r.flags_seen & quavctl.flag.EDOT_FLOOR_PSI
 
 
 def test_invalid_gains_are_rejected_by_the_controller(quavctl: Any) -> None:

@@ -1,8 +1,9 @@
 """Single-axis closed-loop runs of the bound C++ ARSMC (``quavctl.AttitudeArsmc``).
 
-The controller and the plant are the library's own (pybind11 extension ``quavctl``); this
-file only loops over them: at every sample ``ctl.step`` computes the torques from the
-measured 12-state and a constant desired attitude, then ``Plant.rk4_step`` advances eq. (4)
+The controller and the plant are the library's own (pybind11 extension ``quavctl``), and so
+is the loop over them, ``quavctl.run_attitude_axis`` (C++: quavctl/sim/attitude_axis_run.hpp,
+the GIL released): at every sample ``AttitudeArsmc::step`` computes the torques from the
+measured 12-state and a constant desired attitude, then ``Plant::rk4_step`` advances eq. (4)
 with the torque held over dt (zero-order hold). Only one attitude axis has a nonzero
 reference; the other two start and stay at e = e_dot = 0, so the controller gives them
 zero torque (sig(0) = sign(0) = 0) and the axes do not interact (eq. (6) is decoupled).
@@ -13,7 +14,7 @@ U1 = m g holds the altitude channel; translation does not enter eq. (6).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from .formulas import FloatArray
 
-__all__ = ["AXES", "AxisTrace", "axis_gains", "quavctl_available", "simulate_axis"]
+__all__ = ["AXES", "AxisTrace", "axis_gains", "quavctl_available", "sample_disturbance", "simulate_axis"]
 
 AXES: tuple[str, ...] = ("phi", "theta", "psi")
 _GAIN_FIELDS = ("lam", "alpha", "beta", "omega", "k1", "k2", "nu", "eta0", "eta1", "eta2")
@@ -78,6 +79,32 @@ def axis_gains(axis: str, overrides: Mapping[str, float] | None = None) -> dict[
     return g
 
 
+def sample_disturbance(
+    disturbance: float | Callable[[float], float] | FloatArray, n: int, dt: float
+) -> float | FloatArray:
+    """Delta_i at t = k dt, k = 0..n-1, as the C++ loop takes it: a number, or an (n,) array.
+
+    A callable is first called once on the whole time array (a vectorised function returns
+    an (n,) array); if that raises or returns anything else it is called once per step with
+    a float, as the Python loop used to. An array must already have length n.
+    """
+    if callable(disturbance):
+        t = np.arange(n) * dt  # k * dt exactly as a Python float product
+        try:
+            vec = np.asarray(disturbance(t), dtype=np.float64)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            vec = None
+        if vec is not None and vec.shape == (n,):
+            return vec
+        return np.fromiter((float(disturbance(float(tk))) for tk in t), dtype=np.float64, count=n)
+    if isinstance(disturbance, np.ndarray):
+        arr = np.asarray(disturbance, dtype=np.float64)
+        if arr.shape != (n,):
+            raise ValueError(f"disturbance has shape {arr.shape}; an array needs one value per step, shape ({n},)")
+        return arr
+    return float(disturbance)
+
+
 def simulate_axis(
     axis: str,
     target: float,
@@ -85,14 +112,20 @@ def simulate_axis(
     t_final: float,
     dt: float = 1e-4,
     gains: Mapping[str, float] | None = None,
-    disturbance: float | Callable[[float], float] = 0.0,
+    disturbance: float | Callable[[float], float] | FloatArray = 0.0,
     e_dot_floor: float | None = None,
+    printed: Sequence[str] = (),
 ) -> AxisTrace:
     """Run the bound ARSMC on ``axis`` from rest at 0 towards the constant angle ``target``.
 
     ``gains`` override the Table 2 gains of that axis (names of ``ArsmcAxisParams``);
-    ``disturbance`` is Delta_i of eq. (6) in rad/s^2, constant or a function of t sampled
-    once per step. Invalid gains raise the controller's own ValueError.
+    ``disturbance`` is Delta_i of eq. (6) in rad/s^2: constant, a function of t sampled
+    once per step (:func:`sample_disturbance`) or an array with one value per step.
+    The loop is ``quavctl.run_attitude_axis`` (C++, quavctl/sim/attitude_axis_run.hpp):
+    controller step, record, RK4 step with the torque held, n = round(t_final / dt) times.
+    ``printed`` names ``quavctl.PrintedForms`` switches to turn on (the paper's printed
+    forms, e.g. ``"eq19_plus_sign"``: a deliberately broken law for the tests).
+    Invalid gains raise the controller's own ValueError; a controller fault a RuntimeError.
     """
     import quavctl
 
@@ -118,78 +151,29 @@ def simulate_axis(
     for k, v in (gains or {}).items():
         if g[k] != float(v):
             raise RuntimeError(f"setting {axis}.{k} = {v} did not reach quavctl.ArsmcParams")
-    floor = float(ap.e_dot_floor)
-    ctl = quavctl.AttitudeArsmc(ap, vp, quavctl.PrintedForms())
-    ctl.reset()
-    plant = quavctl.Plant(vp)
-    mass = float(vp.mass)
-
+    forms = quavctl.PrintedForms()
+    for name in printed:
+        if name not in forms.fields():
+            raise ValueError(f"printed form {name!r} is not one of {tuple(forms.fields())}")
+        setattr(forms, name, True)
     n = int(round(t_final / dt))
-    x = np.zeros(12)
-    ref = np.zeros(3)
-    ref[ai] = float(target)
-    zero3 = np.zeros(3)
-    u = np.zeros(4)
-    u[0] = mass * float(vp.gravity)
-    d = np.zeros(6)
-    dist: Callable[[float], float]
-    if callable(disturbance):
-        dist = disturbance
-    else:
-        c = float(disturbance)
-
-        def dist(_t: float) -> float:
-            return c
-
-    rec = np.empty((n, 9))
-    bh = np.empty((n, 3))
-    flag = quavctl.flag
-    floor_bit = int((flag.EDOT_FLOOR_PHI, flag.EDOT_FLOOR_THETA, flag.EDOT_FLOOR_PSI)[ai])
-    fault_mask = int(flag.FAULT_MASK)
-    other = [j for j in range(3) if j != ai]
-    other_max = 0.0
-    step = ctl.step
-    rk4 = plant.rk4_step
-    for n_step in range(n):
-        t = n_step * dt
-        out = step(x, ref, zero3, zero3, dt)
-        if int(out.flags) & fault_mask:
-            raise RuntimeError(f"controller rejected step {n_step} (t = {t:.4f} s), flags = {int(out.flags):#x}")
-        e = out.e
-        tq = out.torque
-        dk = float(dist(t))
-        rec[n_step] = (
-            t,
-            e[ai],
-            out.e_dot[ai],
-            out.eps[ai],
-            out.s[ai],
-            out.sigma[ai],
-            tq[ai],
-            dk,
-            1.0 if int(out.flags) & floor_bit else 0.0,
-        )
-        bh[n_step] = np.asarray(out.b_hat)[ai]
-        other_max = max(other_max, abs(float(e[other[0]])), abs(float(e[other[1]])))
-        u[1:4] = tq
-        d[3 + ai] = dk
-        x = rk4(x, u, mass, d, dt)
+    run = quavctl.run_attitude_axis(ap, vp, ai, float(target), dt, n, sample_disturbance(disturbance, n, dt), forms)
     return AxisTrace(
         axis=axis,
         gains=g,
         dt=dt,
-        e_dot_floor=floor,
+        e_dot_floor=float(ap.e_dot_floor),
         target=float(target),
-        t=rec[:, 0].copy(),
-        e=rec[:, 1].copy(),
-        e_dot=rec[:, 2].copy(),
-        eps=rec[:, 3].copy(),
-        s=rec[:, 4].copy(),
-        sigma=rec[:, 5].copy(),
-        b_hat=bh,
-        torque=rec[:, 6].copy(),
-        disturbance=rec[:, 7].copy(),
-        floor_active=rec[:, 8].copy(),
-        other_axes_max_abs_e=other_max,
-        controller_type=f"{type(ctl).__module__}.{type(ctl).__qualname__}",
+        t=run.t,
+        e=run.e,
+        e_dot=run.e_dot,
+        eps=run.eps,
+        s=run.s,
+        sigma=run.sigma,
+        b_hat=run.b_hat,
+        torque=run.torque,
+        disturbance=run.disturbance,
+        floor_active=run.floor_active,
+        other_axes_max_abs_e=float(run.other_axes_max_abs_e),
+        controller_type=f"{quavctl.AttitudeArsmc.__module__}.AttitudeArsmc in {quavctl.run_attitude_axis.__module__}.run_attitude_axis",
     )

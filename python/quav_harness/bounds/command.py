@@ -17,7 +17,7 @@ Checks (docs/bounds.md states each claim, the tolerance and why):
 6. the same with a disturbance: the adaptive gains b_hat of (20).
 
 Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see :mod:`quav_harness.bounds.ode`), checks
-5-6 loop over the extension (see :mod:`quav_harness.bounds.closed_loop`).
+5-6 run the extension's own closed loop, ``quavctl.run_attitude_axis`` (see :mod:`quav_harness.bounds.closed_loop`).
 """
 
 from __future__ import annotations
@@ -26,7 +26,9 @@ import argparse
 import functools
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, overload
+
+import numpy as np
 
 from quav_harness.common.cli_args import add_jobs, add_out, add_quiet, exit_codes, resolve_jobs
 
@@ -43,6 +45,7 @@ from .closed_loop_checks import (
     quasi_static_duration,
 )
 from .formulas import (
+    FloatArray,
     ntsm_coincidence_e0,
     t_integral_surface,
     t_lyapunov_bound,
@@ -346,8 +349,19 @@ OTHER_GAINS: tuple[tuple[str, float, str, dict[str, float]], ...] = (
 )
 
 
-def _sine_disturbance(t: float) -> float:
+@overload
+def _sine_disturbance(t: float) -> float: ...
+
+
+@overload
+def _sine_disturbance(t: FloatArray) -> FloatArray: ...
+
+
+def _sine_disturbance(t: float | FloatArray) -> float | FloatArray:
     """0.3 + 0.2 sin(2 t) rad/s^2"""
+    # numpy, so that simulate_axis samples it in one call (sample_disturbance)
+    if isinstance(t, np.ndarray):
+        return 0.3 + 0.2 * np.sin(2.0 * t)
     return 0.3 + 0.2 * math.sin(2.0 * t)
 
 
@@ -441,8 +455,8 @@ def run_all_checks(jobs: int | None = 1, progress: Callable[[int, int], None] | 
     """Every check of the issue, in order 1-6.
 
     ``jobs`` > 1 runs the calls of :func:`check_calls` in that many processes (the
-    closed loops step the extension from Python, so threads would share one GIL);
-    ``None``: the cpu count. ``progress(n_done, n_total)`` after each call.
+    reduced dynamics are solved in Python, so threads would share one GIL; the closed loops
+    run in C++ without it); ``None``: the cpu count. ``progress(n_done, n_total)`` after each call.
     """
     calls = check_calls()
     workers = resolve_jobs(jobs, len(calls))
