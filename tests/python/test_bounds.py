@@ -563,3 +563,67 @@ def test_adaptive_gains_grow_until_s_is_held(adaptive: dict[str, B.CheckResult],
     d = r.details
     assert d["b_eff_at_hold"] >= d["abs_Delta_bound"]  # the adaptive bound covers |Delta|
     assert d["final_abs_s"] <= B.ADAPT_HOLD_TOL and r.measured_s < 2.0
+
+
+# ---------------------------------------------------------------------------------------
+# eq. (32) along the closed-loop runs of check 6
+
+
+@pytest.mark.parametrize(
+    ("name", "reached", "k_ratio_min"),
+    [
+        ("eq32_closed_loop[phi, Table 2, Delta=0.5]", False, 1e5),
+        ("eq32_closed_loop[phi, eta=20, Delta=0.5]", True, 1e4),
+        ("eq32_closed_loop[phi, eta=20, Delta=0.3+0.2sin2t]", True, 1e4),
+        ("eq32_closed_loop[psi, eta=20, Delta=-0.3]", True, 1e3),
+    ],
+)
+@pytest.mark.slow
+def test_eq32_holds_along_the_adaptive_runs_up_to_the_reaching_time(
+        adaptive: dict[str, B.CheckResult], name: str, reached: bool, k_ratio_min: float) -> None:
+    r = adaptive[name]
+    assert r.passed and r.kind == "lyapunov" and r.must_pass, r.details
+    d = r.details
+    assert d["reached"] is reached
+    # V_dot > 0 only at t = 0 (s(0) = 0: V_dot(0) is all 2nd-order part), with the floor active
+    assert d["t_max_V_dot_s"] == 0.0 and d["floor_active_at_max_V_dot"]
+    assert 2e-7 < d["max_V_dot"] < 5e-7
+    assert d["max_V_dot"] == pytest.approx(d["second_order_at_max_V_dot"], rel=1e-7)
+    assert d["max_V_dot_minus_second_order"] <= 1e-14  # measured <= 2e-15: the tolerance is rounding
+    assert d["max_V_dot_minus_second_order_after_t0"] < -1e-7  # strictly decreasing after the first step
+    assert d["mu_max"] < 0.45
+    # k(t) is nowhere near a constant, so (32) with the smallest k is a very loose bound
+    assert d["k_at_0"] < 0 < d["k_min"] and d["k_max_over_min"] > k_ratio_min
+    assert r.predicted_s > 1e3 * r.measured_s
+    if reached:  # after t_r V rises again: b_hat overshoots while mu < 1 (the expected mismatch)
+        assert 0.6 < r.measured_s < 0.9 and r.measured_s < d["t_V_min_s"] < d["t_s_held_s"]
+        assert d["V_min"] < d["V_at_t_r"] < d["V0"] and d["V_end"] > d["V_min"]
+        assert d["after_t_r_fraction_V_dot_gt_tol"] > 0.9 and d["after_t_r_max_V_dot"] > 1e-4
+        assert d["V_dot_model_max_abs_err_rel"] < 1e-4  # the mu form of s_dot is what the runs do
+    else:
+        assert d["b_eff_at_t_r"] < 0.5 * d["abs_Delta_bound"] and r.measured_s == pytest.approx(40.0, abs=1e-3)
+
+
+def test_eq32_closed_loop_fails_for_broken_laws(quavctl: Any) -> None:
+    import dataclasses
+
+    from quav_harness.bounds.closed_loop import simulate_axis
+    from quav_harness.bounds.closed_loop_lyapunov import LYAP_ROUNDOFF_TOL, check_lyapunov_closed_loop
+
+    fast = {"eta0": 20.0, "eta1": 20.0, "eta2": 20.0}
+    good = simulate_axis("phi", 0.2, t_final=1.0, gains=fast, disturbance=0.5)
+    ok = check_lyapunov_closed_loop(good, "good", delta_bound=0.5)
+    assert ok.passed and ok.details["max_V_dot_minus_second_order"] <= LYAP_ROUNDOFF_TOL
+    # the adaptive term with the printed + sign of (19) (positive feedback): a real closed loop
+    plus = simulate_axis("phi", 0.2, t_final=1.0, gains=fast, disturbance=0.5, printed=("eq19_plus_sign",))
+    bad = check_lyapunov_closed_loop(plus, "plus", delta_bound=0.5)
+    assert not bad.passed and bad.details["max_V_dot_minus_second_order"] > 1e-2
+    assert bad.details["fraction_V_dot_le_tol"] < 0.9 and bad.details["k_min"] < 0
+    # the adaptive law with the wrong sign (b_hat integrating -eta |s|), on the recorded run
+    flipped = check_lyapunov_closed_loop(dataclasses.replace(good, b_hat=-good.b_hat), "flip", delta_bound=0.5)
+    assert not flipped.passed and flipped.details["max_V_dot_minus_second_order"] > 1e-2
+    # a bound below the disturbance (|Delta| = 0.5 > b0 = 0.3): the premise of (25) is false
+    low = check_lyapunov_closed_loop(good, "low", delta_bound=0.3)
+    assert not low.passed and low.details["max_V_dot_minus_second_order"] > 1e-4
+    with pytest.raises(ValueError, match="delta_bound > 0"):
+        check_lyapunov_closed_loop(good, "zero", delta_bound=0.0)

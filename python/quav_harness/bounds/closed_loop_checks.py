@@ -31,6 +31,7 @@ __all__ = [
     "closed_loop_e_tol",
     "not_importable_rows",
     "quasi_static_duration",
+    "simulate_adaptive",
 ]
 
 #: Closed loop: |eps| threshold [rad]. s stays within ~2e-5 of 0 (dt = 1e-4, floor 1e-3) and
@@ -71,7 +72,8 @@ def not_importable_rows(names: Sequence[str], reason: str, kind: str) -> list[Ch
     return [
         CheckResult(
             name=n,
-            equation="(16), (10) closed loop" if kind == "closed_loop" else "(20) closed loop",
+            equation={"closed_loop": "(16), (10) closed loop", "lyapunov": "(23)-(32) closed loop"}.get(
+                kind, "(20) closed loop"),
             kind=kind,
             params={},
             predicted_s=math.nan,
@@ -211,6 +213,12 @@ def quasi_static_duration(
     return gk / eta0 * (k1 * math.log(s1 / s2) + k2 * nu / (1 - nu) * float(s2 ** (nu - 1) - s1 ** (nu - 1)))
 
 
+def simulate_adaptive(axis: str, target: float, disturbance: float | Callable[[float], float], t_final: float,
+                      gains: dict[str, float] | None = None) -> AxisTrace:
+    """The run of check 6: ``simulate_axis`` at CL_DT with the disturbance."""
+    return simulate_axis(axis, target, t_final=t_final, dt=CL_DT, gains=gains, disturbance=disturbance)
+
+
 def check_adaptive(
     axis: str,
     target: float,
@@ -221,6 +229,7 @@ def check_adaptive(
     t_final: float,
     gains: dict[str, float] | None = None,
     t_quasi: float | None = None,
+    trace: AxisTrace | None = None,
 ) -> CheckResult:
     """Check 6: with a disturbance, b_hat grows until s is held near zero.
 
@@ -231,9 +240,10 @@ def check_adaptive(
     If s is not held within ``t_final`` and ``t_quasi`` is given, the row instead checks the
     quasi-static model (:func:`quasi_static_duration`) on the slow phase after ``t_quasi``:
     predicted vs measured time for |s| to fall to S_FALL_RATIO of its value, and extrapolates the hold time.
+    ``trace``: that run, already simulated (:func:`simulate_adaptive`), to share it with other rows.
     """
     g = axis_gains(axis, gains)
-    tr = simulate_axis(axis, target, t_final=t_final, dt=CL_DT, gains=gains, disturbance=disturbance)
+    tr = trace if trace is not None else simulate_adaptive(axis, target, disturbance, t_final, gains)
     dt = tr.dt
     gk = tr.e_dot_floor ** (1 - g["alpha"]) / (g["lam"] * g["alpha"])
 

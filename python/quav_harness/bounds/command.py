@@ -14,7 +14,9 @@ Checks (docs/bounds.md states each claim, the tolerance and why):
 3. eq. (32), V_dot <= -k V^(1/2): the equality case is exact, strict cases arrive earlier.
 4. the reaching law of eq. (19) without disturbance, s_dot = -k1 s - k2 sig^nu(s).
 5. the bound C++ ARSMC (``quavctl.AttitudeArsmc``) on eq. (6) without disturbance.
-6. the same with a disturbance: the adaptive gains b_hat of (20).
+6. the same with a disturbance: the adaptive gains b_hat of (20); and along each of these
+   runs eq. (32) itself: V of (23) from the recorded signals, V_dot <= 0 up to the reaching
+   time and the effective k(t) of (31) (:mod:`quav_harness.bounds.closed_loop_lyapunov`).
 
 Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see :mod:`quav_harness.bounds.ode`), checks
 5-6 run the extension's own closed loop, ``quavctl.run_attitude_axis`` (see :mod:`quav_harness.bounds.closed_loop`).
@@ -43,7 +45,9 @@ from .closed_loop_checks import (
     closed_loop_e_tol,
     not_importable_rows,
     quasi_static_duration,
+    simulate_adaptive,
 )
+from .closed_loop_lyapunov import LYAP_ROUNDOFF_TOL, check_lyapunov_closed_loop
 from .formulas import (
     FloatArray,
     ntsm_coincidence_e0,
@@ -70,6 +74,7 @@ __all__ = [
     "CL_EPS_TOL",
     "CL_TIME_TOL_STEPS",
     "LYAPUNOV_CASES",
+    "LYAP_ROUNDOFF_TOL",
     "PRINTED_MISMATCH_MIN",
     "QUASI_STATIC_TOL",
     "REDUCED_REL_TOL",
@@ -78,10 +83,12 @@ __all__ = [
     "CheckResult",
     "HittingTime",
     "LyapunovCase",
+    "adaptive_rows",
     "check_adaptive",
     "check_closed_loop",
     "check_integral_surface",
     "check_lyapunov",
+    "check_lyapunov_closed_loop",
     "check_ntsm",
     "check_reaching",
     "check_calls",
@@ -403,19 +410,32 @@ def _closed_loop_calls() -> list[Callable[[], list[CheckResult]]]:
 
 
 def _adaptive_calls() -> list[Callable[[], list[CheckResult]]]:
-    """Check 6, one call per run (phi: Table 2 adaptation rates, then faster rates eta = 20; psi)."""
+    """Check 6 and eq. (32) along the same run, one call per run (phi: Table 2 adaptation
+    rates, then faster rates eta = 20; psi)."""
     fast = dict(eta0=20.0, eta1=20.0, eta2=20.0)
     one = functools.partial
     return [
-        one(_as_rows, check_adaptive, "phi", 0.2, "phi, Table 2, Delta=0.5", disturbance=0.5, delta_bound=0.5,
+        one(adaptive_rows, "phi", 0.2, "phi, Table 2, Delta=0.5", disturbance=0.5, delta_bound=0.5,
             t_final=40.0, t_quasi=10.0),
-        one(_as_rows, check_adaptive, "phi", 0.2, "phi, eta=20, Delta=0.5", disturbance=0.5, delta_bound=0.5,
+        one(adaptive_rows, "phi", 0.2, "phi, eta=20, Delta=0.5", disturbance=0.5, delta_bound=0.5,
             t_final=10.0, gains=fast),
-        one(_as_rows, check_adaptive, "phi", 0.2, "phi, eta=20, Delta=0.3+0.2sin2t",
+        one(adaptive_rows, "phi", 0.2, "phi, eta=20, Delta=0.3+0.2sin2t",
             disturbance=_sine_disturbance, delta_bound=0.5, t_final=10.0, gains=fast),
-        one(_as_rows, check_adaptive, "psi", math.pi / 6, "psi, eta=20, Delta=-0.3", disturbance=-0.3,
+        one(adaptive_rows, "psi", math.pi / 6, "psi, eta=20, Delta=-0.3", disturbance=-0.3,
             delta_bound=0.3, t_final=15.0, gains=fast),
     ]
+
+
+def adaptive_rows(axis: str, target: float, label: str, *, disturbance: float | Callable[[float], float],
+                  delta_bound: float, t_final: float, gains: dict[str, float] | None = None,
+                  t_quasi: float | None = None) -> list[CheckResult]:
+    """One adaptive run (:func:`simulate_adaptive`), two rows: check 6 (:func:`check_adaptive`)
+    and eq. (32) along it (:func:`check_lyapunov_closed_loop`)."""
+    tr = simulate_adaptive(axis, target, disturbance, t_final, gains)
+    row20 = check_adaptive(axis, target, label, disturbance=disturbance, delta_bound=delta_bound, t_final=t_final,
+                           gains=gains, t_quasi=t_quasi, trace=tr)
+    extra = {k: row20.params[k] for k in ("disturbance", "t_final_s")}
+    return [row20, check_lyapunov_closed_loop(tr, label, delta_bound=delta_bound, params=extra)]
 
 
 def _as_rows(check: Callable[..., CheckResult], *args: Any, **kwargs: Any) -> list[CheckResult]:
@@ -433,10 +453,11 @@ def closed_loop_checks() -> list[CheckResult]:
 
 
 def adaptive_checks() -> list[CheckResult]:
-    """Check 6 (phi: Table 2 adaptation rates, then faster rates eta = 20; psi)."""
+    """Check 6 and eq. (32) along its runs (phi: Table 2 adaptation rates, then faster rates eta = 20; psi)."""
     ok, why = quavctl_available()
     if not ok:
-        return not_importable_rows(["eq20_adaptive[phi]"], why, "adaptive")
+        return (not_importable_rows(["eq20_adaptive[phi]"], why, "adaptive")
+                + not_importable_rows(["eq32_closed_loop[phi]"], why, "lyapunov"))
     return [row for call in _adaptive_calls() for row in call()]
 
 

@@ -21,7 +21,8 @@ class CheckResult:
     ``kind``: ``consistent`` (a corrected/consistent formula: must match), ``printed``
     (the paper's printed eq. (10): informational; ``passed`` means "behaved as expected",
     i.e. mismatch where ``expected_mismatch`` and match where not), ``bound_equality`` /
-    ``bound_strict`` (eq. 32), ``closed_loop`` (check 5), ``adaptive`` (check 6).
+    ``bound_strict`` (eq. 32), ``closed_loop`` (check 5), ``adaptive`` (check 6), ``lyapunov``
+    (eq. 32 along the runs of check 6).
     """
 
     name: str
