@@ -12,7 +12,7 @@
 
 namespace fw {
 using Scalar = QUAV_SCALAR;
-using Controller = quavctl::CascadeController<Scalar>;
+using Controller = quavctl::ArsmcCascadeController<Scalar>;  // the flight build: the ARSMC alone (attitude_loop.hpp)
 using Params = quavctl::CascadeParams<Scalar>;
 using Plant = quavctl::Plant<Scalar>;
 using State = Plant::State;

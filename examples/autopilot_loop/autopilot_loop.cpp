@@ -115,7 +115,7 @@ Result fly(int position_hz, int attitude_hz) {
 
   const quavctl::CascadeParams<T> params = tuned_preset<T>();
   quavctl::PositionTask<T> position_task;
-  quavctl::AttitudeTask<T> attitude_task;
+  quavctl::AttitudeTask<T, quavctl::ArsmcAttitudeLoop<T>> attitude_task;  // the ARSMC alone: no comparison law stored
   Result res;
   if (!position_task.set_params(params).ok() || !attitude_task.set_params(params).ok()) {
     res.finite = false;

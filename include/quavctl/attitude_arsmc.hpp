@@ -113,7 +113,7 @@ class AttitudeArsmc {
   using State = StateVector<T>;
 
   AttitudeArsmc() {
-    fold();
+    fold(VehicleParams<T>{});
     reset();
   }
 
@@ -134,9 +134,8 @@ class AttitudeArsmc {
     f.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
     p_ = p;
-    model_ = model;
-    f_ = f;
-    fold();
+    printed_ = f;
+    fold(model);
     reset();
     return true;
   }
@@ -204,7 +203,7 @@ class AttitudeArsmc {
 
     for (int i = 0; i < 3; ++i) {
       const ArsmcAxisParams<T>& a = p_.axis[i];
-      const Axis& c = c_[i];
+      const Axis& c = folded_[i];
       const T rate = x[idx::rate + i];
       T e = x[idx::att + i] - ref.angle[i];
       if (i == 2) e = wrap_pi(e);  // yaw error the short way round
@@ -216,22 +215,22 @@ class AttitudeArsmc {
       const T pw = aed > T(0) ? std::pow(aed, a.alpha - T(1)) : T(0);
       const T sig_a = sg * (aed * pw);
       const T sig_2ma = pw > T(0) ? sg * (aed / pw) : T(0);
-      const T eps = printed(f_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;
+      const T eps = printed(printed_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;
       if (!initialized_) rates.sigma[i] = -eps / c.sigma0_div;  // eq. (13); (14) as printed: omega^2
       const T s = eps + a.omega * rates.sigma[i];
       const T sig_eps = c.beta_half ? sgn(eps) * std::sqrt(std::abs(eps)) : sig(eps, a.beta);
-      T gfl;  // floored |e_dot|^(1-alpha)
+      T pow_1ma;  // |e_dot|^(1-alpha), floored at e_dot_floor
       if (aed < p_.e_dot_floor) {
         out.flags |= (flag::kEdotFloorPhi << i);
-        gfl = c.floor_pow;
+        pow_1ma = c.floor_pow;
       } else {
-        gfl = T(1) / pw;
+        pow_1ma = T(1) / pw;
       }
       const T drag = c.drag * rate;
-      const T u_eq = c.gain * (-sig_2ma - gfl * a.omega * sig_eps) + drag + c.inertia * ref.accel[i];
+      const T u_eq = c.gain * (-sig_2ma - pow_1ma * a.omega * sig_eps) + drag + c.inertia * ref.accel[i];
       const T bound = b_hat_(i, 0) + b_hat_(i, 1) * std::abs(e) + b_hat_(i, 2) * aed;
       const T adapt = c.adapt * bound * sgn(s);
-      const T u_sw = -c.gain * gfl * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
+      const T u_sw = -c.gain * pow_1ma * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
       out.torque[i] = u_eq + u_sw;
       out.e[i] = e;
       out.e_dot[i] = ed;
@@ -290,7 +289,7 @@ class AttitudeArsmc {
   /// The NTSM surface eps of eq. (9) (or its printed form) for axis i.
   T surface(int i, T e, T ed) const noexcept {
     const ArsmcAxisParams<T>& a = p_.axis[i];
-    return printed(f_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lambda * sig(ed, a.alpha);
+    return printed(printed_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lambda * sig(ed, a.alpha);
   }
 
  private:
@@ -304,25 +303,25 @@ class AttitudeArsmc {
     T sigma0_div = T(1);  ///< omega (eq. 13) or omega^2 (printed 14)
     bool beta_half = false;  ///< beta = 1/2: sig^beta by sqrt
   };
-  void fold() noexcept {
-    const Vec3 kd = model_.rot_drag_gain();
+  /// The vehicle enters only here: the controller keeps the folded J_i and drag terms.
+  void fold(const VehicleParams<T>& model) noexcept {
+    const Vec3 kd = model.rot_drag_gain();
     for (int i = 0; i < 3; ++i) {
       const ArsmcAxisParams<T>& a = p_.axis[i];
-      Axis& c = c_[i];
-      c.inertia = model_.inertia[i];
+      Axis& c = folded_[i];
+      c.inertia = model.inertia[i];
       c.gain = c.inertia / (a.lambda * a.alpha);
       c.floor_pow = std::pow(p_.e_dot_floor, T(1) - a.alpha);
-      c.drag = printed(f_.eq18_drag_plus) ? model_.arm_length * model_.rot_drag[i] : -kd[i];
-      c.adapt = (printed(f_.eq19_plus_sign) ? T(1) : T(-1)) * (printed(f_.eq19_no_inertia) ? T(1) : c.inertia);
-      c.sigma0_div = printed(f_.sigma0_stray_omega) ? a.omega * a.omega : a.omega;
+      c.drag = printed(printed_.eq18_drag_plus) ? model.arm_length * model.rot_drag[i] : -kd[i];
+      c.adapt = (printed(printed_.eq19_plus_sign) ? T(1) : T(-1)) * (printed(printed_.eq19_no_inertia) ? T(1) : c.inertia);
+      c.sigma0_div = printed(printed_.sigma0_stray_omega) ? a.omega * a.omega : a.omega;
       c.beta_half = a.beta == T(0.5);
     }
   }
 
   ArsmcParams<T> p_{};
-  VehicleParams<T> model_{};
-  PrintedForms f_{};
-  Axis c_[3] = {};
+  PrintedForms printed_{};
+  Axis folded_[3] = {};
   Vec3 sigma_ = Vec3::Zero();
   Mat3 b_hat_ = Mat3::Zero();
   bool initialized_ = false;

@@ -11,6 +11,8 @@
 //      (psi_d from the reference, or through a TD when td_on_yaw; the TD's input is
 //      unwrapped, so a +-pi wrap of psi_d does not reach it as a 2 pi step)
 //   -> attitude law: ARSMC (9)-(21), or the comparison SMC / backstepping SMC
+//      (attitude_loop.hpp: the template parameter Loop; SelectableAttitudeLoop picks one
+//      at run time, ArsmcAttitudeLoop stores only the ARSMC: ArsmcCascadeController)
 //   -> U2, U3, U4.
 // TDs follow "use, then advance": the reference used at time t is the TD state at
 // t, and the TD then integrates its input over [t, t + dt]. A TD starts at its
@@ -41,6 +43,7 @@
 #include "quavctl/actuator_limits.hpp"
 #include "quavctl/attitude_arsmc.hpp"
 #include "quavctl/attitude_bsmc.hpp"
+#include "quavctl/attitude_loop.hpp"
 #include "quavctl/attitude_smc.hpp"
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/desired_attitude.hpp"
@@ -56,9 +59,6 @@
 #include "quavctl/math.hpp"
 
 namespace quavctl {
-
-/// Which law closes the attitude loop.
-enum class AttitudeLaw : int { kArsmc = 0, kSmc = 1, kBsmc = 2 };
 
 template <class T>
 struct CascadeParams {
@@ -132,17 +132,19 @@ struct CascadeOutput {
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
 
-template <class T>
+/// The cascade. `Loop` is the attitude law (attitude_loop.hpp): by default any of the three,
+/// chosen by CascadeParams::attitude_law; ArsmcAttitudeLoop<T> stores only the ARSMC.
+template <class T, class Loop = SelectableAttitudeLoop<T>>
 class CascadeController {
  public:
   using State = StateVector<T>;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 
-  CascadeController() {
-    ValidationReport r;
-    apply(CascadeParams<T>{}, r);
-  }
+  /// The default parameters (Tables 1 and 2): every member starts as set_params() with
+  /// CascadeParams<T>{} leaves it (tests/cpp/test_cascade.cpp checks it), so construction
+  /// holds no report or parameter copy on the caller's stack.
+  CascadeController() noexcept = default;
 
   /// Validate and apply; invalid parameters leave the controller as it was.
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
@@ -155,6 +157,7 @@ class CascadeController {
   bool set_params_into(ValidationReport& r, const CascadeParams<T>& p) noexcept {
     const std::size_t before = r.size() + r.dropped();
     p.validate_into(r);
+    validate_attitude_law<Loop>(r, p.attitude_law);
     if (r.size() + r.dropped() != before) return false;
     apply(p, r);
     return true;
@@ -164,7 +167,7 @@ class CascadeController {
   /// Back to the initial estimates; TDs and sigma re-initialize on the next step.
   void reset() noexcept {
     asmc_.reset();
-    arsmc_.reset();
+    loop_.reset();
     for (auto& td : td_pos_) td.reset();
     for (auto& td : td_att_) td.reset();
     pending_ = false;
@@ -216,11 +219,7 @@ class CascadeController {
       ar.accel[2] = ref.psi_ddot;
     }
 
-    switch (p_.attitude_law) {
-      case AttitudeLaw::kSmc: smc_.step_into(x, ar, dt, out.attitude); break;
-      case AttitudeLaw::kBsmc: bsmc_.step_into(x, ar, dt, out.attitude); break;
-      default: arsmc_.compute_into(x, ar, dt, out.attitude, att_rates_, false); break;
-    }
+    loop_.compute_into(x, ar, dt, out.attitude, att_rates_, false);
 
     // limits and mixing
     out.u << out.command.u1, out.attitude.torque;
@@ -273,16 +272,7 @@ class CascadeController {
     std::uint32_t fl = 0;
     const bool pos_sat = (pending_sat_ & flag::kSatU1) || (pending_sat_ & flag::kTiltLimit);
     fl |= asmc_.integrate(pos_rates_, dt, pos_sat ? p_.windup_scale : T(1));
-    if (p_.attitude_law == AttitudeLaw::kArsmc) {
-      Vec3 scale;
-      std::uint32_t reseat = 0;
-      for (int i = 0; i < 3; ++i) {
-        const bool limited = (pending_sat_ & (flag::kSatU2 << i)) != 0;
-        scale[i] = limited ? p_.windup_scale : T(1);
-        if (limited) reseat |= 1u << i;
-      }
-      fl |= arsmc_.integrate(att_rates_, dt, scale, reseat);
-    }
+    fl |= loop_.integrate(att_rates_, dt, pending_sat_, p_.windup_scale);
     if (p_.td_on_position)
       for (int i = 0; i < 3; ++i) td_pos_[i].commit(pos_next[i], dt);
     td_att_[0].commit(att_next[0], dt);
@@ -309,9 +299,7 @@ class CascadeController {
   void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
     p_ = p;
     asmc_.set_params_into(r, p.asmc, p.model, p.printed);
-    arsmc_.set_params_into(r, p.arsmc, p.model, p.printed);
-    smc_.set_params_into(r, p.smc, p.model);
-    bsmc_.set_params_into(r, p.bsmc, p.model);
+    loop_.set_params_into(r, p.attitude_law, p.arsmc, p.smc, p.bsmc, p.model, p.printed);
     mixer_.set_params_into(r, p.mixer, p.model.arm_length);
     for (auto& td : td_pos_) td.set_params_into(r, p.td, p.printed);
     for (auto& td : td_att_) td.set_params_into(r, p.td, p.printed);
@@ -344,16 +332,14 @@ class CascadeController {
 
   CascadeParams<T> p_{};
   PositionAsmc<T> asmc_{};
-  AttitudeArsmc<T> arsmc_{};
-  AttitudeSmc<T> smc_{};
-  AttitudeBsmc<T> bsmc_{};
+  Loop loop_{};
   MotorMixer<T> mixer_{};
   TrackingDifferentiator<T> td_pos_[3];
   TrackingDifferentiator<T> td_att_[3];
   // the last output() and what update() needs of it
   CascadeOutput<T> out_{};
   typename PositionAsmc<T>::Rates pos_rates_{};
-  typename AttitudeArsmc<T>::Rates att_rates_{};
+  typename Loop::Rates att_rates_{};
   Vec3 pending_p_ = Vec3::Zero();
   T pending_psi_ = T(0), pending_dt_ = T(0);
   T yaw_in_ = T(0);  ///< the last (unwrapped) psi_d fed to the yaw TD
@@ -365,6 +351,11 @@ using CascadeParamsd = CascadeParams<double>;
 using CascadeParamsf = CascadeParams<float>;
 using CascadeControllerd = CascadeController<double>;
 using CascadeControllerf = CascadeController<float>;
+/// The cascade with the ARSMC only (no comparison laws stored): the flight build's.
+template <class T>
+using ArsmcCascadeController = CascadeController<T, ArsmcAttitudeLoop<T>>;
+using ArsmcCascadeControllerd = ArsmcCascadeController<double>;
+using ArsmcCascadeControllerf = ArsmcCascadeController<float>;
 using Referenced = Reference<double>;
 using Referencef = Reference<float>;
 

@@ -40,7 +40,8 @@ class MemorylessAttitudeLaw {
     model.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
     p_ = p;
-    model_ = model;
+    inertia_ = model.inertia;
+    drag_gain_ = model.rot_drag_gain();
     return true;
   }
   const Params& params() const noexcept { return p_; }
@@ -60,10 +61,9 @@ class MemorylessAttitudeLaw {
     out.e = x.template segment<3>(idx::att) - ref.angle;
     out.e[2] = wrap_pi(out.e[2]);  // yaw error the short way round
     out.e_dot = rate - ref.rate;
-    const Vec3 kd = model_.rot_drag_gain();
     for (int i = 0; i < 3; ++i) {
       const T acc = Law::axis(p_, i, out.e[i], out.e_dot[i], ref.accel[i], out.s[i]);
-      out.torque[i] = model_.inertia[i] * acc - kd[i] * rate[i];
+      out.torque[i] = inertia_[i] * acc - drag_gain_[i] * rate[i];
     }
     if (!all_finite(out.torque)) {
       out.flags |= flag::kNonFiniteOutput;
@@ -73,7 +73,9 @@ class MemorylessAttitudeLaw {
 
  private:
   Params p_{};
-  VehicleParams<T> model_{};
+  // of the nominal vehicle, only what the law uses
+  Vec3 inertia_ = VehicleParams<T>{}.inertia;           ///< J_i
+  Vec3 drag_gain_ = VehicleParams<T>{}.rot_drag_gain();  ///< sd d k_i of the drag torque, which the law cancels
 };
 
 }  // namespace quavctl

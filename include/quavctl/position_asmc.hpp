@@ -124,8 +124,9 @@ class PositionAsmc {
     f.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
     p_ = p;
-    model_ = model;
-    f_ = f;
+    gravity_ = model.gravity;
+    trans_drag_ = model.trans_drag;
+    printed_ = f;
     reset();
     return true;
   }
@@ -163,7 +164,7 @@ class PositionAsmc {
     out.flags = check_inputs ? input_faults(x, ref, dt) : 0u;
     if (out.flags) {
       rates = Rates{};
-      out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
+      out.force = Vec3(T(0), T(0), m_hat_ * gravity_);
       out.s.setZero();
       out.virtual_input.setZero();
       return;
@@ -173,30 +174,30 @@ class PositionAsmc {
     const Vec3 e = pos - ref.p;
     const Vec3 ed = vel - ref.v;
     const Vec3 s = ed + p_.r.cwiseProduct(e);
-    const Vec3& kgain = printed(f_.asmc_k_for_r) ? model_.trans_drag : p_.r;
+    const Vec3& kgain = printed(printed_.asmc_k_for_r) ? trans_drag_ : p_.r;
     Vec3 u_virtual = ref.a - kgain.cwiseProduct(ed) - p_.c1 * s;
-    u_virtual[2] += model_.gravity;
+    u_virtual[2] += gravity_;
     const Vec3 ua = m_hat_ * u_virtual - delta_hat_;
-    out.force = ua + model_.trans_drag.cwiseProduct(vel);
+    out.force = ua + trans_drag_.cwiseProduct(vel);
     out.s = s;
     out.virtual_input = u_virtual;
     if (!all_finite(out.force)) {
       out.flags |= flag::kNonFiniteOutput;
-      out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
+      out.force = Vec3(T(0), T(0), m_hat_ * gravity_);
       rates = Rates{};
       return;
     }
     // adaptive laws (38) in the form (47) requires, with optional leakage
     Vec3 drive = s;
-    if (printed(f_.eq38_xy_swap)) std::swap(drive[0], drive[1]);
-    if (printed(f_.eq38_abs_s)) drive = drive.cwiseAbs();
+    if (printed(printed_.eq38_xy_swap)) std::swap(drive[0], drive[1]);
+    if (printed(printed_.eq38_abs_s)) drive = drive.cwiseAbs();
     const T k = p_.scale_rates_by_mass ? m_hat_ / p_.m_hat0 : T(1);
     rates.delta_hat_dot = k * p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
     rates.m_hat_dot = -k * p_.beta2[2] * s[2] * u_virtual[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
     // the step must leave finite estimates: overflow here is a fault, not a new state
     if (!is_finite(m_hat_ + dt * rates.m_hat_dot) || !all_finite(delta_hat_ + dt * rates.delta_hat_dot)) {
       out.flags |= flag::kNonFiniteOutput;
-      out.force = Vec3(T(0), T(0), m_hat_ * model_.gravity);
+      out.force = Vec3(T(0), T(0), m_hat_ * gravity_);
       rates = Rates{};
     }
   }
@@ -230,8 +231,10 @@ class PositionAsmc {
 
  private:
   AsmcParams<T> p_{};
-  VehicleParams<T> model_{};
-  PrintedForms f_{};
+  // of the nominal vehicle, only what the law uses
+  T gravity_ = VehicleParams<T>{}.gravity;          ///< g
+  Vec3 trans_drag_ = VehicleParams<T>{}.trans_drag;  ///< k_x, k_y, k_z
+  PrintedForms printed_{};
   T m_hat_ = T(2);
   Vec3 delta_hat_ = Vec3::Zero();
 };

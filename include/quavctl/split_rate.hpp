@@ -76,10 +76,7 @@ class PositionTask {
  public:
   using State = StateVector<T>;
 
-  PositionTask() {
-    ValidationReport r;
-    apply(CascadeParams<T>{}, r);
-  }
+  PositionTask() noexcept = default;  ///< as set_params(CascadeParams<T>{}) leaves it (tested)
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
     ValidationReport r = validate_split_rate(p);
     if (r.ok()) apply(p, r);
@@ -150,25 +147,24 @@ class PositionTask {
   PositionAsmc<T> asmc_{};
 };
 
-template <class T>
+/// `Loop`: the attitude law, as in CascadeController (attitude_loop.hpp).
+template <class T, class Loop = SelectableAttitudeLoop<T>>
 class AttitudeTask {
  public:
   using State = StateVector<T>;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 
-  AttitudeTask() {
-    ValidationReport r;
-    apply(CascadeParams<T>{}, r);
-  }
+  AttitudeTask() noexcept = default;  ///< as set_params(CascadeParams<T>{}) leaves it (tested)
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
     ValidationReport r = validate_split_rate(p);
+    validate_attitude_law<Loop>(r, p.attitude_law);
     if (r.ok()) apply(p, r);
     return r;
   }
   const CascadeParams<T>& params() const noexcept { return p_; }
   void reset() noexcept {
-    arsmc_.reset();
+    loop_.reset();
     for (auto& td : td_) td.reset();
   }
 
@@ -189,12 +185,8 @@ class AttitudeTask {
       ar.rate[2] = cmd.psi_dot;
       ar.accel[2] = cmd.psi_ddot;
     }
-    typename AttitudeArsmc<T>::Rates rates;
-    switch (p_.attitude_law) {
-      case AttitudeLaw::kSmc: out.attitude = smc_.step(x, ar, dt); break;
-      case AttitudeLaw::kBsmc: out.attitude = bsmc_.step(x, ar, dt); break;
-      default: out.attitude = arsmc_.compute(x, ar, dt, rates); break;
-    }
+    typename Loop::Rates rates;
+    loop_.compute_into(x, ar, dt, out.attitude, rates, true);
     out.u << cmd.u1, out.attitude.torque;
     out.u_unlimited = out.u;
     const std::uint32_t sat_flags = p_.actuator.apply(out.u) & ~flag::kSatU1;  // U1: the position task's
@@ -211,16 +203,7 @@ class AttitudeTask {
       out.flags |= flag::kNonFiniteOutput;
       return safe(out, cmd);
     }
-    if (p_.attitude_law == AttitudeLaw::kArsmc) {
-      Vec3 scale;
-      std::uint32_t reseat = 0;
-      for (int i = 0; i < 3; ++i) {
-        const bool limited = (sat_flags & (flag::kSatU2 << i)) != 0;
-        scale[i] = limited ? p_.windup_scale : T(1);
-        if (limited) reseat |= 1u << i;
-      }
-      out.flags |= arsmc_.integrate(rates, dt, scale, reseat);
-    }
+    out.flags |= loop_.integrate(rates, dt, sat_flags, p_.windup_scale);
     for (int i = 0; i < 3; ++i) td_[i] = next[i];
     return out;
   }
@@ -228,9 +211,7 @@ class AttitudeTask {
  private:
   void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {  // p valid: r stays as it was
     p_ = p;
-    arsmc_.set_params_into(r, p.arsmc, p.model, p.printed);
-    smc_.set_params_into(r, p.smc, p.model);
-    bsmc_.set_params_into(r, p.bsmc, p.model);
+    loop_.set_params_into(r, p.attitude_law, p.arsmc, p.smc, p.bsmc, p.model, p.printed);
     for (auto& td : td_) td.set_params_into(r, p.td, p.printed);
     reset();
   }
@@ -253,9 +234,7 @@ class AttitudeTask {
   }
 
   CascadeParams<T> p_{};
-  AttitudeArsmc<T> arsmc_{};
-  AttitudeSmc<T> smc_{};
-  AttitudeBsmc<T> bsmc_{};
+  Loop loop_{};
   TrackingDifferentiator<T> td_[3];
 };
 

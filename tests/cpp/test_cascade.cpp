@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "test_common.hpp"
 
@@ -392,3 +393,80 @@ TYPED_TEST(CascadeTest, YawTdTakesTheReferenceUnwrapped) {
   EXPECT_GT(prev, pi) << "the TD's yaw went on past pi";
 }
 
+
+// ArsmcCascadeController (attitude_loop.hpp): the cascade that stores the ARSMC only flies
+// exactly the selectable cascade's ARSMC, with limits, mixer and anti-windup on, and refuses
+// the comparison laws by name.
+TYPED_TEST(CascadeTest, ArsmcOnlyCascadeFliesTheSameBitsAndStoresLess) {
+  using T = TypeParam;
+  static_assert(sizeof(ArsmcCascadeController<T>) + 2 * sizeof(AttitudeSmc<T>) <= sizeof(CascadeController<T>),
+                "the ARSMC-only cascade stores no comparison law");
+  CascadeParams<T> p;
+  p.actuator.enabled = true;
+  p.actuator.torque_max << T(0.05), T(0.05), T(0.005);  // the yaw step needs more: U4 and its re-seat bind
+  p.mixer.enabled = true;
+  p.windup_scale = T(0.5);
+  p.td_on_yaw = true;
+  CascadeController<T> all;
+  ArsmcCascadeController<T> lean;
+  ASSERT_TRUE(all.set_params(p).ok());
+  ASSERT_TRUE(lean.set_params(p).ok());
+  Plant<T> plant;
+  typename TestFixture::State x = TestFixture::rest_at(case1_reference(T(0)).p, T(0));
+  const T dt = T(1e-3);
+  std::uint32_t seen = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const T t = T(k) * dt;
+    const auto& a = all.step(x, case1_reference(t), dt);
+    const auto& b = lean.step(x, case1_reference(t), dt);
+    ASSERT_EQ(a.u, b.u) << k;
+    ASSERT_EQ(a.flags, b.flags) << k;
+    ASSERT_EQ(a.attitude.sigma, b.attitude.sigma) << k;
+    ASSERT_EQ(a.attitude.b_hat, b.attitude.b_hat) << k;
+    seen |= a.flags;
+    x = plant.rk4_step(x, a.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
+  EXPECT_TRUE(seen & flag::kSatU4) << "the torque limit never bound: the anti-windup path went untested; flags " << seen;
+  // it still flies: 0.0133 m from the reference at 3 s (float and double)
+  EXPECT_LT(double((x.template segment<3>(idx::pos) - case1_reference(T(3)).p).norm()), 0.02);
+
+  // a comparison law: an issue naming attitude_law, and the controller keeps its parameters
+  CascadeParams<T> smc = p;
+  smc.attitude_law = AttitudeLaw::kSmc;
+  const ValidationReport r = lean.set_params(smc);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "attitude_law");
+  EXPECT_NE(std::string(r[0].range).find("ARSMC only"), std::string::npos) << r[0].range;
+  EXPECT_EQ(lean.params().attitude_law, AttitudeLaw::kArsmc);
+  EXPECT_TRUE(all.set_params(smc).ok());
+}
+
+// A default-constructed controller is the one set_params(CascadeParams<T>{}) makes (its
+// constructor holds no report or parameter copy on the stack), for both attitude loops.
+template <class Controller, class T>
+void expect_default_is_set_params_of_defaults() {
+  Controller fresh;
+  Controller set;
+  ASSERT_TRUE(set.set_params(CascadeParams<T>{}).ok());
+  Plant<T> plant;
+  typename Plant<T>::State x = Plant<T>::State::Zero();
+  x.template segment<3>(idx::pos) = case1_reference(T(0)).p;
+  x[idx::phi] = T(0.1);  // off the reference: every state moves
+  const T dt = T(1e-3);
+  for (int k = 0; k < 2000; ++k) {
+    const auto& a = fresh.step(x, case1_reference(T(k) * dt), dt);
+    const auto& b = set.step(x, case1_reference(T(k) * dt), dt);
+    ASSERT_EQ(a.u, b.u) << k;
+    ASSERT_EQ(a.flags, b.flags) << k;
+    ASSERT_EQ(a.position.m_hat, b.position.m_hat) << k;
+    ASSERT_EQ(a.attitude.b_hat, b.attitude.b_hat) << k;
+    ASSERT_EQ(a.attitude_ref.accel, b.attitude_ref.accel) << k;
+    x = plant.rk4_step(x, a.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
+}
+
+TYPED_TEST(CascadeTest, DefaultConstructedIsSetParamsOfTheDefaults) {
+  using T = TypeParam;
+  expect_default_is_set_params_of_defaults<CascadeController<T>, T>();
+  expect_default_is_set_params_of_defaults<ArsmcCascadeController<T>, T>();
+}

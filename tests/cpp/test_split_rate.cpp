@@ -62,9 +62,11 @@ TYPED_TEST(SplitRateTest, SameOutputAsTheCascadeAtOneRate) {
   CascadeController<T> cascade;
   PositionTask<T> pos;
   AttitudeTask<T> att;
+  AttitudeTask<T, ArsmcAttitudeLoop<T>> att_arsmc;  // the ARSMC alone (attitude_loop.hpp)
   ASSERT_TRUE(cascade.set_params(p).ok());
   ASSERT_TRUE(pos.set_params(p).ok());
   ASSERT_TRUE(att.set_params(p).ok());
+  ASSERT_TRUE(att_arsmc.set_params(p).ok());
   const sim::Trajectory<T> traj = sim::Trajectory<T>::case1();
   Plant<T> plant;
   typename Plant<T>::State x = Plant<T>::State::Zero();
@@ -74,12 +76,39 @@ TYPED_TEST(SplitRateTest, SameOutputAsTheCascadeAtOneRate) {
   for (int k = 0; k < 3000; ++k) {
     const Reference<T> ref = traj(T(k) * dt);
     const CascadeOutput<T> c = cascade.step(x, ref, dt);
-    const AttitudeTaskOutput<T> a = att.step(x, pos.step(x, ref, dt).command, dt);
+    const AttitudeCommand<T> cmd = pos.step(x, ref, dt).command;
+    const AttitudeTaskOutput<T> a = att.step(x, cmd, dt);
     for (int i = 0; i < 4; ++i) ASSERT_EQ(a.u[i], c.u[i]) << "step " << k << " channel " << i;
+    ASSERT_EQ(att_arsmc.step(x, cmd, dt).u, a.u) << "step " << k;
     seen |= c.flags;
     x = plant.rk4_step(x, c.u, T(2), Plant<T>::Disturbance::Zero(), dt);
   }
   EXPECT_TRUE(seen & (flag::kSatU2 | flag::kSatU4));  // the limits were active at some point
+}
+
+// Default-constructed tasks are the ones set_params(CascadeParams<T>{}) makes.
+TYPED_TEST(SplitRateTest, DefaultConstructedTasksAreSetParamsOfTheDefaults) {
+  using T = TypeParam;
+  PositionTask<T> pos_fresh, pos_set;
+  AttitudeTask<T> att_fresh, att_set;
+  ASSERT_TRUE(pos_set.set_params(CascadeParams<T>{}).ok());
+  ASSERT_TRUE(att_set.set_params(CascadeParams<T>{}).ok());
+  const sim::Trajectory<T> traj = sim::Trajectory<T>::case1();
+  Plant<T> plant;
+  typename Plant<T>::State x = Plant<T>::State::Zero();
+  x.template segment<3>(idx::pos) = traj(T(0)).p;
+  x[idx::phi] = T(0.1);
+  const T dt = T(2e-3);
+  for (int k = 0; k < 1000; ++k) {
+    const Reference<T> ref = traj(T(k) * dt);
+    const PositionTaskOutput<T> pa = pos_fresh.step(x, ref, dt), pb = pos_set.step(x, ref, dt);
+    ASSERT_EQ(pa.command.u1, pb.command.u1) << k;
+    ASSERT_EQ(pa.command.phi_d, pb.command.phi_d) << k;
+    const AttitudeTaskOutput<T> a = att_fresh.step(x, pa.command, dt), b = att_set.step(x, pb.command, dt);
+    ASSERT_EQ(a.u, b.u) << k;
+    ASSERT_EQ(a.attitude.b_hat, b.attitude.b_hat) << k;
+    x = plant.rk4_step(x, a.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
 }
 
 // Position at 100 Hz, attitude at 500 Hz: within 20 % of the single-rate run at 500 Hz,
@@ -129,4 +158,10 @@ TYPED_TEST(SplitRateTest, FaultsGiveTheSafeOutputAndKeepTheState) {
   p.td_on_position = true;
   EXPECT_FALSE(pos.set_params(p).ok());
   EXPECT_FALSE(att.set_params(p).ok());
+  p.td_on_position = false;
+  p.attitude_law = AttitudeLaw::kBsmc;  // the ARSMC-only task refuses a comparison law, by name
+  const ValidationReport r = AttitudeTask<T, ArsmcAttitudeLoop<T>>().set_params(p);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "attitude_law");
+  EXPECT_TRUE(att.set_params(p).ok());
 }
