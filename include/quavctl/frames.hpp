@@ -216,9 +216,10 @@ inline EulerRates<T> euler_rates_from_body(const Vec3<T>& eta, const Vec3<T>& w,
 template <class T>
 inline Vec3<T> body_rates_matrix_dot_times(const Vec3<T>& eta, const Vec3<T>& eta_dot) noexcept {
   const T cph = std::cos(eta[0]), sph = std::sin(eta[0]), cth = std::cos(eta[1]), sth = std::sin(eta[1]);
-  const T pd = eta_dot[0], td = eta_dot[1], sd = eta_dot[2];
-  return Vec3<T>(-cth * td * sd, -sph * pd * td + (cph * cth * pd - sph * sth * td) * sd,
-                 -cph * pd * td - (sph * cth * pd + cph * sth * td) * sd);
+  const T phi_dot = eta_dot[0], theta_dot = eta_dot[1], psi_dot = eta_dot[2];
+  return Vec3<T>(-cth * theta_dot * psi_dot,
+                 -sph * phi_dot * theta_dot + (cph * cth * phi_dot - sph * sth * theta_dot) * psi_dot,
+                 -cph * phi_dot * theta_dot - (sph * cth * phi_dot + cph * sth * theta_dot) * psi_dot);
 }
 
 }  // namespace frames

@@ -76,11 +76,11 @@ class HoverThrustEstimator {
   const HoverThrustParams<T>& params() const noexcept { return p_; }
 
   void reset() noexcept {
-    th_ = p_.hover_thrust0;
+    hover_thrust_ = p_.hover_thrust0;
     P_ = p_.std0 * p_.std0;
   }
 
-  T hover_thrust() const noexcept { return th_; }
+  T hover_thrust() const noexcept { return hover_thrust_; }
   T stddev() const noexcept { return std::sqrt(P_); }
 
   /// Predict over dt, then fuse a_z measured for the vertical thrust t_z. Returns
@@ -90,15 +90,15 @@ class HoverThrustEstimator {
     if (!(std::isfinite(a_z) && std::isfinite(t_z) && std::isfinite(dt) && dt > T(0) && std::isfinite(g) && g > T(0)))
       return kSkipped;
     P_ += p_.process_std * p_.process_std * dt;
-    const T H = -g * t_z / (th_ * th_);
+    const T H = -g * t_z / (hover_thrust_ * hover_thrust_);
     const T S = H * P_ * H + p_.accel_std * p_.accel_std;
-    const T y = a_z - (g * t_z / th_ - g);
+    const T y = a_z - (g * t_z / hover_thrust_ - g);
     if (y * y > p_.gate * p_.gate * S) return kGated;
     const T K = P_ * H / S;
-    const T th = th_ + K * y;
+    const T th = hover_thrust_ + K * y;
     std::uint32_t f = 0;
-    th_ = sat(th, p_.th_min, p_.th_max);
-    if (th_ != th) f |= kClamped;
+    hover_thrust_ = sat(th, p_.th_min, p_.th_max);
+    if (hover_thrust_ != th) f |= kClamped;
     P_ = (T(1) - K * H) * P_;
     const T p_min = T(1e-6) * p_.th_max * p_.th_max;  // keeps P > 0 in float
     if (!(P_ > p_min)) P_ = p_min;
@@ -107,7 +107,7 @@ class HoverThrustEstimator {
 
  private:
   HoverThrustParams<T> p_{};
-  T th_ = T(2 * 9.8);
+  T hover_thrust_ = T(2 * 9.8);
   T P_ = T(4);
 };
 
