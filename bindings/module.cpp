@@ -81,4 +81,5 @@ PYBIND11_MODULE(_core, m) {
   bind_pid(m);
   bind_sim(m);
   bind_axis_run(m);
+  bind_io(m);
 }

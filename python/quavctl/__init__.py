@@ -5,7 +5,7 @@ The C++ library (include/quavctl) in double precision, from the extension module
 :class:`ParamError`, a ``ValueError``), the plant of eq. (4), the control loops and
 the cascade of Fig. 1, and the closed-loop simulator (:func:`simulate`, and
 :func:`simulate_batch` for many flights on a C++ thread pool; :func:`run_attitude_axis`, the
-single-axis ARSMC loop of the bounds checks).
+single-axis ARSMC loop of the bounds checks; :func:`write_csv`, a recording as CSV text).
 """
 
 from quavctl._core import (
@@ -66,6 +66,7 @@ from quavctl._core import (
     flag,
     run_attitude_axis,
     simulate,
+    write_csv,
     __version__,
 )
 from quavctl.batch import simulate_batch
@@ -119,6 +120,7 @@ __all__ = [
     "flag",
     "run_attitude_axis",
     "simulate",
+    "write_csv",
     "simulate_batch",
     "__version__",
     "ControllerKind",

@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'run_attitude_axis', 'simulate']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'run_attitude_axis', 'simulate', 'write_csv']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -3359,5 +3359,9 @@ def run_attitude_axis(params: ArsmcParams, vehicle: VehicleParams, axis: typing.
 def simulate(config: SimConfig) -> SimResult:
     """
     Validate config and run the flight, releasing the GIL while the C++ loop runs (threads can fly in parallel). ParamError (a ValueError) listing every issue with its dotted name if config is invalid.
+    """
+def write_csv(path: str, columns: collections.abc.Sequence[str], data: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+    """
+    Write `data` (rows x len(columns)) to `path` as CSV: a header row of the column names, then each row's values as %.9g (nan, inf, -inf as Python writes them), ',' between values; the bytes numpy.savetxt(path, data, fmt='%.9g', delimiter=',', header=..., comments='') writes. The GIL is released while writing; OSError if the file cannot be written.
     """
 __version__: str = '0.1.0'

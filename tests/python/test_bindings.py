@@ -7,6 +7,7 @@ import importlib.metadata
 import math
 import pickle
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -750,3 +751,22 @@ def test_simulate_in_two_threads(default_flight):
         assert r.rows == 10001
         np.testing.assert_array_equal(r.data, serial.data)
     np.testing.assert_array_equal(serial.data, default_flight.data[:10001])
+
+
+def test_write_csv_writes_the_bytes_of_savetxt(tmp_path: Path) -> None:
+    rng = np.random.default_rng(3)
+    data = rng.standard_normal((500, 7)) * 10.0 ** rng.integers(-12, 12, (500, 7))
+    data[0, :] = [np.nan, np.inf, -np.inf, -0.0, 0.0, 5e-324, 1.7976931348623157e308]
+    data[1, :] = [123456789.0, 1e16, 0.1, -2.5e-7, 1.0, 100.0, 1234567890123.0]
+    cols = ["t", "x", "y", "z", "a", "b", "c"]
+    ref, out = tmp_path / "ref.csv", tmp_path / "out.csv"
+    np.savetxt(ref, data, fmt="%.9g", delimiter=",", header=",".join(cols), comments="")
+    q.write_csv(str(out), cols, data)
+    assert out.read_bytes() == ref.read_bytes()
+    assert not (tmp_path / "out.csv.tmp").exists()
+    q.write_csv(str(out), cols, data[:0])  # no rows: the header alone
+    assert out.read_text() == ",".join(cols) + "\n"
+    with pytest.raises(ValueError, match=r"data of shape \(500, 7\) does not match 6 columns"):
+        q.write_csv(str(out), cols[:6], data)
+    with pytest.raises(OSError, match="no-such-dir"):
+        q.write_csv(str(tmp_path / "no-such-dir" / "x.csv"), cols, data)

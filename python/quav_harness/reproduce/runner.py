@@ -5,7 +5,7 @@ For each (scenario, attitude law) pair, :func:`run_flight` runs
 
 - ``timeseries.csv``: a header row, then one row per recorded sample (1 ms
   grid): every simulator column, then the derived errors of
-  :data:`quav_harness.reproduce.metrics.ERROR_COLUMNS`; ``numpy.savetxt`` with ``%.9g``;
+  :data:`quav_harness.reproduce.metrics.ERROR_COLUMNS`; ``%.9g``, written in C++ (``quavctl.write_csv``);
 - ``metrics.json``: :func:`quav_harness.reproduce.metrics.compute_metrics` plus the run's
   settings (case, controller, scenario, variant, printed forms, dt, ...).
 
@@ -107,14 +107,16 @@ def _configure(flight: Flight) -> Any:
 
 
 def write_timeseries(path: Path, columns: Sequence[str], data: np.ndarray) -> None:
-    """``numpy.savetxt`` with a header row of column names, comma separated, %.9g."""
+    """A header row of column names, then the rows, comma separated, %.9g: the bytes of
+    ``numpy.savetxt`` (tests/python/test_cli.py compares), written by ``quavctl.write_csv`` in
+    C++ without the GIL (savetxt formats in Python: about 1 s a flight, holding the GIL)."""
+    import quavctl
+
     arr = np.asarray(data, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != len(columns):
         raise ValueError(f"data of shape {arr.shape} does not match {len(columns)} columns")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    np.savetxt(tmp, arr, fmt="%.9g", delimiter=",", header=",".join(columns), comments="")
-    os.replace(tmp, path)
+    quavctl.write_csv(str(path), list(columns), arr)
 
 
 def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
