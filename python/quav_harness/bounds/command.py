@@ -14,12 +14,13 @@ Checks (docs/bounds.md states each claim, the tolerance and why):
 3. eq. (32), V_dot <= -k V^(1/2): the equality case is exact, strict cases arrive earlier.
 4. the reaching law of eq. (19) without disturbance, s_dot = -k1 s - k2 sig^nu(s).
 5. the bound C++ ARSMC (``quavctl.AttitudeArsmc``) on eq. (6) without disturbance.
-6. the same with a disturbance: the adaptive gains b_hat of (20); and along each of these
-   runs eq. (32) itself: V of (23) from the recorded signals, V_dot <= 0 up to the reaching
-   time and the effective k(t) of (31) (:mod:`quav_harness.bounds.closed_loop_lyapunov`).
+6. the same with a disturbance: the adaptive gains b_hat of (20).
+7. eq. (32) along each run of 6: V of (23) from the recorded signals, V_dot <= 0 up to the
+   reaching time and the effective k(t) of (31) (:mod:`quav_harness.bounds.closed_loop_lyapunov`;
+   each run's row follows its row of 6).
 
 Checks 1-4 integrate the reduced dynamics with ``solve_ivp`` (see :mod:`quav_harness.bounds.ode`), checks
-5-6 run the extension's own closed loop, ``quavctl.run_attitude_axis`` (see :mod:`quav_harness.bounds.closed_loop`).
+5-7 run the extension's own closed loop, ``quavctl.run_attitude_axis`` (see :mod:`quav_harness.bounds.closed_loop`).
 """
 
 from __future__ import annotations
@@ -462,7 +463,7 @@ def adaptive_checks() -> list[CheckResult]:
 
 
 def check_calls() -> list[Callable[[], list[CheckResult]]]:
-    """The suite as independent calls, in the order of the report (checks 1-6); each returns rows."""
+    """The suite as independent calls, in the order of the report (checks 1-7); each returns rows."""
     if not quavctl_available()[0]:  # the closed-loop groups become their "not importable" rows
         return [reduced_checks, closed_loop_checks, adaptive_checks]
     return [reduced_checks, *_closed_loop_calls(), *_adaptive_calls()]
@@ -473,7 +474,7 @@ def _call(fn: Callable[[], list[CheckResult]]) -> list[CheckResult]:
 
 
 def run_all_checks(jobs: int | None = 1, progress: Callable[[int, int], None] | None = None) -> list[CheckResult]:
-    """Every check of the issue, in order 1-6.
+    """Every check of the issue, in order 1-7 (a row of 7 follows its run's row of 6).
 
     ``jobs`` > 1 runs the calls of :func:`check_calls` in that many processes (the
     reduced dynamics are solved in Python, so threads would share one GIL; the closed loops
