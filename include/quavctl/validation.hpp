@@ -4,7 +4,8 @@
 // the hot loop. A report lists every violated constraint by field name, the
 // allowed range as text, and the offending value. No heap, no exceptions: the
 // field name is copied into a small fixed buffer.
-// Stack: a report is 12 issues of 56 bytes (688 B on x86-64, 680 B on Cortex-M), and a
+// Stack: a report is 10 issues of 56 bytes (576 B on x86-64, 568 B on Cortex-M: with the
+// set_params call tree it stays within 1 KB on every target, docs/embedded.md), and a
 // parameter tree is checked into ONE report: each params struct's validate_into(r, prefix)
 // appends to the caller's report (validate() is its by-value form for the top level), and
 // set_params_into(r, ...) applies through the same report, so set_params holds one report
@@ -26,7 +27,7 @@ struct ParamIssue {
 
 class ValidationReport {
  public:
-  static constexpr std::size_t kCapacity = 12;  ///< stored issues; more are counted (dropped())
+  static constexpr std::size_t kCapacity = 10;  ///< stored issues; more are counted (dropped())
 
   bool ok() const noexcept { return count_ == 0 && dropped_ == 0; }
   std::size_t size() const noexcept { return count_; }

@@ -359,12 +359,18 @@ TYPED_TEST(ValidationTest, AllViolationsReported) {
   p.smc.eta[0] = T(-1);
   p.bsmc.c1[2] = T(0);
   const ValidationReport r = p.validate();
-  EXPECT_EQ(r.size(), 12u) << dump(r);
-  EXPECT_EQ(r.dropped(), 0u);
-  const char* expected[] = {"model.mass",      "model.rot_drag_sign", "asmc.c1",   "asmc.r[0]",
-                            "arsmc.phi.alpha", "arsmc.theta.beta",    "arsmc.psi.nu", "arsmc.psi.k1",
-                            "td.eps",          "uz_min",              "smc.eta[0]", "bsmc.c1[2]"};
-  for (const char* f : expected) EXPECT_GE(find(r, f), 0) << f << " missing in " << dump(r);
+  // twelve violations, in the order validate_into visits them; a report stores kCapacity (10)
+  // and counts the rest, so the last two are counted, not named
+  static_assert(ValidationReport::kCapacity == 10, "the expectations below assume 10 stored issues");
+  EXPECT_EQ(r.size(), 10u) << dump(r);
+  EXPECT_EQ(r.dropped(), 2u);
+  EXPECT_FALSE(r.ok());
+  const char* expected[] = {"model.mass",      "model.rot_drag_sign", "asmc.c1",      "asmc.r[0]",
+                            "arsmc.phi.alpha", "arsmc.theta.beta",    "arsmc.psi.k1", "arsmc.psi.nu",
+                            "smc.eta[0]",      "bsmc.c1[2]"};
+  for (std::size_t i = 0; i < 10; ++i) EXPECT_STREQ(r[i].field, expected[i]) << dump(r);
+  EXPECT_LT(find(r, "td.eps"), 0);  // the 11th and 12th: dropped
+  EXPECT_LT(find(r, "uz_min"), 0);
   EXPECT_STREQ(r[find(r, "arsmc.theta.beta")].range, "(0, 1)");
   EXPECT_EQ(r[find(r, "asmc.r[0]")].value, -1.0);
 }
