@@ -379,6 +379,23 @@ def test_ctrl_c_in_robustness_keeps_the_records_in_order(monkeypatch, tmp_path, 
 
 
 @needs_ext
+def test_ctrl_c_while_robustness_starts_writes_the_empty_study(monkeypatch, tmp_path, capsys) -> None:
+    from quav_harness.studies import robustness
+
+    def open_executor(*_args: Any, **_kw: Any) -> Any:
+        raise KeyboardInterrupt  # before run_study's own handler: the executor is still starting
+
+    monkeypatch.setattr(robustness, "open_executor", open_executor)
+    rc = cli.main(["robustness", "--samples", "3", "--duration", "6", "--no-figures", "--out", str(tmp_path), "-q"])
+    assert rc == 130
+    d = tmp_path / "robustness"
+    doc = json.loads((d / "study.json").read_text())
+    assert doc["interrupted"] is True and doc["flights_done"] == 0
+    assert (d / "summary.md").read_text().startswith("**Interrupted** (Ctrl-C) after 0 of 12")
+    assert "interrupted after 0 of 12 flights" in capsys.readouterr().err
+
+
+@needs_ext
 def test_ctrl_c_in_longflight_writes_the_finished_flight(monkeypatch, tmp_path, capsys) -> None:
     from quav_harness.studies import longflight
 

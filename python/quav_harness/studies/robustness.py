@@ -838,6 +838,8 @@ def run(args: argparse.Namespace) -> int:
     # local threads: at most one per chunk; a LocalCluster: --jobs worker processes (a scheduler: its own workers)
     jobs = resolve_jobs(args.jobs, math.ceil(n / args.chunk) if args.scheduler is None else n)
     interrupted = False
+    records: list[FlightRecord] = []
+    t0 = time.perf_counter()
     try:
         with open_executor(args.scheduler, jobs) as ex:
             if not args.quiet:
@@ -860,6 +862,8 @@ def run(args: argparse.Namespace) -> int:
     except ClusterError as exc:
         print(f"quav-harness robustness: error: {exc}", file=sys.stderr, flush=True)
         return EXIT_USAGE
+    except KeyboardInterrupt:  # Ctrl-C before run_study's own handler (executor start-up): nothing finished
+        interrupted = True
     wall = time.perf_counter() - t0
     out_dir = args.out / "robustness"
     paths = write_outputs(records, settings, out_dir, wall, figures=not args.no_figures,
