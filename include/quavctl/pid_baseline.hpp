@@ -93,10 +93,9 @@ class PidController {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
 
-  PidController() {
-    ValidationReport r;
-    apply(PidParams<T>{}, r);
-  }
+  /// The default parameters: every member starts as set_params(PidParams<T>{}) leaves it
+  /// (tests/cpp/test_pid_baseline.cpp), with no report or parameter copy on the stack.
+  PidController() noexcept = default;
 
   ValidationReport set_params(const PidParams<T>& p) noexcept {
     ValidationReport r;

@@ -317,6 +317,25 @@ TYPED_TEST(PidTest, ClosedLoopStepSettles) {
   EXPECT_NEAR(x[idx::psi], T(0.5), T(1e-3));
 }
 
+TYPED_TEST(PidTest, DefaultConstructedIsSetParamsOfTheDefaults) {
+  using T = TypeParam;
+  PidController<T> fresh;  // the fixture's c went through set_params(PidParams<T>{})
+  Plant<T> plant(this->p.model);
+  auto x = TestFixture::rest(T(0.2));
+  Reference<T> ref;
+  ref.p << T(0.5), T(-0.3), T(1);
+  ref.psi = T(0.5);
+  const T dt = T(1e-3);
+  for (int k = 0; k < 3000; ++k) {
+    const auto a = fresh.step(x, ref, dt);
+    const auto b = this->c.step(x, ref, dt);
+    ASSERT_EQ(a.u, b.u) << k;
+    ASSERT_EQ(a.flags, b.flags) << k;
+    ASSERT_EQ(a.hover_thrust, b.hover_thrust) << k;
+    x = plant.rk4_step(x, a.u, T(2.2), Plant<T>::Disturbance::Zero(), dt);  // heavier than assumed
+  }
+}
+
 /// The simulator flies the baseline when asked (controller_kind), records its hover-thrust
 /// estimate as m_hat, and checks the baseline's dt_max.
 TEST(PidSimulator, FliesCase2WithMassDrops) {
