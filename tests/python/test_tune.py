@@ -548,3 +548,50 @@ def test_relaxed_scenarios_and_the_rotor_clip_constraint(tmp_path: Path) -> None
     assert "rotor_clip" not in ev0.flights[0].usage
     with pytest.raises(ValueError, match="--relax = 0.5 is outside the allowed range"):
         prepare_scenarios(["case1"], obj, relaxed=["case1"], relax=0.5)
+
+
+def test_fixed_controller_settings_are_what_every_scenario_sets_alike() -> None:
+    from quav_harness.scenario.schema import builtin_scenario, overlay_scenario
+    from quav_harness.tune.space import fixed_controller_settings, merge_overlays
+
+    base = builtin_scenario(1)
+    act = {"u1_max": 30.0, "torque_max": [0.8, 0.8, 0.2], "tilt_max": 0.7}
+    a = overlay_scenario(base, {"controller": {"asmc": {"scale_rates_by_mass": True}, "actuator": act,
+                                               "windup_scale": 0.5}})
+    b = overlay_scenario(base, {"controller": {"asmc": {"scale_rates_by_mass": True}, "actuator": act,
+                                               "windup_scale": 0.2}})
+    fixed, differing = fixed_controller_settings([a, b])
+    assert fixed["controller"]["asmc"] == {"scale_rates_by_mass": True}
+    assert fixed["controller"]["actuator"]["u1_max"] == 30.0 and fixed["controller"]["actuator"]["enabled"] is True
+    assert differing == ["controller.windup_scale"]
+    assert fixed_controller_settings([base, builtin_scenario(2)]) == ({}, [])  # the case files: Table 2 defaults
+    # the tuned values win over the fixed ones, table by table
+    merged = merge_overlays(fixed, {"controller": {"asmc": {"c1": 7.0}, "actuator": {"u1_max": 35.0}}})
+    assert merged["controller"]["asmc"] == {"scale_rates_by_mass": True, "c1": 7.0}
+    assert merged["controller"]["actuator"]["u1_max"] == 35.0 and merged["controller"]["actuator"]["tilt_max"] == 0.7
+    assert fixed["controller"]["actuator"]["u1_max"] == 30.0  # inputs untouched
+
+
+@needs_ext
+@needs_optuna
+def test_best_toml_carries_the_scenarios_fixed_controller_settings(tmp_path: Path) -> None:
+    from quav_harness.scenario.schema import apply_preset, builtin_scenario, overlay_scenario
+    from quav_harness.scenario.writer import scenario_toml
+
+    act = {"u1_max": 35.0, "torque_max": [1.0, 1.0, 0.3], "tilt_max": 0.8}
+    files = []
+    for name, by_mass in (("a", False), ("b", True)):
+        sc = overlay_scenario(builtin_scenario(1), {"name": f"case1-{name}", "controller": {
+            "actuator": act, "asmc": {"scale_rates_by_mass": by_mass}}})
+        f = tmp_path / f"case1-{name}.toml"
+        f.write_text(scenario_toml(sc))
+        files.append(str(f))
+    out = tmp_path / "study"
+    assert cli.main(["tune", *files, "--trials", "2", "--duration", "3", "--dt", "5e-4", "--jobs", "1",
+                     "--out", str(out), "--study", "fixed", "-q"]) == 0
+    best = (out / "best.toml").read_text()
+    assert "With the controller settings the tuning scenarios fixed: controller.actuator.enabled" in best
+    assert "Not written, the tuning scenarios set them differently: controller.asmc.scale_rates_by_mass" in best
+    sc = apply_preset(builtin_scenario(1), out / "best.toml")  # a plain case file flies the tuned controller
+    assert sc.controller.actuator is not None and sc.controller.actuator.u1_max == 35.0
+    assert sc.controller.actuator.tilt_max == 0.8 and not sc.controller.asmc.scale_rates_by_mass

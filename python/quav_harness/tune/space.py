@@ -42,7 +42,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-from quav_harness.scenario.schema import Scenario
+from quav_harness.scenario.schema import Scenario, scenario_to_dict
 from quav_harness.scenario.writer import dumps_toml
 
 __all__ = [
@@ -55,6 +55,9 @@ __all__ = [
     "apply_fix_args",
     "overlay_from_values",
     "values_from_scenario",
+    "fixed_controller_settings",
+    "flat_items",
+    "merge_overlays",
     "preset_toml",
 ]
 
@@ -326,6 +329,56 @@ def overlay_from_values(values: Mapping[str, float], space: Sequence[Param], bas
                     vec = [float(x) for x in _get(base, parts)]
                 vec[idx] = float(v)
                 node[leaf] = vec
+    return out
+
+
+def flat_items(node: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A nested dict as {dotted key: value} (tables flattened)."""
+    out: dict[str, Any] = {}
+    for k, v in node.items():
+        key = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, Mapping):
+            out.update(flat_items(v, key))
+        else:
+            out[key] = v
+    return out
+
+
+def fixed_controller_settings(scenarios: Sequence[Scenario]) -> tuple[dict[str, Any], list[str]]:
+    """The [controller] keys every tuning scenario sets alike, away from the schema's default.
+
+    A study searches only its space; the rest of the controller it flew came from the
+    scenario files (e.g. ``asmc.scale_rates_by_mass = true``, the actuator limits), and the
+    tuned gains are only valid with them. Returns (those keys as a nested ``{"controller":
+    ...}`` overlay, the dotted keys the scenarios set differently: not written, since no one
+    value is the one the gains were tuned with).
+    """
+    default = flat_items(scenario_to_dict(Scenario())["controller"])
+    each = [flat_items(scenario_to_dict(sc)["controller"]) for sc in scenarios]
+    keys = sorted({k for f in each for k, v in f.items() if v != default.get(k)})
+    fixed: dict[str, Any] = {}
+    differing: list[str] = []
+    for k in keys:
+        vals = [f.get(k) for f in each]
+        if any(v != vals[0] for v in vals[1:]):
+            differing.append(f"controller.{k}")
+        elif vals[0] is not None:
+            node = fixed
+            parts = k.split(".")
+            for p in parts[:-1]:
+                node = node.setdefault(p, {})
+            node[parts[-1]] = vals[0]
+    return ({"controller": fixed} if fixed else {}), differing
+
+
+def merge_overlays(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``top``'s keys put over it, table by table (``top`` wins)."""
+    out: dict[str, Any] = {k: (merge_overlays(v, {}) if isinstance(v, Mapping) else v) for k, v in base.items()}
+    for k, v in top.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = merge_overlays(out[k], v)
+        else:
+            out[k] = merge_overlays(v, {}) if isinstance(v, Mapping) else v
     return out
 
 

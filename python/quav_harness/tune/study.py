@@ -98,7 +98,10 @@ from quav_harness.tune.space import (
     SpaceError,
     apply_bound_args,
     apply_fix_args,
+    fixed_controller_settings,
+    flat_items,
     load_space,
+    merge_overlays,
     overlay_from_values,
     preset_toml,
     values_from_scenario,
@@ -782,13 +785,20 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
         best = study.best_trial
         values = {**best.params}
         overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
+        # the controller settings the scenarios fixed (not searched) go with the gains
+        fixed, differing = fixed_controller_settings([ts.scenario for ts in settings.scenarios])
+        fixed_keys = sorted(flat_items(fixed))
         header = [f"Tuned gains: study {settings.study_name!r}, trial #{best.number}, J = {best.value:.6g}",
                   "(quav-harness tune; docs/tuning.md). A partial scenario: overlay it on a scenario file with",
                   "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.schema.apply_preset.",
                   f"Tuned on: {', '.join(ts.source for ts in settings.scenarios)}",
-                  f"Command: {settings.command}" if settings.command else ""]
+                  f"Command: {settings.command}" if settings.command else "",
+                  (f"With the controller settings the tuning scenarios fixed: {', '.join(fixed_keys)}"
+                   if fixed_keys else ""),
+                  (f"Not written, the tuning scenarios set them differently: {', '.join(differing)}"
+                   if differing else "")]
         best_path = out / "best.toml"
-        best_path.write_text(preset_toml(overlay, [h for h in header if h]), encoding="utf-8")
+        best_path.write_text(preset_toml(merge_overlays(fixed, overlay), [h for h in header if h]), encoding="utf-8")
         summary["best"] = {"number": best.number, "objective": best.value, "params": values,
                            "margin": best.user_attrs.get("margin"), "worst_term": best.user_attrs.get("worst_term"),
                            "feasible": best.user_attrs.get("feasible"),
