@@ -85,6 +85,7 @@ struct CascadeParams {
     char b[ParamIssue::kNameLen];
     model.validate_into(r, ValidationReport::join(b, prefix, "model"));
     asmc.validate_into(r, ValidationReport::join(b, prefix, "asmc"));
+    asmc.validate_with_gravity_into(r, model.gravity, b);
     arsmc.validate_into(r, ValidationReport::join(b, prefix, "arsmc"));
     smc.validate_into(r, ValidationReport::join(b, prefix, "smc"));
     bsmc.validate_into(r, ValidationReport::join(b, prefix, "bsmc"));

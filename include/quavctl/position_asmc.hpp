@@ -74,6 +74,12 @@ struct AsmcParams {
     rep.nonnegative(prefix, "leak_m", leak_m);
     rep.nonnegative(prefix, "leak_delta", leak_delta);
   }
+  /// With the nominal vehicle's g: the hover thrust m_hat g of every safe output must be
+  /// finite for any m_hat the projection allows (a 1e308 kg m_hat_max made U1 = inf).
+  void validate_with_gravity_into(ValidationReport& rep, T gravity, const char* prefix = "asmc") const noexcept {
+    if (is_finite(m_hat_max) && is_finite(gravity) && !is_finite(m_hat_max * gravity))
+      rep.add(prefix, "m_hat_max", "(m_hat_min, inf) with m_hat_max * model.gravity finite", double(m_hat_max));
+  }
   ValidationReport validate(const char* prefix = "asmc") const noexcept {
     ValidationReport rep;
     validate_into(rep, prefix);
@@ -121,6 +127,7 @@ class PositionAsmc {
     const std::size_t before = r.size() + r.dropped();
     p.validate_into(r);
     model.validate_into(r);
+    p.validate_with_gravity_into(r, model.gravity);
     f.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
     p_ = p;

@@ -4,6 +4,7 @@
 #include <quavctl/quavctl.hpp>
 
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <string>
 
@@ -439,4 +440,20 @@ TYPED_TEST(ValidationTest, SetParamsRejectsAndKeepsOld) {
     EXPECT_FALSE(b.set_params(bp).ok());
     EXPECT_EQ(b.params().c2[1], T(3));
   }
+}
+
+// The hover thrust m_hat g of the safe output must stay finite for every m_hat the projection
+// allows: an m_hat_max with m_hat_max g = inf is an issue naming asmc.m_hat_max (the fuzzer
+// found U1 = inf with m_hat0 = m_hat_max = 1e308 and a zero state).
+TYPED_TEST(ValidationTest, MassBoundKeepsTheHoverThrustFinite) {
+  using T = TypeParam;
+  CascadeParams<T> p;
+  p.asmc.m_hat_max = std::numeric_limits<T>::max() / T(2);
+  EXPECT_TRUE(single_issue(p.validate(), "asmc.m_hat_max", "(m_hat_min, inf) with m_hat_max * model.gravity finite"));
+  PositionAsmc<T> asmc;
+  EXPECT_FALSE(asmc.set_params(p.asmc, p.model).ok());
+  CascadeController<T> c;
+  EXPECT_FALSE(c.set_params(p).ok());
+  p.asmc.m_hat_max = std::numeric_limits<T>::max() / T(20);  // m_hat_max g is finite: valid
+  EXPECT_TRUE(p.validate().ok()) << dump(p.validate());
 }
