@@ -84,6 +84,7 @@ RELATED = {
     "asmc.m_hat_min": {"asmc.m_hat_max", "asmc.m_hat0"},
     "asmc.m_hat_max": {"asmc.m_hat0"},
     "asmc.m_hat0": set(),
+    "model.gravity": {"asmc.m_hat_max"},  # m_hat_max * gravity must be finite (the safe hover thrust)
     "actuator.u1_min": {"actuator.u1_max"},
     "mixer.f_min": {"mixer.f_max"},
 }
