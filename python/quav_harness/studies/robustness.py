@@ -447,7 +447,8 @@ def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
 
     settings, pairs = chunk
     samples = {k: draw_sample(settings.seed, k, settings.motor_tau_max) for k in sorted({k for k, _ in pairs})}
-    configs = [sample_config(samples[k], c, settings) for k, c in pairs]
+    scenarios = {k: sample_scenario(s, settings) for k, s in samples.items()}  # one per sample, not per controller
+    configs = [to_sim_config(scenarios[k], c) for k, c in pairs]
     t0 = time.perf_counter()
     summ = quavctl.simulate_batch(configs, threads=1, summary=quavctl.SummaryParams(settle_s=settings.settle_s))
     per = (time.perf_counter() - t0) / len(pairs)
@@ -764,8 +765,12 @@ def write_sample_scenarios(records: Sequence[FlightRecord], settings: StudySetti
                            command: str = "") -> Path:
     """``folder/sample-NNNN.toml`` for every sample in ``records`` (:func:`sample_scenario`)."""
     folder.mkdir(parents=True, exist_ok=True)
-    for sample in {r.sample.index: r.sample for r in records}.values():
-        outcomes = ", ".join(f"{r.controller} {r.outcome}" for r in records if r.sample.index == sample.index)
+    by_sample: dict[int, list[FlightRecord]] = {}
+    for r in records:
+        by_sample.setdefault(r.sample.index, []).append(r)
+    for recs in by_sample.values():
+        sample = recs[0].sample
+        outcomes = ", ".join(f"{r.controller} {r.outcome}" for r in recs)
         header = [f"Sample {sample.index} of the robustness study ({command or 'quav-harness robustness'}):",
                   f"{outcomes}. Fly it again:",
                   f"    quav-harness run {folder.name}/sample-{sample.index:04d}.toml"]
