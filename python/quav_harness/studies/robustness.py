@@ -549,11 +549,20 @@ def paired(records: Sequence[FlightRecord], a: str, b: str) -> tuple[int, int]:
 
 
 #: Drawn factors of the breakdown table: (label, getter, lo, hi) with three equal bins over [lo, hi].
-FACTORS: tuple[tuple[str, Callable[[Sample], float], float, float], ...] = (
-    ("disturbance scale", lambda s: s.disturbance_scale, *RANGES["disturbance_scale"]),
-    ("initial-offset level", lambda s: s.offset_level, *RANGES["offset_level"]),
-    ("noise level", lambda s: s.noise_level, *RANGES["noise_level"]),
-    ("delay [periods]", lambda s: float(s.delay), *RANGES["delay_periods"]),
+Factor = tuple[str, Callable[[Sample], float], float, float]
+
+
+def _factor(label: str, getter: Callable[[Sample], float], key: str) -> Factor:
+    """One row of FACTORS: the bins span RANGES[key] (a (lo, hi) pair)."""
+    lo, hi = RANGES[key]
+    return (label, getter, float(lo), float(hi))
+
+
+FACTORS: tuple[Factor, ...] = (
+    _factor("disturbance scale", lambda s: s.disturbance_scale, "disturbance_scale"),
+    _factor("initial-offset level", lambda s: s.offset_level, "offset_level"),
+    _factor("noise level", lambda s: s.noise_level, "noise_level"),
+    _factor("delay [periods]", lambda s: float(s.delay), "delay_periods"),
 )
 
 
