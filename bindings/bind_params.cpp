@@ -61,7 +61,9 @@ void bind_params(py::module_& m) {
         .field("nu", [](ArsmcAxisParams& s) -> auto& { return s.nu; }, "reaching exponent v of (19), in (0, 1)")
         .field("eta0", [](ArsmcAxisParams& s) -> auto& { return s.eta0; }, "adaptation rate of b0 in (20) (>= 0)")
         .field("eta1", [](ArsmcAxisParams& s) -> auto& { return s.eta1; }, "adaptation rate of b1 in (20) (>= 0)")
-        .field("eta2", [](ArsmcAxisParams& s) -> auto& { return s.eta2; }, "adaptation rate of b2 in (20) (>= 0)");
+        .field("eta2", [](ArsmcAxisParams& s) -> auto& { return s.eta2; }, "adaptation rate of b2 in (20) (>= 0)")
+        .field("s_layer", [](ArsmcAxisParams& s) -> auto& { return s.s_layer; },
+               "boundary layer phi of (19) [rad]: sign(s) -> sat(s/phi) (>= 0; 0 is the paper's law)");
     b.finish();
   }
   {
@@ -74,7 +76,11 @@ void bind_params(py::module_& m) {
         .field("b_hat_max", [](ArsmcParams& s) -> auto& { return s.b_hat_max; },
                "projection of every b_hat into [0, b_hat_max] (> 0; not in the paper)")
         .field("leak_b", [](ArsmcParams& s) -> auto& { return s.leak_b; },
-               "sigma-modification -leak_b b_hat [1/s] (>= 0; 0 is the paper's law)");
+               "sigma-modification -leak_b b_hat [1/s] (>= 0; 0 is the paper's law)")
+        .field("adapt_dead_zone", [](ArsmcParams& s) -> auto& { return s.adapt_dead_zone; },
+               "(20) frozen while |s_i| <= s_layer of axis i (False is the paper's law)")
+        .field("sigma_max", [](ArsmcParams& s) -> auto& { return s.sigma_max; },
+               "projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0 unbounded, the paper's law)");
     b.cls().def(
         "axis",
         [](ArsmcParams& s, int i) -> ArsmcAxisParams& {

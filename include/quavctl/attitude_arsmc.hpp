@@ -24,6 +24,15 @@
 //    regular sig^(2-alpha)(e_dot); every other factor uses the floor delta (default 1e-3 rad/s).
 // Beyond the paper: projection of b_hat into [0, b_hat_max], optional leakage and a
 // per-axis anti-windup scale (integrate()); the law (20) alone only ever grows.
+// Robustifications beyond the paper (docs/controllers.md, "Robust ARSMC"); each off by
+// default, which is the paper's law bit for bit:
+//  - boundary layer s_layer = phi_i > 0 on the switching terms of (19): sign(s) ->
+//    sat(s / phi_i) and sig^nu(s) -> phi_i^(nu-1) s inside |s| < phi_i (continuous at
+//    phi_i, Lipschitz at s = 0);
+//  - adapt_dead_zone: (20) is zero while |s_i| <= phi_i (b_hat does not grow on noise
+//    inside the layer); leakage and projection still apply;
+//  - sigma_max > 0: projection of the recursive integral of (12) into
+//    [-sigma_max, sigma_max] (kAdaptClamp when it binds; unbounded in the paper).
 // sigma and b_hat integrate with forward Euler over the dt given to step();
 // compute() + integrate() split the step for the cascade's anti-windup.
 #pragma once
@@ -53,6 +62,7 @@ struct ArsmcAxisParams {
   T k2 = T(0.5);           ///< power reaching gain of (19) (> 0)
   T nu = T(0.8);           ///< reaching exponent v of (19), in (0, 1)
   T eta0 = T(0.5), eta1 = T(0.5), eta2 = T(0.5);  ///< adaptation rates of (20) (>= 0)
+  T s_layer = T(0);        ///< boundary layer phi of (19) [rad] (>= 0; 0: sign(s), the paper's law)
 
   /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
   void validate_into(ValidationReport& r, const char* prefix) const noexcept {
@@ -66,6 +76,7 @@ struct ArsmcAxisParams {
     r.nonnegative(prefix, "eta0", eta0);
     r.nonnegative(prefix, "eta1", eta1);
     r.nonnegative(prefix, "eta2", eta2);
+    r.nonnegative(prefix, "s_layer", s_layer);
   }
   ValidationReport validate(const char* prefix) const noexcept {
     ValidationReport r;
@@ -85,6 +96,9 @@ struct ArsmcParams {
   // Bounded adaptation (not in the paper; the defaults never bind in its cases).
   T b_hat_max = T(1000);    ///< projection of every b_hat into [0, b_hat_max]
   T leak_b = T(0);          ///< sigma-modification: -leak_b b_hat [1/s]
+  // Robustifications (not in the paper; off by default).
+  bool adapt_dead_zone = false;  ///< (20) frozen while |s_i| <= s_layer of axis i
+  T sigma_max = T(0);       ///< projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0: unbounded)
 
   /// Append the violated constraints to r (names "<prefix>.<axis>.<field>", "<prefix>.<field>").
   void validate_into(ValidationReport& r, const char* prefix = "arsmc") const noexcept {
@@ -97,6 +111,7 @@ struct ArsmcParams {
     r.positive(prefix, "e_dot_floor", e_dot_floor);
     r.positive(prefix, "b_hat_max", b_hat_max);
     r.nonnegative(prefix, "leak_b", leak_b);
+    r.nonnegative(prefix, "sigma_max", sigma_max);
   }
   ValidationReport validate(const char* prefix = "arsmc") const noexcept {
     ValidationReport r;
@@ -229,8 +244,12 @@ class AttitudeArsmc {
       const T drag = c.drag * rate;
       const T u_eq = c.gain * (-sig_2ma - pow_1ma * a.omega * sig_eps) + drag + c.inertia * ref.accel[i];
       const T bound = b_hat_(i, 0) + b_hat_(i, 1) * std::abs(e) + b_hat_(i, 2) * aed;
-      const T adapt = c.adapt * bound * sgn(s);
-      const T u_sw = -c.gain * pow_1ma * (a.k1 * s + a.k2 * sig(s, a.nu)) + adapt;
+      const T as = std::abs(s);
+      const bool in_layer = as < a.s_layer;  // never with s_layer = 0 (the paper's sign(s))
+      const T sw = in_layer ? s * c.inv_layer : sgn(s);
+      const T reach = in_layer ? c.layer_pow * s : sig(s, a.nu);
+      const T adapt = c.adapt * bound * sw;
+      const T u_sw = -c.gain * pow_1ma * (a.k1 * s + a.k2 * reach) + adapt;
       out.torque[i] = u_eq + u_sw;
       out.e[i] = e;
       out.e_dot[i] = ed;
@@ -238,10 +257,10 @@ class AttitudeArsmc {
       out.s[i] = s;
       rates.eps[i] = eps;
       rates.sigma_dot[i] = sig_eps;
-      const T as = std::abs(s);
-      rates.b_hat_dot(i, 0) = a.eta0 * as;
-      rates.b_hat_dot(i, 1) = a.eta1 * std::abs(e) * as;
-      rates.b_hat_dot(i, 2) = a.eta2 * aed * as;
+      const T grow = (p_.adapt_dead_zone && as <= a.s_layer) ? T(0) : as;  // dead zone of (20)
+      rates.b_hat_dot(i, 0) = a.eta0 * grow;
+      rates.b_hat_dot(i, 1) = a.eta1 * std::abs(e) * grow;
+      rates.b_hat_dot(i, 2) = a.eta2 * aed * grow;
     }
     if (!initialized_) out.sigma = rates.sigma;
     if (p_.leak_b != T(0)) rates.b_hat_dot -= p_.leak_b * b_hat_;
@@ -259,12 +278,19 @@ class AttitudeArsmc {
   /// Axes in `reseat` (bit i for axis i) instead take sigma = -eps/omega, eq. (13) at
   /// the current state: the cascade's anti-windup for an axis whose torque is limited,
   /// so that the integral of (12) does not wind up while the plant cannot follow it.
+  /// With sigma_max > 0, sigma is projected into [-sigma_max, sigma_max] (kAdaptClamp).
   std::uint32_t integrate(const Rates& rates, T dt, const Vec3& adapt_scale = Vec3::Ones(),
                           std::uint32_t reseat = 0) noexcept {
     std::uint32_t fl = 0;
     sigma_ = rates.sigma + dt * rates.sigma_dot;
     for (int i = 0; i < 3; ++i)
       if (reseat & (1u << i)) sigma_[i] = -rates.eps[i] / p_.axis[i].omega;
+    if (p_.sigma_max > T(0))
+      for (int i = 0; i < 3; ++i)
+        if (std::abs(sigma_[i]) > p_.sigma_max) {
+          sigma_[i] = sat(sigma_[i], -p_.sigma_max, p_.sigma_max);
+          fl |= flag::kAdaptClamp;
+        }
     initialized_ = true;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) {
@@ -301,6 +327,8 @@ class AttitudeArsmc {
     T inertia = T(0);     ///< J_i
     T adapt = T(0);       ///< -J (or the printed +1 / no J) of the adaptive term of (19)
     T sigma0_div = T(1);  ///< omega (eq. 13) or omega^2 (printed 14)
+    T inv_layer = T(0);   ///< 1 / s_layer (0 without a layer)
+    T layer_pow = T(0);   ///< s_layer^(nu - 1): slope of sig^nu(s) inside the layer
     bool beta_half = false;  ///< beta = 1/2: sig^beta by sqrt
   };
   /// The vehicle enters only here: the controller keeps the folded J_i and drag terms.
@@ -316,6 +344,8 @@ class AttitudeArsmc {
       c.adapt = (printed(printed_.eq19_plus_sign) ? T(1) : T(-1)) * (printed(printed_.eq19_no_inertia) ? T(1) : c.inertia);
       c.sigma0_div = printed(printed_.sigma0_stray_omega) ? a.omega * a.omega : a.omega;
       c.beta_half = a.beta == T(0.5);
+      c.inv_layer = a.s_layer > T(0) ? T(1) / a.s_layer : T(0);
+      c.layer_pow = a.s_layer > T(0) ? std::pow(a.s_layer, a.nu - T(1)) : T(0);
     }
   }
 

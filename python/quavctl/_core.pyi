@@ -242,7 +242,7 @@ class ArsmcAxisParams:
     ARSMC gains of one attitude axis, eqs. (9)-(20); Table 2.
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('lam', 'alpha', 'beta', 'omega', 'k1', 'k2', 'nu', 'eta0', 'eta1', 'eta2')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('lam', 'alpha', 'beta', 'omega', 'k1', 'k2', 'nu', 'eta0', 'eta1', 'eta2', 's_layer')
     def __copy__(self) -> ArsmcAxisParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> ArsmcAxisParams:
@@ -251,7 +251,7 @@ class ArsmcAxisParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, lam: typing.SupportsFloat | typing.SupportsIndex = ..., alpha: typing.SupportsFloat | typing.SupportsIndex = ..., beta: typing.SupportsFloat | typing.SupportsIndex = ..., omega: typing.SupportsFloat | typing.SupportsIndex = ..., k1: typing.SupportsFloat | typing.SupportsIndex = ..., k2: typing.SupportsFloat | typing.SupportsIndex = ..., nu: typing.SupportsFloat | typing.SupportsIndex = ..., eta0: typing.SupportsFloat | typing.SupportsIndex = ..., eta1: typing.SupportsFloat | typing.SupportsIndex = ..., eta2: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+    def __init__(self, *, lam: typing.SupportsFloat | typing.SupportsIndex = ..., alpha: typing.SupportsFloat | typing.SupportsIndex = ..., beta: typing.SupportsFloat | typing.SupportsIndex = ..., omega: typing.SupportsFloat | typing.SupportsIndex = ..., k1: typing.SupportsFloat | typing.SupportsIndex = ..., k2: typing.SupportsFloat | typing.SupportsIndex = ..., nu: typing.SupportsFloat | typing.SupportsIndex = ..., eta0: typing.SupportsFloat | typing.SupportsIndex = ..., eta1: typing.SupportsFloat | typing.SupportsIndex = ..., eta2: typing.SupportsFloat | typing.SupportsIndex = ..., s_layer: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -351,12 +351,20 @@ class ArsmcAxisParams:
     @omega.setter
     def omega(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+    @property
+    def s_layer(self) -> float:
+        """
+        boundary layer phi of (19) [rad]: sign(s) -> sat(s/phi) (>= 0; 0 is the paper's law)
+        """
+    @s_layer.setter
+    def s_layer(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ArsmcParams:
     """
     Gains of the adaptive recursive sliding-mode attitude loop (Table 2).
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b', 'adapt_dead_zone', 'sigma_max')
     def __copy__(self) -> ArsmcParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> ArsmcParams:
@@ -365,7 +373,7 @@ class ArsmcParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, phi: ArsmcAxisParams = ..., theta: ArsmcAxisParams = ..., psi: ArsmcAxisParams = ..., e_dot_floor: typing.SupportsFloat | typing.SupportsIndex = ..., b_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., leak_b: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+    def __init__(self, *, phi: ArsmcAxisParams = ..., theta: ArsmcAxisParams = ..., psi: ArsmcAxisParams = ..., e_dot_floor: typing.SupportsFloat | typing.SupportsIndex = ..., b_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., leak_b: typing.SupportsFloat | typing.SupportsIndex = ..., adapt_dead_zone: bool = ..., sigma_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -389,6 +397,14 @@ class ArsmcParams:
         """
         Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
         """
+    @property
+    def adapt_dead_zone(self) -> bool:
+        """
+        (20) frozen while |s_i| <= s_layer of axis i (False is the paper's law)
+        """
+    @adapt_dead_zone.setter
+    def adapt_dead_zone(self, value: bool) -> None:
+        ...
     @property
     def b_hat_max(self) -> float:
         """
@@ -428,6 +444,14 @@ class ArsmcParams:
         """
     @psi.setter
     def psi(self, value: ArsmcAxisParams) -> None:
+        ...
+    @property
+    def sigma_max(self) -> float:
+        """
+        projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0 unbounded, the paper's law)
+        """
+    @sigma_max.setter
+    def sigma_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def theta(self) -> ArsmcAxisParams:

@@ -9,6 +9,7 @@
 
 using namespace quavctl;
 using quavctl_test::nan;
+using quavctl_test::loose;
 using quavctl_test::tight;
 
 template <class T>
@@ -498,4 +499,162 @@ TYPED_TEST(ArsmcTest, TorqueMatchesEquations9To21AtAGenericState) {
   }
   EXPECT_TRUE(out.flags & flag::kEdotFloorPsi);
   EXPECT_FALSE(out.flags & (flag::kEdotFloorPhi | flag::kEdotFloorTheta));
+}
+
+// ---- Robustifications beyond the paper (s_layer, adapt_dead_zone, sigma_max) ----
+
+// GIVEN the dead zone switched on but no boundary layer (s_layer = 0)
+// WHEN the loop runs over varied errors and rates
+// THEN every output and state is the paper law's, bit for bit (the options are off).
+TYPED_TEST(ArsmcTest, RobustOptionsWithoutALayerAreThePaperLawBitForBit) {
+  using T = TypeParam;
+  ArsmcParams<T> q = this->p;
+  q.adapt_dead_zone = true;
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(q, this->vp).ok());
+  for (int k = 0; k < 300; ++k) {
+    auto x = TestFixture::attitude(T(0.3) * std::sin(T(0.1) * T(k)), T(-0.2) * std::cos(T(0.07) * T(k)), T(0.1));
+    x[idx::p] = T(0.5) * std::cos(T(0.3) * T(k));
+    x[idx::q] = T(-0.4) * std::sin(T(0.2) * T(k));
+    const auto a = this->c.step(x, AttitudeReference<T>{}, T(1e-3));
+    const auto b = c.step(x, AttitudeReference<T>{}, T(1e-3));
+    ASSERT_EQ(a.torque, b.torque) << k;
+    ASSERT_EQ(a.s, b.s) << k;
+    ASSERT_EQ(a.flags, b.flags) << k;
+  }
+  EXPECT_EQ(this->c.sigma(), c.sigma());
+  EXPECT_EQ(this->c.b_hat(), c.b_hat());
+}
+
+// GIVEN seeded b_hat and a state one step after eq. (13), so |s| is small but not zero
+// WHEN a boundary layer wider than |s| is set
+// THEN sign(s) is replaced by s/phi and sig^nu(s) by phi^(nu-1) s (the torque matches the
+//      formula), the switching torque still opposes s, and it is continuous through s = 0.
+TYPED_TEST(ArsmcTest, BoundaryLayerMakesTheSwitchingTermsLinearInsideIt) {
+  using T = TypeParam;
+  using State = typename Plant<T>::State;
+  const T phi_s = T(0.05), dt = T(1e-3);
+  ArsmcParams<T> lay = this->p, none = this->p;
+  for (auto& a : lay.axis) a.s_layer = phi_s;
+  AttitudeArsmc<T> cl, cn;
+  ASSERT_TRUE(cl.set_params(lay, this->vp).ok());
+  ASSERT_TRUE(cn.set_params(none, this->vp).ok());
+  const Eigen::Matrix<T, 3, 3> b0 = Eigen::Matrix<T, 3, 3>::Constant(T(2));
+  cl.reset(b0);
+  cn.reset(b0);
+  State x = State::Zero();
+  x.template segment<3>(idx::att) << T(0.1), T(-0.2), T(0.05);
+  x.template segment<3>(idx::rate) << T(0.2), T(-0.3), T(0.1);
+  const AttitudeReference<T> ref;
+  cl.step(x, ref, dt);
+  cn.step(x, ref, dt);
+  typename AttitudeArsmc<T>::Rates rl, rn;
+  const auto ol = cl.compute(x, ref, dt, rl);
+  const auto on = cn.compute(x, ref, dt, rn);
+  for (int i = 0; i < 3; ++i) {
+    const ArsmcAxisParams<T>& a = lay.axis[i];
+    const double s = double(ol.s[i]);
+    ASSERT_GT(std::abs(s), 1e-6) << i;
+    ASSERT_LT(std::abs(s), double(phi_s)) << i;
+    ASSERT_EQ(ol.s[i], on.s[i]);
+    const double J = double(this->vp.inertia[i]), lam = double(a.lambda), al = double(a.alpha);
+    const double ed = double(ol.e_dot[i]);
+    const double g = std::pow(std::max(std::abs(ed), double(lay.e_dot_floor)), 1 - al);
+    const double bound = double(b0(i, 0)) + double(b0(i, 1)) * std::abs(double(ol.e[i])) + double(b0(i, 2)) * std::abs(ed);
+    const double sg = s > 0 ? 1.0 : -1.0, nu = double(a.nu), ph = double(phi_s);
+    // the two laws differ only in the switching terms of (19)
+    const double expected = -J / (lam * al) * g * double(a.k2) * (std::pow(ph, nu - 1) * s - sg * std::pow(std::abs(s), nu)) -
+                            J * bound * (s / ph - sg);
+    EXPECT_NEAR(double(ol.torque[i]) - double(on.torque[i]), expected, double(loose<T>()) * std::abs(expected) + 1e-9)
+        << "axis " << i;
+    // inside the layer the layer's switching torque is smaller in magnitude and of the same sign
+    const double sw_layer = -J * bound * s / ph, sw_sign = -J * bound * sg;
+    EXPECT_LT(std::abs(sw_layer), std::abs(sw_sign));
+    EXPECT_GT(sw_layer * sw_sign, 0.0);
+  }
+  // continuity through s = 0: with the layer, flipping the sign of a tiny s changes the
+  // torque by O(s); without it, by 2 J b0 (the sign function's jump)
+  ArsmcParams<T> one = lay;
+  AttitudeArsmc<T> c1, c0;
+  ASSERT_TRUE(c1.set_params(one, this->vp).ok());
+  ASSERT_TRUE(c0.set_params(none, this->vp).ok());
+  auto torque_at = [&](AttitudeArsmc<T>& c, T e) {
+    c.reset(b0);
+    typename AttitudeArsmc<T>::Rates r;
+    State y = State::Zero();
+    y[idx::phi] = e;
+    c.step(y, ref, dt);  // eq. (13): s = 0, then sigma moves by dt sig^beta(eps)
+    return c.compute(y, ref, dt, r).torque[0];
+  };
+  const T jump_layer = std::abs(torque_at(c1, T(1e-6)) - torque_at(c1, T(-1e-6)));
+  const T jump_sign = std::abs(torque_at(c0, T(1e-6)) - torque_at(c0, T(-1e-6)));
+  EXPECT_GT(double(jump_sign), 1.9 * double(this->vp.inertia[0]) * 2.0) << "sign(s) jumps by ~2 J b0";
+  EXPECT_LT(double(jump_layer), 0.05 * double(jump_sign));
+}
+
+// GIVEN the dead zone and a layer phi
+// WHEN |s| <= phi THEN (20) is zero (b_hat held); WHEN |s| > phi THEN (20) as printed.
+TYPED_TEST(ArsmcTest, DeadZoneHoldsBHatInsideTheLayerOnly) {
+  using T = TypeParam;
+  using Mat3 = typename TestFixture::Mat3;
+  ArsmcParams<T> q = this->p;
+  for (auto& a : q.axis) a.s_layer = T(0.05);
+  q.adapt_dead_zone = true;
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(q, this->vp).ok());
+  const auto x = TestFixture::attitude(T(0.2), T(-0.1), T(0.3));
+  typename AttitudeArsmc<T>::Rates r;
+  // first steps: s starts at 0 (eq. 13) and moves by dt omega sig^beta(eps) a step, inside the layer
+  for (int k = 0; k < 20; ++k) {
+    const auto out = c.step(x, AttitudeReference<T>{}, T(1e-3));
+    ASSERT_LT(out.s.cwiseAbs().maxCoeff(), T(0.05));
+  }
+  EXPECT_EQ(c.b_hat(), Mat3::Zero()) << "no growth on |s| <= s_layer";
+  // far outside the layer: the rates of (20)
+  auto y = x;
+  y[idx::p] = T(3);
+  const auto out = c.compute(y, AttitudeReference<T>{}, T(1e-3), r);
+  ASSERT_GT(std::abs(out.s[0]), T(0.05));
+  const T as = std::abs(out.s[0]);
+  EXPECT_NEAR(r.b_hat_dot(0, 0), q.axis[0].eta0 * as, tight<T>(T(10)));
+  EXPECT_NEAR(r.b_hat_dot(0, 2), q.axis[0].eta2 * std::abs(out.e_dot[0]) * as, tight<T>(T(10)));
+}
+
+// GIVEN a held error (eps constant, so sigma' = sig^beta(eps) never stops)
+// WHEN sigma_max is set THEN |sigma| stays within it and kAdaptClamp reports the binding;
+// WITHOUT it sigma grows past that bound (the paper's unbounded integral).
+TYPED_TEST(ArsmcTest, SigmaMaxProjectsTheRecursiveIntegral) {
+  using T = TypeParam;
+  ArsmcParams<T> q = this->p;
+  q.sigma_max = T(0.5);
+  AttitudeArsmc<T> bounded, free;
+  ASSERT_TRUE(bounded.set_params(q, this->vp).ok());
+  ASSERT_TRUE(free.set_params(this->p, this->vp).ok());
+  const auto x = TestFixture::attitude(T(0.05), T(0), T(0));
+  bool clamped = false;
+  for (int k = 0; k < 5000; ++k) {
+    const auto out = bounded.step(x, AttitudeReference<T>{}, T(1e-3));
+    clamped = clamped || (out.flags & flag::kAdaptClamp);
+    free.step(x, AttitudeReference<T>{}, T(1e-3));
+    ASSERT_LE(bounded.sigma().cwiseAbs().maxCoeff(), T(0.5)) << k;
+  }
+  EXPECT_TRUE(clamped);
+  EXPECT_EQ(bounded.sigma()[0], T(0.5));
+  EXPECT_GT(free.sigma()[0], T(0.9)) << "-0.1 + 5 s x 0.05^0.5: the unbounded integral";
+}
+
+TYPED_TEST(ArsmcTest, RobustOptionsAreValidatedByName) {
+  using T = TypeParam;
+  ArsmcParams<T> q = this->p;
+  q.axis[1].s_layer = T(-0.1);
+  q.sigma_max = std::numeric_limits<T>::quiet_NaN();
+  const ValidationReport r = q.validate();
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_STREQ(r[0].field, "arsmc.theta.s_layer");
+  EXPECT_STREQ(r[0].range, "[0, inf)");
+  EXPECT_STREQ(r[1].field, "arsmc.sigma_max");
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(this->p, this->vp).ok());
+  EXPECT_FALSE(c.set_params(q, this->vp).ok());
+  EXPECT_EQ(c.params().axis[1].s_layer, T(0)) << "a rejected set keeps the old parameters";
 }

@@ -327,6 +327,18 @@ def test_controller_names_select_the_attitude_law():
 
 
 @needs_ext
+def test_robust_arsmc_options_reach_the_controller():
+    """GIVEN the robustification keys of [controller.arsmc] WHEN the file is mapped THEN the
+    C++ parameters carry them; absent, they are the paper's law (0 / false)."""
+    off = to_sim_config(loads_scenario(""), "asmc-arsmc").controller.arsmc
+    assert (off.sigma_max, off.adapt_dead_zone, off.phi.s_layer, off.psi.s_layer) == (0.0, False, 0.0, 0.0)
+    sc = loads_scenario("[controller.arsmc]\nsigma_max = 1.5\nadapt_dead_zone = true\n"
+                        "[controller.arsmc.psi]\ns_layer = 0.05")
+    on = to_sim_config(sc, "asmc-arsmc").controller.arsmc
+    assert (on.sigma_max, on.adapt_dead_zone, on.phi.s_layer, on.psi.s_layer) == (1.5, True, 0.0, 0.05)
+
+
+@needs_ext
 def test_as_printed_variant_sets_every_switch():
     sc = loads_scenario("[controller]\nvariant = 'as-printed'\n[controller.printed]\neq3_measured_theta = false")
     pf = to_sim_config(sc, "asmc-arsmc").controller.printed
@@ -345,6 +357,9 @@ def test_as_printed_variant_sets_every_switch():
         ("[vehicle]\ngravity = 0", "vehicle.gravity = 0 is outside the allowed range (0, inf)"),
         ("[controller.td]\neps = 0", "controller.td.eps = 0 is outside the allowed range (0, inf)"),
         ("[limits]\nmax_tilt = -1", "limits.max_tilt = -1 is outside the allowed range (0, inf)"),
+        ("[controller.arsmc.theta]\ns_layer = -0.1",
+         "controller.arsmc.theta.s_layer = -0.1 is outside the allowed range [0, inf)"),
+        ("[controller.arsmc]\nsigma_max = -1", "controller.arsmc.sigma_max = -1 is outside the allowed range [0, inf)"),
     ],
 )
 def test_out_of_range_values_from_the_cxx_validation(text, message):

@@ -187,6 +187,7 @@ class ArsmcAxisSection:
     eta0: float = _f(0.5, unit="", doc="adaptation rate of b0_hat (20)")
     eta1: float = _f(0.5, unit="", doc="adaptation rate of b1_hat (20)")
     eta2: float = _f(0.5, unit="", doc="adaptation rate of b2_hat (20)")
+    s_layer: float = _f(0.0, unit="rad", doc="boundary layer of (19): sign(s) -> sat(s/s_layer) (0: the paper's law)")
 
 
 def _psi_axis() -> ArsmcAxisSection:
@@ -202,6 +203,8 @@ class ArsmcSection:
     e_dot_floor: float = _f(1e-3, unit="rad/s", doc="floor delta of |e_dot|^(1-alpha) in (18), (19)")
     b_hat_max: float | None = _f(None, unit="", doc="projection of every b_hat into [0, b_hat_max] (default 1000)")
     leak_b: float | None = _f(None, unit="1/s", doc="sigma-modification of b_hat towards 0 (default 0)")
+    adapt_dead_zone: bool | None = _f(None, doc="(20) frozen while |s| <= s_layer (default false)")
+    sigma_max: float | None = _f(None, unit="", doc="bound on |sigma| of (12) (default 0: unbounded)")
 
 
 @dataclass(frozen=True)
@@ -1164,7 +1167,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
             put(dst, f.name, getattr(src, f.name), f"controller.arsmc.{axis}.{f.name}")
         put(cp.arsmc, axis, dst, f"controller.arsmc.{axis}")  # harmless if returned by reference
     put(cp.arsmc, "e_dot_floor", c.arsmc.e_dot_floor, "controller.arsmc.e_dot_floor")
-    for name in ("b_hat_max", "leak_b"):
+    for name in ("b_hat_max", "leak_b", "adapt_dead_zone", "sigma_max"):
         if getattr(c.arsmc, name) is not None:
             put(cp.arsmc, name, getattr(c.arsmc, name), f"controller.arsmc.{name}")
 
