@@ -9,6 +9,7 @@
     robustness   Monte Carlo under faults         (quav_harness.studies.robustness, docs/robustness.md)
     longflight   an hour of flight                (quav_harness.studies.longflight, docs/robustness.md)
     linear       the PID baseline's linear design (quav_harness.studies.linear, docs/controllers.md)
+    margins      attitude-loop margins with delay and rotor lag (quav_harness.studies.margins, docs/robustness.md)
 
 Every command is a real argparse subparser: its module's ``setup_*(parser)`` adds the
 arguments and ``set_defaults(func=...)`` names the function that runs it. Only the
@@ -58,6 +59,8 @@ COMMANDS: dict[str, tuple[str, str, str, str]] = {
                    "an hour of flight: adaptation drift with and without bounds"),
     "linear": ("quav_harness.studies.linear", "setup_parser", "run",
                "the PID baseline's linear design: margins and rise times per loop"),
+    "margins": ("quav_harness.studies.margins", "setup_parser", "run",
+                "linearised margins of the attitude laws with measurement delay and rotor lag"),
 }
 
 

@@ -240,7 +240,7 @@ def test_every_help_lists_the_exit_codes(name: str, capsys: pytest.CaptureFixtur
 COMMON = {name: ["x.toml"] if name == "run" else [] for name in cli.COMMANDS}
 
 
-@pytest.mark.parametrize("name", [n for n in cli.COMMANDS if n != "linear"])
+@pytest.mark.parametrize("name", [n for n in cli.COMMANDS if n not in ("linear", "margins")])  # print-only commands
 def test_out_jobs_and_quiet_mean_the_same_everywhere(name: str, capsys: pytest.CaptureFixture[str]) -> None:
     args = cli.build_parser([name]).parse_args([name, *COMMON[name]])
     assert args.jobs is None and args.quiet is False
