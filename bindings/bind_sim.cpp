@@ -98,6 +98,8 @@ struct PySimResult {
   std::string divergence_reason;
   std::size_t fault_steps = 0;
   std::uint32_t flags_seen = 0;
+  std::size_t control_steps = 0;
+  std::size_t torque_sat_steps = 0;
   std::size_t plant_steps = 0;
   std::size_t rotor_clip_steps = 0;
 
@@ -145,6 +147,8 @@ PySimResult wrap_result(quavctl::sim::SimResult<double>&& res) {
   out.divergence_reason = res.divergence_reason ? res.divergence_reason : "";
   out.fault_steps = res.fault_steps;
   out.flags_seen = res.flags_seen;
+  out.control_steps = res.control_steps;
+  out.torque_sat_steps = res.torque_sat_steps;
   out.plant_steps = res.plant_steps;
   out.rotor_clip_steps = res.rotor_clip_steps;
   return out;
@@ -452,6 +456,9 @@ void bind_sim(py::module_& m) {
       .def_readonly("divergence_reason", &PySimResult::divergence_reason, "why the run stopped ('' when it did not)")
       .def_readonly("fault_steps", &PySimResult::fault_steps, "controller steps that returned the safe output")
       .def_readonly("flags_seen", &PySimResult::flags_seen, "OR of every controller step's flags")
+      .def_readonly("control_steps", &PySimResult::control_steps, "controller steps taken")
+      .def_readonly("torque_sat_steps", &PySimResult::torque_sat_steps,
+                    "controller steps with a torque limited (SAT_U2..U4 or MOTOR_SAT)")
       .def_readonly("plant_steps", &PySimResult::plant_steps, "plant steps taken")
       .def_readonly("rotor_clip_steps", &PySimResult::rotor_clip_steps,
                     "rigid body: plant steps whose rotor command was clipped to [w_min, w_max] (0 for eq. 4)")
@@ -534,9 +541,11 @@ void put_meta(py::dict& d, const std::vector<CResult>& meta) {
   std::vector<double> dt(n);
   std::vector<std::int64_t> faults(n);
   std::vector<std::uint32_t> flags(n);
-  std::vector<std::int64_t> plant_steps(n), clip_steps(n);
+  std::vector<std::int64_t> plant_steps(n), clip_steps(n), control_steps(n), sat_steps(n);
   py::list reasons;
   for (std::size_t i = 0; i < n; ++i) {
+    control_steps[i] = std::int64_t(meta[i].control_steps);
+    sat_steps[i] = std::int64_t(meta[i].torque_sat_steps);
     plant_steps[i] = std::int64_t(meta[i].plant_steps);
     clip_steps[i] = std::int64_t(meta[i].rotor_clip_steps);
     div[i] = meta[i].diverged;
@@ -554,6 +563,8 @@ void put_meta(py::dict& d, const std::vector<CResult>& meta) {
   d["flags_seen"] = array1(flags);
   d["plant_steps"] = array1(plant_steps);
   d["rotor_clip_steps"] = array1(clip_steps);
+  d["control_steps"] = array1(control_steps);
+  d["torque_sat_steps"] = array1(sat_steps);
 }
 
 /// One summary field of every flight: shape (n,) or (n, k).

@@ -3153,6 +3153,11 @@ class SimResult:
         column names of data
         """
     @property
+    def control_steps(self) -> int:
+        """
+        controller steps taken
+        """
+    @property
     def data(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (rows, len(columns)) float64 table, one row per record_interval
@@ -3196,6 +3201,11 @@ class SimResult:
     def rows(self) -> int:
         """
         number of recorded rows
+        """
+    @property
+    def torque_sat_steps(self) -> int:
+        """
+        controller steps with a torque limited (SAT_U2..U4 or MOTOR_SAT)
         """
 class Simulator:
     """

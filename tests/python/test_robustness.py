@@ -92,7 +92,8 @@ def fake_result(err_z: np.ndarray, t: np.ndarray, diverged: bool = False, flags_
     data[:, cols.index("U1")] = 19.6 if u1 is None else u1
     return SimpleNamespace(columns=cols, data=data, diverged=diverged, flags_seen=flags_seen, fault_steps=0,
                            divergence_reason="tilt above limits.max_tilt" if diverged else "",
-                           divergence_time=float(t[-1]) if diverged else -1.0)
+                           divergence_time=float(t[-1]) if diverged else -1.0, control_steps=t.size,
+                           torque_sat_steps=t.size // 4 if flags_seen & q.flag.SAT_U2 else 0)
 
 
 def _classify(res: Any) -> robustness.FlightRecord:
@@ -120,6 +121,8 @@ def test_outcome_definitions() -> None:
     assert not r.saturates and r.adapt_clamp
     for bit in ("SAT_U1", "SAT_U2", "SAT_U3", "SAT_U4", "MOTOR_SAT"):
         assert _classify(fake_result(np.zeros(t.size), t, flags_seen=getattr(q.flag, bit))).saturates
+    # the torque-limit duty is the share of controller steps with a torque limited
+    assert _classify(fake_result(np.zeros(t.size), t, flags_seen=q.flag.SAT_U2)).torque_sat_share == 375 / 1501
 
 
 def test_wilson_interval() -> None:
@@ -355,3 +358,64 @@ def test_longflight_reference_alternates_hover_and_circle() -> None:
         p = np.asarray(tr(float(t)).p)
         radius = (1 - math.cos(2 * math.pi * t / 600)) / 2
         np.testing.assert_allclose(p[:2], radius * np.array([math.cos(0.5 * t), math.sin(0.5 * t)]), atol=1e-9)
+
+
+# ---- the mechanism of issue 21: the unbounded recursive integral, on draws no tuning used ----
+
+def _hold_out(preset: str, controller: str, overlay: dict[str, Any] | None = None) -> tuple[int, int]:
+    """(flies, diverges) of 24 draws at seed 99 (0-50 ms rotor lag, 0-20 ms delay, noise)."""
+    from quav_harness.scenario.schema import builtin_preset_path
+
+    st = StudySettings(samples=24, seed=99, controllers=(controller,), preset=str(builtin_preset_path(preset)),
+                       motor_tau_max=0.05)
+    recs = robustness.fly_draws(overlay or {}, robustness.draw_samples(24, 99, 0.05), st, controller, threads=2)
+    return sum(r.outcome == "flies" for r in recs), sum(r.outcome == "diverges" for r in recs)
+
+
+def test_bounding_sigma_is_what_keeps_the_tuned_arsmc_flying() -> None:
+    # GIVEN the tuned gains WHEN sigma of (12) is unbounded (the paper's law) THEN most draws diverge;
+    # WHEN it is projected into [-1, 1] (the shipped preset) THEN nearly all fly (measured 5/17 and 22/2)
+    free = _hold_out("paper-vehicle-tuned", "asmc-arsmc", {"controller": {"arsmc": {"sigma_max": 0.0}}})
+    bounded = _hold_out("paper-vehicle-tuned", "asmc-arsmc")
+    assert free[1] >= 15 and free[0] <= 7
+    assert bounded[0] >= 22 and bounded[1] <= 2
+
+
+def test_the_robust_preset_flies_every_hold_out_draw_and_beats_smc_and_bsmc() -> None:
+    flies, diverges = _hold_out("paper-vehicle-robust", "asmc-arsmc")  # measured 24 / 0
+    assert (flies, diverges) == (24, 0)
+    smc, bsmc = _hold_out("paper-vehicle-robust", "asmc-smc")[0], _hold_out("paper-vehicle-robust", "asmc-bsmc")[0]
+    assert flies >= max(smc, bsmc) + 3  # measured SMC 19, BSMC 17
+
+
+def test_a_slower_controller_keeps_each_drawn_delay_in_seconds() -> None:
+    # GIVEN the draws of seed 2024 WHEN the study flies at 250 Hz (--rate) THEN each delay is the whole
+    # number of 4 ms periods nearest to the drawn time, and at the default 2.5 kHz it is the drawn count
+    slow = StudySettings(control_every=20)
+    for s in robustness.draw_samples(12, 2024):
+        fast_sc = robustness.sample_scenario(s, StudySettings())
+        slow_sc = robustness.sample_scenario(s, slow)
+        assert fast_sc.measurement.delay == s.delay and fast_sc.sim.control_every == 2
+        assert slow_sc.sim.control_every == 20
+        assert slow_sc.measurement.delay == round(s.delay * 0.4 / 4.0)
+        assert abs(slow_sc.measurement.delay * 4e-3 - s.delay * 4e-4) <= 2e-3 + 1e-12
+    with pytest.raises(SystemExit) as info:
+        cli.main(["robustness", "--rate", "300"])
+    assert info.value.code == 2
+
+
+def test_torque_limit_duty_tells_a_limit_cycle_from_a_flight() -> None:
+    # GIVEN one draw with 20 ms of delay and 20 ms of rotor lag WHEN the tuned rate gains fly it (their
+    # linear delay margin at 20 ms of lag is 8 ms: quav-harness margins) THEN the torques sit on their
+    # limits a large share of the steps; a calm draw without delay keeps them off (the duty column)
+    import dataclasses
+
+    base = robustness.draw_samples(3, 2024, 0.05)[2]
+    st = StudySettings(controllers=("asmc-arsmc",), motor_tau_max=0.05,
+                       preset=str(robustness.builtin_preset_path("paper-vehicle-robust")))
+    late = dataclasses.replace(base, delay=50, motor_tau=0.02, noise_level=0.5)
+    calm = dataclasses.replace(base, delay=0, motor_tau=0.02, noise_level=0.5)
+    recs = robustness.fly_draws({}, [late, calm], st, "asmc-arsmc")
+    assert recs[0].torque_sat_share > 0.8  # measured 0.88; BSMC on the same draw 0.02
+    assert recs[1].torque_sat_share < 0.05
+    assert recs[0].row()["torque_sat_share"] == recs[0].torque_sat_share

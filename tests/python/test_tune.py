@@ -180,6 +180,61 @@ def test_objective_file_and_its_errors(tmp_path: Path) -> None:
             load_objective(p)
 
 
+def test_monte_carlo_table_and_its_errors(tmp_path: Path) -> None:
+    p = tmp_path / "obj.toml"
+    p.write_text("[monte_carlo]\nsamples = 32\nseed = 5\nfly_min = 0.9\n")
+    mc = load_objective(p).monte_carlo
+    assert (mc.samples, mc.seed, mc.fly_min, mc.diverge_max, mc.motor_tau_max) == (32, 5, 0.9, 0.01, 0.05)
+    assert Objective().monte_carlo.samples == 0  # off unless asked for
+    for text, frag in (("[monte_carlo]\nsample = 3\n", "unknown key 'monte_carlo.sample'"),
+                       ("[monte_carlo]\nsamples = 2.5\n", "monte_carlo.samples = 2.5 must be a int"),
+                       ("[monte_carlo]\nfly_min = 1.0\n", "monte_carlo.fly_min = 1.0 is outside the allowed range (0, 1)"),
+                       ("[monte_carlo]\nmotor_tau_max = 2\n", "monte_carlo.motor_tau_max = 2.0 is outside")):
+        p.write_text(text)
+        with pytest.raises(ObjectiveError, match=re.escape(frag)):
+            load_objective(p)
+
+
+def test_monte_carlo_constraints_from_the_counts() -> None:
+    from quav_harness.tune.objective import MonteCarloTerm, monte_carlo_flight
+
+    mc = MonteCarloTerm(samples=40, fly_min=0.95, diverge_max=0.025)
+    f = monte_carlo_flight(38, 1, 40, mc)
+    assert f.constraint_values == {"mc_flies": 0.95, "mc_diverges": 0.025}
+    assert f.usage["mc_flies"] == pytest.approx(1.0) and f.usage["mc_diverges"] == pytest.approx(1.0)
+    bad = monte_carlo_flight(30, 4, 40, mc)
+    assert bad.usage["mc_flies"] == pytest.approx(5.0) and bad.usage["mc_diverges"] == pytest.approx(4.0)
+    # in a trial it is one more flight: its constraints enter the penalty, never the accuracy max
+    syn = measure_flight(_flight(), "syn", 9.8, Objective())
+    alone, ev = aggregate([syn], Objective()), aggregate([syn, bad], Objective())
+    assert ev.violation == pytest.approx(alone.violation + (5.0 - 1.0) + (4.0 - 1.0))
+    assert (ev.worst, ev.worst_term) == (alone.worst, alone.worst_term)
+
+
+@needs_ext
+def test_monte_carlo_term_flies_the_robustness_studys_draws(tmp_path: Path, capsys) -> None:
+    """GIVEN a preset WHEN tune --evaluate flies it with the Monte Carlo term THEN the term counts the
+    outcomes `robustness --preset` gives the ARSMC on the same draws (one definition of the draws,
+    of the realistic limits winning over the preset's, and of 'flies')."""
+    import csv
+
+    rc = cli.main(["robustness", "--out", str(tmp_path / "r"), "--samples", "6", "--seed", "11",
+                   "--controllers", "asmc-arsmc", "--preset", "paper-vehicle-tuned", "--motor-tau-max", "0.05",
+                   "--no-figures", "-q"])
+    assert rc == 0
+    with (tmp_path / "r" / "robustness" / "flights.csv").open() as fh:
+        outcomes = [row["outcome"] for row in csv.DictReader(fh)]
+    assert len(outcomes) == 6
+    rc = cli.main(["tune", "case1", "--evaluate", str(builtin_preset_path("paper-vehicle-tuned")), "--dt", "5e-4",
+                   "--duration", "4", "--monte-carlo", "6", "--mc-seed", "11", "--out", str(tmp_path / "t")])
+    assert rc == 0
+    ev = json.loads((tmp_path / "t" / "evaluation.json").read_text())
+    mc = next(f for f in ev["flights"] if f["scenario"] == "monte-carlo")
+    assert mc["details"] == {"mc_samples": 6, "mc_flies": outcomes.count("flies"),
+                             "mc_diverges": outcomes.count("diverges")}
+    assert "| mc_flies [share] | >= 0.95 |" in capsys.readouterr().out
+
+
 # ----------------------------------------------------------------- search space and presets
 
 def test_default_space_is_centred_on_the_physics_guess() -> None:
@@ -348,7 +403,7 @@ def test_diverging_trials_are_pruned_not_crashed(tmp_path: Path, capsys) -> None
 
 # ----------------------------------------------------------------- presets on the CLI
 
-@pytest.mark.parametrize("name", ["paper-vehicle-tuned", "paper-vehicle-ideal"])
+@pytest.mark.parametrize("name", ["paper-vehicle-tuned", "paper-vehicle-robust", "paper-vehicle-ideal"])
 def test_shipped_preset_only_sets_gains_and_the_actuator_limits(name: str) -> None:
     import tomllib
 

@@ -158,6 +158,8 @@ struct SimResult {
   const char* divergence_reason = "";
   std::size_t fault_steps = 0;      ///< controller steps that returned the safe output
   std::uint32_t flags_seen = 0;     ///< OR of every controller step's flags
+  std::size_t control_steps = 0;    ///< controller steps taken
+  std::size_t torque_sat_steps = 0; ///< controller steps with a torque limited (SAT_U2..U4 or MOTOR_SAT)
   std::size_t plant_steps = 0;      ///< plant steps taken
   std::size_t rotor_clip_steps = 0; ///< rigid body: plant steps with a rotor command clipped (0 for eq. 4)
 
@@ -260,6 +262,8 @@ class Simulator {
       if (k % c.control_every == 0) {
         out = use_pid ? as_recorded(pid.step(sensor(x), ref, dtc), c.pid.model.gravity) : ctl.step(sensor(x), ref, dtc);
         if (out.fault()) ++res.fault_steps;
+        ++res.control_steps;
+        if (out.flags & (flag::kSatU2 | flag::kSatU3 | flag::kSatU4 | flag::kMotorSat)) ++res.torque_sat_steps;
         res.flags_seen |= out.flags;
         flags_since_row |= out.flags;
       }

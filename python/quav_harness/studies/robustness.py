@@ -28,8 +28,9 @@ so a bigger study extends a smaller one. What a sample draws
 - the measurement noise (white, per controller step): a level N uniform in
   [0, 1] times the standard deviations (0.05 m, 0.1 m/s, 0.01 rad, 0.1 rad/s) of
   position, velocity, attitude and body rate, with a drawn noise seed;
-- the measurement delay: an integer uniform in [0, 50] controller periods
-  (0-20 ms at the study's 0.4 ms controller period).
+- the measurement delay: an integer uniform in [0, 50] periods of 0.4 ms
+  (:data:`DRAW_PERIOD_S`; 0-20 ms), flown at the controller rate as the whole number of
+  its periods nearest to that time (``--rate``: 2.5 kHz by default, where they are the same).
 
 The vehicle is a realistic 2 kg quadrotor (the shipped preset ``realistic-vehicle.toml``,
 :data:`VEHICLE_PRESET`): X motor mixer with 0.4-9.8 N per motor (thrust to
@@ -144,9 +145,13 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 
 #: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
+#: the period the measurement delay is drawn in [s] (the default controller period, 2 x 2e-4 s)
+DRAW_PERIOD_S = 4e-4
 FLY_THRESHOLD_M = 0.5
 #: The error window starts here [s].
 SETTLE_S = 5.0
+#: a flight whose torques are limited in fewer than this share of its controller steps is *smooth*
+SMOOTH_DUTY = 0.1
 #: Rows at t >= SETTLE_S - SETTLE_TOL are in the window (the harness's window tolerance).
 SETTLE_TOL = 1e-9
 
@@ -326,11 +331,17 @@ def sample_scenario(sample: Sample, settings: StudySettings = StudySettings()) -
         "disturbance": dist,
         "initial": {"at_reference": False, "state": start},
         "measurement": {"pos_std": sd[0], "vel_std": sd[1], "att_std": sd[2], "rate_std": sd[3],
-                        "seed": sample.noise_seed, "delay": sample.delay},
+                        "seed": sample.noise_seed, "delay": delay_periods(sample, settings)},
     }
     if sample.motor_tau is not None:  # the rigid body with its default rotors (thrust to weight 2 at 2 kg)
         overlay["plant"] = {"model": "rigid_body", "motor_tau": sample.motor_tau}
     return overlay_scenario(base, overlay, f"robustness sample {sample.index}")
+
+
+def delay_periods(sample: Sample, settings: StudySettings) -> int:
+    """The sample's drawn delay (periods of :data:`DRAW_PERIOD_S`) in the study's controller periods."""
+    period = settings.dt * settings.control_every
+    return int(round(sample.delay * DRAW_PERIOD_S / period))
 
 
 def sample_config(sample: Sample, controller: str, settings: StudySettings = StudySettings()) -> Any:
@@ -353,6 +364,9 @@ class FlightRecord:
     nonfinite_u: bool
     adapt_clamp: bool
     wall_s: float = 0.0
+    #: share of the controller steps with a torque limited (SAT_U2..U4 or MOTOR_SAT): a flight that
+    #: "flies" with its torques on their limits most of the time is a limit cycle, not a flight
+    torque_sat_share: float = 0.0
 
     def row(self) -> dict[str, Any]:
         return {
@@ -362,6 +376,7 @@ class FlightRecord:
             "divergence_time_s": "" if self.divergence_time is None else self.divergence_time,
             "divergence_reason": self.divergence_reason, "fault_steps": self.fault_steps,
             "nonfinite_u": int(self.nonfinite_u), "adapt_clamp": int(self.adapt_clamp), "wall_s": self.wall_s,
+            "torque_sat_share": self.torque_sat_share,
         }
 
 
@@ -397,7 +412,8 @@ def classify(result: Any, sample: Sample, controller: str, settings: StudySettin
         final_err_m=float(err[-1]) if err.size else math.nan,
         divergence_time=(float(result.divergence_time) if result.diverged else None),
         divergence_reason=reason, fault_steps=int(result.fault_steps), nonfinite_u=nonfinite_u,
-        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s)
+        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s,
+        torque_sat_share=int(result.torque_sat_steps) / max(1, int(result.control_steps)))
 
 
 # ------------------------------------------------------------------------- running
@@ -433,7 +449,8 @@ def classify_summary(summ: Mapping[str, Any], i: int, sample: Sample, controller
         final_err_m=float(summ["final_err_norm"][i]) if rows else math.nan,
         divergence_time=(float(summ["divergence_time"][i]) if sim_div else None),
         divergence_reason=reason, fault_steps=int(summ["fault_steps"][i]), nonfinite_u=nonfinite_u,
-        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s)
+        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s,
+        torque_sat_share=int(summ["torque_sat_steps"][i]) / max(1, int(summ["control_steps"][i])))
 
 
 #: One unit of work: the study settings and (sample index, controller) pairs. Only these
@@ -453,6 +470,22 @@ def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
     summ = quavctl.simulate_batch(configs, threads=1, summary=quavctl.SummaryParams(settle_s=settings.settle_s))
     per = (time.perf_counter() - t0) / len(pairs)
     return [classify_summary(summ, i, samples[k], c, settings, per) for i, (k, c) in enumerate(pairs)]
+
+
+def fly_draws(overlay: Mapping[str, Any], samples: Sequence[Sample], settings: StudySettings,
+              controller: str = "asmc-arsmc", threads: int = 1) -> list[FlightRecord]:
+    """Fly ``samples`` by one controller with ``overlay`` (a partial scenario, e.g. a tuning
+    trial's gains) laid over each sample's scenario, classified as the study classifies them:
+    the Monte Carlo term of ``quav-harness tune`` (common random numbers: the caller passes
+    the same draws for every trial)."""
+    import quavctl
+
+    limits = builtin_preset_path(VEHICLE_PRESET)  # the realistic limits win over the overlay's, as in the study
+    configs = [to_sim_config(apply_preset(overlay_scenario(sample_scenario(s, settings), dict(overlay), "gains"), limits)
+                             if overlay else sample_scenario(s, settings), controller) for s in samples]
+    summ = quavctl.simulate_batch(configs, threads=max(1, min(threads, len(configs))),
+                                  summary=quavctl.SummaryParams(settle_s=settings.settle_s))
+    return [classify_summary(summ, i, s, controller, settings) for i, s in enumerate(samples)]
 
 
 def chunks_of(settings: StudySettings, size: int) -> list[Chunk]:
@@ -531,6 +564,10 @@ def summarize(records: Sequence[FlightRecord], controllers: Sequence[str] = CONT
         row["fault_flights"] = sum(1 for r in rs if r.fault_steps > 0)
         row["nonfinite_u_flights"] = sum(1 for r in rs if r.nonfinite_u)
         errs = np.array([r.max_err_m for r in rs if r.outcome != "diverges"], dtype=float)
+        duty = np.array([r.torque_sat_share for r in rs], dtype=float)
+        row["median_torque_sat_share"] = float(np.median(duty))
+        row["p90_torque_sat_share"] = float(np.percentile(duty, 90))
+        row["flies_smooth"] = sum(1 for r in rs if r.outcome == "flies" and r.torque_sat_share < SMOOTH_DUTY)
         row["median_max_err_m"] = float(np.median(errs)) if errs.size else math.nan
         row["p90_max_err_m"] = float(np.percentile(errs, 90)) if errs.size else math.nan
         for flag_name in ("SAT_U1", "SAT_U2", "SAT_U3", "SAT_U4", "TILT_LIMIT", "MOTOR_SAT"):
@@ -617,7 +654,8 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
                      ) -> str:
     lines = [
         f"{settings.samples} samples x {len(settings.controllers)} controllers, seed {settings.seed}, "
-        f"{settings.duration:g} s flights; flies = no divergence and max ||p - p_d|| <= "
+        f"{settings.duration:g} s flights, control at {1.0 / (settings.dt * settings.control_every):g} Hz; "
+        f"flies = no divergence and max ||p - p_d|| <= "
         f"{settings.threshold_m:g} m for t >= {settings.settle_s:g} s. Brackets: Wilson 95 % interval."
         + ("" if settings.motor_tau_max <= 0 else
            f" Plant: the rigid body with a rotor lag uniform in [0, {1000 * settings.motor_tau_max:g}] ms."),
@@ -641,6 +679,12 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
     lines.append("Flights with fault steps: " + ", ".join(f"{r['controller']} {r['fault_flights']}" for r in rows)
                  + "; with a non-finite recorded U: " + ", ".join(f"{r['controller']} {r['nonfinite_u_flights']}"
                                                                   for r in rows) + ".")
+    lines += ["", f"Torque-limit duty (share of the controller steps with U2, U3, U4 limited or a motor saturated; "
+              f"a flight that flies with its torques on their limits is a limit cycle): flies with a duty under "
+              f"{SMOOTH_DUTY:.0%} / median / p90 duty:", "",
+              "| controller | flies, duty < " + f"{SMOOTH_DUTY:.0%}" + " | median duty | p90 duty |", "|---|---|---|---|"]
+    lines += [f"| {r['controller']} | {r['flies_smooth']}/{r['flights']} | {_pct(r['median_torque_sat_share'])} | "
+              f"{_pct(r['p90_torque_sat_share'])} |" for r in rows]
     ctls = [r["controller"] for r in rows]
     lines += ["", "Where the flights fail (flies per bin of each drawn factor):", ""]
     lines += factor_table(records, ctls)
@@ -692,7 +736,7 @@ def plot_study(records: Sequence[FlightRecord], settings: StudySettings, path: P
         ("disturbance scale", lambda s: s.disturbance_scale),
         ("initial-offset level", lambda s: s.offset_level),
         ("noise level", lambda s: s.noise_level),
-        ("delay [ms]", lambda s: s.delay * settings.dt * settings.control_every * 1e3),
+        ("delay [ms]", lambda s: s.delay * DRAW_PERIOD_S * 1e3),
         ("mass change m_end - m_0 [kg]", lambda s: s.mass_points[-1][1] - s.mass_points[0][1]),
     ]
     rng = np.random.default_rng(0)
@@ -798,6 +842,20 @@ def _controllers(text: str) -> tuple[str, ...]:
     return names
 
 
+def _rate(text: str) -> float:
+    """``--rate``: a controller rate whose period is a whole number of plant steps (2e-4 s)."""
+    try:
+        hz = float(text)
+    except ValueError:
+        hz = math.nan
+    k = 1.0 / (hz * StudySettings.dt) if math.isfinite(hz) and hz > 0 else math.nan
+    if not (math.isfinite(k) and k >= 1.0 - 1e-9 and abs(k - round(k)) < 1e-6):
+        raise argparse.ArgumentTypeError(f"{text} Hz: the controller period must be a whole number of plant steps "
+                                         f"of {StudySettings.dt:g} s: 5000 / k Hz for k = 1, 2, ... (2500, 1000, "
+                                         "500, 250, ...)")
+    return hz
+
+
 def setup_parser(p: argparse.ArgumentParser) -> None:
     """``quav-harness robustness``: the arguments (see :func:`run`)."""
     d = StudySettings()
@@ -821,6 +879,9 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
                    help="fly the rigid-body plant ([plant] model = \"rigid_body\", its default rotors) with a rotor "
                         "lag drawn per sample, uniform in [0, S] s; the other draws stay those of the same seed "
                         "(default 0: eq. (4))")
+    p.add_argument("--rate", type=_rate, default=1.0 / (d.dt * d.control_every), metavar="HZ",
+                   help="controller rate [Hz]: 5000 / k for a whole k, e.g. 2500 (the default), 1000, 500, 250; "
+                        "the drawn delays keep their length in seconds")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="fly on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' for a "
                         "LocalCluster of --jobs workers (default: local threads; docs/scale.md)")
@@ -841,7 +902,8 @@ def run(args: argparse.Namespace) -> int:
         except (OSError, ValueError):
             pass
     settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
-                             controllers=args.controllers, preset=preset, motor_tau_max=args.motor_tau_max)
+                             controllers=args.controllers, preset=preset, motor_tau_max=args.motor_tau_max,
+                             control_every=int(round(1.0 / (args.rate * StudySettings.dt))))
     if settings.preset is not None:
         try:
             apply_preset(builtin_scenario(1), settings.preset)

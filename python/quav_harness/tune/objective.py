@@ -27,6 +27,11 @@ Constraints (value / limit = the constraint's *usage*; <= 1 is feasible):
 - ``rotor_clip``: on the rigid-body plant (``[plant] model = "rigid_body"``), the share
   of plant steps in which a rotor-speed command was clipped, over ``rotor_clip_max``
   (gains that keep the rotors on their stops are not flyable, whatever the errors).
+- ``mc_flies``, ``mc_diverges`` (the Monte Carlo term, ``[monte_carlo]`` with ``samples`` >
+  0, :class:`MonteCarloTerm`): the trial's gains fly a fixed set of draws of the robustness
+  study's distribution (common random numbers: the same draws for every trial, from a seed
+  the evaluation does not use); usage = (1 - fly rate) / (1 - ``fly_min``) and divergence
+  share / ``diverge_max``. A Monte Carlo flight that diverges is counted, not pruned.
 
 Aggregate over every flight of a trial (:func:`aggregate`)::
 
@@ -68,6 +73,7 @@ __all__ = [
     "Targets",
     "Constraints",
     "Objective",
+    "MonteCarloTerm",
     "FlightEval",
     "TrialEval",
     "load_objective",
@@ -75,6 +81,7 @@ __all__ = [
     "measure_summary",
     "summary_params",
     "aggregate",
+    "monte_carlo_flight",
     "mass_steps",
     "rise_time",
     "bang_bang_rise_time",
@@ -86,10 +93,11 @@ Array = npt.NDArray[np.float64]
 TERMS: tuple[str, ...] = ("pos", "att", "mass", "drop_z", "yaw_rise", "yaw_overshoot")
 #: Constraints, in report order.
 CONSTRAINTS: tuple[str, ...] = ("thrust", "torque_U2", "torque_U3", "torque_U4", "chatter_U2", "chatter_U3",
-                                "chatter_U4")
+                                "chatter_U4", "mc_flies", "mc_diverges")
 UNITS: dict[str, str] = {"pos": "m", "att": "deg", "mass": "kg", "drop_z": "m/kg", "yaw_rise": "s",
                          "yaw_overshoot": "deg", "thrust": "N", "torque_U2": "N m", "torque_U3": "N m",
-                         "torque_U4": "N m", "chatter_U2": "1/s", "chatter_U3": "1/s", "chatter_U4": "1/s"}
+                         "torque_U4": "N m", "chatter_U2": "1/s", "chatter_U3": "1/s", "chatter_U4": "1/s",
+                         "mc_flies": "share", "mc_diverges": "share"}
 
 
 class ObjectiveError(ValueError):
@@ -123,6 +131,29 @@ class Constraints:
 
 
 @dataclass(frozen=True)
+class MonteCarloTerm:
+    """``[monte_carlo]``: the robustness study's draws that every trial flies (off with 0 samples)."""
+
+    samples: int = 0                   #: draws per trial (0: no Monte Carlo term)
+    seed: int = 1                      #: their seed (keep it apart from the seeds the result is judged at)
+    motor_tau_max: float = 0.05        #: rotor lag uniform in [0, motor_tau_max] s on the rigid body
+    fly_min: float = 0.95              #: the fly rate a feasible trial reaches
+    diverge_max: float = 0.01          #: the divergence share a feasible trial stays within
+    preset: str = ""                   #: overlaid on every draw before the trial's gains (fixed settings; "": none)
+
+    def validate(self) -> None:
+        if not (isinstance(self.samples, int) and 0 <= self.samples <= 100000):
+            raise ObjectiveError(f"monte_carlo.samples = {self.samples!r} is outside the allowed range [0, 100000]")
+        if not (0.0 <= self.motor_tau_max <= 0.5):
+            raise ObjectiveError(f"monte_carlo.motor_tau_max = {self.motor_tau_max!r} is outside the allowed range "
+                                 "[0, 0.5]")
+        if not (0.0 < self.fly_min < 1.0):
+            raise ObjectiveError(f"monte_carlo.fly_min = {self.fly_min!r} is outside the allowed range (0, 1)")
+        if not (0.0 < self.diverge_max <= 1.0):
+            raise ObjectiveError(f"monte_carlo.diverge_max = {self.diverge_max!r} is outside the allowed range (0, 1]")
+
+
+@dataclass(frozen=True)
 class Objective:
     targets: Targets = field(default_factory=Targets)
     constraints: Constraints = field(default_factory=Constraints)
@@ -136,6 +167,7 @@ class Objective:
     #: ``[relaxed]``: term -> the most a --relaxed scenario's target of that term is loosened,
     #: whatever its factor (e.g. mass = 3.75: m_hat within 0.3 kg however loose the rest)
     relaxed_max: tuple[tuple[str, float], ...] = ()
+    monte_carlo: MonteCarloTerm = field(default_factory=MonteCarloTerm)
 
     def relax_of(self, term: str, factor: float) -> float:
         """The factor a relaxed scenario's ``term`` target is loosened by: ``factor``, capped by ``[relaxed]``."""
@@ -234,15 +266,15 @@ def load_objective(path: str | Path | None) -> Objective:
         raise ObjectiveError(f"cannot read objective file {str(p)!r}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ObjectiveError(f"{p}: TOML syntax error: {exc}") from None
-    bad = [k for k in data if k not in ("targets", "constraints", "objective", "relaxed")]
+    bad = [k for k in data if k not in ("targets", "constraints", "objective", "relaxed", "monte_carlo")]
     if bad:
         raise ObjectiveError(f"{p}: unknown table [{bad[0]}]; allowed: [targets], [constraints], [objective], "
-                             "[relaxed]")
+                             "[relaxed], [monte_carlo]")
     try:
         t = _section(Targets, data.get("targets", {}), "targets")
         c = _section(Constraints, data.get("constraints", {}), "constraints")
         o = data.get("objective", {})
-        obj_fields = {f.name for f in dataclasses.fields(Objective)} - {"targets", "constraints"}
+        obj_fields = {f.name for f in dataclasses.fields(Objective)} - {"targets", "constraints", "monte_carlo"}
         bad_o = [k for k in o if k not in obj_fields]
         if bad_o:
             raise ObjectiveError(f"unknown key 'objective.{bad_o[0]}'; allowed keys: " + ", ".join(sorted(obj_fields)))
@@ -258,9 +290,30 @@ def load_objective(path: str | Path | None) -> Objective:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 1):
                 raise ObjectiveError(f"relaxed.{k} = {v!r} is outside the allowed range [1, inf)")
             caps.append((k, float(v)))
+        mc = _monte_carlo(data.get("monte_carlo", {}))
     except ObjectiveError as exc:
         raise ObjectiveError(f"{p}: {exc}") from None
-    return Objective(targets=t, constraints=c, relaxed_max=tuple(caps), **dataclasses.asdict(base))
+    return Objective(targets=t, constraints=c, relaxed_max=tuple(caps), monte_carlo=mc, **dataclasses.asdict(base))
+
+
+def _monte_carlo(data: Mapping[str, Any]) -> MonteCarloTerm:
+    """``[monte_carlo]``: each key of :class:`MonteCarloTerm`, of its type, in its range."""
+    d0 = MonteCarloTerm()
+    kw: dict[str, Any] = {}
+    for k, v in data.items():
+        if not hasattr(d0, k):
+            raise ObjectiveError(f"unknown key 'monte_carlo.{k}'; allowed keys: "
+                                 + ", ".join(f.name for f in dataclasses.fields(MonteCarloTerm)))
+        want = type(getattr(d0, k))
+        ok = isinstance(v, str) if want is str else (
+            isinstance(v, int) and not isinstance(v, bool) if want is int else
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v))
+        if not ok:
+            raise ObjectiveError(f"monte_carlo.{k} = {v!r} must be a {want.__name__}")
+        kw[k] = float(v) if want is float else v
+    mc = MonteCarloTerm(**kw)
+    mc.validate()
+    return mc
 
 
 @dataclass(frozen=True)
@@ -443,6 +496,15 @@ def measure_summary(summ: Mapping[str, Any], i: int, scenario: str, gravity: flo
         cvals[f"chatter_{u}"] = float(rev) / span if span > 0 and rev else 0.0
         usage[f"chatter_{u}"] = cvals[f"chatter_{u}"] / cs.chatter_max_per_s
     return FlightEval(scenario, values, ratios, usage, cvals, details)
+
+
+def monte_carlo_flight(flies: int, diverges: int, n: int, mc: MonteCarloTerm) -> FlightEval:
+    """The Monte Carlo term as a pseudo-flight ``monte-carlo`` with the two constraints (module doc)."""
+    rate, div = flies / n, diverges / n
+    return FlightEval("monte-carlo", values={}, ratios={},
+                      usage={"mc_flies": (1.0 - rate) / (1.0 - mc.fly_min), "mc_diverges": div / mc.diverge_max},
+                      constraint_values={"mc_flies": rate, "mc_diverges": div},
+                      details={"mc_samples": n, "mc_flies": flies, "mc_diverges": diverges})
 
 
 def aggregate(flights: Sequence[FlightEval], objective: Objective) -> TrialEval:

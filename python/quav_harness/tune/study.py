@@ -41,6 +41,7 @@ import argparse
 import concurrent.futures as cf
 import csv
 import dataclasses
+import functools
 import math
 import os
 import sys
@@ -72,6 +73,7 @@ from quav_harness.scenario.schema import (
     Scenario,
     ScenarioError,
     apply_preset,
+    builtin_preset_path,
     builtin_scenario,
     load_partial,
     load_scenario,
@@ -90,8 +92,10 @@ from quav_harness.tune.objective import (
     load_objective,
     measure_flight,
     measure_summary,
+    monte_carlo_flight,
     summary_params,
 )
+from quav_harness.studies.robustness import StudySettings, draw_samples, fly_draws
 from quav_harness.tune.space import (
     DEFAULT_SPACE,
     Param,
@@ -286,7 +290,27 @@ def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario]
             raise FlightDiverged(ts.label, None, "non-finite recording")
         flights.append(_scored(measure_summary(summ, i, ts.label, ts.gravity, objective), ts, objective,
                                int(summ["plant_steps"][i]), int(summ["rotor_clip_steps"][i])))
+    if objective.monte_carlo.samples > 0:
+        flights.append(fly_monte_carlo(overlay, objective, jobs))
     return aggregate(flights, objective)
+
+
+def fly_monte_carlo(overlay: Mapping[str, Any], objective: Objective, jobs: int = 1) -> FlightEval:
+    """The Monte Carlo term (objective.py): ``objective.monte_carlo``'s draws of the robustness
+    study (quav_harness.studies.robustness), the same for every trial, flown by the ARSMC
+    cascade with the trial's gains over the term's preset."""
+    mc = objective.monte_carlo
+    st = StudySettings(samples=mc.samples, seed=mc.seed, controllers=(CONTROLLER,), preset=mc.preset or None,
+                       motor_tau_max=mc.motor_tau_max)
+    recs = fly_draws(overlay, _draws(mc.samples, mc.seed, mc.motor_tau_max), st, CONTROLLER, threads=jobs)
+    return monte_carlo_flight(sum(r.outcome == "flies" for r in recs), sum(r.outcome == "diverges" for r in recs),
+                              len(recs), mc)
+
+
+@functools.lru_cache(maxsize=4)
+def _draws(n: int, seed: int, motor_tau_max: float) -> tuple[Any, ...]:
+    """The term's draws, made once per process (every trial flies the same ones)."""
+    return tuple(draw_samples(n, seed, motor_tau_max))
 
 
 # --------------------------------------------------------------------------------------
@@ -684,7 +708,9 @@ def _limits_of(obj: Objective) -> dict[str, str]:
     return {"thrust": f"{c.thrust_ratio:g} m0 g", "torque_U2": f"{c.torque_max[0]:g}",
             "torque_U3": f"{c.torque_max[1]:g}", "torque_U4": f"{c.torque_max[2]:g}",
             **{f"chatter_{u}": f"{c.chatter_max_per_s:g}" for u in ("U2", "U3", "U4")},
-            "rotor_clip": f"{c.rotor_clip_max:g}"}
+            "rotor_clip": f"{c.rotor_clip_max:g}",
+            "mc_flies": f"{obj.monte_carlo.fly_min:g}",
+            "mc_diverges": f"{obj.monte_carlo.diverge_max:g}"}
 
 
 def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") -> str:
@@ -712,7 +738,9 @@ def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") ->
     if any(v is not None for v in floors):
         lines.append("| (mass floor m max abs(Delta_z) / g [kg]) | - | " + " | ".join(_fmt(v) for v in floors) + " |")
     for k in CONSTRAINTS:
-        row = [f"{k} [{UNITS[k]}]", f"<= {lim[k]}"]
+        if k.startswith("mc_") and all(k not in f.constraint_values for f in ev.flights):
+            continue  # no Monte Carlo term in this objective
+        row = [f"{k} [{UNITS[k]}]", f"{'>=' if k == 'mc_flies' else '<='} {lim[k]}"]
         for f in ev.flights:
             v = f.constraint_values.get(k)
             u = f.usage.get(k)
@@ -969,6 +997,17 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
                    help="ask B trials per round and wait for them (default with --scheduler: 8): the same seed "
                         "and B give the same study whatever the cluster")
     p.add_argument("--list-space", action="store_true", help="print the search space and exit")
+    p.add_argument("--monte-carlo", type=number(int, 0, 100000), default=None, metavar="N",
+                   help="the Monte Carlo term: every trial also flies N draws of the robustness study "
+                        "(the same N for every trial), scored as constraints on the fly rate and the "
+                        "divergences (objective file [monte_carlo]; default 0: off; docs/tuning.md)")
+    p.add_argument("--mc-seed", type=number(int, 0), default=None, metavar="S",
+                   help="seed of the Monte Carlo draws (default 1; keep it apart from the seeds you judge at)")
+    p.add_argument("--mc-motor-tau-max", type=number(float, 0, 0.5), default=None, metavar="S",
+                   help="rotor lag of the draws, uniform in [0, S] s on the rigid body (default 0.05)")
+    p.add_argument("--mc-preset", default=None, metavar="PRESET",
+                   help="preset laid on every draw under the trial's gains (default: --start; a shipped "
+                        "name or a file)")
     add_quiet(p, "the last line")
 
 
@@ -1001,6 +1040,19 @@ def _print_space(space: Sequence[Param]) -> None:
     for p in space:
         rng = f"fixed {p.fixed:g}" if p.fixed is not None else f"[{p.low:g}, {p.high:g}] {'log' if p.log else 'lin'}"
         print(f"{p.name:20s} {rng:28s} centre {p.centre:<10.4g} -> {', '.join(p.keys)}")
+
+
+def _with_monte_carlo(objective: Objective, args: argparse.Namespace) -> Objective:
+    """The objective with the --monte-carlo / --mc-* options laid over its [monte_carlo] table."""
+    mc = objective.monte_carlo
+    kw: dict[str, Any] = {}
+    for opt, key in (("monte_carlo", "samples"), ("mc_seed", "seed"), ("mc_motor_tau_max", "motor_tau_max")):
+        if getattr(args, opt, None) is not None:
+            kw[key] = getattr(args, opt)
+    preset = getattr(args, "mc_preset", None) or (str(args.start) if args.start is not None else None)
+    if preset is not None:
+        kw["preset"] = str(preset if Path(preset).exists() else builtin_preset_path(str(preset)))
+    return dataclasses.replace(objective, monte_carlo=dataclasses.replace(mc, **kw)) if kw else objective
 
 
 def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
@@ -1042,7 +1094,7 @@ def run(args: argparse.Namespace) -> int:
             except ImportError as exc:
                 raise MissingDependency(f"quav-harness tune needs Optuna and, for --sampler cmaes, cmaes ({exc})",
                                         "'quavctl[tune]'") from None
-        objective = load_objective(args.objective)
+        objective = _with_monte_carlo(load_objective(args.objective), args)
         if args.list_space:
             _print_space(_space_from_args(args))
             return EXIT_OK
