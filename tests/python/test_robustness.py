@@ -405,17 +405,23 @@ def test_a_slower_controller_keeps_each_drawn_delay_in_seconds() -> None:
 
 
 def test_torque_limit_duty_tells_a_limit_cycle_from_a_flight() -> None:
-    # GIVEN one draw with 20 ms of delay and 20 ms of rotor lag WHEN the tuned rate gains fly it (their
-    # linear delay margin at 20 ms of lag is 8 ms: quav-harness margins) THEN the torques sit on their
-    # limits a large share of the steps; a calm draw without delay keeps them off (the duty column)
+    # GIVEN one draw with 20 ms of rotor lag WHEN the tuned rate gains (k1 / alpha = 117 rad/s, a linear
+    # delay margin of 8 ms at 20 ms of lag: quav-harness margins) fly it with 20 ms of delay THEN the
+    # torques sit on their limits most of the steps, and the flight still "flies"; the robust preset's
+    # k1 = 80 with 10 ms of delay, and BSMC with 20 ms, keep them off (the duty column of the study)
     import dataclasses
 
     base = robustness.draw_samples(3, 2024, 0.05)[2]
-    st = StudySettings(controllers=("asmc-arsmc",), motor_tau_max=0.05,
-                       preset=str(robustness.builtin_preset_path("paper-vehicle-robust")))
-    late = dataclasses.replace(base, delay=50, motor_tau=0.02, noise_level=0.5)
-    calm = dataclasses.replace(base, delay=0, motor_tau=0.02, noise_level=0.5)
-    recs = robustness.fly_draws({}, [late, calm], st, "asmc-arsmc")
-    assert recs[0].torque_sat_share > 0.8  # measured 0.88; BSMC on the same draw 0.02
-    assert recs[1].torque_sat_share < 0.05
-    assert recs[0].row()["torque_sat_share"] == recs[0].torque_sat_share
+
+    def duty(preset: str, controller: str, delay_periods: int) -> tuple[str, float]:
+        st = StudySettings(controllers=(controller,), motor_tau_max=0.05,
+                           preset=str(robustness.builtin_preset_path(preset)))
+        s = dataclasses.replace(base, delay=delay_periods, motor_tau=0.02, noise_level=0.5)
+        rec = robustness.fly_draws({}, [s], st, controller)[0]
+        assert rec.row()["torque_sat_share"] == rec.torque_sat_share
+        return rec.outcome, rec.torque_sat_share
+
+    outcome, share = duty("paper-vehicle-tuned", "asmc-arsmc", 50)
+    assert outcome == "flies" and share > 0.6          # measured 0.71
+    assert duty("paper-vehicle-robust", "asmc-arsmc", 25)[1] < 0.01  # measured 0.002
+    assert duty("paper-vehicle-robust", "asmc-bsmc", 50)[1] < 0.05   # measured 0.019
