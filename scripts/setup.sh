@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# Installs what quavctl needs on a Debian machine, then the Python package into .venv.
-# Sourced by scripts/test.sh and scripts/reproduce.sh; safe to run again (installs only what is missing).
+# Installs what quavctl needs on a Debian machine, then the Python package into .venv with
+# the pinned versions of constraints.txt (pip -c, and --build-constraint for the isolated
+# build of the extension; scripts/update_pins.sh upgrades them), and prints the key versions.
+# Run by scripts/test.sh and scripts/reproduce.sh; safe to run again (installs only what is missing).
 set -euo pipefail
 
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 # --- system packages (Debian) ---
-debs=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev python3-dev python3-venv clang libclang-rt-dev)
+# ccache: the C++ builds compile through it when present (CMAKE_CXX_COMPILER_LAUNCHER)
+debs=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev python3-dev python3-venv clang libclang-rt-dev ccache)
 missing=()
 if command -v dpkg-query >/dev/null 2>&1; then
   for p in "${debs[@]}"; do
@@ -20,6 +23,7 @@ for p in ${missing[@]+"${missing[@]}"}; do
     g++) command -v g++ >/dev/null 2>&1 || filtered+=("$p") ;;
     cmake) command -v cmake >/dev/null 2>&1 || filtered+=("$p") ;;
     make) command -v make >/dev/null 2>&1 || filtered+=("$p") ;;
+    ccache) command -v ccache >/dev/null 2>&1 || filtered+=("$p") ;;
     python3-dev|python3-venv)
       python3 -c 'import venv, sysconfig, os, sys; sys.exit(0 if os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")) else 1)' \
         >/dev/null 2>&1 || filtered+=("$p") ;;
@@ -44,7 +48,34 @@ venv="$repo/.venv"
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-"$venv/bin/python" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-echo "setup: building and installing quavctl into .venv"
+pins="$repo/constraints.txt"
+"$venv/bin/python" -m pip install -q -c "$pins" --upgrade pip >/dev/null 2>&1 || true
+echo "setup: building and installing quavctl into .venv (pinned: constraints.txt)"
 # rotorpy: the third-party plant of `quav-harness run --plant rotorpy`; dask: --scheduler; so their tests run in CI
-"$venv/bin/python" -m pip install -q "$repo[test,rotorpy,dask]"
+# The isolated build environment of the extension gets the pins too: --build-constraint
+# (pip >= 25.3, the pinned pip), else PIP_CONSTRAINT (which older pips pass to it).
+pin_args=(-c "$pins")
+if "$venv/bin/python" -m pip install --help 2>/dev/null | grep -q -- --build-constraint; then
+  pin_args+=(--build-constraint "$pins")
+else
+  export PIP_CONSTRAINT="$pins"
+fi
+"$venv/bin/python" -m pip install -q "${pin_args[@]}" "$repo[test,rotorpy,dask]"
+"$venv/bin/python" - "$pins" <<'EOF'
+import sys
+from importlib.metadata import PackageNotFoundError, version
+pins = {}
+for line in open(sys.argv[1]):
+    line = line.split("#")[0].strip()
+    if "==" in line:
+        name, v = line.split("==")
+        pins[name.strip().lower().replace("_", "-")] = v.strip()
+def installed(name: str) -> str:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "not installed"
+row = [f"{n} {installed(n)}" for n in ("pip", "mypy", "numpy", "optuna", "pytest", "pytest-xdist", "scipy", "dask")]
+row.append(f"pybind11 {pins.get('pybind11', '?')} / scikit-build-core {pins.get('scikit-build-core', '?')} (build, pinned)")
+print("setup: versions in force: " + ", ".join(row))
+EOF
