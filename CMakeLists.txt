@@ -3,6 +3,18 @@ include(cmake/quavctlVersion.cmake)  # QUAVCTL_VERSION from include/quavctl/vers
 project(quavctl VERSION ${QUAVCTL_VERSION} LANGUAGES CXX
         DESCRIPTION "Adaptive sliding-mode cascaded flight control for quadrotors with time-varying load")
 
+# ccache when installed (scripts/setup.sh installs it): a rebuild of unchanged sources is a
+# cache hit. The sloppiness lets it cache the precompiled headers of the tests and the
+# translation units that include them. QUAVCTL_CCACHE=OFF, or a launcher of your own, wins.
+option(QUAVCTL_CCACHE "Compile through ccache when it is installed" ON)
+if(QUAVCTL_CCACHE AND NOT SKBUILD AND NOT CMAKE_CXX_COMPILER_LAUNCHER AND NOT DEFINED ENV{CMAKE_CXX_COMPILER_LAUNCHER})
+  find_program(QUAVCTL_CCACHE_PROGRAM ccache)
+  if(QUAVCTL_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+        CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime ${QUAVCTL_CCACHE_PROGRAM})
+  endif()
+endif()
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 

@@ -12,12 +12,9 @@
 using namespace quavctl;
 using frames::Quat;
 using frames::Vec3;
+using quavctl_test::deg;
 
 namespace {
-template <class T>
-T deg(double d) {
-  return T(d * 3.14159265358979323846 / 180.0);
-}
 template <class T>
 using Vec4 = Eigen::Matrix<T, 4, 1>;
 }  // namespace

@@ -50,6 +50,12 @@ T inf() {
   return std::numeric_limits<T>::infinity();
 }
 
+/// Degrees to radians, computed in double and rounded to T once.
+template <class T>
+T deg(double d) {
+  return T(d * 3.14159265358979323846 / 180.0);
+}
+
 }  // namespace quavctl_test
 
 #define QUAVCTL_TYPED_SUITE(Suite) TYPED_TEST_SUITE(Suite, ::quavctl_test::Scalars, ::quavctl_test::ScalarNames)

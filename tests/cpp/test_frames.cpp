@@ -9,6 +9,7 @@
 
 using namespace quavctl;
 using namespace quavctl::frames;
+using quavctl_test::deg;
 
 namespace {
 
@@ -21,11 +22,6 @@ Mat3<T> rot_zyx(T phi, T theta, T psi) {
   ry << cos(theta), 0, sin(theta), 0, 1, 0, -sin(theta), 0, cos(theta);
   rz << cos(psi), -sin(psi), 0, sin(psi), cos(psi), 0, 0, 0, 1;
   return rz * ry * rx;
-}
-
-template <class T>
-T deg(double d) {
-  return T(d * 3.14159265358979323846 / 180.0);
 }
 
 }  // namespace
