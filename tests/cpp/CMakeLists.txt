@@ -102,6 +102,11 @@ target_link_libraries(test_no_alloc PRIVATE quavctl::quavctl quavctl_test_option
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 quavctl_discover(test_no_alloc no_alloc)
 
+# What scripts/sanitize.sh builds: one goal, so make builds both executables in parallel
+# (two goals on make's command line are built one after the other).
+add_custom_target(quavctl_sanitized_tests)
+add_dependencies(quavctl_sanitized_tests quavctl_tests_components test_no_alloc)
+
 # A flight build: no QUAVCTL_PRINTED_FORMS (selecting a printed form is a validation error;
 # the golden replay still matches), so not quavctl_test_options' definition.
 add_executable(test_flight_build test_flight_build.cpp)
