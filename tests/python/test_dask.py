@@ -97,10 +97,22 @@ def test_tune_on_dask_writes_the_outputs_of_a_local_study(cluster: Any, tmp_path
            (tmp_path / "local" / "best.toml").read_text().split("Command:")[0]
 
 
-def test_an_unreachable_scheduler_is_a_one_line_error() -> None:
-    with pytest.raises(ClusterError, match="cannot reach the Dask scheduler"):
+def test_an_unreachable_scheduler_is_a_one_line_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    # open_executor gives a remote scheduler 20 s to answer (Client(..., timeout="20s")) and the
+    # Client retries a refused connection until then; the port here refuses at once, so the same
+    # Client with a 2 s timeout reaches the same error 18 s sooner. The 20 s is still checked.
+    real_client = distributed.Client
+    asked: list[Any] = []
+
+    def client_with_a_short_timeout(address: Any, *args: Any, timeout: Any = None, **kwargs: Any) -> Any:
+        asked.append(timeout)
+        return real_client(address, *args, timeout="2s", **kwargs)
+
+    monkeypatch.setattr(distributed, "Client", client_with_a_short_timeout)
+    with pytest.raises(ClusterError, match="cannot reach the Dask scheduler 'tcp://127.0.0.1:9'"):
         with open_executor("tcp://127.0.0.1:9"):
             pass
+    assert asked == ["20s"]
 
 
 def test_killing_a_worker_mid_run_loses_no_flight(cluster: Any) -> None:
