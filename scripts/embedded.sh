@@ -57,15 +57,20 @@ cmake --build "$build" -j"$jobs" >/dev/null
 eigen_inc="$(pkg-config --cflags-only-I eigen3 2>/dev/null || echo -I/usr/include/eigen3)"
 # long double: the reference that measures how far double rounding moves the flight
 # (embedded/check.py derives the double tolerance from it, as float's from double).
+# The three host builds run side by side (one per core), as do the QEMU runs below.
+host_pids=()
 for scalar in float double "long double"; do
   tag="${scalar// /_}"
   # shellcheck disable=SC2086
-  ${launcher[@]+"${launcher[@]}"} g++ -std=c++17 -O2 -fno-exceptions -fno-rtti -Wall -Wextra -Werror \
-    -I include $eigen_inc "-DQUAV_SCALAR=$scalar" \
-    embedded/src/mission.cpp embedded/src/controller_api.cpp embedded/src/platform_host.cpp \
-    -o "$build/host_$tag"
-  "$build/host_$tag" > "$out/host_$tag.out"
+  ( ${launcher[@]+"${launcher[@]}"} g++ -std=c++17 -O2 -fno-exceptions -fno-rtti -Wall -Wextra -Werror \
+      -I include $eigen_inc "-DQUAV_SCALAR=$scalar" \
+      embedded/src/mission.cpp embedded/src/controller_api.cpp embedded/src/platform_host.cpp \
+      -o "$build/host_$tag" \
+    && "$build/host_$tag" > "$out/host_$tag.out" ) &
+  host_pids+=($!)
+  if [ ${#host_pids[@]} -ge "$jobs" ]; then wait "${host_pids[0]}"; host_pids=("${host_pids[@]:1}"); fi
 done
+for p in ${host_pids[@]+"${host_pids[@]}"}; do wait "$p"; done
 
 # --- runs under QEMU ---
 qemu_run() {  # machine elf output [extra semihosting args]
@@ -76,13 +81,26 @@ qemu_run() {  # machine elf output [extra semihosting args]
   echo "$rc"
 }
 start=$(date +%s)
-for run in m7_float:mps2-an500 m7_double:mps2-an500 m4f_float:mps2-an386 m4f_double:mps2-an386; do
+runs=(m7_float:mps2-an500 m7_double:mps2-an500 m4f_float:mps2-an386 m4f_double:mps2-an386)
+# Each QEMU is one thread and -icount shift=0 makes its result independent of the load, so
+# the four runs go $jobs at a time; the lines below are printed in order afterwards.
+qemu_job() {  # name machine
+  local t0
+  t0=$(date +%s.%N)
+  qemu_run "$2" "$build/mission_$1.elf" "$out/$1.out" > "$out/$1.rc"
+  awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { print b - a }' > "$out/$1.wall"
+}
+qemu_pids=()
+for run in "${runs[@]}"; do
+  qemu_job "${run%%:*}" "${run#*:}" &
+  qemu_pids+=($!)
+  if [ ${#qemu_pids[@]} -ge "$jobs" ]; then wait "${qemu_pids[0]}"; qemu_pids=("${qemu_pids[@]:1}"); fi
+done
+for p in ${qemu_pids[@]+"${qemu_pids[@]}"}; do wait "$p"; done
+for run in "${runs[@]}"; do
   name="${run%%:*}" machine="${run#*:}"
   elf="$build/mission_$name.elf"
-  t0=$(date +%s.%N)
-  qemu_run "$machine" "$elf" "$out/$name.out" > "$out/$name.rc"
-  printf 'embedded: %-10s on %s: exit %s, %.1f s\n' "$name" "$machine" "$(cat "$out/$name.rc")" \
-    "$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { print b - a }')"
+  printf 'embedded: %-10s on %s: exit %s, %.1f s\n' "$name" "$machine" "$(cat "$out/$name.rc")" "$(cat "$out/$name.wall")"
   arm-none-eabi-size "$elf" | awk 'NR == 2 {print $1, $2, $3}' > "$out/$name.size"
   # Soft double reachable from step() is an error in float builds; on the M7 libm's
   # large-argument reduction in sinf/cosf converts int64 to double in software (reported).
@@ -91,7 +109,7 @@ for run in m7_float:mps2-an500 m7_double:mps2-an500 m4f_float:mps2-an386 m4f_dou
   python3 embedded/analyze_elf.py "$elf" "$build/mission_$name.map" --root "quav_ctl_step$policy" \
     --root quav_ctl_set_params --root quav_plant_rk4 > "$out/$name.static" || true
 done
-echo "embedded: four QEMU runs in $(( $(date +%s) - start )) s"
+echo "embedded: four QEMU runs in $(( $(date +%s) - start )) s ($jobs at a time)"
 
 # --- a fault must end the run nonzero ---
 rc=$(qemu_run mps2-an386 "$build/mission_m4f_float.elf" "$out/fault_test.log" ",arg=fault")
