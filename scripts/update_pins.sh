@@ -66,12 +66,10 @@ EOF
   echo "# --- build requirements ([build-system].requires and theirs) ---"
   # a build requirement that is also a runtime/test dependency is pinned once, below
   # (pip refuses two pins of one name only when they differ; one line per name keeps it simple)
-  norm() { tr 'A-Z_.' 'a-z--' <<<"${1%%==*}"; }
+  awk -F'==' '{print $1}' "$scratch/run.txt" | tr 'A-Z_.' 'a-z--' > "$scratch/run.names"
   while IFS= read -r line; do
-    n="$(norm "$line")"
-    if ! awk -F'==' '{print $1}' "$scratch/run.txt" | tr 'A-Z_.' 'a-z--' | grep -qx "$n"; then
-      echo "$line"
-    fi
+    n="$(tr 'A-Z_.' 'a-z--' <<<"${line%%==*}")"
+    grep -qxF "$n" "$scratch/run.names" || echo "$line"
   done < "$scratch/build.txt"
   echo "# --- runtime, test and tool dependencies (.[test,rotorpy,dask]) ---"
   cat "$scratch/run.txt"
