@@ -215,7 +215,8 @@ def _draw_dt(rng: np.random.Generator, mode: str, dt_max: float) -> float:
     if mode == "nominal":
         return 1e-3
     hi = min(dt_max, 1.0)
-    valid = float(10 ** rng.uniform(-7, math.log10(hi)))
+    top = math.log10(hi)
+    valid = float(10 ** rng.uniform(min(-7.0, top), top))  # validation accepts dt_max below 1e-7 too
     if mode == "log-uniform" or rng.random() < 0.6:
         return valid
     return float(rng.choice([0.0, -1e-3, -math.inf, math.nan, math.inf, 2 * dt_max if dt_max < 1e307 else math.inf,
