@@ -318,17 +318,17 @@ def test_command_exit_status_output_and_files(monkeypatch: pytest.MonkeyPatch, c
     monkeypatch.setattr(B, "run_all_checks", fake([_row(), _row(passed=False, must_pass=False)]))
     assert cli.main(["bounds", "--json", "--out", str(tmp_path)]) == 0  # an informational row does not fail
     out = capsys.readouterr().out
-    assert len(json.loads(out[: out.rindex("]") + 1])) == 2
+    assert len(json.loads(out)) == 2  # stdout is the JSON alone
     assert len(json.loads((tmp_path / "bounds" / "checks.json").read_text())) == 2
     assert "summary: 1/1 required checks pass" in (tmp_path / "bounds" / "checks.txt").read_text()
     monkeypatch.setattr(B, "run_all_checks", fake([_row(), _row(passed=False)]))
     assert cli.main(["bounds", "--out", str(tmp_path), "--jobs", "3"]) == 1
     assert "FAIL" in capsys.readouterr().out
-    # --quiet: the summary line and where the files are, nothing else
+    # --quiet: the summary line on stdout; where the files are is a status line, on stderr
     assert cli.main(["-q", "bounds", "--out", str(tmp_path)]) == 1
-    assert capsys.readouterr().out.splitlines() == [
-        "summary: 1/2 required checks pass; 0/0 printed-formula rows behave as expected",
-        f"bounds: results in {tmp_path / 'bounds'}"]
+    cap = capsys.readouterr()
+    assert cap.out.splitlines() == ["summary: 1/2 required checks pass; 0/0 printed-formula rows behave as expected"]
+    assert cap.err.splitlines()[-1] == f"bounds: results in {tmp_path / 'bounds'}"
     assert seen == [None, 3, None]
     for bad in (["--bogus"], ["--jobs", "0"]):
         with pytest.raises(SystemExit) as exc:

@@ -442,3 +442,24 @@ def test_one_data_path_nothing_reads_the_timeseries_back(tmp_path, monkeypatch):
     folder = tmp_path / "res" / "small"
     assert (folder / "asmc-arsmc" / "timeseries.csv").stat().st_size > 0
     assert (folder / "fig_pos_err.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("name", [n for n in cli.COMMANDS if n != "margins"])
+def test_out_naming_a_file_is_bad_input_before_any_work(name: str, tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    # GIVEN --out naming an existing file (or a path under one) WHEN any command starts THEN one
+    # line naming the argument, exit 2, and nothing flown (it used to crash after the work)
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    for out in (f, f / "sub"):
+        with pytest.raises(SystemExit) as exc:
+            cli.main([name, *COMMON[name], "--out", str(out)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert exc.value.code == 2 and len(err) == 1 and "argument --out" in err[0] and "not a folder" in err[0], err
+
+
+def test_bounds_json_is_pure_json_on_stdout(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc = cli.main(["bounds", "--json", "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    json.loads(captured.out)  # the status line went to stderr
+    assert rc in (0, 1) and "bounds: results in" in captured.err

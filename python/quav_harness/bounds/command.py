@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import sys
 from collections.abc import Callable
 from typing import Any, overload
 
@@ -535,5 +536,5 @@ def run(args: argparse.Namespace) -> int:
         print(table.splitlines()[-1])
     else:
         print(table)
-    print(f"bounds: results in {out_dir}", flush=True)
+    print(f"bounds: results in {out_dir}", file=sys.stderr, flush=True)  # stdout: the table or JSON only
     return 0 if all(r.passed for r in rows if r.must_pass) else 1

@@ -105,9 +105,22 @@ def exit_codes(failed: str | None = None, interrupted: str | None = None, done: 
     return "\n".join(lines) + "\n"
 
 
+def out_dir(text: str) -> Path:
+    """An argparse ``type`` for ``--out DIR``: a folder, or a path where one can be made
+    (no existing file on the way), checked before any work is done."""
+    path = Path(text)
+    for part in (path, *path.parents):
+        if part.exists():
+            if not part.is_dir():
+                raise argparse.ArgumentTypeError(
+                    f"{text}: {'is a file' if part == path else f'{part} is a file'}, not a folder")
+            break
+    return path
+
+
 def add_out(p: argparse.ArgumentParser, writes: str, default: Path = Path("results")) -> None:
     """``--out DIR``: where the command writes (``writes``: what, relative to DIR)."""
-    p.add_argument("--out", type=Path, default=default, metavar="DIR",
+    p.add_argument("--out", type=out_dir, default=default, metavar="DIR",
                    help=f"output folder (default: {default}); writes {writes}")
 
 

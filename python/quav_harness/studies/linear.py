@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from quav_harness.common.cli_args import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number
+from quav_harness.common.cli_args import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number, out_dir
 
 __all__ = ["DesignRule", "LoopResult", "Design", "plant_system", "linearize_hover", "design", "preset_text",
            "write_report", "setup_parser", "run"]
@@ -362,7 +362,7 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
                    help=f"crossover ratio between a loop and the one around it (default {d0.ratio:g})")
     p.add_argument("--delay", type=number(float, 0), default=d0.delay, metavar="S",
                    help=f"loop delay [s] (default {d0.delay:g})")
-    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+    p.add_argument("--out", type=out_dir, default=None, metavar="DIR",
                    help="write DIR/linear.md, linear.json, pid-designed.toml and linear_bode.png "
                         "(default: print only)")
     p.add_argument("--no-figures", action="store_true", help="no Bode figure")

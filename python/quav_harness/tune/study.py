@@ -63,6 +63,7 @@ from quav_harness.common.cli_args import (
     add_quiet,
     exit_codes,
     number,
+    out_dir,
     resolve_jobs,
 )
 from quav_harness.common.progress import Progress
@@ -963,7 +964,7 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--study", default="quavctl-tune", metavar="NAME", help="study name (default quavctl-tune)")
     p.add_argument("--storage", default=None, metavar="URL",
                    help="Optuna RDB storage URL (default sqlite:///DIR/study.db)")
-    p.add_argument("--out", type=Path, default=Path("results/tuning"), metavar="DIR",
+    p.add_argument("--out", type=out_dir, default=Path("results/tuning"), metavar="DIR",
                    help="the study's folder (default: results/tuning): study.db, best.toml, best.md, trials.csv, "
                         "summary.json, pareto.png")
     p.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="Optuna sampler (default cmaes)")
