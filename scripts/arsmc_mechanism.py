@@ -32,8 +32,9 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.scenario.schema import apply_preset, builtin_preset_path, overlay_scenario, to_sim_config
-from quav_harness.studies.robustness import StudySettings, classify_summary, draw_samples, sample_scenario
+from quav_harness.scenario.schema import builtin_preset_path, to_sim_config
+from quav_harness.studies.robustness import StudySettings, draw_samples, draw_scenario, fly_draws
+from quav_harness.tune.space import merge_overlays
 
 UNBOUNDED = {"controller": {"arsmc": {"sigma_max": 0.0}}}
 #: (label, preset, controller, overlay)
@@ -49,19 +50,18 @@ ROWS: tuple[tuple[str, str, str, dict[str, Any]], ...] = (
 PERIOD_S = 4e-4  # the study's controller period (2 plant steps of 2e-4 s)
 
 
-def _config(sample: Any, preset: str, controller: str, overlay: dict[str, Any]) -> Any:
-    st = StudySettings(seed=0, controllers=(controller,), preset=str(builtin_preset_path(preset)) if preset else None,
-                       motor_tau_max=0.05)
-    sc = sample_scenario(sample, st)
-    if overlay:
-        sc = apply_preset(overlay_scenario(sc, overlay, "mechanism"), builtin_preset_path("realistic-vehicle"))
-    return to_sim_config(sc, controller), st
+def _settings(preset: str, controller: str) -> StudySettings:
+    return StudySettings(seed=0, controllers=(controller,), preset=str(builtin_preset_path(preset)) if preset else None,
+                         motor_tau_max=0.05)
+
+
+def _outcomes(samples: list[Any], preset: str, controller: str, overlay: dict[str, Any]) -> list[str]:
+    recs = fly_draws(overlay, samples, _settings(preset, controller), controller, threads=2)
+    return [r.outcome for r in recs]
 
 
 def _flies(samples: list[Any], preset: str, controller: str, overlay: dict[str, Any]) -> int:
-    pairs = [_config(s, preset, controller, overlay) for s in samples]
-    summ = quavctl.simulate_batch([c for c, _ in pairs], threads=2, summary=quavctl.SummaryParams(settle_s=5.0))
-    return sum(classify_summary(summ, i, s, controller, pairs[i][1]).outcome == "flies" for i, s in enumerate(samples))
+    return _outcomes(samples, preset, controller, overlay).count("flies")
 
 
 def sweeps(samples: list[Any]) -> None:
@@ -96,8 +96,7 @@ def onset(samples: list[Any]) -> None:
     count: dict[str, int] = {k: 0 for k in leads}
     n_div = 0
     for s in samples:
-        cfg, _ = _config(s, preset, ctl, overlay)
-        res = quavctl.simulate(cfg)
+        res = quavctl.simulate(to_sim_config(draw_scenario(s, _settings(preset, ctl), overlay), ctl))
         if not res.diverged:
             continue
         n_div += 1
@@ -137,33 +136,24 @@ def ablation(samples: list[Any]) -> None:
     no_adapt = {"controller": {"arsmc": {a: {"eta0": 0.0, "eta1": 0.0, "eta2": 0.0} for a in ("phi", "theta", "psi")}}}
     rows: tuple[tuple[str, dict[str, Any]], ...] = (
         ("sigma unbounded (the paper's (12))", UNBOUNDED),
-        ("sigma unbounded, no b_hat adaptation (eta = 0)", _merge(UNBOUNDED, no_adapt)),
-        ("sigma unbounded, boundary layer 0.05 and dead zone", _merge(UNBOUNDED, layer)),
-        ("sigma unbounded, roll/pitch k1 halved", _merge(UNBOUNDED, _rp("k1", k1 / 2))),
-        ("sigma unbounded, TD eps 0.1", _merge(UNBOUNDED, {"controller": {"td": {"eps": 0.1}}})),
+        ("sigma unbounded, no b_hat adaptation (eta = 0)", merge_overlays(UNBOUNDED, no_adapt)),
+        ("sigma unbounded, boundary layer 0.05 and dead zone", merge_overlays(UNBOUNDED, layer)),
+        ("sigma unbounded, roll/pitch k1 halved", merge_overlays(UNBOUNDED, _rp("k1", k1 / 2))),
+        ("sigma unbounded, TD eps 0.1", merge_overlays(UNBOUNDED, {"controller": {"td": {"eps": 0.1}}})),
         ("sigma_max = 1 (paper-vehicle-tuned as shipped)", {}),
         ("sigma_max = 1, boundary layer 0.05 and dead zone", layer),
         ("sigma_max = 1, TD eps 0.1", {"controller": {"td": {"eps": 0.1}}}),
         ("sigma_max = 1, TD eps 0.1, roll/pitch k1 80 (paper-vehicle-robust)",
-         _merge({"controller": {"td": {"eps": 0.1}}}, _rp("k1", 80.0))),
+         merge_overlays({"controller": {"td": {"eps": 0.1}}}, _rp("k1", 80.0))),
     )
     n = len(samples)
     print(f"Ablation: the tuned gains, {n} draws (seed {args_seed}, 0-50 ms of rotor lag), the ARSMC\n")
     print("| change | flies | diverges |")
     print("|---|---|---|")
     for label, overlay in rows:
-        pairs = [_config(s, "paper-vehicle-tuned", "asmc-arsmc", overlay) for s in samples]
-        summ = quavctl.simulate_batch([c for c, _ in pairs], threads=2, summary=quavctl.SummaryParams(settle_s=5.0))
-        out = [classify_summary(summ, i, s, "asmc-arsmc", pairs[i][1]).outcome for i, s in enumerate(samples)]
+        out = _outcomes(samples, "paper-vehicle-tuned", "asmc-arsmc", overlay)
         print(f"| {label} | {out.count('flies')}/{n} | {out.count('diverges')}/{n} |", flush=True)
     print()
-
-
-def _merge(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
-    out = dict(a)
-    for k, v in b.items():
-        out[k] = _merge(out.get(k, {}), v) if isinstance(v, dict) else v
-    return out
 
 
 args_seed = 2024

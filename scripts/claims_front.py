@@ -28,22 +28,16 @@ from quav_harness.scenario.schema import builtin_preset_path, load_partial
 from quav_harness.scenario.writer import dumps_toml
 from quav_harness.studies.rigid_body import Flight, fly
 from quav_harness.studies.robustness import StudySettings, draw_samples, fly_draws
+from quav_harness.tune.space import merge_overlays
 
 CLAIMS = (0.02, 0.03, 0.08)  # case 1 after 5 s: position [m], attitude [deg], mass [kg]
 TUNED_EPS = 0.06025037338074514
 
 
-def _merge(base: dict, over: dict) -> dict:
-    out = dict(base)
-    for k, v in over.items():
-        out[k] = _merge(out.get(k, {}), v) if isinstance(v, dict) else v
-    return out
-
-
 def point(label: str, overlay: dict, folder: Path, samples: int, seed: int) -> dict:
     tuned = builtin_preset_path("paper-vehicle-tuned")
     path = folder / f"{label}.toml"
-    path.write_text(dumps_toml(_merge(load_partial(tuned), overlay)), encoding="utf-8")
+    path.write_text(dumps_toml(merge_overlays(load_partial(tuned), overlay)), encoding="utf-8")
     ratios = []
     for rate in (250.0, 500.0, 1000.0):
         f = fly(Flight(str(path), "1", "rigid_body", 0.02, rate), 1e-4, None)

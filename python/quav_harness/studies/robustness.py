@@ -144,9 +144,9 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
 #: the period the measurement delay is drawn in [s] (the default controller period, 2 x 2e-4 s)
 DRAW_PERIOD_S = 4e-4
+#: ``flies`` needs max ||p - p_d|| after SETTLE_S at most this [m].
 FLY_THRESHOLD_M = 0.5
 #: The error window starts here [s].
 SETTLE_S = 5.0
@@ -472,17 +472,29 @@ def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
     return [classify_summary(summ, i, samples[k], c, settings, per) for i, (k, c) in enumerate(pairs)]
 
 
+@functools.cache
+def _vehicle_limits() -> dict[str, Any]:
+    """The realistic vehicle's preset (:data:`VEHICLE_PRESET`), read once."""
+    return load_partial(builtin_preset_path(VEHICLE_PRESET))
+
+
+def draw_scenario(sample: Sample, settings: StudySettings, overlay: Mapping[str, Any]) -> Scenario:
+    """:func:`sample_scenario` with ``overlay`` (a partial scenario, e.g. a tuning trial's gains)
+    laid over it; the realistic limits win over the overlay's, as they win over the study's preset."""
+    sc = sample_scenario(sample, settings)
+    if not overlay:
+        return sc
+    return overlay_scenario(overlay_scenario(sc, dict(overlay), "gains"), _vehicle_limits(), VEHICLE_PRESET)
+
+
 def fly_draws(overlay: Mapping[str, Any], samples: Sequence[Sample], settings: StudySettings,
               controller: str = "asmc-arsmc", threads: int = 1) -> list[FlightRecord]:
-    """Fly ``samples`` by one controller with ``overlay`` (a partial scenario, e.g. a tuning
-    trial's gains) laid over each sample's scenario, classified as the study classifies them:
-    the Monte Carlo term of ``quav-harness tune`` (common random numbers: the caller passes
-    the same draws for every trial)."""
+    """Fly ``samples`` by one controller with ``overlay`` laid over each (:func:`draw_scenario`),
+    classified as the study classifies them: the Monte Carlo term of ``quav-harness tune``
+    (common random numbers: the caller passes the same draws for every trial)."""
     import quavctl
 
-    limits = builtin_preset_path(VEHICLE_PRESET)  # the realistic limits win over the overlay's, as in the study
-    configs = [to_sim_config(apply_preset(overlay_scenario(sample_scenario(s, settings), dict(overlay), "gains"), limits)
-                             if overlay else sample_scenario(s, settings), controller) for s in samples]
+    configs = [to_sim_config(draw_scenario(s, settings, overlay), controller) for s in samples]
     summ = quavctl.simulate_batch(configs, threads=max(1, min(threads, len(configs))),
                                   summary=quavctl.SummaryParams(settle_s=settings.settle_s))
     return [classify_summary(summ, i, s, controller, settings) for i, s in enumerate(samples)]
