@@ -474,3 +474,15 @@ def test_scenario_files_written_back_read_as_the_same_scenario() -> None:
     assert isinstance(back["i"], int) and isinstance(back["f"], float)
     with pytest.raises(TypeError, match="obj: cannot write a object"):
         dumps_toml({"obj": object()})
+
+
+def test_resolve_preset_takes_a_file_or_a_shipped_name(tmp_path: Path) -> None:
+    from quav_harness.scenario.schema import builtin_preset_path, resolve_preset
+
+    shipped = builtin_preset_path("paper-vehicle-robust")
+    assert resolve_preset("paper-vehicle-robust") == shipped == resolve_preset("paper-vehicle-robust.toml")
+    own = tmp_path / "mine.toml"
+    own.write_text("[controller.td]\neps = 0.05\n")
+    assert resolve_preset(own) == own
+    with pytest.raises(ScenarioError, match="is not shipped"):
+        resolve_preset("no-such-preset")

@@ -69,6 +69,7 @@ __all__ = [
     "load_partial",
     "apply_preset",
     "builtin_preset_path",
+    "resolve_preset",
     "to_sim_config",
     "printed_forms_used",
     "scenario_to_dict",
@@ -808,6 +809,16 @@ def builtin_preset_path(name: str) -> Path:
     if not res.is_file():
         raise ScenarioError("", f"preset {name!r} is not shipped (no {res})")
     return res
+
+
+def resolve_preset(arg: str | Path) -> Path:
+    """A preset argument as a file: an existing path, else a shipped preset by name (with or
+    without ``.toml``); ScenarioError naming the shipped ones' folder if it is neither."""
+    path = Path(arg)
+    if path.exists():
+        return path
+    name = path.name[:-5] if path.name.endswith(".toml") else path.name
+    return builtin_preset_path(name)
 
 
 def apply_preset(sc: Scenario, preset: str | Path) -> Scenario:

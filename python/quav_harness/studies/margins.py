@@ -39,12 +39,11 @@ import math
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number
 from quav_harness.scenario import apply_preset, builtin_scenario
-from quav_harness.scenario.schema import ArsmcAxisSection, Scenario, ScenarioError, builtin_preset_path
+from quav_harness.scenario.schema import ArsmcAxisSection, Scenario, ScenarioError, resolve_preset
 
 __all__ = ["AxisMargins", "arsmc_controller", "smc_controller", "bsmc_controller", "loop_margins", "margins_of",
            "setup_parser", "run"]
@@ -168,10 +167,7 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
 
 def _resolve(preset: str | None) -> Scenario:
     sc = builtin_scenario(1)
-    if preset is None:
-        return sc
-    path = Path(preset)
-    return apply_preset(sc, path if path.exists() else builtin_preset_path(preset))
+    return sc if preset is None else apply_preset(sc, resolve_preset(preset))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -111,6 +111,7 @@ from quav_harness.scenario.schema import (
     builtin_scenario,
     load_partial,
     overlay_scenario,
+    resolve_preset,
     to_sim_config,
 )
 from quav_harness.scenario.writer import scenario_toml
@@ -908,11 +909,11 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """``quav-harness robustness ...``; the exit status (the epilog of :func:`setup_parser`)."""
     preset = args.preset
-    if preset is not None and not Path(preset).exists():
+    if preset is not None:
         try:
-            preset = str(builtin_preset_path(preset))  # a shipped preset by name
+            preset = str(resolve_preset(preset))  # a file, or a shipped preset by name
         except (OSError, ValueError):
-            pass
+            pass  # reported below, as the file it names
     settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
                              controllers=args.controllers, preset=preset, motor_tau_max=args.motor_tau_max,
                              control_every=int(round(1.0 / (args.rate * StudySettings.dt))))

@@ -74,11 +74,11 @@ from quav_harness.scenario.schema import (
     Scenario,
     ScenarioError,
     apply_preset,
-    builtin_preset_path,
     builtin_scenario,
     load_partial,
     load_scenario,
     overlay_scenario,
+    resolve_preset,
     to_sim_config,
 )
 from quav_harness.tune.objective import (
@@ -1052,7 +1052,7 @@ def _with_monte_carlo(objective: Objective, args: argparse.Namespace) -> Objecti
             kw[key] = getattr(args, opt)
     preset = getattr(args, "mc_preset", None) or (str(args.start) if args.start is not None else None)
     if preset is not None:
-        kw["preset"] = str(preset if Path(preset).exists() else builtin_preset_path(str(preset)))
+        kw["preset"] = str(resolve_preset(preset))
     return dataclasses.replace(objective, monte_carlo=dataclasses.replace(mc, **kw)) if kw else objective
 
 
