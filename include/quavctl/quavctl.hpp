@@ -24,6 +24,7 @@
 #include "quavctl/motor_mixer.hpp"
 #include "quavctl/cascade.hpp"
 #include "quavctl/frames.hpp"
+#include "quavctl/sensor_offset.hpp"
 #include "quavctl/autopilot_interface.hpp"
 #include "quavctl/split_rate.hpp"
 #include "quavctl/hover_thrust_estimator.hpp"
