@@ -1,6 +1,7 @@
 // bindings/bind_sim.cpp - the closed-loop simulator (include/quavctl/sim): SineSeries,
 // Trajectory, MassProfile, Disturbance, DivergenceLimits, PlantModel, RigidBodyParams,
 // SimConfig, Simulator, simulate, SimResult; and (its own block at the end) simulate_batch, SummaryParams.
+#include <cmath>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -352,22 +353,33 @@ void bind_sim(py::module_& m) {
   }
   {
     StructBinder<MeasurementParams> b(m, "MeasurementParams",
-                                      "What the controller sees: the true state with seeded Gaussian noise, delayed "
-                                      "by whole controller periods (none by default).");
+                                      "What the controller sees: the state of a sensor point off the CoM, with seeded "
+                                      "Gaussian noise, delayed, corrected by the offset the autopilot was told "
+                                      "(none by default).");
     b.field("pos_std", [](MeasurementParams& s) -> auto& { return s.pos_std; }, "position noise [m] (>= 0)")
         .field("vel_std", [](MeasurementParams& s) -> auto& { return s.vel_std; }, "velocity noise [m/s] (>= 0)")
         .field("att_std", [](MeasurementParams& s) -> auto& { return s.att_std; }, "angle noise [rad] (>= 0)")
         .field("rate_std", [](MeasurementParams& s) -> auto& { return s.rate_std; }, "rate noise [rad/s] (>= 0)")
         .field("seed", [](MeasurementParams& s) -> auto& { return s.seed; }, "noise seed (same noise on every platform)")
-        .field("delay", [](MeasurementParams& s) -> auto& { return s.delay; }, "controller periods, in [0, 64]");
+        .field("delay", [](MeasurementParams& s) -> auto& { return s.delay; }, "controller periods, in [0, 64]")
+        .field("delay_s", [](MeasurementParams& s) -> auto& { return s.delay_s; },
+               "delay in seconds instead of periods (>= 0, at most 64 controller periods; interpolated)")
+        .field("sensor_offset", [](MeasurementParams& s) -> auto& { return s.sensor_offset; },
+               "sensor point from the CoM, body FLU [m]")
+        .field("offset_correction", [](MeasurementParams& s) -> auto& { return s.offset_correction; },
+               "the sensor offset the autopilot subtracts (PX4 EKF2_IMU_POS) [m]");
     b.finish();
   }
   py::class_<Measurement>(m, "Measurement", "The sensor model of the simulator (noise, delay), one call per period.")
-      .def(py::init([](const MeasurementParams& p) {
+      .def(py::init([](const MeasurementParams& p, double dt_c) {
              raise_if(prefixed(validate_rel(p), "measurement"), "MeasurementParams");
-             return Measurement(p);
+             if (!(std::isfinite(dt_c) && dt_c > 0)) throw py::value_error("dt_c: must be in (0, inf), got " + std::to_string(dt_c));
+             if (p.delay_periods(dt_c) > MeasurementParams::kMaxDelay)
+               throw py::value_error("measurement.delay_s: must be in [0, 64 controller periods], got " +
+                                     std::to_string(p.delay_s));
+             return Measurement(p, dt_c);
            }),
-           py::arg_v("params", MeasurementParams{}, "MeasurementParams()"))
+           py::arg_v("params", MeasurementParams{}, "MeasurementParams()"), py::arg("dt_c") = 1.0)
       .def(
           "__call__", [](Measurement& meas, const ArrayIn& x) { return to_numpy(meas(vec_arg<12>(x, "x"))); },
           py::arg("x"), "Push the true state x (12,); returns what the controller sees (noisy, delayed).");

@@ -117,6 +117,65 @@ TEST(Measurement, DelayInControllerPeriods) {
   EXPECT_FALSE(p.validate().ok());
 }
 
+
+// GIVEN a delay in seconds that is 2.5 controller periods WHEN a ramp is measured THEN the
+// controller sees the ramp 2.5 periods late (interpolated), and the first state until then.
+TEST(Measurement, DelayInSecondsIsInterpolatedBetweenPeriods) {
+  MeasurementParams<double> p;
+  p.delay_s = 5e-3;
+  Measurement<double> m(p, 2e-3);  // 500 Hz: 2.5 periods
+  Plant<double>::State x = Plant<double>::State::Zero();
+  for (int k = 0; k < 10; ++k) {
+    x[0] = k;
+    EXPECT_NEAR(m(x)[0], std::max(0.0, k - 2.5), 1e-12) << "k = " << k;
+  }
+  // a whole number of periods in seconds is the integer delay exactly
+  p.delay_s = 6e-3;
+  Measurement<double> whole(p, 2e-3);
+  p.delay_s = 0;
+  p.delay = 3;
+  Measurement<double> periods(p, 2e-3);
+  for (int k = 0; k < 10; ++k) {
+    x[0] = k;
+    EXPECT_NEAR(whole(x)[0], periods(x)[0], 1e-12);
+  }
+}
+
+// GIVEN both delay forms, or a negative one THEN validation names delay_s.
+TEST(Measurement, DelayFormsAreExclusive) {
+  MeasurementParams<double> p;
+  p.delay = 2;
+  p.delay_s = 1e-3;
+  ASSERT_EQ(p.validate().size(), 1u);
+  EXPECT_STREQ(p.validate()[0].field, "measurement.delay_s");
+  p.delay = 0;
+  p.delay_s = -1e-3;
+  EXPECT_FALSE(p.validate().ok());
+  // longer than 64 controller periods: the simulator's validation rejects it
+  SimConfig<double> cfg;
+  cfg.measurement.delay_s = 65 * cfg.dt * cfg.control_every;
+  const ValidationReport r = cfg.validate();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "measurement.delay_s");
+  cfg.measurement.delay_s = 64 * cfg.dt * cfg.control_every;
+  EXPECT_TRUE(cfg.validate().ok());
+}
+
+// GIVEN a sensor 2 cm below the CoM of a rolling vehicle WHEN the autopilot is not told
+// THEN it sees the lever-arm velocity; told the offset THEN it sees the CoM state.
+TEST(Measurement, SensorOffsetAndItsCorrection) {
+  MeasurementParams<double> p;
+  p.sensor_offset = Eigen::Vector3d(0, 0, -0.02);
+  Plant<double>::State x = Plant<double>::State::Zero();
+  x[idx::p] = 3.0;  // roll rate 3 rad/s at level attitude
+  Measurement<double> raw(p);
+  EXPECT_NEAR(raw(x)[idx::vy], 0.06, 1e-15);  // w x r = (0, 0.06, 0)
+  EXPECT_NEAR(raw(x)[idx::z], -0.02, 1e-15);
+  p.offset_correction = p.sensor_offset;
+  Measurement<double> corrected(p);
+  EXPECT_NEAR((corrected(x) - x).norm(), 0.0, 1e-15);
+}
+
 TEST(Simulator, RecordsOnTheGridAndFlies) {
   SimConfig<double> cfg;
   cfg.duration = 2.0;

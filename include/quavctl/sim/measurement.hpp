@@ -1,11 +1,21 @@
-// quavctl/sim/measurement.hpp - what the controller sees: the true state with seeded
-// Gaussian noise, delayed by a whole number of controller periods.
+// quavctl/sim/measurement.hpp - what the controller sees: the state of a sensor point
+// off the centre of mass, with seeded Gaussian noise, delayed, and corrected back to
+// the CoM with the offset the autopilot was told.
 //
-// The paper assumes perfect, instantaneous measurement and names input delay as
-// future work (Section V). Noise is added per group (position, velocity, angles,
-// rates) with its own standard deviation; the generator is a portable splitmix64
-// with Box-Muller, so a seed gives the same noise on every platform. The delay is
-// a fixed-capacity ring buffer (at most kMaxDelay controller periods).
+// The paper assumes perfect, instantaneous measurement at the CoM and names input delay
+// as future work (Section V). In order, per controller period:
+//  1. the sensor point: the true CoM state moved to `sensor_offset` r (body FLU, from the
+//     CoM): p_s = p + R r, v_s = v + R (w x r) (sensor_offset.hpp); angles, rates unchanged;
+//  2. noise per group (position, velocity, angles, rates) with its own standard deviation;
+//     the generator is a portable splitmix64 with Box-Muller, so a seed gives the same
+//     noise on every platform;
+//  3. the delay: `delay` whole controller periods, or `delay_s` seconds (any length up to
+//     kMaxDelay periods: between two stored periods the state is interpolated linearly,
+//     so 5 ms at 500 Hz is 2.5 periods); a fixed-capacity ring buffer;
+//  4. the correction an autopilot applies when told its sensor's position (PX4's
+//     EKF2_IMU_POS_*): p = p_s - R r_c, v = v_s - R (w x r_c) with r_c = `offset_correction`
+//     (zero: the autopilot assumes the sensor is at the CoM).
+// With every field zero the controller sees the true state (bit for bit).
 #pragma once
 
 #include <Eigen/Core>
@@ -13,6 +23,7 @@
 #include <cstdint>
 
 #include "quavctl/plant.hpp"
+#include "quavctl/sensor_offset.hpp"
 #include "quavctl/validation.hpp"
 
 namespace quavctl {
@@ -27,9 +38,19 @@ struct MeasurementParams {
   T rate_std = T(0);   ///< [rad/s]
   std::uint64_t seed = 1;
   int delay = 0;       ///< controller periods, [0, kMaxDelay]
+  T delay_s = T(0);    ///< [s], instead of `delay` (at most kMaxDelay controller periods)
+  Eigen::Matrix<T, 3, 1> sensor_offset = Eigen::Matrix<T, 3, 1>::Zero();      ///< sensor point from the CoM, body FLU [m]
+  Eigen::Matrix<T, 3, 1> offset_correction = Eigen::Matrix<T, 3, 1>::Zero();  ///< the offset the autopilot subtracts [m]
+
+  /// The delay in controller periods of length dt_c (fractional with delay_s).
+  T delay_periods(T dt_c) const noexcept { return delay_s > T(0) ? delay_s / dt_c : T(delay); }
 
   ValidationReport validate(const char* prefix = "measurement") const noexcept {
     ValidationReport r;
+    r.nonnegative(prefix, "delay_s", delay_s);
+    if (delay_s > T(0) && delay != 0) r.add(prefix, "delay_s", "0 when delay (periods) is set", double(delay_s));
+    r.finite_each(prefix, "sensor_offset", sensor_offset);
+    r.finite_each(prefix, "offset_correction", offset_correction);
     r.nonnegative(prefix, "pos_std", pos_std);
     r.nonnegative(prefix, "vel_std", vel_std);
     r.nonnegative(prefix, "att_std", att_std);
@@ -76,30 +97,50 @@ class Measurement {
  public:
   using State = typename Plant<T>::State;
 
-  explicit Measurement(const MeasurementParams<T>& p) noexcept : p_(p), rng_(p.seed) {}
+  /// p: the sensor model; dt_c: the controller period [s], which turns delay_s into periods
+  /// (clamped to [0, kMaxDelay] periods: SimConfig::validate() rejects a longer one).
+  explicit Measurement(const MeasurementParams<T>& p, T dt_c = T(1)) noexcept : p_(p), rng_(p.seed) {
+    T d = p.delay_periods(dt_c);
+    if (!(d >= T(0))) d = T(0);
+    if (d > T(MeasurementParams<T>::kMaxDelay)) d = T(MeasurementParams<T>::kMaxDelay);
+    whole_ = int(std::floor(d));
+    frac_ = d - T(whole_);
+    len_ = whole_ + (frac_ > T(0) ? 2 : 1);
+    offset_ = !p.sensor_offset.isZero(T(0));
+    correct_ = !p.offset_correction.isZero(T(0));
+  }
 
   /// Push the true state of this controller period; returns the measurement the
-  /// controller sees (noisy, `delay` periods old; the first state until filled).
+  /// controller sees (of the sensor point, noisy, delayed, corrected; the first state
+  /// until the delay line is filled).
   State operator()(const State& truth) noexcept {
-    State m = truth;
+    State m = offset_ ? sensor_state_from_com<T>(truth, p_.sensor_offset) : truth;
     const T sd[4] = {p_.pos_std, p_.vel_std, p_.att_std, p_.rate_std};
     for (int g = 0; g < 4; ++g)
       if (sd[g] > T(0))
         for (int i = 0; i < 3; ++i) m[3 * g + i] += sd[g] * T(rng_());
-    if (p_.delay == 0) return m;
-    if (count_ == 0)
-      for (int k = 0; k <= p_.delay; ++k) buf_[k] = m;
-    buf_[head_] = m;
-    head_ = (head_ + 1) % (p_.delay + 1);
-    ++count_;
-    return buf_[head_];  // the oldest entry: `delay` pushes ago
+    if (len_ > 1) m = delayed(m);
+    return correct_ ? com_state_from_sensor<T>(m, p_.offset_correction) : m;
   }
 
  private:
+  State delayed(const State& m) noexcept {
+    if (count_ == 0)
+      for (int k = 0; k < len_; ++k) buf_[k] = m;
+    buf_[head_] = m;  // the newest entry
+    ++count_;
+    const auto ago = [&](int n) -> const State& { return buf_[(head_ - n + len_) % len_]; };
+    const State out = frac_ > T(0) ? State((T(1) - frac_) * ago(whole_) + frac_ * ago(whole_ + 1)) : ago(whole_);
+    head_ = (head_ + 1) % len_;
+    return out;
+  }
+
   MeasurementParams<T> p_;
   NormalRng rng_;
-  State buf_[MeasurementParams<T>::kMaxDelay + 1];
-  int head_ = 0;
+  State buf_[MeasurementParams<T>::kMaxDelay + 2];
+  int whole_ = 0, len_ = 1, head_ = 0;
+  T frac_ = T(0);
+  bool offset_ = false, correct_ = false;
   long count_ = 0;
 };
 

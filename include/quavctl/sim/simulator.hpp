@@ -14,7 +14,7 @@
 // between runs (zero-order hold). Every `record_interval` (1 ms by default, a whole
 // multiple of dt) one row of `columns()` is recorded (the true state; the `flags`
 // column holds the OR of every controller step's flags since the previous row). The
-// controller sees the state through `measurement` (noise, delay; none by default). The run stops early, with
+// controller sees the state through `measurement` (sensor point, noise, delay; none by default). The run stops early, with
 // `diverged` set and the time and reason recorded, when the state is not finite,
 // the position error exceeds max_pos_err, |phi| or |theta| exceeds max_tilt, or a
 // rate exceeds max_rate. `controller_kind` selects what flies: the cascade (`controller`)
@@ -120,6 +120,9 @@ struct SimConfig {
         r.add("", "record_interval", "a whole multiple of dt", double(record_interval));
     }
     if (!x0_at_reference) r.finite_each("", "x0", x0);
+    if (std::isfinite(dt) && dt > T(0) && control_every >= 1 &&
+        measurement.delay_s > T(MeasurementParams<T>::kMaxDelay) * T(control_every) * dt * (T(1) + T(1e-9)))
+      r.add("measurement", "delay_s", "[0, 64 controller periods]", double(measurement.delay_s));
     return r;
   }
 };
@@ -252,7 +255,7 @@ class Simulator {
       stage = (stage + 1) % 3;
     };
     const T dtc = T(c.control_every) * c.dt;
-    Measurement<T> sensor(c.measurement);
+    Measurement<T> sensor(c.measurement, dtc);
     CascadeOutput<T> out;
     std::uint32_t flags_since_row = 0;  // the flags column is the OR since the last row
     for (long k = 0; k <= n_steps; ++k) {
