@@ -2771,10 +2771,10 @@ class DivergenceLimits:
         ...
 class MeasurementParams:
     """
-    What the controller sees: the true state with seeded Gaussian noise, delayed by whole controller periods (none by default).
+    What the controller sees: the state of a sensor point off the CoM, with seeded Gaussian noise, delayed, corrected by the offset the autopilot was told (none by default).
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay', 'delay_s', 'sensor_offset', 'offset_correction')
     def __copy__(self) -> MeasurementParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> MeasurementParams:
@@ -2783,7 +2783,7 @@ class MeasurementParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, pos_std: typing.SupportsFloat | typing.SupportsIndex = ..., vel_std: typing.SupportsFloat | typing.SupportsIndex = ..., att_std: typing.SupportsFloat | typing.SupportsIndex = ..., rate_std: typing.SupportsFloat | typing.SupportsIndex = ..., seed: typing.SupportsInt | typing.SupportsIndex = ..., delay: typing.SupportsInt | typing.SupportsIndex = ...) -> None:
+    def __init__(self, *, pos_std: typing.SupportsFloat | typing.SupportsIndex = ..., vel_std: typing.SupportsFloat | typing.SupportsIndex = ..., att_std: typing.SupportsFloat | typing.SupportsIndex = ..., rate_std: typing.SupportsFloat | typing.SupportsIndex = ..., seed: typing.SupportsInt | typing.SupportsIndex = ..., delay: typing.SupportsInt | typing.SupportsIndex = ..., delay_s: typing.SupportsFloat | typing.SupportsIndex = ..., sensor_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., offset_correction: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -2820,6 +2820,22 @@ class MeasurementParams:
     def delay(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def delay_s(self) -> float:
+        """
+        delay in seconds instead of periods (>= 0, at most 64 controller periods; interpolated)
+        """
+    @delay_s.setter
+    def delay_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def offset_correction(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the sensor offset the autopilot subtracts (PX4 EKF2_IMU_POS) [m]
+        """
+    @offset_correction.setter
+    def offset_correction(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
     def pos_std(self) -> float:
         """
         position noise [m] (>= 0)
@@ -2844,6 +2860,14 @@ class MeasurementParams:
     def seed(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def sensor_offset(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        sensor point from the CoM, body FLU [m]
+        """
+    @sensor_offset.setter
+    def sensor_offset(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
     def vel_std(self) -> float:
         """
         velocity noise [m/s] (>= 0)
@@ -2859,7 +2883,7 @@ class Measurement:
         """
         Push the true state x (12,); returns what the controller sees (noisy, delayed).
         """
-    def __init__(self, params: MeasurementParams = MeasurementParams()) -> None:
+    def __init__(self, params: MeasurementParams = MeasurementParams(), dt_c: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
         ...
 class ControllerKind(enum.IntEnum):
     """

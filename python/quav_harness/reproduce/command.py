@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,7 @@ from quav_harness.scenario.schema import (
     builtin_preset_path,
     builtin_scenario,
     load_scenario,
+    scenario_warnings,
 )
 
 __all__ = ["TUNED_PRESET", "setup_reproduce", "run_reproduce", "setup_run", "run_run", "apply_overrides"]
@@ -90,6 +92,9 @@ def setup_run(ru: argparse.ArgumentParser) -> None:
     ru.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
     ru.add_argument("--preset", type=Path, default=None, metavar="FILE",
                     help="overlay a preset (a partial scenario, e.g. tuned gains) on the file")
+    ru.add_argument("--vehicle", default=None, metavar="FILE",
+                    help="fly this vehicle (a vehicle file or a shipped vehicle's name; docs/vehicles.md): it "
+                         "replaces [vehicle] and [controller.model], and the mass profile is scaled to its mass")
     ru.add_argument("--duration", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                     help="flight length [s], overrides sim.duration")
     ru.add_argument("--plant", choices=["quavctl", "rotorpy"], default="quavctl",
@@ -142,8 +147,6 @@ def _summary(outcome: Any) -> str:
 
 def _note(msg: str) -> None:
     """Warnings and failures to stderr, the rest to stdout."""
-    import sys
-
     bad = msg.startswith(("warning:", "figures failed", "report failed"))
     print(msg, file=sys.stderr if bad else sys.stdout, flush=True)
 
@@ -259,12 +262,25 @@ def run_reproduce(args: argparse.Namespace) -> int:
     return status
 
 
+def _with_vehicle(sc: Scenario, args: argparse.Namespace) -> Scenario:
+    """``sc`` with ``--vehicle`` applied (its notes on stderr), and the m_hat0 warning of the result."""
+    if getattr(args, "vehicle", None) is not None:
+        from quav_harness.scenario.vehicle_file import apply_vehicle
+
+        sc, notes = apply_vehicle(sc, args.vehicle)
+        for n in notes:
+            print(f"quav-harness run: {n}", file=sys.stderr)
+    for w in scenario_warnings(sc):
+        print(f"quav-harness run: warning: {w}", file=sys.stderr)
+    return sc
+
+
 def run_run(args: argparse.Namespace) -> int:
     plant: Any = None
     if args.plant == "rotorpy":
         from quav_harness.reproduce import rotorpy_plant
 
-        sc = load_scenario(args.scenario)
+        sc = _with_vehicle(load_scenario(args.scenario), args)
         plant = rotorpy_plant.RotorPyPlant.from_scenario(sc, motor_tau=args.motor_tau)  # bad input first
         if not rotorpy_plant.available():
             raise MissingDependency("--plant rotorpy needs the optional extra rotorpy (PyPI rotorpy)",
@@ -272,7 +288,7 @@ def run_run(args: argparse.Namespace) -> int:
     else:
         if args.motor_tau is not None:
             raise ScenarioError("--motor-tau", "--motor-tau is only used with --plant rotorpy")
-        sc = load_scenario(args.scenario)
+        sc = _with_vehicle(load_scenario(args.scenario), args)
     if args.preset is not None:
         sc = apply_preset(sc, args.preset)
     sc = apply_overrides(sc, args)

@@ -74,6 +74,9 @@ __all__ = [
     "printed_forms_used",
     "scenario_to_dict",
     "schema_keys",
+    "mass_at_start",
+    "scenario_warnings",
+    "vehicle_params",
 ]
 
 #: Controllers a scenario may fly: the paper's (controllers 1, 2, 3, in its order) and the PX4-style
@@ -154,8 +157,18 @@ class VehicleSection:
     arm_length: float = _f(0.25, unit="m", doc="arm length d")
     trans_drag: Vec3 = _f((5e-4, 5e-4, 6e-4), unit="N s/m", doc="translational drag k_x, k_y, k_z")
     rot_drag: Vec3 = _f((5e-4, 5e-4, 6e-4), unit="N m s/rad per m", doc="rotational drag k_phi, k_theta, k_psi")
-    gravity: float = _f(9.8, unit="m/s^2", doc="g")
+    gravity: float = _f(9.8, unit="m/s^2", doc="g (the paper's 9.8; simulators and PX4 use 9.81)")
     rot_drag_sign: float = _f(-1.0, unit="", doc="-1 damping (physical), +1 as printed in eq. (4)")
+    inertia_products: Vec3 | None = _f(None, unit="kg m^2",
+                                       doc="J_xy, J_xz, J_yz: the off-diagonal entries of the body-frame tensor "
+                                           "(docs/vehicles.md: from a CAD model); the controller's model uses the "
+                                           "diagonal")
+    principal_axes: Vec3 | None = _f(None, unit="rad",
+                                     doc="ZYX angles of the principal axes in the body frame: inertia then holds "
+                                         "the principal moments")
+    sensor_offset: Vec3 = _f((0.0, 0.0, 0.0), unit="m",
+                             doc="the sensor (IMU / estimator) point from the CoM, body x forward, y left, z up: "
+                                 "the controller sees that point's state unless measurement.offset_correction")
 
 
 @dataclass(frozen=True)
@@ -164,7 +177,7 @@ class AsmcSection:
     r: Vec3 = _f((0.005, 0.005, 0.1), unit="1/s", doc="surface gains r_x, r_y, r_z of (36)")
     beta1: Vec3 = _f((0.5, 0.5, 0.5), unit="", doc="disturbance adaptation beta_x1, beta_y1, beta_z1 of (38)")
     beta2: Vec3 = _f((0.25, 0.25, 0.25), unit="", doc="mass adaptation beta_x2, beta_y2, beta_z2 (z used)")
-    m_hat0: float = _f(2.0, unit="kg", doc="initial mass estimate")
+    m_hat0: float | None = _f(None, unit="kg", doc="initial mass estimate (default: the controller's vehicle mass)")
     delta_hat0: Vec3 = _f((0.0, 0.0, 0.0), unit="N", doc="initial force-equivalent disturbance estimates")
     # bounded adaptation (beyond the paper; None = the simulator default, which never binds in its cases)
     m_hat_min: float | None = _f(None, unit="kg", doc="projection bound of m_hat (simulator default 0.1)")
@@ -403,6 +416,11 @@ class MeasurementSection:
     rate_std: float = _f(0.0, unit="rad/s", doc="body-rate noise standard deviation")
     seed: int = _f(1, unit="", doc="noise seed", range=(0, 2**64 - 1, True, True))
     delay: int = _f(0, unit="controller periods", doc="measurement delay")
+    delay_s: float = _f(0.0, unit="s", doc="measurement delay in seconds instead of periods (interpolated between "
+                                           "periods; at most 64 periods)")
+    offset_correction: Vec3 = _f((0.0, 0.0, 0.0), unit="m",
+                                 doc="the sensor offset the autopilot is told and subtracts (PX4 EKF2_IMU_POS_*; "
+                                     "vehicle.sensor_offset when it is configured right)")
 
 
 PLANT_MODELS = ("paper", "rigid_body")
@@ -966,7 +984,9 @@ class _Setter:
             text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             m = _BINDING_RE.search(text)
             if m:
-                where = path + (m.group("idx") or "")
+                # a setter that validates a whole table names the field inside it: keep that name
+                inner = m.group("name").startswith(path + ".")
+                where = (m.group("name") if inner else path) + (m.group("idx") or "")
                 raise ScenarioError(where, _range_message(where, m.group("val"), m.group("range"))) from None
             m2 = re.search(r"(is outside the allowed range .*|must be .*|is not .*)$", text)
             if m2:
@@ -1017,13 +1037,27 @@ def _vec(values: typing.Sequence[float]) -> Any:
 
 
 def _apply_vehicle(q: Any, put: _Setter, vp: Any, v: VehicleSection, path: str) -> None:
+    from quav_harness.scenario.vehicle import VehicleError, model_inertia
+
     put(vp, "mass", v.mass, f"{path}.mass")
-    put(vp, "inertia", _vec(v.inertia), f"{path}.inertia")
+    try:
+        inertia = model_inertia(v, path)
+    except VehicleError as exc:
+        raise ScenarioError(exc.field, str(exc)) from None
+    put(vp, "inertia", _vec(inertia), f"{path}.inertia")
     put(vp, "arm_length", v.arm_length, f"{path}.arm_length")
     put(vp, "trans_drag", _vec(v.trans_drag), f"{path}.trans_drag")
     put(vp, "rot_drag", _vec(v.rot_drag), f"{path}.rot_drag")
     put(vp, "gravity", v.gravity, f"{path}.gravity")
     put(vp, "rot_drag_sign", v.rot_drag_sign, f"{path}.rot_drag_sign")
+
+
+def vehicle_params(v: VehicleSection) -> Any:
+    """The ``quavctl.VehicleParams`` (the model of eq. 4) of a ``[vehicle]`` table; ScenarioError if invalid."""
+    q = _quavctl()
+    vp = q.VehicleParams()
+    _apply_vehicle(q, _Setter(Scenario(vehicle=v)), vp, v, "vehicle")
+    return vp
 
 
 def _apply_plant(q: Any, put: _Setter, cfg: Any, pl: PlantSection) -> None:
@@ -1092,6 +1126,31 @@ def make_mass_profile(q: Any, sc: Scenario) -> Any:
     return prof
 
 
+def mass_at_start(sc: Scenario) -> float:
+    """The true mass at t = 0 [kg] of the scenario's mass profile."""
+    m = sc.mass
+    if m.points is not None and m.points:
+        return float(m.points[0][1])
+    if m.preset is None:
+        return float(sc.vehicle.mass)
+    if m.preset == "constant":
+        return float(sc.vehicle.mass if m.value is None else m.value)
+    q = _quavctl()
+    return float(getattr(q.MassProfile, m.preset)()(0.0))
+
+
+def scenario_warnings(sc: Scenario) -> list[str]:
+    """What in a valid scenario is likely not what its author meant (one line each)."""
+    out: list[str] = []
+    model = sc.controller.model if sc.controller.model is not None else sc.vehicle
+    where = "controller.model.mass" if sc.controller.model is not None else "vehicle.mass"
+    m0 = mass_at_start(sc)
+    if sc.controller.asmc.m_hat0 is None and model.mass > 0 and m0 > 0 and abs(m0 - model.mass) > 0.01 * model.mass:
+        out.append(f"controller.asmc.m_hat0 defaults to {where} = {model.mass:g} kg but the mass profile starts at "
+                   f"{m0:g} kg: set controller.asmc.m_hat0 (or {where}) if the controller should know")
+    return out
+
+
 def make_disturbance(q: Any, sc: Scenario) -> Any:
     from quav_harness.scenario import disturbances
     d = sc.disturbance
@@ -1158,8 +1217,8 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     _apply_vehicle(q, put, cp.model, model, "controller.model" if c.model is not None else "vehicle")
 
     a = c.asmc
-    for name in ("c1", "m_hat0"):
-        put(cp.asmc, name, getattr(a, name), f"controller.asmc.{name}")
+    put(cp.asmc, "c1", a.c1, "controller.asmc.c1")
+    put(cp.asmc, "m_hat0", model.mass if a.m_hat0 is None else a.m_hat0, "controller.asmc.m_hat0")
     for name in ("r", "beta1", "beta2", "delta_hat0"):
         put(cp.asmc, name, _vec(getattr(a, name)), f"controller.asmc.{name}")
     # optional bounds: m_hat_min/max before m_hat0 would be checked against them by the setters,
@@ -1236,11 +1295,13 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     put(cfg, "x0_at_reference", sc.initial.at_reference, "initial.at_reference")
     if sc.initial.state is not None:
         put(cfg, "x0", _vec(sc.initial.state), "initial.state")
+    meas = _get(cfg, "measurement", "measurement")
     if sc.measurement is not None:
-        meas = _get(cfg, "measurement", "measurement")
         for f in dataclasses.fields(MeasurementSection):
-            put(meas, f.name, getattr(sc.measurement, f.name), f"measurement.{f.name}")
-        put(cfg, "measurement", meas, "measurement")
+            value = getattr(sc.measurement, f.name)
+            put(meas, f.name, _vec(value) if isinstance(value, tuple) else value, f"measurement.{f.name}")
+    put(meas, "sensor_offset", _vec(sc.vehicle.sensor_offset), "vehicle.sensor_offset")
+    put(cfg, "measurement", meas, "measurement")
     lim = sc.limits
     for name in ("max_pos_err", "max_tilt", "max_rate"):
         put(cfg.limits, name, getattr(lim, name), f"limits.{name}")
