@@ -114,3 +114,50 @@ def test_cli_linear_bad_argument_is_one_line(capsys: pytest.CaptureFixture[str])
     err = capsys.readouterr().err
     assert exc.value.code == 2
     assert "ratio" in err and len(err.strip().splitlines()) == 1
+
+
+# ---------------------------------------------------------------- designs for a vehicle
+
+def _no_drag(**kw: float) -> object:
+    q = pytest.importorskip("quavctl")
+    vp = q.VehicleParams()
+    vp.trans_drag = np.zeros(3)
+    vp.rot_drag = np.zeros(3)
+    for k, v in kw.items():
+        setattr(vp, k, v)
+    return vp
+
+
+def test_a_vehicle_k_times_slower_gets_gains_k_times_lower() -> None:
+    # GIVEN two vehicles whose rotor lags and loop delays differ by k = 2 (no drag, which has its own
+    # time scale), and which differ in size (mass, inertia: the law's gains are per unit of both),
+    # with the rule's crossover bounds in the same time units
+    k = 2.0
+    a = linear.design(linear.DesignRule(delay=2e-3), vehicle=_no_drag(), motor_tau=0.02)
+    b = linear.design(linear.DesignRule(delay=k * 2e-3, wc_rate=40.0 / k, wc_rate_yaw=20.0 / k),
+                      vehicle=_no_drag(mass=1.3, inertia=np.array(
+        [0.012, 0.009, 0.018])), motor_tau=k * 0.02)
+    # THEN the rate crossover is lowered by the lag (40 rad/s keeps 45 deg only without it) ...
+    assert a.loop("rate_roll").wc_target < 35.0 and a.loop("rate_roll").pm == pytest.approx(45.01, abs=1e-3)
+    # ... and the hand scaling of time holds: crossovers / k, proportional gains / k, integral gains / k^2
+    for la, lb in zip(a.loops, b.loops):
+        assert lb.wc_target == pytest.approx(la.wc_target / k, rel=1e-6), la.name
+        for key, ga in la.gains.items():
+            power = 2 if key.startswith("ki") else 1
+            assert lb.gains[key] == pytest.approx(ga / k**power, rel=1e-4), (la.name, key)
+    assert a.ok() and b.ok()
+
+
+def test_the_paper_vehicle_without_lag_keeps_the_shipped_design(design: linear.Design) -> None:
+    d = linear.design(motor_tau=0.0)
+    for la, lb in zip(design.loops, d.loops):
+        assert la.gains == lb.gains
+
+
+def test_cli_linear_designs_for_a_vehicle_file(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli_main(["linear", "--vehicle", "user-quad-1300g", "--motor-tau", "0.02", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "rule met" in out
+    assert cli_main(["linear", "--vehicle", "no-such-vehicle"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "paper-quad" in err

@@ -9,12 +9,12 @@ closed on that linear model, innermost first:
 loop                  plant seen by the loop                 law
 ====================  =====================================  ===============================
 rate (per axis i)     U_i -> w_i: B/(s - A) of the model,    J_i (kp + ki/s), ki = kp wc/z
-                      times the loop delay
+                      times the rotor lag and the loop delay
 attitude (per axis)   w_sp -> angle: T_rate(s) / s           kp_att
 velocity xy           a_sp -> v_x: T_att(s) A[vx,theta]/g    kp + ki/s, ki = kp wc/z
                       / (s - A[vx,vx]), times the delay
 velocity z            a_sp -> v_z: m B[vz,U1] / (s -         kp + ki/s, ki = kp wc/z
-                      A[vz,vz]), times the delay
+                      A[vz,vz]), times the lag and delay
 position (per axis)   v_sp -> p: T_vel(s) / s                kp_pos
 ====================  =====================================  ===============================
 
@@ -26,6 +26,16 @@ autopilot. Each gain is the one that puts the loop's crossover exactly at its ta
 (the loop gain is linear in the gain). The rule asks for a phase margin of at least
 ``pm_min`` degrees in every loop; :func:`design` measures the margins with
 :func:`control.margin` and the closed-loop step responses with :func:`control.step_info`.
+
+The vehicle (``--vehicle FILE``, a vehicle file of docs/vehicles.md) enters through its model
+(mass, inertia, drag, g) and its rotor lag ``motor_tau`` (a first-order lag 1 / (tau s + 1) on
+every torque and on the thrust). The gains are per unit inertia and mass (the baseline's law
+multiplies by J and m), so two vehicles that differ only in size get the same gains; what sets
+them is the vehicle's time scales. With a lag, ``wc_rate`` (``wc_rate_yaw``) is an upper bound:
+the rate loop crosses over at the highest frequency up to it where the rate loop keeps
+``pm_min`` (found by bisection), and the outer loops follow by ``ratio``. So a vehicle whose
+rotors and loop delay are k times slower gets crossovers k times lower, proportional gains
+k times and integral gains k^2 times smaller (tests/python/test_linear.py checks that law).
 """
 
 from __future__ import annotations
@@ -106,6 +116,8 @@ class Design:
     b: FloatArray
     #: each loop's open-loop transfer function L(s), by loop name (for figures)
     systems: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+    #: the rotor lag the design assumed [s]
+    motor_tau: float = 0.0
 
     def loop(self, name: str) -> LoopResult:
         for lp in self.loops:
@@ -182,10 +194,37 @@ def _measure(ct: Any, name: str, gains: dict[str, float], loop: Any, closed: Any
                       overshoot=float(info["Overshoot"]))
 
 
-def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
-    """Gains of every loop by the rule, with their margins and step responses."""
+def _rate_crossover(ct: Any, rule: DesignRule, open1: Any, wc_max: float) -> float:
+    """The highest crossover <= wc_max where the PI rate loop ``(1 + z/s) open1`` keeps pm_min."""
+    def pm_at(wc: float) -> float:
+        # phase of L(j w) unwrapped along w from far below crossover (where it is near -90 deg)
+        w = np.geomspace(wc * 1e-3, wc, 400)
+        z = wc / rule.pi_zero
+        values = np.array([complex((1 + z / (1j * x)) * open1(1j * x)) for x in w])
+        phase = np.unwrap(np.angle(values))
+        return 180.0 + math.degrees(float(phase[-1]))
+
+    target = rule.pm_min + 0.01  # a hundredth of a degree above the rule, so rounding cannot fail it
+    if pm_at(wc_max) >= target:
+        return wc_max
+    lo, hi = wc_max * 1e-3, wc_max
+    if pm_at(lo) < target:
+        return lo
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if pm_at(mid) >= target else (lo, mid)
+    return lo
+
+
+def design(rule: DesignRule | None = None, vehicle: Any = None, motor_tau: float = 0.0) -> Design:
+    """Gains of every loop by the rule, with their margins and step responses.
+
+    ``vehicle``: a ``quavctl.VehicleParams`` (default: the paper's); ``motor_tau``: its rotor lag [s].
+    """
     rule = rule or DesignRule()
     rule.validate()
+    if not (math.isfinite(motor_tau) and 0.0 <= motor_tau <= 1.0):
+        raise ValueError(f"motor_tau = {motor_tau:g} is outside the allowed range [0, 1]")
     ct = _control()
     vp = vehicle if vehicle is not None else _quavctl().VehicleParams()
     A, B, m = linearize_hover(vp)
@@ -193,6 +232,8 @@ def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
     s = ct.tf("s")
     num, den = ct.pade(rule.delay, rule.pade_order) if rule.delay > 0 else ([1.0], [1.0])
     delay = ct.tf(num, den)
+    # the rotor lag acts on every torque and on the thrust: the rate loops and the vertical velocity loop
+    actuated = delay * ct.tf([1.0], [motor_tau, 1.0]) if motor_tau > 0 else delay
     loops: list[LoopResult] = []
     systems: dict[str, Any] = {}
     rate_closed: dict[int, Any] = {}
@@ -200,11 +241,15 @@ def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
     inertia = np.asarray(vp.inertia, dtype=float)
 
     # rate loops: U_i -> w_i is B[9+i, 1+i] / (s - A[9+i, 9+i]); law J_i (kp + ki/s)
+    wc_rates: list[float] = []
     for i in range(3):
         wc = rule.wc_rate_yaw if i == 2 else rule.wc_rate
         g_rate = B[9 + i, 1 + i] / (s - A[9 + i, 9 + i])
+        if motor_tau > 0:
+            wc = _rate_crossover(ct, rule, inertia[i] * g_rate * actuated, wc)
+        wc_rates.append(wc)
         z = wc / rule.pi_zero
-        loop1 = inertia[i] * (1 + z / s) * g_rate * delay
+        loop1 = inertia[i] * (1 + z / s) * g_rate * actuated
         kp = _crossing_gain(ct, loop1, wc)
         loop = kp * loop1
         closed = ct.feedback(loop, 1)
@@ -213,7 +258,7 @@ def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
 
     # attitude loops: w_sp -> angle is T_rate / s; law kp_att
     for i in range(3):
-        wc = (rule.wc_rate_yaw if i == 2 else rule.wc_rate) / rule.ratio
+        wc = wc_rates[i] / rule.ratio
         loop1 = rate_closed[i] / s
         kp = _crossing_gain(ct, loop1, wc)
         loop = ct.minreal(kp * loop1, verbose=False)
@@ -222,9 +267,9 @@ def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
         loops.append(_measure(ct, f"attitude_{AXES[i]}", {"kp_att": kp}, loop, closed, wc, systems))
 
     # velocity loops. Horizontal: a_sp -> theta_d = a_sp / g -> T_att -> a = A[vx, theta] theta.
-    wc_v = rule.wc_rate / rule.ratio**2
+    wc_v = min(wc_rates[0], wc_rates[1]) / rule.ratio**2
     g_vx = att_closed[1] * (A[3, 7] / g) / (s - A[3, 3]) * delay
-    g_vz = (m * B[5, 0]) / (s - A[5, 5]) * delay
+    g_vz = (m * B[5, 0]) / (s - A[5, 5]) * actuated
     vel_closed: dict[str, Any] = {}
     for name, g_v in (("xy", g_vx), ("z", g_vz)):
         z = wc_v / rule.pi_zero
@@ -244,7 +289,7 @@ def design(rule: DesignRule | None = None, vehicle: Any = None) -> Design:
         closed = ct.feedback(loop, 1)
         loops.append(_measure(ct, f"position_{name}", {"kp_pos": kp}, loop, closed, wc_p, systems))
 
-    return Design(rule=rule, mass=m, loops=tuple(loops), a=A, b=B, systems=systems)
+    return Design(rule=rule, mass=m, loops=tuple(loops), a=A, b=B, systems=systems, motor_tau=motor_tau)
 
 
 def _gain_vectors(d: Design) -> dict[str, tuple[float, float, float]]:
@@ -297,7 +342,7 @@ def write_report(d: Design, out: Path, figure: bool = True) -> list[Path]:
     """DIR/linear.md, linear.json, pid-designed.toml and (with figure) linear_bode.png."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    doc = {"rule": dataclasses.asdict(d.rule), "mass": d.mass, "meets_rule": d.ok(),
+    doc = {"rule": dataclasses.asdict(d.rule), "mass": d.mass, "motor_tau": d.motor_tau, "meets_rule": d.ok(),
            "loops": [dataclasses.asdict(lp) for lp in d.loops]}
     pj = out / "linear.json"
     pj.write_text(json.dumps(doc, indent=2, default=lambda o: None if o != o or o in (math.inf, -math.inf) else o)
@@ -337,7 +382,8 @@ def _bode_figure(d: Design, path: Path) -> Path:
 
 def _print(d: Design, file: Any = None) -> None:
     file = sys.stdout if file is None else file
-    print(f"PID baseline, linear design at hover (m = {d.mass:g} kg): rule {d.rule}", file=file)
+    print(f"PID baseline, linear design at hover (m = {d.mass:g} kg, rotor lag {d.motor_tau * 1e3:g} ms): "
+          f"rule {d.rule}", file=file)
     print(f"{'loop':<15} {'wc [rad/s]':>10} {'PM [deg]':>9} {'GM [dB]':>8} {'rise [s]':>9} {'settle [s]':>10}"
           f" {'OS [%]':>7}  gains", file=file)
     for lp in d.loops:
@@ -362,6 +408,11 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
                    help=f"crossover ratio between a loop and the one around it (default {d0.ratio:g})")
     p.add_argument("--delay", type=number(float, 0), default=d0.delay, metavar="S",
                    help=f"loop delay [s] (default {d0.delay:g})")
+    p.add_argument("--vehicle", default=None, metavar="FILE",
+                   help="design for this vehicle (a vehicle file or a shipped vehicle's name, docs/vehicles.md; "
+                        "default: the paper's)")
+    p.add_argument("--motor-tau", type=number(float, 0, 1), default=0.0, metavar="S",
+                   help="the vehicle's rotor lag [s] (default 0: eq. (4)'s instant rotors)")
     p.add_argument("--out", type=out_dir, default=None, metavar="DIR",
                    help="write DIR/linear.md, linear.json, pid-designed.toml and linear_bode.png "
                         "(default: print only)")
@@ -375,12 +426,18 @@ def run(args: argparse.Namespace) -> int:
     d0 = DesignRule()
     rule = dataclasses.replace(d0, wc_rate=args.wc_rate, wc_rate_yaw=args.wc_rate_yaw, ratio=args.ratio,
                                delay=args.delay)
+    vehicle = None
     try:
         rule.validate()
+        if args.vehicle is not None:
+            from quav_harness.scenario.schema import vehicle_params
+            from quav_harness.scenario.vehicle_file import load_vehicle
+
+            vehicle = vehicle_params(load_vehicle(args.vehicle)[0])
     except ValueError as exc:
         print(f"quav-harness linear: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    d = design(rule)
+    d = design(rule, vehicle=vehicle, motor_tau=args.motor_tau)
     if args.quiet:
         buf = io.StringIO()
         _print(d, file=buf)

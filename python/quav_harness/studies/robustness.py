@@ -17,11 +17,16 @@ so a bigger study extends a smaller one. What a sample draws
   ``--preset`` overlaid (e.g. ``paper-vehicle-tuned``: the tuned gains judged here too);
 - the disturbance: the ``sines`` preset (docs/scenarios.md) with every term's
   phase redrawn uniform in [0, 2 pi) and a scale uniform in [0, 3];
-- the true mass profile (the controller always assumes m_hat0 = 2 kg): initial
+- the true mass profile (the controller assumes m_hat0 = the vehicle's mass, 2 kg): initial
   mass uniform in [1.7, 2.3] kg, then one of ``constant``, ``ramp`` (linear
   change of dm over 3-10 s from t1 in [1, 6] s), ``drop`` (a step of dm at t1 in
   [2, 10] s) or ``two-drops`` (dm/2 at t1 in [2, 6] s and t1 + [2, 6] s), with dm
-  uniform in [-0.4, 1.0] kg (negative: a payload is picked up);
+  uniform in [-0.4, 1.0] kg (negative: a payload is picked up); with ``--vehicle`` the
+  masses are relative to the vehicle's: these ranges times m / 2 kg (0.85-1.15 m, dm -0.2..0.5 m);
+- with ``--sensor-offset-max R``, the sensor point: a direction uniform on the sphere and a
+  distance uniform in [0, R] m from the CoM, from a stream of its own (the other draws stay
+  those of the same seed); the controller is not told (``measurement.offset_correction`` 0),
+  as an autopilot whose EKF2_IMU_POS_* is left at zero;
 - the initial offset from rest at p_d(0): a level L uniform in [0, 1] times
   per-component uniform draws in +-(0.2 m position, 1 m/s velocity, 0.4 rad
   roll and pitch, 0.5 rad yaw, 2 rad/s body rates);
@@ -35,7 +40,10 @@ so a bigger study extends a smaller one. What a sample draws
 The vehicle is a realistic 2 kg quadrotor (the shipped preset ``realistic-vehicle.toml``,
 :data:`VEHICLE_PRESET`): X motor mixer with 0.4-9.8 N per motor (thrust to
 weight 2 at 2 kg), collective thrust U1 in [1.6, 39.2] N, |U2|, |U3| <= 1 N m,
-|U4| <= 0.3 N m, commanded tilt <= 0.6 rad (34 deg). Plant RK4 step 2e-4 s,
+|U4| <= 0.3 N m, commanded tilt <= 0.6 rad (34 deg). ``--vehicle FILE`` flies another
+vehicle (a vehicle file, docs/vehicles.md) in every case, with those limits scaled to it
+(:func:`quav_harness.scenario.vehicle.scale_limits`: forces by the weight ratio, roll and pitch
+torques also by the arm ratio). Plant RK4 step 2e-4 s,
 controller every 2 steps (0.4 ms, 2.5 kHz), 15 s flights recorded every 10 ms.
 
 Outcome of one flight (:func:`classify`), exactly one of
@@ -114,6 +122,8 @@ from quav_harness.scenario.schema import (
     resolve_preset,
     to_sim_config,
 )
+from quav_harness.scenario.vehicle import mass_scale, scale_limits
+from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle
 from quav_harness.scenario.writer import scenario_toml
 
 __all__ = [
@@ -206,6 +216,16 @@ class StudySettings:
     preset: str | None = None  # a preset (partial scenario) overlaid on every case, e.g. tuned gains
     #: > 0: fly the rigid-body plant with a rotor lag drawn per sample, uniform in [0, motor_tau_max] s
     motor_tau_max: float = 0.0
+    #: a vehicle file flown in every case (None: each case's vehicle, the paper's 2 kg quad)
+    vehicle: str | None = None
+    #: > 0: the sensor point drawn per sample, at most this far from the CoM [m]
+    sensor_offset_max: float = 0.0
+
+    def draw_args(self) -> dict[str, float]:
+        """The keyword arguments of :func:`draw_sample` these settings imply."""
+        scale = 1.0 if self.vehicle is None else mass_scale(load_vehicle(self.vehicle)[0])
+        return {"motor_tau_max": self.motor_tau_max, "mass_scale": scale,
+                "sensor_offset_max": self.sensor_offset_max}
 
 
 @dataclass(frozen=True)
@@ -224,6 +244,7 @@ class Sample:
     noise_seed: int
     delay: int
     motor_tau: float | None = None  # rotor lag [s] on the rigid-body plant; None: eq. (4)
+    sensor_offset: tuple[float, float, float] | None = None  # sensor point from the CoM [m]; None: at the CoM
 
     def row(self) -> dict[str, Any]:
         """Flat columns for flights.csv."""
@@ -236,17 +257,18 @@ class Sample:
             **{f"x0_{n}": v for n, v in zip(_STATE_NAMES, self.x0_offset)},
             "noise_level": self.noise_level, "noise_seed": self.noise_seed, "delay_periods": self.delay,
             "motor_tau_s": "" if self.motor_tau is None else self.motor_tau,
+            "sensor_offset_m": "" if self.sensor_offset is None else math.hypot(*self.sensor_offset),
         }
 
 
 _STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
 
 
-def _mass_points(rng: np.random.Generator) -> tuple[str, tuple[tuple[float, float], ...]]:
+def _mass_points(rng: np.random.Generator, scale: float = 1.0) -> tuple[str, tuple[tuple[float, float], ...]]:
     kinds = RANGES["mass_kinds"]
     kind = str(kinds[int(rng.integers(len(kinds)))])
-    m0 = float(rng.uniform(*RANGES["mass_m0_kg"]))
-    dm = float(rng.uniform(*RANGES["mass_dm_kg"]))
+    m0 = float(rng.uniform(*RANGES["mass_m0_kg"])) * scale
+    dm = float(rng.uniform(*RANGES["mass_dm_kg"])) * scale
     if kind == "constant":
         return kind, ((0.0, m0),)
     if kind == "ramp":
@@ -262,20 +284,31 @@ def _mass_points(rng: np.random.Generator) -> tuple[str, tuple[tuple[float, floa
     return kind, ((0.0, m0), (t1, m0), (t1, m1), (t2, m1), (t2, m0 - dm))
 
 
-def draw_sample(seed: int, index: int, motor_tau_max: float = 0.0) -> Sample:
+def draw_sample(seed: int, index: int, motor_tau_max: float = 0.0, *, mass_scale: float = 1.0,
+                sensor_offset_max: float = 0.0) -> Sample:
     """Sample ``index`` of the study with ``seed`` (independent of how many are drawn).
 
-    ``motor_tau_max`` > 0 also draws the rotor lag, uniform in [0, motor_tau_max] s, from a
-    stream of its own: every other factor is the draw of the eq. (4) study with the same seed.
+    ``motor_tau_max`` > 0 also draws the rotor lag, uniform in [0, motor_tau_max] s, and
+    ``sensor_offset_max`` > 0 the sensor point (a direction uniform on the sphere, a distance
+    uniform in [0, sensor_offset_max] m), each from a stream of its own: every other factor is
+    the draw of the eq. (4) study with the same seed. ``mass_scale`` multiplies the drawn masses
+    (the vehicle's mass over 2 kg).
     """
     tau = None
     if motor_tau_max > 0.0:
         tau = float(np.random.default_rng([int(seed), int(index), 1]).uniform(0.0, motor_tau_max))
+    offset = None
+    if sensor_offset_max > 0.0:
+        r_off = np.random.default_rng([int(seed), int(index), 2])
+        direction = r_off.normal(size=3)
+        direction /= max(float(np.linalg.norm(direction)), 1e-12)
+        dist = float(r_off.uniform(0.0, sensor_offset_max))
+        offset = (float(direction[0] * dist), float(direction[1] * dist), float(direction[2] * dist))
     rng = np.random.default_rng([int(seed), int(index)])
     case = int(rng.choice(RANGES["case"]))
     scale = float(rng.uniform(*RANGES["disturbance_scale"]))
     phases = tuple(tuple(float(rng.uniform(*RANGES["disturbance_phase"])) for _ in terms) for terms in _dist.SINES)
-    kind, points = _mass_points(rng)
+    kind, points = _mass_points(rng, mass_scale)
     level = float(rng.uniform(*RANGES["offset_level"]))
     omax = np.asarray(RANGES["offset_max"], dtype=float)
     x0 = level * omax * rng.uniform(-1.0, 1.0, 12)
@@ -284,26 +317,38 @@ def draw_sample(seed: int, index: int, motor_tau_max: float = 0.0) -> Sample:
     lo, hi = RANGES["delay_periods"]
     delay = int(rng.integers(lo, hi + 1))
     return Sample(index, case, scale, phases, kind, points, level, tuple(float(v) for v in x0), noise, noise_seed,
-                  delay, tau)
+                  delay, tau, offset)
 
 
-def draw_samples(n: int, seed: int, motor_tau_max: float = 0.0) -> list[Sample]:
-    return [draw_sample(seed, k, motor_tau_max) for k in range(n)]
+def draw_samples(n: int, seed: int, motor_tau_max: float = 0.0, *, mass_scale: float = 1.0,
+                 sensor_offset_max: float = 0.0) -> list[Sample]:
+    return [draw_sample(seed, k, motor_tau_max, mass_scale=mass_scale, sensor_offset_max=sensor_offset_max)
+            for k in range(n)]
+
+
+def settings_samples(settings: StudySettings, indices: Sequence[int]) -> dict[int, Sample]:
+    """The samples ``indices`` of a study's settings (its seed, rotor lag, vehicle, sensor offset)."""
+    kw = settings.draw_args()
+    return {k: draw_sample(settings.seed, k, kw["motor_tau_max"], mass_scale=kw["mass_scale"],
+                           sensor_offset_max=kw["sensor_offset_max"]) for k in indices}
 
 
 @functools.cache
-def _base_scenario(case: int, preset: str | None) -> Scenario:
-    """The shipped case, the study's preset (gains) if any, then the realistic vehicle's limits."""
+def _base_scenario(case: int, preset: str | None, vehicle: str | None = None) -> Scenario:
+    """The shipped case, the study's preset (gains) if any, the vehicle file if any, then the
+    realistic vehicle's limits (scaled to the vehicle)."""
     sc = builtin_scenario(case)
     if preset is not None:
         sc = apply_preset(sc, preset)
-    return apply_preset(sc, builtin_preset_path(VEHICLE_PRESET))
+    if vehicle is not None:
+        sc, _ = apply_vehicle(sc, vehicle)
+    return overlay_scenario(sc, _vehicle_limits(vehicle), VEHICLE_PRESET)
 
 
 @functools.cache
-def _start_position(case: int, preset: str | None) -> tuple[float, float, float]:
+def _start_position(case: int, preset: str | None, vehicle: str | None = None) -> tuple[float, float, float]:
     """p_d(0) of the case's reference, as the simulator evaluates it."""
-    cfg = to_sim_config(_base_scenario(case, preset), "asmc-arsmc")
+    cfg = to_sim_config(_base_scenario(case, preset, vehicle), "asmc-arsmc")
     p = cfg.trajectory(0.0).p
     return (float(p[0]), float(p[1]), float(p[2]))
 
@@ -313,8 +358,8 @@ def sample_scenario(sample: Sample, settings: StudySettings = StudySettings()) -
     and the draw (disturbance phases and scale, mass profile, initial offset, sensor noise and
     delay, rotor lag). Written as a file (:func:`write_outputs`), ``quav-harness run`` flies it
     again with every controller of the study, bit for bit."""
-    base = _base_scenario(sample.case, settings.preset)
-    p0 = _start_position(sample.case, settings.preset)
+    base = _base_scenario(sample.case, settings.preset, settings.vehicle)
+    p0 = _start_position(sample.case, settings.preset, settings.vehicle)
     start = [p + o for p, o in zip(p0, sample.x0_offset[:3])] + [0.0 + o for o in sample.x0_offset[3:]]
     sd = [float(v) * sample.noise_level for v in RANGES["noise_std_max"]]
     dist: dict[str, Any] = {"kind": "custom", "scale": sample.disturbance_scale}
@@ -334,8 +379,14 @@ def sample_scenario(sample: Sample, settings: StudySettings = StudySettings()) -
         "measurement": {"pos_std": sd[0], "vel_std": sd[1], "att_std": sd[2], "rate_std": sd[3],
                         "seed": sample.noise_seed, "delay": delay_periods(sample, settings)},
     }
+    if sample.sensor_offset is not None:
+        overlay["vehicle"] = {"sensor_offset": list(sample.sensor_offset)}
     if sample.motor_tau is not None:  # the rigid body with its default rotors (thrust to weight 2 at 2 kg)
         overlay["plant"] = {"model": "rigid_body", "motor_tau": sample.motor_tau}
+        if settings.vehicle is not None:  # rotors as strong as the (scaled) mixer's, thrust to weight 2
+            mix = _vehicle_limits(settings.vehicle)["controller"]["mixer"]
+            overlay["plant"].update({"k_f": mix["k_f"], "k_m": mix["k_m"],
+                                     "w_max": math.sqrt(mix["f_max"] / mix["k_f"])})
     return overlay_scenario(base, overlay, f"robustness sample {sample.index}")
 
 
@@ -464,7 +515,7 @@ def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
     import quavctl
 
     settings, pairs = chunk
-    samples = {k: draw_sample(settings.seed, k, settings.motor_tau_max) for k in sorted({k for k, _ in pairs})}
+    samples = settings_samples(settings, sorted({k for k, _ in pairs}))
     scenarios = {k: sample_scenario(s, settings) for k, s in samples.items()}  # one per sample, not per controller
     configs = [to_sim_config(scenarios[k], c) for k, c in pairs]
     t0 = time.perf_counter()
@@ -474,9 +525,11 @@ def fly_chunk(chunk: Chunk) -> list[FlightRecord]:
 
 
 @functools.cache
-def _vehicle_limits() -> dict[str, Any]:
-    """The realistic vehicle's preset (:data:`VEHICLE_PRESET`), read once."""
-    return load_partial(builtin_preset_path(VEHICLE_PRESET))
+def _vehicle_limits(vehicle: str | None = None) -> dict[str, Any]:
+    """The realistic vehicle's preset (:data:`VEHICLE_PRESET`), read once, scaled to ``vehicle``'s
+    weight and arm (:func:`~quav_harness.scenario.vehicle.scale_limits`) when one is given."""
+    limits = load_partial(builtin_preset_path(VEHICLE_PRESET))
+    return limits if vehicle is None else scale_limits(limits, load_vehicle(vehicle)[0])
 
 
 def draw_scenario(sample: Sample, settings: StudySettings, overlay: Mapping[str, Any]) -> Scenario:
@@ -485,7 +538,8 @@ def draw_scenario(sample: Sample, settings: StudySettings, overlay: Mapping[str,
     sc = sample_scenario(sample, settings)
     if not overlay:
         return sc
-    return overlay_scenario(overlay_scenario(sc, dict(overlay), "gains"), _vehicle_limits(), VEHICLE_PRESET)
+    return overlay_scenario(overlay_scenario(sc, dict(overlay), "gains"), _vehicle_limits(settings.vehicle),
+                            VEHICLE_PRESET)
 
 
 def fly_draws(overlay: Mapping[str, Any], samples: Sequence[Sample], settings: StudySettings,
@@ -518,7 +572,7 @@ def run_study(settings: StudySettings, jobs: int | None = None, progress: Progre
     of the chunks finished by then (in the same order).
     """
     for c in settings.controllers[:1]:
-        sample_config(draw_sample(settings.seed, 0, settings.motor_tau_max), c, settings)  # fail early on a bad setting
+        sample_config(settings_samples(settings, [0])[0], c, settings)  # fail early on a bad setting
     ex = executor or Executor(jobs or os.cpu_count() or 1)
     chunks = chunks_of(settings, chunk)
     results: list[list[FlightRecord] | None] = [None] * len(chunks)
@@ -671,7 +725,10 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
         f"flies = no divergence and max ||p - p_d|| <= "
         f"{settings.threshold_m:g} m for t >= {settings.settle_s:g} s. Brackets: Wilson 95 % interval."
         + ("" if settings.motor_tau_max <= 0 else
-           f" Plant: the rigid body with a rotor lag uniform in [0, {1000 * settings.motor_tau_max:g}] ms."),
+           f" Plant: the rigid body with a rotor lag uniform in [0, {1000 * settings.motor_tau_max:g}] ms.")
+        + ("" if settings.vehicle is None else f" Vehicle: `{settings.vehicle}` (masses and limits scaled to it).")
+        + ("" if settings.sensor_offset_max <= 0 else
+           f" Sensor point: up to {100 * settings.sensor_offset_max:g} cm from the CoM, not told to the controller."),
         "",
         "| controller | flies | degraded | diverges | saturates | flies when saturated | median / p90 max error "
         "after 5 s [m] |",
@@ -892,6 +949,12 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
                    help="fly the rigid-body plant ([plant] model = \"rigid_body\", its default rotors) with a rotor "
                         "lag drawn per sample, uniform in [0, S] s; the other draws stay those of the same seed "
                         "(default 0: eq. (4))")
+    p.add_argument("--vehicle", default=None, metavar="FILE",
+                   help="fly this vehicle (a vehicle file or a shipped vehicle's name, docs/vehicles.md) in every "
+                        "case: masses drawn relative to its mass, the realistic limits scaled to it")
+    p.add_argument("--sensor-offset-max", type=number(float, 0.0, 0.5), default=d.sensor_offset_max, metavar="M",
+                   help="draw the sensor point per sample, up to M metres from the CoM in a uniform direction, "
+                        "not told to the controller (default 0: at the CoM)")
     p.add_argument("--rate", type=_rate, default=1.0 / (d.dt * d.control_every), metavar="HZ",
                    help="controller rate [Hz]: 5000 / k for a whole k, e.g. 2500 (the default), 1000, 500, 250; "
                         "the drawn delays keep their length in seconds")
@@ -914,9 +977,17 @@ def run(args: argparse.Namespace) -> int:
             preset = str(resolve_preset(preset))  # a file, or a shipped preset by name
         except (OSError, ValueError):
             pass  # reported below, as the file it names
+    vehicle = args.vehicle
+    if vehicle is not None:
+        try:
+            vehicle = str(load_vehicle(vehicle)[1])  # a file, or a shipped vehicle by name
+        except (OSError, ValueError) as exc:
+            print(f"quav-harness robustness: --vehicle {vehicle}: {str(exc).splitlines()[0]}", file=sys.stderr)
+            return EXIT_USAGE
     settings = StudySettings(samples=args.samples, seed=args.seed, duration=args.duration,
                              controllers=args.controllers, preset=preset, motor_tau_max=args.motor_tau_max,
-                             control_every=int(round(1.0 / (args.rate * StudySettings.dt))))
+                             control_every=int(round(1.0 / (args.rate * StudySettings.dt))), vehicle=vehicle,
+                             sensor_offset_max=args.sensor_offset_max)
     if settings.preset is not None:
         try:
             apply_preset(builtin_scenario(1), settings.preset)
