@@ -15,6 +15,11 @@
 // Departures from PX4: units are newtons (PX4 normalises thrust to [0, 1]); no
 // adaptive measurement noise; a gate rejection is reported, not silently absorbed.
 // A payload change shows up as a change of T_h: m_hat = T_h / g.
+// Scale: a field left at 0 takes its default for the vehicle, resolved(W) with W = m g the
+// model's weight: T_h(0) = W, and std0, process_std, th_min, th_max the values tuned on the
+// paper's 2 kg vehicle (2 N, 1 N/sqrt(s), 1 N, 100 N) times W / 19.6 N. So a 30 g and a
+// 30 kg vehicle both validate with the defaults, and the 2 kg vehicle gets exactly the old
+// numbers (the factor is W / W = 1).
 #pragma once
 
 #include <cmath>
@@ -27,23 +32,40 @@ namespace quavctl {
 
 template <class T>
 struct HoverThrustParams {
-  T hover_thrust0 = T(2 * 9.8);  ///< initial estimate T_h(0) [N] (the nominal m g)
-  T std0 = T(2);                 ///< initial standard deviation of T_h [N]
-  T process_std = T(1);          ///< q, random-walk noise of T_h [N/sqrt(s)]
+  T hover_thrust0 = T(0);        ///< initial estimate T_h(0) [N]; 0: the vehicle's weight m g
+  T std0 = T(0);                 ///< initial standard deviation of T_h [N]; 0: 2 N x W / 19.6 N
+  T process_std = T(0);          ///< q, random-walk noise of T_h [N/sqrt(s)]; 0: 1 x W / 19.6 N
   T accel_std = T(0.5);          ///< r, noise of the a_z measurement [m/s^2]
   T gate = T(5);                 ///< innovation gate [standard deviations]
-  T th_min = T(1);               ///< lower bound of T_h [N]
-  T th_max = T(100);             ///< upper bound of T_h [N]
+  T th_min = T(0);               ///< lower bound of T_h [N]; 0: 1 N x W / 19.6 N
+  T th_max = T(0);               ///< upper bound of T_h [N]; 0: 100 N x W / 19.6 N
+
+  /// These parameters with every field left at 0 set for a vehicle of weight `weight` = m g [N].
+  HoverThrustParams resolved(T weight) const noexcept {
+    HoverThrustParams p = *this;
+    const T k = weight / (T(2) * T(9.8));  // exactly 1 for the paper's 2 kg at g = 9.8
+    if (p.hover_thrust0 == T(0)) p.hover_thrust0 = weight;
+    if (p.std0 == T(0)) p.std0 = T(2) * k;
+    if (p.process_std == T(0)) p.process_std = T(1) * k;
+    if (p.th_min == T(0)) p.th_min = T(1) * k;
+    if (p.th_max == T(0)) p.th_max = T(100) * k;
+    return p;
+  }
 
   /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
+  /// A field at 0 is "the vehicle's default" (resolved() sets it): the range checks that
+  /// involve it apply once it is resolved, as PidBaseline and HoverThrustEstimator do.
   void validate_into(ValidationReport& r, const char* prefix = "hte") const noexcept {
-    r.positive(prefix, "std0", std0);
-    r.positive(prefix, "process_std", process_std);
+    r.nonnegative(prefix, "std0", std0);
+    r.nonnegative(prefix, "process_std", process_std);
     r.positive(prefix, "accel_std", accel_std);
     r.positive(prefix, "gate", gate);
-    r.positive(prefix, "th_min", th_min);
-    if (!(std::isfinite(th_max) && th_max > th_min)) r.add(prefix, "th_max", "(th_min, inf)", double(th_max));
-    if (!(std::isfinite(hover_thrust0) && hover_thrust0 >= th_min && hover_thrust0 <= th_max))
+    r.nonnegative(prefix, "th_min", th_min);
+    r.nonnegative(prefix, "th_max", th_max);
+    r.nonnegative(prefix, "hover_thrust0", hover_thrust0);
+    const bool bounds = th_min > T(0) && th_max > T(0);
+    if (bounds && !(th_max > th_min)) r.add(prefix, "th_max", "(th_min, inf)", double(th_max));
+    if (bounds && hover_thrust0 > T(0) && !(hover_thrust0 >= th_min && hover_thrust0 <= th_max))
       r.add(prefix, "hover_thrust0", "[th_min, th_max]", double(hover_thrust0));
   }
   ValidationReport validate(const char* prefix = "hte") const noexcept {
@@ -59,17 +81,20 @@ class HoverThrustEstimator {
   /// Result of one update.
   enum : std::uint32_t { kGated = 1u, kClamped = 2u, kSkipped = 4u };
 
-  ValidationReport set_params(const HoverThrustParams<T>& p) noexcept {
+  /// p with its 0 fields resolved for a vehicle of weight m g [N] (HoverThrustParams::resolved).
+  ValidationReport set_params(const HoverThrustParams<T>& p, T weight) noexcept {
     ValidationReport r;
-    set_params_into(r, p);
+    set_params_into(r, p, weight);
     return r;
   }
   /// As set_params(), with the issues appended to r (no report of its own); true when applied.
-  bool set_params_into(ValidationReport& r, const HoverThrustParams<T>& p) noexcept {
+  bool set_params_into(ValidationReport& r, const HoverThrustParams<T>& p, T weight) noexcept {
     const std::size_t before = r.size() + r.dropped();
-    p.validate_into(r);
+    if (!(is_finite(weight) && weight > T(0))) r.add("hte", "weight", "(0, inf)", double(weight));
+    const HoverThrustParams<T> q = p.resolved(weight);
+    q.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
-    p_ = p;
+    p_ = q;
     reset();
     return true;
   }
@@ -106,7 +131,7 @@ class HoverThrustEstimator {
   }
 
  private:
-  HoverThrustParams<T> p_{};
+  HoverThrustParams<T> p_ = HoverThrustParams<T>{}.resolved(T(2) * T(9.8));  // until set_params: the paper's 2 kg
   T hover_thrust_ = T(2 * 9.8);
   T P_ = T(4);
 };

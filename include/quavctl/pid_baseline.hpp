@@ -54,7 +54,7 @@ struct PidParams {
     model.validate_into(r, ValidationReport::join(b, prefix, "model"));
     position.validate_into(r, ValidationReport::join(b, prefix, "position"));
     attitude.validate_into(r, ValidationReport::join(b, prefix, "attitude"));
-    hte.validate_into(r, ValidationReport::join(b, prefix, "hte"));
+    hte.resolved(model.mass * model.gravity).validate_into(r, ValidationReport::join(b, prefix, "hte"));
     r.positive(prefix, "accel_lpf_hz", accel_lpf_hz);
     r.positive(prefix, "dterm_lpf_hz", dterm_lpf_hz);
     actuator.validate_into(r, ValidationReport::join(b, prefix, "actuator"));
@@ -206,7 +206,7 @@ class PidController {
     p_ = p;
     pos_.set_params_into(r, p.position);
     att_.set_params_into(r, p.attitude, p.model.inertia);
-    hte_.set_params_into(r, p.hte);
+    hte_.set_params_into(r, p.hte, p.model.mass * p.model.gravity);
     mixer_.set_params_into(r, p.mixer, p.model.arm_length);
     reset();
   }

@@ -22,6 +22,8 @@ class PidTest : public ::testing::Test {
   PidController<T> c;
   void SetUp() override { ASSERT_TRUE(c.set_params(p).ok()); }
   T g() const { return p.model.gravity; }
+  /// T_h(0) of the defaults: the model's weight.
+  T th0() const { return p.hte.resolved(p.model.mass * p.model.gravity).hover_thrust0; }
   /// At rest at the origin, level, yaw psi.
   static State rest(T psi = T(0)) {
     State x = State::Zero();
@@ -39,13 +41,13 @@ TYPED_TEST(PidTest, ZeroErrorGivesZeroCorrection) {
   for (int k = 0; k < 3; ++k) {  // the derivative filters and the estimator start without a kick
     const auto out = this->c.step(x, ref, T(1e-3));
     EXPECT_EQ(out.flags, 0u);
-    EXPECT_NEAR(out.u[0], this->p.hte.hover_thrust0, tight<T>(T(100)));
+    EXPECT_NEAR(out.u[0], this->th0(), tight<T>(T(100)));
     EXPECT_EQ(out.u.template tail<3>().norm(), T(0));
     EXPECT_EQ(out.position.vel_sp.norm(), T(0));
     EXPECT_NEAR(out.position.phi_d, T(0), tight<T>());
     EXPECT_NEAR(out.position.theta_d, T(0), tight<T>());
     EXPECT_EQ(out.attitude.rate_sp.norm(), T(0));
-    EXPECT_NEAR(out.hover_thrust, this->p.hte.hover_thrust0, tight<T>(T(100)));
+    EXPECT_NEAR(out.hover_thrust, this->th0(), tight<T>(T(100)));
   }
   EXPECT_EQ(this->c.params().position.kp_pos, this->p.position.kp_pos);
 }
@@ -70,7 +72,7 @@ TYPED_TEST(PidTest, SignsPerAxis) {
         EXPECT_LT(out.u[1] * e, T(0));
         EXPECT_NEAR(out.u[2], T(0), tight<T>());
       } else {  // +z: more thrust than the hover thrust
-        EXPECT_GT((out.u[0] - this->p.hte.hover_thrust0) * e, T(0));
+        EXPECT_GT((out.u[0] - this->th0()) * e, T(0));
         EXPECT_EQ(out.u.template tail<3>().norm(), T(0));
       }
     }
@@ -107,7 +109,7 @@ TYPED_TEST(PidTest, LawsAsDocumented) {
   const auto& pp = this->p.position;
   const T az = pp.kp_vel[2] * pp.kp_pos[2] * T(0.05) + T(0.2);
   const T ax = pp.kp_vel[0] * pp.kp_pos[0] * T(0.1);
-  const T m = this->p.hte.hover_thrust0 / this->g();
+  const T m = this->th0() / this->g();
   EXPECT_NEAR(out.position.thrust[2], m * (az + this->g()), tight<T>(T(100)));
   EXPECT_NEAR(out.position.thrust[0], m * ax, tight<T>(T(100)));
   EXPECT_NEAR(out.u[0], out.position.thrust.norm(), tight<T>(T(100)));
@@ -130,7 +132,7 @@ TYPED_TEST(PidTest, TiltAndThrustLimits) {
   EXPECT_TRUE(out.flags & flag::kTiltLimit);
   EXPECT_TRUE(out.flags & flag::kVelLimit);
   EXPECT_NEAR(out.position.theta_d, T(0.3), tight<T>(T(100)));
-  EXPECT_NEAR(out.position.thrust[2], this->p.hte.hover_thrust0, tight<T>(T(100)));  // vertical kept
+  EXPECT_NEAR(out.position.thrust[2], this->th0(), tight<T>(T(100)));  // vertical kept
   this->c.reset();
   ref.p << T(0), T(0), T(5);  // climb: thrust limited, vertical first
   out = this->c.step(TestFixture::rest(), ref, T(1e-3));
@@ -182,7 +184,7 @@ TYPED_TEST(PidTest, HoverThrustEstimatorConvergesOnSyntheticData) {
   HoverThrustEstimator<T> e;
   HoverThrustParams<T> hp;
   hp.std0 = T(0.2);  // confident in the wrong 19.6 N: convergence is paced by the filter
-  ASSERT_TRUE(e.set_params(hp).ok());
+  ASSERT_TRUE(e.set_params(hp, T(2) * T(9.8)).ok());
   const T g = T(9.8), th = T(15);
   T t_conv = T(-1);
   for (int k = 0; k < 5000; ++k) {
@@ -380,4 +382,36 @@ TEST(PidSimulator, FliesCase2WithMassDrops) {
   const auto r = sim.configure(cfg);
   ASSERT_EQ(r.size(), 1u);
   EXPECT_STREQ(r[0].range, "control_every * dt <= pid.dt_max");
+}
+
+// GIVEN the estimator's defaults WHEN resolved for the paper's 2 kg vehicle THEN they are the
+// numbers tuned on it exactly; for a 30 g and a 30 kg vehicle THEN they scale with the weight and
+// the whole baseline validates with nothing but the model's mass set.
+TYPED_TEST(PidTest, HoverThrustDefaultsFollowTheVehicleWeight) {
+  using T = TypeParam;
+  const HoverThrustParams<T> paper = HoverThrustParams<T>{}.resolved(T(2) * T(9.8));
+  EXPECT_EQ(paper.hover_thrust0, T(2) * T(9.8));
+  EXPECT_EQ(paper.std0, T(2));
+  EXPECT_EQ(paper.process_std, T(1));
+  EXPECT_EQ(paper.th_min, T(1));
+  EXPECT_EQ(paper.th_max, T(100));
+  for (const T mass : {T(0.03), T(30)}) {
+    PidParams<T> p;
+    p.model.mass = mass;
+    PidController<T> c;
+    ASSERT_TRUE(c.set_params(p).ok()) << "mass " << mass;
+    const T w = mass * p.model.gravity;
+    const HoverThrustParams<T> h = p.hte.resolved(w);
+    EXPECT_EQ(h.hover_thrust0, w);
+    EXPECT_NEAR(h.th_min, w / T(19.6), tight<T>(w));
+    EXPECT_NEAR(h.th_max, T(100) * w / T(19.6), tight<T>(T(100) * w));
+    // at rest the baseline commands the vehicle's own hover thrust
+    const auto out = c.step(TestFixture::rest(), Reference<T>{}, T(1e-3));
+    EXPECT_EQ(out.flags, 0u);
+    EXPECT_NEAR(out.u[0], w, tight<T>(T(10) * w));
+  }
+  // an explicit value is kept as it is
+  HoverThrustParams<T> set;
+  set.th_min = T(3);
+  EXPECT_EQ(set.resolved(T(19.6)).th_min, T(3));
 }

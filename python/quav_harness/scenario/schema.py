@@ -268,8 +268,8 @@ class PidHteSection:
 
     enabled: bool = _f(True, doc="estimate the hover thrust (false: hover_thrust0 throughout)")
     hover_thrust0: float | None = _f(None, unit="N", doc="initial estimate (default: the model's mass times g)")
-    std0: float | None = _f(None, unit="N", doc="initial standard deviation (default 2)")
-    process_std: float | None = _f(None, unit="N/sqrt(s)", doc="random-walk noise (default 1)")
+    std0: float | None = _f(None, unit="N", doc="initial standard deviation (default 2 N x m g / 19.6 N)")
+    process_std: float | None = _f(None, unit="N/sqrt(s)", doc="random-walk noise (default 1 x m g / 19.6 N)")
     accel_std: float | None = _f(None, unit="m/s^2", doc="vertical acceleration noise (default 0.5)")
 
 
