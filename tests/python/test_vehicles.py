@@ -226,3 +226,22 @@ def test_the_paper_study_is_unchanged_by_the_new_factors() -> None:
     from quav_harness.studies.robustness import draw_sample
     cfg = sample_config(draw_sample(st.seed, 0), "asmc-arsmc", st)
     assert np.all(np.asarray(cfg.measurement.sensor_offset) == 0.0) and cfg.controller.asmc.m_hat0 == 2.0
+
+
+# ---------------------------------------------------------------- the rotors in the description
+
+@pytest.mark.parametrize(("text", "field", "words"), [
+    ("[[vehicle.rotors]]\nposition = [0.1, 0, 0]\nspin = 'ccw'\n", "vehicle.rotors", "4 to 8"),
+    ("[vehicle]\nframe = 'quad_h'\n", "vehicle.frame_size", "needs"),
+    ("[vehicle]\nframe_size = [0.3, 0.2]\n", "vehicle.frame_size", "only used"),
+    ("[vehicle]\nframe = 'tri'\n", "vehicle.frame", "choose one of"),
+    ("".join("[[vehicle.rotors]]\nposition = [0.1, 0, 0]\n" for _ in range(4)), "vehicle.rotors[0].spin", "missing"),
+    ("".join("[[vehicle.rotors]]\nposition = [0, 0, 0]\nspin = 'cw'\n" for _ in range(4))
+     + "".join("[[vehicle.px4_rotors]]\n" for _ in range(4)), "vehicle.px4_rotors", "exclusive"),
+    ("".join("[[vehicle.rotors]]\nposition = [0, 0, 0]\nspin = 'up'\n" for _ in range(4)), "vehicle.rotors[0].spin",
+     "choose one of"),
+])
+def test_a_bad_rotor_description_names_the_key(text: str, field: str, words: str) -> None:
+    with pytest.raises(ScenarioError) as ei:
+        loads_scenario(text)
+    assert ei.value.field == field and words in str(ei.value), str(ei.value)

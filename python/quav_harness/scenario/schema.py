@@ -150,6 +150,52 @@ class SimSection:
     record_interval: float = _f(1e-3, unit="s", doc="recording grid; a whole multiple of dt")
 
 
+#: Named rotor layouts (include/quavctl/rotor_layout.hpp, docs/allocation.md): PX4's numbering and
+#: spins, and paper_x, the historical X of the mixer (PX4's Quad X with every spin reversed).
+FRAMES: tuple[str, ...] = ("paper_x", "quad_x", "quad_plus", "quad_rectangle", "quad_h", "hexa_x", "octo_x")
+SPINS: tuple[str, ...] = ("ccw", "cw")
+MAX_ROTORS = 8
+
+
+@dataclass(frozen=True)
+class RotorConstantsSection:
+    """The constants of every rotor of the vehicle; a ``[[vehicle.rotors]]`` entry may override them."""
+
+    k_f: float = _f(1e-5, unit="N/(rad/s)^2", doc="thrust coefficient: f = k_f w^2")
+    k_m: float = _f(1.6e-7, unit="N m/(rad/s)^2", doc="drag-torque coefficient (k_m / k_f is the torque arm)")
+    f_min: float = _f(0.0, unit="N", doc="lowest thrust")
+    f_max: float | None = _f(None, unit="N", doc="highest thrust (default: thrust-to-weight 2, 2 m g / N)")
+    motor_tau: float | None = _f(None, unit="s", doc="rotor-speed time constant of the rigid body (default 0.02)")
+
+
+@dataclass(frozen=True)
+class RotorSection:
+    """One rotor of ``[[vehicle.rotors]]``: where it is, where it pushes, which way it turns."""
+
+    position: Vec3 | None = _f(None, unit="m", doc="from the CoM, body x forward, y left, z up (required)")
+    spin: str | None = _f(None, doc="seen from above (required)", choices=SPINS)
+    axis: Vec3 = _f((0.0, 0.0, 1.0), unit="", doc="unit thrust direction, body frame")
+    k_f: float | None = _f(None, unit="N/(rad/s)^2", doc="default: [vehicle.rotor]")
+    k_m: float | None = _f(None, unit="N m/(rad/s)^2", doc="default: [vehicle.rotor]")
+    f_min: float | None = _f(None, unit="N", doc="default: [vehicle.rotor]")
+    f_max: float | None = _f(None, unit="N", doc="default: [vehicle.rotor]")
+    motor_tau: float | None = _f(None, unit="s", doc="default: [vehicle.rotor]")
+
+
+@dataclass(frozen=True)
+class Px4RotorSection:
+    """One rotor as PX4's CA_ROTORn_* parameters give it (FRD: x forward, y right, z down), copied over."""
+
+    px: float = _f(0.0, unit="m", doc="CA_ROTORn_PX, from the CoM")
+    py: float = _f(0.0, unit="m", doc="CA_ROTORn_PY")
+    pz: float = _f(0.0, unit="m", doc="CA_ROTORn_PZ")
+    ax: float = _f(0.0, unit="", doc="CA_ROTORn_AX, thrust axis")
+    ay: float = _f(0.0, unit="", doc="CA_ROTORn_AY")
+    az: float = _f(-1.0, unit="", doc="CA_ROTORn_AZ (-1: up)")
+    ct: float | None = _f(None, unit="N", doc="CA_ROTORn_CT: thrust at full command (default: [vehicle.rotor] f_max)")
+    km: float = _f(0.05, unit="m", doc="CA_ROTORn_KM: moment coefficient, > 0 counter-clockwise")
+
+
 @dataclass(frozen=True)
 class VehicleSection:
     mass: float = _f(2.0, unit="kg", doc="nominal mass m (the true plant's mass comes from [mass])")
@@ -169,6 +215,15 @@ class VehicleSection:
     sensor_offset: Vec3 = _f((0.0, 0.0, 0.0), unit="m",
                              doc="the sensor (IMU / estimator) point from the CoM, body x forward, y left, z up: "
                                  "the controller sees that point's state unless measurement.offset_correction")
+    frame: str = _f("paper_x", doc="a named rotor layout on arm_length (frame_size for the rectangles), when "
+                                   "neither rotors nor px4_rotors is given", choices=FRAMES)
+    frame_size: tuple[float, float] | None = _f(None, unit="m", doc="quad_rectangle, quad_h: rotor spacing "
+                                                                    "front-rear lx and left-right ly")
+    rotor: RotorConstantsSection = _f(RotorConstantsSection, doc="constants of every rotor")
+    rotors: tuple[RotorSection, ...] | None = _f(None, maxlen=MAX_ROTORS, doc="the rotors, 4 to 8, each a "
+                                                                             "[[vehicle.rotors]] table")
+    px4_rotors: tuple[Px4RotorSection, ...] | None = _f(None, maxlen=MAX_ROTORS,
+                                                        doc="the rotors as PX4's CA_ROTORn_* parameters, 4 to 8")
 
 
 @dataclass(frozen=True)
@@ -693,10 +748,39 @@ def _check_semantics(sc: Scenario) -> None:
         if given:
             raise ScenarioError(f"plant.{given[0]}",
                                 f"plant.{given[0]} is only used with model = \"rigid_body\" (model is 'paper')")
+    _check_rotors(sc.vehicle, "vehicle")
+    if sc.controller.model is not None:
+        _check_rotors(sc.controller.model, "controller.model")
     ini = sc.initial
     if ini.state is None and not ini.at_reference:
         raise ScenarioError("initial.state", "initial.state is missing: initial.at_reference = false needs "
                                              "initial.state = [12 numbers]")
+
+
+def _check_rotors(v: VehicleSection, path: str) -> None:
+    """The rotor description: one of frame / rotors / px4_rotors, 4-8 rotors, every rotor complete."""
+    if v.rotors is not None and v.px4_rotors is not None:
+        raise ScenarioError(f"{path}.px4_rotors", f"{path}.px4_rotors and {path}.rotors are exclusive: describe "
+                                                  "the rotors one way")
+    given = v.rotors if v.rotors is not None else v.px4_rotors
+    key = f"{path}.rotors" if v.rotors is not None else f"{path}.px4_rotors"
+    if given is not None:
+        if not 4 <= len(given) <= MAX_ROTORS:
+            raise ScenarioError(key, f"{key} has {_n(len(given))}: a vehicle has 4 to {MAX_ROTORS}")
+        if v.frame != "paper_x" or v.frame_size is not None:
+            raise ScenarioError(f"{path}.frame", f"{path}.frame is only used without {key}: the rotors say where "
+                                                 "they are")
+    for i, r in enumerate(v.rotors or ()):
+        for name in ("position", "spin"):
+            if getattr(r, name) is None:
+                raise ScenarioError(f"{path}.rotors[{i}].{name}", f"{path}.rotors[{i}].{name} is missing")
+    needs_size = v.frame in ("quad_rectangle", "quad_h")
+    if needs_size and v.frame_size is None:
+        raise ScenarioError(f"{path}.frame_size", f"{path}.frame = {v.frame!r} needs {path}.frame_size = [lx, ly] "
+                                                  "(front-rear and left-right rotor spacing, m)")
+    if not needs_size and v.frame_size is not None:
+        raise ScenarioError(f"{path}.frame_size", f"{path}.frame_size is only used with frame = 'quad_rectangle' "
+                                                  f"or 'quad_h' (frame is {v.frame!r})")
 
 
 def parse_scenario(data: dict[str, Any], source: str = "") -> Scenario:
@@ -1060,16 +1144,44 @@ def vehicle_params(v: VehicleSection) -> Any:
     return vp
 
 
-def _apply_plant(q: Any, put: _Setter, cfg: Any, pl: PlantSection) -> None:
-    """[plant] -> SimConfig.plant_model and SimConfig.rigid_body."""
+def _apply_plant(q: Any, put: _Setter, cfg: Any, pl: PlantSection, v: VehicleSection) -> None:
+    """[plant] and the rotors of [vehicle] -> SimConfig.plant_model and SimConfig.rigid_body.
+
+    A vehicle that describes its rotors flies them (their layout, constants and lags; [plant]
+    motor_tau, if given, is every rotor's lag) with its full inertia tensor; one that does not
+    flies the paper's X of arm_length with [plant]'s rotor constants, and rotors of
+    thrust-to-weight 2 for its own weight unless plant.w_max says otherwise.
+    """
+    from quav_harness.scenario.vehicle import default_f_max, has_rotor_description, inertia_tensor, rotor_layout
+
     if pl.model == "paper":
         return
     rb = _get(cfg, "rigid_body", "plant")
-    # w_max before w_min: each setter checks w_min < w_max against the other's current value
-    for name in ("w_max", "w_min", "motor_tau", "k_f", "k_m", "drag"):
-        value = getattr(pl, name)
-        if value is not None:
-            put(rb, name, value, f"plant.{name}")
+    if has_rotor_description(v):
+        given = [n for n in ("w_max", "w_min", "k_f", "k_m") if getattr(pl, n) is not None]
+        if given:
+            raise ScenarioError(f"plant.{given[0]}", f"plant.{given[0]} is not used when [vehicle] describes its "
+                                                     "rotors: give the rotor constants in [vehicle.rotor]")
+        put(rb, "layout", rotor_layout(q, v, pl.motor_tau), "vehicle.rotors")
+        if pl.drag is not None:
+            put(rb, "drag", pl.drag, "plant.drag")
+    else:
+        # w_max before w_min: each setter checks w_min < w_max against the other's current value
+        k_f = pl.k_f if pl.k_f is not None else float(rb.k_f)
+        f_max = default_f_max(v)
+        if pl.w_max is None and k_f > 0 and math.isfinite(k_f) and f_max > 0 and math.isfinite(f_max):
+            put(rb, "w_max", math.sqrt(f_max / k_f), "vehicle.mass")  # a bad k_f is named below
+        for name in ("w_max", "w_min", "motor_tau", "k_f", "k_m", "drag"):
+            value = getattr(pl, name)
+            if value is not None:
+                put(rb, name, value, f"plant.{name}")
+    if v.inertia_products is not None or v.principal_axes is not None:
+        try:
+            put(rb, "inertia", inertia_tensor(v), "vehicle.inertia")
+        except ScenarioError:
+            raise
+        except Exception as exc:  # a VehicleError: the same check as the model's diagonal
+            raise ScenarioError(getattr(exc, "field", "vehicle.inertia"), str(exc)) from None
     issues = list(rb.validate())  # cross-field: w_min < w_max
     if issues:
         path, msg = _relabel("rigid_body." + str(issues[0]))
@@ -1274,6 +1386,10 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
         for f in dataclasses.fields(MixerSection):
             if f.name != "enabled":
                 put(mix, f.name, getattr(c.mixer, f.name), f"controller.mixer.{f.name}")
+        from quav_harness.scenario.vehicle import has_rotor_description, rotor_layout
+
+        if has_rotor_description(model):  # the controller allocates to the rotors it knows
+            put(mix, "layout", rotor_layout(q, model), "controller.mixer.layout")
         put(mix, "enabled", c.mixer.enabled, "controller.mixer.enabled")
         put(cp, "mixer", mix, "controller.mixer")
     if controller == "pid":
@@ -1305,7 +1421,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     lim = sc.limits
     for name in ("max_pos_err", "max_tilt", "max_rate"):
         put(cfg.limits, name, getattr(lim, name), f"limits.{name}")
-    _apply_plant(q, put, cfg, sc.plant)
+    _apply_plant(q, put, cfg, sc.plant, sc.vehicle)
 
     issues = list(cfg.validate())
     if issues:

@@ -146,3 +146,72 @@ def scale_limits(overlay: Mapping[str, Any], v: VehicleSection) -> dict[str, Any
                 mix[key] = float(mix[key]) * w
     out["controller"] = ctl
     return out
+
+
+#: Rotors of each named frame (the layouts of include/quavctl/rotor_layout.hpp).
+FRAME_ROTORS = {"paper_x": 4, "quad_x": 4, "quad_plus": 4, "quad_rectangle": 4, "quad_h": 4, "hexa_x": 6, "octo_x": 8}
+
+
+def has_rotor_description(v: VehicleSection) -> bool:
+    """True when ``v`` describes its rotors (a frame other than the default X, a rotor list, PX4's
+    parameters, or any ``[vehicle.rotor]`` constant); False: the paper's X of ``arm_length``."""
+    from quav_harness.scenario.schema import RotorConstantsSection
+
+    return (v.rotors is not None or v.px4_rotors is not None or v.frame != "paper_x"
+            or v.rotor != RotorConstantsSection())
+
+
+def rotor_count(v: VehicleSection) -> int:
+    if v.rotors is not None:
+        return len(v.rotors)
+    if v.px4_rotors is not None:
+        return len(v.px4_rotors)
+    return FRAME_ROTORS[v.frame]
+
+
+def default_f_max(v: VehicleSection) -> float:
+    """A rotor's highest thrust when the description does not give it: thrust-to-weight 2."""
+    return 2.0 * float(v.mass) * float(v.gravity) / rotor_count(v)
+
+
+def rotor_layout(q: Any, v: VehicleSection, motor_tau: float | None = None) -> Any:
+    """The ``quavctl.RotorLayout`` of ``v``'s rotor description (:func:`has_rotor_description`).
+
+    ``motor_tau`` (``[plant] motor_tau``), if given, is every rotor's lag.
+    """
+    rc = v.rotor
+    f_max = rc.f_max if rc.f_max is not None else default_f_max(v)
+    tau = motor_tau if motor_tau is not None else (rc.motor_tau if rc.motor_tau is not None else 0.02)
+    like = q.Rotor(k_f=rc.k_f, k_m=rc.k_m, f_min=rc.f_min, f_max=f_max, motor_tau=tau)
+    if v.rotors is not None:
+        rotors = []
+        for r in v.rotors:
+            assert r.position is not None and r.spin is not None  # checked when the file was parsed
+            rotors.append(q.Rotor(
+                position=np.asarray(r.position, dtype=float), axis=np.asarray(r.axis, dtype=float),
+                spin=1 if r.spin == "ccw" else -1,
+                k_f=rc.k_f if r.k_f is None else r.k_f, k_m=rc.k_m if r.k_m is None else r.k_m,
+                f_min=rc.f_min if r.f_min is None else r.f_min, f_max=f_max if r.f_max is None else r.f_max,
+                motor_tau=tau if (motor_tau is not None or r.motor_tau is None) else r.motor_tau))
+        layout = q.RotorLayout()
+        layout.rotors = rotors
+        return layout
+    if v.px4_rotors is not None:
+        px4 = [q.Px4Rotor(px=r.px, py=r.py, pz=r.pz, ax=r.ax, ay=r.ay, az=r.az,
+                          ct=f_max if r.ct is None else r.ct, km=r.km) for r in v.px4_rotors]
+        layout = q.RotorLayout.from_px4(px4, k_f=rc.k_f, motor_tau=tau)
+        layout.rotors = [dataclass_copy(q, rot, f_min=rc.f_min) for rot in layout.rotors]
+        return layout
+    make = getattr(q.RotorLayout, v.frame)
+    if v.frame in ("quad_rectangle", "quad_h"):
+        assert v.frame_size is not None  # checked when the file was parsed
+        return make(float(v.frame_size[0]), float(v.frame_size[1]), like)
+    return make(float(v.arm_length), like)
+
+
+def dataclass_copy(q: Any, rotor: Any, **changes: Any) -> Any:
+    """A copy of a bound ``quavctl.Rotor`` with ``changes`` set."""
+    out = rotor.copy()
+    for k, val in changes.items():
+        setattr(out, k, val)
+    return out
