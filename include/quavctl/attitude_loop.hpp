@@ -13,7 +13,10 @@
 //     with the cascade's anti-windup: while an axis torque is limited (flag::kSatU2 << i in
 //     sat_flags) that axis's b_hat moves at windup_scale of its rate and its sigma is
 //     re-seated by eq. (13) (s = 0 through the current state) instead of integrating (12).
-//     The comparison laws are memoryless: nothing to advance.
+//     The comparison laws are memoryless: nothing to advance. With `frozen` (landed or
+//     disarmed: AutopilotStatus of split_rate.hpp) sigma and b_hat are held exactly: the ARSMC
+//     integrates over a zero step (sigma seated by eq. (13) if this is its first step).
+//   rearm(): sigma re-initialises by eq. (13) on the next step, b_hat is kept.
 // No heap; float and double.
 #pragma once
 
@@ -40,7 +43,8 @@ namespace detail {
 /// The ARSMC's integrate() with the anti-windup of the cascade, from the saturation flags.
 template <class T>
 std::uint32_t integrate_arsmc(AttitudeArsmc<T>& arsmc, const typename AttitudeArsmc<T>::Rates& rates, T dt,
-                              std::uint32_t sat_flags, T windup_scale) noexcept {
+                              std::uint32_t sat_flags, T windup_scale, bool frozen) noexcept {
+  if (frozen) return arsmc.integrate(rates, T(0), Eigen::Matrix<T, 3, 1>::Zero(), 0u);  // sigma, b_hat held
   Eigen::Matrix<T, 3, 1> scale;
   std::uint32_t reseat = 0;
   for (int i = 0; i < 3; ++i) {
@@ -49,6 +53,13 @@ std::uint32_t integrate_arsmc(AttitudeArsmc<T>& arsmc, const typename AttitudeAr
     if (limited) reseat |= 1u << i;
   }
   return arsmc.integrate(rates, dt, scale, reseat);
+}
+
+/// sigma re-initialises (eq. 13 on the next step); b_hat is kept.
+template <class T>
+void rearm_arsmc(AttitudeArsmc<T>& arsmc) noexcept {
+  const typename AttitudeArsmc<T>::Mat3 b = arsmc.b_hat();
+  arsmc.reset(b);  // b_hat is within [0, b_hat_max] already: nothing is changed
 }
 
 }  // namespace detail
@@ -80,6 +91,7 @@ class SelectableAttitudeLoop {
     bsmc_.set_params_into(r, bsmc, model);
   }
   void reset() noexcept { arsmc_.reset(); }
+  void rearm() noexcept { detail::rearm_arsmc(arsmc_); }
 
   void compute_into(const State& x, const AttitudeReference<T>& ref, T dt, AttitudeOutput<T>& out, Rates& rates,
                     bool check_inputs) const noexcept {
@@ -89,8 +101,9 @@ class SelectableAttitudeLoop {
       default: arsmc_.compute_into(x, ref, dt, out, rates, check_inputs); break;
     }
   }
-  std::uint32_t integrate(const Rates& rates, T dt, std::uint32_t sat_flags, T windup_scale) noexcept {
-    return law_ == AttitudeLaw::kArsmc ? detail::integrate_arsmc(arsmc_, rates, dt, sat_flags, windup_scale) : 0u;
+  std::uint32_t integrate(const Rates& rates, T dt, std::uint32_t sat_flags, T windup_scale,
+                          bool frozen = false) noexcept {
+    return law_ == AttitudeLaw::kArsmc ? detail::integrate_arsmc(arsmc_, rates, dt, sat_flags, windup_scale, frozen) : 0u;
   }
 
  private:
@@ -115,13 +128,15 @@ class ArsmcAttitudeLoop {
     arsmc_.set_params_into(r, arsmc, model, printed);
   }
   void reset() noexcept { arsmc_.reset(); }
+  void rearm() noexcept { detail::rearm_arsmc(arsmc_); }
 
   void compute_into(const State& x, const AttitudeReference<T>& ref, T dt, AttitudeOutput<T>& out, Rates& rates,
                     bool check_inputs) const noexcept {
     arsmc_.compute_into(x, ref, dt, out, rates, check_inputs);
   }
-  std::uint32_t integrate(const Rates& rates, T dt, std::uint32_t sat_flags, T windup_scale) noexcept {
-    return detail::integrate_arsmc(arsmc_, rates, dt, sat_flags, windup_scale);
+  std::uint32_t integrate(const Rates& rates, T dt, std::uint32_t sat_flags, T windup_scale,
+                          bool frozen = false) noexcept {
+    return detail::integrate_arsmc(arsmc_, rates, dt, sat_flags, windup_scale, frozen);
   }
 
  private:

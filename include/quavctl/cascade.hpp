@@ -1,19 +1,19 @@
 // quavctl/cascade.hpp - the cascaded controller of Fig. 1: reference -> TD -> ASMC
 // -> desired attitude (eq. 3) -> TD -> attitude loop -> U1..U4.
 //
-// One object integrates every internal state (TDs of eq. 5, the ASMC estimates of
-// eq. 38, sigma of eq. 12 and b_hat of eq. 20) over the dt given to step().
-// Signal flow, one way:
-//   position reference (analytic derivatives, or through a TD when td_on_position)
-//   -> PositionAsmc (36)-(40), (48)            : U_x, U_y, U_z
-//   -> desired_attitude (3), measured psi      : phi_d, theta_d, U1
-//   -> a TD per commanded angle (5)            : (angle, rate, accel) references
-//      (psi_d from the reference, or through a TD when td_on_yaw; the TD's input is
-//      unwrapped, so a +-pi wrap of psi_d does not reach it as a 2 pi step)
-//   -> attitude law: ARSMC (9)-(21), or the comparison SMC / backstepping SMC
-//      (attitude_loop.hpp: the template parameter Loop; SelectableAttitudeLoop picks one
-//      at run time, ArsmcAttitudeLoop stores only the ARSMC: ArsmcCascadeController)
-//   -> U2, U3, U4.
+// The cascade is the two tasks of split_rate.hpp stepped in sequence at one rate, plus the
+// optional motor mixer; it only wires them and passes the saturation back:
+//   PositionTask: position reference (analytic derivatives, or through a TD when
+//     td_on_position) -> PositionAsmc (36)-(40), (48) : U_x, U_y, U_z
+//     -> desired_attitude (3), measured psi, tilt limit, thrust limit : phi_d, theta_d, U1
+//   AttitudeTask: a TD per commanded angle (5) : (angle, rate, accel) references
+//     (psi_d from the reference, or through a TD when td_on_yaw; the TD's input is
+//     unwrapped, so a +-pi wrap of psi_d does not reach it as a 2 pi step)
+//     -> attitude law: ARSMC (9)-(21), or the comparison SMC / backstepping SMC
+//     (attitude_loop.hpp: the template parameter Loop; SelectableAttitudeLoop picks one
+//     at run time, ArsmcAttitudeLoop stores only the ARSMC: ArsmcCascadeController)
+//     -> torque limits : U2, U3, U4
+//   then the motor mixer (when enabled), whose saturation flags go back to both tasks.
 // TDs follow "use, then advance": the reference used at time t is the TD state at
 // t, and the TD then integrates its input over [t, t + dt]. A TD starts at its
 // input's first value with zero derivatives. The attitude TDs take the commanded
@@ -28,13 +28,17 @@
 // limited or the tilt limit binds, the ASMC estimates move at `windup_scale` of
 // their rate; while an axis torque is limited, that axis's b_hat does, and its
 // sigma is re-seated by eq. (13) (s = 0 through the current state) instead of
-// integrating (12), so the recursive surface does not wind up.
+// integrating (12), so the recursive surface does not wind up. update(AutopilotStatus)
+// adds the allocator's saturation to the internal limits' and freezes every estimate
+// while landed or disarmed (split_rate.hpp).
 // All limits are off by default (the paper's unlimited actuator).
 // Each step computes every stage first and commits internal states (TDs, ASMC
 // estimates, sigma, b_hat) only when the whole output is finite.
 // Faults: a non-finite state or reference, or dt <= 0 or > dt_max, returns the safe output
 // (U1 = m_hat g, within the thrust limits; zero torques) with the fault flags and
 // leaves every internal state as it was; so does a step whose laws overflow.
+// output()'s state_flags (ControllerState::flags of autopilot_interface.hpp) reach the
+// output's flags: kEulerSingular is reported, a fault bit rejects the step.
 #pragma once
 
 #include <Eigen/Core>
@@ -53,6 +57,7 @@
 #include "quavctl/state.hpp"
 #include "quavctl/position_asmc.hpp"
 #include "quavctl/printed_forms.hpp"
+#include "quavctl/split_rate.hpp"
 #include "quavctl/tracking_differentiator.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
@@ -106,18 +111,6 @@ struct CascadeParams {
   }
 };
 
-/// Position and yaw reference with derivatives (position loop input).
-template <class T>
-struct Reference {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
-  T psi = T(0), psi_dot = T(0), psi_ddot = T(0);
-  bool finite() const noexcept {
-    return all_finite(p) && all_finite(v) && all_finite(a) && is_finite(psi) && is_finite(psi_dot) &&
-           is_finite(psi_ddot);
-  }
-};
-
 template <class T>
 struct CascadeOutput {
   using Vec4 = Eigen::Matrix<T, 4, 1>;
@@ -167,76 +160,62 @@ class CascadeController {
 
   /// Back to the initial estimates; TDs and sigma re-initialize on the next step.
   void reset() noexcept {
-    asmc_.reset();
-    loop_.reset();
-    for (auto& td : td_pos_) td.reset();
-    for (auto& td : td_att_) td.reset();
+    pos_.reset();
+    att_.reset();
     pending_ = false;
   }
+  /// Re-arm: the TDs and sigma re-initialize on the next step; m_hat, Delta_hat and b_hat
+  /// are kept (the vehicle is the one that flew).
+  void rearm() noexcept {
+    pos_.rearm();
+    att_.rearm();
+    pending_ = false;
+  }
+  /// m_hat := m (PositionTask::seed_mass); from a hover thrust [N]: seed_hover_thrust().
+  std::uint32_t seed_mass(T m) noexcept { return pos_.seed_mass(m); }
+  std::uint32_t seed_hover_thrust(T thrust) noexcept { return pos_.seed_hover_thrust(thrust); }
 
-  T m_hat() const noexcept { return asmc_.m_hat(); }
+  T m_hat() const noexcept { return pos_.m_hat(); }
+  const Vec3& delta_hat() const noexcept { return pos_.delta_hat(); }
+  const PositionTask<T>& position_task() const noexcept { return pos_; }
+  const AttitudeTask<T, Loop>& attitude_task() const noexcept { return att_; }
 
   /// The command for this step: U1..U4 and every diagnostic, before any internal state
   /// advances (what an autopilot writes to the motors first). Changes no internal state;
   /// update() then advances the states with what this call computed. The reference stays
-  /// valid until the next call of output(), step() or set_params().
-  const CascadeOutput<T>& output(const State& x, const Reference<T>& ref, T dt) noexcept {
+  /// valid until the next call of output(), step() or set_params(). `state_flags`: the
+  /// flags of the state conversion (ControllerState::flags), OR-ed into the output's.
+  const CascadeOutput<T>& output(const State& x, const Reference<T>& ref, T dt,
+                                 std::uint32_t state_flags = 0) noexcept {
     pending_ = false;
     CascadeOutput<T>& out = out_;
-    std::uint32_t in_flags = input_faults(x, ref, dt);  // the one input check of the step
-    if (!(dt <= p_.dt_max)) in_flags |= flag::kBadDt;
+    const PositionTaskOutput<T>& po = pos_.output(x, ref, dt);  // the one input check of the step
+    const std::uint32_t in_flags = (po.flags & (flag::kNonFiniteState | flag::kNonFiniteReference | flag::kBadDt)) |
+                                   (state_flags & flag::kFaultMask);
     if (in_flags) {
       reset_in_place(out);
-      out.flags = in_flags;
+      out.flags = in_flags | state_flags;
       return safe(out);
     }
+    const AttitudeTaskOutput<T>& ao = att_.output(x, po.command, dt, true);
+    out.position_ref = po.position_ref;
+    out.position = po.position;
+    out.command = po.desired;
+    out.attitude_ref = ao.attitude_ref;
+    out.attitude = ao.attitude;
 
-    // position reference: analytic, or the current TD states
-    PositionReference<T>& pr = out.position_ref;
-    pr.p = ref.p;
-    pr.v = ref.v;
-    pr.a = ref.a;
-    if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) current(td_pos_[i], ref.p[i], pr.p[i], pr.v[i], pr.a[i]);
-    asmc_.compute_into(x, pr, dt, out.position, pos_rates_, false);
-
-    // eq. (3) with the tilt limit: phi_d from the clamped theta_d (desired_attitude.hpp)
-    const Vec3& f = out.position.force;
-    out.command = desired_attitude(f[0], f[1], f[2], x[idx::psi], x[idx::theta], p_.uz_min,
-                                   printed(p_.printed.eq3_measured_theta), p_.actuator.enabled ? p_.actuator.tilt_max : T(0));
-    const std::uint32_t tilt = out.command.flags & flag::kTiltLimit;
-
-    // attitude reference: the current TD states
-    AttitudeReference<T>& ar = out.attitude_ref;
-    current(td_att_[0], out.command.phi_d, ar.angle[0], ar.rate[0], ar.accel[0]);
-    current(td_att_[1], out.command.theta_d, ar.angle[1], ar.rate[1], ar.accel[1]);
-    // the yaw TD takes psi_d unwrapped: a +-pi wrap of the reference is no 2 pi step
-    const T psi_in = (p_.td_on_yaw && td_att_[2].initialized()) ? yaw_in_ + wrap_pi(ref.psi - yaw_in_) : ref.psi;
-    if (p_.td_on_yaw) {
-      current(td_att_[2], psi_in, ar.angle[2], ar.rate[2], ar.accel[2]);
-    } else {
-      ar.angle[2] = ref.psi;
-      ar.rate[2] = ref.psi_dot;
-      ar.accel[2] = ref.psi_ddot;
-    }
-
-    loop_.compute_into(x, ar, dt, out.attitude, att_rates_, false);
-
-    // limits and mixing
-    out.u << out.command.u1, out.attitude.torque;
-    out.u_unlimited = out.u;
-    std::uint32_t sat_flags = p_.actuator.apply(out.u);
+    // limits (applied by the tasks) and mixing
+    out.u = ao.u;
+    out.u_unlimited << po.desired.u1, ao.u_unlimited.template tail<3>();
+    std::uint32_t sat_flags = 0;
     if (p_.mixer.enabled) sat_flags |= mixer_.mix(out.u, out.motor_thrust);
-    out.flags = out.position.flags | out.command.flags | out.attitude.flags | sat_flags;
+    out.flags = po.flags | ao.flags | sat_flags | state_flags;
     if (!all_finite(out.u) || out.fault()) {
       out.flags |= flag::kNonFiniteOutput;
       return safe(out);
     }
     pending_ = true;
-    pending_dt_ = dt;
-    pending_sat_ = sat_flags | tilt;
-    pending_p_ = ref.p;
-    pending_psi_ = psi_in;
+    pending_sat_ = sat_flags;
     return out;
   }
 
@@ -245,43 +224,21 @@ class CascadeController {
   /// TD's next state would not be finite nothing advances and kNonFiniteOutput is
   /// returned (step() then sends the safe output). Returns the flags the update added
   /// (also OR-ed into the last output's flags); 0 with nothing pending.
-  std::uint32_t update() noexcept {
+  /// `status`: the allocator's saturation and the landed / disarmed freeze (split_rate.hpp).
+  std::uint32_t update(const AutopilotStatus& status = {}) noexcept {
     if (!pending_) return 0;
     pending_ = false;
-    const T dt = pending_dt_;
     // the TDs' next states must be finite; then commit everything at once
-    Vec3 pos_next[3], att_next[3];
-    bool finite_next = true;
-    if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) {
-        pos_next[i] = td_pos_[i].next(pending_p_[i], dt);
-        finite_next = all_finite(pos_next[i]) && finite_next;
-      }
-    att_next[0] = td_att_[0].next(out_.command.phi_d, dt);
-    att_next[1] = td_att_[1].next(out_.command.theta_d, dt);
-    finite_next = all_finite(att_next[0]) && all_finite(att_next[1]) && finite_next;
-    if (p_.td_on_yaw) {
-      att_next[2] = td_att_[2].next(pending_psi_, dt);
-      finite_next = all_finite(att_next[2]) && finite_next;
-    }
-    if (!finite_next) {
+    const bool pos_ok = pos_.prepare();
+    const bool att_ok = att_.prepare();
+    if (!(pos_ok && att_ok)) {
+      pos_.pending_ = att_.pending_ = false;
       out_.flags |= flag::kNonFiniteOutput;
       return flag::kNonFiniteOutput;
     }
-
-    // commit: estimates (with anti-windup), sigma and b_hat, the TDs
-    std::uint32_t fl = 0;
-    const bool pos_sat = (pending_sat_ & flag::kSatU1) || (pending_sat_ & flag::kTiltLimit);
-    fl |= asmc_.integrate(pos_rates_, dt, pos_sat ? p_.windup_scale : T(1));
-    fl |= loop_.integrate(att_rates_, dt, pending_sat_, p_.windup_scale);
-    if (p_.td_on_position)
-      for (int i = 0; i < 3; ++i) td_pos_[i].commit(pos_next[i], dt);
-    td_att_[0].commit(att_next[0], dt);
-    td_att_[1].commit(att_next[1], dt);
-    if (p_.td_on_yaw) {
-      td_att_[2].commit(att_next[2], dt);
-      yaw_in_ = pending_psi_;
-    }
+    AutopilotStatus s = status;
+    s.saturation |= pending_sat_;  // the mixer's, passed back to both tasks
+    const std::uint32_t fl = pos_.commit(s) | att_.commit(s);
     out_.flags |= fl;
     return fl;
   }
@@ -293,38 +250,30 @@ class CascadeController {
     if (update() & flag::kNonFiniteOutput) safe(out_);
     return out_;
   }
+  /// step() with the autopilot's status and the state conversion's flags.
+  const CascadeOutput<T>& step(const State& x, const Reference<T>& ref, T dt, const AutopilotStatus& status,
+                               std::uint32_t state_flags = 0) noexcept {
+    output(x, ref, dt, state_flags);
+    if (update(status) & flag::kNonFiniteOutput) safe(out_);
+    return out_;
+  }
 
  private:
   /// p is valid (checked by the caller); the components check their parts again into r,
   /// which therefore stays as it was.
   void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
     p_ = p;
-    asmc_.set_params_into(r, p.asmc, p.model, p.printed);
-    loop_.set_params_into(r, p.attitude_law, p.arsmc, p.smc, p.bsmc, p.model, p.printed);
+    pos_.apply(p, r);
+    att_.apply(p, r);
     mixer_.set_params_into(r, p.mixer, p.model.arm_length);
-    for (auto& td : td_pos_) td.set_params_into(r, p.td, p.printed);
-    for (auto& td : td_att_) td.set_params_into(r, p.td, p.printed);
     reset_in_place(out_);
     reset();
-  }
-
-  /// The TD's current (value, rate, accel); an uninitialized TD reads as (v, 0, 0),
-  /// the state step() will start it from.
-  static void current(const TrackingDifferentiator<T>& td, T v, T& y, T& yd, T& ydd) noexcept {
-    if (!td.initialized()) {
-      y = v;
-      yd = ydd = T(0);
-      return;
-    }
-    y = td.value();
-    yd = td.rate();
-    ydd = td.reference_accel();  // x3's mean over the last step by default (tracking_differentiator.hpp)
   }
 
   /// Hover thrust from the current mass estimate, zero torques, through the same
   /// limits and mixer as a normal output.
   CascadeOutput<T>& safe(CascadeOutput<T>& out) const noexcept {
-    out.u << asmc_.m_hat() * p_.model.gravity, T(0), T(0), T(0);
+    out.u << pos_.m_hat() * p_.model.gravity, T(0), T(0), T(0);
     out.u_unlimited = out.u;
     p_.actuator.apply(out.u);
     if (p_.mixer.enabled) mixer_.mix(out.u, out.motor_thrust);
@@ -332,18 +281,10 @@ class CascadeController {
   }
 
   CascadeParams<T> p_{};
-  PositionAsmc<T> asmc_{};
-  Loop loop_{};
+  PositionTask<T> pos_{};
+  AttitudeTask<T, Loop> att_{};
   MotorMixer<T> mixer_{};
-  TrackingDifferentiator<T> td_pos_[3];
-  TrackingDifferentiator<T> td_att_[3];
-  // the last output() and what update() needs of it
-  CascadeOutput<T> out_{};
-  typename PositionAsmc<T>::Rates pos_rates_{};
-  typename Loop::Rates att_rates_{};
-  Vec3 pending_p_ = Vec3::Zero();
-  T pending_psi_ = T(0), pending_dt_ = T(0);
-  T yaw_in_ = T(0);  ///< the last (unwrapped) psi_d fed to the yaw TD
+  CascadeOutput<T> out_{};  ///< the last output()
   std::uint32_t pending_sat_ = 0;
   bool pending_ = false;
 };

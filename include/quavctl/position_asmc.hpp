@@ -80,6 +80,8 @@ struct AsmcParams {
     if (is_finite(m_hat_max) && is_finite(gravity) && !is_finite(m_hat_max * gravity))
       rep.add(prefix, "m_hat_max", "(m_hat_min, inf) with m_hat_max * model.gravity finite", double(m_hat_max));
   }
+  /// The initial mass estimate for the vehicle `model`.
+  T initial_mass(const VehicleParams<T>& model) const noexcept { return m_hat0 > T(0) ? m_hat0 : model.mass; }
   ValidationReport validate(const char* prefix = "asmc") const noexcept {
     ValidationReport rep;
     validate_into(rep, prefix);
@@ -143,6 +145,14 @@ class PositionAsmc {
   void reset() noexcept {
     m_hat_ = p_.m_hat0;
     delta_hat_ = p_.delta_hat0;
+  }
+  /// m_hat := m (e.g. seeded from a hover-thrust estimate), projected into [m_hat_min,
+  /// m_hat_max] (kAdaptClamp when it was); a non-finite or non-positive m changes nothing
+  /// and returns kNonFiniteReference. Delta_hat is kept.
+  std::uint32_t seed_mass(T m) noexcept {
+    if (!(is_finite(m) && m > T(0))) return flag::kNonFiniteReference;
+    m_hat_ = sat(m, p_.m_hat_min, p_.m_hat_max);
+    return m_hat_ != m ? flag::kAdaptClamp : 0u;
   }
   T m_hat() const noexcept { return m_hat_; }
   const Vec3& delta_hat() const noexcept { return delta_hat_; }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "test_common.hpp"
 
@@ -134,34 +135,162 @@ TYPED_TEST(SplitRateTest, FaultsGiveTheSafeOutputAndKeepTheState) {
   const PositionTaskOutput<T> good = pos.step(x, ref, T(0.01));
   ASSERT_FALSE(good.fault());
   const T m_hat = pos.m_hat();
+  EXPECT_EQ(good.command.u1_hover, good.position.m_hat * T(9.8));  // the safe output's thrust, handed on
   typename Plant<T>::State bad = x;
   bad[idx::vx] = quavctl_test::nan<T>();
   const PositionTaskOutput<T> f = pos.step(bad, ref, T(0.01));
   EXPECT_TRUE(f.flags & flag::kNonFiniteState);
   EXPECT_EQ(f.command.phi_d, T(0));
-  EXPECT_NEAR(f.command.u1, m_hat * T(9.8), quavctl_test::tight<T>(T(10)));
+  EXPECT_EQ(f.command.u1, m_hat * T(9.8));
   EXPECT_EQ(pos.m_hat(), m_hat);
   EXPECT_TRUE(pos.step(x, ref, T(0)).flags & flag::kBadDt);
   EXPECT_TRUE(pos.step(x, ref, T(1)).flags & flag::kBadDt);  // > dt_max
 
+  // GIVEN a command whose angle is not finite WHEN the attitude task runs THEN it sends the
+  // one safe output: the command's hover thrust m_hat g (not its U1), zero torques
   AttitudeCommand<T> cmd = good.command;
+  cmd.u1 = T(20.8);
   cmd.phi_d = quavctl_test::inf<T>();
   const AttitudeTaskOutput<T> a = att.step(x, cmd, T(0.002));
   EXPECT_TRUE(a.flags & flag::kNonFiniteReference);
-  EXPECT_EQ(a.u[0], cmd.u1);
+  EXPECT_EQ(a.u[0], good.command.u1_hover);
+  EXPECT_NE(a.u[0], T(20.8));
   EXPECT_TRUE(a.u.template tail<3>().isZero());
-  cmd.u1 = quavctl_test::nan<T>();
-  EXPECT_NEAR(att.step(x, cmd, T(0.002)).u[0], T(19.6), quavctl_test::tight<T>(T(20)));
+  // a command with nothing finite: the last hover thrust received
+  cmd.u1 = cmd.u1_hover = quavctl_test::nan<T>();
+  EXPECT_EQ(att.step(x, cmd, T(0.002)).u[0], good.command.u1_hover);
   EXPECT_TRUE(att.step(bad, good.command, T(0.002)).flags & flag::kNonFiniteState);
+  // a fresh task, never given a hover thrust: m_hat0 g
+  AttitudeTask<T> fresh;
+  EXPECT_EQ(fresh.step(x, cmd, T(0.002)).u[0], T(2) * T(9.8));
 
   CascadeParams<T> p;
-  p.td_on_position = true;
-  EXPECT_FALSE(pos.set_params(p).ok());
-  EXPECT_FALSE(att.set_params(p).ok());
+  p.td_on_position = true;  // the tasks are the cascade's: every option is theirs too
+  EXPECT_TRUE(pos.set_params(p).ok());
+  EXPECT_TRUE(att.set_params(p).ok());
   p.td_on_position = false;
   p.attitude_law = AttitudeLaw::kBsmc;  // the ARSMC-only task refuses a comparison law, by name
   const ValidationReport r = AttitudeTask<T, ArsmcAttitudeLoop<T>>().set_params(p);
   ASSERT_EQ(r.size(), 1u);
   EXPECT_STREQ(r[0].field, "attitude_law");
   EXPECT_TRUE(att.set_params(p).ok());
+}
+
+namespace {
+
+/// A yaw reference that turns at `rate` [rad/s] from psi0, wrapped into (-pi, pi] as an
+/// autopilot publishes it; hover at the origin otherwise.
+template <class T>
+Reference<T> turning_yaw(T t, T psi0, T rate) {
+  Reference<T> r;
+  r.psi = wrap_pi(psi0 + rate * t);
+  r.psi_dot = rate;
+  return r;
+}
+
+/// Closed loop on eq. (4) with td_on_yaw through a yaw reference crossing +pi, the tasks at
+/// (pos_every, att_every) steps of 2e-3 s; returns U4 at every step and writes the max |e_psi|.
+template <class T>
+std::vector<T> yaw_crossing(int pos_every, int att_every, T& max_e_psi) {
+  CascadeParams<T> p;
+  p.td_on_yaw = true;
+  PositionTask<T> pos;
+  AttitudeTask<T> att;
+  EXPECT_TRUE(pos.set_params(p).ok());
+  EXPECT_TRUE(att.set_params(p).ok());
+  Plant<T> plant;
+  typename Plant<T>::State x = Plant<T>::State::Zero();
+  const T dt = T(2e-3), psi0 = T(2.9), rate = T(0.2);
+  x[idx::psi] = psi0;
+  AttitudeCommand<T> cmd;
+  typename Plant<T>::Input u = Plant<T>::Input::Zero();
+  std::vector<T> u4;
+  max_e_psi = T(0);
+  for (int k = 0; k < 3000; ++k) {  // 6 s: the reference crosses +pi at 1.2 s
+    const T t = T(k) * dt;
+    const Reference<T> ref = turning_yaw(t, psi0, rate);
+    if (k % pos_every == 0) cmd = pos.step(x, ref, T(pos_every) * dt).command;
+    if (k % att_every == 0) {
+      const AttitudeTaskOutput<T>& o = att.step(x, cmd, T(att_every) * dt);
+      EXPECT_FALSE(o.fault()) << k;
+      u = o.u;
+      max_e_psi = std::max(max_e_psi, std::abs(o.attitude.e[2]));
+    }
+    u4.push_back(u[3]);
+    x = plant.rk4_step(x, u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
+  return u4;
+}
+
+}  // namespace
+
+// GIVEN td_on_yaw and a yaw reference crossing +pi WHEN the tasks run at one rate and at split
+// rates THEN the yaw TD never sees the wrap as a 2 pi step: the tasks equal the cascade at one
+// rate, and with the position task at a fifth of the rate (its held yaw extrapolated by the
+// attitude task) U4 stays within 1 % of it (before issue 24 the split tasks fed the wrapped
+// psi_d to the yaw TD: |e_psi| 3.1 rad, U4 = 94.9 N m where the cascade gave 0.49).
+TYPED_TEST(SplitRateTest, YawReferenceCrossingPiThroughTheYawTd) {
+  using T = TypeParam;
+  T e_single = T(0), e_split = T(0);
+  const std::vector<T> u4_single = yaw_crossing<T>(1, 1, e_single);
+  const std::vector<T> u4_split = yaw_crossing<T>(5, 1, e_split);
+  CascadeParams<T> p;
+  p.td_on_yaw = true;
+  CascadeController<T> cascade;
+  ASSERT_TRUE(cascade.set_params(p).ok());
+  Plant<T> plant;
+  typename Plant<T>::State x = Plant<T>::State::Zero();
+  x[idx::psi] = T(2.9);
+  std::vector<T> u4_cascade;
+  for (int k = 0; k < 3000; ++k) {
+    const CascadeOutput<T>& o = cascade.step(x, turning_yaw(T(k) * T(2e-3), T(2.9), T(0.2)), T(2e-3));
+    u4_cascade.push_back(o.u[3]);
+    x = plant.rk4_step(x, o.u, T(2), Plant<T>::Disturbance::Zero(), T(2e-3));
+  }
+  EXPECT_EQ(u4_single, u4_cascade);  // the cascade is the two tasks at one rate
+  // across the crossing (1.2 s): the split rates' U4 within 1 % of the cascade's peak |U4|
+  // (measured: 2.5e-13 N m in double, 2.7e-4 N m in float, of 0.159 N m)
+  T peak = T(0), diff = T(0), peak_all = T(0);
+  for (int k = 0; k < 3000; ++k) {
+    peak_all = std::max(peak_all, std::abs(u4_cascade[k]));
+    if (k < 500 || k > 700) continue;
+    peak = std::max(peak, std::abs(u4_cascade[k]));
+    diff = std::max(diff, std::abs(u4_split[k] - u4_cascade[k]));
+  }
+  EXPECT_LE(diff, T(0.01) * peak_all);
+  EXPECT_LE(peak, peak_all);
+  EXPECT_LT(e_single, T(0.01));
+  EXPECT_LT(peak_all, T(0.2));
+  ::testing::Test::RecordProperty("u4_peak_crossing", std::to_string(double(peak)));
+  ::testing::Test::RecordProperty("u4_split_diff", std::to_string(double(diff)));
+}
+
+// GIVEN a yaw reference that keeps turning WHEN the yaw TD has followed it for many turns THEN
+// its input is re-based by whole turns (bounded, so float keeps its precision) and the yaw
+// error stays small.
+TYPED_TEST(SplitRateTest, YawTdInputStaysBoundedOverManyTurns) {
+  using T = TypeParam;
+  CascadeParams<T> p;
+  p.td_on_yaw = true;
+  AttitudeTask<T> att;
+  ASSERT_TRUE(att.set_params(p).ok());
+  typename Plant<T>::State x = Plant<T>::State::Zero();
+  AttitudeCommand<T> cmd;
+  cmd.u1 = cmd.u1_hover = T(19.6);
+  const T dt = T(2e-3), rate = T(3);
+  T max_in = T(0), max_e = T(0);
+  for (int k = 0; k < 20000; ++k) {  // 40 s at 3 rad/s: 19 turns
+    const T t = T(k) * dt;
+    cmd.psi = wrap_pi(rate * t);
+    cmd.psi_dot = rate;
+    x[idx::psi] = wrap_pi(rate * t);  // the vehicle turns with its reference
+    x[idx::r] = rate;  // psi_dot (Euler rate)
+    const AttitudeTaskOutput<T>& o = att.step(x, cmd, dt);
+    ASSERT_FALSE(o.fault()) << k;
+    max_in = std::max(max_in, std::abs(att.yaw_input()));
+    if (k > 2000) max_e = std::max(max_e, std::abs(o.attitude.e[2]));
+  }
+  EXPECT_LE(max_in, AttitudeTask<T>::kYawRebase + T(2) * pi_v<T>());
+  EXPECT_LT(max_e, T(0.075));  // measured 0.068 (the TD's lag at 3 rad/s)
+  ::testing::Test::RecordProperty("max_e_psi", std::to_string(double(max_e)));
 }
