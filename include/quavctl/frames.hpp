@@ -137,6 +137,21 @@ struct EulerAngles {
   std::uint32_t flags = 0;        ///< kEulerSingular near the lock; kNonFiniteState for a bad quaternion
 };
 
+/// A quaternion from PX4's q[4] = [w, x, y, z] (vehicle_attitude.q, vehicle_attitude_setpoint.q_d).
+/// Eigen stores (x, y, z, w): an Eigen::Map over a PX4 array would be silently wrong.
+template <class T>
+inline Quat<T> quaternion_from_wxyz(const T (&q)[4]) noexcept {
+  return Quat<T>(q[0], q[1], q[2], q[3]);
+}
+/// PX4's q[4] = [w, x, y, z] of a quaternion.
+template <class T>
+inline void wxyz_from_quaternion(const Quat<T>& q, T (&out)[4]) noexcept {
+  out[0] = q.w();
+  out[1] = q.x();
+  out[2] = q.y();
+  out[3] = q.z();
+}
+
 /// The unit quaternion of R = Rz(psi) Ry(theta) Rx(phi).
 template <class T>
 inline Quat<T> quaternion_from_euler(const Vec3<T>& eta) noexcept {
@@ -153,7 +168,7 @@ template <class T>
 inline EulerAngles<T> euler_from_quaternion(const Quat<T>& q_in, const EulerGuard<T>& guard = {}) noexcept {
   EulerAngles<T> out;
   const T n2 = q_in.squaredNorm();
-  if (!(std::isfinite(n2) && n2 > T(1e-12))) {
+  if (!(is_finite(n2) && n2 > T(1e-12))) {
     out.eta.setConstant(std::numeric_limits<T>::quiet_NaN());
     out.flags = flag::kNonFiniteState;
     return out;

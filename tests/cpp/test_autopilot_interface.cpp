@@ -2,10 +2,13 @@
 // reference, U1..U4 -> body wrench (FLU, FRD) -> PX4 normalised setpoints.
 #include <quavctl/autopilot_interface.hpp>
 #include <quavctl/cascade.hpp>
+#include <quavctl/plant.hpp>
+#include <quavctl/split_rate.hpp>
 
 #include <cmath>
 #include <algorithm>
 #include <random>
+#include <string>
 
 #include "test_common.hpp"
 
@@ -194,12 +197,20 @@ TYPED_TEST(AutopilotInterfaceTest, NormalizedSetpointsAgainstLimits) {
   sp = normalized_setpoint(w, lim);
   EXPECT_EQ(sp.flags, flag::kSatU1);
   EXPECT_EQ(sp.thrust[2], T(0));
-  // NaN: zero setpoints and the fault flag
+  // a NaN moment: zero torque and the fault flag, the thrust kept (they fall back separately)
+  w.thrust << 0, 0, T(-19.6);
   w.moment[1] = quavctl_test::nan<T>();
   sp = normalized_setpoint(w, lim);
   EXPECT_EQ(sp.flags, flag::kNonFiniteOutput);
-  EXPECT_TRUE(sp.thrust.isZero());
+  EXPECT_EQ(sp.thrust[2], T(-19.6) / T(39.2));
   EXPECT_TRUE(sp.torque.isZero());
+  // a NaN thrust: zero thrust, a finite torque kept
+  w.thrust[2] = quavctl_test::nan<T>();
+  w.moment << T(0.5), 0, 0;
+  sp = normalized_setpoint(w, lim);
+  EXPECT_EQ(sp.flags, flag::kNonFiniteOutput);
+  EXPECT_TRUE(sp.thrust.isZero());
+  EXPECT_EQ(sp.torque[0], T(0.5));
   // limits are validated by name
   SetpointLimits<T> bad;
   bad.thrust_max = T(0);
@@ -216,4 +227,221 @@ TYPED_TEST(AutopilotInterfaceTest, HoverChain) {
       normalized_setpoint(body_wrench_frd<T>(Vec4<T>(T(19.6), 0, 0, 0), z, z, VehicleParams<T>{}.inertia), SetpointLimits<T>{});
   EXPECT_NEAR(sp.thrust[2], T(-0.5), quavctl_test::tight<T>());
   EXPECT_TRUE(sp.torque.isZero());
+}
+
+// GIVEN a bad quaternion (NaN) from the estimator WHEN the cascade and the setpoint chain run
+// THEN the vehicle keeps the hover thrust m_hat g and gets zero torque, flagged.
+TYPED_TEST(AutopilotInterfaceTest, BadQuaternionKeepsHoverThrust) {
+  using T = TypeParam;
+  CascadeController<T> c;
+  const Quat<T> bad(quavctl_test::nan<T>(), T(0), T(0), T(0));
+  const ControllerState<T> cs = state_from_ned<T>(Vec3<T>::Zero(), Vec3<T>::Zero(), bad, Vec3<T>::Zero());
+  ASSERT_TRUE(cs.flags & flag::kNonFiniteState);
+  const CascadeOutput<T> o = c.step(cs.x, Reference<T>{}, T(0.01), AutopilotStatus{}, cs.flags);
+  ASSERT_TRUE(o.fault());
+  const Vec3<T> eta = cs.x.template segment<3>(idx::att), eta_dot = cs.x.template segment<3>(idx::rate);
+  const NormalizedSetpoint<T> sp = normalized_setpoint(body_wrench_frd<T>(o.u, eta, eta_dot, VehicleParams<T>{}.inertia),
+                                                       SetpointLimits<T>{});
+  EXPECT_TRUE(sp.flags & flag::kNonFiniteOutput);
+  EXPECT_NEAR(sp.thrust[2], -T(2) * T(9.8) / T(39.2), quavctl_test::tight<T>());
+  EXPECT_TRUE(sp.torque.isZero());
+}
+
+// GIVEN q and -q (the same attitude) WHEN converted THEN the same controller state; PX4's
+// q[4] = [w, x, y, z] gives what the Eigen quaternion gives, and round-trips.
+TYPED_TEST(AutopilotInterfaceTest, AntipodalQuaternionsAndPx4Order) {
+  using T = TypeParam;
+  const Quat<T> q = frames::quaternion_from_euler<T>(Vec3<T>(T(0.3), T(-0.2), T(2.5)));
+  const Vec3<T> p(T(1), T(2), T(-3)), v(T(0.1), T(-0.2), T(0.3)), w(T(0.2), T(-0.1), T(0.4));
+  const ControllerState<T> a = state_from_ned<T>(p, v, q, w);
+  const ControllerState<T> b = state_from_ned<T>(p, v, Quat<T>(-q.coeffs()), w);
+  EXPECT_TRUE(a.x.isApprox(b.x, quavctl_test::tight<T>(T(10))));
+  T wxyz[4];
+  frames::wxyz_from_quaternion(q, wxyz);
+  EXPECT_EQ(wxyz[0], q.w());
+  EXPECT_EQ(wxyz[3], q.z());
+  const ControllerState<T> c = state_from_ned<T>(p, v, wxyz, w);
+  EXPECT_EQ(c.x, a.x);
+  EXPECT_EQ(frames::quaternion_from_wxyz(wxyz).coeffs(), q.coeffs());
+}
+
+// GIVEN PX4's trajectory_setpoint with NaN fields WHEN it becomes the reference THEN each NaN
+// field is "not controlled" (held position, no feed-forward, held yaw), not a fault, and the
+// cascade flies it: NaN yaw keeps the heading, NaN z position with a z velocity climbs.
+TYPED_TEST(AutopilotInterfaceTest, EachNanSetpointFieldFlies) {
+  using T = TypeParam;
+  const T nan = quavctl_test::nan<T>();
+  for (int field = 0; field < 11; ++field) {
+    TrajectorySetpoint<T> sp;
+    sp.position << T(0), T(0), T(-1);  // 1 m up
+    sp.yaw = T(0.5);
+    if (field < 3) sp.position[field] = nan;
+    else if (field < 6) sp.velocity[field - 3] = nan;
+    else if (field < 9) sp.acceleration[field - 6] = nan;
+    else if (field == 9) sp.yaw = nan;
+    else sp.yawspeed = nan;
+    if (field == 2) sp.velocity[2] = T(-0.2);  // climb at 0.2 m/s without a z position
+    CascadeController<T> c;
+    Plant<T> plant;
+    typename Plant<T>::State x = Plant<T>::State::Zero();
+    x[idx::z] = T(1);
+    x[idx::psi] = field == 9 ? T(0.3) : frames::yaw_ned_to_enu(T(0.5));  // at the yaw setpoint but with NaN yaw
+    for (int k = 0; k < 500; ++k) {  // 5 s at 100 Hz
+      const SetpointReference<T> r = reference_from_setpoint(sp, x);
+      ASSERT_NE(r.not_controlled, 0u) << field;
+      const CascadeOutput<T>& o = c.step(x, r.ref, T(0.01));
+      ASSERT_FALSE(o.fault()) << "field " << field << " step " << k;
+      x = plant.rk4_step(x, o.u, T(2), Plant<T>::Disturbance::Zero(), T(0.01));
+      ASSERT_TRUE(all_finite(x)) << field;
+    }
+    if (field == 9) {
+      EXPECT_NEAR(x[idx::psi], T(0.3), T(1e-3)) << "NaN yaw holds the heading";
+    } else {
+      EXPECT_NEAR(x[idx::psi], frames::yaw_ned_to_enu(T(0.5)), T(1e-3)) << field;
+    }
+    if (field == 2) {
+      EXPECT_NEAR(x[idx::vz], T(0.2), T(0.02)) << "climbs at the velocity setpoint";
+    } else {
+      EXPECT_NEAR(x[idx::z], T(1), T(0.05)) << field;
+    }
+  }
+  // inf is no "not controlled": it stays a fault
+  TrajectorySetpoint<T> sp;
+  sp.velocity[0] = quavctl_test::inf<T>();
+  const SetpointReference<T> r = reference_from_setpoint(sp, Plant<T>::State::Zero().eval());
+  EXPECT_EQ(r.not_controlled, 0u);
+  CascadeController<T> c;
+  EXPECT_TRUE(c.step(Plant<T>::State::Zero(), r.ref, T(0.01)).flags & flag::kNonFiniteReference);
+}
+
+// GIVEN PX4's vehicle_attitude_setpoint WHEN it becomes the attitude task's command THEN the
+// ENU/FLU angles of q_d, U1 = -thrust_body.z thrust_max and the yaw rate negated.
+TYPED_TEST(AutopilotInterfaceTest, AttitudeSetpointToCommand) {
+  using T = TypeParam;
+  // NED yaw 30 deg (clockwise from North), level: ENU yaw 60 deg
+  const Quat<T> q_ned = frames::attitude_enu_to_ned(frames::quaternion_from_euler<T>(Vec3<T>(T(0.1), T(-0.2), deg<T>(60))));
+  T q[4];
+  frames::wxyz_from_quaternion(q_ned, q);
+  const AttitudeCommand<T> c = attitude_command_from_setpoint<T>(q, Vec3<T>(T(0), T(0), T(-0.5)), T(0.2), T(39.2), T(19.6));
+  EXPECT_NEAR(c.phi_d, T(0.1), quavctl_test::tight<T>(T(10)));
+  EXPECT_NEAR(c.theta_d, T(-0.2), quavctl_test::tight<T>(T(10)));
+  EXPECT_NEAR(c.psi, deg<T>(60), quavctl_test::tight<T>(T(10)));
+  EXPECT_EQ(c.psi_dot, T(-0.2));
+  EXPECT_EQ(c.u1, T(0.5) * T(39.2));
+  EXPECT_EQ(c.u1_hover, T(19.6));
+  EXPECT_EQ(c.flags, 0u);
+  AttitudeTask<T> att;  // the attitude task alone flies it
+  EXPECT_FALSE(att.step(Plant<T>::State::Zero(), c, T(0.002)).fault());
+  q[0] = quavctl_test::nan<T>();
+  const AttitudeCommand<T> bad = attitude_command_from_setpoint<T>(q, Vec3<T>(T(0), T(0), T(-0.5)), T(0), T(39.2));
+  EXPECT_TRUE(bad.flags & flag::kNonFiniteReference);
+  EXPECT_TRUE(att.step(Plant<T>::State::Zero(), bad, T(0.002)).fault());
+}
+
+// GIVEN limits that do not make sense or a battery scale WHEN normalising THEN invalid input
+// gives zero setpoints and kInvalidLimits (nothing divided by zero); the scale multiplies.
+TYPED_TEST(AutopilotInterfaceTest, NormalizedSetpointValidatesLimitsAndScalesForTheBattery) {
+  using T = TypeParam;
+  BodyWrench<T> w;
+  w.thrust << T(0), T(0), T(-19.6);
+  w.moment << T(0.1), T(-0.2), T(0.03);
+  SetpointLimits<T> lim;
+  const NormalizedSetpoint<T> base = normalized_setpoint(w, lim);
+  const NormalizedSetpoint<T> scaled = normalized_setpoint(w, lim, T(1.2));
+  EXPECT_NEAR(scaled.thrust[2], T(1.2) * base.thrust[2], quavctl_test::tight<T>());
+  EXPECT_TRUE(scaled.torque.isApprox(T(1.2) * base.torque, quavctl_test::tight<T>()));
+  EXPECT_EQ(normalized_setpoint(w, lim, T(3)).flags, flag::kSatU1);  // 1.5 of thrust_max: clamped
+  for (T bad_scale : {T(0), T(-1), quavctl_test::nan<T>()}) {
+    const NormalizedSetpoint<T> sp = normalized_setpoint(w, lim, bad_scale);
+    EXPECT_EQ(sp.flags, flag::kInvalidLimits);
+    EXPECT_TRUE(sp.thrust.isZero() && sp.torque.isZero());
+  }
+  SetpointLimits<T> bad = lim;
+  bad.torque_max[2] = T(0);
+  EXPECT_EQ(normalized_setpoint(w, bad).flags, flag::kInvalidLimits);
+  EXPECT_STREQ(bad.validate()[0].field, "setpoint_limits.torque_max[2]");
+  bad = lim;
+  bad.thrust_max = T(0);
+  EXPECT_EQ(normalized_setpoint(w, bad).flags, flag::kInvalidLimits);
+}
+
+// GIVEN a quad X (arm L at 45 deg, rotor thrust F, yaw moment k_m per newton) WHEN PX4's
+// normalisation is derived THEN the hand-derived values: thrust 4 F, roll and pitch 2 F L,
+// yaw 4 F k_m; a layout whose yaw is locked to its roll is an error naming both.
+TYPED_TEST(AutopilotInterfaceTest, SetpointLimitsFromEffectivenessQuadX) {
+  using T = TypeParam;
+  const T L = T(0.25), F = T(9.8), km = T(0.016), a = L / std::sqrt(T(2));
+  Effectiveness<T> E(4, 4);
+  // rotors at (+a, -a), (-a, +a), (+a, +a), (-a, -a) (x forward, y left), spins -, -, +, +
+  const T px[4] = {a, -a, a, -a}, py[4] = {-a, a, a, -a}, spin[4] = {-1, -1, 1, 1};
+  for (int i = 0; i < 4; ++i) E.col(i) << T(1), py[i], -px[i], spin[i] * km;
+  const RotorVector<T> f_max = RotorVector<T>::Constant(4, F);
+  SetpointLimits<T> lim;
+  const ValidationReport r = setpoint_limits_from_effectiveness(E, f_max, lim);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(lim.thrust_max, T(4) * F, quavctl_test::tight<T>(T(40)));
+  EXPECT_NEAR(lim.torque_max[0], T(2) * F * L, quavctl_test::tight<T>(T(10)));
+  EXPECT_NEAR(lim.torque_max[1], T(2) * F * L, quavctl_test::tight<T>(T(10)));
+  EXPECT_NEAR(lim.torque_max[2], T(4) * F * km, quavctl_test::tight<T>(T(10)));
+  // a hexa: six rotors at 60 deg, alternating spins: still rank 4
+  Effectiveness<T> H(4, 6);
+  for (int i = 0; i < 6; ++i) {
+    const T ang = T(i) * pi_v<T>() / T(3);
+    H.col(i) << T(1), L * std::sin(ang), -L * std::cos(ang), (i % 2 ? T(1) : T(-1)) * km;
+  }
+  EXPECT_TRUE(setpoint_limits_from_effectiveness<T>(H, RotorVector<T>::Constant(6, F), lim).ok());
+  // yaw torque locked to roll torque: rank 3
+  Effectiveness<T> locked = E;
+  locked.row(3) = locked.row(1);
+  SetpointLimits<T> untouched;
+  const ValidationReport rl = setpoint_limits_from_effectiveness(locked, f_max, untouched);
+  ASSERT_FALSE(rl.ok());
+  bool roll = false, yaw = false;
+  for (std::size_t i = 0; i < rl.size(); ++i) {
+    roll = roll || std::string(rl[i].field) == "effectiveness.roll";
+    yaw = yaw || std::string(rl[i].field) == "effectiveness.yaw";
+  }
+  EXPECT_TRUE(roll && yaw);
+  EXPECT_EQ(untouched.thrust_max, SetpointLimits<T>{}.thrust_max);
+  RotorVector<T> neg = f_max;
+  neg[2] = T(-1);
+  EXPECT_STREQ(setpoint_limits_from_effectiveness(E, neg, lim)[0].field, "f_max[2]");
+  EXPECT_FALSE(setpoint_limits_from_effectiveness<T>(Effectiveness<T>(4, 3), RotorVector<T>::Constant(3, F), lim).ok());
+}
+
+// GIVEN a rigid body moving and turning, estimated at a sensor point r off the CoM WHEN the
+// sensor state is converted THEN the CoM's position and velocity, against finite differences
+// of the CoM path (p_cm = p_s - R r, v_cm = v_s - R (w x r)).
+TYPED_TEST(AutopilotInterfaceTest, SensorPointToCentreOfMassAgainstFiniteDifferences) {
+  using T = TypeParam;
+  using Vec3d = Eigen::Vector3d;
+  const Vec3d r(0.01, -0.02, 0.03), w(0.8, -0.5, 1.2);  // body FLU offset [m], constant body rates
+  auto p_cm = [](double t) { return Vec3d(t, 0.5 * t * t, std::sin(t)); };
+  auto R_of = [&](double t) {
+    return Eigen::Matrix3d(Eigen::AngleAxisd(t * w.norm(), w.normalized()) * Eigen::AngleAxisd(0.3, Vec3d::UnitZ()));
+  };
+  const double t = 0.7, h = 1e-5;
+  auto p_s = [&](double tt) { return Vec3d(p_cm(tt) + R_of(tt) * r); };
+  const Vec3d v_s = (p_s(t + h) - p_s(t - h)) / (2 * h);  // what the estimator reports at the sensor
+  const Vec3d v_cm = (p_cm(t + h) - p_cm(t - h)) / (2 * h);
+  // body rates of R(t) = exp(t [w_world]) R0: w_world = w, so w_body = R^T w
+  const Eigen::Quaterniond q(R_of(t));
+  const Vec3d w_body = R_of(t).transpose() * w;
+  const Vec3d ps = p_s(t), pc = p_cm(t);
+  const Vec3<T> ps_t = ps.cast<T>(), vs_t = v_s.cast<T>(), w_t = w_body.cast<T>(), r_t = r.cast<T>();
+  const Quat<T> q_t = q.cast<T>();
+  const ControllerState<T> s = state_from_enu_at_sensor<T>(ps_t, vs_t, q_t, w_t, r_t);
+  ASSERT_EQ(s.flags & flag::kFaultMask, 0u);
+  const T tol = quavctl_test::is_float<T>() ? T(2e-5) : T(1e-8);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.x[idx::pos + i], T(pc[i]), tol) << i;
+    EXPECT_NEAR(s.x[idx::vel + i], T(v_cm[i]), tol) << i;
+  }
+  // the NED / FRD twin gives the same CoM state
+  const ControllerState<T> n = state_from_ned_at_sensor<T>(frames::enu_to_ned(ps_t), frames::enu_to_ned(vs_t),
+                                                           frames::attitude_enu_to_ned(q_t), frames::flu_to_frd(w_t), r_t);
+  EXPECT_TRUE(n.x.isApprox(s.x, quavctl_test::tight<T>(T(100))));
+  // r = 0 is the plain conversion
+  const ControllerState<T> z = state_from_enu_at_sensor<T>(ps_t, vs_t, q_t, w_t, Vec3<T>::Zero());
+  EXPECT_EQ(z.x, state_from_enu<T>(ps_t, vs_t, q_t, w_t).x);
 }
