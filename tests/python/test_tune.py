@@ -311,7 +311,7 @@ BAD_TUNE = [
     (["case1", "--fix", "nope=1"], "unknown parameter 'nope'"),
     (["case1", "--storage", "nosuchdialect://host/db"], "cannot open the storage URL 'nosuchdialect://host/db'"),
     (["case1", "--storage", "sqlite:////nonexistent-dir-quav/x.db"], "cannot open the storage URL"),
-    (["missing_scenario.toml"], "cannot read scenario file 'missing_scenario.toml'"),
+    (["missing_scenario.toml"], "missing_scenario.toml: neither a file nor a shipped scenario; the shipped cases"),
     (["case1", "--trials", "-3"], "--trials"),
     (["case1", "--dt", "0.5"], "--dt = 0.5 is outside the allowed range (0, 0.01]"),
 ]
@@ -422,7 +422,7 @@ def test_shipped_preset_only_sets_gains_and_the_actuator_limits(name: str) -> No
     for h in HOLDOUTS:
         apply_preset(load_scenario(h), path)
     assert len(HOLDOUTS) >= 2
-    with pytest.raises(ScenarioError, match="is not shipped"):
+    with pytest.raises(ScenarioError, match="neither a file nor a shipped preset; the shipped presets are: "):
         builtin_preset_path("no-such-preset")
 
 
@@ -433,7 +433,7 @@ def test_a_bare_preset_name_reads_the_shipped_file(tmp_path: Path, monkeypatch) 
     assert load_partial("paper-vehicle-ideal.toml") == load_partial(builtin_preset_path("paper-vehicle-ideal"))
     (tmp_path / "paper-vehicle-ideal.toml").write_text("[controller.asmc]\nc1 = 3.0\n")
     assert load_partial("paper-vehicle-ideal.toml") == {"controller": {"asmc": {"c1": 3.0}}}  # a local file wins
-    with pytest.raises(ScenarioError, match="cannot read preset file 'nope.toml'"):
+    with pytest.raises(ScenarioError, match="nope.toml: neither a file nor a shipped preset"):
         load_partial("nope.toml")
 
 

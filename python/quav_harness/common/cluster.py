@@ -27,7 +27,7 @@ from typing import Any, TypeVar
 
 from quav_harness.common.cli_args import MissingDependency
 
-__all__ = ["ClusterError", "Executor", "open_executor", "map_items", "dask_available"]
+__all__ = ["ClusterError", "Executor", "open_executor", "map_items", "dask_available", "require_dask"]
 
 Item = TypeVar("Item")
 Result = TypeVar("Result")
@@ -44,6 +44,13 @@ def dask_available() -> bool:
     except ImportError:
         return False
     return True
+
+
+def require_dask(scheduler: str | None) -> None:
+    """MissingDependency when ``--scheduler`` is given and Dask is not installed: a command
+    calls it before any work (no study file made, no flight flown)."""
+    if scheduler is not None and not dask_available():
+        raise MissingDependency("--scheduler needs Dask (dask[distributed])", "'quavctl[dask]'")
 
 
 class Executor:

@@ -40,6 +40,8 @@ from quav_harness.scenario.schema import (
     builtin_preset_path,
     builtin_scenario,
     load_scenario,
+    resolve_preset,
+    resolve_scenario,
 )
 
 __all__ = ["TUNED_PRESET", "setup_reproduce", "run_reproduce", "setup_run", "run_run", "apply_overrides"]
@@ -55,15 +57,19 @@ def _add_common(p: argparse.ArgumentParser, writes: str) -> None:
     p.add_argument("--variant", choices=VARIANTS, default=None,
                    help="control-law forms: 'consistent' (default of the shipped cases) or 'as-printed' "
                         "(every printed form of the paper; diverges); overrides the file")
-    p.add_argument("--dt", type=number(float, 0, lo_closed=False), default=None, metavar="DT",
-                   help="plant step [s], overrides the file (the recording stays on its grid, a whole "
-                        "multiple of DT)")
+    p.add_argument("--dt", type=number(float, 0, 0.01, lo_closed=False), default=None, metavar="DT",
+                   help="plant step [s] in (0, 0.01], overrides the file (the recording stays on its grid, a "
+                        "whole multiple of DT)")
     p.add_argument("--disturbance", choices=DISTURBANCE_KINDS[:4], default=None,
                    help="disturbance kind, overrides the file ('random' uses the file's seed, band and rms)")
     p.add_argument("--disturbance-scale", type=number(float, 0), default=None, metavar="K",
                    help="factor on the disturbance, overrides the file")
     add_jobs(p, "flights")
-    p.add_argument("--no-figures", action="store_true", help="write only timeseries.csv and metrics.json")
+    p.add_argument("--no-figures", action="store_true",
+                   help="no figures (the flights' files and, for reproduce, report.md are still written)")
+    p.add_argument("--no-timeseries", action="store_true",
+                   help="no timeseries.csv (about 30 MB a 30 s flight): metrics.json, the figures and the "
+                        "report are written from the recording in memory")
     add_quiet(p, "diverged flights and the totals")
     p.epilog = exit_codes(_FAILED, done="done (a diverging flight is a result, not a failure)")
 
@@ -79,17 +85,20 @@ def setup_reproduce(rp: argparse.ArgumentParser) -> None:
                     help="controller gains: the case files' (Table 2, default), the tuned preset "
                          f"({TUNED_PRESET}.toml, or --preset), or both (tuned runs in DIR/tuned/case<N>/ and a "
                          "tuned column in the report)")
-    rp.add_argument("--preset", type=Path, default=None, metavar="FILE",
-                    help=f"the preset for --gains tuned/both (default: the shipped {TUNED_PRESET}.toml)")
+    rp.add_argument("--preset", default=None, metavar="NAME|FILE",
+                    help=f"the preset for --gains tuned/both: a shipped name or a file (default: {TUNED_PRESET})")
     _add_common(rp, "case<N>/, the figures and report.md")
 
 
 def setup_run(ru: argparse.ArgumentParser) -> None:
     ru.description = ("Fly a scenario file and write DIR/<name>/<controller>/{timeseries.csv,metrics.json} "
                       "and figures.")
-    ru.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
-    ru.add_argument("--preset", type=Path, default=None, metavar="FILE",
-                    help="overlay a preset (a partial scenario, e.g. tuned gains) on the file")
+    ru.add_argument("scenario", metavar="SCENARIO.toml",
+                    help="a scenario file, or a shipped one by name (case1, case2, case3, holdout_figure8, "
+                         "holdout_spiral; with or without .toml)")
+    ru.add_argument("--preset", default=None, metavar="NAME|FILE",
+                    help="overlay a preset (a partial scenario, e.g. tuned gains) on the file: a shipped name "
+                         "(paper-vehicle-tuned, ...) or a file")
     ru.add_argument("--duration", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                     help="flight length [s], overrides sim.duration")
     ru.add_argument("--plant", choices=["quavctl", "rotorpy"], default="quavctl",
@@ -134,9 +143,11 @@ def _summary(outcome: Any) -> str:
         return (f"DIVERGED at t = {_fmt(t, '.3f')} s ({outcome.divergence_reason}); "
                 f"metrics over the recorded part; flown in {outcome.wall_time_s:.2f} s")
     pe = m["max_abs_pos_err_after_5s_m"]
-    ae = m["max_abs_att_err_25_30s_deg"]
+    ae, window = m["max_abs_att_err_25_30s_deg"], "25-30 s"
+    if any(ae[a] is None for a in ("phi", "theta", "psi")):  # a flight shorter than the paper's window
+        ae, window = m["max_abs_att_err_after_5s_deg"], "after 5 s"
     return (f"ok in {outcome.wall_time_s:.2f} s; max |e| after 5 s = ({_fmt(pe['x'])}, {_fmt(pe['y'])}, "
-            f"{_fmt(pe['z'])}) m; max att err 25-30 s = ({_fmt(ae['phi'])}, {_fmt(ae['theta'])}, "
+            f"{_fmt(pe['z'])}) m; max att err {window} = ({_fmt(ae['phi'])}, {_fmt(ae['theta'])}, "
             f"{_fmt(ae['psi'])}) deg")
 
 
@@ -205,7 +216,8 @@ def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, 
         def beat(running: list[str], elapsed: float) -> None:
             progress.line(f"  ... {elapsed:.0f} s elapsed, not finished yet: {', '.join(running)}")
 
-        return run_flights(flights, jobs=args.jobs, progress=done, heartbeat=beat)
+        return run_flights(flights, jobs=args.jobs, progress=done, heartbeat=beat,
+                           timeseries=not getattr(args, "no_timeseries", False))
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
@@ -213,7 +225,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     gains = args.gains
     preset_path: Path | None = None
     if gains != "paper":
-        preset_path = args.preset if args.preset is not None else builtin_preset_path(TUNED_PRESET)
+        preset_path = resolve_preset(args.preset) if args.preset is not None else builtin_preset_path(TUNED_PRESET)
     elif args.preset is not None:
         raise ScenarioError("--preset", "--preset is only used with --gains tuned or --gains both")
     roots = {"paper": [args.out], "tuned": [args.out], "both": [args.out, args.out / "tuned"]}[gains]
@@ -238,23 +250,24 @@ def run_reproduce(args: argparse.Namespace) -> int:
     print(f"flights: {len(outcomes)} in {wall:.2f} s wall time ({n_div} diverged); results in {args.out}",
           flush=True)
     status = EXIT_OK
-    if not args.no_figures:
-        from quav_harness.reproduce.runner import recorded_runs
+    from quav_harness.reproduce.runner import recorded_runs
 
-        rec = recorded_runs(outcomes)
+    rec = recorded_runs(outcomes)
+    ok = True
+    if not args.no_figures:
         ok, msgs = _figures([(folder, case, list(sc.controllers)) for sc, folder, case in scenarios], rec)
         for m in msgs:
             _note(m)
-        if gains == "paper":
-            ok_r, msg_r = _report(args.out, cases, variant, rec)
-        elif gains == "tuned":
-            ok_r, msg_r = _report(args.out, cases, variant, rec, gains_note=f"the tuned preset `{preset_path}`")
-        else:
-            ok_r, msg_r = _report(args.out, cases, variant, rec, tuned_dir=args.out / "tuned",
-                                  tuned_label=f"`{preset_path}`")
-        _note(msg_r)
-        if not (ok and ok_r):
-            status = EXIT_FAILED
+    if gains == "paper":
+        ok_r, msg_r = _report(args.out, cases, variant, rec)
+    elif gains == "tuned":
+        ok_r, msg_r = _report(args.out, cases, variant, rec, gains_note=f"the tuned preset `{preset_path}`")
+    else:
+        ok_r, msg_r = _report(args.out, cases, variant, rec, tuned_dir=args.out / "tuned",
+                              tuned_label=f"`{preset_path}`")
+    _note(msg_r)
+    if not (ok and ok_r):
+        status = EXIT_FAILED
     print(f"total wall time: {time.perf_counter() - t0:.2f} s", flush=True)
     return status
 
@@ -264,7 +277,7 @@ def run_run(args: argparse.Namespace) -> int:
     if args.plant == "rotorpy":
         from quav_harness.reproduce import rotorpy_plant
 
-        sc = load_scenario(args.scenario)
+        sc = load_scenario(resolve_scenario(args.scenario))
         plant = rotorpy_plant.RotorPyPlant.from_scenario(sc, motor_tau=args.motor_tau)  # bad input first
         if not rotorpy_plant.available():
             raise MissingDependency("--plant rotorpy needs the optional extra rotorpy (PyPI rotorpy)",
@@ -272,7 +285,7 @@ def run_run(args: argparse.Namespace) -> int:
     else:
         if args.motor_tau is not None:
             raise ScenarioError("--motor-tau", "--motor-tau is only used with --plant rotorpy")
-        sc = load_scenario(args.scenario)
+        sc = load_scenario(resolve_scenario(args.scenario))
     if args.preset is not None:
         sc = apply_preset(sc, args.preset)
     sc = apply_overrides(sc, args)

@@ -35,6 +35,8 @@ __all__ = [
     "psi_rise_time",
     "mass_error_after_steps",
     "compute_metrics",
+    "mean_abs",
+    "rms",
     "bang_bang_rise_time",
     "mass_events",
     "MASS_STEP_KG",
@@ -179,6 +181,29 @@ def yaw_step(t: npt.ArrayLike, psi: npt.ArrayLike, psi_d: npt.ArrayLike) -> Step
     return step_response(t, yy, float(ref[-1]))
 
 
+def mean_abs(v: npt.ArrayLike) -> float:
+    """mean(|v|) of finite samples, also where the plain sum overflows (a 1e308 m trajectory):
+    then computed on v / max|v| (the plain mean otherwise, so the usual values are unchanged)."""
+    a = np.abs(np.asarray(v, dtype=float))
+    with np.errstate(over="ignore"):
+        m = float(np.mean(a))
+    if math.isinf(m) and a.size and np.all(np.isfinite(a)):
+        top = float(np.max(a))
+        m = float(np.mean(a / top)) * top
+    return m
+
+
+def rms(v: npt.ArrayLike) -> float:
+    """sqrt(mean(v^2)) of finite samples, also where v^2 overflows (as :func:`mean_abs`)."""
+    a = np.asarray(v, dtype=float)
+    with np.errstate(over="ignore"):
+        r = float(np.sqrt(np.mean(a ** 2)))
+    if math.isinf(r) and a.size and np.all(np.isfinite(a)):
+        top = float(np.max(np.abs(a)))
+        r = float(np.sqrt(np.mean((a / top) ** 2))) * top
+    return r
+
+
 def _opt(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -241,12 +266,11 @@ def compute_metrics(
         "max_abs_mass_err_after_5s_kg": max_abs_in_window(t, m_err, AFTER),
         "max_abs_mass_err_kg": float(np.max(np.abs(m_err))),
         "max_abs_pos_err_m": {a: float(np.max(np.abs(err[_POS_ERR[a]]))) for a in POS_AXES},
-        "mean_abs_pos_err_m": {a: float(np.mean(np.abs(err[_POS_ERR[a]]))) for a in POS_AXES},
-        "mean_abs_pos_m": {a: float(np.mean(np.abs(_arr(cols, a)))) for a in POS_AXES},
-        "mean_abs_ref_pos_m": {a: float(np.mean(np.abs(_arr(cols, f"{a}_d")))) for a in POS_AXES},
+        "mean_abs_pos_err_m": {a: mean_abs(err[_POS_ERR[a]]) for a in POS_AXES},
+        "mean_abs_pos_m": {a: mean_abs(_arr(cols, a)) for a in POS_AXES},
+        "mean_abs_ref_pos_m": {a: mean_abs(_arr(cols, f"{a}_d")) for a in POS_AXES},
         "rms_pos_err_after_5s_m": {
-            a: (float(np.sqrt(np.mean(err[_POS_ERR[a]][window_mask(t, AFTER)] ** 2)))
-                if np.any(window_mask(t, AFTER)) else None)
+            a: (rms(err[_POS_ERR[a]][window_mask(t, AFTER)]) if np.any(window_mask(t, AFTER)) else None)
             for a in POS_AXES
         },
         "psi_rise_time_s": psi_rise_time(t, psi, float(psi_d[-1])),
@@ -260,8 +284,8 @@ def compute_metrics(
         "peak_abs_U3_Nm": float(np.max(np.abs(_arr(cols, "U3")))),
         "peak_abs_U4_Nm": float(np.max(np.abs(_arr(cols, "U4")))),
         # beyond the paper (the baseline comparison): mass-estimate error and torque roughness
-        "rms_mass_err_after_5s_kg": (float(np.sqrt(np.mean(m_err[window_mask(t, AFTER)] ** 2)))
-                                     if np.any(window_mask(t, AFTER)) else None),
+        "rms_mass_err_after_5s_kg": (rms(m_err[window_mask(t, AFTER)]) if np.any(window_mask(t, AFTER))
+                                     else None),
         "torque_roughness_Nm_per_s": _roughness(t, cols),
     }
     return out

@@ -20,7 +20,7 @@ CONTROLLER_NUMBER: Final[dict[str, int]] = {"asmc-smc": 1, "asmc-bsmc": 2, "asmc
 CONTROLLER_LABEL: Final[dict[str, str]] = {
     "asmc-smc": "controller 1 (ASMC + SMC)",
     "asmc-bsmc": "controller 2 (ASMC + BSMC)",
-    "asmc-arsmc": "controller 3 (ASMC + ARSMC, paper)",
+    "asmc-arsmc": "controller 3 (ASMC + ARSMC)",
     "pid": "PID baseline (PX4-style, beyond the paper)",
 }
 

@@ -73,7 +73,7 @@ class Flight:
 class FlightOutcome:
     flight: Flight
     metrics: dict[str, Any]
-    timeseries_path: Path
+    timeseries_path: Path | None  #: None when the flight was run with ``timeseries=False``
     metrics_path: Path
     wall_time_s: float
     total_time_s: float
@@ -119,7 +119,7 @@ def write_timeseries(path: Path, columns: Sequence[str], data: np.ndarray) -> No
     quavctl.write_csv(str(path), list(columns), arr)
 
 
-def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
+def _run_configured(flight: Flight, cfg: Any, timeseries: bool = True) -> FlightOutcome:
     import quavctl
 
     sc = flight.scenario
@@ -174,8 +174,10 @@ def _run_configured(flight: Flight, cfg: Any) -> FlightOutcome:
     metrics_doc = {**meta, **m}
 
     flight.out_dir.mkdir(parents=True, exist_ok=True)
-    ts_path = flight.out_dir / "timeseries.csv"
-    write_timeseries(ts_path, all_cols, table)
+    ts_path: Path | None = None
+    if timeseries:
+        ts_path = flight.out_dir / "timeseries.csv"
+        write_timeseries(ts_path, all_cols, table)
     total = time.perf_counter() - t0
     metrics_doc["total_time_s"] = total
     m_path = flight.out_dir / "metrics.json"
@@ -189,9 +191,10 @@ def recorded_runs(outcomes: Sequence[FlightOutcome]) -> dict[Path, Run]:
     return {o.flight.out_dir: o.run for o in outcomes if o.run is not None}
 
 
-def run_flight(flight: Flight) -> FlightOutcome:
-    """Validate, fly and write one flight (raises ScenarioError on a bad scenario)."""
-    return _run_configured(flight, _configure(flight))
+def run_flight(flight: Flight, timeseries: bool = True) -> FlightOutcome:
+    """Validate, fly and write one flight (raises ScenarioError on a bad scenario); ``timeseries``:
+    write timeseries.csv (about 30 MB for a 30 s flight) beside metrics.json."""
+    return _run_configured(flight, _configure(flight), timeseries)
 
 
 def _import_control() -> None:
@@ -212,6 +215,7 @@ def run_flights(
     progress: ProgressFn | None = None,
     heartbeat: HeartbeatFn | None = None,
     heartbeat_s: float = 10.0,
+    timeseries: bool = True,
 ) -> list[FlightOutcome]:
     """Fly in parallel threads; returns the outcomes in the order of ``flights``.
 
@@ -219,7 +223,8 @@ def run_flights(
     :class:`~quav_harness.scenario.schema.ScenarioError` before any flight starts.
     ``progress(outcome, n_done, n_total)`` is called as each flight finishes;
     ``heartbeat(running_labels, elapsed_s)`` every ``heartbeat_s`` seconds while
-    flights are still running.
+    flights are still running. ``timeseries=False``: no timeseries.csv (metrics.json, the
+    figures and the report need only the recording in memory).
     """
     configs = [_configure(f) for f in flights]
     if not flights:
@@ -239,7 +244,7 @@ def run_flights(
     t_start = time.perf_counter()
     last_beat = t_start
     with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="flight") as pool:
-        futs = {pool.submit(_run_configured, f, c): i for i, (f, c) in enumerate(zip(flights, configs))}
+        futs = {pool.submit(_run_configured, f, c, timeseries): i for i, (f, c) in enumerate(zip(flights, configs))}
         pending = set(futs)
         done_count = 0
         while pending:

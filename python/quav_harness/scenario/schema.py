@@ -70,6 +70,8 @@ __all__ = [
     "apply_preset",
     "builtin_preset_path",
     "resolve_preset",
+    "resolve_scenario",
+    "shipped_names",
     "to_sim_config",
     "printed_forms_used",
     "scenario_to_dict",
@@ -783,14 +785,10 @@ def overlay_scenario(sc: Scenario, data: dict[str, Any], source: str = "") -> Sc
 def load_partial(path: str | Path) -> dict[str, Any]:
     """Read a partial scenario (preset) file as a TOML table; ScenarioError if unreadable.
 
-    A bare file name that does not exist here but names a shipped preset
-    (``paper-vehicle-ideal.toml``) reads the shipped one.
+    ``path`` goes through :func:`resolve_preset`: a file, or a shipped preset by name
+    (``paper-vehicle-ideal`` or ``paper-vehicle-ideal.toml``).
     """
-    p = Path(path)
-    if not p.exists() and p.parent == Path(".") and p.suffix == ".toml":
-        shipped = Path(str(resources.files("quav_harness.scenario").joinpath("presets", p.name)))
-        if shipped.is_file():
-            p = shipped
+    p = resolve_preset(path)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
@@ -807,18 +805,40 @@ def builtin_preset_path(name: str) -> Path:
     """Path of a shipped preset, ``quav_harness/scenario/presets/<name>.toml`` (e.g. ``paper-vehicle-tuned``)."""
     res = Path(str(resources.files("quav_harness.scenario").joinpath("presets", f"{name}.toml")))
     if not res.is_file():
-        raise ScenarioError("", f"preset {name!r} is not shipped (no {res})")
+        raise ScenarioError("", f"{name}: neither a file nor a shipped preset; the shipped presets "
+                                f"are: {', '.join(shipped_names('presets'))}")
     return res
+
+
+def shipped_names(kind: str) -> list[str]:
+    """The shipped ``cases`` (case1..3 and the hold-outs) or ``presets``, by name (no ``.toml``)."""
+    folder = Path(str(resources.files("quav_harness.scenario").joinpath(kind)))
+    return sorted(f.stem for f in folder.glob("*.toml"))
+
+
+def _resolve_shipped(arg: str | Path, kind: str) -> Path:
+    path = Path(arg)
+    if path.exists() or path.parent != Path("."):
+        return path
+    name = path.name[:-5] if path.name.endswith(".toml") else path.name
+    res = Path(str(resources.files("quav_harness.scenario").joinpath(kind, f"{name}.toml")))
+    if res.is_file():
+        return res
+    what = "scenario" if kind == "cases" else "preset"
+    raise ScenarioError("", f"{arg}: neither a file nor a shipped {what}; the shipped {kind} "
+                            f"are: {', '.join(shipped_names(kind))}")
 
 
 def resolve_preset(arg: str | Path) -> Path:
     """A preset argument as a file: an existing path, else a shipped preset by name (with or
-    without ``.toml``); ScenarioError naming the shipped ones' folder if it is neither."""
-    path = Path(arg)
-    if path.exists():
-        return path
-    name = path.name[:-5] if path.name.endswith(".toml") else path.name
-    return builtin_preset_path(name)
+    without ``.toml``); ScenarioError listing the shipped presets if it is neither."""
+    return _resolve_shipped(arg, "presets")
+
+
+def resolve_scenario(arg: str | Path) -> Path:
+    """A scenario argument as a file: an existing path, else a shipped case or hold-out by name
+    (``case2``, ``case2.toml``, ``holdout_spiral``); ScenarioError listing the shipped ones if neither."""
+    return _resolve_shipped(arg, "cases")
 
 
 def apply_preset(sc: Scenario, preset: str | Path) -> Scenario:
@@ -967,11 +987,18 @@ class _Setter:
             m = _BINDING_RE.search(text)
             if m:
                 where = path + (m.group("idx") or "")
-                raise ScenarioError(where, _range_message(where, m.group("val"), m.group("range"))) from None
+                raise ScenarioError(where, _named_bounds(_range_message(where, m.group("val"), m.group("range")),
+                                                         obj)) from None
             m2 = re.search(r"(is outside the allowed range .*|must be .*|is not .*)$", text)
             if m2:
-                raise ScenarioError(path, f"{path} = {_show(value)} {m2.group(1)}") from None
+                raise ScenarioError(path, _named_bounds(f"{path} = {_show(value)} {m2.group(1)}", obj)) from None
             raise ScenarioError(path, f"{path} = {_show(value)} is not accepted: {text}") from None
+
+
+def _named_bounds(msg: str, obj: Any) -> str:
+    """A range named by other fields ('[m_hat_min, m_hat_max]') with their values in force."""
+    names = [n for n in ("m_hat_min", "m_hat_max") if n in msg and hasattr(obj, n)]
+    return msg + (f" ({', '.join(f'{n} = {getattr(obj, n):g}' for n in names)} kg)" if names else "")
 
 
 _BINDING_RE = re.compile(
@@ -1249,6 +1276,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     issues = list(cfg.validate())
     if issues:
         path, msg = _relabel(str(issues[0]), sc)
+        msg = _named_bounds(msg, cp.asmc)
         more = f" (and {len(issues) - 1} more issue{'s' if len(issues) > 2 else ''})" if len(issues) > 1 else ""
         raise ScenarioError(path, msg + more)
     return cfg

@@ -45,7 +45,7 @@ import numpy.typing as npt
 
 from quav_harness.common.cli_args import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number, out_dir
 
-__all__ = ["DesignRule", "LoopResult", "Design", "plant_system", "linearize_hover", "design", "preset_text",
+__all__ = ["DesignRule", "LoopResult", "Design", "plant_system", "linearize_hover", "design", "preset_text", "bode_curves",
            "write_report", "setup_parser", "run"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -316,20 +316,47 @@ def write_report(d: Design, out: Path, figure: bool = True) -> list[Path]:
     return paths
 
 
+def bode_curves(d: Design, omega: FloatArray) -> dict[str, npt.NDArray[np.complex128]]:
+    """L(j omega) of every designed open loop by label; pitch joins roll ("rate_roll/pitch")
+    where the two responses are equal (a symmetric vehicle)."""
+    ct = _control()
+    loops = d.systems
+    names: list[str] = [n for n in ("rate_roll", "rate_pitch", "rate_yaw", "attitude_roll", "attitude_pitch", "attitude_yaw",
+                         "velocity_xy", "position_xy", "velocity_z", "position_z") if n in loops]
+    resp: dict[str, npt.NDArray[np.complex128]] = {n: np.asarray(ct.frequency_response(loops[n], omega).complex, dtype=np.complex128).ravel()
+            for n in names}
+    out: dict[str, npt.NDArray[np.complex128]] = {}
+    for n in names:
+        if n.endswith("_pitch") and n.replace("_pitch", "_roll") in resp and np.allclose(
+                resp[n], resp[n.replace("_pitch", "_roll")], rtol=1e-9, atol=0.0):
+            continue
+        pitch = n.replace("_roll", "_pitch")
+        same = n.endswith("_roll") and pitch in resp and np.allclose(resp[n], resp[pitch], rtol=1e-9, atol=0.0)
+        out[f"{n}/pitch" if same else n] = resp[n]
+    return out
+
+
 def _bode_figure(d: Design, path: Path) -> Path:
+    """Bode plot of :func:`bode_curves`, titled, the legend beside the axes (it covers no curve)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ct = _control()
-    loops = d.systems
-    fig, axs = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     omega = np.logspace(-2, 3.5, 600)
-    names = ["rate_roll", "attitude_roll", "velocity_xy", "position_xy", "velocity_z", "position_z"]
-    resp = ct.frequency_response([loops[n] for n in names], omega)
-    ct.bode_plot(resp, ax=np.asarray(axs).reshape(2, 1), label=names, dB=True, deg=True,
-                 title="PID baseline: open loops L(s) at hover")
+    fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(10, 7), sharex=True, layout="constrained")
+    for label, h in bode_curves(d, omega).items():
+        ax_m.semilogx(omega, 20 * np.log10(np.abs(h)), label=label)
+        ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(h))), label=label)
+    ax_m.axhline(0.0, color="k", lw=0.6, ls="--")
+    ax_p.axhline(-180.0, color="k", lw=0.6, ls="--")
+    ax_m.set_ylabel("|L(j omega)| [dB]")
+    ax_p.set_ylabel("phase of L(j omega) [deg]")
+    ax_p.set_xlabel("omega [rad/s]")
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", lw=0.3)
+    ax_m.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.suptitle(f"PID baseline: open loops L(s) at hover (m = {d.mass:g} kg), every loop of the cascade")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

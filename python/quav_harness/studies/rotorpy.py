@@ -122,6 +122,7 @@ def fly_one(out: str, gains: str, name: str, plant: str, tau: float, rate_hz: fl
     o = run_flight(Flight(sc, "asmc-arsmc", folder, f"{gains}/{name}/{tag}", sc.case, adapter))
     row = {"gains": gains, "scenario": name, "plant": plant, "motor_tau_s": tau, "rate_hz": rate_hz,
            "folder": str(folder)}
+    assert o.timeseries_path is not None  # run_flight writes it by default
     row.update(_summary(o.metrics, o.timeseries_path, name))
     return row
 

@@ -58,6 +58,7 @@ __all__ = [
     "fixed_controller_settings",
     "flat_items",
     "merge_overlays",
+    "outside_space",
     "preset_toml",
 ]
 
@@ -379,6 +380,27 @@ def merge_overlays(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str,
             out[k] = merge_overlays(out[k], v)
         else:
             out[k] = merge_overlays(v, {}) if isinstance(v, Mapping) else v
+    return out
+
+
+def outside_space(overlay: Mapping[str, Any], space: Sequence[Param]) -> dict[str, Any]:
+    """The keys of a preset (nested dict) that no parameter of ``space`` writes: its fixed
+    settings (``controller.asmc.scale_rates_by_mass``, ``[controller.actuator]``, ...).
+
+    ``tune --start PRESET`` flies every trial with them, so the start trial flies the preset
+    as ``tune --evaluate PRESET`` does. A vector key (``r``) is dropped whole when a parameter
+    writes one of its elements (``r[0]``).
+    """
+    written = {".".join(_split(key)[0]) for prm in space for key in prm.keys}
+    out: dict[str, Any] = {}
+    for key, v in flat_items(overlay).items():
+        if key in written:
+            continue
+        node = out
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = v
     return out
 
 

@@ -68,7 +68,7 @@ from quav_harness.common.cli_args import (
 )
 from quav_harness.common.progress import Progress
 from quav_harness.common.jsonio import json_safe, write_json
-from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor
+from quav_harness.common.cluster import ClusterError, Executor, map_items, open_executor, require_dask
 from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
     Scenario,
@@ -79,6 +79,7 @@ from quav_harness.scenario.schema import (
     load_scenario,
     overlay_scenario,
     resolve_preset,
+    resolve_scenario,
     to_sim_config,
 )
 from quav_harness.tune.objective import (
@@ -107,6 +108,7 @@ from quav_harness.tune.space import (
     flat_items,
     load_space,
     merge_overlays,
+    outside_space,
     overlay_from_values,
     preset_toml,
     values_from_scenario,
@@ -122,6 +124,9 @@ __all__ = [
     "TuneSettings",
     "StudyOutcome",
     "run_study",
+    "best_trial",
+    "record_constraints",
+    "check_conflicts",
     "write_outputs",
     "evaluation_markdown",
     "setup_parser",
@@ -160,10 +165,11 @@ class TuneScenario:
 
 
 def _builtin_or_file(arg: str) -> Scenario:
+    """A scenario argument: a file, or a shipped case or hold-out by name (schema.resolve_scenario)."""
     p = Path(arg)
-    if not p.exists() and arg in ("case1", "case2", "case3"):
-        return builtin_scenario(int(arg[-1]))
-    return load_scenario(p)
+    if not p.exists() and p.name.removesuffix(".toml") in ("case1", "case2", "case3"):
+        return builtin_scenario(int(p.name.removesuffix(".toml")[-1]))  # parsed once per process
+    return load_scenario(resolve_scenario(arg))
 
 
 def _relaxed_factor(arg: str, default: float) -> tuple[str, float]:
@@ -387,12 +393,47 @@ def make_sampler(kind: str, seed: int, x0: Mapping[str, float] | None = None, si
             except TypeError:  # an Optuna without x0/sigma0: start at the centre
                 return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=0, warn_independent_sampling=False)
     if kind == "tpe":
-        def constraints(tr: Any) -> Sequence[float]:
-            return list(tr.user_attrs.get("constraints", [1.0]))
-
-        return optuna.samplers.TPESampler(seed=seed, multivariate=True, constraints_func=constraints,
-                                          n_startup_trials=10)
+        # constrained TPE: each trial's constraints are set on it (record_constraints), Optuna 5's
+        # Trial.set_constraint (constraints_func is deprecated since Optuna 5.0)
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=10)
     raise TuneError(f"--sampler = {kind!r} is not allowed: choose 'cmaes' or 'tpe'")
+
+
+def record_constraints(trial: Any, ev: TrialEval | None) -> None:
+    """Set the trial's constraints for constrained TPE (``Trial.set_constraint``; feasible
+    when every value is <= 0): each constraint's usage - 1, or 1 for a pruned trial (no flight
+    scored; as infeasible as a constraint used twice over)."""
+    if ev is None:
+        trial.set_constraint("pruned", 1.0)
+        return
+    for f in ev.flights:
+        for k, u in f.usage.items():
+            trial.set_constraint(f"{f.scenario}:{k}", float(u) - 1.0)
+
+
+def best_trial(study: Any) -> Any:
+    """The study's best trial, or None before any trial completes.
+
+    Optuna's ``study.best_trial`` (with TPE: the lowest J among the feasible trials); when
+    no completed trial is feasible (Optuna raises "No feasible trials are completed yet"),
+    the completed trial of lowest J (J carries the constraint penalty).
+    """
+    from optuna.trial import TrialState
+
+    try:
+        return study.best_trial
+    except ValueError:
+        complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) if t.value is not None]
+        return min(complete, key=lambda t: (t.value, t.number)) if complete else None
+
+
+def best_text(study: Any) -> str:
+    """The progress line's note on the best trial so far."""
+    b = best_trial(study)
+    if b is None:
+        return "no complete trial yet"
+    feasible = "" if b.user_attrs.get("feasible", True) else " (no feasible trial yet)"
+    return f"best #{b.number} J = {b.value:.4g}{feasible}"
 
 
 def _distributions(space: Sequence[Param]) -> dict[str, Any]:
@@ -446,6 +487,7 @@ class TrialTask:
     scenarios: tuple[TuneScenario, ...]
     objective: Objective
     space: tuple[Param, ...]
+    constrained: bool = False  #: set the trial's constraints (--sampler tpe: record_constraints)
 
 
 @dataclass(frozen=True)
@@ -494,6 +536,8 @@ def run_trial_task(task: TrialTask) -> TrialReport:
         msg = f"pruned: {exc}"
     except ScenarioError as exc:
         msg = f"pruned: gains rejected: {exc}"
+    if task.constrained:
+        record_constraints(optuna.trial.Trial(study, trial_id), ev)
     if ev is not None:
         for k, v in _trial_attrs(ev).items():
             storage.set_trial_user_attr(trial_id, k, v)
@@ -521,7 +565,7 @@ def _run_rounds(study: Any, settings: TuneSettings, url: str, dists: Mapping[str
         k = min(settings.batch, settings.trials - done)
         asked = [study.ask(fixed_distributions=dict(dists)) for _ in range(k)]
         tasks = [TrialTask(url, settings.study_name, tr.number, dict(tr.params), tuple(settings.scenarios),
-                           settings.objective, tuple(settings.space)) for tr in asked]
+                           settings.objective, tuple(settings.space), settings.sampler == "tpe") for tr in asked]
 
         def got(i: int, rep: TrialReport) -> None:
             nonlocal done
@@ -612,13 +656,6 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
     t_start = time.perf_counter()
     errors: list[BaseException] = []
 
-    def best_text() -> str:
-        try:
-            b = study.best_trial
-        except ValueError:
-            return "no complete trial yet"
-        return f"best #{b.number} J = {b.value:.4g}"
-
     def worker() -> None:
         while not stop.is_set():
             with lock:
@@ -645,6 +682,8 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
                 errors.append(exc)
                 stop.set()
             with lock:
+                if settings.sampler == "tpe" and state != TrialState.FAIL:
+                    record_constraints(trial, ev)
                 if ev is not None:
                     for k, v in _trial_attrs(ev).items():
                         trial.set_user_attr(k, v)
@@ -657,7 +696,7 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
                 n = counter["done"]
                 text = _short(ev) if ev is not None else msg
                 progress.advance()
-                say(f"[{n}/{settings.trials}] trial #{trial.number}: {text}; {best_text()} "
+                say(f"[{n}/{settings.trials}] trial #{trial.number}: {text}; {best_text(study)} "
                     f"[{time.perf_counter() - t0:.1f} s]")
 
     interrupted = False
@@ -810,8 +849,8 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
         "baseline": baseline,
     }
     best_path: Path | None = None
-    if complete:
-        best = study.best_trial
+    best = best_trial(study)
+    if best is not None:
         values = {**best.params}
         overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
         # the controller settings the scenarios fixed (not searched) go with the gains
@@ -889,7 +928,9 @@ def plot_pareto(study: Any, path: Path, objective: Objective) -> Path:
     trials = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
     data = [_worst_by_kind(t.user_attrs) for t in trials]
     feasible = [bool(t.user_attrs.get("feasible")) for t in trials]
-    best = study.best_trial
+    best = best_trial(study)
+    if best is None:
+        raise ValueError("no complete trial to plot")
     bdata = _worst_by_kind(best.user_attrs)
     terms = [k for k in TERMS if any(k in d for d in data)]
     binding = max((k for k in terms if k in bdata and k not in objective.hard), key=lambda k: bdata[k])
@@ -958,17 +999,17 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
                         "FILE.toml@K: this file K times looser; the objective's [relaxed] table caps a term's factor")
     p.add_argument("--relax", type=number(float, 1), default=4.0, metavar="K",
                    help="target factor of the --relaxed scenarios (default 4)")
-    p.add_argument("--trials", type=number(int, 0), default=200, metavar="N",
+    p.add_argument("--trials", type=number(int, 0), default=None, metavar="N",
                    help="trials to run in this invocation (default 200; 0: only write the outputs)")
     add_jobs(p, "trials")
-    p.add_argument("--study", default="quavctl-tune", metavar="NAME", help="study name (default quavctl-tune)")
+    p.add_argument("--study", default=None, metavar="NAME", help="study name (default quavctl-tune)")
     p.add_argument("--storage", default=None, metavar="URL",
                    help="Optuna RDB storage URL (default sqlite:///DIR/study.db)")
     p.add_argument("--out", type=out_dir, default=Path("results/tuning"), metavar="DIR",
                    help="the study's folder (default: results/tuning): study.db, best.toml, best.md, trials.csv, "
                         "summary.json, pareto.png")
-    p.add_argument("--sampler", choices=["cmaes", "tpe"], default="cmaes", help="Optuna sampler (default cmaes)")
-    p.add_argument("--seed", type=number(int, 0), default=0, metavar="S", help="sampler seed (default 0)")
+    p.add_argument("--sampler", choices=["cmaes", "tpe"], default=None, help="Optuna sampler (default cmaes)")
+    p.add_argument("--seed", type=number(int, 0), default=None, metavar="S", help="sampler seed (default 0)")
     p.add_argument("--timeout", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                    help="start no new trial after S seconds")
     p.add_argument("--objective", type=Path, default=None, metavar="FILE", help="objective file (targets, limits)")
@@ -978,8 +1019,10 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", default=None, metavar="PREFIX[,PREFIX]",
                    help="tune only these parameters (e.g. arsmc.yaw); the rest are fixed at --start's values "
                         "(or the centre)")
-    p.add_argument("--start", type=Path, default=None, metavar="PRESET",
-                   help="fly this preset early on; CMA-ES starts from it (clipped into the ranges)")
+    p.add_argument("--start", default=None, metavar="PRESET",
+                   help="fly this preset early on (a shipped name or a file); CMA-ES starts from it (clipped into "
+                        "the ranges); its settings outside the search space (e.g. [controller.actuator]) apply "
+                        "to every flight of the study and go into best.toml")
     p.add_argument("--sigma0", type=number(float, 0, lo_closed=False), default=None, metavar="S",
                    help="CMA-ES initial step, in ranges scaled to [0, 1] (default 1/6)")
     p.add_argument("--dt", type=number(float, 0, lo_closed=False), default=None, metavar="DT",
@@ -1083,18 +1126,52 @@ def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     return EXIT_OK
 
 
+#: Options that only a tuning run uses (with their flags): given with --evaluate or --list-space, a usage error.
+_RUN_ONLY = (("trials", "--trials"), ("study", "--study"), ("storage", "--storage"), ("sampler", "--sampler"),
+             ("seed", "--seed"), ("timeout", "--timeout"), ("sigma0", "--sigma0"), ("scheduler", "--scheduler"),
+             ("batch", "--batch"))
+
+
+def _given(args: argparse.Namespace, dest: str) -> bool:
+    v = getattr(args, dest, None)
+    return v not in (None, [], False)
+
+
+def check_conflicts(args: argparse.Namespace) -> None:
+    """TuneError (one line, exit 2) for options that cannot go together, before any work."""
+    for mode, flag in (("evaluate", "--evaluate"), ("list_space", "--list-space")):
+        if not _given(args, mode):  # --evaluate without PRESET is "" (given)
+            continue
+        if mode == "evaluate" and args.list_space:
+            raise TuneError("--evaluate and --list-space cannot go together: --evaluate flies the scenarios, "
+                            "--list-space only prints the search space")
+        extra = [f for d, f in _RUN_ONLY if _given(args, d)]
+        if mode == "evaluate":
+            extra += [f for d, f in (("start", "--start"), ("space", "--space"), ("bound", "--bound"),
+                                     ("fix", "--fix"), ("only", "--only")) if _given(args, d)]
+        if extra:
+            raise TuneError(f"{flag} cannot go with {', '.join(extra)}: "
+                            + ("it scores one set of gains, nothing is tuned" if mode == "evaluate"
+                               else "it only prints the search space"))
+    if args.sampler == "tpe" and args.sigma0 is not None:
+        raise TuneError("--sigma0 is the CMA-ES initial step: it cannot go with --sampler tpe")
+
+
 def run(args: argparse.Namespace) -> int:
     """``quav-harness tune ...``; returns the exit status."""
     try:
+        check_conflicts(args)
+        sampler = args.sampler or "cmaes"
         if args.evaluate is None and not args.list_space:
             try:
                 import optuna  # noqa: F401
 
-                if args.sampler == "cmaes":
+                if sampler == "cmaes":
                     import cmaes  # noqa: F401
             except ImportError as exc:
                 raise MissingDependency(f"quav-harness tune needs Optuna and, for --sampler cmaes, cmaes ({exc})",
                                         "'quavctl[tune]'") from None
+            require_dask(args.scheduler)
         objective = _with_monte_carlo(load_objective(args.objective), args)
         if args.list_space:
             _print_space(_space_from_args(args))
@@ -1103,24 +1180,30 @@ def run(args: argparse.Namespace) -> int:
             return _cmd_evaluate(args, objective)
         scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
                                  args.disturbance_scale, args.relaxed, args.relax)
-        if args.start is not None:
-            apply_preset(scen[0].scenario, args.start)
         space = _space_from_args(args, scen[0].scenario)
+        if args.start is not None:
+            # the preset's settings outside the search space fly in every trial (so the start trial
+            # flies the preset as --evaluate does) and go into best.toml (fixed_controller_settings)
+            rest = outside_space(load_partial(args.start), space)
+            scen = [dataclasses.replace(ts, scenario=overlay_scenario(ts.scenario, rest, str(args.start)))
+                    for ts in scen]
+            for ts in scen:
+                to_sim_config(ts.scenario, CONTROLLER)  # check the preset against every scenario first
+        trials = 200 if args.trials is None else args.trials
         settings = TuneSettings(
-            scenarios=scen, objective=objective, space=space, trials=args.trials,
-            jobs=resolve_jobs(args.jobs, max(1, args.trials, len(scen))),
-            study_name=args.study, storage=args.storage, out_dir=args.out, sampler=args.sampler, seed=args.seed,
-            timeout_s=args.timeout, start=args.start, sigma0=args.sigma0, quiet=args.quiet,
-            command=getattr(args, "command_line", "quav-harness tune"), scheduler=args.scheduler,
-            batch=args.batch or 0)
+            scenarios=scen, objective=objective, space=space, trials=trials,
+            jobs=resolve_jobs(args.jobs, max(1, trials, len(scen))),
+            study_name=args.study or "quavctl-tune", storage=args.storage, out_dir=args.out, sampler=sampler,
+            seed=args.seed or 0, timeout_s=args.timeout, start=None if args.start is None else Path(args.start),
+            sigma0=args.sigma0, quiet=args.quiet, command=getattr(args, "command_line", "quav-harness tune"),
+            scheduler=args.scheduler, batch=args.batch or 0)
         t0 = time.perf_counter()
         res = run_study(settings)
         st = res.study
-        try:
-            b = st.best_trial
-            best = f"best trial #{b.number}: J = {b.value:.4g}, margin {b.user_attrs.get('margin', math.nan):+.3f}"
-        except ValueError:
-            best = "no complete trial"
+        b = best_trial(st)
+        best = ("no complete trial" if b is None else
+                f"best trial #{b.number}: J = {b.value:.4g}, margin {b.user_attrs.get('margin', math.nan):+.3f}"
+                + ("" if b.user_attrs.get("feasible", True) else " (no trial met every constraint)"))
         base = res.baseline.get("objective") if res.baseline else None
         print(f"{res.n_new} trials in {res.wall_s:.1f} s ({time.perf_counter() - t0:.1f} s total); {best}; "
               f"baseline J = {_fmt(base)}; outputs in {settings.out_dir}"
