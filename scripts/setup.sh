@@ -9,7 +9,8 @@ repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 # --- system packages (Debian) ---
 # ccache: the C++ builds compile through it when present (CMAKE_CXX_COMPILER_LAUNCHER)
-debs=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev python3-dev python3-venv clang libclang-rt-dev ccache)
+# doxygen: the C++ API of the reference site (scripts/docs.sh; Doxygen XML read by breathe)
+debs=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev python3-dev python3-venv clang libclang-rt-dev ccache doxygen)
 missing=()
 if command -v dpkg-query >/dev/null 2>&1; then
   for p in "${debs[@]}"; do
@@ -24,6 +25,7 @@ for p in ${missing[@]+"${missing[@]}"}; do
     cmake) command -v cmake >/dev/null 2>&1 || filtered+=("$p") ;;
     make) command -v make >/dev/null 2>&1 || filtered+=("$p") ;;
     ccache) command -v ccache >/dev/null 2>&1 || filtered+=("$p") ;;
+    doxygen) command -v doxygen >/dev/null 2>&1 || filtered+=("$p") ;;
     python3-dev|python3-venv)
       python3 -c 'import venv, sysconfig, os, sys; sys.exit(0 if os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")) else 1)' \
         >/dev/null 2>&1 || filtered+=("$p") ;;
@@ -51,7 +53,8 @@ fi
 pins="$repo/constraints.txt"
 "$venv/bin/python" -m pip install -q -c "$pins" --upgrade pip >/dev/null 2>&1 || true
 echo "setup: building and installing quavctl into .venv (pinned: constraints.txt)"
-# rotorpy: the third-party plant of `quav-harness run --plant rotorpy`; dask: --scheduler; so their tests run in CI
+# rotorpy: the third-party plant of `quav-harness run --plant rotorpy`; dask: --scheduler; so their tests run in CI;
+# docs: Sphinx, breathe, myst-parser, furo for the reference site (scripts/docs.sh, a CI stage)
 # The isolated build environment of the extension gets the pins too: --build-constraint
 # (pip >= 25.3, the pinned pip), else PIP_CONSTRAINT (which older pips pass to it).
 pin_args=(-c "$pins")
@@ -60,7 +63,7 @@ if "$venv/bin/python" -m pip install --help 2>/dev/null | grep -q -- --build-con
 else
   export PIP_CONSTRAINT="$pins"
 fi
-"$venv/bin/python" -m pip install -q "${pin_args[@]}" "$repo[test,rotorpy,dask]"
+"$venv/bin/python" -m pip install -q "${pin_args[@]}" "$repo[test,rotorpy,dask,docs]"
 "$venv/bin/python" - "$pins" <<'EOF'
 import sys
 from importlib.metadata import PackageNotFoundError, version

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of quavctl: the C++ tests (ctest), the C++ component tests under
 # ASan/UBSan and the fuzzer (scripts/sanitize.sh), the firmware on emulated Cortex-M
-# (scripts/embedded.sh), mypy and the Python tests (pytest, 2 workers), installing what is
+# (scripts/embedded.sh), mypy, the reference site (scripts/docs.sh) and the Python tests (pytest, 2 workers), installing what is
 # missing first (scripts/setup.sh, scripts/embedded.sh). Prints the wall time of each
 # stage and the total at the end, also when a stage fails.
 set -euo pipefail
@@ -80,6 +80,10 @@ bash scripts/embedded.sh
 stage mypy
 echo "== Python types: mypy --strict on python/ ([tool.mypy] in pyproject.toml) =="
 .venv/bin/python -m mypy
+
+stage docs
+echo "== Docs: the reference site (Sphinx + autodoc + Doxygen/breathe, warnings as errors, repository links) =="
+bash scripts/docs.sh
 
 stage pytest
 # -n auto: one worker per core (pytest-xdist); --dist loadfile: the tests of a file stay on

@@ -43,7 +43,7 @@ for name, version in sorted(rows, key=lambda r: r[0].lower()):
         print(f"{name}=={version}")
 EOF
 }
-resolve "$scratch/run.txt" "$repo[test,rotorpy,dask]"
+resolve "$scratch/run.txt" "$repo[test,rotorpy,dask,docs]"
 mapfile -t build_reqs < <("$vpy" - "$repo/pyproject.toml" <<'EOF'
 import sys, tomllib
 with open(sys.argv[1], "rb") as f:
@@ -71,7 +71,7 @@ EOF
     n="$(tr 'A-Z_.' 'a-z--' <<<"${line%%==*}")"
     grep -qxF "$n" "$scratch/run.names" || echo "$line"
   done < "$scratch/build.txt"
-  echo "# --- runtime, test and tool dependencies (.[test,rotorpy,dask]) ---"
+  echo "# --- runtime, test, docs and tool dependencies (.[test,rotorpy,dask,docs]) ---"
   cat "$scratch/run.txt"
 } > "$scratch/constraints.txt"
 

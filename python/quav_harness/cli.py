@@ -102,6 +102,7 @@ def _command_in(argv: Sequence[str]) -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``quav-harness COMMAND ...``: parse the command line, run the command, return its exit status."""
     args_list = list(sys.argv[1:] if argv is None else argv)
     name = _command_in(args_list)
     try:

@@ -27,7 +27,8 @@ else:  # pragma: no cover
 from packaging.requirements import Requirement
 
 ROOT = Path(__file__).resolve().parents[2]
-KEY_TOOLS = ("mypy", "numpy", "optuna", "pytest", "pytest-xdist", "hypothesis", "scipy", "pybind11-stubgen")
+KEY_TOOLS = ("mypy", "numpy", "optuna", "pytest", "pytest-xdist", "hypothesis", "scipy", "pybind11-stubgen",
+             "sphinx", "breathe", "myst-parser", "furo")
 # installed by `python -m venv` itself (ensurepip), not by pip from the constraints
 VENV_OWN = {"setuptools", "wheel"}
 

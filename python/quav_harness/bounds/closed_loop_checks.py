@@ -69,6 +69,7 @@ def _first_held(x: np.ndarray, tol: float) -> int | None:
 
 
 def not_importable_rows(names: Sequence[str], reason: str, kind: str) -> list[CheckResult]:
+    """The rows of the closed-loop checks when the quavctl extension is not importable (each reported, none run)."""
     return [
         CheckResult(
             name=n,

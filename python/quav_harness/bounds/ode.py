@@ -14,8 +14,10 @@ is split in two, and both parts are returned:
    x f(x) < 0 the hitting time from thr is the integral  int_0^thr dx / |f(x)|  (separation
    of variables; forward solutions are unique because f is decreasing, so
    (x - y)(f(x) - f(y)) <= 0). Writing |f(x)| = x^p H(u) with u = x^q, q = 1 - p (p the
-   leading exponent, H bounded and positive near 0), the substitution u = thr^q v gives
+   leading exponent, H bounded and positive near 0), the substitution u = thr^q v gives::
+
        tail = thr^q / q * int_0^1 dv / H(thr^q v),
+
    a smooth integrand that adaptive quadrature evaluates to ~1e-14. H takes u = x^q, not x:
    for q small, x = thr v^(1/q) underflows (thr = 1e-200 |x0|, v^(1/q) tiny) while u does
    not. For a pure power law (H constant) the tail is exact and independent of the formula

@@ -39,6 +39,7 @@ class ClusterError(RuntimeError):
 
 
 def dask_available() -> bool:
+    """Whether Dask (``distributed``) can be imported."""
     try:
         import distributed  # noqa: F401
     except ImportError:

@@ -75,6 +75,7 @@ def _add_common(p: argparse.ArgumentParser, writes: str) -> None:
 
 
 def setup_reproduce(rp: argparse.ArgumentParser) -> None:
+    """``quav-harness reproduce``: the arguments (see :func:`run_reproduce`)."""
     rp.description = ("Fly the paper's cases from the shipped scenario files and write "
                       "DIR/case<N>/<controller>/{timeseries.csv,metrics.json}, figures and the report.")
     rp.add_argument("--case", choices=["1", "2", "3", "all"], default="all", help="which case (default: all)")
@@ -91,6 +92,7 @@ def setup_reproduce(rp: argparse.ArgumentParser) -> None:
 
 
 def setup_run(ru: argparse.ArgumentParser) -> None:
+    """``quav-harness run``: the arguments (see :func:`run_run`)."""
     ru.description = ("Fly a scenario file and write DIR/<name>/<controller>/{timeseries.csv,metrics.json} "
                       "and figures.")
     ru.add_argument("scenario", metavar="SCENARIO.toml",
@@ -221,6 +223,7 @@ def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, 
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
+    """Fly the paper's cases (the module doc), write the figures and report.md; the exit status."""
     cases = [1, 2, 3] if args.case == "all" else [int(args.case)]
     gains = args.gains
     preset_path: Path | None = None
@@ -273,6 +276,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 
 def run_run(args: argparse.Namespace) -> int:
+    """Fly one scenario file (or shipped scenario) and write its folder and figures; the exit status."""
     plant: Any = None
     if args.plant == "rotorpy":
         from quav_harness.reproduce import rotorpy_plant

@@ -85,12 +85,14 @@ def arsmc_controller(a: ArsmcAxisSection, inertia: float, edot: float, e_dot_flo
 
 
 def smc_controller(c: float, k: float, inertia: float) -> Any:
+    """Controller 1's linear SMC law of the module doc (gains c, k), as a python-control transfer function."""
     ct = _control()
     s = ct.tf("s")
     return inertia * ((c + k) * s + k * c)
 
 
 def bsmc_controller(c1: float, c2: float, inertia: float) -> Any:
+    """Controller 2's linear BSMC law of the module doc (gains c1, c2), as a python-control transfer function."""
     ct = _control()
     s = ct.tf("s")
     return inertia * ((c1 + c2) * s + 1.0 + c1 * c2)

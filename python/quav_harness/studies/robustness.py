@@ -288,6 +288,7 @@ def draw_sample(seed: int, index: int, motor_tau_max: float = 0.0) -> Sample:
 
 
 def draw_samples(n: int, seed: int, motor_tau_max: float = 0.0) -> list[Sample]:
+    """Samples 0..n-1 of the study with ``seed`` (:func:`draw_sample`; ``motor_tau_max``: its rotor lag)."""
     return [draw_sample(seed, k, motor_tau_max) for k in range(n)]
 
 

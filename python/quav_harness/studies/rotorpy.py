@@ -1,5 +1,7 @@
 """The RotorPy column of issue 9: gains x scenario x motor_tau x control rate on RotorPy.
 
+Usage::
+
     python -m quav_harness.studies.rotorpy [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
                                          [--rates 1000,500,250] [--gains paper,tuned,ideal]
                                          [--scenarios case1,hover-drop,case2,...]
@@ -285,6 +287,7 @@ def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
 
 
 def cli_main(argv: Sequence[str] | None = None) -> int:
+    """``python -m quav_harness.studies.rotorpy ...``: the study of the module doc; returns the exit status."""
     p = OneLineParser(prog="python -m quav_harness.studies.rotorpy", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", type=Path, default=Path("results/rotorpy-study"), metavar="DIR")
     p.add_argument("--jobs", "-j", type=int, default=2, metavar="N")

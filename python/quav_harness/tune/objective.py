@@ -83,7 +83,6 @@ __all__ = [
     "aggregate",
     "monte_carlo_flight",
     "mass_steps",
-    "rise_time",
     "bang_bang_rise_time",
 ]
 

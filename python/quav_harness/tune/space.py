@@ -183,6 +183,7 @@ DEFAULT_SPACE: tuple[Param, ...] = _default_space()
 
 
 def space_names(space: Sequence[Param] = DEFAULT_SPACE) -> list[str]:
+    """The names of the parameters of ``space``, in order."""
     return [p.name for p in space]
 
 
