@@ -5,7 +5,7 @@
     reproduce    the paper's cases 1-3            (quav_harness.reproduce.command)
     run          a scenario file                  (quav_harness.reproduce.command)
     bounds       the finite-time bounds checks    (quav_harness.bounds.command, docs/bounds.md)
-    tune         gain tuning with Optuna          (quav_harness.tune.study, docs/tuning.md)
+    tune         gain tuning with Optuna          (quav_harness.tune.command, docs/tuning.md)
     robustness   Monte Carlo under faults         (quav_harness.studies.robustness, docs/robustness.md)
     longflight   an hour of flight                (quav_harness.studies.longflight, docs/robustness.md)
     linear       the PID baseline's linear design (quav_harness.studies.linear, docs/controllers.md)
@@ -52,7 +52,7 @@ COMMANDS: dict[str, tuple[str, str, str, str]] = {
                   "fly the paper's cases 1-3 (Section IV)"),
     "run": ("quav_harness.reproduce.command", "setup_run", "run_run", "fly a scenario file"),
     "bounds": ("quav_harness.bounds.command", "setup_parser", "run", "check the paper's finite-time bounds"),
-    "tune": ("quav_harness.tune.study", "setup_parser", "run", "tune the gains over several scenarios (Optuna)"),
+    "tune": ("quav_harness.tune.command", "setup_parser", "run", "tune the gains over several scenarios (Optuna)"),
     "robustness": ("quav_harness.studies.robustness", "setup_parser", "run",
                    "Monte Carlo robustness study under faults"),
     "longflight": ("quav_harness.studies.longflight", "setup_parser", "run",

@@ -217,7 +217,8 @@ def test_every_command_is_a_real_subparser_with_its_function() -> None:
 
 def test_only_the_named_command_is_imported() -> None:
     code = ("import sys; from quav_harness import cli; cli.build_parser(['reproduce']); "
-            "print(sorted(m for m in ('quav_harness.bounds.command', 'quav_harness.tune.study', 'scipy.integrate', "
+            "print(sorted(m for m in ('quav_harness.bounds.command', 'quav_harness.tune.study', 'quav_harness.tune.command', "
+            "'scipy.integrate', "
             "'quav_harness.studies.linear', 'control') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stderr

@@ -53,3 +53,29 @@ def test_imports_point_down() -> None:
             if dep != me and not LAYER[dep] < LAYER[me]:
                 bad.append(f"{path.relative_to(PKG)} imports quav_harness.{dep}")
     assert bad == []
+
+
+#: tune/ in layers of its own: a module imports only the ones before it (the command line on
+#: top, the flights at the bottom), so the study never reaches back into the CLI.
+TUNE_ORDER = ("space", "objective", "flights", "trials", "outputs", "study", "command")
+
+
+def test_tune_modules_import_down_their_folder() -> None:
+    bad = []
+    for i, name in enumerate(TUNE_ORDER):
+        tree = ast.parse((PKG / "tune" / f"{name}.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("quav_harness.tune."):
+                dep = (node.module or "").split(".")[2]
+                if dep not in TUNE_ORDER[:i]:
+                    bad.append(f"tune/{name}.py imports tune.{dep}")
+    assert bad == []
+    assert sorted(p.stem for p in (PKG / "tune").glob("*.py") if p.stem != "__init__") == sorted(TUNE_ORDER)
+
+
+def test_no_harness_module_holds_more_than_about_600_lines_but_the_listed_ones() -> None:
+    # the lead splits these with issue 22 (scenario/schema.py, studies/robustness.py) or they are
+    # still to split (reproduce/report.py); every other module stays one job in <= ~600 lines
+    waived = {"scenario/schema.py", "studies/robustness.py", "reproduce/report.py"}
+    long = {p.relative_to(PKG).as_posix(): len(p.read_text().splitlines()) for p in PKG.rglob("*.py")}
+    assert {k: n for k, n in long.items() if n > 620 and k not in waived} == {}
