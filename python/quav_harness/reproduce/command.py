@@ -30,6 +30,7 @@ from quav_harness.common.cli_args import (
     exit_codes,
     number,
 )
+from quav_harness.common.numbers import number_text
 from quav_harness.common.progress import Progress
 from quav_harness.scenario.schema import (
     DISTURBANCE_KINDS,
@@ -135,7 +136,7 @@ def apply_overrides(sc: Scenario, args: argparse.Namespace) -> Scenario:
 # ---------------------------------------------------------------------- output
 
 def _fmt(v: Any, spec: str = ".3g") -> str:
-    return "n/a" if v is None else format(v, spec)
+    return number_text(v, spec)
 
 
 def _summary(outcome: Any) -> str:

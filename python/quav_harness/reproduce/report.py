@@ -34,6 +34,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from quav_harness.common.numbers import number_text
+
 from . import paper_values as pv
 from .attribution import Attribution, FormFlight
 from .explanations import (
@@ -90,22 +92,12 @@ CASE_CONTROLLERS: dict[int, tuple[str, ...]] = {1: ("asmc-arsmc",), 2: ("asmc-ar
 
 def num(v: Any, digits: int = 4) -> str:
     """``v`` with ``digits`` significant digits (``n/a`` for None/NaN)."""
-    if v is None:
-        return "n/a"
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return str(v)
-    if not math.isfinite(f):
-        return "n/a"
-    return f"{f:.{digits}g}"
+    return number_text(v, f".{digits}g")
 
 
 def fixed(v: Any, decimals: int) -> str:
-    if v is None:
-        return "n/a"
-    f = float(v)
-    return f"{f:.{decimals}f}" if math.isfinite(f) else "n/a"
+    """``v`` with ``decimals`` decimals (``n/a`` for None/NaN)."""
+    return number_text(float(v) if v is not None else None, f".{decimals}f")
 
 
 def _ratio(ours: float | None, paper: float) -> str:

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 import quavctl
+from quav_harness.common.numbers import number_text
 from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps, yaw_step
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 from quav_harness.scenario.schema import PlantSection, load_scenario
@@ -104,7 +105,8 @@ def fly(f: Flight, dt: float, duration: float | None) -> dict[str, Any]:
 
 
 def fmt(v: float | None, spec: str) -> str:
-    return "-" if v is None or not math.isfinite(v) else format(v, spec)
+    """A table cell: ``v`` with ``spec``, "-" when there is no value."""
+    return number_text(v, spec, missing="-")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from quav_harness.common.jsonio import write_json
+from quav_harness.common.numbers import number_text
 from quav_harness.tune.flights import FlightDiverged, evaluate_gains
 from quav_harness.tune.objective import CONSTRAINTS, TERMS, UNITS, Objective, TrialEval
 from quav_harness.tune.space import (
@@ -31,13 +32,7 @@ __all__ = ['evaluation_markdown', 'write_outputs', 'pareto_front', 'plot_pareto'
 
 
 def _fmt(v: Any, spec: str = ".4g") -> str:
-    if v is None:
-        return "n/a"
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return str(v)
-    return format(f, spec) if math.isfinite(f) else "n/a"
+    return number_text(v, spec)
 
 
 def _targets_of(obj: Objective) -> dict[str, float]:
