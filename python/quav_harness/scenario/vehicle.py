@@ -27,7 +27,8 @@ import numpy.typing as npt
 if TYPE_CHECKING:
     from quav_harness.scenario.schema import VehicleSection
 
-__all__ = ["PAPER_MASS_KG", "inertia_tensor", "model_inertia", "mass_scale", "scale_limits", "VehicleError"]
+__all__ = ["PAPER_MASS_KG", "FRAME_ROTORS", "inertia_tensor", "model_inertia", "mass_scale", "scale_limits",
+           "has_rotor_description", "rotor_count", "default_f_max", "rotor_layout", "VehicleError"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -162,6 +163,7 @@ def has_rotor_description(v: VehicleSection) -> bool:
 
 
 def rotor_count(v: VehicleSection) -> int:
+    """The number of rotors ``v`` describes (its list, or its named frame's)."""
     if v.rotors is not None:
         return len(v.rotors)
     if v.px4_rotors is not None:

@@ -322,6 +322,8 @@ def draw_sample(seed: int, index: int, motor_tau_max: float = 0.0, *, mass_scale
 
 def draw_samples(n: int, seed: int, motor_tau_max: float = 0.0, *, mass_scale: float = 1.0,
                  sensor_offset_max: float = 0.0) -> list[Sample]:
+    """Samples 0..n-1 of the study with ``seed`` (:func:`draw_sample`: ``motor_tau_max`` its rotor lag,
+    ``mass_scale`` the vehicle's mass over 2 kg, ``sensor_offset_max`` the sensor point's reach)."""
     return [draw_sample(seed, k, motor_tau_max, mass_scale=mass_scale, sensor_offset_max=sensor_offset_max)
             for k in range(n)]
 

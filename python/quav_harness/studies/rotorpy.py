@@ -1,5 +1,7 @@
 """The RotorPy column of issue 9: gains x scenario x motor_tau x control rate on RotorPy.
 
+Usage::
+
     python -m quav_harness.studies.rotorpy [--out DIR] [--jobs N] [--taus 0,0.02,0.05]
                                          [--rates 1000,500,250] [--gains paper,tuned,ideal]
                                          [--scenarios case1,hover-drop,case2,...]
@@ -122,6 +124,7 @@ def fly_one(out: str, gains: str, name: str, plant: str, tau: float, rate_hz: fl
     o = run_flight(Flight(sc, "asmc-arsmc", folder, f"{gains}/{name}/{tag}", sc.case, adapter))
     row = {"gains": gains, "scenario": name, "plant": plant, "motor_tau_s": tau, "rate_hz": rate_hz,
            "folder": str(folder)}
+    assert o.timeseries_path is not None  # run_flight writes it by default
     row.update(_summary(o.metrics, o.timeseries_path, name))
     return row
 
@@ -284,6 +287,7 @@ def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
 
 
 def cli_main(argv: Sequence[str] | None = None) -> int:
+    """``python -m quav_harness.studies.rotorpy ...``: the study of the module doc; returns the exit status."""
     p = OneLineParser(prog="python -m quav_harness.studies.rotorpy", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", type=Path, default=Path("results/rotorpy-study"), metavar="DIR")
     p.add_argument("--jobs", "-j", type=int, default=2, metavar="N")
