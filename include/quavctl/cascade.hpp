@@ -128,7 +128,7 @@ struct CascadeOutput {
   AttitudeReference<T> attitude_ref{};   ///< TD outputs the attitude law tracked
   AttitudeOutput<T> attitude{};          ///< e, e_dot, eps, s, sigma, b_hat
   Vec4 u_unlimited = Vec4::Zero();       ///< U1..U4 before limits and mixing
-  Vec4 motor_thrust = Vec4::Zero();      ///< per-motor thrusts [N] when the mixer is enabled
+  RotorVector<T> motor_thrust = RotorVector<T>::Zero(4);  ///< per-motor thrusts [N] (size N) when the mixer is enabled
   std::uint32_t flags = 0;               ///< OR of every stage's flags (quavctl::flag)
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
@@ -301,7 +301,7 @@ class CascadeController {
     p_ = p;
     asmc_.set_params_into(r, p.asmc, p.model, p.printed);
     loop_.set_params_into(r, p.attitude_law, p.arsmc, p.smc, p.bsmc, p.model, p.printed);
-    mixer_.set_params_into(r, p.mixer, p.model.arm_length);
+    mixer_.apply(p.mixer, p.model.arm_length);  // validated with p (CascadeParams::validate_into)
     for (auto& td : td_pos_) td.set_params_into(r, p.td, p.printed);
     for (auto& td : td_att_) td.set_params_into(r, p.td, p.printed);
     reset_in_place(out_);

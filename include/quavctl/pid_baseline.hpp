@@ -74,7 +74,7 @@ struct PidOutput {
   using Vec4 = Eigen::Matrix<T, 4, 1>;
   Vec4 u = Vec4::Zero();              ///< U1 [N], U2, U3, U4 [N m] sent
   Vec4 u_unlimited = Vec4::Zero();    ///< before the actuator limits and the mixer
-  Vec4 motor_thrust = Vec4::Zero();   ///< per-motor thrusts [N] when the mixer is enabled
+  RotorVector<T> motor_thrust = RotorVector<T>::Zero(4);  ///< per-motor thrusts [N] (size N) when the mixer is enabled
   PidPositionOutput<T> position{};    ///< v_sp, e_v, a_sp, F, i_v, phi_d, theta_d, U1
   PidAttitudeOutput<T> attitude{};    ///< e, w_sp, e_w, i_w, torque
   T psi_d = T(0);                     ///< yaw setpoint [rad]
@@ -207,7 +207,7 @@ class PidController {
     pos_.set_params_into(r, p.position);
     att_.set_params_into(r, p.attitude, p.model.inertia);
     hte_.set_params_into(r, p.hte);
-    mixer_.set_params_into(r, p.mixer, p.model.arm_length);
+    mixer_.apply(p.mixer, p.model.arm_length);  // validated with p (PidParams::validate_into)
     reset();
   }
 

@@ -21,6 +21,8 @@
 #include "quavctl/attitude_smc.hpp"
 #include "quavctl/attitude_bsmc.hpp"
 #include "quavctl/actuator_limits.hpp"
+#include "quavctl/rotor_layout.hpp"
+#include "quavctl/control_allocator.hpp"
 #include "quavctl/motor_mixer.hpp"
 #include "quavctl/cascade.hpp"
 #include "quavctl/frames.hpp"

@@ -45,9 +45,17 @@ class ValidationReport {
     add_indexed(prefix, name, i < 0 ? 0 : i, range, value);
   }
 
-  /// "<prefix>.<name>" and, for i >= 0, "[i]", written straight into the stored issue
-  /// (no name buffer on the stack); the index always fits (the name is cut before it).
-  void add_indexed(const char* prefix, const char* name, int i, const char* range, double value) noexcept {
+  /// Record an issue for a field of element i of an array of structs:
+  /// "<prefix>.<name>[i].<field>" (e.g. "mixer.layout.rotors[2].k_f").
+  void add_item(const char* prefix, const char* name, int i, const char* field, const char* range, double value) noexcept {
+    add_indexed(prefix, name, i < 0 ? 0 : i, range, value, field);
+  }
+
+  /// "<prefix>.<name>" and, for i >= 0, "[i]" (then ".<suffix>" when given), written
+  /// straight into the stored issue (no name buffer on the stack); the index always fits
+  /// (the name is cut before it), the suffix is cut at the end of the buffer.
+  void add_indexed(const char* prefix, const char* name, int i, const char* range, double value,
+                   const char* suffix = nullptr) noexcept {
     if (count_ >= kCapacity) {
       ++dropped_;
       return;
@@ -69,6 +77,10 @@ class ValidationReport {
       if (i >= 10) is.field[n++] = char('0' + (i / 10) % 10);
       is.field[n++] = char('0' + i % 10);
       is.field[n++] = ']';
+    }
+    if (suffix && *suffix && n + 1 < ParamIssue::kNameLen - 1) {
+      is.field[n++] = '.';
+      for (const char* c = suffix; *c && n < ParamIssue::kNameLen - 1; ++c) is.field[n++] = *c;
     }
     is.field[n] = '\0';
     is.range = range;

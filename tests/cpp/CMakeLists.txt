@@ -62,7 +62,9 @@ set(quavctl_components_tests
     test_attitude_arsmc
     test_attitude_smc
     test_attitude_bsmc
-    test_cascade)
+    test_cascade
+    test_rotor_layout
+    test_control_allocator)
 set(quavctl_sim_tests
     test_simulator
     test_sim_rigid_body

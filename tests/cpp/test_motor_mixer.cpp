@@ -1,4 +1,5 @@
-// Tests of motor_mixer.hpp: the X mixing matrix and its desaturation priorities.
+// Tests of motor_mixer.hpp: the default X (the paper's, through control_allocator.hpp) and its
+// desaturation priorities; other layouts are tested in test_control_allocator.cpp.
 #include <quavctl/quavctl.hpp>
 
 #include "test_common.hpp"
@@ -13,6 +14,7 @@ template <class T>
 class MotorMixerTest : public ::testing::Test {
  protected:
   using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using Thrusts = typename MotorMixer<T>::Thrusts;
   MotorMixer<T> mixer() {
     MotorMixer<T> m;
     MixerParams<T> p;
@@ -37,31 +39,33 @@ TYPED_TEST(MotorMixerTest, ThrustsAndInputsAreInverse) {
 TYPED_TEST(MotorMixerTest, SignConventions) {
   using T = TypeParam;
   using Vec4 = typename TestFixture::Vec4;
+  using Thrusts = typename TestFixture::Thrusts;
   const MotorMixer<T> m = this->mixer();
   // positive roll torque (about +x): the left motors (y > 0: 2 and 3) push harder
-  const Vec4 f = m.to_thrusts(Vec4(T(0), T(0.1), T(0), T(0)));
+  const Thrusts f = m.to_thrusts(Vec4(T(0), T(0.1), T(0), T(0)));
   EXPECT_GT(f[1], T(0));
   EXPECT_GT(f[2], T(0));
   EXPECT_LT(f[0], T(0));
   EXPECT_LT(f[3], T(0));
   // positive pitch torque (about +y, nose down): the rear motors (x < 0: 2 and 4) push harder
-  const Vec4 g = m.to_thrusts(Vec4(T(0), T(0), T(0.1), T(0)));
+  const Thrusts g = m.to_thrusts(Vec4(T(0), T(0), T(0.1), T(0)));
   EXPECT_GT(g[1], T(0));
   EXPECT_GT(g[3], T(0));
   EXPECT_LT(g[0], T(0));
   EXPECT_LT(g[2], T(0));
   // hover: four equal thrusts
-  const Vec4 h = m.to_thrusts(Vec4(T(20), T(0), T(0), T(0)));
+  const Thrusts h = m.to_thrusts(Vec4(T(20), T(0), T(0), T(0)));
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(h[k], T(5), tight<T>(10));
 }
 
 TYPED_TEST(MotorMixerTest, WithinLimitsPassesUnchanged) {
   using T = TypeParam;
   using Vec4 = typename TestFixture::Vec4;
+  using Thrusts = typename TestFixture::Thrusts;
   const MotorMixer<T> m = this->mixer();
   Vec4 u(T(19.6), T(0.05), T(-0.03), T(0.005));
   const Vec4 before = u;
-  Vec4 f;
+  Thrusts f;
   EXPECT_EQ(m.mix(u, f), 0u);
   EXPECT_TRUE(u.isApprox(before, loose<T>(10)));
   EXPECT_TRUE((f.array() >= T(0)).all() && (f.array() <= T(8)).all());
@@ -70,9 +74,10 @@ TYPED_TEST(MotorMixerTest, WithinLimitsPassesUnchanged) {
 TYPED_TEST(MotorMixerTest, YawGivesWayFirst) {
   using T = TypeParam;
   using Vec4 = typename TestFixture::Vec4;
+  using Thrusts = typename TestFixture::Thrusts;
   const MotorMixer<T> m = this->mixer();
   Vec4 u(T(16), T(0.2), T(0), T(0.5));  // large yaw demand near hover
-  Vec4 f;
+  Thrusts f;
   const std::uint32_t fl = m.mix(u, f);
   EXPECT_TRUE(fl & flag::kSatU4);
   EXPECT_TRUE(fl & flag::kMotorSat);
@@ -87,9 +92,10 @@ TYPED_TEST(MotorMixerTest, YawGivesWayFirst) {
 TYPED_TEST(MotorMixerTest, ThrustShiftsToKeepRollPitch) {
   using T = TypeParam;
   using Vec4 = typename TestFixture::Vec4;
+  using Thrusts = typename TestFixture::Thrusts;
   const MotorMixer<T> m = this->mixer();
   Vec4 u(T(31), T(0.4), T(0), T(0));  // near full thrust with a roll demand
-  Vec4 f;
+  Thrusts f;
   const std::uint32_t fl = m.mix(u, f);
   EXPECT_TRUE(fl & flag::kSatU1);
   EXPECT_FALSE(fl & flag::kSatU2);
@@ -101,9 +107,10 @@ TYPED_TEST(MotorMixerTest, ThrustShiftsToKeepRollPitch) {
 TYPED_TEST(MotorMixerTest, RollPitchScaledWhenTheyCannotFit) {
   using T = TypeParam;
   using Vec4 = typename TestFixture::Vec4;
+  using Thrusts = typename TestFixture::Thrusts;
   const MotorMixer<T> m = this->mixer();
   Vec4 u(T(16), T(3), T(3), T(0));  // beyond what the motor range can produce
-  Vec4 f;
+  Thrusts f;
   const std::uint32_t fl = m.mix(u, f);
   EXPECT_TRUE(fl & flag::kSatU2);
   EXPECT_TRUE(fl & flag::kSatU3);
