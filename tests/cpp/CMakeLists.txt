@@ -68,6 +68,7 @@ set(quavctl_components_tests
 set(quavctl_sim_tests
     test_simulator
     test_sim_rigid_body
+    test_sim_rotor_layouts
     test_batch
     test_golden_replay)
 set(quavctl_own_executable test_no_alloc test_compile_noexcept test_flight_build)

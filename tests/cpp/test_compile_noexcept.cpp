@@ -22,6 +22,10 @@ template class quavctl::ActuatorLimits<float>;
 template class quavctl::ActuatorLimits<double>;
 template class quavctl::MotorMixer<float>;
 template class quavctl::MotorMixer<double>;
+template class quavctl::ControlAllocator<float>;
+template class quavctl::ControlAllocator<double>;
+template struct quavctl::RotorLayout<float>;
+template struct quavctl::RotorLayout<double>;
 template class quavctl::CascadeController<float>;
 template class quavctl::CascadeController<double>;
 

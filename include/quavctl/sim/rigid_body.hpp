@@ -1,26 +1,35 @@
-// quavctl/sim/rigid_body.hpp - a rigid-body quadrotor with four rotors and first-order
+// quavctl/sim/rigid_body.hpp - a rigid-body multirotor with N rotors (4 to 8) and first-order
 // rotor-speed dynamics: the plant that replaces eq. (4) when the actuator matters.
 //
 // State: position p and velocity v in the world frame (x, y, z up, as eq. 4), attitude
 // as a unit quaternion q (body to world; renormalised after every step, so the plant
 // has no Euler singularity), body rates omega = (p, q, r) in the body frame (x forward,
-// y left, z up), and the four rotor speeds w_k [rad/s]. With R = R(q), e3 = (0, 0, 1):
+// y left, z up), and the N rotor speeds w_k [rad/s]. With R = R(q):
 //   p_dot     = v
-//   v_dot     = R e3 F / m - k_t .* v / m - g e3 + Delta_xyz            (Newton)
+//   v_dot     = R F_b / m - k_t .* v / m - g e3 + Delta_xyz                (Newton)
 //   q_dot     = q (x) (0, omega) / 2
-//   J omega_dot = tau - omega x J omega + sd k_r d .* omega + J .* Delta_ang   (Euler)
-//   w_dot_k   = (w_c,k - w_k) / motor_tau                               (rotor lag)
-// F and tau come from the rotors of the X configuration of motor_mixer.hpp (rotor k at
-// (d/sqrt2)(sx_k, sy_k), spin sign r_k): f_k = k_f w_k^2, F = sum f_k,
-// tau = (sum y_k f_k, -sum x_k f_k, sum r_k k_m w_k^2) = MotorMixer::to_inputs(f).
+//   J omega_dot = tau - omega x J omega + sd k_r d .* omega + J Delta_ang  (Euler)
+//   w_dot_k   = (w_c,k - w_k) / motor_tau_k                               (rotor lag, per rotor)
+// The rotors are a RotorLayout (rotor_layout.hpp): rotor k at r_k with thrust axis a_k gives
+// f_k = k_f,k w_k^2 along a_k, so F_b = sum f_k a_k and tau = rows 1..3 of B f (r_k x f_k a_k
+// plus the drag torque -spin_k (k_m/k_f)_k f_k a_k). RigidBodyParams::layout with count 0
+// (the default) is the paper's X of motor_mixer.hpp (RotorLayout::paper_x of
+// VehicleParams::arm_length) with the k_f, k_m, motor_tau, w_min, w_max of RigidBodyParams
+// for every rotor; a layout of its own gives each rotor its k_f, k_m, motor_tau and speed
+// limits sqrt(f_min / k_f), sqrt(f_max / k_f).
+// J is the full body-frame inertia tensor RigidBodyParams::inertia (symmetric positive
+// definite, checked), or diag(VehicleParams::inertia) when that is zero (the default, the
+// paper's vehicle). The controllers' VehicleParams keep the diagonal (the paper's model):
+// a vehicle with products of inertia gives the controller the diagonal of its body-frame
+// tensor and the plant the whole tensor.
 // Input: the controller's U1..U4 (collective thrust [N], body moments [N m]) are
-// allocated by the inverse X mixer (MotorMixer::to_thrusts, no desaturation) to rotor
-// thrusts f_c,k and speed commands w_c,k = sqrt(max(f_c,k, 0) / k_f), clipped to
-// [w_min, w_max]; a clip sets kClipMin / kClipMax and is counted (clip_steps()).
+// allocated by the layout's pseudo-inverse (control_allocator.hpp, no desaturation) to
+// rotor thrusts f_c,k and speed commands w_c,k = sqrt(max(f_c,k, 0) / k_f,k), clipped to
+// [w_min,k, w_max,k]; a clip sets kClipMin / kClipMax and is counted (clip_steps()).
 // A non-finite U (or dt) is rejected: the previous command is held, kNonFiniteInput
 // (kBadDt) is set. The mass m(t) and Delta(t) come from the environment as in
 // Plant::rk4_step: Delta_x,y,z are accelerations (as eq. 4 and the ASMC read them);
-// Delta_phi,theta,psi are angular accelerations, applied as body torques J_i Delta_i
+// Delta_phi,theta,psi are angular accelerations, applied as body torques J Delta_ang
 // (what eq. (4) gives at small angles, where body rates and Euler rates agree). The
 // drag terms k_t = VehicleParams::trans_drag (world frame, per axis, as eq. 4) and
 // sd k_r d = VehicleParams::rot_drag_gain() (body rates) are on when `drag` is set.
@@ -45,7 +54,8 @@
 #include <cstdint>
 
 #include "quavctl/math.hpp"
-#include "quavctl/motor_mixer.hpp"
+#include "quavctl/control_allocator.hpp"
+#include "quavctl/rotor_layout.hpp"
 #include "quavctl/plant.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/vehicle_params.hpp"
@@ -64,12 +74,15 @@ constexpr std::uint32_t kClipMask = kClipMin | kClipMax;
 
 template <class T>
 struct RigidBodyParams {
-  T k_f = T(1e-5);                         ///< rotor thrust coefficient [N/(rad/s)^2]
-  T k_m = T(1.6e-7);                       ///< rotor drag-torque coefficient [N m/(rad/s)^2]
-  T motor_tau = T(0.02);                   ///< rotor-speed time constant [s]; 0 = instant rotors
-  T w_min = T(0);                          ///< rotor speed limits [rad/s]
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  T k_f = T(1e-5);                         ///< rotor thrust coefficient [N/(rad/s)^2] (the default X)
+  T k_m = T(1.6e-7);                       ///< rotor drag-torque coefficient [N m/(rad/s)^2] (the default X)
+  T motor_tau = T(0.02);                   ///< rotor-speed time constant [s]; 0 = instant rotors (the default X)
+  T w_min = T(0);                          ///< rotor speed limits [rad/s] (the default X)
   T w_max = std::sqrt(T(9.8) / T(1e-5));   ///< 4 k_f w_max^2 = 39.2 N = 2 m g of the 2 kg vehicle
   bool drag = true;                        ///< apply the vehicle's linear drag (trans_drag, rot_drag)
+  RotorLayout<T> layout{};                 ///< count 0: the paper's X with the fields above; else these rotors
+  Mat3 inertia = Mat3::Zero();             ///< body-frame tensor [kg m^2]; zero: diag(VehicleParams::inertia)
 
   T max_rotor_thrust() const noexcept { return k_f * w_max * w_max; }
 
@@ -81,7 +94,21 @@ struct RigidBodyParams {
       r.add(prefix, "motor_tau", "[0, 1]", double(motor_tau));
     r.nonnegative(prefix, "w_min", w_min);
     if (!(std::isfinite(w_max) && w_max > w_min)) r.add(prefix, "w_max", "(w_min, inf)", double(w_max));
+    if (layout.count != 0) layout.validate_into(r, prefix);
+    if (!(inertia.isZero(T(0)) || inertia_ok())) r.add(prefix, "inertia", "symmetric positive definite (or zero)", double(inertia(0, 0)));
     return r;
+  }
+  /// inertia is finite, symmetric (within 1e-9 of its largest entry) and positive definite
+  /// (leading principal minors > 0).
+  bool inertia_ok() const noexcept {
+    if (!all_finite(inertia)) return false;
+    const T scale = inertia.cwiseAbs().maxCoeff();
+    if (!((inertia - inertia.transpose()).cwiseAbs().maxCoeff() <= T(1e-9) * scale)) return false;
+    const Mat3& J = inertia;
+    const T m1 = J(0, 0), m2 = J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);
+    const T det = J(0, 0) * (J(1, 1) * J(2, 2) - J(1, 2) * J(2, 1)) - J(0, 1) * (J(1, 0) * J(2, 2) - J(1, 2) * J(2, 0)) +
+                  J(0, 2) * (J(1, 0) * J(2, 1) - J(1, 1) * J(2, 0));
+    return m1 > T(0) && m2 > T(0) && det > T(0);
   }
 };
 
@@ -90,6 +117,8 @@ class RigidBody {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using Rotors = RotorVector<T>;          ///< per-rotor speeds [rad/s] (size N)
   using Body = Eigen::Matrix<T, 13, 1>;  ///< p (0-2), v (3-5), q = (w, x, y, z) (6-9), omega (10-12)
   using State = typename Plant<T>::State;
   using Input = typename Plant<T>::Input;
@@ -102,33 +131,75 @@ class RigidBody {
   }
 
   /// Vehicle (body) and rotor parameters; keeps the old ones and returns the issues if
-  /// either is invalid. Names: "vehicle.*", "rigid_body.*".
+  /// either is invalid. Names: "vehicle.*", "rigid_body.*" ("rigid_body.layout.*").
   ValidationReport set_params(const VehicleParams<T>& vp, const RigidBodyParams<T>& rp) noexcept {
     ValidationReport r = vp.validate("vehicle");
     r.merge(rp.validate());
     if (!r.ok()) return r;
-    MixerParams<T> mp;
-    mp.k_f = rp.k_f;
-    mp.k_m = rp.k_m;
-    mp.f_min = rp.k_f * rp.w_min * rp.w_min;
-    mp.f_max = rp.max_rotor_thrust();
-    ValidationReport rm = mixer_.set_params(mp, vp.arm_length);
-    if (!rm.ok()) return rm;
+    ControlAllocator<T> alloc;
+    const bool paper = rp.layout.count == 0;
+    const RotorLayout<T>& l = paper ? layout_ : rp.layout;
+    if (paper) {
+      Rotor<T> like;
+      like.k_f = rp.k_f;
+      like.k_m = rp.k_m;
+      like.motor_tau = rp.motor_tau;
+      like.f_min = rp.k_f * rp.w_min * rp.w_min;
+      like.f_max = rp.max_rotor_thrust();
+      layout_ = RotorLayout<T>::paper_x(vp.arm_length, like);
+      alloc.set_paper_x(vp.arm_length, rp.k_m / rp.k_f, like.f_min, like.f_max);
+    } else if (!alloc.set_layout_into(r, l, "rigid_body")) {
+      return r;
+    }
+    if (!paper) layout_ = rp.layout;
+    alloc_ = alloc;
+    n_ = layout_.count;
+    planar_ = true;
+    for (int k = 0; k < n_; ++k) {
+      const Rotor<T>& ro = layout_.rotors[k];
+      kf_[k] = ro.k_f;
+      tau_[k] = ro.motor_tau;
+      w_lo_[k] = paper ? rp.w_min : std::sqrt(ro.f_min / ro.k_f);
+      w_hi_[k] = paper ? rp.w_max : std::sqrt(ro.f_max / ro.k_f);
+      f_lo_[k] = paper ? rp.k_f * rp.w_min * rp.w_min : ro.f_min;
+      f_hi_[k] = paper ? rp.max_rotor_thrust() : ro.f_max;
+      planar_ = planar_ && ro.axis[0] == T(0) && ro.axis[1] == T(0) && ro.axis[2] == T(1);
+    }
+    diagonal_ = rp.inertia.isZero(T(0));
+    J_ = diagonal_ ? Mat3(vp.inertia.asDiagonal()) : rp.inertia;
+    if (!diagonal_) J_inv_ = inverse3(J_);
     vp_ = vp;
     rp_ = rp;
     return r;
   }
   const VehicleParams<T>& vehicle() const noexcept { return vp_; }
   const RigidBodyParams<T>& params() const noexcept { return rp_; }
+  /// The rotors flown (the paper's X built from the parameters when layout.count is 0).
+  const RotorLayout<T>& layout() const noexcept { return layout_; }
+  /// The allocation of U to rotor thrusts (no desaturation).
+  const ControlAllocator<T>& allocator() const noexcept { return alloc_; }
+  /// The body-frame inertia tensor in use [kg m^2].
+  const Mat3& inertia() const noexcept { return J_; }
+  int rotor_count() const noexcept { return n_; }
 
-  /// Rotor speed that carries `mass` in hover, sqrt(m g / (4 k_f)), within the limits.
-  T hover_speed(T mass) const noexcept {
-    return sat(std::sqrt(mass * vp_.gravity / (T(4) * rp_.k_f)), rp_.w_min, rp_.w_max);
+  /// Rotor speed that carries `mass` in hover, sqrt(m g / (4 k_f)), within the limits
+  /// (rotor 1's, k = 0, for a layout of its own: hover_speeds()).
+  T hover_speed(T mass) const noexcept { return hover_speeds(mass)[0]; }
+  /// Each rotor's speed in hover with `mass`: f_k = P(k, 0) m g (equal shares on a symmetric layout).
+  Rotors hover_speeds(T mass) const noexcept {
+    Rotors w(n_);
+    if (rp_.layout.count == 0) {
+      w.setConstant(sat(std::sqrt(mass * vp_.gravity / (T(4) * rp_.k_f)), rp_.w_min, rp_.w_max));
+      return w;
+    }
+    for (int k = 0; k < n_; ++k)
+      w[k] = sat(std::sqrt(std::max(alloc_.pseudo_inverse()(k, 0) * mass * vp_.gravity, T(0)) / kf_[k]), w_lo_[k], w_hi_[k]);
+    return w;
   }
 
   /// Start at the Euler state x (quavctl::idx layout: ZYX angles, Euler rates) with the
-  /// rotors at `w0` (clipped into the limits); the clip counter restarts.
-  void reset(const State& x, const Vec4& w0) noexcept {
+  /// rotors at `w0` (size N, clipped into the limits); the clip counter restarts.
+  void reset(const State& x, const Rotors& w0) noexcept {
     b_.template segment<3>(kP) = x.template segment<3>(idx::pos);
     b_.template segment<3>(kV) = x.template segment<3>(idx::vel);
     const T ph = x[idx::phi] / 2, th = x[idx::theta] / 2, ps = x[idx::psi] / 2;
@@ -139,14 +210,15 @@ class RigidBody {
     b_[kQ + 2] = cf * st * cp + sf * ct * sp;
     b_[kQ + 3] = cf * ct * sp - sf * st * cp;
     b_.template segment<3>(kW) = body_rates_from_euler(x);
-    for (int k = 0; k < 4; ++k) w_[k] = sat(w0[k], rp_.w_min, rp_.w_max);
+    w_.resize(n_);
+    for (int k = 0; k < n_; ++k) w_[k] = sat(k < int(w0.size()) ? w0[k] : T(0), w_lo_[k], w_hi_[k]);
     w_cmd_ = w_;
     psi_ = x[idx::psi];
     psi_raw_ = yaw_raw();
     clip_steps_ = 0;
   }
-  /// Start at x with the rotors at the hover speed of `mass`.
-  void reset(const State& x, T mass) noexcept { reset(x, Vec4::Constant(hover_speed(mass))); }
+  /// Start at x with the rotors at the hover speeds of `mass`.
+  void reset(const State& x, T mass) noexcept { reset(x, hover_speeds(mass)); }
 
   /// One step of length dt with U held. `env(t, m, d)` fills the mass and the
   /// disturbance at t (called at t, t + dt/2, t + dt). Returns rotor_flag bits.
@@ -155,17 +227,16 @@ class RigidBody {
     std::uint32_t fl = 0;
     if (!(std::isfinite(dt) && dt > T(0))) return rotor_flag::kBadDt;
     if (u.allFinite()) {
-      const Vec4 f = mixer_.to_thrusts(u);
-      const T f_lo = rp_.k_f * rp_.w_min * rp_.w_min, f_hi = rp_.max_rotor_thrust();
-      for (int k = 0; k < 4; ++k) {
-        if (f[k] < f_lo) {  // includes a negative thrust, which no rotor gives
-          w_cmd_[k] = rp_.w_min;
+      const Rotors f = alloc_.to_thrusts(u);
+      for (int k = 0; k < n_; ++k) {
+        if (f[k] < f_lo_[k]) {  // includes a negative thrust, which no rotor gives
+          w_cmd_[k] = w_lo_[k];
           fl |= rotor_flag::kClipMin;
-        } else if (f[k] > f_hi) {
-          w_cmd_[k] = rp_.w_max;
+        } else if (f[k] > f_hi_[k]) {
+          w_cmd_[k] = w_hi_[k];
           fl |= rotor_flag::kClipMax;
         } else {
-          w_cmd_[k] = std::sqrt(f[k] / rp_.k_f);
+          w_cmd_[k] = std::sqrt(f[k] / kf_[k]);
         }
       }
     } else {
@@ -173,13 +244,15 @@ class RigidBody {
     }
     if (fl & rotor_flag::kClipMask) ++clip_steps_;
     // exact rotor response to the held command at s = 0, dt/2, dt
-    Vec4 w_half = w_cmd_, w_end = w_cmd_;
-    if (rp_.motor_tau > T(0)) {
-      const T e_half = std::exp(-dt / (T(2) * rp_.motor_tau)), e_end = e_half * e_half;
-      w_half = w_cmd_ + e_half * (w_ - w_cmd_);
-      w_end = w_cmd_ + e_end * (w_ - w_cmd_);
-    } else {
-      w_ = w_cmd_;
+    Rotors w_half = w_cmd_, w_end = w_cmd_;
+    for (int k = 0; k < n_; ++k) {
+      if (tau_[k] > T(0)) {
+        const T e_half = std::exp(-dt / (T(2) * tau_[k])), e_end = e_half * e_half;
+        w_half[k] = w_cmd_[k] + e_half * (w_[k] - w_cmd_[k]);
+        w_end[k] = w_cmd_[k] + e_end * (w_[k] - w_cmd_[k]);
+      } else {
+        w_[k] = w_cmd_[k];
+      }
     }
     T m;
     Disturbance d;
@@ -200,16 +273,33 @@ class RigidBody {
     return fl;
   }
 
+  /// Rotor thrusts k_f,k w_k^2 at speeds w.
+  Rotors thrusts(const Rotors& w) const noexcept {
+    Rotors f(n_);
+    for (int k = 0; k < n_; ++k) f[k] = kf_[k] * w[k] * w[k];
+    return f;
+  }
+
   /// d(body)/dt at rotor speeds w, mass m and disturbance d (rotor speeds are inputs here).
-  Body derivative(const Body& b, const Vec4& w, T m, const Disturbance& d) const noexcept {
-    const Vec4 f = rp_.k_f * w.array().square().matrix();
-    const Vec4 u = mixer_.to_inputs(f);  // (F, tau_x, tau_y, tau_z)
+  Body derivative(const Body& b, const Rotors& w, T m, const Disturbance& d) const noexcept {
+    const Rotors f = thrusts(w);
+    const Vec4 u = alloc_.to_inputs(f);  // (thrust along body z, tau_x, tau_y, tau_z)
     const T qw = b[kQ], qx = b[kQ + 1], qy = b[kQ + 2], qz = b[kQ + 3];
     const T ox = b[kW], oy = b[kW + 1], oz = b[kW + 2];
     const Vec3 e3(T(2) * (qx * qz + qw * qy), T(2) * (qy * qz - qw * qx), T(1) - T(2) * (qx * qx + qy * qy));
     Body db;
     db.template segment<3>(kP) = b.template segment<3>(kV);
     Vec3 acc = e3 * (u[0] / m) + d.template head<3>();
+    if (!planar_) {  // tilted rotors: the in-plane body force R (F_x, F_y, 0) / m
+      T fx = T(0), fy = T(0);
+      for (int k = 0; k < n_; ++k) {
+        fx += f[k] * layout_.rotors[k].axis[0];
+        fy += f[k] * layout_.rotors[k].axis[1];
+      }
+      const Vec3 e1(T(1) - T(2) * (qy * qy + qz * qz), T(2) * (qx * qy + qw * qz), T(2) * (qx * qz - qw * qy));
+      const Vec3 e2(T(2) * (qx * qy - qw * qz), T(1) - T(2) * (qx * qx + qz * qz), T(2) * (qy * qz + qw * qx));
+      acc += (e1 * fx + e2 * fy) / m;
+    }
     acc[2] -= vp_.gravity;
     if (rp_.drag) acc -= vp_.trans_drag.cwiseProduct(b.template segment<3>(kV)) / m;
     db.template segment<3>(kV) = acc;
@@ -218,12 +308,20 @@ class RigidBody {
     db[kQ + 2] = T(0.5) * (qw * oy - qx * oz + qz * ox);
     db[kQ + 3] = T(0.5) * (qw * oz + qx * oy - qy * ox);
     const Vec3 om = b.template segment<3>(kW);
-    const Vec3& J = vp_.inertia;
-    const Vec3 h = J.cwiseProduct(om);
-    const Vec3 gyro(om[1] * h[2] - om[2] * h[1], om[2] * h[0] - om[0] * h[2], om[0] * h[1] - om[1] * h[0]);
-    Vec3 tau = u.template tail<3>() - gyro + J.cwiseProduct(d.template tail<3>());  // - omega x J omega
-    if (rp_.drag) tau += vp_.rot_drag_gain().cwiseProduct(om);
-    db.template segment<3>(kW) = tau.cwiseQuotient(J);
+    if (diagonal_) {  // the paper's diagonal J (element-wise, as eq. 4)
+      const Vec3& J = vp_.inertia;
+      const Vec3 h = J.cwiseProduct(om);
+      const Vec3 gyro(om[1] * h[2] - om[2] * h[1], om[2] * h[0] - om[0] * h[2], om[0] * h[1] - om[1] * h[0]);
+      Vec3 tau = u.template tail<3>() - gyro + J.cwiseProduct(d.template tail<3>());  // - omega x J omega
+      if (rp_.drag) tau += vp_.rot_drag_gain().cwiseProduct(om);
+      db.template segment<3>(kW) = tau.cwiseQuotient(J);
+    } else {
+      const Vec3 h = J_ * om;
+      const Vec3 gyro(om[1] * h[2] - om[2] * h[1], om[2] * h[0] - om[0] * h[2], om[0] * h[1] - om[1] * h[0]);
+      Vec3 tau = u.template tail<3>() - gyro + J_ * d.template tail<3>();
+      if (rp_.drag) tau += vp_.rot_drag_gain().cwiseProduct(om);
+      db.template segment<3>(kW) = J_inv_ * tau;
+    }
     return db;
   }
 
@@ -266,10 +364,10 @@ class RigidBody {
         T(2) * (qx * qz - qw * qy), T(2) * (qy * qz + qw * qx), T(1) - T(2) * (qx * qx + qy * qy);
     return R;
   }
-  const Vec4& rotor_speeds() const noexcept { return w_; }
-  const Vec4& rotor_command() const noexcept { return w_cmd_; }
-  /// (F, tau_x, tau_y, tau_z) the rotors produce now.
-  Vec4 rotor_inputs() const noexcept { return mixer_.to_inputs(rp_.k_f * w_.array().square().matrix()); }
+  const Rotors& rotor_speeds() const noexcept { return w_; }
+  const Rotors& rotor_command() const noexcept { return w_cmd_; }
+  /// (F, tau_x, tau_y, tau_z) the rotors produce now (F: the thrust along body z).
+  Vec4 rotor_inputs() const noexcept { return alloc_.to_inputs(thrusts(w_)); }
   /// Steps whose rotor command was clipped since reset().
   long clip_steps() const noexcept { return clip_steps_; }
 
@@ -278,13 +376,28 @@ class RigidBody {
     const T qw = b_[kQ], qx = b_[kQ + 1], qy = b_[kQ + 2], qz = b_[kQ + 3];
     return std::atan2(T(2) * (qw * qz + qx * qy), T(1) - T(2) * (qy * qy + qz * qz));
   }
+  static Mat3 inverse3(const Mat3& J) noexcept {
+    Mat3 c;
+    c << J(1, 1) * J(2, 2) - J(1, 2) * J(2, 1), J(0, 2) * J(2, 1) - J(0, 1) * J(2, 2), J(0, 1) * J(1, 2) - J(0, 2) * J(1, 1),
+        J(1, 2) * J(2, 0) - J(1, 0) * J(2, 2), J(0, 0) * J(2, 2) - J(0, 2) * J(2, 0), J(0, 2) * J(1, 0) - J(0, 0) * J(1, 2),
+        J(1, 0) * J(2, 1) - J(1, 1) * J(2, 0), J(0, 1) * J(2, 0) - J(0, 0) * J(2, 1), J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);
+    const T det = J(0, 0) * c(0, 0) + J(0, 1) * c(1, 0) + J(0, 2) * c(2, 0);
+    return c / det;
+  }
 
   VehicleParams<T> vp_{};
   RigidBodyParams<T> rp_{};
-  MotorMixer<T> mixer_{};
+  RotorLayout<T> layout_{};
+  ControlAllocator<T> alloc_{};
+  int n_ = 4;
+  bool planar_ = true;    ///< every thrust axis is body +z
+  bool diagonal_ = true;  ///< J = diag(VehicleParams::inertia)
+  T kf_[kMaxRotors] = {}, tau_[kMaxRotors] = {};
+  T w_lo_[kMaxRotors] = {}, w_hi_[kMaxRotors] = {}, f_lo_[kMaxRotors] = {}, f_hi_[kMaxRotors] = {};
+  Mat3 J_ = Mat3::Zero(), J_inv_ = Mat3::Zero();
   Body b_ = Body::Zero();
-  Vec4 w_ = Vec4::Zero();
-  Vec4 w_cmd_ = Vec4::Zero();
+  Rotors w_ = Rotors::Zero(4);
+  Rotors w_cmd_ = Rotors::Zero(4);
   T psi_ = T(0);      ///< unwrapped yaw
   T psi_raw_ = T(0);  ///< yaw of the quaternion at the last step, in (-pi, pi]
   long clip_steps_ = 0;
