@@ -151,7 +151,7 @@ void bind_controllers(py::module_& m) {
         .field("u_unlimited", [](CascadeOutput& s) -> auto& { return s.u_unlimited; },
                "U1..U4 before limits and mixing", true)
         .field("motor_thrust", [](CascadeOutput& s) -> auto& { return s.motor_thrust; },
-               "per-motor thrusts [N] when the mixer is enabled (else zero)", true)
+               "per-motor thrusts (N,) [N] when the mixer is enabled (else zero)", true)
         .field("flags", [](CascadeOutput& s) -> auto& { return s.flags; }, "OR of every stage's flags", true);
     b.extra_field("fault");
     b.cls().def_property_readonly("fault", &CascadeOutput::fault,
@@ -384,11 +384,63 @@ void bind_controllers(py::module_& m) {
       .def("reset", &AttitudeBsmc::reset, "No-op (the law is memoryless).");
   def_attitude_step(bsmc);
 
+  // ---- control allocation ----
+  auto thrusts_arg = [](const ArrayIn& a, int n) {
+    if (a.cols() != 1 || a.rows() != n)
+      throw py::value_error("f must have shape (" + std::to_string(n) + ",), got shape " + shape_text(a));
+    Thrusts f(n);
+    for (int k = 0; k < n; ++k) f[k] = a(k, 0);
+    return f;
+  };
+  py::class_<ControlAllocator>(m, "ControlAllocator",
+                               "U1..U4 to N motor thrusts for a rotor layout: the pseudo-inverse of B and desaturation "
+                               "in PX4's airmode-off order (control_allocator.hpp).")
+      .def(py::init([](const RotorLayout& l) {
+             raise_if(prefixed(validate_rel(l), "layout"), "RotorLayout");
+             ControlAllocator a;
+             a.set_layout(l);
+             return a;
+           }),
+           py::arg("layout"))
+      .def_property_readonly("count", &ControlAllocator::count, "Number of motors N.")
+      .def(
+          "effectiveness", [](const ControlAllocator& a) { return to_numpy(a.effectiveness()); },
+          "B (4, N): U = B f.")
+      .def(
+          "pseudo_inverse", [](const ControlAllocator& a) { return to_numpy(a.pseudo_inverse()); },
+          "P = B^T (B B^T)^-1 (N, 4): f = P U without limits.")
+      .def(
+          "to_thrusts", [](const ControlAllocator& a, const ArrayIn& u) { return to_numpy(a.to_thrusts(vec_arg<4>(u, "u"))); },
+          py::arg("u"), "Motor thrusts (N,) [N] for U1..U4, without limits.")
+      .def(
+          "to_inputs",
+          [thrusts_arg](const ControlAllocator& a, const ArrayIn& f) { return to_numpy(a.to_inputs(thrusts_arg(f, a.count()))); },
+          py::arg("f"), "U1..U4 (4,) produced by motor thrusts f (N,).")
+      .def(
+          "allocate",
+          [](const ControlAllocator& a, const ArrayIn& u) {
+            Vec4 v = vec_arg<4>(u, "u");
+            Thrusts f;
+            const std::uint32_t fl = a.allocate(v, f);
+            return std::make_tuple(to_numpy(v), to_numpy(f), fl);
+          },
+          py::arg("u"), "Desaturate U1..U4: returns (achieved u = B f (4,), motor thrusts f (N,), flags).")
+      .def("max_thrust", &ControlAllocator::max_thrust, "Largest collective thrust with zero torques [N].")
+      .def(
+          "authority", [](const ControlAllocator& a, double hover) { return to_numpy(a.authority(hover)); },
+          py::arg("hover_thrust"),
+          "Roll, pitch, yaw torque [N m] each axis alone can add, both signs, at the hover thrust.")
+      .def("actuator_limits", &ControlAllocator::actuator_limits, py::arg("hover_thrust"), py::arg("tilt_max") = 1.0,
+           "ActuatorLimits from the layout: U1 in [0, max_thrust()], torque_max = authority(hover_thrust), enabled.");
+
   // ---- motor mixer ----
-  py::class_<MotorMixer>(m, "MotorMixer", "X-configuration motor mixing with per-motor limits and desaturation.")
+  py::class_<MotorMixer>(m, "MotorMixer",
+                         "The controllers' motor mixing: the paper's X (default) or MixerParams.layout, through "
+                         "ControlAllocator.")
       .def(py::init([](const MixerParams& p, double arm_length) {
              Issues all = prefixed(validate_rel(p), "mixer");
-             if (!(std::isfinite(arm_length) && arm_length > 0)) all.push_back({"arm_length", "(0, inf)", arm_length});
+             if (p.layout.count == 0 && !(std::isfinite(arm_length) && arm_length > 0))
+               all.push_back({"arm_length", "(0, inf)", arm_length});
              raise_if(all, "MotorMixer parameters");
              MotorMixer mm;
              mm.set_params(p, arm_length);
@@ -397,20 +449,25 @@ void bind_controllers(py::module_& m) {
            py::arg_v("params", MixerParams{}, "MixerParams()"), py::arg("arm_length") = 0.25)
       .def_property_readonly(
           "params", [](const MotorMixer& mm) { return mm.params(); }, "The parameters (a copy).")
+      .def_property_readonly("count", &MotorMixer::count, "Number of motors N.")
+      .def_property_readonly(
+          "allocator", [](const MotorMixer& mm) { return mm.allocator(); }, "The allocation in use (a copy).")
       .def(
           "to_thrusts", [](const MotorMixer& mm, const ArrayIn& u) { return to_numpy(mm.to_thrusts(vec_arg<4>(u, "u"))); },
-          py::arg("u"), "Motor thrusts (4,) [N] for U1..U4, without limits.")
+          py::arg("u"), "Motor thrusts (N,) [N] for U1..U4, without limits.")
       .def(
-          "to_inputs", [](const MotorMixer& mm, const ArrayIn& f) { return to_numpy(mm.to_inputs(vec_arg<4>(f, "f"))); },
-          py::arg("f"), "U1..U4 (4,) produced by motor thrusts f (4,).")
+          "to_inputs",
+          [thrusts_arg](const MotorMixer& mm, const ArrayIn& f) { return to_numpy(mm.to_inputs(thrusts_arg(f, mm.count()))); },
+          py::arg("f"), "U1..U4 (4,) produced by motor thrusts f (N,).")
       .def(
           "mix",
           [](const MotorMixer& mm, const ArrayIn& u) {
-            Vec4 v = vec_arg<4>(u, "u"), thrusts;
+            Vec4 v = vec_arg<4>(u, "u");
+            Thrusts thrusts;
             const std::uint32_t f = mm.mix(v, thrusts);
             return std::make_tuple(to_numpy(v), to_numpy(thrusts), f);
           },
-          py::arg("u"), "Desaturate U1..U4: returns (achievable u (4,), motor thrusts (4,), flags).");
+          py::arg("u"), "Desaturate U1..U4: returns (achievable u (4,), motor thrusts (N,), flags).");
 
   // ---- cascade ----
   py::class_<CascadeController>(m, "CascadeController",

@@ -1,5 +1,6 @@
 // bindings/bind_params.cpp - parameter structs: VehicleParams, AsmcParams, ArsmcAxisParams,
-// ArsmcParams, SmcParams, BsmcParams, TdParams, PrintedForms, AttitudeLaw, CascadeParams.
+// ArsmcParams, SmcParams, BsmcParams, TdParams, PrintedForms, AttitudeLaw, Rotor, Px4Rotor,
+// RotorLayout, MixerParams, CascadeParams.
 #include <pybind11/native_enum.h>
 
 #include "common.hpp"
@@ -176,14 +177,113 @@ void bind_params(py::module_& m) {
     b.finish();
   }
   {
+    StructBinder<Rotor> b(m, "Rotor",
+                          "One rotor (rotor_layout.hpp): body FLU position from the CoM, thrust axis, spin, "
+                          "coefficients, thrust limits and motor lag.");
+    b.field("position", [](Rotor& s) -> auto& { return s.position; }, "r_k [m], body FLU, from the CoM (finite)")
+        .field("axis", [](Rotor& s) -> auto& { return s.axis; }, "unit thrust direction, body FLU (default +z)")
+        .field("spin", [](Rotor& s) -> auto& { return s.spin; },
+               "+1 counter-clockwise seen from above (PX4 KM > 0), -1 clockwise")
+        .field("k_f", [](Rotor& s) -> auto& { return s.k_f; }, "thrust coefficient [N/(rad/s)^2] (> 0)")
+        .field("k_m", [](Rotor& s) -> auto& { return s.k_m; }, "drag-torque coefficient [N m/(rad/s)^2] (> 0)")
+        .field("f_min", [](Rotor& s) -> auto& { return s.f_min; }, "lowest thrust [N] (>= 0)")
+        .field("f_max", [](Rotor& s) -> auto& { return s.f_max; }, "highest thrust [N] (> f_min)")
+        .field("motor_tau", [](Rotor& s) -> auto& { return s.motor_tau; },
+               "rotor-speed time constant [s], in [0, 1] (the rigid-body plant's lag)");
+    b.cls().def("torque_ratio", &Rotor::torque_ratio, "k_m / k_f [m].");
+    b.finish();
+  }
+  {
+    StructBinder<Px4Rotor> b(m, "Px4Rotor",
+                             "One rotor as PX4's CA_ROTORn_* parameters give it (FRD body frame): PX, PY, PZ [m], "
+                             "AX, AY, AZ (thrust axis), CT [N] (thrust at full command), KM [m] (> 0 CCW).");
+    b.field("px", [](Px4Rotor& s) -> auto& { return s.px; }, "CA_ROTORn_PX [m] (forward)")
+        .field("py", [](Px4Rotor& s) -> auto& { return s.py; }, "CA_ROTORn_PY [m] (right)")
+        .field("pz", [](Px4Rotor& s) -> auto& { return s.pz; }, "CA_ROTORn_PZ [m] (down)")
+        .field("ax", [](Px4Rotor& s) -> auto& { return s.ax; }, "CA_ROTORn_AX")
+        .field("ay", [](Px4Rotor& s) -> auto& { return s.ay; }, "CA_ROTORn_AY")
+        .field("az", [](Px4Rotor& s) -> auto& { return s.az; }, "CA_ROTORn_AZ (default -1: up)")
+        .field("ct", [](Px4Rotor& s) -> auto& { return s.ct; }, "CA_ROTORn_CT [N]: thrust at full command")
+        .field("km", [](Px4Rotor& s) -> auto& { return s.km; }, "CA_ROTORn_KM [m]: > 0 counter-clockwise");
+    b.cls().def("to_rotor", &Px4Rotor::to_rotor, py::arg("k_f") = 1e-5, py::arg("motor_tau") = 0.02,
+                "The rotor in quavctl's FLU convention: position (PX, -PY, -PZ), axis (AX, -AY, -AZ) normalised, "
+                "f_max = CT, k_m = |KM| k_f, spin = sign(KM).");
+    b.finish();
+  }
+  {
+    StructBinder<RotorLayout> b(m, "RotorLayout",
+                                "A vehicle's rotors (4 to 8) and their effectiveness matrix B (4 x N): thrust along "
+                                "body +z and the torques about the CoM (rotor_layout.hpp). Named layouts follow PX4's "
+                                "numbering and spins (docs/allocation.md). No rotors: the owner's default (the paper's X).");
+    b.field("min_authority", [](RotorLayout& s) -> auto& { return s.min_authority; },
+            "required [max collective thrust N, roll, pitch, yaw torque at hover_thrust N m] (each >= 0)")
+        .field("hover_thrust", [](RotorLayout& s) -> auto& { return s.hover_thrust; },
+               "[N] where the torque authority is checked (needed when a torque minimum is set)");
+    b.extra_field("rotors");
+    b.cls().def_property(
+        "rotors",
+        [](const RotorLayout& l) { return std::vector<Rotor>(l.rotors, l.rotors + l.count); },
+        [](RotorLayout& l, const std::vector<Rotor>& rs) {
+          const int n = int(rs.size());
+          if (!(n == 0 || (n >= 4 && n <= quavctl::kMaxRotors)))
+            raise_if({{"rotors", "0 (the owner's default X) or [4, 8] rotors", double(n)}});
+          l.count = n;
+          for (int k = 0; k < n; ++k) l.rotors[k] = rs[std::size_t(k)];
+        },
+        "The rotors (a list of copies: assign the whole list to change it), motor 1 first.");
+    b.cls()
+        .def_property_readonly("count", [](const RotorLayout& l) { return l.count; }, "Number of rotors N.")
+        .def(
+            "effectiveness",
+            [](const RotorLayout& l) {
+              Eigen::MatrixXd B(4, l.count);
+              for (int k = 0; k < l.count; ++k) B.col(k) = l.column(k);
+              return to_numpy(B);
+            },
+            "B (4, N): row 0 the thrust along body +z, rows 1-3 the torques about the CoM, per newton of each rotor.")
+        .def("authority", &RotorLayout::authority, py::arg("hover_thrust"),
+             "[max collective thrust N, roll, pitch, yaw torque N m each axis alone can add, both signs, at "
+             "hover_thrust]; zeros when the layout is not of rank 4.")
+        .def("dependent_axes", &RotorLayout::dependent_axes,
+             "Bit j set when axis j (0 thrust, 1 roll, 2 pitch, 3 yaw) cannot be commanded independently.")
+        .def_static("paper_x", &RotorLayout::paper_x, py::arg("arm"), py::arg_v("like", Rotor{}, "Rotor()"),
+                    "The mixer's historical X (the default): PX4's Quad X positions, spins reversed.")
+        .def_static("quad_x", &RotorLayout::quad_x, py::arg("arm"), py::arg_v("like", Rotor{}, "Rotor()"),
+                    "PX4 Quad X: 1 front-right CCW, 2 rear-left CCW, 3 front-left CW, 4 rear-right CW.")
+        .def_static("quad_plus", &RotorLayout::quad_plus, py::arg("arm"), py::arg_v("like", Rotor{}, "Rotor()"),
+                    "PX4 Quad +: 1 right CCW, 2 left CCW, 3 front CW, 4 rear CW.")
+        .def_static("quad_rectangle", &RotorLayout::quad_rectangle, py::arg("lx"), py::arg("ly"),
+                    py::arg_v("like", Rotor{}, "Rotor()"),
+                    "lx (front-rear) by ly (left-right) [m] in Quad X numbering and spins (PX4 Quad Wide).")
+        .def_static("quad_h", &RotorLayout::quad_h, py::arg("lx"), py::arg("ly"), py::arg_v("like", Rotor{}, "Rotor()"),
+                    "PX4 Quad H: the rectangle with every spin reversed.")
+        .def_static("hexa_x", &RotorLayout::hexa_x, py::arg("arm"), py::arg_v("like", Rotor{}, "Rotor()"),
+                    "PX4 Hexa X: 1 at 90 deg CW, 2 -90 CCW, 3 -30 CW, 4 150 CCW, 5 30 CCW, 6 -150 CW.")
+        .def_static("octo_x", &RotorLayout::octo_x, py::arg("arm"), py::arg_v("like", Rotor{}, "Rotor()"),
+                    "PX4 Octo X: 22.5 CW, -157.5 CW, 67.5 CCW, 157.5 CCW, -22.5 CCW, -112.5 CCW, -67.5 CW, 112.5 CW.")
+        .def_static(
+            "from_px4",
+            [](const std::vector<Px4Rotor>& px, double k_f, double motor_tau) {
+              const int n = int(px.size());
+              if (n < 4 || n > quavctl::kMaxRotors) raise_if({{"rotors", "[4, 8]", double(n)}});
+              return RotorLayout::from_px4(px.data(), n, k_f, motor_tau);
+            },
+            py::arg("rotors"), py::arg("k_f") = 1e-5, py::arg("motor_tau") = 0.02,
+            "A layout from an airframe's CA_ROTOR0.. parameters (Px4Rotor list, motor 1 first).");
+    b.finish();
+  }
+  {
     StructBinder<MixerParams> b(m, "MixerParams",
-                                "X-configuration motor mixer with per-motor thrust limits (not in the paper; off by "
-                                "default).");
+                                "Motor mixing with per-motor thrust limits and desaturation (not in the paper; off by "
+                                "default): the paper's X of the model's arm with k_f, k_m, f_min, f_max, or `layout`.");
     b.field("enabled", [](MixerParams& s) -> auto& { return s.enabled; }, "mix and desaturate U1..U4")
-        .field("k_f", [](MixerParams& s) -> auto& { return s.k_f; }, "thrust coefficient [N/(rad/s)^2] (> 0)")
-        .field("k_m", [](MixerParams& s) -> auto& { return s.k_m; }, "drag-torque coefficient [N m/(rad/s)^2] (> 0)")
-        .field("f_min", [](MixerParams& s) -> auto& { return s.f_min; }, "per-motor thrust [N] (>= 0)")
-        .field("f_max", [](MixerParams& s) -> auto& { return s.f_max; }, "per-motor thrust [N] (> f_min)");
+        .field("k_f", [](MixerParams& s) -> auto& { return s.k_f; }, "thrust coefficient [N/(rad/s)^2] (> 0; the default X)")
+        .field("k_m", [](MixerParams& s) -> auto& { return s.k_m; },
+               "drag-torque coefficient [N m/(rad/s)^2] (> 0; the default X)")
+        .field("f_min", [](MixerParams& s) -> auto& { return s.f_min; }, "per-motor thrust [N] (>= 0; the default X)")
+        .field("f_max", [](MixerParams& s) -> auto& { return s.f_max; }, "per-motor thrust [N] (> f_min; the default X)")
+        .field("layout", [](MixerParams& s) -> auto& { return s.layout; },
+               "the rotors (by reference); no rotors: the paper's X of model.arm_length with the fields above");
     b.finish();
   }
   {

@@ -392,7 +392,13 @@ void bind_sim(py::module_& m) {
         .field("w_min", [](RigidBodyParams& s) -> auto& { return s.w_min; }, "lowest rotor speed [rad/s] (>= 0)")
         .field("w_max", [](RigidBodyParams& s) -> auto& { return s.w_max; }, "highest rotor speed [rad/s] (> w_min)")
         .field("drag", [](RigidBodyParams& s) -> auto& { return s.drag; },
-               "apply the vehicle's linear drag (trans_drag, rot_drag)");
+               "apply the vehicle's linear drag (trans_drag, rot_drag)")
+        .field("layout", [](RigidBodyParams& s) -> auto& { return s.layout; },
+               "the rotors flown (by reference); no rotors: the paper's X of plant.arm_length with k_f, k_m, "
+               "motor_tau, w_min, w_max above")
+        .field("inertia", [](RigidBodyParams& s) -> auto& { return s.inertia; },
+               "full body-frame inertia tensor (3, 3) [kg m^2], symmetric positive definite; zero: "
+               "diag(plant.inertia)");
     b.cls().def("max_rotor_thrust", &RigidBodyParams::max_rotor_thrust, "k_f w_max^2 [N], per rotor.");
     b.finish();
   }

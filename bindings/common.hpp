@@ -50,6 +50,11 @@ using TdParams = quavctl::TdParams<double>;
 using PrintedForms = quavctl::PrintedForms;
 using ActuatorLimits = quavctl::ActuatorLimits<double>;
 using MixerParams = quavctl::MixerParams<double>;
+using Rotor = quavctl::Rotor<double>;
+using Px4Rotor = quavctl::Px4Rotor<double>;
+using RotorLayout = quavctl::RotorLayout<double>;
+using ControlAllocator = quavctl::ControlAllocator<double>;
+using Thrusts = quavctl::RotorVector<double>;
 using CascadeParams = quavctl::CascadeParams<double>;
 using Reference = quavctl::Reference<double>;
 using SineSeries = quavctl::sim::SineSeries<double>;
@@ -152,6 +157,8 @@ inline Issues validate_rel(const BsmcParams& s) { return issues_of(s.validate(""
 inline Issues validate_rel(const TdParams& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const ActuatorLimits& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const MixerParams& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const Rotor& s) { return issues_of(s.validate("")); }
+inline Issues validate_rel(const RotorLayout& s) { return issues_of(s.validate(""), "layout"); }
 inline Issues validate_rel(const CascadeParams& s) { return issues_of(s.validate()); }
 inline Issues validate_rel(const SineSeries& s) { return issues_of(s.validate("")); }
 inline Issues validate_rel(const Trajectory& s) { return issues_of(s.validate("")); }
@@ -265,6 +272,11 @@ template <class T>
 struct is_eigen_vector : std::false_type {};
 template <int N>
 struct is_eigen_vector<Eigen::Matrix<double, N, 1>> : std::true_type {};
+/// A vector of fixed capacity and run-time size (quavctl::RotorVector: per-rotor values).
+template <class T>
+struct is_bounded_vector : std::false_type {};
+template <int MaxN>
+struct is_bounded_vector<Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, MaxN, 1>> : std::true_type {};
 template <class T>
 struct is_eigen_matrix : std::false_type {};
 template <int R, int C>
@@ -273,7 +285,8 @@ struct is_eigen_matrix<Eigen::Matrix<double, R, C>> : std::bool_constant<(C > 1)
 template <class M>
 bool all_finite_value(const M& v) {
   if constexpr (std::is_floating_point_v<M>) return std::isfinite(v);
-  else if constexpr (is_eigen_vector<M>::value || is_eigen_matrix<M>::value) return v.allFinite();
+  else if constexpr (is_eigen_vector<M>::value || is_eigen_matrix<M>::value || is_bounded_vector<M>::value)
+    return v.allFinite();
   else return true;
 }
 
@@ -383,7 +396,7 @@ class StructBinder {
     const std::string nm = name;
     names_.push_back(nm);
     py::cpp_function getter;
-    if constexpr (is_eigen_vector<M>::value || is_eigen_matrix<M>::value) {
+    if constexpr (is_eigen_vector<M>::value || is_eigen_matrix<M>::value || is_bounded_vector<M>::value) {
       getter = py::cpp_function([get](S& s) { return to_numpy(get(s), true); });
     } else if constexpr (std::is_class_v<M>) {
       getter = py::cpp_function([get](S& s) -> M& { return get(s); }, py::return_value_policy::reference_internal);
@@ -403,6 +416,19 @@ class StructBinder {
           },
           py::is_method(cls_), py::arg("value"));
       (*unchecked_)[nm] = [get, nm](S& s, const py::handle& v) { get(s) = vec_value<N>(v, nm); };
+    } else if constexpr (is_bounded_vector<M>::value) {
+      auto conv = [nm](const py::handle& h) {
+        const auto a = py::array_t<double, py::array::forcecast>::ensure(h);
+        if (!a || a.ndim() != 1 || a.shape(0) > M::MaxRowsAtCompileTime)
+          throw py::value_error(nm + ": expected a 1-D array of at most " + std::to_string(M::MaxRowsAtCompileTime) +
+                                " values");
+        M out(a.shape(0));
+        for (py::ssize_t i = 0; i < a.shape(0); ++i) out[i] = a.at(i);
+        return out;
+      };
+      setter = py::cpp_function([get, nm, conv](S& s, const py::object& v) { assign_checked<S, M>(s, get, nm, conv(v)); },
+                                py::is_method(cls_), py::arg("value"));
+      (*unchecked_)[nm] = [get, conv](S& s, const py::handle& v) { get(s) = conv(v); };
     } else {
       setter = py::cpp_function([get, nm](S& s, const M& v) { assign_checked<S, M>(s, get, nm, v); },
                                 py::is_method(cls_), py::arg("value"));

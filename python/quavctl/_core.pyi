@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Reference', 'RigidBodyParams', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'run_attitude_axis', 'simulate', 'write_csv']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControlAllocator', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Px4Rotor', 'Reference', 'RigidBodyParams', 'Rotor', 'RotorLayout', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'run_attitude_axis', 'simulate', 'write_csv']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -836,12 +836,327 @@ class ActuatorLimits:
     @u1_min.setter
     def u1_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-class MixerParams:
+class Rotor:
     """
-    X-configuration motor mixer with per-motor thrust limits (not in the paper; off by default).
+    One rotor (rotor_layout.hpp): body FLU position from the CoM, thrust axis, spin, coefficients, thrust limits and motor lag.
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('enabled', 'k_f', 'k_m', 'f_min', 'f_max')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('position', 'axis', 'spin', 'k_f', 'k_m', 'f_min', 'f_max', 'motor_tau')
+    def __copy__(self) -> Rotor:
+        ...
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> Rotor:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict[str, typing.Any]:
+        ...
+    def __init__(self, *, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., axis: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., spin: typing.SupportsInt | typing.SupportsIndex = ..., k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., f_min: typing.SupportsFloat | typing.SupportsIndex = ..., f_max: typing.SupportsFloat | typing.SupportsIndex = ..., motor_tau: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> Rotor:
+        """
+        A deep copy.
+        """
+    def torque_ratio(self) -> float:
+        """
+        k_m / k_f [m].
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def axis(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        unit thrust direction, body FLU (default +z)
+        """
+    @axis.setter
+    def axis(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def f_max(self) -> float:
+        """
+        highest thrust [N] (> f_min)
+        """
+    @f_max.setter
+    def f_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def f_min(self) -> float:
+        """
+        lowest thrust [N] (>= 0)
+        """
+    @f_min.setter
+    def f_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_f(self) -> float:
+        """
+        thrust coefficient [N/(rad/s)^2] (> 0)
+        """
+    @k_f.setter
+    def k_f(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_m(self) -> float:
+        """
+        drag-torque coefficient [N m/(rad/s)^2] (> 0)
+        """
+    @k_m.setter
+    def k_m(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def motor_tau(self) -> float:
+        """
+        rotor-speed time constant [s], in [0, 1] (the rigid-body plant's lag)
+        """
+    @motor_tau.setter
+    def motor_tau(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        r_k [m], body FLU, from the CoM (finite)
+        """
+    @position.setter
+    def position(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def spin(self) -> int:
+        """
+        +1 counter-clockwise seen from above (PX4 KM > 0), -1 clockwise
+        """
+    @spin.setter
+    def spin(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class Px4Rotor:
+    """
+    One rotor as PX4's CA_ROTORn_* parameters give it (FRD body frame): PX, PY, PZ [m], AX, AY, AZ (thrust axis), CT [N] (thrust at full command), KM [m] (> 0 CCW).
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('px', 'py', 'pz', 'ax', 'ay', 'az', 'ct', 'km')
+    def __copy__(self) -> Px4Rotor:
+        ...
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> Px4Rotor:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict[str, typing.Any]:
+        ...
+    def __init__(self, *, px: typing.SupportsFloat | typing.SupportsIndex = ..., py: typing.SupportsFloat | typing.SupportsIndex = ..., pz: typing.SupportsFloat | typing.SupportsIndex = ..., ax: typing.SupportsFloat | typing.SupportsIndex = ..., ay: typing.SupportsFloat | typing.SupportsIndex = ..., az: typing.SupportsFloat | typing.SupportsIndex = ..., ct: typing.SupportsFloat | typing.SupportsIndex = ..., km: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> Px4Rotor:
+        """
+        A deep copy.
+        """
+    def to_rotor(self, k_f: typing.SupportsFloat | typing.SupportsIndex = 1e-05, motor_tau: typing.SupportsFloat | typing.SupportsIndex = 0.02) -> Rotor:
+        """
+        The rotor in quavctl's FLU convention: position (PX, -PY, -PZ), axis (AX, -AY, -AZ) normalised, f_max = CT, k_m = |KM| k_f, spin = sign(KM).
+        """
+    @property
+    def ax(self) -> float:
+        """
+        CA_ROTORn_AX
+        """
+    @ax.setter
+    def ax(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ay(self) -> float:
+        """
+        CA_ROTORn_AY
+        """
+    @ay.setter
+    def ay(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def az(self) -> float:
+        """
+        CA_ROTORn_AZ (default -1: up)
+        """
+    @az.setter
+    def az(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ct(self) -> float:
+        """
+        CA_ROTORn_CT [N]: thrust at full command
+        """
+    @ct.setter
+    def ct(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def km(self) -> float:
+        """
+        CA_ROTORn_KM [m]: > 0 counter-clockwise
+        """
+    @km.setter
+    def km(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def px(self) -> float:
+        """
+        CA_ROTORn_PX [m] (forward)
+        """
+    @px.setter
+    def px(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def py(self) -> float:
+        """
+        CA_ROTORn_PY [m] (right)
+        """
+    @py.setter
+    def py(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pz(self) -> float:
+        """
+        CA_ROTORn_PZ [m] (down)
+        """
+    @pz.setter
+    def pz(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class RotorLayout:
+    """
+    A vehicle's rotors (4 to 8) and their effectiveness matrix B (4 x N): thrust along body +z and the torques about the CoM (rotor_layout.hpp). Named layouts follow PX4's numbering and spins (docs/allocation.md). No rotors: the owner's default (the paper's X).
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('min_authority', 'hover_thrust', 'rotors')
+    @staticmethod
+    def from_px4(rotors: collections.abc.Sequence[Px4Rotor], k_f: typing.SupportsFloat | typing.SupportsIndex = 1e-05, motor_tau: typing.SupportsFloat | typing.SupportsIndex = 0.02) -> RotorLayout:
+        """
+        A layout from an airframe's CA_ROTOR0.. parameters (Px4Rotor list, motor 1 first).
+        """
+    @staticmethod
+    def hexa_x(arm: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        PX4 Hexa X: 1 at 90 deg CW, 2 -90 CCW, 3 -30 CW, 4 150 CCW, 5 30 CCW, 6 -150 CW.
+        """
+    @staticmethod
+    def octo_x(arm: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        PX4 Octo X: 22.5 CW, -157.5 CW, 67.5 CCW, 157.5 CCW, -22.5 CCW, -112.5 CCW, -67.5 CW, 112.5 CW.
+        """
+    @staticmethod
+    def paper_x(arm: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        The mixer's historical X (the default): PX4's Quad X positions, spins reversed.
+        """
+    @staticmethod
+    def quad_h(lx: typing.SupportsFloat | typing.SupportsIndex, ly: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        PX4 Quad H: the rectangle with every spin reversed.
+        """
+    @staticmethod
+    def quad_plus(arm: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        PX4 Quad +: 1 right CCW, 2 left CCW, 3 front CW, 4 rear CW.
+        """
+    @staticmethod
+    def quad_rectangle(lx: typing.SupportsFloat | typing.SupportsIndex, ly: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        lx (front-rear) by ly (left-right) [m] in Quad X numbering and spins (PX4 Quad Wide).
+        """
+    @staticmethod
+    def quad_x(arm: typing.SupportsFloat | typing.SupportsIndex, like: Rotor = Rotor()) -> RotorLayout:
+        """
+        PX4 Quad X: 1 front-right CCW, 2 rear-left CCW, 3 front-left CW, 4 rear-right CW.
+        """
+    def __copy__(self) -> RotorLayout:
+        ...
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> RotorLayout:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict[str, typing.Any]:
+        ...
+    def __init__(self, *, min_authority: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., hover_thrust: typing.SupportsFloat | typing.SupportsIndex = ..., rotors: collections.abc.Sequence[Rotor] = ...) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def authority(self, hover_thrust: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        [max collective thrust N, roll, pitch, yaw torque N m each axis alone can add, both signs, at hover_thrust]; zeros when the layout is not of rank 4.
+        """
+    def copy(self) -> RotorLayout:
+        """
+        A deep copy.
+        """
+    def dependent_axes(self) -> int:
+        """
+        Bit j set when axis j (0 thrust, 1 roll, 2 pitch, 3 yaw) cannot be commanded independently.
+        """
+    def effectiveness(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        B (4, N): row 0 the thrust along body +z, rows 1-3 the torques about the CoM, per newton of each rotor.
+        """
+    def validate(self) -> list[str]:
+        """
+        Every violated constraint as "<field> = <value> is outside the allowed range <range>" (empty when valid).
+        """
+    @property
+    def count(self) -> int:
+        """
+        Number of rotors N.
+        """
+    @property
+    def hover_thrust(self) -> float:
+        """
+        [N] where the torque authority is checked (needed when a torque minimum is set)
+        """
+    @hover_thrust.setter
+    def hover_thrust(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_authority(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        required [max collective thrust N, roll, pitch, yaw torque at hover_thrust N m] (each >= 0)
+        """
+    @min_authority.setter
+    def min_authority(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        ...
+    @property
+    def rotors(self) -> list[Rotor]:
+        """
+        The rotors (a list of copies: assign the whole list to change it), motor 1 first.
+        """
+    @rotors.setter
+    def rotors(self, arg1: collections.abc.Sequence[Rotor]) -> None:
+        ...
+class MixerParams:
+    """
+    Motor mixing with per-motor thrust limits and desaturation (not in the paper; off by default): the paper's X of the model's arm with k_f, k_m, f_min, f_max, or `layout`.
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('enabled', 'k_f', 'k_m', 'f_min', 'f_max', 'layout')
     def __copy__(self) -> MixerParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> MixerParams:
@@ -850,7 +1165,7 @@ class MixerParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, enabled: bool = ..., k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., f_min: typing.SupportsFloat | typing.SupportsIndex = ..., f_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+    def __init__(self, *, enabled: bool = ..., k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., f_min: typing.SupportsFloat | typing.SupportsIndex = ..., f_max: typing.SupportsFloat | typing.SupportsIndex = ..., layout: RotorLayout = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -881,7 +1196,7 @@ class MixerParams:
     @property
     def f_max(self) -> float:
         """
-        per-motor thrust [N] (> f_min)
+        per-motor thrust [N] (> f_min; the default X)
         """
     @f_max.setter
     def f_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -889,7 +1204,7 @@ class MixerParams:
     @property
     def f_min(self) -> float:
         """
-        per-motor thrust [N] (>= 0)
+        per-motor thrust [N] (>= 0; the default X)
         """
     @f_min.setter
     def f_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -897,7 +1212,7 @@ class MixerParams:
     @property
     def k_f(self) -> float:
         """
-        thrust coefficient [N/(rad/s)^2] (> 0)
+        thrust coefficient [N/(rad/s)^2] (> 0; the default X)
         """
     @k_f.setter
     def k_f(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -905,10 +1220,18 @@ class MixerParams:
     @property
     def k_m(self) -> float:
         """
-        drag-torque coefficient [N m/(rad/s)^2] (> 0)
+        drag-torque coefficient [N m/(rad/s)^2] (> 0; the default X)
         """
     @k_m.setter
     def k_m(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def layout(self) -> RotorLayout:
+        """
+        the rotors (by reference); no rotors: the paper's X of model.arm_length with the fields above
+        """
+    @layout.setter
+    def layout(self, value: RotorLayout) -> None:
         ...
 class CascadeParams:
     """
@@ -1407,7 +1730,7 @@ class CascadeOutput:
     @property
     def motor_thrust(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        per-motor thrusts [N] when the mixer is enabled (else zero)
+        per-motor thrusts (N,) [N] when the mixer is enabled (else zero)
         """
     @property
     def position(self) -> AsmcOutput:
@@ -1667,23 +1990,76 @@ class AttitudeBsmc:
         """
         The gains (a copy).
         """
+class ControlAllocator:
+    """
+    U1..U4 to N motor thrusts for a rotor layout: the pseudo-inverse of B and desaturation in PX4's airmode-off order (control_allocator.hpp).
+    """
+    def __init__(self, layout: RotorLayout) -> None:
+        ...
+    def actuator_limits(self, hover_thrust: typing.SupportsFloat | typing.SupportsIndex, tilt_max: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> ActuatorLimits:
+        """
+        ActuatorLimits from the layout: U1 in [0, max_thrust()], torque_max = authority(hover_thrust), enabled.
+        """
+    def allocate(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], int]:
+        """
+        Desaturate U1..U4: returns (achieved u = B f (4,), motor thrusts f (N,), flags).
+        """
+    def authority(self, hover_thrust: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Roll, pitch, yaw torque [N m] each axis alone can add, both signs, at the hover thrust.
+        """
+    def effectiveness(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        B (4, N): U = B f.
+        """
+    def max_thrust(self) -> float:
+        """
+        Largest collective thrust with zero torques [N].
+        """
+    def pseudo_inverse(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        P = B^T (B B^T)^-1 (N, 4): f = P U without limits.
+        """
+    def to_inputs(self, f: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        U1..U4 (4,) produced by motor thrusts f (N,).
+        """
+    def to_thrusts(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Motor thrusts (N,) [N] for U1..U4, without limits.
+        """
+    @property
+    def count(self) -> int:
+        """
+        Number of motors N.
+        """
 class MotorMixer:
     """
-    X-configuration motor mixing with per-motor limits and desaturation.
+    The controllers' motor mixing: the paper's X (default) or MixerParams.layout, through ControlAllocator.
     """
     def __init__(self, params: MixerParams = MixerParams(), arm_length: typing.SupportsFloat | typing.SupportsIndex = 0.25) -> None:
         ...
     def mix(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], int]:
         """
-        Desaturate U1..U4: returns (achievable u (4,), motor thrusts (4,), flags).
+        Desaturate U1..U4: returns (achievable u (4,), motor thrusts (N,), flags).
         """
     def to_inputs(self, f: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
         """
-        U1..U4 (4,) produced by motor thrusts f (4,).
+        U1..U4 (4,) produced by motor thrusts f (N,).
         """
     def to_thrusts(self, u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Motor thrusts (4,) [N] for U1..U4, without limits.
+        Motor thrusts (N,) [N] for U1..U4, without limits.
+        """
+    @property
+    def allocator(self) -> ControlAllocator:
+        """
+        The allocation in use (a copy).
+        """
+    @property
+    def count(self) -> int:
+        """
+        Number of motors N.
         """
     @property
     def params(self) -> MixerParams:
@@ -2878,7 +3254,7 @@ class RigidBodyParams:
     Rotors of the rigid-body plant (sim/rigid_body.hpp); the body is SimConfig.plant. Defaults: thrust-to-weight 2 for the 2 kg vehicle, motor_tau 20 ms.
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('k_f', 'k_m', 'motor_tau', 'w_min', 'w_max', 'drag')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('k_f', 'k_m', 'motor_tau', 'w_min', 'w_max', 'drag', 'layout', 'inertia')
     def __copy__(self) -> RigidBodyParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> RigidBodyParams:
@@ -2887,7 +3263,7 @@ class RigidBodyParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., motor_tau: typing.SupportsFloat | typing.SupportsIndex = ..., w_min: typing.SupportsFloat | typing.SupportsIndex = ..., w_max: typing.SupportsFloat | typing.SupportsIndex = ..., drag: bool = ...) -> None:
+    def __init__(self, *, k_f: typing.SupportsFloat | typing.SupportsIndex = ..., k_m: typing.SupportsFloat | typing.SupportsIndex = ..., motor_tau: typing.SupportsFloat | typing.SupportsIndex = ..., w_min: typing.SupportsFloat | typing.SupportsIndex = ..., w_max: typing.SupportsFloat | typing.SupportsIndex = ..., drag: bool = ..., layout: RotorLayout = ..., inertia: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, '[3, 3]'] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -2920,6 +3296,14 @@ class RigidBodyParams:
     def drag(self, value: bool) -> None:
         ...
     @property
+    def inertia(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        full body-frame inertia tensor (3, 3) [kg m^2], symmetric positive definite; zero: diag(plant.inertia)
+        """
+    @inertia.setter
+    def inertia(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 3]"]) -> None:
+        ...
+    @property
     def k_f(self) -> float:
         """
         rotor thrust coefficient [N/(rad/s)^2] (> 0)
@@ -2934,6 +3318,14 @@ class RigidBodyParams:
         """
     @k_m.setter
     def k_m(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def layout(self) -> RotorLayout:
+        """
+        the rotors flown (by reference); no rotors: the paper's X of plant.arm_length with k_f, k_m, motor_tau, w_min, w_max above
+        """
+    @layout.setter
+    def layout(self, value: RotorLayout) -> None:
         ...
     @property
     def motor_tau(self) -> float:

@@ -80,10 +80,11 @@ TEST(SimRotorLayouts, RectangularQuadFliesCase1) {
 }
 
 // GIVEN a hexa X (arm 0.3 m, 6.5 N per rotor, 20 ms lag) carrying 2.3 kg on the rigid body,
-// 0.3 m off the origin, and the cascade (Table 2 gains, m_hat0 = 2 kg) with its mixer on the
-// same layout
-// WHEN it flies to the origin and holds it for 10 s, controller and plant at 1 kHz
-// THEN it holds position after 5 s, and the six motors share the weight equally at the end.
+// at rest at the origin, and the cascade (Table 2 gains, m_hat0 = 2 kg) with its mixer on
+// the same layout
+// WHEN it holds the origin for 10 s, controller and plant at 1 kHz
+// THEN it sags by the payload and climbs back (Table 2's slow position loop), stays on
+// the vertical, and the six motors share the weight equally.
 TEST(SimRotorLayouts, HexaHoversThroughTheCascadeAllocator) {
   Rotor<double> like;
   like.f_max = 6.5;
@@ -102,9 +103,6 @@ TEST(SimRotorLayouts, HexaHoversThroughTheCascadeAllocator) {
   ASSERT_TRUE(ctl.set_params(cp).ok());
   const double mass = 2.3;
   RigidBody<double>::State x = RigidBody<double>::State::Zero();
-  x[idx::x] = 0.3;
-  x[idx::y] = -0.3;
-  x[idx::z] = -0.3;
   body.reset(x, mass);
   Reference<double> ref;
   const double dt = 1e-3;
@@ -112,7 +110,7 @@ TEST(SimRotorLayouts, HexaHoversThroughTheCascadeAllocator) {
     m = mass;
     d.setZero();
   };
-  double worst = 0;
+  double worst = 0, lateral = 0;
   std::uint32_t sat_late = 0;
   const CascadeOutput<double>* o = nullptr;
   for (int k = 0; k < 10000; ++k) {
@@ -121,15 +119,17 @@ TEST(SimRotorLayouts, HexaHoversThroughTheCascadeAllocator) {
     body.step(o->u, k * dt, dt, env);
     if (k >= 5000) {
       worst = std::max(worst, body.body().head<3>().cwiseAbs().maxCoeff());
+      lateral = std::max(lateral, body.body().head<2>().cwiseAbs().maxCoeff());
       sat_late |= o->flags & flag::kMotorSat;
     }
   }
   ::testing::Test::RecordProperty("hexa_hover", std::to_string(worst));
-  // measured: WORST m after 5 s
-  EXPECT_LT(worst, 1.0);
+  // measured: 0.0713 m of sag left at 5 s (0.099 m at 1 s), none sideways; 3.7565 N per motor
+  EXPECT_LT(worst, 0.075);
+  EXPECT_LT(lateral, 1e-6);
   EXPECT_EQ(sat_late, 0u);
   ASSERT_EQ(o->motor_thrust.size(), 6);
-  for (int k = 0; k < 6; ++k) EXPECT_NEAR(o->motor_thrust[k], mass * vp.gravity / 6, 0.02) << k;
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(o->motor_thrust[k], mass * vp.gravity / 6, 1e-3) << k;
 }
 
 // GIVEN the rigid body with a full inertia tensor (products of inertia, positive definite)
