@@ -72,13 +72,14 @@ struct Rotor {
 
   T torque_ratio() const noexcept { return k_m / k_f; }
 
-  /// Append the violated constraints to r: names "<owner>.<list>[index].<field>" (an element
-  /// of a layout: list "layout.rotors"), or "<owner>.<field>" when index < 0.
+  /// The rotor's own report, names "<owner>.<field>".
   ValidationReport validate(const char* owner = "rotor") const noexcept {
     ValidationReport r;
     validate_into(r, owner);
     return r;
   }
+  /// Append the violated constraints to r: names "<owner>.<list>[index].<field>" (an element
+  /// of a layout: list "layout.rotors"), or "<owner>.<field>" when index < 0.
   void validate_into(ValidationReport& r, const char* owner = "rotor", int index = -1,
                      const char* list = "layout.rotors") const noexcept {
     auto bad = [&](const char* field, const char* range, double v) {
