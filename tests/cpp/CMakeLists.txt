@@ -62,10 +62,13 @@ set(quavctl_components_tests
     test_attitude_arsmc
     test_attitude_smc
     test_attitude_bsmc
-    test_cascade)
+    test_cascade
+    test_rotor_layout
+    test_control_allocator)
 set(quavctl_sim_tests
     test_simulator
     test_sim_rigid_body
+    test_sim_rotor_layouts
     test_batch
     test_golden_replay)
 set(quavctl_own_executable test_no_alloc test_compile_noexcept test_flight_build)
