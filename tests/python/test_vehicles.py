@@ -245,3 +245,57 @@ def test_a_bad_rotor_description_names_the_key(text: str, field: str, words: str
     with pytest.raises(ScenarioError) as ei:
         loads_scenario(text)
     assert ei.value.field == field and words in str(ei.value), str(ei.value)
+
+
+def _layout_of(text: str) -> object:
+    cfg = to_sim_config(loads_scenario(text + "\n[plant]\nmodel = 'rigid_body'\n"), "asmc-arsmc")
+    return cfg.rigid_body.layout
+
+
+def test_the_described_rotors_reach_the_plant_and_the_mixer() -> None:
+    # GIVEN a hexa of 2 kg: THEN the rigid body flies six rotors of thrust-to-weight 2 (2 m g / 6 each)
+    lay = _layout_of("[vehicle]\nframe = 'hexa_x'\n[vehicle.rotor]\nmotor_tau = 0.03\n")
+    assert lay.count == 6
+    assert [r.f_max for r in lay.rotors] == pytest.approx([2 * 2.0 * 9.8 / 6] * 6)
+    assert all(r.motor_tau == 0.03 for r in lay.rotors)
+    # [plant] motor_tau is every rotor's lag (the studies draw it)
+    cfg = to_sim_config(loads_scenario("[vehicle]\nframe = 'hexa_x'\n[plant]\nmodel = 'rigid_body'\n"
+                                       "motor_tau = 0.01\n"), "asmc-arsmc")
+    assert all(r.motor_tau == 0.01 for r in cfg.rigid_body.layout.rotors)
+    # the controller's mixer allocates to the rotors of the controller's vehicle
+    cfg = to_sim_config(loads_scenario("[vehicle]\nframe = 'hexa_x'\n[controller.mixer]\nenabled = true\n"),
+                        "asmc-arsmc")
+    assert cfg.controller.mixer.layout.count == 6
+    # rotor constants in [plant] are refused when [vehicle] describes its rotors
+    with pytest.raises(ScenarioError) as ei:
+        to_sim_config(loads_scenario("[vehicle]\nframe = 'hexa_x'\n[plant]\nmodel = 'rigid_body'\nk_f = 2e-5\n"),
+                      "asmc-arsmc")
+    assert ei.value.field == "plant.k_f"
+
+
+def test_px4_parameters_copied_over_give_the_named_quad_x() -> None:
+    # GIVEN PX4's Quad X CA_ROTORn_* (FRD, KM > 0 counter-clockwise) for arm 0.25 m
+    a = 0.25 / math.sqrt(2)
+    px4 = [(a, a, 0.05), (-a, -a, 0.05), (a, -a, -0.05), (-a, a, -0.05)]  # 1 FR ccw, 2 RL ccw, 3 FL cw, 4 RR cw
+    text = "[vehicle]\n[vehicle.rotor]\nk_m = 5e-7\n" + "".join(
+        f"[[vehicle.px4_rotors]]\npx = {x}\npy = {y}\nkm = {km}\nct = 9.8\n" for x, y, km in px4)
+    lay = _layout_of(text)
+    named = quavctl.RotorLayout.quad_x(0.25, quavctl.Rotor(k_f=1e-5, k_m=5e-7, f_max=9.8))
+    assert np.allclose(lay.effectiveness(), named.effectiveness(), atol=1e-12)
+
+
+RECT_CASE1_ERR_M = 1.0  # measured below; set near it
+
+
+def test_a_rectangular_quad_flies_case_1_on_the_rigid_body() -> None:
+    # GIVEN a 2 kg quad whose rotors form a 0.40 x 0.28 m rectangle, 20 ms lag, the realistic limits
+    sc = apply_preset(builtin_scenario(1), "paper-vehicle-tuned.toml")
+    sc = overlay_scenario(sc, {"vehicle": {"frame": "quad_rectangle", "frame_size": [0.40, 0.28]},
+                               "plant": {"model": "rigid_body", "motor_tau": 0.02},
+                               "controller": {"mixer": {"enabled": True}},
+                               "sim": {"duration": 15.0, "dt": 2e-4, "control_every": 5, "record_interval": 0.01}})
+    s = quavctl.simulate_batch([to_sim_config(sc, "asmc-arsmc")], threads=1,
+                               summary=quavctl.SummaryParams(settle_s=5.0))
+    assert not bool(s["diverged"][0])
+    err = float(s["max_err_norm_after_settle"][0])
+    assert err < RECT_CASE1_ERR_M, err
