@@ -76,7 +76,7 @@ struct CascadeParams {
   ActuatorLimits<T> actuator{}; ///< thrust, torque and tilt limits (off by default)
   MixerParams<T> mixer{};       ///< motor mixing with per-motor limits (off by default)
   T windup_scale = T(0);        ///< adaptation rate factor while saturated, in [0, 1] (0 freezes)
-  T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt is a fault (kBadDt)
+  T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt, or one above td.eps / 4 (td_dt_max), is a fault (kBadDt)
 
   /// Append the violated constraints to r; names are relative to CascadeParams
   /// ("asmc.c1", "uz_min"), under `prefix` when it is not empty ("controller.asmc.c1").
@@ -184,7 +184,7 @@ class CascadeController {
     pending_ = false;
     CascadeOutput<T>& out = out_;
     std::uint32_t in_flags = input_faults(x, ref, dt);  // the one input check of the step
-    if (!(dt <= p_.dt_max)) in_flags |= flag::kBadDt;
+    if (!(dt <= p_.dt_max && dt <= td_dt_max(p_.td.eps))) in_flags |= flag::kBadDt;  // and the TD's bound
     if (in_flags) {
       reset_in_place(out);
       out.flags = in_flags;

@@ -20,6 +20,16 @@
 // Table 2's gains rate-sensitive and non-monotonic (case 1: 0.48 m at 500 Hz, 0.20 m
 // at 250 Hz). The step mean is the acceleration consistent with the x2 samples the
 // loop tracks; x1 and x2 are unchanged. At dt = 1e-4 s both readings agree.
+// Step bound: dt <= td_dt_max(eps) = eps / 4 (kTdStepRatioMax); the cascade rejects a longer
+// step as it rejects one above its dt_max (kBadDt), and the simulator a longer control period
+// at configure(). Why: in z1 = x1 - v, z2 = eps x2, z3 = eps^2 x3,
+// tau = t / eps the RK4 step depends on h = dt / eps alone, and eq. (5) is homogeneous
+// (weights 9/5, 7/5, 1, degree -2/5), so from any start and for any h the discrete TD settles
+// on the same cycle, never diverging but growing fast with h: |z1| = 0.24 h^4.5,
+// |z2| = 0.16 h^3.5, |z3| = 0.99 h^2.5, the step mean 0.11 h^2.5 (measured, float and double,
+// tests/cpp/test_tracking_differentiator.cpp, NoAcceptedStepDestabilisesIt). At h = 1/4 the
+// cycle is 4.7e-4 in x1 (units of v: rad, m); at h = 0.75 (dt 30 ms, eps 40 ms) it is 0.065
+// with x3 at +-300 rad/s^2, and at 1.25 (dt 50 ms) 0.65: the loop then tracks the cycle.
 // Cost: the constants (2^(3/5) 4, eps^3 and the z3 scale) are folded when the
 // parameters are set. next() computes the step without committing it, so a caller can
 // check the result before keeping it (commit()).
@@ -34,6 +44,15 @@
 #include "quavctl/validation.hpp"
 
 namespace quavctl {
+
+/// The largest dt / eps a TD step accepts (header comment: the cycle it leaves).
+constexpr double kTdStepRatioMax = 0.25;
+
+/// The longest step of a TD with time scale eps: eps / 4.
+template <class T>
+inline T td_dt_max(T eps) noexcept {
+  return T(kTdStepRatioMax) * eps;
+}
 
 template <class T>
 struct TdParams {

@@ -182,6 +182,10 @@ TYPED_TEST(CascadeTest, FaultsGiveSafeOutputAndLeaveStateUntouched) {
     expect_safe(this->c.step(x, rb, dt), flag::kNonFiniteReference);
   }
   for (T bad : {T(0), T(-dt), nan<T>(), quavctl_test::inf<T>()}) expect_safe(this->c.step(x, ref, bad), flag::kBadDt);
+  // within dt_max (0.1 s) but above the TD's bound td.eps / 4 = 10 ms (tracking_differentiator.hpp):
+  // 30 ms and 50 ms are where the TD cycled at +-300 rad/s^2 and the cascade sent 33.8 N m
+  const T td_bound = td_dt_max(CascadeParams<T>().td.eps);
+  for (T bad : {std::nextafter(td_bound, T(1)), T(0.03), T(0.05)}) expect_safe(this->c.step(x, ref, bad), flag::kBadDt);
   {  // all three at once
     auto xb = x;
     xb[0] = nan<T>();

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <string>
+#include <type_traits>
 
 #include "test_common.hpp"
 
@@ -226,4 +229,92 @@ TYPED_TEST(TdTest, InvalidEpsRejected) {
   ok.eps = T(0.02);
   EXPECT_TRUE(td.set_params(ok).ok());
   EXPECT_EQ(td.params().eps, T(0.02));
+}
+
+namespace {
+/// The largest |x1 - v|, eps |x2|, eps^2 |x3| and eps^2 |mean_accel()| over the last third of
+/// 300 eps of a TD at rest at v0 whose input steps to v (the cycle it settles on, scaled).
+struct TdCycle {
+  double z1 = 0, z2 = 0, z3 = 0, mean = 0;
+  bool finite = true;
+};
+template <class T>
+TdCycle settled_cycle(T eps, T dt, T v0, T v) {
+  TrackingDifferentiator<T> td;
+  TdParams<T> p;
+  p.eps = eps;
+  EXPECT_TRUE(td.set_params(p).ok());
+  td.reset(v0);
+  const int n = int(300.0 * double(eps) / double(dt));
+  const double e = double(eps);
+  TdCycle c;
+  for (int k = 0; k < n; ++k) {
+    td.step(v, dt);
+    c.finite = c.finite && all_finite(td.state());
+    if (3 * k < 2 * n) continue;
+    c.z1 = std::max(c.z1, std::abs(double(td.value()) - double(v)));
+    c.z2 = std::max(c.z2, std::abs(e * double(td.rate())));
+    c.z3 = std::max(c.z3, std::abs(e * e * double(td.accel())));
+    c.mean = std::max(c.mean, std::abs(e * e * double(td.mean_accel())));
+  }
+  return c;
+}
+}  // namespace
+
+// GIVEN any eps and any step dt <= td_dt_max(eps) = eps / 4 (the bound the cascade's
+// validation checks), any start and any input step
+// WHEN the TD has settled (300 eps)
+// THEN it sits on the cycle of the header comment, of a size set by h = dt / eps alone:
+// |x1 - v| <= 0.25 h^4.5, eps |x2| <= 0.16 h^3.5, eps^2 |x3| <= h^2.5, the step mean
+// <= 0.12 h^2.5 (measured 0.238, 0.155, 0.990, 0.113 in double), plus the rounding of v
+// (8 ulp of |v| in x1, 16 / h in x2, and in x3 and the mean the cycle an x1 held one ulp
+// off v drives, which dominates in float for large |v|). 60 draws: eps log-uniform in
+// [1e-3, 1] s, h log-uniform in [1e-2, 1/4] and h = 1/4 itself, v0 and v signed log-uniform
+// in [1e-3, 1e3].
+TYPED_TEST(TdTest, NoAcceptedStepDestabilisesIt) {
+  using T = TypeParam;
+  const bool is_float = std::is_same<T, float>::value;
+  std::mt19937 rng(2512);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto signed_log = [&](double lo, double hi) {
+    const double m = std::exp(std::log(lo) + u(rng) * (std::log(hi) - std::log(lo)));
+    return u(rng) < 0.5 ? -m : m;
+  };
+  double worst_z3 = 0;
+  for (int d = 0; d < 60; ++d) {
+    const T eps = T(std::abs(signed_log(1e-3, 1.0)));
+    const double h = d % 6 == 0 ? kTdStepRatioMax : std::abs(signed_log(1e-2, kTdStepRatioMax));
+    const T dt = std::min(T(h) * eps, td_dt_max(eps));
+    const T v0 = T(signed_log(1e-3, 1e3)), v = T(signed_log(1e-3, 1e3));
+    const double hh = double(dt) / double(eps);
+    const TdCycle c = settled_cycle(eps, dt, v0, v);
+    const double ulp = std::abs(double(v)) * (is_float ? 0x1p-23 : 0x1p-52);
+    // the rounding floor: x1 cannot come closer to v than an ulp of v, and an offset d of
+    // x1 - v holds z3 near (2^(3/5) sig^(1/3)(d))^(5/3) (eq. 5 at rest); 1.6 > 2^(3/5) covers it
+    const double q = std::pow(1.6 * std::cbrt(ulp), 5.0 / 3.0);
+    SCOPED_TRACE(::testing::Message() << "eps " << eps << " dt " << dt << " (h " << hh << ") v0 " << v0 << " v " << v);
+    ASSERT_TRUE(c.finite);
+    EXPECT_LE(c.z1, 0.25 * std::pow(hh, 4.5) + 8 * ulp);
+    EXPECT_LE(c.z2, 0.16 * std::pow(hh, 3.5) + 16 * ulp / hh);
+    EXPECT_LE(c.z3, std::pow(hh, 2.5) + q);
+    EXPECT_LE(c.mean, 0.12 * std::pow(hh, 2.5) + q);
+    worst_z3 = std::max(worst_z3, c.z3 / std::pow(hh, 2.5));
+  }
+  ::testing::Test::RecordProperty("worst_z3_over_h2.5", std::to_string(worst_z3));
+}
+
+// GIVEN the steps the issue found unstable at eps = 40 ms (30 ms and 50 ms, h = 0.75, 1.25)
+// WHEN the TD settles
+// THEN the cycle is what the bound eps / 4 keeps out: x3 near +-300 rad/s^2 at 30 ms, x1
+// off by 0.65 (units of v) at 50 ms.
+TYPED_TEST(TdTest, StepsBeyondTheBoundCycleWithLargeAmplitude) {
+  using T = TypeParam;
+  const T eps = T(0.04);
+  const TdCycle at30 = settled_cycle(eps, T(0.03), T(0), T(1));
+  const TdCycle at50 = settled_cycle(eps, T(0.05), T(0), T(1));
+  EXPECT_GT(at30.z3 / (0.04 * 0.04), 290.0);
+  EXPECT_LT(at30.z3 / (0.04 * 0.04), 310.0);
+  EXPECT_GT(at50.z1, 0.6);
+  EXPECT_EQ(td_dt_max(eps), eps / T(4));
+  EXPECT_LT(td_dt_max(eps), T(0.03));
 }

@@ -111,6 +111,8 @@ struct SimConfig {
     else if (std::isfinite(dt) && T(control_every) * dt > dt_max)  // every controller step would fault
       r.add("", "control_every", pid_flies ? "control_every * dt <= pid.dt_max" : "control_every * dt <= controller.dt_max",
             double(control_every));
+    else if (!pid_flies && std::isfinite(dt) && T(control_every) * dt > td_dt_max(controller.td.eps))  // the TD's bound
+      r.add("", "control_every", "control_every * dt <= controller.td.eps / 4", double(control_every));
     if (!(std::isfinite(duration) && duration > T(0) && duration <= T(36000)))
       r.add("", "duration", "(0, 36000]", double(duration));
     if (std::isfinite(dt) && dt > T(0)) {
