@@ -24,6 +24,12 @@ set(QUAV_FW_CXX_FLAGS -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use
 set(QUAV_FW_COMMON_FLAGS -O2 -mthumb -ffunction-sections -fdata-sections -fstack-usage
     -Wall -Wextra -Wdouble-promotion)
 
+# The math policy of every image (include/quavctl/fast_pow.hpp): exact (the default) or fast.
+option(QUAV_FW_MATH_FAST "Build the firmware with the fast math policy (QUAVCTL_MATH_FAST)" OFF)
+if(QUAV_FW_MATH_FAST)
+  add_compile_definitions(QUAVCTL_MATH_FAST)
+endif()
+
 # quav_firmware(<name> <board> <cpu> <fpu> <scalar> [extra definitions...])
 function(quav_firmware name board cpu fpu scalar)
   add_executable(${name} src/mission.cpp src/controller_api.cpp src/platform_mcu.cpp src/startup.c)

@@ -103,6 +103,7 @@ def compare(name: str, trace: list[list[float]], host: list[list[float]], tol: l
 
 def main() -> int:
     d = Path(sys.argv[1])
+    policy = sys.argv[2] if len(sys.argv) > 2 else "exact"  # the math policy of the runs (fast_pow.hpp)
     hf, hf_res, _ = parse(d / "host_float.out")
     hd, hd_res, _ = parse(d / "host_double.out")
     hl, _, _ = parse(d / "host_long_double.out")
@@ -221,6 +222,7 @@ def main() -> int:
         print(f"| {label} | " + " | ".join(cells) + " |")
 
     print()
+    print(f"math policy: {policy}" + ("" if policy == "fast" else " (the targets are the fast policy's; printed for comparison)"))
     for (name, key), limit in TARGETS.items():
         v = data.get(name, {}).get(key)
         if v is None or not v.isdigit():
@@ -232,7 +234,7 @@ def main() -> int:
 
     for e in errors:
         print(f"ERROR {e}")
-    print("embedded: " + ("FAIL" if errors else "PASS"))
+    print(f"embedded ({policy} policy): " + ("FAIL" if errors else "PASS"))
     return 1 if errors else 0
 
 

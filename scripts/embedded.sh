@@ -8,10 +8,29 @@
 # a software double routine reachable from step() in a float build on the M4F, heap/I-O/C++
 # runtime reachable from the library. The speed and stack targets are printed, not enforced.
 # Installs what is missing on Debian (apt-get, as root or with sudo). Run by scripts/test.sh.
-# Environment: QUAV_EMBEDDED_BUILD (build dir, default build-embedded).
+# Math policy (include/quavctl/fast_pow.hpp): both, one after the other: the exact policy (the
+# default build) and the fast one (QUAVCTL_MATH_FAST), each MCU run checked against the host
+# run of the same policy; the instruction targets are the fast policy's.
+# Environment: QUAV_EMBEDDED_BUILD (build dir, default build-embedded; one subdirectory per
+# policy), QUAV_MATH_POLICY (exact or fast: that policy only).
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
+
+if [ -z "${QUAV_MATH_POLICY:-}" ]; then
+  status=0
+  for policy in exact fast; do
+    echo "=== embedded: math policy $policy ==="
+    QUAV_MATH_POLICY=$policy bash "${BASH_SOURCE[0]}" "$@" || status=1
+  done
+  exit "$status"
+fi
+math_policy="$QUAV_MATH_POLICY"
+case "$math_policy" in
+  exact) policy_def=() ; fw_policy=OFF ;;
+  fast) policy_def=(-DQUAVCTL_MATH_FAST) ; fw_policy=ON ;;
+  *) echo "embedded: QUAV_MATH_POLICY must be exact or fast, not '$math_policy'" >&2; exit 1 ;;
+esac
 
 # --- Debian packages ---
 debs=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev qemu-system-arm
@@ -39,7 +58,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 
-build="${QUAV_EMBEDDED_BUILD:-$repo/build-embedded}"
+build="${QUAV_EMBEDDED_BUILD:-$repo/build-embedded}/$math_policy"
 out="$build/results"
 mkdir -p "$out"
 rm -f "$out"/*
@@ -49,7 +68,7 @@ command -v ccache >/dev/null 2>&1 && launcher=(ccache)
 
 # --- firmware: one configure, four images ---
 echo "== embedded: building the firmware (arm-none-eabi-gcc $(arm-none-eabi-gcc -dumpversion)) =="
-cmake -S embedded -B "$build" -DCMAKE_TOOLCHAIN_FILE="$repo/embedded/cmake/arm-none-eabi.cmake" \
+cmake -S embedded -B "$build" -DCMAKE_TOOLCHAIN_FILE="$repo/embedded/cmake/arm-none-eabi.cmake" -DQUAV_FW_MATH_FAST=$fw_policy \
   ${launcher[@]+-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache} >/dev/null
 cmake --build "$build" -j"$jobs" >/dev/null
 
@@ -63,7 +82,7 @@ for scalar in float double "long double"; do
   tag="${scalar// /_}"
   # shellcheck disable=SC2086
   ( ${launcher[@]+"${launcher[@]}"} g++ -std=c++17 -O2 -fno-exceptions -fno-rtti -Wall -Wextra -Werror \
-      -I include $eigen_inc "-DQUAV_SCALAR=$scalar" \
+      -I include $eigen_inc "-DQUAV_SCALAR=$scalar" ${policy_def[@]+"${policy_def[@]}"} \
       embedded/src/mission.cpp embedded/src/controller_api.cpp embedded/src/platform_host.cpp \
       -o "$build/host_$tag" \
     && "$build/host_$tag" > "$out/host_$tag.out" ) &
@@ -121,4 +140,4 @@ fi
 echo "embedded: a provoked bus fault ends the run with status 3: $(grep '^FAULT:' "$out/fault_test.log")"
 
 # --- compare with the host, print the table ---
-python3 embedded/check.py "$out"
+python3 embedded/check.py "$out" "$math_policy"

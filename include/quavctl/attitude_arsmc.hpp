@@ -227,7 +227,7 @@ class AttitudeArsmc {
       const T sg = sgn(ed);
       // one power per axis: p = |e_dot|^(alpha-1) gives sig^alpha = sg |e_dot| p,
       // sig^(2-alpha) = sg |e_dot| / p and the floored |e_dot|^(1-alpha) = 1/p
-      const T pw = aed > T(0) ? std::pow(aed, a.alpha - T(1)) : T(0);
+      const T pw = aed > T(0) ? pow_pos(aed, a.alpha - T(1)) : T(0);
       const T sig_a = sg * (aed * pw);
       const T sig_2ma = pw > T(0) ? sg * (aed / pw) : T(0);
       const T eps = printed(printed_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;

@@ -14,6 +14,8 @@
 // U1 uses both clamped angles, so U1 cos(theta_d) cos(phi_d) = U_z still holds
 // (flag::kTiltLimit when a clamp binds). Without a binding clamp nothing changes.
 // Non-finite input returns level angles and U1 = 0 with flag::kNonFiniteReference.
+// Fast math policy (QUAVCTL_MATH_FAST, fast_pow.hpp): an angle that no clamp changed is
+// atan(t), and its cosine is taken as cos(atan t) = 1 / sqrt(1 + t^2) (two cos fewer).
 #pragma once
 
 #include <cmath>
@@ -47,19 +49,37 @@ DesiredAttitude<T> desired_attitude(T ux, T uy, T uz, T psi, T theta, T uz_min,
   }
   d.uz = uz;
   const T c = std::cos(psi), s = std::sin(psi);
-  d.theta_d = std::atan((ux * c + uy * s) / uz);
+  const T t_theta = (ux * c + uy * s) / uz;
+  d.theta_d = std::atan(t_theta);
   const bool limited = tilt_max > T(0);
+  bool theta_clamped = false, phi_clamped = false;
   if (limited && !(std::abs(d.theta_d) <= tilt_max)) {
     d.theta_d = sat(d.theta_d, tilt_max);
     d.flags |= flag::kTiltLimit;
+    theta_clamped = true;
   }
-  const T cth = printed(printed_measured_theta) ? std::cos(theta) : std::cos(d.theta_d);
-  d.phi_d = std::atan(cth * (ux * s - uy * c) / uz);
+  // cos(theta_d): in the fast policy 1 / sqrt(1 + t^2) when theta_d = atan(t)
+  T cos_theta_d;
+  if constexpr (kMathFast) {
+    cos_theta_d = theta_clamped ? std::cos(d.theta_d) : T(1) / std::sqrt(T(1) + t_theta * t_theta);
+  } else {
+    cos_theta_d = std::cos(d.theta_d);
+  }
+  const T cth = printed(printed_measured_theta) ? std::cos(theta) : cos_theta_d;
+  const T t_phi = cth * (ux * s - uy * c) / uz;
+  d.phi_d = std::atan(t_phi);
   if (limited && !(std::abs(d.phi_d) <= tilt_max)) {
     d.phi_d = sat(d.phi_d, tilt_max);
     d.flags |= flag::kTiltLimit;
+    phi_clamped = true;
   }
-  d.u1 = uz / (std::cos(d.theta_d) * std::cos(d.phi_d));
+  if constexpr (kMathFast) {
+    const T cos_phi_d = phi_clamped ? std::cos(d.phi_d) : T(1) / std::sqrt(T(1) + t_phi * t_phi);
+    d.u1 = uz / (cos_theta_d * cos_phi_d);
+  } else {
+    (void)phi_clamped;
+    d.u1 = uz / (std::cos(d.theta_d) * std::cos(d.phi_d));
+  }
   return d;
 }
 

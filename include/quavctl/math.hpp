@@ -1,9 +1,10 @@
 // quavctl/math.hpp - scalar helpers shared by every control law.
 //
 // sig^a(x) = sign(x) |x|^a is the sign-preserving power the paper writes as
-// |x|^a sign(x) in eqs. (5), (9), (12), (19). All fractional powers in the
-// library go through sig() (or the fixed-exponent forms below) so that odd-root
-// semantics hold for negative x.
+// |x|^a sign(x) in eqs. (5), (9), (12), (19). The fractional powers of the control step
+// go through sig() or pow_pos() (x > 0), so that odd-root semantics hold for negative x
+// and the math policy (fast_pow.hpp) decides how they are computed: std::pow in the exact
+// policy (the default), fast_pow() in the fast one (QUAVCTL_MATH_FAST).
 //
 // Finiteness is tested on the bit pattern (is_finite(), all_finite()), never with
 // std::isfinite: under -ffast-math (-ffinite-math-only) a compiler may fold
@@ -17,6 +18,8 @@
 #include <limits>
 #include <type_traits>
 
+#include "quavctl/fast_pow.hpp"
+
 namespace quavctl {
 
 /// sign(x) in {-1, 0, +1}; sign(0) = 0 as in the sliding-mode literature.
@@ -25,10 +28,24 @@ inline T sgn(T x) noexcept {
   return (x > T(0)) ? T(1) : ((x < T(0)) ? T(-1) : T(0));
 }
 
+/// x^a for x > 0 by the math policy: std::pow (exact) or fast_pow() (QUAVCTL_MATH_FAST).
+template <class T>
+inline T pow_pos(T x, T a) noexcept {
+  if constexpr (kMathFast) {
+    return fast_pow(x, a);
+  } else {
+    return std::pow(x, a);
+  }
+}
+
 /// Sign-preserving power sig^a(x) = sign(x) |x|^a (a > 0). sig^a(0) = 0.
 template <class T>
 inline T sig(T x, T a) noexcept {
-  return sgn(x) * std::pow(std::abs(x), a);
+  if constexpr (kMathFast) {
+    return x == T(0) ? T(0) : sgn(x) * fast_pow(std::abs(x), a);
+  } else {
+    return sgn(x) * std::pow(std::abs(x), a);
+  }
 }
 
 /// Clamp x into [lo, hi] (lo <= hi is the caller's contract).

@@ -67,8 +67,18 @@ set(quavctl_sim_tests
     test_simulator
     test_sim_rigid_body
     test_batch
-    test_golden_replay)
-set(quavctl_own_executable test_no_alloc test_compile_noexcept test_flight_build)
+    test_golden_replay
+    test_closed_loop_metrics)
+# The fast math policy (QUAVCTL_MATH_FAST, include/quavctl/fast_pow.hpp): its own executable
+# (one policy per program), the replay and closed-loop checks against the exact policy's
+# recordings and the component tests that guard behaviour in either policy.
+set(quavctl_fast_tests
+    test_fast_policy
+    test_closed_loop_metrics
+    test_tracking_differentiator
+    test_desired_attitude
+    test_attitude_arsmc)
+set(quavctl_own_executable test_no_alloc test_compile_noexcept test_flight_build test_fast_policy)
 file(GLOB quavctl_other_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src IN LISTS quavctl_other_test_sources)
   get_filename_component(t ${src} NAME_WE)
@@ -93,6 +103,8 @@ quavctl_add_area(quavctl_tests_sim sim ${quavctl_sim_tests})
 find_package(Threads REQUIRED)
 target_link_libraries(quavctl_tests_sim PRIVATE Threads::Threads)
 target_compile_definitions(quavctl_tests_sim PRIVATE QUAVCTL_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+quavctl_add_area(quavctl_tests_fast fast ${quavctl_fast_tests})
+target_compile_definitions(quavctl_tests_fast PRIVATE QUAVCTL_MATH_FAST QUAVCTL_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 # Heap-free hot loop: global operator new/delete replaced by counting versions, and
 # Eigen's own runtime malloc check (EIGEN_RUNTIME_NO_MALLOC) armed around the steps:

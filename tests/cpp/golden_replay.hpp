@@ -181,8 +181,8 @@ struct Outputs {
 template <class T>
 Outputs replay(const Flight& f, const std::vector<Input>& inputs) {
   CascadeController<T> ctl;
-  ctl.set_params(params<T>(f));
   Outputs out;
+  if (!ctl.set_params(params<T>(f)).ok()) return out;  // no outputs: the comparison fails on the count
   double prev_flags = -1;
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     StateOf<T> x;

@@ -1,5 +1,6 @@
-// quavctl/math.hpp: sgn, sig, sat, wrap_pi; quavctl/fast_cbrt.hpp.
+// quavctl/math.hpp: sgn, sig, sat, wrap_pi; quavctl/fast_cbrt.hpp; quavctl/fast_pow.hpp.
 #include <quavctl/fast_cbrt.hpp>
+#include <quavctl/fast_pow.hpp>
 #include <quavctl/math.hpp>
 
 #include <Eigen/Core>
@@ -7,6 +8,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
+#include <algorithm>
 
 #include "test_common.hpp"
 
@@ -175,4 +178,73 @@ TEST(FastCbrt, SpecialValuesAndSymmetry) {
             float(std::cbrt(static_cast<long double>(std::numeric_limits<float>::denorm_min()))));
   for (double x : {1e-300, 3.7, 1e200, 5e-324})
     EXPECT_EQ(fast_cbrt(-x), -fast_cbrt(x)) << x;
+}
+
+namespace {
+/// |y - ref| in ulps of T at ref (ref normal in T).
+template <class T>
+double pow_ulps(T y, long double ref) {
+  int e = 0;
+  std::frexp(static_cast<long double>(ref), &e);
+  const long double ulp = std::ldexp(1.0L, e - std::numeric_limits<T>::digits);
+  return double(std::abs(static_cast<long double>(y) - ref) / ulp);
+}
+
+/// The largest ulp error of fast_pow over the exponents validation accepts (the ARSMC's
+/// alpha - 1, beta, nu in (0, 1): drawn uniformly and at both ends; the TD's 9/7 and 3/5)
+/// and x log-uniform over the whole normal range, against long double powl. Float: the float
+/// steps of single-precision FPUs instead of fast_pow() (in double on this host).
+template <class T, bool Float = false>
+double worst_fast_pow_ulps(int n) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int lo = std::numeric_limits<T>::min_exponent - 1, hi = std::numeric_limits<T>::max_exponent;
+  const T fixed[] = {T(9) / T(7), T(0.6), std::numeric_limits<T>::epsilon(), T(1) - std::numeric_limits<T>::epsilon(),
+                     T(0.5), T(1e-3)};
+  double worst = 0;
+  for (int k = 0; k < n; ++k) {
+    const T a = k % 4 == 0 ? fixed[(k / 4) % 6] : T(u(rng));
+    const T x = T(std::exp2(lo + u(rng) * (hi - lo)));
+    if (!(x >= std::numeric_limits<T>::min() && x <= std::numeric_limits<T>::max()) || !(a > T(0))) continue;
+    const long double ref = std::pow(static_cast<long double>(x), static_cast<long double>(a));
+    if (!(ref >= std::numeric_limits<T>::min() && ref <= std::numeric_limits<T>::max())) continue;
+    worst = std::max(worst, pow_ulps(Float ? detail::fast_pow_impl(x, a) : fast_pow(x, a), ref));
+  }
+  return worst;
+}
+}  // namespace
+
+// fast_pow.hpp (the fast policy's power), in either policy's build: over the exponents the
+// parameters accept and every normal x, within 2 ulp in float (both its paths) and 1 ulp in
+// double of a long double reference (measured: 0.52 in double arithmetic, 0.59 in float
+// steps, 0.58 double); near 1, exact at 1; the branch outside the
+// fast range (0, subnormal, inf, NaN) returns std::pow's value.
+TEST(FastPow, WithinTwoUlpFloatOneUlpDoubleOverTheAcceptedRanges) {
+  const double wf = worst_fast_pow_ulps<float>(400000), wd = worst_fast_pow_ulps<double>(400000);
+  const double wf_steps = worst_fast_pow_ulps<float, true>(400000);
+  ::testing::Test::RecordProperty("worst_ulp", std::to_string(wf) + " " + std::to_string(wf_steps) + " " + std::to_string(wd));
+  EXPECT_LE(wf, 2.0);
+  EXPECT_LE(wf_steps, 2.0);
+  EXPECT_LE(wd, 1.0);
+  EXPECT_GT(wf, 0.0);  // the test measures something
+  for (float a : {0.6f, 9.0f / 7.0f, 0.25f}) {
+    EXPECT_EQ(fast_pow(1.0f, a), 1.0f);
+    EXPECT_LE(pow_ulps(fast_pow(1.0f + 0x1p-23f, a), std::pow(1.0L + 0x1p-23L, static_cast<long double>(a))), 1.0);
+    EXPECT_LE(pow_ulps(fast_pow(1.0f - 0x1p-24f, a), std::pow(1.0L - 0x1p-24L, static_cast<long double>(a))), 1.0);
+  }
+  EXPECT_EQ(fast_pow(1.0, 0.6), 1.0);
+}
+
+TEST(FastPow, OutsideTheFastRangeItIsStdPow) {
+  const float inf = std::numeric_limits<float>::infinity(), tiny = std::numeric_limits<float>::denorm_min();
+  EXPECT_EQ(fast_pow(0.0f, 0.6f), 0.0f);
+  EXPECT_EQ(fast_pow(inf, 0.6f), inf);
+  EXPECT_TRUE(std::isnan(fast_pow(std::nanf(""), 0.6f)));
+  EXPECT_EQ(fast_pow(tiny, 0.6f), std::pow(tiny, 0.6f));
+  EXPECT_EQ(fast_pow(0x1p-120f, 1.25f), std::pow(0x1p-120f, 1.25f));  // 2^-150: below the normal range
+  EXPECT_EQ(fast_pow(0.0, 0.6), 0.0);
+  EXPECT_EQ(fast_pow(5e-324, 0.6), std::pow(5e-324, 0.6));
+  // sig() on the fast power: odd, zero at zero, whatever the policy
+  EXPECT_EQ(sig(0.0f, 0.6f), 0.0f);
+  EXPECT_EQ(sig(-2.0f, 0.6f), -sig(2.0f, 0.6f));
 }
