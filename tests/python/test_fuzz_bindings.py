@@ -253,7 +253,8 @@ def run_steps(ctl: Any, cp: Any, r: Regime, n: int) -> int:
                 expected |= F.NON_FINITE_STATE
             if not np.all(np.isfinite(refv)):
                 expected |= F.NON_FINITE_REFERENCE
-            if not (math.isfinite(dt) and 0 < dt <= cp.dt_max):
+            # dt_max and the TD's step bound td.eps / 4 (tracking_differentiator.hpp, td_dt_max)
+            if not (math.isfinite(dt) and 0 < dt <= cp.dt_max and dt <= 0.25 * cp.td.eps):
                 expected |= F.BAD_DT
             assert out.flags & INPUT_FAULTS == expected, (q.flag.names(out.flags), expected)
             m_after = ctl.m_hat
