@@ -30,6 +30,8 @@ def max_error(case: int, tuned: bool, step_mean: bool, hz: int) -> str:
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, control_every=int(round(1e4 / hz))))
     cfg = to_sim_config(sc, "asmc-arsmc")
     cfg.controller.td.step_mean_accel = step_mean
+    if cfg.control_every * cfg.dt > 0.25 * cfg.controller.td.eps:
+        return "rejected"  # the TD's step bound dt <= td.eps / 4 (tracking_differentiator.hpp): configure() refuses it
     res = quavctl.simulate(cfg)
     if res.diverged:
         return f"div {res.divergence_time:.1f} s"

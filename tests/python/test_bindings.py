@@ -484,7 +484,9 @@ def test_cascade_rejects_a_step_longer_than_dt_max():
     x, ref = _at_rest()
     out = q.CascadeController().step(x, ref, 0.2)
     assert out.fault and out.flags & q.flag.BAD_DT
-    assert not q.CascadeController().step(x, ref, 0.05).fault
+    # within dt_max (0.1 s) but above the TD's step bound td.eps / 4 = 10 ms: rejected too
+    assert q.CascadeController().step(x, ref, 0.05).flags & q.flag.BAD_DT
+    assert not q.CascadeController().step(x, ref, 0.01).fault
 
 
 def test_actuator_limits_clamp_and_flag():
