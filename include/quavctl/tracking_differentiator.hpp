@@ -104,6 +104,12 @@ class TrackingDifferentiator {
     a_mean_ = T(0);
     initialized_ = true;
   }
+  /// Start at the state (x1, x2, x3) (a recorded state: the one-step replay of the tests).
+  void reset_to(const Vec3& x) noexcept {
+    x_ = x;
+    a_mean_ = T(0);
+    initialized_ = true;
+  }
   void reset() noexcept { initialized_ = false; }
   bool initialized() const noexcept { return initialized_; }
 

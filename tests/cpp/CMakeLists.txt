@@ -99,6 +99,7 @@ function(quavctl_add_area name label)
 endfunction()
 quavctl_add_area(quavctl_tests_components components ${quavctl_components_tests})
 quavctl_add_area(quavctl_tests_sim sim ${quavctl_sim_tests})
+target_compile_definitions(quavctl_tests_components PRIVATE QUAVCTL_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data")  # the TD's one-step recording
 # The batch simulator runs a std::thread pool; the golden replay reads tests/data.
 find_package(Threads REQUIRED)
 target_link_libraries(quavctl_tests_sim PRIVATE Threads::Threads)

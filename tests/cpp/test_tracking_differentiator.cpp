@@ -3,7 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <vector>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -317,4 +321,71 @@ TYPED_TEST(TdTest, StepsBeyondTheBoundCycleWithLargeAmplitude) {
   EXPECT_GT(at50.z1, 0.6);
   EXPECT_EQ(td_dt_max(eps), eps / T(4));
   EXPECT_LT(td_dt_max(eps), T(0.03));
+}
+
+// One-step replay of the TD from recorded states (tests/data/td_one_step_{float,double}.txt,
+// recorded from the exact math policy): 1,200 states of three TDs (eps 40 ms at dt 0.1, 1 and
+// 4 ms) tracking 0.3 sin(1.3 t) + 0.2 sin(7 t) with a 0.5 step every second; each line is
+// (eps, dt, v, x1, x2, x3) before and (x1, x2, x3, step mean) after one step. Every policy
+// steps from the recorded state and must land within 1e-5 of each field's scale (its largest
+// |value| in the file); the exact policy lands on the same bits in this build. Recording:
+//   QUAVCTL_RECORD_TD=tests/data build/tests/cpp/quavctl_tests_components --gtest_filter='TdTest*OneStep*'
+TYPED_TEST(TdTest, OneStepReplayFromRecordedStates) {
+  using T = TypeParam;
+  using Vec3 = typename TrackingDifferentiator<T>::Vec3;
+  const bool is_float = std::is_same<T, float>::value;
+  const std::string file =
+      std::string(std::getenv("QUAVCTL_RECORD_TD") ? std::getenv("QUAVCTL_RECORD_TD") : QUAVCTL_GOLDEN_DIR) +
+      (is_float ? "/td_one_step_float.txt" : "/td_one_step_double.txt");
+  if (std::getenv("QUAVCTL_RECORD_TD")) {
+    ASSERT_FALSE(kMathFast) << "record from the exact policy";
+    std::FILE* fp = std::fopen(file.c_str(), "w");
+    ASSERT_NE(fp, nullptr) << file;
+    for (double dt : {1e-4, 1e-3, 4e-3}) {
+      TrackingDifferentiator<T> td;
+      td.reset(T(0));
+      const int n = int(std::lround(4.0 / dt)), every = n / 400;
+      for (int k = 0, rows = 0; k < n && rows < 400; ++k) {
+        const double t = k * dt;
+        const T v = T(0.3 * std::sin(1.3 * t) + 0.2 * std::sin(7 * t) + 0.5 * std::floor(t));
+        const Vec3 x = td.state();
+        td.step(v, T(dt));
+        if (k % every == 0 && ++rows)
+          std::fprintf(fp, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", double(td.params().eps), dt,
+                       double(v), double(x[0]), double(x[1]), double(x[2]), double(td.value()), double(td.rate()),
+                       double(td.accel()), double(td.mean_accel()));
+      }
+    }
+    ASSERT_EQ(std::fclose(fp), 0);
+    return;
+  }
+  std::ifstream in(file);
+  ASSERT_TRUE(in.good()) << file;
+  std::vector<std::array<double, 10>> rows;
+  std::array<double, 10> r{};
+  while (in >> r[0] >> r[1] >> r[2] >> r[3] >> r[4] >> r[5] >> r[6] >> r[7] >> r[8] >> r[9]) rows.push_back(r);
+  ASSERT_EQ(rows.size(), 1200u);
+  double scale[4] = {};
+  for (const auto& row : rows)
+    for (int j = 0; j < 4; ++j) scale[j] = std::max(scale[j], std::abs(row[6 + j]));
+  double worst = 0;
+  bool same_bits = true;
+  for (const auto& row : rows) {
+    TrackingDifferentiator<T> td;
+    TdParams<T> p;
+    p.eps = T(row[0]);
+    ASSERT_TRUE(td.set_params(p).ok());
+    td.reset_to(Vec3(T(row[3]), T(row[4]), T(row[5])));
+    td.step(T(row[2]), T(row[1]));
+    const double got[4] = {double(td.value()), double(td.rate()), double(td.accel()), double(td.mean_accel())};
+    for (int j = 0; j < 4; ++j) {
+      worst = std::max(worst, std::abs(got[j] - row[6 + j]) / scale[j]);
+      same_bits = same_bits && got[j] == row[6 + j];
+    }
+  }
+  ::testing::Test::RecordProperty("worst_over_scale", std::to_string(worst));
+  EXPECT_LE(worst, 1e-5);
+  if (!kMathFast) {
+    EXPECT_TRUE(same_bits) << "the exact policy replays its own recording bit for bit";
+  }
 }
