@@ -81,7 +81,7 @@ struct CascadeParams {
   ActuatorLimits<T> actuator{}; ///< thrust, torque and tilt limits (off by default)
   MixerParams<T> mixer{};       ///< motor mixing with per-motor limits (off by default)
   T windup_scale = T(0);        ///< adaptation rate factor while saturated, in [0, 1] (0 freezes)
-  T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt is a fault (kBadDt)
+  T dt_max = T(0.1);            ///< longest accepted step [s]; a longer dt, or one above td.eps / 4 (td_dt_max), is a fault (kBadDt)
 
   /// Append the violated constraints to r; names are relative to CascadeParams
   /// ("asmc.c1", "uz_min"), under `prefix` when it is not empty ("controller.asmc.c1").

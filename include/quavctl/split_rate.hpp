@@ -36,6 +36,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 
 #include "quavctl/actuator_limits.hpp"
@@ -270,7 +271,7 @@ class PositionTask {
     tilt_max_ = p.actuator.enabled ? p.actuator.tilt_max : T(0);
     eq3_measured_theta_ = p.printed.eq3_measured_theta;
     windup_scale_ = p.windup_scale;
-    dt_max_ = p.dt_max;
+    dt_max_ = std::min(p.dt_max, td_dt_max(p.td.eps));  // and the TD's bound (tracking_differentiator.hpp)
     td_on_position_ = p.td_on_position;
     reset_in_place(out_);
     reset();
@@ -464,7 +465,7 @@ class AttitudeTask {
     for (auto& td : td_) td.set_params_into(r, p.td, p.printed);
     actuator_ = p.actuator;
     windup_scale_ = p.windup_scale;
-    dt_max_ = p.dt_max;
+    dt_max_ = std::min(p.dt_max, td_dt_max(p.td.eps));  // and the TD's bound (tracking_differentiator.hpp)
     td_on_yaw_ = p.td_on_yaw;
     hover0_ = p.asmc.initial_mass(p.model) * p.model.gravity;
     if (actuator_.enabled) hover0_ = sat(hover0_, actuator_.u1_min, actuator_.u1_max);
