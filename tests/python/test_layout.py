@@ -8,8 +8,8 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parents[2] / "python" / "quav_harness"
 
 #: folder -> layer; a module may import its own folder or a lower layer only.
-LAYER = {"common": 0, "scenario": 1, "reproduce": 2, "bounds": 3, "studies": 3, "tune": 4, "cli": 5,
-         "__init__": 5, "__main__": 6}
+LAYER = {"common": 0, "scenario": 1, "reproduce": 2, "bounds": 3, "studies": 3, "tune": 4, "design": 5,
+         "cli": 6, "__init__": 6, "__main__": 7}
 
 
 def _folder(path: Path) -> str:

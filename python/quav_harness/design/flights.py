@@ -1,0 +1,148 @@
+"""The flights a designed preset is judged on: the paper's cases and a payload drop, on a vehicle's rigid body.
+
+Every flight is a scenario: a shipped case (or the drop, case 2's trajectory with a step of
+``DROP_SHARE`` of the mass at 10 s), the vehicle file (``apply_vehicle``: the mass profile
+scaled to it), the preset, and the test conditions of issue 23: the rigid body with the
+vehicle's rotor lag and rotors of thrust-to-weight 2 (the realistic mixer scaled to the
+vehicle), control at ``rate_hz``, ``delay_s`` of measurement delay, the robustness study's
+noise standard deviations at level ``noise_level``, the sensor ``sensor_offset_m`` below the
+CoM and not told to the controller.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from quav_harness.scenario.schema import (
+    Scenario,
+    VehicleSection,
+    builtin_preset_path,
+    builtin_scenario,
+    load_partial,
+    overlay_scenario,
+    to_sim_config,
+)
+from quav_harness.scenario.vehicle import scale_limits
+from quav_harness.scenario.vehicle_file import apply_vehicle
+
+#: The robustness study's noise standard deviations at level 1 (docs/robustness.md):
+#: position [m], velocity [m/s], attitude [rad], body rate [rad/s].
+STUDY_NOISE = (0.05, 0.1, 0.01, 0.1)
+DROP_SHARE = 0.3
+DROP_AT_S = 10.0
+#: m_hat within this share of the true mass 3 s after each change (issue 23): a step, or the end of a ramp.
+MASS_TOL = 0.05
+PLANT_DT_S = 2e-4
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """The test conditions of one flight (module docstring)."""
+
+    rate_hz: float = 500.0
+    motor_tau: float = 0.02
+    delay_s: float = 0.005
+    noise_level: float = 1.0
+    sensor_offset_m: float = 0.02
+    duration: float = 30.0
+    plant_dt: float = PLANT_DT_S
+
+    @property
+    def control_every(self) -> int:
+        n = self.plant_dt * self.rate_hz
+        every = int(round(1.0 / n))
+        if every < 1 or abs(every * n - 1.0) > 1e-9:
+            raise ValueError(f"rate {self.rate_hz} Hz is not a whole number of plant steps of {self.plant_dt} s")
+        return every
+
+
+def rotors_for(vehicle: VehicleSection) -> dict[str, float]:
+    """``[plant]`` rotor keys of thrust-to-weight 2: the realistic mixer's, scaled to the vehicle."""
+    mix = scale_limits(load_partial(builtin_preset_path("realistic-vehicle")), vehicle)["controller"]["mixer"]
+    return {"k_f": float(mix["k_f"]), "k_m": float(mix["k_m"]), "w_max": math.sqrt(float(mix["f_max"]) / float(mix["k_f"]))}
+
+
+def flight_names() -> tuple[str, ...]:
+    return ("case1", "case2", "case3", "drop30")
+
+
+def _base(name: str) -> Scenario:
+    if name == "drop30":
+        sc = builtin_scenario(2)
+        m = sc.vehicle.mass
+        return overlay_scenario(sc, {"name": "drop30", "mass": {"points": [
+            [0.0, m], [DROP_AT_S, m], [DROP_AT_S, m * (1.0 - DROP_SHARE)]]}}, "drop30")
+    return builtin_scenario(int(name[-1]))
+
+
+def flight_scenario(name: str, vehicle: str | Path, preset: Mapping[str, Any], cond: Conditions) -> Scenario:
+    """One judged flight (:func:`flight_names`) of ``vehicle`` with ``preset`` under ``cond``."""
+    sc, _ = apply_vehicle(_base(name), vehicle)
+    sc = overlay_scenario(sc, dict(preset), "preset")
+    sd = [s * cond.noise_level for s in STUDY_NOISE]
+    ov: dict[str, Any] = {
+        "sim": {"dt": cond.plant_dt, "control_every": cond.control_every, "duration": cond.duration,
+                "record_interval": 0.01},
+        "plant": {"model": "rigid_body", "motor_tau": cond.motor_tau, **rotors_for(sc.vehicle)},
+        "vehicle": {"sensor_offset": [0.0, 0.0, -cond.sensor_offset_m]},
+        "measurement": {"pos_std": sd[0], "vel_std": sd[1], "att_std": sd[2], "rate_std": sd[3],
+                        "delay_s": cond.delay_s, "offset_correction": [0.0, 0.0, 0.0]},
+    }
+    return overlay_scenario(sc, ov, f"design flight {name}")
+
+
+@dataclass(frozen=True)
+class FlightScore:
+    name: str
+    diverged: bool
+    pos_err_m: float        # max ||p - p_d|| after SETTLE_S
+    mass_err_share: float   # max |m_hat - m| / m over the rows where m has been constant for MASS_WAIT_S
+    torque_duty: float      # share of controller steps on a torque or motor limit
+
+    @property
+    def flies(self) -> bool:
+        """The robustness study's criterion (bounded, within 0.5 m after 5 s) and m_hat within 5 %."""
+        return (not self.diverged) and self.pos_err_m <= FLY_THRESHOLD_M and self.mass_err_share <= MASS_TOL
+
+
+SETTLE_S = 5.0
+MASS_WAIT_S = 3.0
+FLY_THRESHOLD_M = 0.5
+_COLUMNS = ["t", "x", "y", "z", "x_d", "y_d", "z_d", "m", "m_hat"]
+
+
+def score_columns(name: str, data: Any, diverged: bool, torque_duty: float) -> FlightScore:
+    """A flight's score from its recorded columns (:data:`_COLUMNS`, rows of the 10 ms grid)."""
+    import numpy as np
+
+    d = np.asarray(data, dtype=float)
+    d = d[np.isfinite(d[:, 0])]
+    t = d[:, 0]
+    err = np.linalg.norm(d[:, 1:4] - d[:, 4:7], axis=1)
+    late = t >= SETTLE_S
+    pos = float(err[late].max()) if late.any() else math.inf
+    m, m_hat = d[:, 7], d[:, 8]
+    changed = np.concatenate([[False], np.abs(np.diff(m)) > 1e-9])
+    last_change = np.maximum.accumulate(np.where(changed, t, -math.inf))
+    steady = (t - np.maximum(last_change, 0.0)) >= MASS_WAIT_S
+    mass = float((np.abs(m_hat - m) / m)[steady].max()) if steady.any() else math.inf
+    return FlightScore(name=name, diverged=diverged, pos_err_m=pos if not diverged else math.inf,
+                       mass_err_share=mass if not diverged else math.inf, torque_duty=torque_duty)
+
+
+def fly(scenarios: Sequence[Scenario], controller: str = "asmc-arsmc", threads: int = 1) -> list[FlightScore]:
+    """Fly the scenarios (``threads`` simulator threads, the columns only) and score them."""
+    import quavctl
+
+    cfgs = [to_sim_config(sc, controller) for sc in scenarios]
+    r = quavctl.simulate_batch(cfgs, threads=threads, columns=_COLUMNS)
+    out = []
+    for i, sc in enumerate(scenarios):
+        rows = int(r["rows"][i])
+        duty = float(r["torque_sat_steps"][i]) / max(1.0, float(r["control_steps"][i]))
+        out.append(score_columns(sc.name, r["data"][i][:rows], bool(r["diverged"][i]), duty))
+    return out

@@ -1,0 +1,161 @@
+"""The scaling law of quav_harness.design.scaling and the flights of quav_harness.design.flights
+(docs/vehicles.md, "Gains for a vehicle")."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import pytest
+
+from quav_harness.design.flights import Conditions, fly, flight_scenario
+from quav_harness.design.scaling import scale_preset, time_scales
+from quav_harness.scenario.schema import (
+    VehicleSection,
+    apply_preset,
+    builtin_preset_path,
+    builtin_scenario,
+    load_partial,
+    overlay_scenario,
+    to_sim_config,
+)
+from quav_harness.scenario.vehicle_file import load_vehicle
+
+quavctl = pytest.importorskip("quavctl")
+
+ROBUST = "paper-vehicle-robust"
+
+
+def _preset() -> dict[str, Any]:
+    return load_partial(builtin_preset_path(ROBUST))
+
+
+def _paper() -> VehicleSection:
+    return load_vehicle("paper-quad")[0]
+
+
+def _stretched(v: VehicleSection, k: float) -> VehicleSection:
+    """The vehicle with time stretched by k: J k^2, g / k^2, drag per time unit / k, same mass and torques."""
+    return dataclasses.replace(v, inertia=tuple(j * k * k for j in v.inertia), gravity=v.gravity / (k * k),
+                               trans_drag=tuple(c / k for c in v.trans_drag),
+                               rot_drag=tuple(c * k for c in v.rot_drag))
+
+
+# ---------------------------------------------------------------- the law
+
+
+def test_mapping_a_vehicle_onto_itself_is_the_identity_bit_for_bit() -> None:
+    # GIVEN the robust preset WHEN mapped from the paper vehicle to the paper vehicle THEN unchanged
+    p = _preset()
+    assert scale_preset(p, _paper(), _paper()) == p
+
+
+def test_a_time_stretched_vehicle_gets_every_ratio_equal_to_the_stretch() -> None:
+    k = 2.0
+    act = _preset()["controller"]["actuator"]
+    to_act = {**act, "u1_max": act["u1_max"] / k ** 2}
+    ts = time_scales(_paper(), _stretched(_paper(), k), act, to_act, 0.02, 0.02 * k)
+    assert ts.k_axis == pytest.approx((k, k, k), rel=1e-12)
+    assert ts.k_pos == pytest.approx(k, rel=1e-12) and ts.mass_ratio == 1.0
+
+
+def test_gains_scale_with_their_dimension() -> None:
+    # GIVEN a vehicle k = 2 times slower (lag 2x, same authority) and 1.5 times heavier at the same g
+    k, mu = 2.0, 1.5
+    p = _preset()
+    src = _paper()
+    heavy = dataclasses.replace(src, mass=src.mass * mu, inertia=tuple(j * mu for j in src.inertia))
+    to_act = {**p["controller"]["actuator"], "u1_max": p["controller"]["actuator"]["u1_max"] * mu,
+              "torque_max": [t * mu for t in p["controller"]["actuator"]["torque_max"]]}
+    out = scale_preset(p, src, heavy, from_motor_tau=0.02, to_motor_tau=0.02 * k, to_actuator=to_act)
+    a0, a1 = p["controller"], out["controller"]
+    ph0, ph1 = a0["arsmc"]["phi"], a1["arsmc"]["phi"]
+    # THEN rates divide by k, lam grows as k^alpha, the adaptation rates of b0, b1 as k^-3
+    assert ph1["k1"] == pytest.approx(ph0["k1"] / k) and ph1["omega"] == pytest.approx(ph0["omega"] / k)
+    assert ph1["lam"] == pytest.approx(ph0["lam"] * k ** ph0["alpha"])
+    assert ph1["eta0"] == pytest.approx(ph0["eta0"] / k ** 3) and ph1["eta2"] == pytest.approx(ph0["eta2"] / k)
+    assert ph1["alpha"] == ph0["alpha"] and ph1["beta"] == ph0["beta"] and ph1["nu"] == ph0["nu"]
+    assert a1["td"]["eps"] == pytest.approx(a0["td"]["eps"] * k)
+    # AND the position loop: c1, r / k; beta1, beta2 x mu / k^2 (forces and mass carry the mass)
+    assert a1["asmc"]["c1"] == pytest.approx(a0["asmc"]["c1"] / k)
+    assert a1["asmc"]["beta1"] == pytest.approx([b * mu / k ** 2 for b in a0["asmc"]["beta1"]])
+    assert a1["asmc"]["beta2"] == pytest.approx([b * mu / k ** 2 for b in a0["asmc"]["beta2"]])
+    assert a1["actuator"]["u1_max"] == pytest.approx(a0["actuator"]["u1_max"] * mu)
+
+
+def test_beta2_carries_the_square_of_gravity() -> None:
+    p = _preset()
+    src = _paper()
+    moon = dataclasses.replace(src, gravity=src.gravity / 2)
+    to_act = {**p["controller"]["actuator"], "u1_max": p["controller"]["actuator"]["u1_max"] / 2}
+    out = scale_preset(p, src, moon, to_actuator=to_act)
+    # same thrust-to-weight and authority: only beta2 moves, by (g_from / g_to)^2 = 4
+    assert out["controller"]["asmc"]["beta2"] == pytest.approx([4 * b for b in p["controller"]["asmc"]["beta2"]])
+    assert out["controller"]["asmc"]["c1"] == p["controller"]["asmc"]["c1"]
+
+
+def test_a_preset_without_actuator_limits_is_an_error() -> None:
+    with pytest.raises(ValueError, match="actuator"):
+        scale_preset({"controller": {"asmc": {"c1": 1.0}}}, _paper(), _paper())
+
+
+# ---------------------------------------------------------------- the hand scaling check
+
+
+def _case1_stretched(k: float) -> tuple[Any, Any]:
+    """Paper case 1 (no disturbance) with the robust preset, and its time-stretched copy with the scaled preset."""
+    base = overlay_scenario(builtin_scenario(1), {"sim": {"dt": 5e-4, "duration": 15.0, "record_interval": 1e-2},
+                                                  "disturbance": {"kind": "none"}})
+    p = _preset()
+    one = apply_preset(base, builtin_preset_path(ROBUST))
+    src = _paper()
+    slow = _stretched(src, k)
+    act = p["controller"]["actuator"]
+    scaled = scale_preset(p, src, slow, from_motor_tau=0.02, to_motor_tau=0.02 * k,
+                          to_actuator={**act, "u1_max": act["u1_max"] / k ** 2})
+    sc = overlay_scenario(base, scaled, "scaled")
+    traj = {ax: {"terms": [[a, w / k, ph] for a, w, ph in getattr(sc.trajectory, ax).terms]}
+            for ax in ("x", "y", "z", "psi")}
+    two = overlay_scenario(sc, {
+        "sim": {"dt": 5e-4 * k, "duration": 15.0 * k, "record_interval": 1e-2 * k},
+        "vehicle": {"inertia": list(slow.inertia), "gravity": slow.gravity, "trans_drag": list(slow.trans_drag),
+                    "rot_drag": list(slow.rot_drag)},
+        "controller": {"uz_min": base.controller.uz_min / k ** 2},
+        "trajectory": traj,
+        "mass": {"points": [[t * k, m] for t, m in sc.mass.points]},
+    }, "stretched")
+    return one, two
+
+
+def test_the_scaled_preset_flies_the_stretched_case_with_the_same_errors_in_scaled_units() -> None:
+    # GIVEN case 1 and the same case on a vehicle whose time runs k = 2 times slower
+    k = 2.0
+    one, two = _case1_stretched(k)
+    s1 = quavctl.simulate_batch([to_sim_config(one, "asmc-arsmc")], threads=1,
+                                summary=quavctl.SummaryParams(settle_s=5.0))
+    s2 = quavctl.simulate_batch([to_sim_config(two, "asmc-arsmc")], threads=1,
+                                summary=quavctl.SummaryParams(settle_s=5.0 * k))
+    # WHEN flown with the preset and the preset scaled by the law THEN the errors are the same:
+    # position [m], attitude [rad] and mass [kg] are dimensionless under the stretch
+    assert not s1["diverged"][0] and not s2["diverged"][0]
+    for key in ("max_abs_pos_err_after_settle", "max_abs_att_err_after_settle", "max_abs_mass_err_after_settle"):
+        assert s2[key][0] == pytest.approx(s1[key][0], rel=1e-6, abs=1e-12), key
+    assert s2["t_end"][0] == pytest.approx(k * s1["t_end"][0])
+
+
+# ---------------------------------------------------------------- the user vehicle
+
+
+def test_the_scaled_paper_preset_flies_the_nominal_cases_on_the_user_quad() -> None:
+    # GIVEN the robust preset scaled by the law (no tuning) to user-quad-1300g
+    user, _ = load_vehicle("user-quad-1300g")
+    p = scale_preset(_preset(), _paper(), user)
+    # WHEN it flies cases 1-3 nominally: the rigid body with its 20 ms lag at 500 Hz, no noise,
+    # no delay, the sensor at the CoM
+    cond = Conditions(rate_hz=500.0, delay_s=0.0, noise_level=0.0, sensor_offset_m=0.0, duration=30.0)
+    scores = fly([flight_scenario(f"case{c}", "user-quad-1300g", p, cond) for c in (1, 2, 3)])
+    # THEN every case flies: bounded, within 0.5 m after 5 s and m_hat within 5 % 3 s after each change
+    # (measured: 0.099, 0.213, 0.238 m; m_hat 3.3, 4.3, 4.4 %; no torque on its limit)
+    for s in scores:
+        assert s.flies and s.pos_err_m < 0.3 and s.torque_duty < 0.01, s
+    assert scores[0].pos_err_m < 0.12
