@@ -10,6 +10,7 @@
     longflight   an hour of flight                (quav_harness.studies.longflight, docs/robustness.md)
     linear       the PID baseline's linear design (quav_harness.studies.linear, docs/controllers.md)
     margins      attitude-loop margins with delay and rotor lag (quav_harness.studies.margins, docs/robustness.md)
+    design       a preset for a vehicle           (quav_harness.design.command, docs/vehicles.md)
 
 Every command is a real argparse subparser: its module's ``setup_*(parser)`` adds the
 arguments and ``set_defaults(func=...)`` names the function that runs it. Only the
@@ -61,6 +62,8 @@ COMMANDS: dict[str, tuple[str, str, str, str]] = {
                "the PID baseline's linear design: margins and rise times per loop"),
     "margins": ("quav_harness.studies.margins", "setup_parser", "run",
                 "linearised margins of the attitude laws with measurement delay and rotor lag"),
+    "design": ("quav_harness.design.command", "setup_parser", "run",
+               "a preset for a vehicle: the paper's gains scaled by the law, a short robust search, a report"),
 }
 
 

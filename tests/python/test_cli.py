@@ -208,7 +208,7 @@ def test_dt_override_must_divide_the_recording_interval(tmp_path, capsys):
 def test_every_command_is_a_real_subparser_with_its_function() -> None:
     parser = cli.build_parser()
     for name, (module, _setup, run, _help) in cli.COMMANDS.items():
-        extra = ["x.toml"] if name == "run" else []
+        extra = {"run": ["x.toml"], "design": ["paper-quad"]}.get(name, [])
         args = parser.parse_args([name, *extra])
         assert args.command == name and args.func is getattr(importlib.import_module(module), run)
     args = parser.parse_args(["-q", "robustness", "--samples", "4"])
@@ -237,7 +237,7 @@ def test_every_help_lists_the_exit_codes(name: str, capsys: pytest.CaptureFixtur
         assert opt in text
 
 
-COMMON = {name: ["x.toml"] if name == "run" else [] for name in cli.COMMANDS}
+COMMON = {name: {"run": ["x.toml"], "design": ["paper-quad"]}.get(name, []) for name in cli.COMMANDS}
 
 
 @pytest.mark.parametrize("name", [n for n in cli.COMMANDS if n not in ("linear", "margins")])  # print-only commands

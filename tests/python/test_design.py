@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from quav_harness.design.flights import Conditions, fly, flight_scenario
+from quav_harness.design.flights import Conditions, fly, flight_names, flight_scenario
 from quav_harness.design.scaling import scale_preset, time_scales
 from quav_harness.scenario.schema import (
     VehicleSection,
@@ -159,3 +159,48 @@ def test_the_scaled_paper_preset_flies_the_nominal_cases_on_the_user_quad() -> N
     for s in scores:
         assert s.flies and s.pos_err_m < 0.3 and s.torque_duty < 0.01, s
     assert scores[0].pos_err_m < 0.12
+
+
+#: shipped vehicle -> (rotor lag [s], the measured worst error after 5 s over cases 1-3 and the drop [m])
+NOMINAL = {"paper-quad": (0.02, 0.050), "rotorpy-hummingbird": (0.005, 0.242), "crazyflie-2": (0.072, 0.657)}
+
+
+@pytest.mark.parametrize("name", sorted(NOMINAL))
+def test_the_law_maps_the_paper_preset_to_each_shipped_vehicle(name: str) -> None:
+    # GIVEN the robust preset scaled by the law alone to a shipped vehicle and its rotor lag
+    tau, worst = NOMINAL[name]
+    p = scale_preset(_preset(), _paper(), load_vehicle(name)[0], to_motor_tau=tau)
+    cond = Conditions(rate_hz=500.0, motor_tau=tau, delay_s=0.0, noise_level=0.0, sensor_offset_m=0.0)
+    # WHEN it flies cases 1-3 and the 30 % drop nominally on the rigid body
+    scores = fly([flight_scenario(n, name, p, cond) for n in flight_names()])
+    # THEN none diverges, no torque sits on its limit, the errors are the measured ones, and m_hat
+    # is within 7 % 3 s after each change (measured 3.2-6.8 %)
+    for s in scores:
+        assert not s.diverged and s.torque_duty < 0.01 and s.mass_err_share < 0.07, s
+    assert max(s.pos_err_m for s in scores) < 1.1 * worst
+    # AND where the law leaves the vehicle as fast as the paper's (paper, Hummingbird) every flight
+    # flies; the Crazyflie's 72 ms lag makes it 3.6 times slower, which flies case 1 (0.29 m) but
+    # follows case 2 and 3's 1 rad/s climb 0.64-0.66 m off: those need the trajectory scaled too
+    if name != "crazyflie-2":
+        assert all(s.flies for s in scores)
+    else:
+        assert scores[0].pos_err_m < 0.5
+
+
+# ---------------------------------------------------------------- the command
+
+
+def test_design_writes_a_preset_and_a_report(tmp_path: Any) -> None:
+    from quav_harness import cli
+
+    # GIVEN the paper's own vehicle and a budget that lets one candidate fly (the scaled start)
+    rc = cli.main(["design", "paper-quad", "--out", str(tmp_path), "--budget-min", "0.001", "--samples", "2",
+                   "--jobs", "1", "-q"])
+    assert rc == 0
+    # THEN the start is the robust preset itself (the law on the same vehicle is the identity)
+    start = load_partial(tmp_path / "start.toml")
+    assert start == _preset()
+    assert load_partial(tmp_path / "preset.toml") == start
+    text = (tmp_path / "report.md").read_text()
+    assert "k_phi, k_theta, k_psi = 1.000, 1.000, 1.000" in text and "**chosen**" in text
+    assert "Wall time" in text

@@ -25,7 +25,10 @@ and (35)-(48) are unchanged when
                              Ubar_z ~ g: the loop's gain is beta2 g^2 / m, a 1/T^2);
                              m_hat0, m_hat_min, m_hat_max, delta_hat0, delta_hat_max x mu
     limits:                  the target vehicle's (given, or the preset's scaled by
-                             ``scenario.vehicle.scale_limits``' rule: weight, arm); tilt kept.
+                             ``scenario.vehicle.scale_limits``' rule: weight, arm); tilt kept;
+                             uz_min x the weight ratio (the 2 kg quad's defaults, m_hat bounds
+                             0.1-100 kg and U_z >= 0.1 N, written out scaled when the preset
+                             leaves them out).
 
 For a vehicle that is the source one with time stretched by k (J k^2, g / k^2, tau k, the same
 torques) every k_i = k_p = k and the scaled preset flies the time-stretched case exactly as the
@@ -45,6 +48,13 @@ from quav_harness.scenario.vehicle import model_inertia, scale_limits
 
 #: The rotor lag the shipped presets were tuned with (docs/rigid-body.md: 20 ms nominal).
 PRESET_MOTOR_TAU_S = 0.02
+#: The defaults sized for the paper's 2 kg quad (19.6 N): the simulator's m_hat projection and
+#: the scenario schema's U_z floor. A preset that leaves them out is taken to mean these at 2 kg.
+PAPER_MASS_KG = 2.0
+PAPER_WEIGHT_N = 2.0 * 9.8
+M_HAT_MIN_KG = 0.1
+M_HAT_MAX_KG = 100.0
+UZ_MIN_N = 0.1
 AXES = ("phi", "theta", "psi")
 
 
@@ -158,6 +168,24 @@ def scale_preset(preset: Mapping[str, Any], from_vehicle: VehicleSection, to_veh
     ctl["actuator"] = {**ctl["actuator"], **_deep_copy(new_act)}
     if "mixer" in moved:
         ctl["mixer"] = moved["mixer"]
+    # the bounds sized for the 2 kg quad that a preset may leave at their defaults (a 30 g vehicle
+    # is below the 0.1 kg m_hat floor and has a third of its weight in the 0.1 N U_z floor)
+    w_ratio = (to_vehicle.mass * to_vehicle.gravity) / (from_vehicle.mass * from_vehicle.gravity)
+    if ts.mass_ratio != 1.0:
+        asmc = ctl.setdefault("asmc", {})
+        for key, default in (("m_hat_min", M_HAT_MIN_KG), ("m_hat_max", M_HAT_MAX_KG)):
+            asmc.setdefault(key, default * from_vehicle.mass / PAPER_MASS_KG)
+    if w_ratio != 1.0:
+        ctl.setdefault("uz_min", UZ_MIN_N * from_vehicle.mass * from_vehicle.gravity / PAPER_WEIGHT_N)
+    out = apply_scales(out, ts)
+    _mul(out["controller"], "uz_min", w_ratio)
+    return out
+
+
+def apply_scales(preset: Mapping[str, Any], ts: TimeScales) -> dict[str, Any]:
+    """The gains of ``preset`` moved by the ratios ``ts`` (the module's table); limits untouched."""
+    out: dict[str, Any] = _deep_copy(preset)
+    ctl = out.setdefault("controller", {})
 
     ar = ctl.get("arsmc")
     if isinstance(ar, dict):
@@ -187,6 +215,12 @@ def scale_preset(preset: Mapping[str, Any], from_vehicle: VehicleSection, to_veh
         _mul(asmc, "beta2", mu / k ** 2 * ts.gravity_ratio ** 2)
         for key in ("m_hat0", "m_hat_min", "m_hat_max", "delta_hat0", "delta_hat_max"):
             _mul(asmc, key, mu)
-    if "uz_min" in ctl:
-        _mul(ctl, "uz_min", (to_vehicle.mass * to_vehicle.gravity) / (from_vehicle.mass * from_vehicle.gravity))
     return out
+
+
+def stretch(preset: Mapping[str, Any], k_att: float, k_pos: float) -> dict[str, Any]:
+    """``preset`` on the same vehicle with its attitude loop k_att and its position loop k_pos times slower."""
+    one = (1.0, 1.0, 1.0)
+    return apply_scales(preset, TimeScales(k_axis=(k_att, k_att, k_att), k_pos=k_pos, mass_ratio=1.0,
+                                           gravity_ratio=1.0, authority_from=one, authority_to=one,
+                                           tw_from=2.0, tw_to=2.0))

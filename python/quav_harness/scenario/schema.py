@@ -1218,12 +1218,20 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
 
     a = c.asmc
     put(cp.asmc, "c1", a.c1, "controller.asmc.c1")
-    put(cp.asmc, "m_hat0", model.mass if a.m_hat0 is None else a.m_hat0, "controller.asmc.m_hat0")
+    # m_hat0 and its projection bounds: each setter checks the others' current values, so widen
+    # the bounds to cover both the old and the new values, set m_hat0, then narrow them (a 30 g
+    # vehicle's m_hat0 is below the default floor of 0.1 kg, a 30 kg one's floor above m_hat0 = 2)
+    m0 = model.mass if a.m_hat0 is None else a.m_hat0
+    lo = cp.asmc.m_hat_min if a.m_hat_min is None else a.m_hat_min
+    hi = cp.asmc.m_hat_max if a.m_hat_max is None else a.m_hat_max
+    put(cp.asmc, "m_hat_max", max(hi, cp.asmc.m_hat_max), "controller.asmc.m_hat_max")
+    put(cp.asmc, "m_hat_min", min(lo, cp.asmc.m_hat_min), "controller.asmc.m_hat_min")
+    put(cp.asmc, "m_hat0", m0, "controller.asmc.m_hat0")
+    put(cp.asmc, "m_hat_min", lo, "controller.asmc.m_hat_min")
+    put(cp.asmc, "m_hat_max", hi, "controller.asmc.m_hat_max")
     for name in ("r", "beta1", "beta2", "delta_hat0"):
         put(cp.asmc, name, _vec(getattr(a, name)), f"controller.asmc.{name}")
-    # optional bounds: m_hat_min/max before m_hat0 would be checked against them by the setters,
-    # so set the wide side first
-    for name in ("m_hat_max", "m_hat_min", "leak_m", "leak_delta"):
+    for name in ("leak_m", "leak_delta"):
         if getattr(a, name) is not None:
             put(cp.asmc, name, getattr(a, name), f"controller.asmc.{name}")
     if a.delta_hat_max is not None:

@@ -1,0 +1,258 @@
+"""``quav-harness design VEHICLE``: a preset for a vehicle, from the paper's gains, and a report of what it reaches.
+
+    quav-harness design VEHICLE.toml [--out DIR] [--budget-min N] [--preset NAME|FILE]
+                                     [--motor-tau S] [--samples N] [--seed S] [--jobs J]
+
+1. **The scaled start**: the preset (default ``paper-vehicle-robust``, stated for the paper's
+   quad with 20 ms of rotor lag) mapped to the vehicle by the scaling law
+   (``design.scaling.scale_preset``).
+2. **The robust search**: the law fixes the time scales up to how fast each loop is flown
+   against them. The search flies a grid around the start: the attitude loop stretched by
+   ``ATT_STRETCHES``, the position loop by k_pos^``POS_POWERS`` (both by the law's own table,
+   ``design.scaling.stretch``: every rate / s, lam x s^alpha, ...), the mass adaptation
+   beta2 by ``BETA2_FACTORS`` (the velocity noise reaches m_hat through it), and scores each
+   on the judged flights
+   (``design.flights``: cases 1-3 and a 30 % payload drop, at 250 and 500 Hz, 5 ms delay,
+   the study's noise, a 2 cm sensor offset not told to the controller: claims-style terms,
+   flies and m_hat within 5 %) and on ``--samples`` draws of the robustness study
+   (``studies.robustness.draw_samples``/``fly_draws`` for the vehicle, its lag, the same 5 ms
+   delay and 2 cm offset; 15 s). The best has the fewest failures (``Candidate.rank``: no divergence first, then the share of judged flights
+   that fail plus the share of draws that do not fly). It stops starting candidates when
+   ``--budget-min`` is spent.
+   The tuner's own Monte Carlo term (``tune.study.fly_monte_carlo``) flies the paper
+   vehicle's draws only (its settings carry no vehicle, rate or delay), so the search flies
+   the same robustness draws through the study's public functions instead.
+3. **Outputs** in ``DIR``: ``start.toml`` (the scaled preset), ``preset.toml`` (the chosen
+   one), ``report.md`` (every candidate's scores and the wall time), ``report.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_jobs, add_out, add_quiet, exit_codes, number, resolve_jobs
+from quav_harness.design.flights import Conditions, FlightScore, fly, flight_names, flight_scenario, rotors_for
+from quav_harness.design.scaling import PRESET_MOTOR_TAU_S, TimeScales, scale_preset, stretch, time_scales
+from quav_harness.scenario.schema import ScenarioError, load_partial, overlay_scenario, resolve_preset, to_sim_config
+from quav_harness.scenario.vehicle_file import load_vehicle
+from quav_harness.scenario.writer import dumps_toml
+from quav_harness.studies.robustness import StudySettings, classify_summary, draw_samples, draw_scenario
+
+#: the attitude loop's stretch against the scaled start
+ATT_STRETCHES = (1.0, 0.8, 1.25)
+#: the position loop's stretch, as a power of the law's k_pos: 0 the scaled start, -1 the source preset's speed
+POS_POWERS = (0.0, -0.5)
+#: the mass adaptation beta2 against the scaled start (slower: less of the velocity noise in m_hat)
+BETA2_FACTORS = (1.0, 0.3)
+RATES_HZ = (250.0, 500.0)
+DEFAULT_PRESET = "paper-vehicle-robust"
+CONTROLLER = "asmc-arsmc"
+
+
+@dataclasses.dataclass(frozen=True)
+class McScore:
+    rate_hz: float
+    n: int
+    flies: int
+    diverges: int
+
+
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+    k_att: float          # the attitude loop's stretch against the scaled start
+    k_pos: float          # the position loop's
+    beta2: float          # the mass adaptation's factor
+    preset: dict[str, Any]
+    flights: dict[float, list[FlightScore]]   # rate -> judged flights
+    mc: list[McScore]
+
+    @property
+    def judged_fail(self) -> int:
+        return sum(not f.flies for fs in self.flights.values() for f in fs)
+
+    @property
+    def label(self) -> str:
+        return f"att x{self.k_att:.3g}, pos x{self.k_pos:.3g}, beta2 x{self.beta2:.3g}"
+
+    def rank(self) -> tuple[int, int, float, float, float]:
+        """Smaller is better: MC divergences, judged divergences, the share of judged flights that fail plus
+        the share of MC draws that do not fly, the worst judged error, the distance from the scaled start."""
+        flights = [f for fs in self.flights.values() for f in fs]
+        n_mc = sum(m.n for m in self.mc)
+        share = self.judged_fail / max(1, len(flights)) + (sum(m.n - m.flies for m in self.mc) / n_mc if n_mc else 0.0)
+        worst = max((f.pos_err_m for f in flights), default=0.0)
+        return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, worst,
+                abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + abs(self.beta2 - 1.0))
+
+
+def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, samples: int, seed: int,
+                threads: int = 1) -> McScore:
+    """``samples`` draws of the robustness study for ``vehicle`` (masses relative to it, its realistic
+    limits), flown by the ARSMC with ``preset`` on its rigid body under ``cond`` (the delay and sensor
+    offset of ``cond`` replace the study's drawn delay)."""
+    import quavctl
+
+    st = StudySettings(samples=samples, seed=seed, controllers=(CONTROLLER,), dt=cond.plant_dt,
+                       control_every=cond.control_every, vehicle=vehicle)
+    draws = draw_samples(samples, seed, **st.draw_args())
+    cfgs = []
+    for smp in draws:
+        sc = draw_scenario(smp, st, preset)
+        sc = overlay_scenario(sc, {
+            "plant": {"model": "rigid_body", "motor_tau": cond.motor_tau, **rotors_for(sc.vehicle)},
+            "vehicle": {"sensor_offset": [0.0, 0.0, -cond.sensor_offset_m]},
+            "measurement": {"delay": 0, "delay_s": cond.delay_s}}, "design conditions")
+        cfgs.append(to_sim_config(sc, CONTROLLER))
+    summ = quavctl.simulate_batch(cfgs, threads=max(1, threads), summary=quavctl.SummaryParams(settle_s=st.settle_s))
+    recs = [classify_summary(summ, i, smp, CONTROLLER, st) for i, smp in enumerate(draws)]
+    return McScore(rate_hz=cond.rate_hz, n=len(recs), flies=sum(r.outcome == "flies" for r in recs),
+                   diverges=sum(r.outcome == "diverges" for r in recs))
+
+
+def candidate_preset(start: Mapping[str, Any], k_att: float, k_pos: float, beta2: float) -> dict[str, Any]:
+    """The scaled start with its attitude loop k_att and position loop k_pos times slower and beta2 x ``beta2``."""
+    out = stretch(start, k_att, k_pos)
+    asmc = out.get("controller", {}).get("asmc")
+    if beta2 != 1.0 and isinstance(asmc, dict) and "beta2" in asmc:
+        asmc["beta2"] = [float(b) * beta2 for b in asmc["beta2"]]
+    return out
+
+
+def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float, beta2: float, motor_tau: float,
+             samples: int, seed: int, threads: int = 1) -> Candidate:
+    flights: dict[float, list[FlightScore]] = {}
+    mc: list[McScore] = []
+    for rate in RATES_HZ:
+        cond = Conditions(rate_hz=rate, motor_tau=motor_tau)
+        flights[rate] = fly([flight_scenario(n, vehicle, preset, cond) for n in flight_names()], CONTROLLER, threads)
+        if samples > 0:
+            mc.append(monte_carlo(preset, vehicle, dataclasses.replace(cond, duration=15.0), samples, seed, threads))
+    return Candidate(k_att=k_att, k_pos=k_pos, beta2=beta2, preset=dict(preset), flights=flights, mc=mc)
+
+
+def design(vehicle: str, preset_arg: str = DEFAULT_PRESET, motor_tau: float = PRESET_MOTOR_TAU_S,
+           budget_s: float = 1800.0, samples: int = 50, seed: int = 11, threads: int = 1,
+           log: Callable[[str], None] = lambda _m: None) -> tuple[dict[str, Any], list[Candidate], TimeScales, float]:
+    """The scaled start, then the search over :data:`STRETCHES` within ``budget_s``; returns
+    (start preset, candidates in the order flown, the law's ratios, wall time)."""
+    t0 = time.monotonic()
+    v, _ = load_vehicle(vehicle)
+    paper, _ = load_vehicle("paper-quad")
+    base = load_partial(resolve_preset(preset_arg))
+    start = scale_preset(base, paper, v, from_motor_tau=PRESET_MOTOR_TAU_S, to_motor_tau=motor_tau)
+    ts = time_scales(paper, v, base["controller"]["actuator"], start["controller"]["actuator"],
+                     PRESET_MOTOR_TAU_S, motor_tau)
+    log(f"design: {vehicle}: k_phi, k_theta, k_psi = {ts.k_axis[0]:.3g}, {ts.k_axis[1]:.3g}, {ts.k_axis[2]:.3g}; "
+        f"k_pos = {ts.k_pos:.3g}; mass ratio {ts.mass_ratio:.3g}")
+    cands: list[Candidate] = []
+    grid = [(a, ts.k_pos ** p, b) for b in BETA2_FACTORS for p in POS_POWERS for a in ATT_STRETCHES]
+    for k_att, k_pos, b2 in grid:
+        if cands and time.monotonic() - t0 > budget_s:
+            log(f"design: budget spent; {len(grid) - len(cands)} candidates not flown")
+            break
+        c = evaluate(candidate_preset(start, k_att, k_pos, b2), vehicle, k_att, k_pos, b2, motor_tau, samples, seed,
+                     threads)
+        cands.append(c)
+        mc = ", ".join(f"{m.rate_hz:g} Hz {m.flies}/{m.n} fly, {m.diverges} diverge" for m in c.mc)
+        log(f"design: {c.label}: {c.judged_fail} of {sum(len(f) for f in c.flights.values())} judged flights "
+            f"fail; MC {mc}; {time.monotonic() - t0:.0f} s")
+    return start, cands, ts, time.monotonic() - t0
+
+
+def best(cands: list[Candidate]) -> Candidate:
+    return min(cands, key=Candidate.rank)
+
+
+def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: list[Candidate], chosen: Candidate,
+                    wall_s: float, command: str, samples: int, seed: int) -> str:
+    ts = start_ts
+    lines = [f"# Designed preset for `{vehicle}`", "", f"    {command}", "",
+             f"Start: `{preset_arg}` scaled by the law (docs/vehicles.md, \"Gains for a vehicle\"): "
+             f"roll/pitch/yaw authority {ts.authority_to[0]:.1f} / {ts.authority_to[1]:.1f} / {ts.authority_to[2]:.1f} "
+             f"rad/s^2 against the paper's {ts.authority_from[0]:.1f} / {ts.authority_from[1]:.1f} / "
+             f"{ts.authority_from[2]:.1f}; thrust-to-weight {ts.tw_to:.3g} (paper {ts.tw_from:.3g}); "
+             f"k_phi, k_theta, k_psi = {ts.k_axis[0]:.3f}, {ts.k_axis[1]:.3f}, {ts.k_axis[2]:.3f}; "
+             f"k_pos = {ts.k_pos:.3f}; mass ratio {ts.mass_ratio:.4g}.", "",
+             "Conditions of every flight: the rigid body with the vehicle's rotor lag and rotors of thrust-to-weight 2, "
+             "5 ms of measurement delay, the robustness study's noise standard deviations at level 1 "
+             "(0.05 m, 0.1 m/s, 0.01 rad, 0.1 rad/s), the sensor 2 cm below the CoM and not told to the controller. "
+             "A judged flight *flies* when it stays bounded, within 0.5 m after 5 s, and m_hat is within 5 % of the "
+             "(smallest) true mass outside the 3 s after each change. "
+             f"Monte Carlo: {samples} draws of the robustness study per rate (seed {seed}), masses relative to the "
+             "vehicle, its realistic limits, 15 s; outcome as the study classifies it.", "",
+             "| candidate | rate [Hz] | " + " | ".join(flight_names()) + " | MC flies | MC diverges |",
+             "|---|---|" + "---|" * len(flight_names()) + "---|---|"]
+    for c in cands:
+        for i, rate in enumerate(RATES_HZ):
+            cells = []
+            for f in c.flights[rate]:
+                if f.diverged:
+                    cells.append("diverges")
+                else:
+                    cells.append(f"{f.pos_err_m:.3f} m, m_hat {100 * f.mass_err_share:.1f} %"
+                                 + ("" if f.flies else " (fails)"))
+            mc = c.mc[i] if i < len(c.mc) else None
+            mcs = (f"{mc.flies}/{mc.n}", f"{mc.diverges}/{mc.n}") if mc else ("", "")
+            mark = " **chosen**" if c is chosen else ""
+            lines.append(f"| {c.label}{mark} | {rate:g} | " + " | ".join(cells) + f" | {mcs[0]} | {mcs[1]} |")
+    lines += ["", f"Chosen: {chosen.label} ({'every judged flight flies' if chosen.judged_fail == 0 else f'{chosen.judged_fail} judged flights fail'}). "
+              f"Wall time {wall_s:.0f} s ({wall_s / 60:.1f} min) for {len(cands)} candidates.", ""]
+    return "\n".join(lines)
+
+
+def setup_parser(p: argparse.ArgumentParser) -> None:
+    """``quav-harness design``: the arguments (see the module)."""
+    p.description = ("A preset for a vehicle: the paper's gains scaled to it by the law of docs/vehicles.md, a short "
+                     "robust search over the law's stretch, and a report; writes DIR/{start,preset}.toml, "
+                     "DIR/report.md, DIR/report.json.")
+    p.add_argument("vehicle", metavar="VEHICLE", help="vehicle file or shipped vehicle name (docs/vehicles.md)")
+    add_out(p, "start.toml, preset.toml, report.md, report.json", Path("results/design"))
+    p.add_argument("--budget-min", type=number(float, 0, lo_closed=False), default=30.0, metavar="N",
+                   help="start no new candidate after N minutes (default 30)")
+    p.add_argument("--preset", default=DEFAULT_PRESET, metavar="NAME|FILE",
+                   help=f"the preset scaled to the vehicle (default {DEFAULT_PRESET})")
+    p.add_argument("--motor-tau", type=number(float, 0, 1, lo_closed=False), default=PRESET_MOTOR_TAU_S, metavar="S",
+                   help=f"the vehicle's rotor time constant [s] (default {PRESET_MOTOR_TAU_S:g})")
+    p.add_argument("--samples", type=number(int, 0), default=50, metavar="N",
+                   help="Monte Carlo draws per rate and candidate (default 50; 0: none)")
+    p.add_argument("--seed", type=number(int, 0), default=11, metavar="S", help="Monte Carlo seed (default 11)")
+    add_jobs(p, "simulator threads")
+    add_quiet(p, "nothing")
+    p.epilog = exit_codes("an unexpected failure of a flight")
+
+
+def run(args: argparse.Namespace) -> int:
+    threads = resolve_jobs(args.jobs, 8)
+    log: Callable[[str], None] = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    try:
+        start, cands, ts, wall = design(args.vehicle, args.preset, args.motor_tau, 60.0 * args.budget_min,
+                                        args.samples, args.seed, threads, log)
+    except ValueError as exc:
+        if isinstance(exc, ScenarioError):
+            raise
+        print(f"quav-harness: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    chosen = best(cands)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = getattr(args, "command_line", "quav-harness design")
+    (out / "start.toml").write_text(dumps_toml(start, [f"{args.preset} scaled to {args.vehicle} by the law", cmd]))
+    (out / "preset.toml").write_text(dumps_toml(chosen.preset, [
+        f"designed for {args.vehicle}: {args.preset} scaled by the law, then {chosen.label}", cmd]))
+    (out / "report.md").write_text(report_markdown(args.vehicle, args.preset, ts, cands, chosen, wall, cmd,
+                                                   args.samples, args.seed))
+    (out / "report.json").write_text(json.dumps({
+        "vehicle": args.vehicle, "preset": args.preset, "wall_s": wall, "chosen": {"k_att": chosen.k_att, "k_pos": chosen.k_pos, "beta2": chosen.beta2},
+        "k_axis": ts.k_axis, "k_pos": ts.k_pos,
+        "candidates": [{"k_att": c.k_att, "k_pos": c.k_pos, "beta2": c.beta2,
+                        "flights": {str(r): [dataclasses.asdict(f) for f in fs] for r, fs in c.flights.items()},
+                        "mc": [dataclasses.asdict(m) for m in c.mc]} for c in cands]}, indent=2))
+    log(f"design: wrote {out / 'preset.toml'} and {out / 'report.md'} ({wall:.0f} s)")
+    return EXIT_OK
