@@ -5,7 +5,7 @@
 
 For every shipped vehicle: its authority and the scaling law's ratios from the paper's quad
 (paper-vehicle-robust, 20 ms of lag), then its preset (the shipped designed one,
-``scenario/presets/designed/VEHICLE.toml``; the law's scaled start when there is none) flown on
+``scenario/presets/VEHICLE-designed.toml``; the law's scaled start when there is none) flown on
 the judged flights of ``quav_harness.design.flights`` (cases 1-3 and a 30 % payload drop on the
 rigid body with the vehicle's rotor lag, 5 ms delay, the study's noise, the sensor 2 cm below the
 CoM, not told) at 250 and 500 Hz, and on N draws of the robustness study per rate. Prints a
@@ -40,8 +40,8 @@ def main() -> int:
         tau = MOTOR_TAU.get(name, 0.02)
         start = scale_preset(base, paper, v, to_motor_tau=tau)
         ts = time_scales(paper, v, base["controller"]["actuator"], start["controller"]["actuator"], 0.02, tau)
-        designed = _shipped_dir().parent / "presets" / "designed" / f"{name}.toml"
-        preset, label = (load_partial(designed), f"designed/{name}") if designed.exists() else (start, "scaled start")
+        designed = _shipped_dir().parent / "presets" / f"{name}-designed.toml"
+        preset, label = (load_partial(designed), f"{name}-designed") if designed.exists() else (start, "scaled start")
         c = evaluate(preset, name, 1.0, 1.0, 1.0, tau, a.samples, a.seed)
         cells = []
         for r in RATES_HZ:
