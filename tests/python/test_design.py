@@ -19,7 +19,7 @@ from quav_harness.scenario.schema import (
     overlay_scenario,
     to_sim_config,
 )
-from quav_harness.scenario.vehicle_file import load_vehicle
+from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle
 
 quavctl = pytest.importorskip("quavctl")
 
@@ -204,3 +204,16 @@ def test_design_writes_a_preset_and_a_report(tmp_path: Any) -> None:
     text = (tmp_path / "report.md").read_text()
     assert "k_phi, k_theta, k_psi = 1.000, 1.000, 1.000" in text and "**chosen**" in text
     assert "Wall time" in text
+
+
+def test_a_30_gram_vehicle_without_m_hat_bounds_gets_the_defaults_scaled_to_it() -> None:
+    # GIVEN the Crazyflie with no controller.asmc bounds (the simulator's 0.1-100 kg are the 2 kg quad's)
+    sc, _ = apply_vehicle(builtin_scenario(1), "crazyflie-2")
+    # WHEN it is configured THEN m_hat0 = 27 g is accepted and the floor is 0.1 kg x 27 g / 2 kg
+    cfg = to_sim_config(sc, "asmc-arsmc")
+    assert cfg.controller.asmc.m_hat0 == pytest.approx(0.027)
+    assert cfg.controller.asmc.m_hat_min == pytest.approx(0.1 * 0.027 / 2.0)
+    assert cfg.controller.asmc.m_hat_max == 100.0
+    # AND the paper's vehicle keeps the simulator's bounds exactly
+    paper = to_sim_config(builtin_scenario(1), "asmc-arsmc")
+    assert paper.controller.asmc.m_hat_min == 0.1 and paper.controller.asmc.m_hat_max == 100.0

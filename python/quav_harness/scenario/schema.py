@@ -1224,6 +1224,12 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     m0 = model.mass if a.m_hat0 is None else a.m_hat0
     lo = cp.asmc.m_hat_min if a.m_hat_min is None else a.m_hat_min
     hi = cp.asmc.m_hat_max if a.m_hat_max is None else a.m_hat_max
+    # the simulator's defaults (0.1-100 kg) are the 2 kg quad's: a vehicle outside them, with the
+    # bound not given, gets the default scaled by its mass over 2 kg (inside them: unchanged)
+    if a.m_hat_min is None and lo > m0:
+        lo = lo * model.mass / 2.0
+    if a.m_hat_max is None and hi < m0:
+        hi = hi * model.mass / 2.0
     put(cp.asmc, "m_hat_max", max(hi, cp.asmc.m_hat_max), "controller.asmc.m_hat_max")
     put(cp.asmc, "m_hat_min", min(lo, cp.asmc.m_hat_min), "controller.asmc.m_hat_min")
     put(cp.asmc, "m_hat0", m0, "controller.asmc.m_hat0")
