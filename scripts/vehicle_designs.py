@@ -46,9 +46,11 @@ def main() -> int:
         cells = []
         for r in RATES_HZ:
             fs = c.flights[r]
-            worst = max(f.pos_err_m for f in fs)
-            mass = max(f.mass_err_share for f in fs)
-            cells.append(f"{sum(f.flies for f in fs)}/{len(fs)}; {worst:.3f} m; {100 * mass:.1f} %")
+            ok = [f for f in fs if not f.diverged]
+            worst = f"{max(f.pos_err_m for f in ok):.3f} m" if ok else "-"
+            mass = f"{100 * max(f.mass_err_share for f in ok):.1f} %" if ok else "-"
+            div = len(fs) - len(ok)
+            cells.append(f"{sum(f.flies for f in fs)}/{len(fs)}; {worst}; {mass}" + (f"; {div} diverge" if div else ""))
         mc = [f"{m.flies}/{m.n} / {m.diverges}" for m in c.mc]
         print(f"| {name} | {1000 * tau:g} | {ts.authority_to[0]:.1f} / {ts.authority_to[1]:.1f} / "
               f"{ts.authority_to[2]:.1f} | {ts.k_axis[0]:.2f}, {ts.k_axis[1]:.2f}, {ts.k_axis[2]:.2f}; {ts.k_pos:.2f} | "

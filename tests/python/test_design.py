@@ -36,9 +36,9 @@ def _paper() -> VehicleSection:
 
 def _stretched(v: VehicleSection, k: float) -> VehicleSection:
     """The vehicle with time stretched by k: J k^2, g / k^2, drag per time unit / k, same mass and torques."""
-    return dataclasses.replace(v, inertia=tuple(j * k * k for j in v.inertia), gravity=v.gravity / (k * k),
-                               trans_drag=tuple(c / k for c in v.trans_drag),
-                               rot_drag=tuple(c * k for c in v.rot_drag))
+    j, td, rd = v.inertia, v.trans_drag, v.rot_drag
+    return dataclasses.replace(v, inertia=(j[0] * k * k, j[1] * k * k, j[2] * k * k), gravity=v.gravity / (k * k),
+                               trans_drag=(td[0] / k, td[1] / k, td[2] / k), rot_drag=(rd[0] * k, rd[1] * k, rd[2] * k))
 
 
 # ---------------------------------------------------------------- the law
@@ -64,7 +64,8 @@ def test_gains_scale_with_their_dimension() -> None:
     k, mu = 2.0, 1.5
     p = _preset()
     src = _paper()
-    heavy = dataclasses.replace(src, mass=src.mass * mu, inertia=tuple(j * mu for j in src.inertia))
+    heavy = dataclasses.replace(src, mass=src.mass * mu, inertia=(src.inertia[0] * mu, src.inertia[1] * mu,
+                                                                  src.inertia[2] * mu))
     to_act = {**p["controller"]["actuator"], "u1_max": p["controller"]["actuator"]["u1_max"] * mu,
               "torque_max": [t * mu for t in p["controller"]["actuator"]["torque_max"]]}
     out = scale_preset(p, src, heavy, from_motor_tau=0.02, to_motor_tau=0.02 * k, to_actuator=to_act)
@@ -122,7 +123,7 @@ def _case1_stretched(k: float) -> tuple[Any, Any]:
                     "rot_drag": list(slow.rot_drag)},
         "controller": {"uz_min": base.controller.uz_min / k ** 2},
         "trajectory": traj,
-        "mass": {"points": [[t * k, m] for t, m in sc.mass.points]},
+        "mass": {"points": [[t * k, m] for t, m in (sc.mass.points or ())]},
     }, "stretched")
     return one, two
 
