@@ -152,7 +152,8 @@ def design(vehicle: str, preset_arg: str = DEFAULT_PRESET, motor_tau: float = PR
     log(f"design: {vehicle}: k_phi, k_theta, k_psi = {ts.k_axis[0]:.3g}, {ts.k_axis[1]:.3g}, {ts.k_axis[2]:.3g}; "
         f"k_pos = {ts.k_pos:.3g}; mass ratio {ts.mass_ratio:.3g}")
     cands: list[Candidate] = []
-    grid = [(a, ts.k_pos ** p, b) for b in BETA2_FACTORS for p in POS_POWERS for a in ATT_STRETCHES]
+    # each distinct candidate once (k_pos = 1 makes the position powers coincide)
+    grid = list(dict.fromkeys((a, ts.k_pos ** p, b) for b in BETA2_FACTORS for p in POS_POWERS for a in ATT_STRETCHES))
     for k_att, k_pos, b2 in grid:
         if cands and time.monotonic() - t0 > budget_s:
             log(f"design: budget spent; {len(grid) - len(cands)} candidates not flown")
