@@ -299,3 +299,20 @@ def test_a_rectangular_quad_flies_case_1_on_the_rigid_body() -> None:
     assert not bool(s["diverged"][0])
     err = float(s["max_err_norm_after_settle"][0])
     assert err < RECT_CASE1_ERR_M, err
+
+
+def test_the_tuning_objective_torque_limits_follow_the_vehicle(tmp_path: Path) -> None:
+    from quav_harness.tune.objective import ObjectiveError, for_vehicle, load_objective
+
+    paper = Scenario().vehicle
+    user = load_vehicle("user-quad-1300g")[0]
+    obj = load_objective(None)
+    assert for_vehicle(obj, [paper, paper]) == obj  # the paper's vehicle: the limits as they were
+    w = 1.3 * 9.81 / 19.6
+    assert for_vehicle(obj, [user]).constraints.torque_max == pytest.approx((w * 0.9, w * 0.9, 0.3 * w))
+    with pytest.raises(ObjectiveError, match="constraints.torque_max"):
+        for_vehicle(obj, [paper, user])
+    f = tmp_path / "o.toml"
+    f.write_text("[constraints]\ntorque_max = [2.0, 2.0, 0.5]\n")
+    given = load_objective(f)
+    assert for_vehicle(given, [user]).constraints.torque_max == (2.0, 2.0, 0.5)  # given: used as given

@@ -45,7 +45,7 @@ from quav_harness.tune.flights import (
     evaluate_gains,
     prepare_scenarios,
 )
-from quav_harness.tune.objective import Objective, ObjectiveError, load_objective
+from quav_harness.tune.objective import Objective, ObjectiveError, for_vehicle, load_objective
 from quav_harness.tune.outputs import _fmt, evaluation_markdown
 from quav_harness.tune.space import (
     Param,
@@ -182,6 +182,7 @@ def _with_monte_carlo(objective: Objective, args: argparse.Namespace) -> Objecti
 def _cmd_evaluate(args: argparse.Namespace, objective: Objective) -> int:
     scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
                              args.disturbance_scale, args.relaxed, args.relax)
+    objective = for_vehicle(objective, [ts.scenario.vehicle for ts in scen])
     overlay: dict[str, Any] = load_partial(args.evaluate) if args.evaluate else {}
     if overlay:
         for ts in scen:  # check the preset against every scenario before flying
@@ -260,6 +261,7 @@ def run(args: argparse.Namespace) -> int:
             return _cmd_evaluate(args, objective)
         scen = prepare_scenarios(args.scenarios, objective, args.dt, args.duration, args.disturbance,
                                  args.disturbance_scale, args.relaxed, args.relax)
+        objective = for_vehicle(objective, [ts.scenario.vehicle for ts in scen])
         space = _space_from_args(args, scen[0].scenario)
         if args.start is not None:
             # the preset's settings outside the search space fly in every trial (so the start trial

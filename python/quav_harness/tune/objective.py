@@ -77,6 +77,7 @@ __all__ = [
     "FlightEval",
     "TrialEval",
     "load_objective",
+    "for_vehicle",
     "measure_flight",
     "measure_summary",
     "summary_params",
@@ -122,7 +123,9 @@ class Constraints:
     """Flyability limits."""
 
     thrust_ratio: float = 2.0                                  #: max U1 <= thrust_ratio * m(0) g
-    torque_max: tuple[float, float, float] = (1.0, 1.0, 0.3)   #: |U2|, |U3|, |U4| [N m]
+    #: |U2|, |U3|, |U4| [N m]: the paper vehicle's; not given in the objective file, they are scaled
+    #: to the tuned scenarios' vehicle (:func:`for_vehicle`)
+    torque_max: tuple[float, float, float] = (1.0, 1.0, 0.3)
     torque_skip_s: float = 0.05                                #: torque peaks counted from here [s]
     chatter_deadband: float = 1e-4                             #: increments below this x torque limit are ignored
     chatter_max_per_s: float = 20.0                            #: allowed reversals per second per torque
@@ -167,6 +170,8 @@ class Objective:
     #: whatever its factor (e.g. mass = 3.75: m_hat within 0.3 kg however loose the rest)
     relaxed_max: tuple[tuple[str, float], ...] = ()
     monte_carlo: MonteCarloTerm = field(default_factory=MonteCarloTerm)
+    #: False when the objective file gives ``constraints.torque_max`` (then it is used as given)
+    torque_from_vehicle: bool = True
 
     def relax_of(self, term: str, factor: float) -> float:
         """The factor a relaxed scenario's ``term`` target is loosened by: ``factor``, capped by ``[relaxed]``."""
@@ -292,7 +297,27 @@ def load_objective(path: str | Path | None) -> Objective:
         mc = _monte_carlo(data.get("monte_carlo", {}))
     except ObjectiveError as exc:
         raise ObjectiveError(f"{p}: {exc}") from None
-    return Objective(targets=t, constraints=c, relaxed_max=tuple(caps), monte_carlo=mc, **dataclasses.asdict(base))
+    return Objective(targets=t, constraints=c, relaxed_max=tuple(caps), monte_carlo=mc,
+                     torque_from_vehicle="torque_max" not in data.get("constraints", {}), **dataclasses.asdict(base))
+
+
+def for_vehicle(objective: Objective, vehicles: Sequence[Any]) -> Objective:
+    """``objective`` with its torque limits scaled from the paper's vehicle to the tuned scenarios'
+    (``vehicles``: their ``[vehicle]`` sections), as the realistic limits are
+    (:func:`quav_harness.scenario.vehicle.scale_limits`: the weight ratio, times the arm ratio for
+    roll and pitch); unchanged when the objective file gives them or the vehicle is the paper's.
+    ObjectiveError when the scenarios' vehicles would need different limits."""
+    from quav_harness.scenario.vehicle import scale_limits
+
+    if not objective.torque_from_vehicle or not vehicles:
+        return objective
+    base = {"controller": {"actuator": {"torque_max": list(objective.constraints.torque_max)}}}
+    scaled = {tuple(scale_limits(base, v)["controller"]["actuator"]["torque_max"]) for v in vehicles}
+    if len(scaled) > 1:
+        raise ObjectiveError("the tuned scenarios fly vehicles that need different torque limits: give "
+                             "constraints.torque_max in an objective file")
+    tm = scaled.pop()
+    return dataclasses.replace(objective, constraints=dataclasses.replace(objective.constraints, torque_max=tm))
 
 
 def _monte_carlo(data: Mapping[str, Any]) -> MonteCarloTerm:
