@@ -77,7 +77,7 @@ struct CascadeParams {
   AttitudeLaw attitude_law = AttitudeLaw::kArsmc;
   bool td_on_position = false;  ///< derive p_d's derivatives with TDs instead of taking them
   bool td_on_yaw = false;       ///< derive psi_d's derivatives with a TD
-  T uz_min = T(0.1);            ///< floor of the commanded vertical force U_z [N] (> 0)
+  T uz_min = T(0);              ///< floor of the commanded vertical force U_z [N] (>= 0; 0: 0.05 model.mass, 0.1 N at 2 kg)
   ActuatorLimits<T> actuator{}; ///< thrust, torque and tilt limits (off by default)
   MixerParams<T> mixer{};       ///< motor mixing with per-motor limits (off by default)
   T windup_scale = T(0);        ///< adaptation rate factor while saturated, in [0, 1] (0 freezes)
@@ -90,13 +90,13 @@ struct CascadeParams {
     char b[ParamIssue::kNameLen];
     model.validate_into(r, ValidationReport::join(b, prefix, "model"));
     asmc.validate_into(r, ValidationReport::join(b, prefix, "asmc"));
-    asmc.validate_with_gravity_into(r, model.gravity, b);
+    asmc.validate_with_model_into(r, model, b);
     arsmc.validate_into(r, ValidationReport::join(b, prefix, "arsmc"));
     smc.validate_into(r, ValidationReport::join(b, prefix, "smc"));
     bsmc.validate_into(r, ValidationReport::join(b, prefix, "bsmc"));
     td.validate_into(r, ValidationReport::join(b, prefix, "td"));
     printed.validate_into(r, ValidationReport::join(b, prefix, "printed"));
-    r.positive(prefix, "uz_min", uz_min);
+    if (!(is_finite(uz_min) && uz_min >= T(0))) r.add(prefix, "uz_min", "[0, inf) (0: 0.05 model.mass)", double(uz_min));
     actuator.validate_into(r, ValidationReport::join(b, prefix, "actuator"));
     mixer.validate_into(r, ValidationReport::join(b, prefix, "mixer"));
     r.positive(prefix, "dt_max", dt_max);
@@ -108,6 +108,16 @@ struct CascadeParams {
     ValidationReport r;
     validate_into(r);
     return r;
+  }
+  /// The U_z floor in use: uz_min, or 0.05 model.mass [N] when it is 0.
+  T uz_floor() const noexcept { return uz_min > T(0) ? uz_min : T(0.05) * model.mass; }
+  /// These parameters with every "relative to the vehicle" default filled in from model.mass
+  /// (AsmcParams::for_vehicle(), uz_floor()): what a controller runs with and reports.
+  CascadeParams<T> resolved() const noexcept {
+    CascadeParams<T> c = *this;
+    c.asmc = asmc.for_vehicle(model);
+    c.uz_min = uz_floor();
+    return c;
   }
 };
 
@@ -156,6 +166,7 @@ class CascadeController {
     apply(p, r);
     return true;
   }
+  /// The parameters in use: the "relative to the vehicle" defaults filled in (resolved()).
   const CascadeParams<T>& params() const noexcept { return p_; }
 
   /// Back to the initial estimates; TDs and sigma re-initialize on the next step.
@@ -262,7 +273,7 @@ class CascadeController {
   /// p is valid (checked by the caller); the components check their parts again into r,
   /// which therefore stays as it was.
   void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
-    p_ = p;
+    p_ = p.resolved();
     pos_.apply(p, r);
     att_.apply(p, r);
     mixer_.set_params_into(r, p.mixer, p.model.arm_length);
@@ -280,7 +291,7 @@ class CascadeController {
     return out;
   }
 
-  CascadeParams<T> p_{};
+  CascadeParams<T> p_ = CascadeParams<T>{}.resolved();
   PositionTask<T> pos_{};
   AttitudeTask<T, Loop> att_{};
   MotorMixer<T> mixer_{};

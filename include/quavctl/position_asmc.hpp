@@ -49,12 +49,16 @@ struct AsmcParams {
   Vec3 r{T(0.005), T(0.005), T(0.1)};            ///< surface gains r_x, r_y, r_z (36)
   Vec3 beta1{T(0.5), T(0.5), T(0.5)};            ///< disturbance adaptation beta_x1, beta_y1, beta_z1
   Vec3 beta2{T(0.25), T(0.25), T(0.25)};         ///< mass adaptation beta_x2, beta_y2, beta_z2 (z used)
-  T m_hat0 = T(2);                               ///< initial mass estimate [kg]
+  // Zero (the default) in m_hat0 and the bounds means "relative to the vehicle" (the
+  // model's mass m): m_hat0 = m, m_hat_min = 0.05 m, m_hat_max = 50 m, delta_hat_max = 500 m
+  // [N] per axis, so that a 30 g and a 30 kg vehicle both validate with the defaults; for
+  // the paper's 2 kg vehicle these are exactly 2, 0.1, 100 and 1000 (for_vehicle()).
+  T m_hat0 = T(0);                               ///< initial mass estimate [kg] (0: model.mass)
   Vec3 delta_hat0 = Vec3::Zero();                ///< initial force-equivalent disturbance estimate [N]
   // Bounded adaptation (not in the paper; the defaults never bind in its cases).
-  T m_hat_min = T(0.1);                          ///< projection bounds of m_hat [kg]
-  T m_hat_max = T(100);
-  Vec3 delta_hat_max{T(1000), T(1000), T(1000)}; ///< |Delta_hat_j| bound [N]
+  T m_hat_min = T(0);                            ///< projection bounds of m_hat [kg] (0: 0.05 model.mass)
+  T m_hat_max = T(0);                            ///< (0: 50 model.mass)
+  Vec3 delta_hat_max = Vec3::Zero();             ///< |Delta_hat_j| bound [N] (0: 500 model.mass each)
   T leak_m = T(0);                               ///< sigma-modification: -leak_m (m_hat - m_hat0) [1/s]
   T leak_delta = T(0);                           ///< sigma-modification: -leak_delta Delta_hat [1/s]
   bool scale_rates_by_mass = false;              ///< adaptation rates times m_hat / m_hat0 (not in the paper)
@@ -65,20 +69,44 @@ struct AsmcParams {
     rep.positive_each(prefix, "r", r);
     rep.nonnegative_each(prefix, "beta1", beta1);
     rep.nonnegative_each(prefix, "beta2", beta2);
-    rep.positive(prefix, "m_hat0", m_hat0);
+    if (!(is_finite(m_hat0) && m_hat0 >= T(0))) rep.add(prefix, "m_hat0", "[0, inf) (0: model.mass)", double(m_hat0));
     rep.finite_each(prefix, "delta_hat0", delta_hat0);
-    rep.positive(prefix, "m_hat_min", m_hat_min);
-    if (!(is_finite(m_hat_max) && m_hat_max > m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf)", double(m_hat_max));
-    if (m_hat0 > T(0) && !(m_hat0 >= m_hat_min && m_hat0 <= m_hat_max)) rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max]", double(m_hat0));
-    rep.positive_each(prefix, "delta_hat_max", delta_hat_max);
+    if (!(is_finite(m_hat_min) && m_hat_min >= T(0))) rep.add(prefix, "m_hat_min", "[0, inf) (0: 0.05 model.mass)", double(m_hat_min));
+    if (!(is_finite(m_hat_max) && m_hat_max >= T(0)) || (m_hat_max > T(0) && !(m_hat_max > m_hat_min)))
+      rep.add(prefix, "m_hat_max", "(m_hat_min, inf) (0: 50 model.mass)", double(m_hat_max));
+    if (m_hat0 > T(0) && m_hat_min > T(0) && m_hat_max > T(0) && !(m_hat0 >= m_hat_min && m_hat0 <= m_hat_max))
+      rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max]", double(m_hat0));
+    for (int i = 0; i < 3; ++i)
+      if (!(is_finite(delta_hat_max[i]) && delta_hat_max[i] >= T(0)))
+        rep.add_elem(prefix, "delta_hat_max", i, "[0, inf) (0: 500 model.mass)", double(delta_hat_max[i]));
     rep.nonnegative(prefix, "leak_m", leak_m);
     rep.nonnegative(prefix, "leak_delta", leak_delta);
   }
-  /// With the nominal vehicle's g: the hover thrust m_hat g of every safe output must be
+  /// With the nominal vehicle: the bounds relative to its mass (when zero) must hold
+  /// together with the given ones, and the hover thrust m_hat g of every safe output must be
   /// finite for any m_hat the projection allows (a 1e308 kg m_hat_max made U1 = inf).
-  void validate_with_gravity_into(ValidationReport& rep, T gravity, const char* prefix = "asmc") const noexcept {
-    if (is_finite(m_hat_max) && is_finite(gravity) && !is_finite(m_hat_max * gravity))
+  void validate_with_model_into(ValidationReport& rep, const VehicleParams<T>& model,
+                                const char* prefix = "asmc") const noexcept {
+    if (!(is_finite(model.mass) && model.mass > T(0))) return;  // the model's own report names it
+    const AsmcParams<T> v = for_vehicle(model);
+    if (m_hat_max > T(0) && is_finite(model.gravity) && !is_finite(v.m_hat_max * model.gravity)) {
       rep.add(prefix, "m_hat_max", "(m_hat_min, inf) with m_hat_max * model.gravity finite", double(m_hat_max));
+      return;
+    }
+    if (!(v.m_hat_max > v.m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf) (0: 50 model.mass)", double(v.m_hat_max));
+    else if (!(v.m_hat0 >= v.m_hat_min && v.m_hat0 <= v.m_hat_max))
+      rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max] (0: model.mass)", double(v.m_hat0));
+  }
+  /// These parameters with every zero "relative to the vehicle" entry filled in from model.mass.
+  AsmcParams<T> for_vehicle(const VehicleParams<T>& model) const noexcept {
+    AsmcParams<T> v = *this;
+    const T m = model.mass;
+    if (!(v.m_hat0 > T(0))) v.m_hat0 = m;
+    if (!(v.m_hat_min > T(0))) v.m_hat_min = T(0.05) * m;
+    if (!(v.m_hat_max > T(0))) v.m_hat_max = T(50) * m;
+    for (int i = 0; i < 3; ++i)
+      if (!(v.delta_hat_max[i] > T(0))) v.delta_hat_max[i] = T(500) * m;
+    return v;
   }
   /// The initial mass estimate for the vehicle `model`.
   T initial_mass(const VehicleParams<T>& model) const noexcept { return m_hat0 > T(0) ? m_hat0 : model.mass; }
@@ -129,16 +157,17 @@ class PositionAsmc {
     const std::size_t before = r.size() + r.dropped();
     p.validate_into(r);
     model.validate_into(r);
-    p.validate_with_gravity_into(r, model.gravity);
+    p.validate_with_model_into(r, model);
     f.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
-    p_ = p;
+    p_ = p.for_vehicle(model);
     gravity_ = model.gravity;
     trans_drag_ = model.trans_drag;
     printed_ = f;
     reset();
     return true;
   }
+  /// The parameters in use: the zero "relative to the vehicle" entries filled in (for_vehicle()).
   const AsmcParams<T>& params() const noexcept { return p_; }
 
   /// Estimates back to m_hat0 and delta_hat0.
@@ -247,7 +276,7 @@ class PositionAsmc {
   }
 
  private:
-  AsmcParams<T> p_{};
+  AsmcParams<T> p_ = AsmcParams<T>{}.for_vehicle(VehicleParams<T>{});
   // of the nominal vehicle, only what the law uses
   T gravity_ = VehicleParams<T>{}.gravity;          ///< g
   Vec3 trans_drag_ = VehicleParams<T>{}.trans_drag;  ///< k_x, k_y, k_z

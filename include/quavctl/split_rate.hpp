@@ -266,7 +266,7 @@ class PositionTask {
     for (auto& td : td_) td.set_params_into(r, p.td, p.printed);
     actuator_ = p.actuator;
     gravity_ = p.model.gravity;
-    uz_min_ = p.uz_min;
+    uz_min_ = p.uz_floor();
     tilt_max_ = p.actuator.enabled ? p.actuator.tilt_max : T(0);
     eq3_measured_theta_ = p.printed.eq3_measured_theta;
     windup_scale_ = p.windup_scale;

@@ -177,7 +177,8 @@ TYPED_TEST(AutopilotInputsTest, RearmKeepsTheEstimatesResetDropsThem) {
   EXPECT_EQ(o.attitude_ref.rate[0], T(0));
   EXPECT_TRUE(o.attitude.s.isZero(quavctl_test::tight<T>()));  // sigma by eq. (13): s = 0
   c.reset();
-  EXPECT_EQ(c.m_hat(), p.asmc.m_hat0);
+  EXPECT_EQ(c.m_hat(), c.params().asmc.m_hat0);
+  EXPECT_EQ(c.m_hat(), p.model.mass);  // m_hat0 = 0: the model's mass
   EXPECT_TRUE(c.output(x, inputs_case1(T(3)), dt).attitude.b_hat.isZero());
 }
 

@@ -132,8 +132,15 @@ TYPED_TEST(BoundedAdaptationTest, ArsmcGainsProjected) {
 TYPED_TEST(BoundedAdaptationTest, BoundsValidated) {
   using T = TypeParam;
   AsmcParams<T> p;
-  p.m_hat_min = T(3);  // above m_hat0 = 2 and above m_hat_max? no: m_hat_max = 100
-  ValidationReport r = p.validate();
+  p.m_hat_min = T(3);  // above m_hat0 = model.mass = 2, below m_hat_max = 50 model.mass = 100
+  ValidationReport r;
+  p.validate_with_model_into(r, VehicleParams<T>{});
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "asmc.m_hat0");
+  EXPECT_STREQ(r[0].range, "[m_hat_min, m_hat_max] (0: model.mass)");
+  p.m_hat0 = T(2);  // all three given: checked without the vehicle too
+  p.m_hat_max = T(100);
+  r = p.validate();
   ASSERT_EQ(r.size(), 1u);
   EXPECT_STREQ(r[0].field, "asmc.m_hat0");
   EXPECT_STREQ(r[0].range, "[m_hat_min, m_hat_max]");

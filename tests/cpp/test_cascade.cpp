@@ -95,7 +95,7 @@ class CascadeTest : public ::testing::Test {
  protected:
   using State = typename Plant<T>::State;
   using Vec4 = Eigen::Matrix<T, 4, 1>;
-  CascadeParams<T> p;
+  CascadeParams<T> p = CascadeParams<T>{}.resolved();  // the defaults in use
   CascadeController<T> c;
   void SetUp() override { ASSERT_TRUE(c.set_params(p).ok()); }
   /// At rest at position `pos`, level, yaw psi.
@@ -260,7 +260,7 @@ TYPED_TEST(CascadeTest, TiltLimitKeepsTheUzGuard) {
   EXPECT_NEAR(out.command.theta_d, T(0.3), quavctl_test::tight<T>());
   // (regression: fixed in 02479ff, U1 came from the unguarded U_z: -42 N, clamped to 0)
   ASSERT_GT(out.command.u1, T(0)) << "tilt-limited U1 from the unguarded U_z = " << out.position.force[2];
-  const T expected = p.uz_min / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
+  const T expected = p.uz_floor() / (std::cos(out.command.theta_d) * std::cos(out.command.phi_d));
   EXPECT_NEAR(out.command.u1, expected, quavctl_test::loose<T>());
   EXPECT_NEAR(out.u[0], expected, quavctl_test::loose<T>());
   EXPECT_FALSE(out.flags & flag::kSatU1) << "U1 within [u1_min, u1_max] needs no clamp";

@@ -16,7 +16,7 @@ class AsmcTest : public ::testing::Test {
   using State = typename Plant<T>::State;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   VehicleParams<T> vp;
-  AsmcParams<T> p;
+  AsmcParams<T> p = AsmcParams<T>{}.for_vehicle(VehicleParams<T>{});  // the defaults in use
   PositionAsmc<T> asmc;
   void SetUp() override { ASSERT_TRUE(asmc.set_params(p, vp).ok()); }
   void configure(const PrintedForms& f) { ASSERT_TRUE(asmc.set_params(p, vp, f).ok()); }

@@ -214,14 +214,18 @@ TYPED_TEST(ValidationTest, AsmcFields) {
     p.asmc.beta2[1] = nan<T>();
     EXPECT_TRUE(single_issue(p.validate(), "asmc.beta2[1]", "[0, inf)"));
   }
-  {  // m_hat0 = 0 violates m_hat0 > 0 and the projection interval [m_hat_min, m_hat_max]
+  {  // m_hat0 < 0 is no mass (0 is "the model's mass", the default)
     CascadeParams<T> p;
-    p.asmc.m_hat0 = T(0);
+    p.asmc.m_hat0 = T(-1);
     const ValidationReport r = p.validate();
     ASSERT_GE(r.size(), 1u) << dump(r);
     for (std::size_t i = 0; i < r.size(); ++i) EXPECT_STREQ(r[i].field, "asmc.m_hat0") << dump(r);
-    EXPECT_GE(find(r, "asmc.m_hat0"), 0);
-    EXPECT_STREQ(r[0].range, "(0, inf)");
+    EXPECT_STREQ(r[0].range, "[0, inf) (0: model.mass)");
+  }
+  {  // an m_hat0 outside the bounds relative to the vehicle (0.05 m .. 50 m) names m_hat0
+    CascadeParams<T> p;
+    p.asmc.m_hat0 = T(150);
+    EXPECT_TRUE(single_issue(p.validate(), "asmc.m_hat0", "[m_hat_min, m_hat_max] (0: model.mass)"));
   }
   {
     CascadeParams<T> p;
@@ -295,7 +299,7 @@ TYPED_TEST(ValidationTest, OtherStructs) {
   {
     CascadeParams<T> p;
     p.uz_min = T(-0.1);
-    EXPECT_TRUE(single_issue(p.validate(), "uz_min", "(0, inf)"));
+    EXPECT_TRUE(single_issue(p.validate(), "uz_min", "[0, inf) (0: 0.05 model.mass)"));
   }
   {
     CascadeParams<T> p;
@@ -356,7 +360,7 @@ TYPED_TEST(ValidationTest, AllViolationsReported) {
   p.arsmc.axis[2].nu = nan<T>();
   p.arsmc.axis[2].k1 = T(-1);
   p.td.eps = T(0);
-  p.uz_min = T(0);
+  p.uz_min = T(-1);
   p.smc.eta[0] = T(-1);
   p.bsmc.c1[2] = T(0);
   const ValidationReport r = p.validate();
@@ -456,4 +460,38 @@ TYPED_TEST(ValidationTest, MassBoundKeepsTheHoverThrustFinite) {
   EXPECT_FALSE(c.set_params(p).ok());
   p.asmc.m_hat_max = std::numeric_limits<T>::max() / T(20);  // m_hat_max g is finite: valid
   EXPECT_TRUE(p.validate().ok()) << dump(p.validate());
+}
+
+// GIVEN the default parameters WHEN the vehicle is a 30 g or a 30 kg quad THEN they validate:
+// m_hat0 and the estimate bounds and the U_z floor follow the vehicle's mass; with the paper's
+// 2 kg vehicle they are exactly the old absolute defaults.
+TYPED_TEST(ValidationTest, DefaultsFollowTheVehicleMass) {
+  using T = TypeParam;
+  for (T mass : {T(0.03), T(2), T(30)}) {
+    CascadeParams<T> p;
+    p.model.mass = mass;
+    EXPECT_TRUE(p.validate().ok()) << double(mass);
+    const CascadeParams<T> v = p.resolved();
+    EXPECT_EQ(v.asmc.m_hat0, mass);
+    EXPECT_EQ(v.asmc.m_hat_min, T(0.05) * mass);
+    EXPECT_EQ(v.asmc.m_hat_max, T(50) * mass);
+    EXPECT_TRUE(v.asmc.delta_hat_max == (Eigen::Matrix<T, 3, 1>::Constant(T(500) * mass)));
+    EXPECT_EQ(v.uz_min, T(0.05) * mass);
+    CascadeController<T> c;
+    ASSERT_TRUE(c.set_params(p).ok());
+    EXPECT_EQ(c.m_hat(), mass);
+    EXPECT_EQ(c.params().asmc.m_hat0, mass);  // params() reports what is in use
+  }
+  const CascadeParams<T> paper = CascadeParams<T>{}.resolved();
+  EXPECT_EQ(paper.asmc.m_hat0, T(2));
+  EXPECT_EQ(paper.asmc.m_hat_min, T(0.1));
+  EXPECT_EQ(paper.asmc.m_hat_max, T(100));
+  EXPECT_EQ(paper.asmc.delta_hat_max[0], T(1000));
+  EXPECT_EQ(paper.uz_min, T(0.1));
+  // an explicit value is kept
+  CascadeParams<T> p;
+  p.asmc.m_hat0 = T(1.7);
+  p.uz_min = T(0.3);
+  EXPECT_EQ(p.resolved().asmc.m_hat0, T(1.7));
+  EXPECT_EQ(p.resolved().uz_min, T(0.3));
 }
