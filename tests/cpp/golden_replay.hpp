@@ -3,10 +3,13 @@
 // in tests/data/golden_*.bin, so any change of the step's arithmetic that changes a
 // result beyond rounding fails test_golden_replay.
 //
-// Recording (scripts/record_golden.sh <commit>: record_golden.cpp built against that
+// Recording (scripts/record_golden.sh <commit> [patch]: record_golden.cpp built against that
 // commit's headers, run by hand, before an optimisation; the stored files were recorded
-// from main 02ec375, the unoptimised step with TdParams::step_mean_accel):
-//  1. a closed-loop flight (paper case 1, 2 or 3; plant RK4 at 1e-4 s with the case's mass
+// from main 02ec375, the unoptimised step with TdParams::step_mean_accel, with
+// tests/data/golden_patches/item6-phi_d-from-clamped-theta_d.patch applied (3a861c6); since
+// then the cascade became the composition of split_rate.hpp's two tasks, which replays them
+// unchanged):
+//  1. a flight closed over the recording controller (paper case 1, 2 or 3; plant RK4 at 1e-4 s with the case's mass
 //     profile and the `sines` disturbance; the cascade at 1 kHz with the actuator limits
 //     and the motor mixer on) records the controller's inputs, rounded to float so the
 //     float and double replays read the very same numbers, in three windows: the take-off
