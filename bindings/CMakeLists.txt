@@ -16,7 +16,8 @@ pybind11_add_module(_core MODULE
   bind_pid.cpp
   bind_sim.cpp
   bind_axis_run.cpp
-  bind_io.cpp)
+  bind_io.cpp
+  bind_autopilot.cpp)
 target_link_libraries(_core PRIVATE quavctl::quavctl)
 # The harness reproduces the paper's printed forms: compile them (printed_forms.hpp).
 target_compile_definitions(_core PRIVATE QUAVCTL_PRINTED_FORMS)

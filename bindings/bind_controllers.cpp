@@ -39,7 +39,8 @@ const std::pair<const char*, std::uint32_t> kFlagBits[] = {
     {"SAT_U3", fl::kSatU3},                    {"SAT_U4", fl::kSatU4},
     {"TILT_LIMIT", fl::kTiltLimit},            {"ADAPT_CLAMP", fl::kAdaptClamp},
     {"MOTOR_SAT", fl::kMotorSat},              {"EULER_SINGULAR", fl::kEulerSingular},
-    {"VEL_LIMIT", fl::kVelLimit},              {"RATE_LIMIT", fl::kRateLimit}};
+    {"VEL_LIMIT", fl::kVelLimit},              {"RATE_LIMIT", fl::kRateLimit},
+    {"INVALID_LIMITS", fl::kInvalidLimits}};
 
 /// Check a controller's parameters (names prefixed as `params_prefix` / "model") and
 /// raise ParamError listing them all.
@@ -432,16 +433,29 @@ void bind_controllers(py::module_& m) {
       .def_property_readonly(
           "params", [](const CascadeController& c) { return c.params(); }, "The parameters (a copy).")
       .def("reset", &CascadeController::reset, "Back to the initial estimates; TDs and sigma restart on the next step.")
+      .def("rearm", &CascadeController::rearm,
+           "Re-arm: TDs and sigma restart on the next step; m_hat, Delta_hat and b_hat are kept.")
+      .def("seed_mass", &CascadeController::seed_mass, py::arg("m"),
+           "m_hat := m, projected into [m_hat_min, m_hat_max]; returns flags (ADAPT_CLAMP, NON_FINITE_REFERENCE).")
+      .def("seed_hover_thrust", &CascadeController::seed_hover_thrust, py::arg("thrust"),
+           "m_hat := thrust / g from a hover thrust [N] (PX4's hover-thrust estimate); returns flags.")
       .def_property_readonly("m_hat", &CascadeController::m_hat, "Current mass estimate [kg].")
       .def(
           "step",
-          [](CascadeController& c, const ArrayIn& x, const Reference& ref, double dt) {
-            return c.step(vec_arg<12>(x, "x"), ref, dt);
+          [](CascadeController& c, const ArrayIn& x, const Reference& ref, double dt, std::uint32_t saturation,
+             bool frozen, std::uint32_t state_flags) {
+            quavctl::AutopilotStatus st;
+            st.saturation = saturation;
+            st.frozen = frozen;
+            return c.step(vec_arg<12>(x, "x"), ref, dt, st, state_flags);
           },
-          py::arg("x"), py::arg("ref"), py::arg("dt"),
+          py::arg("x"), py::arg("ref"), py::arg("dt"), py::arg("saturation") = 0u, py::arg("frozen") = false,
+          py::arg("state_flags") = 0u,
           (std::string("One control step for state x (12,) and the reference; integrates every internal state "
                        "over dt. A non-finite state or reference, or dt <= 0, returns the safe output "
-                       "(U1 = m_hat g, zero torques) with fault flags. ") +
+                       "(U1 = m_hat g, zero torques) with fault flags. saturation: the allocator's SAT_U1..SAT_U4 "
+                       "(anti-windup as the internal limits); frozen: landed or disarmed (every estimate held); "
+                       "state_flags: the state conversion's flags (EULER_SINGULAR reaches the output). ") +
            kStateDoc)
               .c_str());
 }

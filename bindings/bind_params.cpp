@@ -32,15 +32,15 @@ void bind_params(py::module_& m) {
                "disturbance adaptation rates beta_x1, beta_y1, beta_z1 (each >= 0)")
         .field("beta2", [](AsmcParams& s) -> auto& { return s.beta2; },
                "mass adaptation rates beta_x2, beta_y2, beta_z2 (each >= 0; only z is used)")
-        .field("m_hat0", [](AsmcParams& s) -> auto& { return s.m_hat0; }, "initial mass estimate [kg] (> 0)")
+        .field("m_hat0", [](AsmcParams& s) -> auto& { return s.m_hat0; }, "initial mass estimate [kg] (>= 0; 0, the default: model.mass)")
         .field("delta_hat0", [](AsmcParams& s) -> auto& { return s.delta_hat0; },
                "initial force-equivalent disturbance estimate [N] (finite)")
         .field("m_hat_min", [](AsmcParams& s) -> auto& { return s.m_hat_min; },
-               "lower projection bound of m_hat [kg] (> 0; not in the paper)")
+               "lower projection bound of m_hat [kg] (>= 0; 0, the default: 0.05 model.mass; not in the paper)")
         .field("m_hat_max", [](AsmcParams& s) -> auto& { return s.m_hat_max; },
-               "upper projection bound of m_hat [kg] (> m_hat_min)")
+               "upper projection bound of m_hat [kg] (> m_hat_min; 0, the default: 50 model.mass)")
         .field("delta_hat_max", [](AsmcParams& s) -> auto& { return s.delta_hat_max; },
-               "bound of |Delta_hat_j| [N] (each > 0)")
+               "bound of |Delta_hat_j| [N] (each >= 0; 0, the default: 500 model.mass)")
         .field("leak_m", [](AsmcParams& s) -> auto& { return s.leak_m; },
                "sigma-modification -leak_m (m_hat - m_hat0) [1/s] (>= 0; 0 is the paper's law)")
         .field("leak_delta", [](AsmcParams& s) -> auto& { return s.leak_delta; },
@@ -202,7 +202,7 @@ void bind_params(py::module_& m) {
                "derive p_d's derivatives with TDs instead of taking the reference's")
         .field("td_on_yaw", [](CascadeParams& s) -> auto& { return s.td_on_yaw; }, "derive psi_d's derivatives with a TD")
         .field("uz_min", [](CascadeParams& s) -> auto& { return s.uz_min; },
-               "floor of the commanded vertical force U_z [N] (> 0)")
+               "floor of the commanded vertical force U_z [N] (>= 0; 0, the default: 0.05 model.mass)")
         .field("actuator", [](CascadeParams& s) -> auto& { return s.actuator; },
                "thrust, torque and tilt limits (by reference; off by default)")
         .field("mixer", [](CascadeParams& s) -> auto& { return s.mixer; },

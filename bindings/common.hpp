@@ -425,5 +425,6 @@ void bind_pid(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_axis_run(py::module_& m);
 void bind_io(py::module_& m);
+void bind_autopilot(py::module_& m);
 
 }  // namespace quavctl_py

@@ -82,4 +82,5 @@ PYBIND11_MODULE(_core, m) {
   bind_sim(m);
   bind_axis_run(m);
   bind_io(m);
+  bind_autopilot(m);
 }

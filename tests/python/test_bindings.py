@@ -67,11 +67,14 @@ def test_asmc_defaults_are_table_2():
     np.testing.assert_array_equal(a.r, [0.005, 0.005, 0.1])
     np.testing.assert_array_equal(a.beta1, [0.5, 0.5, 0.5])
     np.testing.assert_array_equal(a.beta2, [0.25, 0.25, 0.25])
-    assert a.m_hat0 == 2.0
+    # m_hat0 and the bounds: 0 = relative to the vehicle's mass (m, 0.05 m, 50 m, 500 m N)
+    assert (a.m_hat0, a.m_hat_min, a.m_hat_max, a.leak_m, a.leak_delta) == (0.0, 0.0, 0.0, 0.0, 0.0)
     np.testing.assert_array_equal(a.delta_hat0, [0.0, 0.0, 0.0])
-    # bounded adaptation beyond the paper: defaults that never bind in its cases, no leakage
-    assert (a.m_hat_min, a.m_hat_max, a.leak_m, a.leak_delta) == (0.1, 100.0, 0.0, 0.0)
-    np.testing.assert_array_equal(a.delta_hat_max, [1000.0, 1000.0, 1000.0])
+    np.testing.assert_array_equal(a.delta_hat_max, [0.0, 0.0, 0.0])
+    # in use with the paper's 2 kg vehicle: Table 2's m_hat0 and bounds that never bind in its cases
+    used = q.CascadeController().params.asmc
+    assert (used.m_hat0, used.m_hat_min, used.m_hat_max) == (2.0, 0.1, 100.0)
+    np.testing.assert_array_equal(used.delta_hat_max, [1000.0, 1000.0, 1000.0])
 
 
 def test_arsmc_defaults_are_table_2():
@@ -96,7 +99,7 @@ def test_other_defaults():
     np.testing.assert_array_equal(bsmc.eta, [1, 1, 0.5])
     cp = q.CascadeParams()
     assert cp.attitude_law == q.AttitudeLaw.arsmc
-    assert (cp.td_on_position, cp.td_on_yaw, cp.uz_min) == (False, False, 0.1)
+    assert (cp.td_on_position, cp.td_on_yaw, cp.uz_min) == (False, False, 0.0)  # uz_min 0: 0.05 model.mass
     assert cp.model == q.VehicleParams() and cp.arsmc == q.ArsmcParams()
     assert (cp.windup_scale, cp.dt_max) == (0.0, 0.1)
     act, mix = cp.actuator, cp.mixer  # limits beyond the paper: off by default
@@ -211,7 +214,7 @@ BAD_FIELDS = [
     (q.SmcParams, "", "c", [4, 4, NAN], "c[2] = nan is outside the allowed range (0, inf)"),
     (q.BsmcParams, "", "eta", [-1, 1, 1], "eta[0] = -1 is outside the allowed range [0, inf)"),
     (q.TdParams, "", "eps", -0.04, "eps = -0.04 is outside the allowed range (0, inf)"),
-    (q.CascadeParams, "", "uz_min", 0.0, "uz_min = 0 is outside the allowed range (0, inf)"),
+    (q.CascadeParams, "", "uz_min", -0.1, "uz_min = -0.1 is outside the allowed range [0, inf) (0: 0.05 model.mass)"),
     (q.CascadeParams, "model", "gravity", NAN, "gravity = nan is outside the allowed range (0, inf)"),
     (q.CascadeParams, "", "windup_scale", 1.5, "windup_scale = 1.5 is outside the allowed range [0, 1]"),
     (q.CascadeParams, "", "dt_max", -0.1, "dt_max = -0.1 is outside the allowed range (0, inf)"),
@@ -219,7 +222,7 @@ BAD_FIELDS = [
     (q.CascadeParams, "actuator", "u1_max", -1.0, "u1_max = -1 is outside the allowed range (u1_min, inf)"),
     (q.CascadeParams, "mixer", "f_min", -1.0, "f_min = -1 is outside the allowed range [0, inf)"),
     (q.AsmcParams, "", "leak_m", -1.0, "leak_m = -1 is outside the allowed range [0, inf)"),
-    (q.AsmcParams, "", "m_hat_max", 0.05, "m_hat_max = 0.05 is outside the allowed range (m_hat_min, inf)"),
+    (q.AsmcParams, "", "m_hat_max", -1.0, "m_hat_max = -1 is outside the allowed range (m_hat_min, inf) (0: 50 model.mass)"),
     (q.ArsmcParams, "", "b_hat_max", 0.0, "b_hat_max = 0 is outside the allowed range (0, inf)"),
     (q.SimConfig, "measurement", "delay", 65, "delay = 65 is outside the allowed range [0, 64]"),
     (q.SimConfig, "measurement", "att_std", -0.1, "att_std = -0.1 is outside the allowed range [0, inf)"),
@@ -302,7 +305,7 @@ def test_cross_field_issue_is_reported_by_validate_and_simulate():
 
 
 def test_cross_field_bounds_of_the_mass_estimate():
-    a = q.AsmcParams()
+    a = q.AsmcParams(m_hat0=2.0, m_hat_max=100.0)
     a.m_hat_min = 3.0  # accepted: the violated range is m_hat0's
     assert a.validate() == ["m_hat0 = 2 is outside the allowed range [m_hat_min, m_hat_max]"]
     with pytest.raises(ValueError, match=r"asmc\.m_hat0 = 2 is outside the allowed range \[m_hat_min, m_hat_max\]"):
@@ -334,7 +337,7 @@ def test_constructors_list_every_issue_with_its_dotted_path():
     expected = [
         "model.mass = -1 is outside the allowed range (0, inf)",
         "arsmc.phi.alpha = 2.5 is outside the allowed range (1, 2)",
-        "uz_min = nan is outside the allowed range (0, inf)",
+        "uz_min = nan is outside the allowed range [0, inf) (0: 0.05 model.mass)",
     ]
     assert cp.validate() == expected
     with pytest.raises(q.ParamError) as exc:
@@ -344,7 +347,7 @@ def test_constructors_list_every_issue_with_its_dotted_path():
     ctl = q.CascadeController()
     with pytest.raises(ValueError, match="arsmc.phi.alpha = 2.5"):
         ctl.set_params(cp)
-    assert ctl.params == q.CascadeParams()  # unchanged
+    assert ctl.params == q.CascadeController().params  # unchanged (the defaults in use)
 
     ap = q.ArsmcParams()
     ap.psi._set_unchecked("beta", 1.0)
@@ -532,7 +535,9 @@ def test_measurement_delay_and_noise():
 
 
 def test_cascade_params_round_trip_and_law_switch():
-    cp = q.CascadeParams(attitude_law=q.AttitudeLaw.smc, uz_min=0.2)
+    # explicit mass and bounds: params reports the values in use, here the given ones
+    asmc = q.AsmcParams(m_hat0=2.0, m_hat_min=0.1, m_hat_max=100.0, delta_hat_max=np.full(3, 1000.0))
+    cp = q.CascadeParams(attitude_law=q.AttitudeLaw.smc, uz_min=0.2, asmc=asmc)
     ctl = q.CascadeController(cp)
     assert ctl.params == cp and ctl.params.attitude_law is q.AttitudeLaw.smc
     x, ref = _at_rest()
