@@ -232,7 +232,8 @@ def _inject(rng: np.random.Generator, v: np.ndarray, r: Regime) -> None:
 
 def run_steps(ctl: Any, cp: Any, r: Regime, n: int) -> int:
     rng = np.random.default_rng(r.seed)
-    act, mix, asmc, arsmc = cp.actuator, cp.mixer, cp.asmc, cp.arsmc
+    act, mix, arsmc = cp.actuator, cp.mixer, cp.arsmc
+    asmc = ctl.params.asmc  # the bounds in use (0 in cp: relative to the vehicle mass)
     g = cp.model.gravity
     ref = q.Reference()
     with np.errstate(all="ignore"):
