@@ -15,6 +15,9 @@
 //  - two tasks at their own rates (split_rate.hpp): the position task at 100 Hz
 //    (PositionAsmc -> eq. 3 -> tilt/thrust limits) and the attitude task at 500 Hz
 //    (TDs -> ARSMC -> torque limits); the attitude task holds the latest command.
+//  - the autopilot's status goes back into both tasks' updates (AutopilotStatus): the
+//    saturation the setpoints were clamped with (PX4's control_allocator_status) and the
+//    landed / disarmed freeze (frozen while not armed).
 //  - the output is PX4's vehicle_thrust_setpoint.xyz and vehicle_torque_setpoint.xyz
 //    (FRD, normalised by the vehicle's 39.2 N and (1, 1, 0.3) N m), from U1..U4 by
 //    body_wrench_frd (inverse dynamics: the body moment that gives the Euler
@@ -138,6 +141,9 @@ Result fly(int position_hz, int attitude_hz) {
   x0.segment<3>(quavctl::idx::pos) = quavctl::sim::Trajectory<double>::case1()(0).p;
   vehicle.reset(x0, mass(0));
 
+  // what the autopilot knows: armed (in flight here), the allocator's saturation (AutopilotStatus)
+  const bool armed = true;
+  quavctl::AutopilotStatus status;
   quavctl::AttitudeCommand<T> command;  // position task -> attitude task (held between runs)
   quavctl::NormalizedSetpoint<T> out;   // attitude task -> allocator (held between runs)
   out.thrust << T(0), T(0), T(-mass(0) * 9.8 / 39.2);
@@ -147,17 +153,21 @@ Result fly(int position_hz, int attitude_hz) {
     if (k % pos_every == 0) {  // ---- position task ----
       const Px4State<T> s = publish<T>(vehicle);
       const quavctl::ControllerState<T> cs = quavctl::state_from_ned(s.position_ned, s.velocity_ned, s.q_ned_frd, s.gyro_frd);
-      const quavctl::PositionTaskOutput<T> o = position_task.step(cs.x, setpoint<T>(t), dt_pos);
+      const quavctl::PositionTaskOutput<T> o = position_task.step(cs.x, setpoint<T>(t), dt_pos, status);
       if (o.fault()) ++res.faults;
       command = o.command;
     }
     if (k % att_every == 0) {  // ---- attitude task ----
       const Px4State<T> s = publish<T>(vehicle);
       const quavctl::ControllerState<T> cs = quavctl::state_from_ned(s.position_ned, s.velocity_ned, s.q_ned_frd, s.gyro_frd);
-      const quavctl::AttitudeTaskOutput<T> o = attitude_task.step(cs.x, command, dt_att);
+      const quavctl::AttitudeTaskOutput<T> o = attitude_task.step(cs.x, command, dt_att, status);
       if (o.fault() || (cs.flags & quavctl::flag::kFaultMask)) ++res.faults;
       const Vec3<T> eta = cs.x.template segment<3>(quavctl::idx::att), eta_dot = cs.x.template segment<3>(quavctl::idx::rate);
       out = quavctl::normalized_setpoint(quavctl::body_wrench_frd<T>(o.u, eta, eta_dot, params.model.inertia), limits);
+      // the "allocator's" saturation (control_allocator_status): the clamped axes of the
+      // normalised setpoints, back to both tasks at their next update (anti-windup)
+      status.saturation = out.flags & quavctl::flag::kSatMask;
+      status.frozen = !armed;
     }
     // ---- allocator and vehicle: normalised FRD setpoints -> thrust [N] and FLU moments ----
     const quavctl::BodyWrench<T> w = quavctl::wrench_from_normalized(out, limits);
