@@ -237,9 +237,9 @@ class AsmcSection:
     m_hat0: float | None = _f(None, unit="kg", doc="initial mass estimate (default: the controller's vehicle mass)")
     delta_hat0: Vec3 = _f((0.0, 0.0, 0.0), unit="N", doc="initial force-equivalent disturbance estimates")
     # bounded adaptation (beyond the paper; None = the simulator default, which never binds in its cases)
-    m_hat_min: float | None = _f(None, unit="kg", doc="projection bound of m_hat (simulator default 0.1)")
-    m_hat_max: float | None = _f(None, unit="kg", doc="projection bound of m_hat (simulator default 100)")
-    delta_hat_max: Vec3 | None = _f(None, unit="N", doc="bound of |Delta_hat_j| (simulator default 1000 each)")
+    m_hat_min: float | None = _f(None, unit="kg", doc="projection bound of m_hat (default 0.05 m: 0.1 kg at 2 kg)")
+    m_hat_max: float | None = _f(None, unit="kg", doc="projection bound of m_hat (default 50 m: 100 kg at 2 kg)")
+    delta_hat_max: Vec3 | None = _f(None, unit="N", doc="bound of |Delta_hat_j| (default 500 m each: 1000 N at 2 kg)")
     leak_m: float | None = _f(None, unit="1/s", doc="sigma-modification of m_hat towards m_hat0 (default 0)")
     leak_delta: float | None = _f(None, unit="1/s", doc="sigma-modification of Delta_hat towards 0 (default 0)")
     scale_rates_by_mass: bool = _f(False, doc="adaptation rates times m_hat / m_hat0: their loop gain stays as "
@@ -392,7 +392,8 @@ class ControllerSection:
     variant: str = _f("consistent", doc="consistent forms, or every printed form", choices=VARIANTS)
     td_on_position: bool = _f(False, doc="derive p_d's derivatives with TDs instead of analytically")
     td_on_yaw: bool = _f(False, doc="pass psi_d through a TD")
-    uz_min: float = _f(0.1, unit="N", doc="floor of the commanded vertical force U_z")
+    uz_min: float | None = _f(None, unit="N", doc="floor of the commanded vertical force U_z (default 0.05 m N: "
+                                                  "0.1 N at 2 kg)")
     printed: PrintedSection = _f(PrintedSection, doc="per-switch overrides of the variant")
     model: VehicleSection | None = _f(None, doc="nominal vehicle the controller assumes (default: [vehicle])")
     asmc: AsmcSection = _f(AsmcSection, doc="position loop (ASMC) gains")
@@ -1357,23 +1358,12 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
 
     a = c.asmc
     put(cp.asmc, "c1", a.c1, "controller.asmc.c1")
-    # m_hat0 and its projection bounds: each setter checks the others' current values, so widen
-    # the bounds to cover both the old and the new values, set m_hat0, then narrow them (a 30 g
-    # vehicle's m_hat0 is below the default floor of 0.1 kg, a 30 kg one's floor above m_hat0 = 2)
-    m0 = model.mass if a.m_hat0 is None else a.m_hat0
-    lo = cp.asmc.m_hat_min if a.m_hat_min is None else a.m_hat_min
-    hi = cp.asmc.m_hat_max if a.m_hat_max is None else a.m_hat_max
-    # the simulator's defaults (0.1-100 kg) are the 2 kg quad's: a vehicle outside them, with the
-    # bound not given, gets the default scaled by its mass over 2 kg (inside them: unchanged)
-    if a.m_hat_min is None and lo > m0:
-        lo = lo * model.mass / 2.0
-    if a.m_hat_max is None and hi < m0:
-        hi = hi * model.mass / 2.0
-    put(cp.asmc, "m_hat_max", max(hi, cp.asmc.m_hat_max), "controller.asmc.m_hat_max")
-    put(cp.asmc, "m_hat_min", min(lo, cp.asmc.m_hat_min), "controller.asmc.m_hat_min")
-    put(cp.asmc, "m_hat0", m0, "controller.asmc.m_hat0")
-    put(cp.asmc, "m_hat_min", lo, "controller.asmc.m_hat_min")
-    put(cp.asmc, "m_hat_max", hi, "controller.asmc.m_hat_max")
+    # m_hat0 and the bounds left out are the simulator's, relative to the controller's vehicle
+    # (m, 0.05 m, 50 m: include/quavctl/position_asmc.hpp); m_hat0 is the model's mass
+    for name in ("m_hat_max", "m_hat_min"):
+        if getattr(a, name) is not None:
+            put(cp.asmc, name, getattr(a, name), f"controller.asmc.{name}")
+    put(cp.asmc, "m_hat0", model.mass if a.m_hat0 is None else a.m_hat0, "controller.asmc.m_hat0")
     for name in ("r", "beta1", "beta2", "delta_hat0"):
         put(cp.asmc, name, _vec(getattr(a, name)), f"controller.asmc.{name}")
     for name in ("leak_m", "leak_delta"):
@@ -1411,7 +1401,8 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
         cp.attitude_law = getattr(q.AttitudeLaw, _LAW_NAMES[controller])
     put(cp, "td_on_position", c.td_on_position, "controller.td_on_position")
     put(cp, "td_on_yaw", c.td_on_yaw, "controller.td_on_yaw")
-    put(cp, "uz_min", c.uz_min, "controller.uz_min")
+    if c.uz_min is not None:
+        put(cp, "uz_min", c.uz_min, "controller.uz_min")
     if c.windup_scale is not None:
         put(cp, "windup_scale", c.windup_scale, "controller.windup_scale")
     if c.actuator is not None:
