@@ -34,6 +34,20 @@ void bind_autopilot(py::module_& m) {
   m.def("quaternion_from_euler", [](const ArrayIn& eta) { return wxyz(fr::quaternion_from_euler(Vec3(vec_arg<3>(eta, "eta")))); },
         py::arg("eta"), "ZYX angles (phi, theta, psi) -> unit quaternion [w, x, y, z] of Rz(psi) Ry(theta) Rx(phi).");
   m.def(
+      "body_rates_from_euler",
+      [](const ArrayIn& eta, const ArrayIn& eta_dot) {
+        return to_numpy(fr::body_rates_from_euler(Vec3(vec_arg<3>(eta, "eta")), Vec3(vec_arg<3>(eta_dot, "eta_dot"))));
+      },
+      py::arg("eta"), py::arg("eta_dot"), "Body rates w = E(eta) eta_dot (3,) of ZYX angles and their rates.");
+  m.def(
+      "euler_rates_from_body",
+      [](const ArrayIn& eta, const ArrayIn& w) {
+        const fr::EulerRates<double> r = fr::euler_rates_from_body(Vec3(vec_arg<3>(eta, "eta")), Vec3(vec_arg<3>(w, "w")));
+        return py::make_tuple(to_numpy(r.eta_dot), r.flags);
+      },
+      py::arg("eta"), py::arg("w"),
+      "Euler rates eta_dot = E(eta)^-1 w, guarded beyond 85 deg of pitch -> (eta_dot (3,), flags: EULER_SINGULAR).");
+  m.def(
       "euler_from_quaternion",
       [](const ArrayIn& q) {
         const fr::EulerAngles<double> a = fr::euler_from_quaternion(quat_arg(q, "q"));

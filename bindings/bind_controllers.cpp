@@ -21,6 +21,11 @@ using AttitudeBsmc = quavctl::AttitudeBsmc<double>;
 using CascadeController = quavctl::CascadeController<double>;
 using CascadeOutput = quavctl::CascadeOutput<double>;
 using MotorMixer = quavctl::MotorMixer<double>;
+using AttitudeCommand = quavctl::AttitudeCommand<double>;
+using PositionTask = quavctl::PositionTask<double>;
+using AttitudeTask = quavctl::AttitudeTask<double>;
+using PositionTaskOutput = quavctl::PositionTaskOutput<double>;
+using AttitudeTaskOutput = quavctl::AttitudeTaskOutput<double>;
 
 const char* const kStateDoc =
     "x is the 12-state (x, y, z, vx, vy, vz, phi, theta, psi, p, q, r) of eq. (4); "
@@ -515,6 +520,91 @@ void bind_controllers(py::module_& m) {
                        "state_flags: the state conversion's flags (EULER_SINGULAR reaches the output). ") +
            kStateDoc)
               .c_str());
+
+
+  // ---- the two tasks of split_rate.hpp: the cascade at two rates (an autopilot's position and
+  // attitude tasks); the cascade is these two at one rate ----
+  {
+    StructBinder<AttitudeCommand> b(m, "AttitudeCommand",
+                                    "What the position task hands the attitude task (split_rate.hpp).");
+    b.field("phi_d", [](AttitudeCommand& s) -> auto& { return s.phi_d; }, "commanded roll after the tilt limit [rad]")
+        .field("theta_d", [](AttitudeCommand& s) -> auto& { return s.theta_d; }, "commanded pitch [rad]")
+        .field("u1", [](AttitudeCommand& s) -> auto& { return s.u1; }, "collective thrust after its limit [N]")
+        .field("psi", [](AttitudeCommand& s) -> auto& { return s.psi; }, "yaw reference [rad]")
+        .field("psi_dot", [](AttitudeCommand& s) -> auto& { return s.psi_dot; }, "yaw rate reference [rad/s]")
+        .field("psi_ddot", [](AttitudeCommand& s) -> auto& { return s.psi_ddot; }, "yaw acceleration [rad/s^2]")
+        .field("u1_hover", [](AttitudeCommand& s) -> auto& { return s.u1_hover; },
+               "the safe output's thrust, m_hat g within the limits [N]")
+        .field("flags", [](AttitudeCommand& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)");
+    b.finish();
+  }
+  {
+    StructBinder<PositionTaskOutput> b(m, "PositionTaskOutput", "Output of PositionTask.step.");
+    b.field("command", [](PositionTaskOutput& s) -> auto& { return s.command; }, "the attitude command", true)
+        .field("position_ref", [](PositionTaskOutput& s) -> auto& { return s.position_ref; },
+               "position reference used", true)
+        .field("position", [](PositionTaskOutput& s) -> auto& { return s.position; }, "the ASMC's output", true)
+        .field("desired", [](PositionTaskOutput& s) -> auto& { return s.desired; }, "eq. (3) with the tilt limit", true)
+        .field("flags", [](PositionTaskOutput& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)", true);
+    b.finish();
+  }
+  {
+    StructBinder<AttitudeTaskOutput> b(m, "AttitudeTaskOutput", "Output of AttitudeTask.step.");
+    b.field("u", [](AttitudeTaskOutput& s) -> auto& { return s.u; }, "U1 [N], U2..U4 [N m] after the limits", true)
+        .field("u_unlimited", [](AttitudeTaskOutput& s) -> auto& { return s.u_unlimited; }, "before the limits", true)
+        .field("attitude_ref", [](AttitudeTaskOutput& s) -> auto& { return s.attitude_ref; },
+               "the TD outputs tracked", true)
+        .field("attitude", [](AttitudeTaskOutput& s) -> auto& { return s.attitude; }, "the attitude law's output", true)
+        .field("flags", [](AttitudeTaskOutput& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)", true);
+    b.finish();
+  }
+  py::class_<PositionTask>(m, "PositionTask",
+                           "The position task (ASMC, eq. 3, thrust and tilt limits) of a split-rate cascade: "
+                           "state and reference in, an AttitudeCommand out.")
+      .def(py::init([](const CascadeParams& p) {
+             raise_if(validate_rel(p), "CascadeParams");
+             PositionTask t;
+             t.set_params(p);
+             return t;
+           }),
+           py::arg_v("params", CascadeParams{}, "CascadeParams()"))
+      .def("reset", &PositionTask::reset, "Back to the initial estimates.")
+      .def("rearm", &PositionTask::rearm, "Re-arm: the TDs restart; m_hat and Delta_hat are kept.")
+      .def(
+          "step",
+          [](PositionTask& t, const ArrayIn& x, const Reference& ref, double dt, std::uint32_t saturation, bool frozen) {
+            quavctl::AutopilotStatus st;
+            st.saturation = saturation;
+            st.frozen = frozen;
+            return t.step(vec_arg<12>(x, "x"), ref, dt, st);
+          },
+          py::arg("x"), py::arg("ref"), py::arg("dt"), py::arg("saturation") = 0u, py::arg("frozen") = false,
+          "One position step (a copy of the output); saturation and frozen as CascadeController.step.");
+  py::class_<AttitudeTask>(m, "AttitudeTask",
+                           "The attitude task (the TDs and the attitude law) of a split-rate cascade: state and "
+                           "the latest AttitudeCommand in, U1..U4 out.")
+      .def(py::init([](const CascadeParams& p) {
+             raise_if(validate_rel(p), "CascadeParams");
+             AttitudeTask t;
+             t.set_params(p);
+             return t;
+           }),
+           py::arg_v("params", CascadeParams{}, "CascadeParams()"))
+      .def("reset", &AttitudeTask::reset, "Back to the initial estimates.")
+      .def("rearm", &AttitudeTask::rearm, "Re-arm: the TDs and sigma restart; b_hat is kept.")
+      .def_property_readonly("yaw_input", &AttitudeTask::yaw_input,
+                             "The yaw TD's current input (unwrapped, re-based) [rad].")
+      .def(
+          "step",
+          [](AttitudeTask& t, const ArrayIn& x, const AttitudeCommand& cmd, double dt, std::uint32_t saturation,
+             bool frozen) {
+            quavctl::AutopilotStatus st;
+            st.saturation = saturation;
+            st.frozen = frozen;
+            return t.step(vec_arg<12>(x, "x"), cmd, dt, st);
+          },
+          py::arg("x"), py::arg("cmd"), py::arg("dt"), py::arg("saturation") = 0u, py::arg("frozen") = false,
+          "One attitude step with the latest command held (a copy of the output).");
 }
 
 }  // namespace quavctl_py

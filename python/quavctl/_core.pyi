@@ -8,7 +8,7 @@ import enum
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControlAllocator', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PrintedForms', 'Px4Rotor', 'Reference', 'RigidBodyParams', 'Rotor', 'RotorLayout', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'column_names', 'desired_attitude', 'flag', 'run_attitude_axis', 'simulate', 'write_csv']
+__all__: list[str] = ['ActuatorLimits', 'ArsmcAxisParams', 'ArsmcParams', 'AsmcOutput', 'AsmcParams', 'AttitudeArsmc', 'AttitudeBsmc', 'AttitudeCommand', 'AttitudeLaw', 'AttitudeOutput', 'AttitudeReference', 'AttitudeSmc', 'AttitudeTask', 'AttitudeTaskOutput', 'AxisRun', 'BsmcParams', 'CascadeController', 'CascadeOutput', 'CascadeParams', 'ControlAllocator', 'ControllerKind', 'DesiredAttitude', 'Disturbance', 'DisturbanceChannels', 'DivergenceLimits', 'HoverThrustParams', 'MassProfile', 'Measurement', 'MeasurementParams', 'MixerParams', 'MotorMixer', 'ParamError', 'PidAttitudeOutput', 'PidAttitudeParams', 'PidController', 'PidOutput', 'PidParams', 'PidPositionOutput', 'PidPositionParams', 'Plant', 'PlantModel', 'PositionAsmc', 'PositionReference', 'PositionTask', 'PositionTaskOutput', 'PrintedForms', 'Px4Rotor', 'Reference', 'RigidBodyParams', 'Rotor', 'RotorLayout', 'SimConfig', 'SimResult', 'Simulator', 'SineSeries', 'SmcParams', 'SummaryParams', 'TdParams', 'TrackingDifferentiator', 'Trajectory', 'VehicleParams', 'attitude_enu_to_ned', 'attitude_ned_to_enu', 'body_moments', 'body_rates_from_euler', 'body_wrench_frd', 'column_names', 'desired_attitude', 'euler_from_quaternion', 'euler_rates_from_body', 'flag', 'frd_to_flu', 'ned_to_enu', 'normalized_setpoint', 'quaternion_from_euler', 'reference_from_setpoint', 'run_attitude_axis', 'simulate', 'state_from_enu', 'state_from_enu_at_sensor', 'state_from_ned', 'state_from_ned_at_sensor', 'write_csv', 'yaw_ned_to_enu']
 class ParamError(ValueError):
     """
     Invalid parameters (a ValueError). str(e) lists every issue; e.issues is the list of messages "<field> = <value> is outside the allowed range <range>".
@@ -176,7 +176,7 @@ class AsmcParams:
     @property
     def delta_hat_max(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        bound of |Delta_hat_j| [N] (each > 0)
+        bound of |Delta_hat_j| [N] (each >= 0; 0, the default: 500 model.mass)
         """
     @delta_hat_max.setter
     def delta_hat_max(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
@@ -200,7 +200,7 @@ class AsmcParams:
     @property
     def m_hat0(self) -> float:
         """
-        initial mass estimate [kg] (> 0)
+        initial mass estimate [kg] (>= 0; 0, the default: model.mass)
         """
     @m_hat0.setter
     def m_hat0(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -208,7 +208,7 @@ class AsmcParams:
     @property
     def m_hat_max(self) -> float:
         """
-        upper projection bound of m_hat [kg] (> m_hat_min)
+        upper projection bound of m_hat [kg] (> m_hat_min; 0, the default: 50 model.mass)
         """
     @m_hat_max.setter
     def m_hat_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -216,7 +216,7 @@ class AsmcParams:
     @property
     def m_hat_min(self) -> float:
         """
-        lower projection bound of m_hat [kg] (> 0; not in the paper)
+        lower projection bound of m_hat [kg] (>= 0; 0, the default: 0.05 model.mass; not in the paper)
         """
     @m_hat_min.setter
     def m_hat_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1374,7 +1374,7 @@ class CascadeParams:
     @property
     def uz_min(self) -> float:
         """
-        floor of the commanded vertical force U_z [N] (> 0)
+        floor of the commanded vertical force U_z [N] (>= 0; 0, the default: 0.05 model.mass)
         """
     @uz_min.setter
     def uz_min(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1763,6 +1763,7 @@ class flag:
     EDOT_FLOOR_THETA: typing.ClassVar[int] = 32
     EULER_SINGULAR: typing.ClassVar[int] = 32768
     FAULT_MASK: typing.ClassVar[int] = 135
+    INVALID_LIMITS: typing.ClassVar[int] = 262144
     MOTOR_SAT: typing.ClassVar[int] = 16384
     NON_FINITE_OUTPUT: typing.ClassVar[int] = 128
     NON_FINITE_REFERENCE: typing.ClassVar[int] = 2
@@ -2072,17 +2073,29 @@ class CascadeController:
     """
     def __init__(self, params: CascadeParams = CascadeParams()) -> None:
         ...
+    def rearm(self) -> None:
+        """
+        Re-arm: TDs and sigma restart on the next step; m_hat, Delta_hat and b_hat are kept.
+        """
     def reset(self) -> None:
         """
         Back to the initial estimates; TDs and sigma restart on the next step.
+        """
+    def seed_hover_thrust(self, thrust: typing.SupportsFloat | typing.SupportsIndex) -> int:
+        """
+        m_hat := thrust / g from a hover thrust [N] (PX4's hover-thrust estimate); returns flags.
+        """
+    def seed_mass(self, m: typing.SupportsFloat | typing.SupportsIndex) -> int:
+        """
+        m_hat := m, projected into [m_hat_min, m_hat_max]; returns flags (ADAPT_CLAMP, NON_FINITE_REFERENCE).
         """
     def set_params(self, params: CascadeParams) -> None:
         """
         Validate and apply (resets every internal state); ParamError if invalid.
         """
-    def step(self, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], ref: Reference, dt: typing.SupportsFloat | typing.SupportsIndex) -> CascadeOutput:
+    def step(self, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], ref: Reference, dt: typing.SupportsFloat | typing.SupportsIndex, saturation: typing.SupportsInt | typing.SupportsIndex = 0, frozen: bool = False, state_flags: typing.SupportsInt | typing.SupportsIndex = 0) -> CascadeOutput:
         """
-        One control step for state x (12,) and the reference; integrates every internal state over dt. A non-finite state or reference, or dt <= 0, returns the safe output (U1 = m_hat g, zero torques) with fault flags. x is the 12-state (x, y, z, vx, vy, vz, phi, theta, psi, p, q, r) of eq. (4); angles in rad, rates in rad/s.
+        One control step for state x (12,) and the reference; integrates every internal state over dt. A non-finite state or reference, or dt <= 0, returns the safe output (U1 = m_hat g, zero torques) with fault flags. saturation: the allocator's SAT_U1..SAT_U4 (anti-windup as the internal limits); frozen: landed or disarmed (every estimate held); state_flags: the state conversion's flags (EULER_SINGULAR reaches the output). x is the 12-state (x, y, z, vx, vy, vz, phi, theta, psi, p, q, r) of eq. (4); angles in rad, rates in rad/s.
         """
     @property
     def m_hat(self) -> float:
@@ -2093,6 +2106,251 @@ class CascadeController:
     def params(self) -> CascadeParams:
         """
         The parameters (a copy).
+        """
+class AttitudeCommand:
+    """
+    What the position task hands the attitude task (split_rate.hpp).
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('phi_d', 'theta_d', 'u1', 'psi', 'psi_dot', 'psi_ddot', 'u1_hover', 'flags')
+    def __copy__(self) -> AttitudeCommand:
+        ...
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> AttitudeCommand:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict[str, typing.Any]:
+        ...
+    def __init__(self, *, phi_d: typing.SupportsFloat | typing.SupportsIndex = ..., theta_d: typing.SupportsFloat | typing.SupportsIndex = ..., u1: typing.SupportsFloat | typing.SupportsIndex = ..., psi: typing.SupportsFloat | typing.SupportsIndex = ..., psi_dot: typing.SupportsFloat | typing.SupportsIndex = ..., psi_ddot: typing.SupportsFloat | typing.SupportsIndex = ..., u1_hover: typing.SupportsFloat | typing.SupportsIndex = ..., flags: typing.SupportsInt | typing.SupportsIndex = ...) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> AttitudeCommand:
+        """
+        A deep copy.
+        """
+    @property
+    def flags(self) -> int:
+        """
+        bit flags (see quavctl.flag)
+        """
+    @flags.setter
+    def flags(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def phi_d(self) -> float:
+        """
+        commanded roll after the tilt limit [rad]
+        """
+    @phi_d.setter
+    def phi_d(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psi(self) -> float:
+        """
+        yaw reference [rad]
+        """
+    @psi.setter
+    def psi(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psi_ddot(self) -> float:
+        """
+        yaw acceleration [rad/s^2]
+        """
+    @psi_ddot.setter
+    def psi_ddot(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psi_dot(self) -> float:
+        """
+        yaw rate reference [rad/s]
+        """
+    @psi_dot.setter
+    def psi_dot(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def theta_d(self) -> float:
+        """
+        commanded pitch [rad]
+        """
+    @theta_d.setter
+    def theta_d(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def u1(self) -> float:
+        """
+        collective thrust after its limit [N]
+        """
+    @u1.setter
+    def u1(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def u1_hover(self) -> float:
+        """
+        the safe output's thrust, m_hat g within the limits [N]
+        """
+    @u1_hover.setter
+    def u1_hover(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PositionTaskOutput:
+    """
+    Output of PositionTask.step.
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('command', 'position_ref', 'position', 'desired', 'flags')
+    def __copy__(self) -> PositionTaskOutput:
+        ...
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> PositionTaskOutput:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict[str, typing.Any]:
+        ...
+    def __init__(self, *, command: AttitudeCommand = ..., position_ref: PositionReference = ..., position: AsmcOutput = ..., desired: DesiredAttitude = ..., flags: int = ...) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> PositionTaskOutput:
+        """
+        A deep copy.
+        """
+    @property
+    def command(self) -> AttitudeCommand:
+        """
+        the attitude command
+        """
+    @property
+    def desired(self) -> DesiredAttitude:
+        """
+        eq. (3) with the tilt limit
+        """
+    @property
+    def flags(self) -> int:
+        """
+        bit flags (see quavctl.flag)
+        """
+    @property
+    def position(self) -> AsmcOutput:
+        """
+        the ASMC's output
+        """
+    @property
+    def position_ref(self) -> PositionReference:
+        """
+        position reference used
+        """
+class AttitudeTaskOutput:
+    """
+    Output of AttitudeTask.step.
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    _fields: typing.ClassVar[tuple[str, ...]] = ('u', 'u_unlimited', 'attitude_ref', 'attitude', 'flags')
+    def __copy__(self) -> AttitudeTaskOutput:
+        ...
+    def __deepcopy__(self, memo: dict[int, typing.Any]) -> AttitudeTaskOutput:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> dict[str, typing.Any]:
+        ...
+    def __init__(self, *, u: numpy.typing.NDArray[numpy.float64] = ..., u_unlimited: numpy.typing.NDArray[numpy.float64] = ..., attitude_ref: AttitudeReference = ..., attitude: AttitudeOutput = ..., flags: int = ...) -> None:
+        """
+        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
+        ...
+    def _set_unchecked(self, name: str, value: typing.Any) -> None:
+        """
+        Assign a field without validation (for testing the checks of controllers and the simulator).
+        """
+    def copy(self) -> AttitudeTaskOutput:
+        """
+        A deep copy.
+        """
+    @property
+    def attitude(self) -> AttitudeOutput:
+        """
+        the attitude law's output
+        """
+    @property
+    def attitude_ref(self) -> AttitudeReference:
+        """
+        the TD outputs tracked
+        """
+    @property
+    def flags(self) -> int:
+        """
+        bit flags (see quavctl.flag)
+        """
+    @property
+    def u(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        U1 [N], U2..U4 [N m] after the limits
+        """
+    @property
+    def u_unlimited(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        before the limits
+        """
+class PositionTask:
+    """
+    The position task (ASMC, eq. 3, thrust and tilt limits) of a split-rate cascade: state and reference in, an AttitudeCommand out.
+    """
+    def __init__(self, params: CascadeParams = CascadeParams()) -> None:
+        ...
+    def rearm(self) -> None:
+        """
+        Re-arm: the TDs restart; m_hat and Delta_hat are kept.
+        """
+    def reset(self) -> None:
+        """
+        Back to the initial estimates.
+        """
+    def step(self, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], ref: Reference, dt: typing.SupportsFloat | typing.SupportsIndex, saturation: typing.SupportsInt | typing.SupportsIndex = 0, frozen: bool = False) -> PositionTaskOutput:
+        """
+        One position step (a copy of the output); saturation and frozen as CascadeController.step.
+        """
+class AttitudeTask:
+    """
+    The attitude task (the TDs and the attitude law) of a split-rate cascade: state and the latest AttitudeCommand in, U1..U4 out.
+    """
+    def __init__(self, params: CascadeParams = CascadeParams()) -> None:
+        ...
+    def rearm(self) -> None:
+        """
+        Re-arm: the TDs and sigma restart; b_hat is kept.
+        """
+    def reset(self) -> None:
+        """
+        Back to the initial estimates.
+        """
+    def step(self, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], cmd: AttitudeCommand, dt: typing.SupportsFloat | typing.SupportsIndex, saturation: typing.SupportsInt | typing.SupportsIndex = 0, frozen: bool = False) -> AttitudeTaskOutput:
+        """
+        One attitude step with the latest command held (a copy of the output).
+        """
+    @property
+    def yaw_input(self) -> float:
+        """
+        The yaw TD's current input (unwrapped, re-based) [rad].
         """
 class PidPositionParams:
     """
@@ -3794,6 +4052,26 @@ def _simulate_batch(configs: collections.abc.Sequence[typing.Any], threads: typi
     """
     The C++ side of quavctl.simulate_batch (which see): a list of SimResult, or a dict of stacked columns, or a dict of summaries.
     """
+def attitude_enu_to_ned(q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    FLU -> ENU quaternion [w, x, y, z] -> PX4's FRD -> NED q [w, x, y, z].
+    """
+def attitude_ned_to_enu(q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    PX4's q (FRD -> NED, [w, x, y, z]) -> the FLU -> ENU quaternion [w, x, y, z].
+    """
+def body_moments(u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], eta: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], eta_dot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], inertia: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], inverse_dynamics: bool = True) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    U2..U4 -> body moments in FLU [N m] (inverse dynamics of the controller's Euler model, or direct).
+    """
+def body_rates_from_euler(eta: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], eta_dot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Body rates w = E(eta) eta_dot (3,) of ZYX angles and their rates.
+    """
+def body_wrench_frd(u: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], eta: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], eta_dot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], inertia: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], inverse_dynamics: bool = True) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    U1..U4 at attitude eta, Euler rates eta_dot -> (thrust (0, 0, -U1), moment) in FRD [N, N m].
+    """
 def column_names() -> list[str]:
     """
     Names of the columns every SimResult records, in order.
@@ -3801,6 +4079,34 @@ def column_names() -> list[str]:
 def desired_attitude(ux: typing.SupportsFloat | typing.SupportsIndex, uy: typing.SupportsFloat | typing.SupportsIndex, uz: typing.SupportsFloat | typing.SupportsIndex, psi: typing.SupportsFloat | typing.SupportsIndex, theta: typing.SupportsFloat | typing.SupportsIndex, uz_min: typing.SupportsFloat | typing.SupportsIndex, printed_measured_theta: bool = False) -> DesiredAttitude:
     """
     Eq. (3): commanded force (ux, uy, uz) [N] and measured yaw psi -> phi_d, theta_d, U1. uz below uz_min is raised to it (flag UZ_GUARD). theta (measured pitch) is used only with printed_measured_theta.
+    """
+def euler_from_quaternion(q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[numpy.typing.NDArray[numpy.float64], int]:
+    """
+    Quaternion [w, x, y, z] (either sign) -> (ZYX angles (3,), flags: EULER_SINGULAR, NON_FINITE_STATE).
+    """
+def euler_rates_from_body(eta: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], w: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[numpy.typing.NDArray[numpy.float64], int]:
+    """
+    Euler rates eta_dot = E(eta)^-1 w, guarded beyond 85 deg of pitch -> (eta_dot (3,), flags: EULER_SINGULAR).
+    """
+def frd_to_flu(v: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Body vector FRD -> FLU (its own inverse: also FLU -> FRD).
+    """
+def ned_to_enu(v: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    World vector NED -> ENU (its own inverse: also ENU -> NED).
+    """
+def normalized_setpoint(thrust: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], moment: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], thrust_max: typing.SupportsFloat | typing.SupportsIndex, torque_max: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], battery_scale: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], int]:
+    """
+    FRD wrench -> PX4's vehicle_thrust_setpoint.xyz, vehicle_torque_setpoint.xyz (times the battery scale, clamped; flags SAT_U1..SAT_U4, NON_FINITE_OUTPUT per part, INVALID_LIMITS). ParamError on invalid limits.
+    """
+def quaternion_from_euler(eta: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    ZYX angles (phi, theta, psi) -> unit quaternion [w, x, y, z] of Rz(psi) Ry(theta) Rx(phi).
+    """
+def reference_from_setpoint(position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], velocity: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], acceleration: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], yaw: typing.SupportsFloat | typing.SupportsIndex, yawspeed: typing.SupportsFloat | typing.SupportsIndex, x: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[Reference, int]:
+    """
+    PX4 trajectory_setpoint (NED; NaN = not controlled, per component) and the current 12-state x -> (Reference, not_controlled bits): NaN position -> x's, NaN velocity/acceleration/yawspeed -> 0, NaN yaw -> x's.
     """
 def run_attitude_axis(params: ArsmcParams, vehicle: VehicleParams, axis: typing.SupportsInt | typing.SupportsIndex, target: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, steps: typing.SupportsInt | typing.SupportsIndex, disturbance: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], printed: PrintedForms = PrintedForms()) -> AxisRun:
     """
@@ -3810,8 +4116,28 @@ def simulate(config: SimConfig) -> SimResult:
     """
     Validate config and run the flight, releasing the GIL while the C++ loop runs (threads can fly in parallel). ParamError (a ValueError) listing every issue with its dotted name if config is invalid.
     """
+def state_from_enu(p: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], v: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], w: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[typing.Any, ...]:
+    """
+    ENU p, v; FLU -> ENU q [w, x, y, z]; gyro FLU w -> (the controller's 12-state, flags).
+    """
+def state_from_enu_at_sensor(p: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], v: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], w: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], r_flu: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[typing.Any, ...]:
+    """
+    state_from_enu for an estimate of the sensor point r_flu: the CoM's 12-state and flags.
+    """
+def state_from_ned(p: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], v: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], w: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[typing.Any, ...]:
+    """
+    PX4 state (vehicle_local_position NED p, v; vehicle_attitude.q [w, x, y, z]; gyro FRD w) -> (the controller's 12-state, flags).
+    """
+def state_from_ned_at_sensor(p: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], v: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], w: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], r_flu: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]) -> tuple[typing.Any, ...]:
+    """
+    state_from_ned for an estimate of the sensor point r_flu (body FLU, from the CoM): the CoM's 12-state (p - R r, v - R (w x r)) and flags.
+    """
 def write_csv(path: str, columns: collections.abc.Sequence[str], data: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
     """
     Write `data` (rows x len(columns)) to `path` as CSV: a header row of the column names, then each row's values as %.9g (nan, inf, -inf as Python writes them), ',' between values; the bytes numpy.savetxt(path, data, fmt='%.9g', delimiter=',', header=..., comments='') writes. The GIL is released while writing; OSError if the file cannot be written.
+    """
+def yaw_ned_to_enu(yaw: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    PX4 yaw (0 North, clockwise) -> ENU yaw (0 East, counter-clockwise), wrapped.
     """
 __version__: str = '0.1.0'

@@ -95,3 +95,25 @@ def test_cascade_landed_freeze_and_saturation_input() -> None:
     assert c.m_hat == pytest.approx(1.4)
     out = c.step(x, ref, 0.01, state_flags=q.flag.EULER_SINGULAR)
     assert out.flags & q.flag.EULER_SINGULAR
+
+
+def test_the_two_tasks_at_one_rate_are_the_cascade() -> None:
+    """GIVEN the bound PositionTask and AttitudeTask and a CascadeController of the same parameters
+    WHEN both fly the same states and references THEN U1..U4 agree step by step (the cascade is
+    the two tasks at one rate); the command reaches the attitude task as an AttitudeCommand."""
+    p = q.CascadeParams()
+    c, pos, att = q.CascadeController(p), q.PositionTask(p), q.AttitudeTask(p)
+    x = np.zeros(12)
+    for k in range(200):
+        t = k * 1e-3
+        ref = q.Reference()
+        ref.p = np.array([0.5 * math.sin(t), 0.3 * t, 1.0 + 0.1 * t])
+        ref.psi = 0.2 * t
+        x[0:3] = [0.01 * math.cos(3 * t), 0.0, 0.9]
+        x[6:9] = [0.02 * math.sin(5 * t), -0.01, 0.0]
+        u_c = np.asarray(c.step(x, ref, 1e-3).u)
+        po = pos.step(x, ref, 1e-3)
+        assert isinstance(po.command, q.AttitudeCommand)
+        u_t = np.asarray(att.step(x, po.command, 1e-3).u)
+        np.testing.assert_allclose(u_t, u_c, rtol=0, atol=1e-9 * (1 + np.abs(u_c).max()))
+    assert math.isfinite(att.yaw_input)

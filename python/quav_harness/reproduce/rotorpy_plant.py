@@ -91,53 +91,47 @@ def available() -> bool:
 # --------------------------------------------------------------------------------------
 
 def euler_rates(eta: npt.ArrayLike, w: npt.ArrayLike) -> Array:
-    """Euler rates (phi, theta, psi)_dot of ZYX angles ``eta`` from body rates ``w``.
+    """Euler rates (phi, theta, psi)_dot of ZYX angles ``eta`` from body rates ``w``
+    (``quavctl.euler_rates_from_body``: w = E(eta) eta_dot, frames.hpp)."""
+    import quavctl
 
-    ``w = W(eta) eta_dot`` with W = [[1, 0, -s_th], [0, c_ph, s_ph c_th], [0, -s_ph, c_ph c_th]].
-    """
-    ph, th, _ = (float(a) for a in np.asarray(eta, dtype=float))
-    p, q, r = (float(a) for a in np.asarray(w, dtype=float))
-    sph, cph, cth, tth = math.sin(ph), math.cos(ph), math.cos(th), math.tan(th)
-    return np.array([p + (sph * q + cph * r) * tth, cph * q - sph * r, (sph * q + cph * r) / cth])
+    rates, _ = quavctl.euler_rates_from_body(np.asarray(eta, dtype=float), np.asarray(w, dtype=float))
+    return np.asarray(rates, dtype=float)
 
 
 def body_rates(eta: npt.ArrayLike, eta_dot: npt.ArrayLike) -> Array:
-    """Body rates ``w = W(eta) eta_dot`` (the inverse of :func:`euler_rates`)."""
-    ph, th, _ = (float(a) for a in np.asarray(eta, dtype=float))
-    dph, dth, dps = (float(a) for a in np.asarray(eta_dot, dtype=float))
-    sph, cph, sth, cth = math.sin(ph), math.cos(ph), math.sin(th), math.cos(th)
-    return np.array([dph - sth * dps, cph * dth + sph * cth * dps, -sph * dth + cph * cth * dps])
+    """Body rates ``w = E(eta) eta_dot`` (the inverse of :func:`euler_rates`; ``quavctl.body_rates_from_euler``)."""
+    import quavctl
+
+    w: Array = np.asarray(quavctl.body_rates_from_euler(np.asarray(eta, dtype=float),
+                                                        np.asarray(eta_dot, dtype=float)), dtype=np.float64)
+    return w
 
 
 def quaternion(eta: npt.ArrayLike) -> Array:
-    """RotorPy's quaternion [x, y, z, w] of ZYX angles (phi, theta, psi): R = Rz(psi) Ry(theta) Rx(phi)."""
-    ph, th, ps = (0.5 * float(a) for a in np.asarray(eta, dtype=float))
-    cr, sr, cp, sp, cy, sy = math.cos(ph), math.sin(ph), math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
-    return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
+    """RotorPy's quaternion [x, y, z, w] of ZYX angles (phi, theta, psi): R = Rz(psi) Ry(theta) Rx(phi)
+    (``quavctl.quaternion_from_euler``, which gives [w, x, y, z])."""
+    import quavctl
+
+    w, x, y, z = (float(a) for a in quavctl.quaternion_from_euler(np.asarray(eta, dtype=float)))
+    return np.array([x, y, z, w])
 
 
 def euler_state(x: npt.ArrayLike, v: npt.ArrayLike, q: npt.ArrayLike, w: npt.ArrayLike,
                 psi_prev: float | None = None) -> Array:
-    """The controller's 12-state (p, v, phi, theta, psi, Euler rates) of a RotorPy state.
+    """The controller's 12-state (p, v, phi, theta, psi, Euler rates) of a RotorPy state
+    (``quavctl.state_from_enu``: RotorPy's world is z up and its body x forward, z up, as quavctl's).
 
     ``psi`` is unwrapped to within pi of ``psi_prev`` when given (quavctl's psi is continuous).
     """
+    import quavctl
+
     qx, qy, qz, qw = (float(a) for a in np.asarray(q, dtype=float))
-    n2 = qx * qx + qy * qy + qz * qz + qw * qw
-    qx, qy, qz, qw = (a / math.sqrt(n2) for a in (qx, qy, qz, qw))
-    # R = Rz(psi) Ry(theta) Rx(phi): R[2,1], R[2,2] -> phi, -R[2,0] -> theta, R[1,0], R[0,0] -> psi
-    ph = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
-    th = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
-    psi = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    s, _ = quavctl.state_from_enu(np.asarray(x, dtype=float), np.asarray(v, dtype=float),
+                                  np.array([qw, qx, qy, qz]), np.asarray(w, dtype=float))
+    out = np.asarray(s, dtype=float).copy()
     if psi_prev is not None and math.isfinite(psi_prev):
-        psi = psi_prev + math.remainder(psi - psi_prev, 2.0 * math.pi)
-    eta = np.array([ph, th, psi], dtype=float)
-    out = np.empty(12)
-    out[0:3] = np.asarray(x, dtype=float)
-    out[3:6] = np.asarray(v, dtype=float)
-    out[6:9] = eta
-    out[9:12] = euler_rates(eta, w)
+        out[8] = psi_prev + math.remainder(out[8] - psi_prev, 2.0 * math.pi)
     return out
 
 
