@@ -546,7 +546,7 @@ void bind_controllers(py::module_& m) {
         .field("position", [](PositionTaskOutput& s) -> auto& { return s.position; }, "the ASMC's output", true)
         .field("desired", [](PositionTaskOutput& s) -> auto& { return s.desired; }, "eq. (3) with the tilt limit", true)
         .field("flags", [](PositionTaskOutput& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)", true);
-    b.finish();
+    b.finish(false);
   }
   {
     StructBinder<AttitudeTaskOutput> b(m, "AttitudeTaskOutput", "Output of AttitudeTask.step.");
@@ -556,7 +556,7 @@ void bind_controllers(py::module_& m) {
                "the TD outputs tracked", true)
         .field("attitude", [](AttitudeTaskOutput& s) -> auto& { return s.attitude; }, "the attitude law's output", true)
         .field("flags", [](AttitudeTaskOutput& s) -> auto& { return s.flags; }, "bit flags (see quavctl.flag)", true);
-    b.finish();
+    b.finish(false);
   }
   py::class_<PositionTask>(m, "PositionTask",
                            "The position task (ASMC, eq. 3, thrust and tilt limits) of a split-rate cascade: "

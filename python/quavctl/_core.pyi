@@ -2213,20 +2213,8 @@ class PositionTaskOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict[str, typing.Any]:
-        ...
-    def __init__(self, *, command: AttitudeCommand = ..., position_ref: PositionReference = ..., position: AsmcOutput = ..., desired: DesiredAttitude = ..., flags: int = ...) -> None:
-        """
-        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
-        """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
-        ...
-    def _set_unchecked(self, name: str, value: typing.Any) -> None:
-        """
-        Assign a field without validation (for testing the checks of controllers and the simulator).
-        """
     def copy(self) -> PositionTaskOutput:
         """
         A deep copy.
@@ -2268,20 +2256,8 @@ class AttitudeTaskOutput:
         ...
     def __eq__(self, other: typing.Any) -> bool:
         ...
-    def __getstate__(self) -> dict[str, typing.Any]:
-        ...
-    def __init__(self, *, u: numpy.typing.NDArray[numpy.float64] = ..., u_unlimited: numpy.typing.NDArray[numpy.float64] = ..., attitude_ref: AttitudeReference = ..., attitude: AttitudeOutput = ..., flags: int = ...) -> None:
-        """
-        Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
-        """
     def __repr__(self) -> str:
         ...
-    def __setstate__(self, arg0: dict[str, typing.Any]) -> None:
-        ...
-    def _set_unchecked(self, name: str, value: typing.Any) -> None:
-        """
-        Assign a field without validation (for testing the checks of controllers and the simulator).
-        """
     def copy(self) -> AttitudeTaskOutput:
         """
         A deep copy.

@@ -208,13 +208,14 @@ def test_design_writes_a_preset_and_a_report(tmp_path: Any) -> None:
 
 
 def test_a_30_gram_vehicle_without_m_hat_bounds_gets_the_defaults_scaled_to_it() -> None:
-    # GIVEN the Crazyflie with no controller.asmc bounds (the simulator's 0.1-100 kg are the 2 kg quad's)
+    # GIVEN the Crazyflie with no controller.asmc bounds (the old 0.1-100 kg were the 2 kg quad's)
     sc, _ = apply_vehicle(builtin_scenario(1), "crazyflie-2")
-    # WHEN it is configured THEN m_hat0 = 27 g is accepted and the floor is 0.1 kg x 27 g / 2 kg
+    # WHEN it is configured THEN m_hat0 = 27 g is accepted and the bounds in use are relative to
+    # the vehicle's mass (position_asmc.hpp: 0.05 m and 50 m)
     cfg = to_sim_config(sc, "asmc-arsmc")
-    assert cfg.controller.asmc.m_hat0 == pytest.approx(0.027)
-    assert cfg.controller.asmc.m_hat_min == pytest.approx(0.1 * 0.027 / 2.0)
-    assert cfg.controller.asmc.m_hat_max == 100.0
-    # AND the paper's vehicle keeps the simulator's bounds exactly
-    paper = to_sim_config(builtin_scenario(1), "asmc-arsmc")
-    assert paper.controller.asmc.m_hat_min == 0.1 and paper.controller.asmc.m_hat_max == 100.0
+    used = quavctl.CascadeController(cfg.controller).params.asmc
+    assert used.m_hat0 == pytest.approx(0.027)
+    assert used.m_hat_min == pytest.approx(0.05 * 0.027) and used.m_hat_max == pytest.approx(50 * 0.027)
+    # AND the paper's vehicle keeps the old bounds exactly
+    paper = quavctl.CascadeController(to_sim_config(builtin_scenario(1), "asmc-arsmc").controller).params.asmc
+    assert paper.m_hat_min == 0.1 and paper.m_hat_max == 100.0
