@@ -115,9 +115,15 @@ struct CascadeParams {
   /// (AsmcParams::for_vehicle(), uz_floor()): what a controller runs with and reports.
   CascadeParams<T> resolved() const noexcept {
     CascadeParams<T> c = *this;
-    c.asmc = asmc.for_vehicle(model);
-    c.uz_min = uz_floor();
+    c.resolve_in_place();
     return c;
+  }
+  /// resolved() without a copy of the whole tree (a set_params() frame stays small: the
+  /// mixer's layout alone is most of a CascadeParams).
+  void resolve_in_place() noexcept {
+    const T uz = uz_floor();
+    asmc.resolve_for(model);
+    uz_min = uz;
   }
 };
 
@@ -272,8 +278,9 @@ class CascadeController {
  private:
   /// p is valid (checked by the caller); the components check their parts again into r,
   /// which therefore stays as it was.
-  void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
-    p_ = p.resolved();
+  QUAVCTL_LAYOUT_NOINLINE void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
+    p_ = p;
+    p_.resolve_in_place();
     pos_.apply(p, r);
     att_.apply(p, r);
     mixer_.apply(p.mixer, p.model.arm_length);  // validated with p (CascadeParams::validate_into)

@@ -81,7 +81,7 @@ class MotorMixer {
   /// Apply parameters the caller has validated (MixerParams::validate_into and, for the
   /// default X, arm_length > 0): what a controller's set_params does after checking its
   /// whole parameter tree, so the layout is not analysed twice on its stack.
-  void apply(const MixerParams<T>& p, T arm_length) noexcept {
+  QUAVCTL_LAYOUT_NOINLINE void apply(const MixerParams<T>& p, T arm_length) noexcept {
     if (p.layout.count == 0) {
       alloc_.set_paper_x(arm_length, p.k_m / p.k_f, p.f_min, p.f_max);
     } else {

@@ -88,25 +88,34 @@ struct AsmcParams {
   void validate_with_model_into(ValidationReport& rep, const VehicleParams<T>& model,
                                 const char* prefix = "asmc") const noexcept {
     if (!(is_finite(model.mass) && model.mass > T(0))) return;  // the model's own report names it
-    const AsmcParams<T> v = for_vehicle(model);
-    if (m_hat_max > T(0) && is_finite(model.gravity) && !is_finite(v.m_hat_max * model.gravity)) {
+    // the three values for_vehicle() gives, as scalars (a copy of the struct would double this
+    // frame, which set_params() stacks on its own: the stack bound of scripts/check_stack.sh)
+    const T m = model.mass;
+    const T v_m_hat0 = m_hat0 > T(0) ? m_hat0 : m;
+    const T v_min = m_hat_min > T(0) ? m_hat_min : T(0.05) * m;
+    const T v_max = m_hat_max > T(0) ? m_hat_max : T(50) * m;
+    if (m_hat_max > T(0) && is_finite(model.gravity) && !is_finite(v_max * model.gravity)) {
       rep.add(prefix, "m_hat_max", "(m_hat_min, inf) with m_hat_max * model.gravity finite", double(m_hat_max));
       return;
     }
-    if (!(v.m_hat_max > v.m_hat_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf) (0: 50 model.mass)", double(v.m_hat_max));
-    else if (!(v.m_hat0 >= v.m_hat_min && v.m_hat0 <= v.m_hat_max))
-      rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max] (0: model.mass)", double(v.m_hat0));
+    if (!(v_max > v_min)) rep.add(prefix, "m_hat_max", "(m_hat_min, inf) (0: 50 model.mass)", double(v_max));
+    else if (!(v_m_hat0 >= v_min && v_m_hat0 <= v_max))
+      rep.add(prefix, "m_hat0", "[m_hat_min, m_hat_max] (0: model.mass)", double(v_m_hat0));
   }
   /// These parameters with every zero "relative to the vehicle" entry filled in from model.mass.
   AsmcParams<T> for_vehicle(const VehicleParams<T>& model) const noexcept {
     AsmcParams<T> v = *this;
-    const T m = model.mass;
-    if (!(v.m_hat0 > T(0))) v.m_hat0 = m;
-    if (!(v.m_hat_min > T(0))) v.m_hat_min = T(0.05) * m;
-    if (!(v.m_hat_max > T(0))) v.m_hat_max = T(50) * m;
-    for (int i = 0; i < 3; ++i)
-      if (!(v.delta_hat_max[i] > T(0))) v.delta_hat_max[i] = T(500) * m;
+    v.resolve_for(model);
     return v;
+  }
+  /// for_vehicle() in place (no copy on the stack of set_params()).
+  void resolve_for(const VehicleParams<T>& model) noexcept {
+    const T m = model.mass;
+    if (!(m_hat0 > T(0))) m_hat0 = m;
+    if (!(m_hat_min > T(0))) m_hat_min = T(0.05) * m;
+    if (!(m_hat_max > T(0))) m_hat_max = T(50) * m;
+    for (int i = 0; i < 3; ++i)
+      if (!(delta_hat_max[i] > T(0))) delta_hat_max[i] = T(500) * m;
   }
   /// The initial mass estimate for the vehicle `model`.
   T initial_mass(const VehicleParams<T>& model) const noexcept { return m_hat0 > T(0) ? m_hat0 : model.mass; }
@@ -160,7 +169,8 @@ class PositionAsmc {
     p.validate_with_model_into(r, model);
     f.validate_into(r);
     if (r.size() + r.dropped() != before) return false;
-    p_ = p.for_vehicle(model);
+    p_ = p;
+    p_.resolve_for(model);
     gravity_ = model.gravity;
     trans_drag_ = model.trans_drag;
     printed_ = f;

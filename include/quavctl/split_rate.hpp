@@ -262,7 +262,7 @@ class PositionTask {
 
   /// p is valid (checked by the caller); the components check their parts again into r,
   /// which therefore stays as it was.
-  void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
+  QUAVCTL_LAYOUT_NOINLINE void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {
     asmc_.set_params_into(r, p.asmc, p.model, p.printed);
     for (auto& td : td_) td.set_params_into(r, p.td, p.printed);
     actuator_ = p.actuator;
@@ -460,7 +460,7 @@ class AttitudeTask {
   T yaw_input() const noexcept { return yaw_in_; }
 
  private:
-  void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {  // p valid: r stays as it was
+  QUAVCTL_LAYOUT_NOINLINE void apply(const CascadeParams<T>& p, ValidationReport& r) noexcept {  // p valid: r stays as it was
     loop_.set_params_into(r, p.attitude_law, p.arsmc, p.smc, p.bsmc, p.model, p.printed);
     for (auto& td : td_) td.set_params_into(r, p.td, p.printed);
     actuator_ = p.actuator;
