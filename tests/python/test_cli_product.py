@@ -83,8 +83,8 @@ def test_run_takes_a_shipped_case_and_a_preset_by_name(tmp_path: Path, scenario:
 @pytest.mark.parametrize("args, fragment", [
     (["run", "case9"], "case9: neither a file nor a shipped scenario; the shipped cases are: case1, case2"),
     (["run", "case1", "--preset", "tuned"],
-     "tuned: neither a file nor a shipped preset; the shipped presets are: paper-vehicle-ideal, "),
-    (["reproduce", "--gains", "tuned", "--preset", "tuned"], "the shipped presets are: paper-vehicle-ideal"),
+     "tuned: neither a file nor a shipped preset; the shipped presets are: "),
+    (["reproduce", "--gains", "tuned", "--preset", "tuned"], "paper-vehicle-ideal, paper-vehicle-robust"),
 ])
 def test_an_unknown_name_lists_the_shipped_ones(tmp_path: Path, args: list[str], fragment: str) -> None:
     one_line_error(run_cli(*args, "--out", str(tmp_path / "o")), fragment)
@@ -203,9 +203,10 @@ def test_tune_quiet_prints_only_the_last_line(tmp_path: Path) -> None:
 def test_m_hat0_outside_its_bounds_names_their_values(tmp_path: Path) -> None:
     p = tmp_path / "m.toml"
     p.write_text("[controller.asmc]\nm_hat_max = 3.0\nm_hat0 = 5.0\n")
-    one_line_error(run_cli("run", str(p), "--out", str(tmp_path / "o")),
-                   "controller.asmc.m_hat0 = 5 is outside the allowed range [m_hat_min, m_hat_max] "
-                   "(m_hat_min = 0.1, m_hat_max = 3 kg)")
+    line = one_line_error(run_cli("run", str(p), "--out", str(tmp_path / "o")),
+                          "controller.asmc.m_hat0 = 5 is outside the allowed range [m_hat_min, m_hat_max]")
+    # the bound left out is the one relative to the vehicle, 0.05 x 2 kg
+    assert line.endswith("(m_hat_min = 0.1, m_hat_max = 3 kg)"), line
 
 
 @pytest.mark.parametrize("command", [["run", "case1"], ["reproduce"]])

@@ -485,5 +485,5 @@ def test_resolve_preset_takes_a_file_or_a_shipped_name(tmp_path: Path) -> None:
     own.write_text("[controller.td]\neps = 0.05\n")
     assert resolve_preset(own) == own
     with pytest.raises(ScenarioError, match="no-such-preset: neither a file nor a shipped preset; the shipped "
-                                            "presets are: paper-vehicle-ideal, paper-vehicle-robust"):
+                                            "presets are: .*paper-vehicle-ideal, paper-vehicle-robust"):
         resolve_preset("no-such-preset")

@@ -13,7 +13,7 @@ motor lag tau bounds the loop from below) and for the position loop, which rides
     k_p = max( k_phi, k_theta, sqrt((TW_from - 1) / (TW_to - 1)) ),     TW = u1_max / (m g).
 
 With T the time unit, m the mass ratio mu = m_to / m_from and angles dimensionless, eqs. (9)-(21)
-and (35)-(48) are unchanged when
+and (35)-(48) are unchanged when::
 
     ARSMC (axis i, k = k_i): lam x k^alpha, omega / k, k1 / k, k2 / k, eta0 / k^3, eta1 / k^3,
                              eta2 / k, leak_b / k; alpha, beta, nu, s_layer unchanged;

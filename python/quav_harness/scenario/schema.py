@@ -1100,10 +1100,17 @@ class _Setter:
             raise ScenarioError(path, f"{path} = {_show(value)} is not accepted: {text}") from None
 
 
-def _named_bounds(msg: str, obj: Any) -> str:
-    """A range named by other fields ('[m_hat_min, m_hat_max]') with their values in force."""
+def _named_bounds(msg: str, obj: Any, mass: float | None = None) -> str:
+    """A range named by other fields ('[m_hat_min, m_hat_max]') with their values in force; with
+    the controller's vehicle ``mass``, a bound left at 0 shows the value it stands for
+    (0.05 m and 50 m, include/quavctl/position_asmc.hpp)."""
     names = [n for n in ("m_hat_min", "m_hat_max") if n in msg and hasattr(obj, n)]
-    return msg + (f" ({', '.join(f'{n} = {getattr(obj, n):g}' for n in names)} kg)" if names else "")
+    relative = {"m_hat_min": 0.05, "m_hat_max": 50.0}
+
+    def value(n: str) -> float:
+        v = float(getattr(obj, n))
+        return relative[n] * mass if v == 0.0 and mass is not None else v
+    return msg + (f" ({', '.join(f'{n} = {value(n):g}' for n in names)} kg)" if names else "")
 
 
 _BINDING_RE = re.compile(
@@ -1458,7 +1465,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     issues = list(cfg.validate())
     if issues:
         path, msg = _relabel(str(issues[0]), sc)
-        msg = _named_bounds(msg, cp.asmc)
+        msg = _named_bounds(msg, cp.asmc, float(cp.model.mass))
         more = f" (and {len(issues) - 1} more issue{'s' if len(issues) > 2 else ''})" if len(issues) > 1 else ""
         raise ScenarioError(path, msg + more)
     return cfg

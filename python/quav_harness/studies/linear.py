@@ -9,7 +9,7 @@ closed on that linear model, innermost first:
 loop                  plant seen by the loop                 law
 ====================  =====================================  ===============================
 rate (per axis i)     U_i -> w_i: B/(s - A) of the model,    J_i (kp + ki/s), ki = kp wc/z
-                      times the rotor lag and the loop delay
+                      times the rotor lag and loop delay
 attitude (per axis)   w_sp -> angle: T_rate(s) / s           kp_att
 velocity xy           a_sp -> v_x: T_att(s) A[vx,theta]/g    kp + ki/s, ki = kp wc/z
                       / (s - A[vx,vx]), times the delay
