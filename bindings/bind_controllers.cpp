@@ -86,7 +86,7 @@ void bind_controllers(py::module_& m) {
     StructBinder<AsmcOutput> b(m, "AsmcOutput", "Output of PositionAsmc.step (eqs. 36-48).");
     b.field("force", [](AsmcOutput& s) -> auto& { return s.force; }, "commanded force U_x, U_y, U_z [N]", true)
         .field("s", [](AsmcOutput& s) -> auto& { return s.s; }, "sliding variables s_x, s_y, s_z of (36)", true)
-        .field("ubar", [](AsmcOutput& s) -> auto& { return s.virtual_input; }, "virtual inputs Ubar_b, Ubar_c, Ubar_a [m/s^2]", true)
+        .field("ubar", [](AsmcOutput& s) -> auto& { return s.ubar; }, "virtual inputs Ubar_b, Ubar_c, Ubar_a [m/s^2]", true)
         .field("m_hat", [](AsmcOutput& s) -> auto& { return s.m_hat; }, "mass estimate used in this step [kg]", true)
         .field("delta_hat", [](AsmcOutput& s) -> auto& { return s.delta_hat; },
                "disturbance estimates used in this step [N]", true)

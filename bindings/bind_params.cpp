@@ -53,7 +53,7 @@ void bind_params(py::module_& m) {
   }
   {
     StructBinder<ArsmcAxisParams> b(m, "ArsmcAxisParams", "ARSMC gains of one attitude axis, eqs. (9)-(20); Table 2.");
-    b.field("lam", [](ArsmcAxisParams& s) -> auto& { return s.lambda; }, "lambda of (9) (> 0)")
+    b.field("lam", [](ArsmcAxisParams& s) -> auto& { return s.lam; }, "lambda of (9) (> 0)")
         .field("alpha", [](ArsmcAxisParams& s) -> auto& { return s.alpha; }, "alpha of (9), in (1, 2)")
         .field("beta", [](ArsmcAxisParams& s) -> auto& { return s.beta; }, "beta of (12), in (0, 1)")
         .field("omega", [](ArsmcAxisParams& s) -> auto& { return s.omega; }, "omega of (11) (> 0)")

@@ -54,7 +54,7 @@ namespace quavctl {
 
 template <class T>
 struct ArsmcAxisParams {
-  T lambda = T(0.5);       ///< lambda of (9) (> 0); key "lam" in bindings, TOML and reports
+  T lam = T(0.5);          ///< lambda of (9) (> 0)
   T alpha = T(1.4);        ///< alpha of (9), in (1, 2)
   T beta = T(0.5);         ///< beta of (12), in (0, 1)
   T omega = T(0.5);        ///< omega of (11) (> 0)
@@ -66,7 +66,7 @@ struct ArsmcAxisParams {
 
   /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
   void validate_into(ValidationReport& r, const char* prefix) const noexcept {
-    r.positive(prefix, "lam", lambda);
+    r.positive(prefix, "lam", lam);
     r.open_interval(prefix, "alpha", alpha, T(1), T(2), "(1, 2)");
     r.open_interval(prefix, "beta", beta, T(0), T(1), "(0, 1)");
     r.positive(prefix, "omega", omega);
@@ -230,7 +230,7 @@ class AttitudeArsmc {
       const T pw = aed > T(0) ? pow_pos(aed, a.alpha - T(1)) : T(0);
       const T sig_a = sg * (aed * pw);
       const T sig_2ma = pw > T(0) ? sg * (aed / pw) : T(0);
-      const T eps = printed(printed_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sg : e + a.lambda * sig_a;
+      const T eps = printed(printed_.ntsm_e_power) ? e + a.lam * std::pow(std::abs(e), a.alpha) * sg : e + a.lam * sig_a;
       if (!initialized_) rates.sigma[i] = -eps / c.sigma0_div;  // eq. (13); (14) as printed: omega^2
       const T s = eps + a.omega * rates.sigma[i];
       const T sig_eps = c.beta_half ? sgn(eps) * std::sqrt(std::abs(eps)) : sig(eps, a.beta);
@@ -315,7 +315,7 @@ class AttitudeArsmc {
   /// The NTSM surface eps of eq. (9) (or its printed form) for axis i.
   T surface(int i, T e, T ed) const noexcept {
     const ArsmcAxisParams<T>& a = p_.axis[i];
-    return printed(printed_.ntsm_e_power) ? e + a.lambda * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lambda * sig(ed, a.alpha);
+    return printed(printed_.ntsm_e_power) ? e + a.lam * std::pow(std::abs(e), a.alpha) * sgn(ed) : e + a.lam * sig(ed, a.alpha);
   }
 
  private:
@@ -338,7 +338,7 @@ class AttitudeArsmc {
       const ArsmcAxisParams<T>& a = p_.axis[i];
       Axis& c = folded_[i];
       c.inertia = model.inertia[i];
-      c.gain = c.inertia / (a.lambda * a.alpha);
+      c.gain = c.inertia / (a.lam * a.alpha);
       c.floor_pow = std::pow(p_.e_dot_floor, T(1) - a.alpha);
       c.drag = printed(printed_.eq18_drag_plus) ? model.arm_length * model.rot_drag[i] : -kd[i];
       c.adapt = (printed(printed_.eq19_plus_sign) ? T(1) : T(-1)) * (printed(printed_.eq19_no_inertia) ? T(1) : c.inertia);

@@ -139,7 +139,7 @@ struct AsmcOutput {
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   Vec3 force = Vec3::Zero();      ///< commanded force U_x, U_y, U_z [N] (input of eq. 3)
   Vec3 s = Vec3::Zero();          ///< sliding variables s_x, s_y, s_z (36)
-  Vec3 virtual_input = Vec3::Zero();  ///< Ubar_b, Ubar_c, Ubar_a of (40), (48) [m/s^2] ("ubar" in bindings)
+  Vec3 ubar = Vec3::Zero();  ///< Ubar_b, Ubar_c, Ubar_a of (40), (48) [m/s^2]
   T m_hat = T(0);                 ///< mass estimate used in this step [kg]
   Vec3 delta_hat = Vec3::Zero();  ///< disturbance estimates used in this step [N]
   std::uint32_t flags = 0;
@@ -222,7 +222,7 @@ class PositionAsmc {
       rates = Rates{};
       out.force = Vec3(T(0), T(0), m_hat_ * gravity_);
       out.s.setZero();
-      out.virtual_input.setZero();
+      out.ubar.setZero();
       return;
     }
     const Vec3 pos = x.template segment<3>(idx::pos);
@@ -231,12 +231,12 @@ class PositionAsmc {
     const Vec3 ed = vel - ref.v;
     const Vec3 s = ed + p_.r.cwiseProduct(e);
     const Vec3& kgain = printed(printed_.asmc_k_for_r) ? trans_drag_ : p_.r;
-    Vec3 u_virtual = ref.a - kgain.cwiseProduct(ed) - p_.c1 * s;
-    u_virtual[2] += gravity_;
-    const Vec3 ua = m_hat_ * u_virtual - delta_hat_;
+    Vec3 ubar = ref.a - kgain.cwiseProduct(ed) - p_.c1 * s;
+    ubar[2] += gravity_;
+    const Vec3 ua = m_hat_ * ubar - delta_hat_;
     out.force = ua + trans_drag_.cwiseProduct(vel);
     out.s = s;
-    out.virtual_input = u_virtual;
+    out.ubar = ubar;
     if (!all_finite(out.force)) {
       out.flags |= flag::kNonFiniteOutput;
       out.force = Vec3(T(0), T(0), m_hat_ * gravity_);
@@ -249,7 +249,7 @@ class PositionAsmc {
     if (printed(printed_.eq38_abs_s)) drive = drive.cwiseAbs();
     const T k = p_.scale_rates_by_mass ? m_hat_ / p_.m_hat0 : T(1);
     rates.delta_hat_dot = k * p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
-    rates.m_hat_dot = -k * p_.beta2[2] * s[2] * u_virtual[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
+    rates.m_hat_dot = -k * p_.beta2[2] * s[2] * ubar[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
     // the step must leave finite estimates: overflow here is a fault, not a new state
     if (!is_finite(m_hat_ + dt * rates.m_hat_dot) || !all_finite(delta_hat_ + dt * rates.delta_hat_dot)) {
       out.flags |= flag::kNonFiniteOutput;

@@ -140,7 +140,7 @@ void flatten(const CascadeOutput<T>& o, double (&y)[kOut]) {
   put3(o.position_ref.a);
   put3(o.position.force);
   put3(o.position.s);
-  put3(o.position.virtual_input);
+  put3(o.position.ubar);
   put(o.position.m_hat);
   put3(o.position.delta_hat);
   y[n++] = double(o.position.flags);

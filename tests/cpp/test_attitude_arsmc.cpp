@@ -145,7 +145,7 @@ TYPED_TEST(ArsmcTest, Sigma0MakesSZeroOnFirstStep) {
     EXPECT_NEAR(out.s[i], T(0), tight<T>()) << i;
   }
   // eps of (9): e + lambda sig^alpha(e_dot)
-  EXPECT_NEAR(out.eps[0], T(0.3) + this->p.axis[0].lambda * sig(T(0.4), this->p.axis[0].alpha), tight<T>());
+  EXPECT_NEAR(out.eps[0], T(0.3) + this->p.axis[0].lam * sig(T(0.4), this->p.axis[0].alpha), tight<T>());
   EXPECT_NEAR(out.eps[1], T(-0.2), tight<T>());
   // s = 0 so b_hat does not move on the first step
   EXPECT_NEAR(this->c.b_hat().norm(), T(0), tight<T>());
@@ -176,7 +176,7 @@ TYPED_TEST(ArsmcTest, PrintedNtsmSurface) {
   f.ntsm_e_power = true;
   AttitudeArsmc<T> printed;
   ASSERT_TRUE(printed.set_params(this->p, this->vp, f).ok());
-  const T lam = this->p.axis[0].lambda, a = this->p.axis[0].alpha;
+  const T lam = this->p.axis[0].lam, a = this->p.axis[0].alpha;
   EXPECT_NEAR(this->c.surface(0, T(0.3), T(-0.1)), T(0.3) - lam * std::pow(T(0.1), a), tight<T>());
   EXPECT_NEAR(printed.surface(0, T(0.3), T(-0.1)), T(0.3) - lam * std::pow(T(0.3), a), tight<T>());
   EXPECT_EQ(printed.surface(0, T(0.3), T(0)), T(0.3));
@@ -371,7 +371,7 @@ TYPED_TEST(ArsmcTest, ClosedLoopConvergesWithinPredictedTime) {
   const ArsmcParams<T> gains;
   for (int axis = 0; axis < 3; ++axis) {
     const auto& a = gains.axis[axis];
-    const double beta = double(a.beta), omega = double(a.omega), lam = double(a.lambda), alpha = double(a.alpha);
+    const double beta = double(a.beta), omega = double(a.omega), lam = double(a.lam), alpha = double(a.alpha);
     const double t_eps = std::pow(double(e0), 1 - beta) / (omega * (1 - beta));
     const double t_e = std::pow(lam, 1 / alpha) * std::pow(double(e0), 1 - 1 / alpha) / (1 - 1 / alpha);
     const double bound = t_eps + t_e + 0.5;
@@ -442,7 +442,7 @@ TYPED_TEST(ArsmcTest, TorqueMatchesEquations9To21AtAGenericState) {
   // distinct gains per axis
   for (int i = 0; i < 3; ++i) {
     ArsmcAxisParams<T>& a = p.axis[i];
-    a.lambda = T(0.3 + 0.2 * i);
+    a.lam = T(0.3 + 0.2 * i);
     a.alpha = T(1.3 + 0.1 * i);
     a.beta = T(0.4 + 0.15 * i);
     a.omega = T(0.7 + 0.3 * i);
@@ -478,7 +478,7 @@ TYPED_TEST(ArsmcTest, TorqueMatchesEquations9To21AtAGenericState) {
   auto sigp = [](double v, double a) { return (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0)) * std::pow(std::abs(v), a); };
   for (int i = 0; i < 3; ++i) {
     const ArsmcAxisParams<T>& a = p.axis[i];
-    const double J = double(this->vp.inertia[i]), lam = double(a.lambda), al = double(a.alpha);
+    const double J = double(this->vp.inertia[i]), lam = double(a.lam), al = double(a.alpha);
     const double e = double(x[idx::att + i]) - double(ref.angle[i]);
     const double ed = double(x[idx::rate + i]) - double(ref.rate[i]);
     const double eps = e + lam * sigp(ed, al);                                      // (9)
@@ -557,7 +557,7 @@ TYPED_TEST(ArsmcTest, BoundaryLayerMakesTheSwitchingTermsLinearInsideIt) {
     ASSERT_GT(std::abs(s), 1e-6) << i;
     ASSERT_LT(std::abs(s), double(phi_s)) << i;
     ASSERT_EQ(ol.s[i], on.s[i]);
-    const double J = double(this->vp.inertia[i]), lam = double(a.lambda), al = double(a.alpha);
+    const double J = double(this->vp.inertia[i]), lam = double(a.lam), al = double(a.alpha);
     const double ed = double(ol.e_dot[i]);
     const double g = std::pow(std::max(std::abs(ed), double(lay.e_dot_floor)), 1 - al);
     const double bound = double(b0(i, 0)) + double(b0(i, 1)) * std::abs(double(ol.e[i])) + double(b0(i, 2)) * std::abs(ed);

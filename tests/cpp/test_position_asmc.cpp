@@ -109,7 +109,7 @@ TYPED_TEST(AsmcTest, CorrectionSigns) {
       const T s = ed[i] + this->p.r[i] * e[i];
       EXPECT_NEAR(out.s[i], s, tight<T>(T(10)));
       const T ubar = (i == 2 ? this->vp.gravity : T(0)) - this->p.r[i] * ed[i] - this->p.c1 * s;
-      EXPECT_NEAR(out.virtual_input[i], ubar, tight<T>(T(20)));
+      EXPECT_NEAR(out.ubar[i], ubar, tight<T>(T(20)));
       EXPECT_NEAR(out.force[i], this->vp.mass * ubar + this->vp.trans_drag[i] * ed[i], tight<T>(T(50)));
     }
   }
@@ -131,7 +131,7 @@ TYPED_TEST(AsmcTest, AdaptationSigns) {
   EXPECT_GT(dh[2], T(0));
   // m_hat_dot = -beta_z2 s_z Ubar_z: s_z > 0 (above / climbing) -> mass estimate falls
   const T dm = this->asmc.m_hat() - this->p.m_hat0;
-  EXPECT_NEAR(dm, -dt * this->p.beta2[2] * out.s[2] * out.virtual_input[2], tight<T>(T(0.1)));
+  EXPECT_NEAR(dm, -dt * this->p.beta2[2] * out.s[2] * out.ubar[2], tight<T>(T(0.1)));
   EXPECT_LT(dm, T(0));
   // the output reports the estimates used in the step (before the update)
   EXPECT_EQ(out.m_hat, this->p.m_hat0);
@@ -207,10 +207,10 @@ TYPED_TEST(AsmcTest, PrintedDragGainForSurfaceGain) {
   this->configure(f);
   const auto printed = this->asmc.step(x, ref, T(1e-3));
   const T s = T(0.5);
-  EXPECT_NEAR(consistent.virtual_input[2], this->vp.gravity - this->p.r[2] * T(0.5) - this->p.c1 * s, tight<T>(T(20)));
-  EXPECT_NEAR(printed.virtual_input[2], this->vp.gravity - this->vp.trans_drag[2] * T(0.5) - this->p.c1 * s,
+  EXPECT_NEAR(consistent.ubar[2], this->vp.gravity - this->p.r[2] * T(0.5) - this->p.c1 * s, tight<T>(T(20)));
+  EXPECT_NEAR(printed.ubar[2], this->vp.gravity - this->vp.trans_drag[2] * T(0.5) - this->p.c1 * s,
               tight<T>(T(20)));
-  EXPECT_GT(printed.virtual_input[2], consistent.virtual_input[2]);  // k_z = 6e-4 << r_z = 0.1: less damping
+  EXPECT_GT(printed.ubar[2], consistent.ubar[2]);  // k_z = 6e-4 << r_z = 0.1: less damping
   EXPECT_EQ(printed.s, consistent.s);              // the surface (36) itself is unchanged
 }
 

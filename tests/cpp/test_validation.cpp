@@ -168,7 +168,7 @@ TYPED_TEST(ValidationTest, ArsmcGainsAndFloor) {
     T bad;
   };
   const Case cases[] = {
-      {&ArsmcAxisParams<T>::lambda, "lam", "(0, inf)", T(0)},      {&ArsmcAxisParams<T>::omega, "omega", "(0, inf)", T(-1)},
+      {&ArsmcAxisParams<T>::lam, "lam", "(0, inf)", T(0)},      {&ArsmcAxisParams<T>::omega, "omega", "(0, inf)", T(-1)},
       {&ArsmcAxisParams<T>::k1, "k1", "(0, inf)", T(-0.5)},     {&ArsmcAxisParams<T>::k2, "k2", "(0, inf)", nan<T>()},
       {&ArsmcAxisParams<T>::eta0, "eta0", "[0, inf)", T(-1)},   {&ArsmcAxisParams<T>::eta1, "eta1", "[0, inf)", T(-1e-9)},
       {&ArsmcAxisParams<T>::eta2, "eta2", "[0, inf)", nan<T>()},
@@ -426,11 +426,11 @@ TYPED_TEST(ValidationTest, SetParamsRejectsAndKeepsOld) {
   {  // ARSMC
     AttitudeArsmc<T> a;
     ArsmcParams<T> p;
-    p.axis[2].lambda = T(0);
+    p.axis[2].lam = T(0);
     p.axis[0].k1 = T(2);
     EXPECT_TRUE(single_issue(a.set_params(p), "arsmc.psi.lam", "(0, inf)"));
     EXPECT_EQ(a.params().axis[0].k1, T(0.5));
-    EXPECT_EQ(a.params().axis[2].lambda, T(0.9));
+    EXPECT_EQ(a.params().axis[2].lam, T(0.9));
   }
   {  // SMC, BSMC
     AttitudeSmc<T> s;
