@@ -121,7 +121,7 @@ def _case1_stretched(k: float) -> tuple[Any, Any]:
         "sim": {"dt": 5e-4 * k, "duration": 15.0 * k, "record_interval": 1e-2 * k},
         "vehicle": {"inertia": list(slow.inertia), "gravity": slow.gravity, "trans_drag": list(slow.trans_drag),
                     "rot_drag": list(slow.rot_drag)},
-        "controller": {"uz_min": base.controller.uz_min / k ** 2},
+        "controller": {"uz_min": 0.05 * src.mass / k ** 2},  # the cases' default floor (0.05 m) in the stretched units
         "trajectory": traj,
         "mass": {"points": [[t * k, m] for t, m in (sc.mass.points or ())]},
     }, "stretched")
