@@ -32,7 +32,10 @@
 //  - adapt_dead_zone: (20) is zero while |s_i| <= phi_i (b_hat does not grow on noise
 //    inside the layer); leakage and projection still apply;
 //  - sigma_max > 0: projection of the recursive integral of (12) into
-//    [-sigma_max, sigma_max] (kAdaptClamp when it binds; unbounded in the paper).
+//    [-sigma_max, sigma_max] (kAdaptClamp when it binds; unbounded in the paper). The
+//    default 10 never binds in the paper's cases (their largest |sigma| is 5.24, the yaw
+//    seat pi/6 / omega_psi of (13)) and bounds the windup of an axis that cannot follow;
+//    0 selects the paper's unbounded integral.
 // sigma and b_hat integrate with forward Euler over the dt given to step();
 // compute() + integrate() split the step for the cascade's anti-windup.
 #pragma once
@@ -96,9 +99,9 @@ struct ArsmcParams {
   // Bounded adaptation (not in the paper; the defaults never bind in its cases).
   T b_hat_max = T(1000);    ///< projection of every b_hat into [0, b_hat_max]
   T leak_b = T(0);          ///< sigma-modification: -leak_b b_hat [1/s]
+  T sigma_max = T(10);      ///< projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0: unbounded, the paper's)
   // Robustifications (not in the paper; off by default).
   bool adapt_dead_zone = false;  ///< (20) frozen while |s_i| <= s_layer of axis i
-  T sigma_max = T(0);       ///< projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0: unbounded)
 
   /// Append the violated constraints to r (names "<prefix>.<axis>.<field>", "<prefix>.<field>").
   void validate_into(ValidationReport& r, const char* prefix = "arsmc") const noexcept {

@@ -448,7 +448,7 @@ class ArsmcParams:
     @property
     def sigma_max(self) -> float:
         """
-        projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0 unbounded, the paper's law)
+        projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; default 10; 0 unbounded, the paper's law)
         """
     @sigma_max.setter
     def sigma_max(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:

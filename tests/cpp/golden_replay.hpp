@@ -84,6 +84,9 @@ CascadeParams<T> params(const Flight& f) {
   p.mixer.enabled = true;
   p.td_on_position = f.td_on_position;
   p.td_on_yaw = f.td_on_yaw;
+  // Recorded with sigma of (12) unbounded (the default until the default bound of 10, which
+  // binds in the state jump between two windows of case 2)
+  p.arsmc.sigma_max = T(0);
   if (f.gains == Gains::kTuned) {
     p.asmc.c1 = T(5.36147);
     p.asmc.r << T(2.51901), T(2.51901), T(2.62428);

@@ -625,11 +625,12 @@ TYPED_TEST(ArsmcTest, DeadZoneHoldsBHatInsideTheLayerOnly) {
 // WITHOUT it sigma grows past that bound (the paper's unbounded integral).
 TYPED_TEST(ArsmcTest, SigmaMaxProjectsTheRecursiveIntegral) {
   using T = TypeParam;
-  ArsmcParams<T> q = this->p;
+  ArsmcParams<T> q = this->p, unbounded = this->p;
   q.sigma_max = T(0.5);
+  unbounded.sigma_max = T(0);
   AttitudeArsmc<T> bounded, free;
   ASSERT_TRUE(bounded.set_params(q, this->vp).ok());
-  ASSERT_TRUE(free.set_params(this->p, this->vp).ok());
+  ASSERT_TRUE(free.set_params(unbounded, this->vp).ok());
   const auto x = TestFixture::attitude(T(0.05), T(0), T(0));
   bool clamped = false;
   for (int k = 0; k < 5000; ++k) {
@@ -641,6 +642,25 @@ TYPED_TEST(ArsmcTest, SigmaMaxProjectsTheRecursiveIntegral) {
   EXPECT_TRUE(clamped);
   EXPECT_EQ(bounded.sigma()[0], T(0.5));
   EXPECT_GT(free.sigma()[0], T(0.9)) << "-0.1 + 5 s x 0.05^0.5: the unbounded integral";
+}
+
+// GIVEN the default parameters (the paper's gains) and an error held for a minute (an axis
+// that cannot follow) WHEN the recursive integral winds up THEN it stops at the default
+// bound 10, which lies above the paper's largest |sigma| (5.24, the yaw seat pi/6 / 0.1 of (13)).
+TYPED_TEST(ArsmcTest, DefaultSigmaBoundStopsAMinuteOfWindup) {
+  using T = TypeParam;
+  EXPECT_EQ(ArsmcParams<T>{}.sigma_max, T(10));
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(ArsmcParams<T>{}, this->vp).ok());
+  const auto x = TestFixture::attitude(T(0), T(0), T(0.5));
+  AttitudeReference<T> seat;  // yaw 0.5 rad off: seat -0.5 / 0.1 = -5, inside the bound
+  const auto first = c.step(x, seat, T(1e-3));
+  EXPECT_FALSE(first.flags & flag::kAdaptClamp);
+  EXPECT_NEAR(std::abs(c.sigma()[2]), T(5), T(2e-3));
+  bool clamped = false;
+  for (int k = 0; k < 60000; ++k) clamped = (c.step(x, seat, T(1e-3)).flags & flag::kAdaptClamp) || clamped;
+  EXPECT_TRUE(clamped);
+  EXPECT_EQ(std::abs(c.sigma()[2]), T(10));
 }
 
 TYPED_TEST(ArsmcTest, RobustOptionsAreValidatedByName) {

@@ -329,9 +329,12 @@ def test_controller_names_select_the_attitude_law():
 @needs_ext
 def test_robust_arsmc_options_reach_the_controller():
     """GIVEN the robustification keys of [controller.arsmc] WHEN the file is mapped THEN the
-    C++ parameters carry them; absent, they are the paper's law (0 / false)."""
+    C++ parameters carry them; absent, they are the paper's law (0 / false) but for the
+    default bound on sigma (10), which the as-printed variant drops (the paper's (12))."""
     off = to_sim_config(loads_scenario(""), "asmc-arsmc").controller.arsmc
-    assert (off.sigma_max, off.adapt_dead_zone, off.phi.s_layer, off.psi.s_layer) == (0.0, False, 0.0, 0.0)
+    assert (off.sigma_max, off.adapt_dead_zone, off.phi.s_layer, off.psi.s_layer) == (10.0, False, 0.0, 0.0)
+    printed = to_sim_config(loads_scenario('[controller]\nvariant = "as-printed"'), "asmc-arsmc").controller.arsmc
+    assert printed.sigma_max == 0.0
     sc = loads_scenario("[controller.arsmc]\nsigma_max = 1.5\nadapt_dead_zone = true\n"
                         "[controller.arsmc.psi]\ns_layer = 0.05")
     on = to_sim_config(sc, "asmc-arsmc").controller.arsmc

@@ -275,7 +275,7 @@ class ArsmcSection:
     b_hat_max: float | None = _f(None, unit="", doc="projection of every b_hat into [0, b_hat_max] (default 1000)")
     leak_b: float | None = _f(None, unit="1/s", doc="sigma-modification of b_hat towards 0 (default 0)")
     adapt_dead_zone: bool | None = _f(None, doc="(20) frozen while |s| <= s_layer (default false)")
-    sigma_max: float | None = _f(None, unit="", doc="bound on |sigma| of (12) (default 0: unbounded)")
+    sigma_max: float | None = _f(None, unit="", doc="bound on |sigma| of (12) (default 10, as-printed 0; 0: unbounded, the paper's)")
 
 
 @dataclass(frozen=True)
@@ -1387,6 +1387,8 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
             put(dst, f.name, getattr(src, f.name), f"controller.arsmc.{axis}.{f.name}")
         put(cp.arsmc, axis, dst, f"controller.arsmc.{axis}")  # harmless if returned by reference
     put(cp.arsmc, "e_dot_floor", c.arsmc.e_dot_floor, "controller.arsmc.e_dot_floor")
+    if c.variant == "as-printed":  # the paper's (12) is unbounded: no default bound on sigma
+        put(cp.arsmc, "sigma_max", 0.0, "controller.arsmc.sigma_max")
     for name in ("b_hat_max", "leak_b", "adapt_dead_zone", "sigma_max"):
         if getattr(c.arsmc, name) is not None:
             put(cp.arsmc, name, getattr(c.arsmc, name), f"controller.arsmc.{name}")
