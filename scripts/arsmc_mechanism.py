@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.scenario.schema import builtin_preset_path, to_sim_config
+from quav_harness.scenario.files import builtin_preset_path
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.studies.robustness import StudySettings, draw_samples, draw_scenario, fly_draws
 from quav_harness.tune.space import merge_overlays
 
@@ -129,7 +130,7 @@ def _rp(key: str, value: float) -> dict[str, Any]:
 
 
 def ablation(samples: list[Any]) -> None:
-    from quav_harness.scenario.schema import load_partial
+    from quav_harness.scenario.files import load_partial
 
     k1 = float(load_partial(builtin_preset_path("paper-vehicle-tuned"))["controller"]["arsmc"]["phi"]["k1"])
     layer = {"controller": {"arsmc": {"adapt_dead_zone": True, **{a: {"s_layer": 0.05} for a in ("phi", "theta", "psi")}}}}

@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from quav_harness.scenario.schema import builtin_preset_path, load_partial
+from quav_harness.scenario.files import builtin_preset_path, load_partial
 from quav_harness.scenario.writer import dumps_toml
 from quav_harness.studies.rigid_body import Flight, fly
 from quav_harness.studies.robustness import StudySettings, draw_samples, fly_draws

@@ -15,7 +15,9 @@ import argparse
 
 import quavctl
 
-from quav_harness.scenario.schema import apply_preset, builtin_scenario, overlay_scenario, resolve_preset, to_sim_config
+from quav_harness.scenario.files import builtin_scenario, resolve_preset
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.sim_config import to_sim_config
 
 CASES = ((0.0, False), (-0.02, False), (-0.02, True), (-0.03, False))
 

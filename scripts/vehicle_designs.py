@@ -17,7 +17,7 @@ import argparse
 
 from quav_harness.design.command import DEFAULT_PRESET, RATES_HZ, evaluate
 from quav_harness.design.scaling import scale_preset, time_scales
-from quav_harness.scenario.schema import builtin_preset_path, load_partial
+from quav_harness.scenario.files import builtin_preset_path, load_partial
 from quav_harness.scenario.vehicle_file import _shipped_dir, load_vehicle, shipped_vehicles
 
 #: each vehicle's rotor lag [s] (its file's header says where from); the paper's quad: the presets' 20 ms

@@ -2,7 +2,7 @@
 
 Reproduces Section IV of the paper with the ``quavctl`` simulator:
 
-- :mod:`quav_harness.scenario.schema`: TOML scenario files -> dataclasses -> ``quavctl.SimConfig``
+- :mod:`quav_harness.scenario`: TOML scenario files -> dataclasses -> ``quavctl.SimConfig``
   (:func:`load_scenario`, :func:`builtin_scenario`, :class:`ScenarioError`);
 - :mod:`quav_harness.scenario.disturbances`: disturbance presets and the seeded random one;
 - :mod:`quav_harness.reproduce.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
@@ -16,16 +16,9 @@ from __future__ import annotations
 
 from importlib import metadata as _metadata
 
-from quav_harness.scenario.schema import (
-    CONTROLLERS,
-    Scenario,
-    ScenarioError,
-    builtin_scenario,
-    builtin_scenario_path,
-    load_scenario,
-    loads_scenario,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_scenario, builtin_scenario_path, load_scenario, loads_scenario
+from quav_harness.scenario.schema import CONTROLLERS, Scenario, ScenarioError
+from quav_harness.scenario.sim_config import to_sim_config
 
 try:
     # the installed distribution's version, which pyproject.toml reads from include/quavctl/version.hpp

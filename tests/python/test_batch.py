@@ -20,7 +20,8 @@ if not hasattr(q, "simulate_batch"):  # pragma: no cover
     pytest.skip("the quavctl extension is not built", allow_module_level=True)
 
 from quav_harness.studies import robustness  # noqa: E402
-from quav_harness.scenario.schema import builtin_scenario, to_sim_config  # noqa: E402
+from quav_harness.scenario.files import builtin_scenario
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.tune.objective import Objective, measure_flight, measure_summary, summary_params  # noqa: E402
 
 

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from quav_harness import cli
-from quav_harness.scenario.schema import ScenarioError, builtin_preset_path, resolve_scenario, shipped_names
+from quav_harness.scenario.files import builtin_preset_path, resolve_scenario, shipped_names
+from quav_harness.scenario.schema import ScenarioError
 
 try:
     import quavctl

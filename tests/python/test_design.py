@@ -10,15 +10,10 @@ import pytest
 
 from quav_harness.design.flights import Conditions, fly, flight_names, flight_scenario
 from quav_harness.design.scaling import scale_preset, time_scales
-from quav_harness.scenario.schema import (
-    VehicleSection,
-    apply_preset,
-    builtin_preset_path,
-    builtin_scenario,
-    load_partial,
-    overlay_scenario,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_partial
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.schema import VehicleSection
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle
 
 quavctl = pytest.importorskip("quavctl")

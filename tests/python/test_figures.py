@@ -139,7 +139,7 @@ def test_real_short_flight(tmp_path: Path) -> None:
     import dataclasses
 
     from quav_harness.reproduce.runner import Flight, run_flight
-    from quav_harness.scenario.schema import builtin_scenario
+    from quav_harness.scenario.files import builtin_scenario
 
     sc = builtin_scenario(2)
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, duration=2.0))

@@ -34,7 +34,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from quav_harness.scenario.schema import ActuatorSection, builtin_scenario, to_sim_config
+from quav_harness.scenario.files import builtin_scenario
+from quav_harness.scenario.schema import ActuatorSection
+from quav_harness.scenario.sim_config import to_sim_config
 
 q = pytest.importorskip("quavctl")
 if not hasattr(q, "simulate"):  # pragma: no cover

@@ -25,7 +25,7 @@ import pytest
 
 from quav_harness.reproduce.runner import plan_flights, run_flights
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario
-from quav_harness.scenario.schema import overlay_scenario
+from quav_harness.scenario.overlay import overlay_scenario
 
 GOLDEN = Path(__file__).with_name("golden") / "metrics.json"
 REL = 1e-3

@@ -13,7 +13,7 @@ pytest.importorskip("control")
 
 from quav_harness import cli  # noqa: E402
 from quav_harness.scenario import apply_preset, builtin_scenario  # noqa: E402
-from quav_harness.scenario.schema import builtin_preset_path  # noqa: E402
+from quav_harness.scenario.files import builtin_preset_path
 from quav_harness.studies.margins import margins_of  # noqa: E402
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from quav_harness import cli
+from quav_harness.scenario.files import builtin_preset_path
 
 from quav_harness.studies import longflight
 
@@ -364,7 +365,7 @@ def test_longflight_reference_alternates_hover_and_circle() -> None:
 
 def _hold_out(preset: str, controller: str, overlay: dict[str, Any] | None = None) -> tuple[int, int]:
     """(flies, diverges) of 24 draws at seed 99 (0-50 ms rotor lag, 0-20 ms delay, noise)."""
-    from quav_harness.scenario.schema import builtin_preset_path
+    from quav_harness.scenario.files import builtin_preset_path
 
     st = StudySettings(samples=24, seed=99, controllers=(controller,), preset=str(builtin_preset_path(preset)),
                        motor_tau_max=0.05)
@@ -415,7 +416,7 @@ def test_torque_limit_duty_tells_a_limit_cycle_from_a_flight() -> None:
 
     def duty(preset: str, controller: str, delay_periods: int) -> tuple[str, float]:
         st = StudySettings(controllers=(controller,), motor_tau_max=0.05,
-                           preset=str(robustness.builtin_preset_path(preset)))
+                           preset=str(builtin_preset_path(preset)))
         s = dataclasses.replace(base, delay=delay_periods, motor_tau=0.02, noise_level=0.5)
         rec = robustness.fly_draws({}, [s], st, controller)[0]
         assert rec.row()["torque_sat_share"] == rec.torque_sat_share

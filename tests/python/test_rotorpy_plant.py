@@ -21,7 +21,8 @@ import quavctl  # noqa: E402
 from quav_harness import cli  # noqa: E402
 from quav_harness.reproduce import rotorpy_plant  # noqa: E402
 from quav_harness.reproduce.runner import Flight, run_flight  # noqa: E402
-from quav_harness.scenario.schema import loads_scenario, to_sim_config  # noqa: E402
+from quav_harness.scenario.files import loads_scenario
+from quav_harness.scenario.sim_config import to_sim_config
 
 HOVER = """
 name = "rotorpy-hover"

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from quav_harness.scenario.schema import builtin_preset_path, builtin_scenario, load_partial
+from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_partial
 from quav_harness.studies import rotorpy as study
 
 

@@ -11,22 +11,18 @@ import numpy as np
 import pytest
 
 from quav_harness.scenario import disturbances as D
+from quav_harness.scenario.files import builtin_scenario, builtin_scenario_path, load_scenario, loads_scenario
 from quav_harness.scenario.schema import (
     CONTROLLERS,
-    to_sim_config,
     ArsmcAxisSection,
     ControllerSection,
     Scenario,
     ScenarioError,
     SimSection,
     VehicleSection,
-    builtin_scenario,
-    builtin_scenario_path,
-    load_scenario,
-    loads_scenario,
-    printed_forms_used,
     schema_keys,
 )
+from quav_harness.scenario.sim_config import printed_forms_used, to_sim_config
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
 
@@ -477,7 +473,7 @@ def test_scenario_files_written_back_read_as_the_same_scenario() -> None:
 
 
 def test_resolve_preset_takes_a_file_or_a_shipped_name(tmp_path: Path) -> None:
-    from quav_harness.scenario.schema import builtin_preset_path, resolve_preset
+    from quav_harness.scenario.files import builtin_preset_path, resolve_preset
 
     shipped = builtin_preset_path("paper-vehicle-robust")
     assert resolve_preset("paper-vehicle-robust") == shipped == resolve_preset("paper-vehicle-robust.toml")

@@ -21,15 +21,10 @@ import pytest
 
 from quav_harness import cli
 from quav_harness.reproduce.metrics import step_response
-from quav_harness.scenario.schema import (
-    ScenarioError,
-    apply_preset,
-    builtin_preset_path,
-    builtin_scenario,
-    load_scenario,
-    overlay_scenario,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_scenario
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.schema import ScenarioError
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.tune.objective import (
     Objective,
     ObjectiveError,
@@ -372,7 +367,7 @@ def test_small_study_improves_on_the_starting_gains_and_resumes(tmp_path: Path, 
 
     obj = Objective()
     scen = prepare_scenarios(["case1", "case2"], obj, dt=5e-4, duration=12.0)
-    from quav_harness.scenario.schema import load_partial
+    from quav_harness.scenario.files import load_partial
 
     ev = evaluate_gains(load_partial(out / "best.toml"), scen, obj)
     assert ev.objective == pytest.approx(best, rel=1e-12)
@@ -427,7 +422,7 @@ def test_shipped_preset_only_sets_gains_and_the_actuator_limits(name: str) -> No
 
 
 def test_a_bare_preset_name_reads_the_shipped_file(tmp_path: Path, monkeypatch) -> None:
-    from quav_harness.scenario.schema import load_partial
+    from quav_harness.scenario.files import load_partial
 
     monkeypatch.chdir(tmp_path)  # no such file here: the shipped one is read
     assert load_partial("paper-vehicle-ideal.toml") == load_partial(builtin_preset_path("paper-vehicle-ideal"))
@@ -526,7 +521,7 @@ DOCS = ROOT / "docs" / "tuning.md"
 
 @needs_ext
 def test_ideal_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> None:
-    from quav_harness.scenario.schema import load_partial
+    from quav_harness.scenario.files import load_partial
     from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
     obj = Objective()
@@ -554,7 +549,7 @@ def test_ideal_preset_meets_the_targets_on_cases_1_and_2_as_documented() -> None
 
 @needs_ext
 def test_ideal_preset_holds_up_on_the_holdout_scenarios() -> None:
-    from quav_harness.scenario.schema import load_partial
+    from quav_harness.scenario.files import load_partial
     from quav_harness.tune.study import evaluate_gains, prepare_scenarios
 
     obj = Objective()
@@ -606,7 +601,8 @@ def test_relaxed_scenarios_and_the_rotor_clip_constraint(tmp_path: Path) -> None
 
 
 def test_fixed_controller_settings_are_what_every_scenario_sets_alike() -> None:
-    from quav_harness.scenario.schema import builtin_scenario, overlay_scenario
+    from quav_harness.scenario.files import builtin_scenario
+    from quav_harness.scenario.overlay import overlay_scenario
     from quav_harness.tune.space import fixed_controller_settings, merge_overlays
 
     base = builtin_scenario(1)
@@ -630,7 +626,8 @@ def test_fixed_controller_settings_are_what_every_scenario_sets_alike() -> None:
 @needs_ext
 @needs_optuna
 def test_best_toml_carries_the_scenarios_fixed_controller_settings(tmp_path: Path) -> None:
-    from quav_harness.scenario.schema import apply_preset, builtin_scenario, overlay_scenario
+    from quav_harness.scenario.files import builtin_scenario
+    from quav_harness.scenario.overlay import apply_preset, overlay_scenario
     from quav_harness.scenario.writer import scenario_toml
 
     act = {"u1_max": 35.0, "torque_max": [1.0, 1.0, 0.3], "tilt_max": 0.8}

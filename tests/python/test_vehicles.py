@@ -11,16 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quav_harness.scenario.schema import (
-    Scenario,
-    ScenarioError,
-    apply_preset,
-    builtin_scenario,
-    loads_scenario,
-    overlay_scenario,
-    scenario_warnings,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_scenario, loads_scenario
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.schema import Scenario, ScenarioError
+from quav_harness.scenario.sim_config import scenario_warnings, to_sim_config
 from quav_harness.scenario.vehicle import inertia_tensor, model_inertia, scale_limits
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle, shipped_vehicles
 
@@ -183,7 +177,7 @@ def test_apply_vehicle_scales_the_mass_profile_and_replaces_the_model() -> None:
 # ---------------------------------------------------------------- robustness relative to the vehicle
 
 def test_realistic_limits_are_the_paper_ones_for_the_paper_vehicle_and_scale_with_weight_and_arm() -> None:
-    from quav_harness.scenario.schema import builtin_preset_path, load_partial
+    from quav_harness.scenario.files import builtin_preset_path, load_partial
 
     lim = load_partial(builtin_preset_path("realistic-vehicle"))
     assert scale_limits(lim, Scenario().vehicle) == lim

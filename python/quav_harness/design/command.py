@@ -40,7 +40,10 @@ from typing import Any
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_jobs, add_out, add_quiet, exit_codes, number, resolve_jobs
 from quav_harness.design.flights import Conditions, FlightScore, fly, flight_names, flight_scenario, rotors_for
 from quav_harness.design.scaling import PRESET_MOTOR_TAU_S, TimeScales, scale_preset, stretch, time_scales
-from quav_harness.scenario.schema import ScenarioError, load_partial, overlay_scenario, resolve_preset, to_sim_config
+from quav_harness.scenario.files import load_partial, resolve_preset
+from quav_harness.scenario.overlay import overlay_scenario
+from quav_harness.scenario.schema import ScenarioError
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle_file import load_vehicle
 from quav_harness.scenario.writer import dumps_toml
 from quav_harness.studies.robustness import StudySettings, classify_summary, draw_samples, draw_scenario

@@ -17,15 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from quav_harness.scenario.schema import (
-    Scenario,
-    VehicleSection,
-    builtin_preset_path,
-    builtin_scenario,
-    load_partial,
-    overlay_scenario,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_partial
+from quav_harness.scenario.overlay import overlay_scenario
+from quav_harness.scenario.schema import Scenario, VehicleSection
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle import scale_limits
 from quav_harness.scenario.vehicle_file import apply_vehicle
 

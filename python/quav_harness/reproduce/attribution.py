@@ -40,14 +40,16 @@ def _printed_names() -> tuple[str, ...]:
 
 
 def _config(switches: dict[str, bool], case: int, controller: str, dt: float, duration: float) -> Any:
-    from quav_harness.scenario import schema as scn
+    from quav_harness.scenario.files import builtin_scenario
+    from quav_harness.scenario.schema import PrintedSection
+    from quav_harness.scenario.sim_config import to_sim_config
 
-    sc = scn.builtin_scenario(case)
-    printed = scn.PrintedSection(**switches)
+    sc = builtin_scenario(case)
+    printed = PrintedSection(**switches)
     ctl = dataclasses.replace(sc.controller, variant="consistent", printed=printed)
     rec = dt * max(1, round(1e-3 / dt))
     sim = dataclasses.replace(sc.sim, dt=dt, duration=duration, record_interval=rec)
-    return scn.to_sim_config(dataclasses.replace(sc, controller=ctl, sim=sim), controller)
+    return to_sim_config(dataclasses.replace(sc, controller=ctl, sim=sim), controller)
 
 
 def _fly(label: str, cfg: Any, duration: float) -> FormFlight:

@@ -33,19 +33,16 @@ from quav_harness.common.cli_args import (
 )
 from quav_harness.common.numbers import number_text
 from quav_harness.common.progress import Progress
-from quav_harness.scenario.schema import (
-    DISTURBANCE_KINDS,
-    VARIANTS,
-    Scenario,
-    ScenarioError,
-    apply_preset,
+from quav_harness.scenario.files import (
     builtin_preset_path,
     builtin_scenario,
     load_scenario,
     resolve_preset,
     resolve_scenario,
-    scenario_warnings,
 )
+from quav_harness.scenario.overlay import apply_preset
+from quav_harness.scenario.schema import DISTURBANCE_KINDS, VARIANTS, Scenario, ScenarioError
+from quav_harness.scenario.sim_config import scenario_warnings
 
 __all__ = ["TUNED_PRESET", "setup_reproduce", "run_reproduce", "setup_run", "run_run", "apply_overrides"]
 

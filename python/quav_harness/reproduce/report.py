@@ -194,7 +194,8 @@ def load_scenario_dict(out_dir: Path, case: int) -> tuple[dict[str, Any] | None,
             pass
     if case in (1, 2, 3):
         try:
-            from quav_harness.scenario.schema import builtin_scenario, scenario_to_dict
+            from quav_harness.scenario.files import builtin_scenario
+            from quav_harness.scenario.schema import scenario_to_dict
 
             return scenario_to_dict(builtin_scenario(case)), f"the shipped scenarios/case{case}.toml"
         except Exception:  # noqa: BLE001 - fall back to Table 2 below

@@ -48,7 +48,8 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from quav_harness.scenario.schema import Scenario, ScenarioError, to_sim_config
+from quav_harness.scenario.schema import Scenario, ScenarioError
+from quav_harness.scenario.sim_config import to_sim_config
 
 __all__ = [
     "INTEGRATOR",

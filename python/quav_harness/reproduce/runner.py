@@ -37,12 +37,8 @@ import numpy as np
 from quav_harness.common.jsonio import write_json
 from quav_harness.reproduce import metrics as _metrics
 from quav_harness.reproduce.series import Run, Timeseries
-from quav_harness.scenario.schema import (
-    Scenario,
-    printed_forms_used,
-    scenario_to_dict,
-    to_sim_config,
-)
+from quav_harness.scenario.schema import Scenario, scenario_to_dict
+from quav_harness.scenario.sim_config import printed_forms_used, to_sim_config
 
 __all__ = [
     "Flight",

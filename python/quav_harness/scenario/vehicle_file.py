@@ -23,14 +23,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from quav_harness.scenario.schema import (
-    MassSection,
-    Scenario,
-    ScenarioError,
-    VehicleSection,
-    load_partial,
-    overlay_scenario,
-)
+from quav_harness.scenario.files import load_partial
+from quav_harness.scenario.overlay import overlay_scenario
+from quav_harness.scenario.schema import MassSection, Scenario, ScenarioError, VehicleSection
 
 __all__ = ["shipped_vehicles", "resolve_vehicle", "load_vehicle", "apply_vehicle"]
 

@@ -457,7 +457,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         rule.validate()
         if args.vehicle is not None:
-            from quav_harness.scenario.schema import vehicle_params
+            from quav_harness.scenario.sim_config import vehicle_params
             from quav_harness.scenario.vehicle_file import load_vehicle
 
             vehicle = vehicle_params(load_vehicle(args.vehicle)[0])

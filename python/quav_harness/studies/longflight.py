@@ -65,7 +65,10 @@ from quav_harness.common.cli_args import (
 )
 from quav_harness.common.jsonio import write_json
 from quav_harness.common.palette import AXIS_COLORS, controller_color
-from quav_harness.scenario.schema import Scenario, apply_preset, builtin_preset_path, overlay_scenario, to_sim_config
+from quav_harness.scenario.files import builtin_preset_path
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.schema import Scenario
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.writer import scenario_toml
 
 __all__ = [

@@ -43,7 +43,8 @@ from typing import Any
 
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number
 from quav_harness.scenario import apply_preset, builtin_scenario
-from quav_harness.scenario.schema import ArsmcAxisSection, Scenario, ScenarioError, resolve_preset
+from quav_harness.scenario.files import resolve_preset
+from quav_harness.scenario.schema import ArsmcAxisSection, Scenario, ScenarioError
 
 __all__ = ["AxisMargins", "arsmc_controller", "smc_controller", "bsmc_controller", "loop_margins", "margins_of",
            "setup_parser", "run"]

@@ -111,17 +111,10 @@ from quav_harness.common.progress import Progress
 from quav_harness.scenario import disturbances as _dist
 # CONTROLLERS: the controllers compared, the harness's one list (the paper's controllers 1-3,
 # then the PX4-style PID baseline, beyond the paper; docs/controllers.md)
-from quav_harness.scenario.schema import (
-    CONTROLLERS,
-    Scenario,
-    apply_preset,
-    builtin_preset_path,
-    builtin_scenario,
-    load_partial,
-    overlay_scenario,
-    resolve_preset,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_partial, resolve_preset
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.schema import CONTROLLERS, Scenario
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle import mass_scale, scale_limits
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle
 from quav_harness.scenario.writer import scenario_toml

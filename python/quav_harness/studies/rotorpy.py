@@ -43,16 +43,9 @@ import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser
 from quav_harness.reproduce.metrics import mass_error_after_steps, yaw_step
-from quav_harness.scenario.schema import (
-    MassSection,
-    Scenario,
-    SeriesSection,
-    TrajectorySection,
-    apply_preset,
-    builtin_preset_path,
-    builtin_scenario,
-    load_scenario,
-)
+from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_scenario
+from quav_harness.scenario.overlay import apply_preset
+from quav_harness.scenario.schema import MassSection, Scenario, SeriesSection, TrajectorySection
 
 __all__ = ["scenario", "fly_one", "cli_main"]
 
@@ -258,7 +251,7 @@ enabled = true
 def check_integrator(duration: float) -> list[dict[str, Any]]:
     """The tolerance check of docs/rotorpy.md: max |ez| after 2 s and the final m_hat per setting."""
     from quav_harness.reproduce import rotorpy_plant as rp
-    from quav_harness.scenario.schema import loads_scenario
+    from quav_harness.scenario.files import loads_scenario
 
     sc = loads_scenario(HOVER_CHECK)
     sc = dataclasses.replace(sc, sim=dataclasses.replace(sc.sim, duration=duration))

@@ -27,16 +27,10 @@ from quav_harness.common.cli_args import (
 )
 from quav_harness.common.cluster import ClusterError, require_dask
 from quav_harness.common.jsonio import write_json
-from quav_harness.scenario.schema import (
-    DISTURBANCE_KINDS,
-    Scenario,
-    ScenarioError,
-    apply_preset,
-    load_partial,
-    overlay_scenario,
-    resolve_preset,
-    to_sim_config,
-)
+from quav_harness.scenario.files import load_partial, resolve_preset
+from quav_harness.scenario.overlay import apply_preset, overlay_scenario
+from quav_harness.scenario.schema import DISTURBANCE_KINDS, Scenario, ScenarioError
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.tune.flights import (
     CONTROLLER,
     FlightDiverged,

@@ -19,14 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness.scenario.schema import (
-    Scenario,
-    builtin_scenario,
-    load_scenario,
-    overlay_scenario,
-    resolve_scenario,
-    to_sim_config,
-)
+from quav_harness.scenario.files import builtin_scenario, load_scenario, resolve_scenario
+from quav_harness.scenario.overlay import overlay_scenario
+from quav_harness.scenario.schema import Scenario
+from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.studies.robustness import StudySettings, draw_samples, fly_draws
 from quav_harness.tune.objective import (
     FlightEval,
@@ -72,7 +68,7 @@ class TuneScenario:
 
 
 def _builtin_or_file(arg: str) -> Scenario:
-    """A scenario argument: a file, or a shipped case or hold-out by name (schema.resolve_scenario)."""
+    """A scenario argument: a file, or a shipped case or hold-out by name (scenario.files.resolve_scenario)."""
     p = Path(arg)
     if not p.exists() and p.name.removesuffix(".toml") in ("case1", "case2", "case3"):
         return builtin_scenario(int(p.name.removesuffix(".toml")[-1]))  # parsed once per process

@@ -156,7 +156,7 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
         fixed_keys = sorted(flat_items(fixed))
         header = [f"Tuned gains: study {settings.study_name!r}, trial #{best.number}, J = {best.value:.6g}",
                   "(quav-harness tune; docs/tuning.md). A partial scenario: overlay it on a scenario file with",
-                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.schema.apply_preset.",
+                  "`quav-harness run SCENARIO.toml --preset best.toml` or quav_harness.scenario.overlay.apply_preset.",
                   f"Tuned on: {', '.join(ts.source for ts in settings.scenarios)}",
                   f"Command: {settings.command}" if settings.command else "",
                   (f"With the controller settings the tuning scenarios fixed: {', '.join(fixed_keys)}"

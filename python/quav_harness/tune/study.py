@@ -47,7 +47,8 @@ from typing import Any
 from quav_harness.common.cluster import Executor, map_items, open_executor
 from quav_harness.common.jsonio import json_safe
 from quav_harness.common.progress import Progress
-from quav_harness.scenario.schema import ScenarioError, apply_preset
+from quav_harness.scenario.overlay import apply_preset
+from quav_harness.scenario.schema import ScenarioError
 from quav_harness.tune.flights import (
     CONTROLLER,
     evaluate_gains,
