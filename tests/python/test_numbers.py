@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from quav_harness.common.numbers import number_text
-from quav_harness.reproduce.report import fixed, num
+from quav_harness.reproduce.report_format import fixed, num
 from quav_harness.tune.outputs import _fmt
 
 

@@ -1,0 +1,90 @@
+"""The report's markdown pieces: numbers, verdicts (paper versus ours), cells and tables."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from quav_harness.common.numbers import number_text
+
+
+def num(v: Any, digits: int = 4) -> str:
+    """``v`` with ``digits`` significant digits (``n/a`` for None/NaN)."""
+    return number_text(v, f".{digits}g")
+
+
+def fixed(v: Any, decimals: int) -> str:
+    """``v`` with ``decimals`` decimals (``n/a`` for None/NaN)."""
+    return number_text(float(v) if v is not None else None, f".{decimals}f")
+
+
+def _ratio(ours: float | None, paper: float) -> str:
+    if ours is None or not math.isfinite(ours) or paper == 0:
+        return "n/a"
+    return f"{ours / paper:.3g}x"
+
+
+def _see(anchor: str) -> str:
+    """', see [a](#a)' for each ';'-separated section title in ``anchor``."""
+    titles = [a.strip() for a in anchor.split(";") if a.strip()]
+    if not titles:
+        return ""
+    return ", see " + " and ".join(f"[{a}](#{a.lower().replace(' ', '-')})" for a in titles)
+
+
+def _verdict(ours: float | None, paper: float, rel: float = 0.1, anchor: str = "") -> str:
+    if ours is None or not math.isfinite(ours):
+        return "not measured"
+    if abs(ours - paper) <= rel * abs(paper):
+        return "agrees (within 10 %)"
+    return f"differs ({_ratio(ours, paper)}){_see(anchor)}"
+
+
+_agree_verdict = _verdict  # the rows' default judge (a local _verdict may switch to _claim_verdict)
+
+
+def _claim_verdict(ours: float | None, claim: float, anchor: str = "") -> str:
+    """A stated maximum (error, rise time) read as a bound: met at or below it."""
+    if ours is None or not math.isfinite(ours):
+        return "not measured"
+    if ours <= claim:
+        return f"meets the claim ({_ratio(ours, claim)})"
+    return f"misses the claim ({_ratio(ours, claim)})"
+
+
+def _bound_verdict(ours: float | None, bound: float, anchor: str = "") -> str:
+    if ours is None or not math.isfinite(ours):
+        return "not measured"
+    if ours < bound:
+        return "meets the bound"
+    return f"exceeds the bound ({_ratio(ours, bound)}){_see(anchor)}"
+
+
+def _cell(text: str) -> str:
+    """A table cell: a literal '|' (as in |x|) must not end the cell."""
+    return text.replace("|", "\\|")
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    out = ["| " + " | ".join(_cell(h) for h in header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(_cell(c) for c in r) + " |" for r in rows]
+    return out
+
+
+def _fnum(v: Any) -> float | None:
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _max_of(d: Any, keys: Sequence[str]) -> float | None:
+    if not isinstance(d, Mapping):
+        return None
+    vals = [_fnum(d.get(k)) for k in keys]
+    got = [v for v in vals if v is not None]
+    return max(got) if got else None
