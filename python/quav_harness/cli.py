@@ -54,7 +54,7 @@ COMMANDS: dict[str, tuple[str, str, str, str]] = {
     "run": ("quav_harness.reproduce.command", "setup_run", "run_run", "fly a scenario file"),
     "bounds": ("quav_harness.bounds.command", "setup_parser", "run", "check the paper's finite-time bounds"),
     "tune": ("quav_harness.tune.command", "setup_parser", "run", "tune the gains over several scenarios (Optuna)"),
-    "robustness": ("quav_harness.studies.robustness", "setup_parser", "run",
+    "robustness": ("quav_harness.studies.robustness.command", "setup_parser", "run",
                    "Monte Carlo robustness study under faults"),
     "longflight": ("quav_harness.studies.longflight", "setup_parser", "run",
                    "an hour of flight: adaptation drift with and without bounds"),

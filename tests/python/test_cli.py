@@ -212,7 +212,7 @@ def test_every_command_is_a_real_subparser_with_its_function() -> None:
         args = parser.parse_args([name, *extra])
         assert args.command == name and args.func is getattr(importlib.import_module(module), run)
     args = parser.parse_args(["-q", "robustness", "--samples", "4"])
-    assert args.quiet_all and args.samples == 4 and args.func.__module__ == "quav_harness.studies.robustness"
+    assert args.quiet_all and args.samples == 4 and args.func.__module__ == "quav_harness.studies.robustness.command"
 
 
 def test_only_the_named_command_is_imported() -> None:
@@ -361,15 +361,16 @@ def test_ctrl_c_in_robustness_writes_the_finished_flights(tmp_path: Path) -> Non
 @needs_ext
 def test_ctrl_c_in_robustness_keeps_the_records_in_order(monkeypatch, tmp_path, capsys) -> None:
     from quav_harness.studies import robustness
+    from quav_harness.studies.robustness import flights
 
-    real = robustness.fly_chunk
+    real = flights.fly_chunk
 
     def fly_chunk(chunk: Any) -> Any:
         if any(k == 2 for k, _ in chunk[1]):
             raise KeyboardInterrupt
         return real(chunk)
 
-    monkeypatch.setattr(robustness, "fly_chunk", fly_chunk)
+    monkeypatch.setattr(flights, "fly_chunk", fly_chunk)  # run_study looks it up there
     rc = cli.main(["robustness", "--samples", "5", "--duration", "6", "--jobs", "1", "--no-figures",
                    "--out", str(tmp_path), "-q"])
     assert rc == 130
@@ -381,12 +382,12 @@ def test_ctrl_c_in_robustness_keeps_the_records_in_order(monkeypatch, tmp_path, 
 
 @needs_ext
 def test_ctrl_c_while_robustness_starts_writes_the_empty_study(monkeypatch, tmp_path, capsys) -> None:
-    from quav_harness.studies import robustness
+    from quav_harness.studies.robustness import command
 
     def open_executor(*_args: Any, **_kw: Any) -> Any:
         raise KeyboardInterrupt  # before run_study's own handler: the executor is still starting
 
-    monkeypatch.setattr(robustness, "open_executor", open_executor)
+    monkeypatch.setattr(command, "open_executor", open_executor)  # the command opens the executor
     rc = cli.main(["robustness", "--samples", "3", "--duration", "6", "--no-figures", "--out", str(tmp_path), "-q"])
     assert rc == 130
     d = tmp_path / "robustness"
