@@ -73,9 +73,57 @@ def test_tune_modules_import_down_their_folder() -> None:
     assert sorted(p.stem for p in (PKG / "tune").glob("*.py") if p.stem != "__init__") == sorted(TUNE_ORDER)
 
 
-def test_no_harness_module_holds_more_than_about_600_lines_but_the_listed_ones() -> None:
-    # the lead splits these with issue 22 (scenario/schema.py, studies/robustness.py) or they are
-    # still to split (reproduce/report.py); every other module stays one job in <= ~600 lines
-    waived = {"scenario/schema.py", "studies/robustness.py", "reproduce/report.py"}
+#: Folders split into rooms with one job each (issue 26): a module listed here imports only the
+#: listed modules before it (the other modules of its folder are not ordered by this rule).
+ROOMS: dict[str, tuple[str, ...]] = {
+    # the schema at the bottom, a scenario's way up from there: checked, read from files, overlaid,
+    # the C++ messages in its key paths, flown (SimConfig), the vehicle files and the writer on top
+    "scenario": ("schema", "validate", "files", "overlay", "relabel", "disturbances", "vehicle", "sim_config",
+                 "vehicle_file", "writer"),
+    # report.md: the markdown pieces and the inputs, then one module per section, the assembly on top
+    "reproduce": ("report_format", "report_inputs", "report_setup", "report_tables", "report_why",
+                  "report_divergence", "report"),
+    # the robustness study: settings, draws, a draw as a scenario, a flight's outcome, the flights
+    # (orchestration), the tables, the figure, the files, the command line on top
+    "studies/robustness": ("settings", "draws", "scenarios", "outcome", "flights", "summary", "figure", "outputs",
+                           "command"),
+}
+
+
+def _imported_modules(path: Path) -> set[str]:
+    """The dotted names of the quav_harness modules ``path`` imports (relative imports resolved)."""
+    tree = ast.parse(path.read_text(), str(path))
+    here = ["quav_harness", *path.relative_to(PKG).parts[:-1]]
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = ".".join(here[: len(here) - node.level + 1] + ([node.module] if node.module else [])) \
+                if node.level else (node.module or "")
+            out.add(base)
+            out |= {f"{base}.{a.name}" for a in node.names}  # `from . import x` names module x
+    return out
+
+
+def test_the_rooms_import_down_their_folder() -> None:
+    bad = []
+    for folder, order in ROOMS.items():
+        pkg = "quav_harness." + folder.replace("/", ".")
+        for i, name in enumerate(order):
+            path = PKG / folder / f"{name}.py"
+            assert path.is_file(), f"{folder}/{name}.py is listed in ROOMS but missing"
+            for dep in _imported_modules(path):
+                head, _, stem = dep.rpartition(".")
+                if head == pkg and stem in order and stem not in order[:i]:
+                    bad.append(f"{folder}/{name}.py imports {folder}/{stem}")
+    assert bad == []
+    rob = sorted(p.stem for p in (PKG / "studies" / "robustness").glob("*.py") if p.stem != "__init__")
+    assert rob == sorted(ROOMS["studies/robustness"])
+
+
+def test_no_harness_module_holds_more_than_about_600_lines() -> None:
+    # issue 26 split the last three (scenario/schema.py, studies/robustness.py, reproduce/report.py):
+    # every module stays one job in <= ~600 lines
     long = {p.relative_to(PKG).as_posix(): len(p.read_text().splitlines()) for p in PKG.rglob("*.py")}
-    assert {k: n for k, n in long.items() if n > 620 and k not in waived} == {}
+    assert {k: n for k, n in long.items() if n > 620} == {}
