@@ -105,7 +105,7 @@ from quav_harness.studies.robustness.settings import (
     VEHICLE_PRESET,
     StudySettings,
 )
-from quav_harness.studies.robustness.summary import paired, summarize, summary_markdown, wilson
+from quav_harness.studies.robustness.summary import paired, summarize, wilson
 
 __all__ = [
     "CONTROLLERS",
@@ -134,7 +134,6 @@ __all__ = [
     "wilson",
     "summarize",
     "paired",
-    "summary_markdown",
     "write_outputs",
     "write_sample_scenarios",
     "plot_study",
