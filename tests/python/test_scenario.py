@@ -472,6 +472,29 @@ def test_scenario_files_written_back_read_as_the_same_scenario() -> None:
         dumps_toml({"obj": object()})
 
 
+def test_every_shipped_toml_file_written_back_parses_to_the_same_document() -> None:
+    # GIVEN every shipped scenario, preset and vehicle file, and values as the harness builds them
+    # (numpy scalars, tuples, None and tables that set nothing) WHEN dumps_toml (tomli_w) writes
+    # them THEN tomllib reads back the same document: None and empty tables left out, numbers exact
+    import tomllib
+
+    from quav_harness.scenario.writer import dumps_toml
+
+    root = Path(__file__).resolve().parents[2] / "python" / "quav_harness" / "scenario"
+    files = sorted(f for kind in ("cases", "presets", "vehicles") for f in (root / kind).glob("*.toml"))
+    assert len(files) > 10
+    for f in files:
+        doc = tomllib.loads(f.read_text(encoding="utf-8"))
+        assert tomllib.loads(dumps_toml(doc, ["written back"])) == doc, f.name
+    built = {"f": np.float64(0.1) + np.float64(0.2), "i": np.int64(7), "t": (np.float32(0.5), 2), "inf": np.inf,
+             "tab": {"gone": None, "empty": {"x": None}, "kept": {"y": -2.5e-300}}}
+    back = tomllib.loads(dumps_toml(built))
+    assert back == {"f": 0.30000000000000004, "i": 7, "t": [0.5, 2], "inf": math.inf,
+                    "tab": {"kept": {"y": -2.5e-300}}}
+    assert isinstance(back["i"], int)
+    assert dumps_toml({}) == "\n" and dumps_toml({"a": 1}, ["h", ""]) == "# h\n#\n\na = 1\n"
+
+
 def test_resolve_preset_takes_a_file_or_a_shipped_name(tmp_path: Path) -> None:
     from quav_harness.scenario.files import builtin_preset_path, resolve_preset
 

@@ -1,48 +1,48 @@
 """Scenarios and presets written back as TOML files that load to the same values.
 
 - :func:`dumps_toml`: a nested dict (tables, strings, booleans, integers, floats, arrays of
-  those) as TOML text; floats as the shortest text that reads back exactly (``repr``), so a
-  written file flies bit for bit what was built in memory;
+  those; numpy scalars too) as TOML text, written by ``tomli_w``; floats as the shortest text
+  that reads back exactly, so a written file flies bit for bit what was built in memory;
 - :func:`scenario_toml`: a whole :class:`~quav_harness.scenario.schema.Scenario` as a
   scenario file (keys left at their default, ``None``, are omitted).
 
-Python's ``tomllib`` reads TOML but does not write it; this is the small writer the harness
-needs for its own data (no dates, no inline tables).
+Python's ``tomllib`` reads TOML but does not write it; ``tomli_w`` is its writing half.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+import tomli_w
 
 from quav_harness.scenario.schema import Scenario, scenario_to_dict
 
 __all__ = ["dumps_toml", "scenario_toml"]
 
 
-def _value(v: Any, path: str) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
+def _plain(v: Any, path: str) -> Any:
+    """``v`` as the plain Python types tomli_w writes (numpy scalars to int / float, tuples to
+    lists). A table's ``None`` values are left out (TOML has no null), and so is a sub-table
+    left with no values: a table that sets nothing is not written (its defaults apply)."""
+    if isinstance(v, (bool, str)):
+        return v
     if isinstance(v, numbers.Integral):
-        return str(int(v))
+        return int(v)
     if isinstance(v, numbers.Real):  # numpy floats too
-        f = float(v)
-        if not math.isfinite(f):
-            return ("-inf" if f < 0 else "inf") if math.isinf(f) else "nan"
-        s = repr(f)
-        return s if any(c in s for c in ".en") else s + ".0"
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)  # a JSON string is a TOML basic string
+        return float(v)
+    if isinstance(v, Mapping):
+        out: dict[str, Any] = {}
+        for k, x in v.items():
+            if x is not None:
+                x = _plain(x, f"{path}.{k}" if path else str(k))
+                if not (isinstance(x, dict) and not x):
+                    out[str(k)] = x
+        return out
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x, path) for x in v) + "]"
+        return [_plain(x, path) for x in v]
     raise TypeError(f"{path}: cannot write a {type(v).__name__} as TOML")
-
-
-def _key(k: str) -> str:
-    return k if k and all(c.isalnum() or c in "_-" for c in k) else json.dumps(k)
 
 
 def dumps_toml(data: Mapping[str, Any], header: Sequence[str] = ()) -> str:
@@ -51,22 +51,8 @@ def dumps_toml(data: Mapping[str, Any], header: Sequence[str] = ()) -> str:
     ``None`` values are left out (TOML has no null; the schema's default applies).
     """
     lines = [f"# {h}" if h else "#" for h in header]
-    if lines:
-        lines.append("")
-
-    def table(path: str, node: Mapping[str, Any]) -> None:
-        values = {k: v for k, v in node.items() if v is not None and not isinstance(v, Mapping)}
-        if values:
-            if path:
-                lines.append(f"[{path}]")
-            lines.extend(f"{_key(k)} = {_value(v, f'{path}.{k}' if path else k)}" for k, v in values.items())
-            lines.append("")
-        for k, v in node.items():
-            if isinstance(v, Mapping):
-                table(f"{path}.{_key(k)}" if path else _key(k), v)
-
-    table("", data)
-    return "\n".join(lines).rstrip() + "\n"
+    text = tomli_w.dumps(_plain(data, ""))
+    return ("\n".join(lines) + "\n\n" + text if lines else text).rstrip() + "\n"
 
 
 def scenario_toml(sc: Scenario, header: Sequence[str] = ()) -> str:
