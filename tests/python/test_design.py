@@ -219,3 +219,63 @@ def test_a_30_gram_vehicle_without_m_hat_bounds_gets_the_defaults_scaled_to_it()
     # AND the paper's vehicle keeps the old bounds exactly
     paper = quavctl.CascadeController(to_sim_config(builtin_scenario(1), "asmc-arsmc").controller).params.asmc
     assert paper.m_hat_min == 0.1 and paper.m_hat_max == 100.0
+
+# ---------------------------------------------------------------- authority from the rotors
+
+
+def _with_rotors(v: VehicleSection, **kw: Any) -> VehicleSection:
+    return overlay_scenario(builtin_scenario(1), {"vehicle": {**{
+        "mass": v.mass, "inertia": list(v.inertia), "arm_length": v.arm_length, "gravity": v.gravity}, **kw}}).vehicle
+
+
+def test_a_square_x_described_by_its_rotors_gets_the_same_authority_as_before() -> None:
+    # GIVEN the user quad and the same quad with its rotors described: PX4's Quad X on its arm, the
+    # default rotor constants (k_m / k_f 0.016 m) of thrust-to-weight 2
+    user, _ = load_vehicle("user-quad-1300g")
+    rotors = _with_rotors(user, frame="quad_x")
+    act = _preset()["controller"]["actuator"]
+    before = scale_preset(_preset(), _paper(), user)["controller"]["actuator"]
+    after = scale_preset(_preset(), _paper(), rotors)["controller"]["actuator"]
+    # WHEN the law measures them THEN the limits and the time scales are those of the square-X rule
+    assert after["u1_max"] == pytest.approx(before["u1_max"], rel=1e-12)
+    assert after["torque_max"] == pytest.approx(before["torque_max"], rel=1e-6)
+    t0 = time_scales(_paper(), user, act, before)
+    t1 = time_scales(_paper(), rotors, act, after)
+    assert t1.authority_to == pytest.approx(t0.authority_to, rel=1e-6)
+    assert t1.k_axis == pytest.approx(t0.k_axis, rel=1e-6) and t1.k_pos == pytest.approx(t0.k_pos, rel=1e-6)
+
+
+def test_a_rectangular_h_frame_has_roll_and_pitch_authority_in_its_side_ratio() -> None:
+    # GIVEN the paper's quad with its rotors on a 0.22 m (front-rear) by 0.30 m (left-right) H
+    h = _with_rotors(_paper(), frame="quad_h", frame_size=[0.22, 0.30])
+    act = _preset()["controller"]["actuator"]
+    to = scale_preset(_preset(), _paper(), h)["controller"]["actuator"]
+    ts = time_scales(_paper(), h, act, to)
+    # THEN roll (lever ly / 2) has 0.30 / 0.22 times pitch's (lever lx / 2) authority, each from the
+    # allocation: the rotors at 1/4 of the weight each, every rotor within [0, f_max]
+    assert ts.authority_to[0] / ts.authority_to[1] == pytest.approx(0.30 / 0.22, rel=1e-6)
+    f_h = _paper().mass * _paper().gravity / 4
+    assert to["torque_max"][0] == pytest.approx(1.0 * (4 * f_h * 0.15) / (4 * f_h * 0.25 / 2 ** 0.5), rel=1e-6)
+    assert ts.k_axis[0] < ts.k_axis[1]  # the wider axis is the faster one
+
+
+def test_a_hexa_counts_its_six_rotors() -> None:
+    # GIVEN the paper's quad with six rotors on the same arm (Hexa X), rotors of thrust-to-weight 2
+    hexa = _with_rotors(_paper(), frame="hexa_x")
+    act = _preset()["controller"]["actuator"]
+    to = scale_preset(_preset(), _paper(), hexa)["controller"]["actuator"]
+    ts = time_scales(_paper(), hexa, act, to)
+    # THEN its authority is the allocation's: roll from the rotors' y-levers (2 at 0.25 m, 4 at 0.125 m),
+    # pitch from the x-levers (4 at 0.2165 m), each rotor at f_h = m g / 6 with as much headroom
+    alloc = quavctl.ControlAllocator(quavctl.RotorLayout.hexa_x(0.25, quavctl.Rotor(f_max=2 * 19.6 / 6)))
+    auth = alloc.authority(19.6)
+    paper_auth = quavctl.ControlAllocator(quavctl.RotorLayout.paper_x(0.25, quavctl.Rotor(f_max=9.8))).authority(19.6)
+    for i in range(3):
+        assert to["torque_max"][i] == pytest.approx(act["torque_max"][i] * auth[i] / paper_auth[i], rel=1e-9)
+        assert ts.authority_to[i] == pytest.approx(to["torque_max"][i] / _paper().inertia[i], rel=1e-9)
+    # by hand: the min-norm roll share of rotor k is y_k / sum(y^2), so the rotors at +-90 deg
+    # (|y| = 0.25 m) reach their limit first: f_h sum(y^2) / max|y|, sum(y^2) = 2 0.25^2 + 4 0.125^2
+    f_h = 19.6 / 6
+    assert auth[0] == pytest.approx(f_h * (2 * 0.25 ** 2 + 4 * 0.125 ** 2) / 0.25, rel=1e-6)
+    assert auth[1] == pytest.approx(f_h * 4 * (0.25 * 3 ** 0.5 / 2), rel=1e-6)  # x_k = +-0.2165 m on 4 rotors
+    assert to["u1_max"] == pytest.approx(act["u1_max"], rel=1e-12)  # the same thrust-to-weight 2

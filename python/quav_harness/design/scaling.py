@@ -24,11 +24,25 @@ and (35)-(48) are unchanged when::
                              beta2 x mu / k^2 x (g_from / g_to)^2 (m_hat' = -beta2 s_z Ubar_z with
                              Ubar_z ~ g: the loop's gain is beta2 g^2 / m, a 1/T^2);
                              m_hat0, m_hat_min, m_hat_max, delta_hat0, delta_hat_max x mu
-    limits:                  the target vehicle's (given, or the preset's scaled by
+    limits:                  the target vehicle's (given, or the preset's moved by
+                             :func:`target_limits`: by the ratio of the two vehicles' rotor
+                             capabilities when either describes its rotors, else by
                              ``scenario.vehicle.scale_limits``' rule: weight, arm); tilt kept;
                              uz_min x the weight ratio (the 2 kg quad's defaults, m_hat bounds
                              0.1-100 kg and U_z >= 0.1 N, written out scaled when the preset
                              leaves them out).
+
+**Authority from the rotors.** A vehicle that describes its rotors (``frame``, ``[[vehicle.rotors]]``,
+``[[vehicle.px4_rotors]]``, ``[vehicle.rotor]``) has its torque limits from its layout: each axis's
+authority at hover (``quavctl.ControlAllocator.authority(m g)``, from the effectiveness matrix B:
+the largest torque that axis alone can add with every rotor within its thrust range) and its
+largest collective thrust (``max_thrust()``), :func:`rotor_capability`. The preset's limits
+move by the ratio of the two vehicles' capabilities, axis by axis (a rectangle's roll and pitch
+differ by its side ratio, a hexa counts its 6 rotors), and the authority a_i of the law is that
+torque over J_i. A vehicle without rotor description is the paper's X of ``arm_length`` with
+rotors of thrust-to-weight 2, whose capability ratio is exactly ``scale_limits``' rule (weight
+times arm for roll and pitch, weight for yaw and thrust); between two such vehicles that rule is
+used as before.
 
 For a vehicle that is the source one with time stretched by k (J k^2, g / k^2, tau k, the same
 torques) every k_i = k_p = k and the scaled preset flies the time-stretched case exactly as the
@@ -44,7 +58,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from quav_harness.scenario.schema import VehicleSection
-from quav_harness.scenario.vehicle import model_inertia, scale_limits
+from quav_harness.scenario.vehicle import has_rotor_description, model_inertia, rotor_layout, scale_limits
 
 #: The rotor lag the shipped presets were tuned with (docs/rigid-body.md: 20 ms nominal).
 PRESET_MOTOR_TAU_S = 0.02
@@ -84,15 +98,46 @@ def _deep_copy(x: Any) -> Any:
     return x
 
 
+@dataclass(frozen=True)
+class RotorCapability:
+    """What a vehicle's rotors can do at hover (its take-off mass): from its layout's allocation."""
+
+    max_thrust: float                               # [N] the largest collective thrust with zero torques
+    authority: tuple[float, float, float]           # [N m] roll, pitch, yaw torque each axis alone can add
+
+
+def rotor_capability(v: VehicleSection) -> RotorCapability:
+    """``v``'s rotors (its rotor description, or the paper's X of ``arm_length`` with rotors of
+    thrust-to-weight 2 when it has none) through ``quavctl.ControlAllocator``: the largest collective
+    thrust and each axis's torque authority at the hover thrust m g (docs/allocation.md, "Limits
+    derived from the layout")."""
+    import quavctl
+
+    alloc = quavctl.ControlAllocator(rotor_layout(quavctl, v))
+    a = [float(x) for x in alloc.authority(float(v.mass) * float(v.gravity))]
+    return RotorCapability(max_thrust=float(alloc.max_thrust()), authority=(a[0], a[1], a[2]))
+
+
+def uses_rotors(*vehicles: VehicleSection) -> bool:
+    """True when any of ``vehicles`` describes its rotors: the limits then move by :func:`rotor_capability`."""
+    return any(has_rotor_description(v) for v in vehicles)
+
+
 def target_limits(preset: Mapping[str, Any], from_vehicle: VehicleSection,
                   to_vehicle: VehicleSection) -> dict[str, Any]:
     """The preset's ``[controller.actuator]``/``[controller.mixer]`` moved to ``to_vehicle``.
 
-    ``scale_limits`` states the rule from the paper's vehicle; the ratio of its results for the
-    two vehicles is the same rule from ``from_vehicle`` (weight ratio, arm ratio).
+    Without rotor descriptions: ``scale_limits`` states the rule from the paper's vehicle; the
+    ratio of its results for the two vehicles is the same rule from ``from_vehicle`` (weight
+    ratio, arm ratio). When either vehicle describes its rotors: ``u1_max`` and the torques move
+    by the ratio of the two :func:`rotor_capability` (largest thrust; authority per axis), the
+    other forces (``u1_min``, the mixer's ``f_min``, ``f_max``, which the controller's mixer does not
+    use for a vehicle whose rotors it knows) by the weight ratio.
     """
     ctl = preset.get("controller", {})
     sub = {k: ctl[k] for k in ("actuator", "mixer") if isinstance(ctl.get(k), Mapping)}
+    if uses_rotors(from_vehicle, to_vehicle):
+        return _moved_by_rotors(sub, from_vehicle, to_vehicle)
     a = scale_limits({"controller": sub}, from_vehicle)["controller"]
     b = scale_limits({"controller": sub}, to_vehicle)["controller"]
     out: dict[str, Any] = _deep_copy(sub)
@@ -107,6 +152,27 @@ def target_limits(preset: Mapping[str, Any], from_vehicle: VehicleSection,
     return out
 
 
+def _moved_by_rotors(sub: Mapping[str, Any], from_vehicle: VehicleSection,
+                     to_vehicle: VehicleSection) -> dict[str, Any]:
+    cf, ct = rotor_capability(from_vehicle), rotor_capability(to_vehicle)
+    w = (to_vehicle.mass * to_vehicle.gravity) / (from_vehicle.mass * from_vehicle.gravity)
+    out: dict[str, Any] = _deep_copy(sub)
+    act = out.get("actuator")
+    if isinstance(act, dict):
+        if "u1_max" in act:
+            act["u1_max"] = float(act["u1_max"]) * (ct.max_thrust / cf.max_thrust)
+        if "u1_min" in act:
+            act["u1_min"] = float(act["u1_min"]) * w
+        if "torque_max" in act:
+            act["torque_max"] = [float(x) * (b / a) for x, a, b in zip(act["torque_max"], cf.authority, ct.authority)]
+    mix = out.get("mixer")
+    if isinstance(mix, dict):
+        for key in ("f_min", "f_max"):
+            if key in mix:
+                mix[key] = float(mix[key]) * w
+    return out
+
+
 def _limits(actuator: Mapping[str, Any]) -> tuple[float, tuple[float, float, float]]:
     if "u1_max" not in actuator or "torque_max" not in actuator:
         raise ValueError("scale_preset: the actuator limits need u1_max and torque_max "
@@ -118,11 +184,22 @@ def _limits(actuator: Mapping[str, Any]) -> tuple[float, tuple[float, float, flo
 def time_scales(from_vehicle: VehicleSection, to_vehicle: VehicleSection, from_actuator: Mapping[str, Any],
                 to_actuator: Mapping[str, Any], from_motor_tau: float = PRESET_MOTOR_TAU_S,
                 to_motor_tau: float = PRESET_MOTOR_TAU_S) -> TimeScales:
-    """The ratios of the module's law for the two vehicles and their actuator limits."""
+    """The ratios of the module's law for the two vehicles and their actuator limits.
+
+    Without rotor descriptions the authority is each actuator's torque limit over J. When either
+    vehicle describes its rotors, the target's torque limit and thrust are also bounded by the
+    source's moved by the ratio of their :func:`rotor_capability` (the layouts' effectiveness
+    matrices): the rotors' authority, unless ``to_actuator`` clamps tighter.
+    """
     if not (from_motor_tau > 0 and to_motor_tau > 0):
         raise ValueError(f"scale_preset: motor time constants must be > 0 (got {from_motor_tau}, {to_motor_tau})")
     u_f, t_f = _limits(from_actuator)
     u_t, t_t = _limits(to_actuator)
+    if uses_rotors(from_vehicle, to_vehicle):
+        cf, ct = rotor_capability(from_vehicle), rotor_capability(to_vehicle)
+        u_t = min(u_t, u_f * ct.max_thrust / cf.max_thrust)
+        m = [min(t, tf * b / a) for t, tf, a, b in zip(t_t, t_f, cf.authority, ct.authority)]
+        t_t = (m[0], m[1], m[2])
     j_f, j_t = model_inertia(from_vehicle), model_inertia(to_vehicle)
     a_f = tuple(t / j for t, j in zip(t_f, j_f))
     a_t = tuple(t / j for t, j in zip(t_t, j_t))
