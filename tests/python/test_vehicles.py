@@ -316,3 +316,41 @@ def test_the_tuning_objective_torque_limits_follow_the_vehicle(tmp_path: Path) -
     f.write_text("[constraints]\ntorque_max = [2.0, 2.0, 0.5]\n")
     given = load_objective(f)
     assert for_vehicle(given, [user]).constraints.torque_max == (2.0, 2.0, 0.5)  # given: used as given
+
+
+# ---------------------------------------------------------------- the H quad and the sprayer
+
+
+def test_the_h_quad_and_the_sprayer_fly_their_described_rotors() -> None:
+    from quav_harness.design.scaling import rotor_capability
+
+    h, _ = load_vehicle("quad-h-800g")
+    sprayer, _ = load_vehicle("hexa-sprayer-25kg")
+    ch, cs = rotor_capability(h), rotor_capability(sprayer)
+    # the H's roll lever (0.15 m) over its pitch lever (0.11 m); thrust-to-weight 3.6 from 4 x 7 N
+    assert ch.authority[0] / ch.authority[1] == pytest.approx(0.30 / 0.22, rel=1e-9)
+    assert ch.max_thrust / (h.mass * h.gravity) == pytest.approx(28.0 / (0.8 * 9.81))
+    # the sprayer: 6 x 78 N at 25 kg, thrust-to-weight 1.91 with the tank full
+    assert cs.max_thrust == pytest.approx(6 * 78.0) and 1.8 < cs.max_thrust / (sprayer.mass * sprayer.gravity) < 2.0
+    # each reaches the plant and the controller's mixer as its layout
+    for name, n in (("quad-h-800g", 4), ("hexa-sprayer-25kg", 6)):
+        sc, _ = apply_vehicle(apply_preset(builtin_scenario(1), "realistic-vehicle.toml"), name)
+        sc = overlay_scenario(sc, {"plant": {"model": "rigid_body"}})
+        cfg = to_sim_config(sc, "asmc-arsmc")
+        assert cfg.rigid_body.layout.count == n and cfg.controller.mixer.layout.count == n
+
+
+def test_the_sprayer_payload_is_its_tank_and_a_bad_payload_names_the_key(tmp_path: Path) -> None:
+    from quav_harness.scenario.vehicle_file import load_payload, payload_mass_points
+
+    p = load_payload("hexa-sprayer-25kg")
+    assert p is not None and p.mass == 10.0 and p.drain_s == 240.0
+    assert payload_mass_points(25.0, p, 5.0) == [[0.0, 25.0], [5.0, 25.0], [245.0, 15.0]]
+    assert load_payload("paper-quad") is None
+    for text, field in (("mass = 3.0\ndrain_s = 10", "payload.mass"), ("mass = 0.5\ndrain_s = 0", "payload.drain_s"),
+                        ("mass = 0.5\ndrain_s = 10\nflow = 1", "payload.flow")):
+        f = tmp_path / "v.toml"
+        f.write_text(f"[vehicle]\nmass = 2.0\n[payload]\n{text}\n")
+        with pytest.raises(ScenarioError) as ei:
+            load_payload(f)
+        assert ei.value.field == field

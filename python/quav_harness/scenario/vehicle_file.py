@@ -14,11 +14,18 @@ scenario the way a user who brings their own vehicle expects:
 - every change is returned as a note for stderr.
 
 A shipped vehicle is named without a path (``quav_harness/scenario/vehicles/<name>.toml``).
+
+A vehicle that sheds mass in its own work (a sprayer's tank) says so in an optional top-level
+``[payload]`` table, ``mass`` [kg, part of ``vehicle.mass``] and ``drain_s`` [s, to empty it
+linearly]: :func:`load_payload`, :func:`payload_mass_points`. ``apply_vehicle`` does not use it
+(a case keeps its own mass profile, scaled); ``quav-harness design`` flies it as one more judged
+flight (``quav_harness.design.flights``, "drain").
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -32,9 +39,10 @@ from quav_harness.scenario.schema import (
     overlay_scenario,
 )
 
-__all__ = ["shipped_vehicles", "resolve_vehicle", "load_vehicle", "apply_vehicle"]
+__all__ = ["shipped_vehicles", "resolve_vehicle", "load_vehicle", "apply_vehicle", "Payload", "load_payload",
+           "payload_mass_points"]
 
-_ALLOWED_TOP = ("vehicle", "name", "description")
+_ALLOWED_TOP = ("vehicle", "name", "description", "payload")
 
 
 def _shipped_dir() -> Path:
@@ -73,6 +81,41 @@ def load_vehicle(arg: str | Path) -> tuple[VehicleSection, Path]:
         raise ScenarioError("vehicle", f"{path}: a vehicle file needs a [vehicle] table")
     sc = overlay_scenario(Scenario(), {"vehicle": data["vehicle"]}, str(path))
     return sc.vehicle, path
+
+
+@dataclasses.dataclass(frozen=True)
+class Payload:
+    """What a vehicle sheds in flight: ``mass`` [kg] of its take-off mass, linearly over ``drain_s`` [s]."""
+
+    mass: float
+    drain_s: float
+
+
+def load_payload(arg: str | Path) -> Payload | None:
+    """The ``[payload]`` of a vehicle file (None without one); ScenarioError naming the key if it is wrong."""
+    vehicle, path = load_vehicle(arg)
+    data = load_partial(path).get("payload")
+    if data is None:
+        return None
+    if not isinstance(data, dict):
+        raise ScenarioError("payload", f"{path}: [payload] must be a table (mass, drain_s)")
+    extra = [k for k in data if k not in ("mass", "drain_s")]
+    if extra:
+        raise ScenarioError(f"payload.{extra[0]}", f"{path}: payload.{extra[0]} is not a key of [payload] "
+                                                   "(mass, drain_s)")
+    out = {}
+    for key, hi in (("mass", float(vehicle.mass)), ("drain_s", math.inf)):
+        val = data.get(key)
+        if isinstance(val, bool) or not isinstance(val, int | float) or not (0.0 < float(val) < hi):
+            raise ScenarioError(f"payload.{key}", f"{path}: payload.{key} = {val!r} must be a number in (0, {hi:g})"
+                                + (" (the payload is part of vehicle.mass)" if key == "mass" else ""))
+        out[key] = float(val)
+    return Payload(mass=out["mass"], drain_s=out["drain_s"])
+
+
+def payload_mass_points(mass: float, payload: Payload, start_s: float) -> list[list[float]]:
+    """``[mass] points``: ``mass`` until ``start_s``, then the payload drained linearly over its ``drain_s``."""
+    return [[0.0, mass], [start_s, mass], [start_s + payload.drain_s, mass - payload.mass]]
 
 
 def _scaled_mass(m: MassSection, k: float) -> MassSection:
