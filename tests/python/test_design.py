@@ -121,7 +121,10 @@ def _case1_stretched(k: float) -> tuple[Any, Any]:
         "sim": {"dt": 5e-4 * k, "duration": 15.0 * k, "record_interval": 1e-2 * k},
         "vehicle": {"inertia": list(slow.inertia), "gravity": slow.gravity, "trans_drag": list(slow.trans_drag),
                     "rot_drag": list(slow.rot_drag)},
-        "controller": {"uz_min": base.controller.uz_min / k ** 2},
+        # the U_z floor left to the vehicle-relative default (0.05 N per kg of m_hat0: 0.1 N at 2 kg) is
+        # a force: it shrinks with g / k^2 like every other
+        "controller": {"uz_min": (base.controller.uz_min if base.controller.uz_min is not None
+                                  else 0.05 * base.vehicle.mass) / k ** 2},
         "trajectory": traj,
         "mass": {"points": [[t * k, m] for t, m in (sc.mass.points or ())]},
     }, "stretched")
@@ -279,3 +282,52 @@ def test_a_hexa_counts_its_six_rotors() -> None:
     assert auth[0] == pytest.approx(f_h * (2 * 0.25 ** 2 + 4 * 0.125 ** 2) / 0.25, rel=1e-6)
     assert auth[1] == pytest.approx(f_h * 4 * (0.25 * 3 ** 0.5 / 2), rel=1e-6)  # x_k = +-0.2165 m on 4 rotors
     assert to["u1_max"] == pytest.approx(act["u1_max"], rel=1e-12)  # the same thrust-to-weight 2
+
+
+# ---------------------------------------------------------------- the judged flights fly the vehicle as it is
+
+
+def test_the_judged_flights_fly_the_vehicles_realistic_limits_and_its_rotors() -> None:
+    cond = Conditions(rate_hz=500.0, motor_tau=0.08)
+    # GIVEN a preset with its own, looser limits (tilt 1.0, no mixer)
+    p = scale_preset(_preset(), _paper(), load_vehicle("hexa-sprayer-25kg")[0], to_motor_tau=0.08)
+    assert p["controller"]["actuator"]["tilt_max"] == 1.0 and "mixer" not in p["controller"]
+    # WHEN the paper's quad and the sprayer fly a judged flight
+    paper = flight_scenario("case1", "paper-quad", _preset(), Conditions())
+    sprayer = flight_scenario("case2", "hexa-sprayer-25kg", p, cond)
+    # THEN the realistic limits win, as in the robustness draws: tilt 0.6 rad and the motor mixer
+    for sc in (paper, sprayer):
+        assert sc.controller.actuator is not None and sc.controller.actuator.tilt_max == 0.6
+        assert sc.controller.mixer is not None and sc.controller.mixer.enabled
+    assert paper.controller.actuator is not None and paper.controller.actuator.torque_max == (1.0, 1.0, 0.3)
+    # AND the sprayer flies its six rotors in the plant and allocates to them in the controller
+    cfg = to_sim_config(sprayer, "asmc-arsmc")
+    assert cfg.rigid_body.layout.count == 6 and cfg.controller.mixer.layout.count == 6
+    assert sprayer.plant.k_f is None
+    # AND its tank is one more judged flight: case 1's trajectory, the payload drained over 240 s
+    assert flight_names("hexa-sprayer-25kg") == flight_names() + ("drain",)
+    drain = flight_scenario("drain", "hexa-sprayer-25kg", p, cond)
+    assert drain.mass.points == ((0.0, 25.0), (5.0, 25.0), (245.0, 15.0)) and drain.sim.duration == 255.0
+
+
+def test_the_paper_quad_with_an_untold_offset_diverged_only_without_its_mixer() -> None:
+    # GIVEN case 1 at 500 Hz without noise, the sensor 2 cm below the CoM and not told (paper-vehicle-robust)
+    cond = Conditions(rate_hz=500.0, noise_level=0.0, sensor_offset_m=0.02)
+    now = flight_scenario("case1", "paper-quad", _preset(), cond)
+    # the judged flights as they were: the preset's own limits, no mixer (the plant clips each rotor)
+    before = overlay_scenario(now, {"controller": {"actuator": _preset()["controller"]["actuator"],
+                                                   "mixer": {"enabled": False}}})
+    r = quavctl.simulate_batch([to_sim_config(sc, "asmc-arsmc") for sc in (before, now)], threads=1,
+                               columns=["t", "x", "y", "z", "x_d", "y_d", "z_d", "m", "m_hat", "theta_cmd"])
+    # THEN both fly the offset's limit cycle (the tilt command swings ~0.5 rad at ~2.5 Hz; measured
+    # 0.53, 0.54 rad), but without the mixer the rotors leave their range in most steps (measured
+    # 86 %) and, once the mass has fallen to 1 kg, the vehicle diverges (measured at 26.5 s); through
+    # the mixer no rotor is clipped and it stays within 0.06 m (measured 0.053 m)
+    assert bool(r["diverged"][0]) and 24.0 < float(r["divergence_time"][0]) < 29.0
+    assert float(r["rotor_clip_steps"][0]) > 0.5 * float(r["control_steps"][0])
+    assert not bool(r["diverged"][1]) and float(r["rotor_clip_steps"][1]) == 0
+    for i in (0, 1):
+        d = r["data"][i][: int(r["rows"][i])]
+        assert 0.4 < float(abs(d[(d[:, 0] > 5) & (d[:, 0] < 20), 9]).max()) < 0.7
+    s = fly([now])[0]
+    assert not s.diverged and s.pos_err_m < 0.06

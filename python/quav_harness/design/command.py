@@ -12,7 +12,9 @@
    ``design.scaling.stretch``: every rate / s, lam x s^alpha, ...), the mass adaptation
    beta2 by ``BETA2_FACTORS`` (the velocity noise reaches m_hat through it), and scores each
    on the judged flights
-   (``design.flights``: cases 1-3 and a 30 % payload drop, at 250 and 500 Hz, 5 ms delay,
+   (``design.flights``: cases 1-3 and a 30 % payload drop, and the drain of the vehicle's
+   ``[payload]`` if its file has one, at 250 and 500 Hz, the vehicle's rotors and realistic limits
+   through its mixer, 5 ms delay,
    the study's noise, a 2 cm sensor offset not told to the controller: claims-style terms,
    flies and m_hat within 5 %) and on ``--samples`` draws of the robustness study
    (``studies.robustness.draw_samples``/``fly_draws`` for the vehicle, its lag, the same 5 ms
@@ -38,7 +40,15 @@ from pathlib import Path
 from typing import Any
 
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_jobs, add_out, add_quiet, exit_codes, number, resolve_jobs
-from quav_harness.design.flights import Conditions, FlightScore, fly, flight_names, flight_scenario, rotors_for
+from quav_harness.design.flights import (
+    Conditions,
+    FlightScore,
+    fly,
+    flight_names,
+    flight_scenario,
+    rotors_for,
+    vehicle_limits,
+)
 from quav_harness.design.scaling import PRESET_MOTOR_TAU_S, TimeScales, scale_preset, stretch, time_scales
 from quav_harness.scenario.schema import ScenarioError, load_partial, overlay_scenario, resolve_preset, to_sim_config
 from quav_harness.scenario.vehicle_file import load_vehicle
@@ -96,7 +106,9 @@ def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, sampl
                 threads: int = 1) -> McScore:
     """``samples`` draws of the robustness study for ``vehicle`` (masses relative to it, its realistic
     limits), flown by the ARSMC with ``preset`` on its rigid body under ``cond`` (the delay and sensor
-    offset of ``cond`` replace the study's drawn delay)."""
+    offset of ``cond`` replace the study's drawn delay). The limits are those of the judged flights
+    (``design.flights.vehicle_limits``: the study's own for a vehicle without rotor description,
+    from its rotors' allocation for one with) and the rotors the vehicle's."""
     import quavctl
 
     st = StudySettings(samples=samples, seed=seed, controllers=(CONTROLLER,), dt=cond.plant_dt,
@@ -105,6 +117,7 @@ def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, sampl
     cfgs = []
     for smp in draws:
         sc = draw_scenario(smp, st, preset)
+        sc = overlay_scenario(sc, vehicle_limits(sc.vehicle), "the vehicle's realistic limits")
         sc = overlay_scenario(sc, {
             "plant": {"model": "rigid_body", "motor_tau": cond.motor_tau, **rotors_for(sc.vehicle)},
             "vehicle": {"sensor_offset": [0.0, 0.0, -cond.sensor_offset_m]},
@@ -131,7 +144,8 @@ def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float
     mc: list[McScore] = []
     for rate in RATES_HZ:
         cond = Conditions(rate_hz=rate, motor_tau=motor_tau)
-        flights[rate] = fly([flight_scenario(n, vehicle, preset, cond) for n in flight_names()], CONTROLLER, threads)
+        flights[rate] = fly([flight_scenario(n, vehicle, preset, cond) for n in flight_names(vehicle)], CONTROLLER,
+                            threads)
         if samples > 0:
             mc.append(monte_carlo(preset, vehicle, dataclasses.replace(cond, duration=15.0), samples, seed, threads))
     return Candidate(k_att=k_att, k_pos=k_pos, beta2=beta2, preset=dict(preset), flights=flights, mc=mc)
@@ -174,6 +188,7 @@ def best(cands: list[Candidate]) -> Candidate:
 def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: list[Candidate], chosen: Candidate,
                     wall_s: float, command: str, samples: int, seed: int) -> str:
     ts = start_ts
+    names = [f.name for f in cands[0].flights[RATES_HZ[0]]] if cands else list(flight_names(vehicle))
     lines = [f"# Designed preset for `{vehicle}`", "", f"    {command}", "",
              f"Start: `{preset_arg}` scaled by the law (docs/vehicles.md, \"Gains for a vehicle\"): "
              f"roll/pitch/yaw authority {ts.authority_to[0]:.1f} / {ts.authority_to[1]:.1f} / {ts.authority_to[2]:.1f} "
@@ -181,15 +196,17 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
              f"{ts.authority_from[2]:.1f}; thrust-to-weight {ts.tw_to:.3g} (paper {ts.tw_from:.3g}); "
              f"k_phi, k_theta, k_psi = {ts.k_axis[0]:.3f}, {ts.k_axis[1]:.3f}, {ts.k_axis[2]:.3f}; "
              f"k_pos = {ts.k_pos:.3f}; mass ratio {ts.mass_ratio:.4g}.", "",
-             "Conditions of every flight: the rigid body with the vehicle's rotor lag and rotors of thrust-to-weight 2, "
+             "Conditions of every flight: the rigid body with the vehicle's rotor lag and its rotors (those its file "
+             "describes, else the paper's X with rotors of thrust-to-weight 2), the vehicle's realistic limits "
+             "(tilt 0.6 rad, the motor mixer allocating to those rotors; `design.flights.vehicle_limits`), "
              "5 ms of measurement delay, the robustness study's noise standard deviations at level 1 "
              "(0.05 m, 0.1 m/s, 0.01 rad, 0.1 rad/s), the sensor 2 cm below the CoM and not told to the controller. "
              "A judged flight *flies* when it stays bounded, within 0.5 m after 5 s, and m_hat is within 5 % of the "
              "(smallest) true mass outside the 3 s after each change. "
              f"Monte Carlo: {samples} draws of the robustness study per rate (seed {seed}), masses relative to the "
              "vehicle, its realistic limits, 15 s; outcome as the study classifies it.", "",
-             "| candidate | rate [Hz] | " + " | ".join(flight_names()) + " | MC flies | MC diverges |",
-             "|---|---|" + "---|" * len(flight_names()) + "---|---|"]
+             "| candidate | rate [Hz] | " + " | ".join(names) + " | MC flies | MC diverges |",
+             "|---|---|" + "---|" * len(names) + "---|---|"]
     for c in cands:
         for i, rate in enumerate(RATES_HZ):
             cells = []

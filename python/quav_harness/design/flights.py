@@ -1,12 +1,21 @@
 """The flights a designed preset is judged on: the paper's cases and a payload drop, on a vehicle's rigid body.
 
 Every flight is a scenario: a shipped case (or the drop, case 2's trajectory with a step of
-``DROP_SHARE`` of the mass at 10 s), the vehicle file (``apply_vehicle``: the mass profile
-scaled to it), the preset, and the test conditions of issue 23: the rigid body with the
-vehicle's rotor lag and rotors of thrust-to-weight 2 (the realistic mixer scaled to the
-vehicle), control at ``rate_hz``, ``delay_s`` of measurement delay, the robustness study's
-noise standard deviations at level ``noise_level``, the sensor ``sensor_offset_m`` below the
-CoM and not told to the controller.
+``DROP_SHARE`` of the mass at 10 s; or, for a vehicle whose file has a ``[payload]``, the
+drain, case 1's trajectory with the payload drained linearly from ``DRAIN_AT_S`` over its
+``drain_s``: the crop-sowing case at the vehicle's own scale), the vehicle file
+(``apply_vehicle``: the mass profile scaled to it), the preset, and the test conditions of
+issue 23, under which the vehicle flies as it is:
+
+- the rigid body with the vehicle's rotor lag and its rotors: those its file describes, else
+  the paper's X of its arm with rotors of thrust-to-weight 2 (the realistic mixer scaled);
+- the vehicle's realistic limits (:func:`vehicle_limits`: ``realistic-vehicle``'s thrust,
+  torque and 0.6 rad tilt limits and its motor mixer, moved to the vehicle), which win over
+  the preset's, as they do in the robustness study's draws: the controller allocates to the
+  rotors through the mixer, with desaturation, instead of commanding torques the plant clips;
+- control at ``rate_hz``, ``delay_s`` of measurement delay, the robustness study's noise
+  standard deviations at level ``noise_level``, the sensor ``sensor_offset_m`` below the CoM
+  and not told to the controller.
 """
 
 from __future__ import annotations
@@ -26,14 +35,19 @@ from quav_harness.scenario.schema import (
     overlay_scenario,
     to_sim_config,
 )
-from quav_harness.scenario.vehicle import scale_limits
-from quav_harness.scenario.vehicle_file import apply_vehicle
+from quav_harness.scenario.vehicle import has_rotor_description, scale_limits
+from quav_harness.scenario.vehicle_file import apply_vehicle, load_payload, load_vehicle, payload_mass_points
 
 #: The robustness study's noise standard deviations at level 1 (docs/robustness.md):
 #: position [m], velocity [m/s], attitude [rad], body rate [rad/s].
 STUDY_NOISE = (0.05, 0.1, 0.01, 0.1)
 DROP_SHARE = 0.3
 DROP_AT_S = 10.0
+#: the drain starts here and is judged from 3 s after it ends; the flight holds the empty mass this long after it
+DRAIN_AT_S = 5.0
+DRAIN_HOLD_S = 10.0
+#: the shipped preset whose limits are the realistic vehicle's (stated for the paper's 2 kg quad)
+REALISTIC_PRESET = "realistic-vehicle"
 #: m_hat within this share of the true mass 3 s after each change (issue 23): a step, or the end of a ramp.
 MASS_TOL = 0.05
 PLANT_DT_S = 2e-4
@@ -61,13 +75,37 @@ class Conditions:
 
 
 def rotors_for(vehicle: VehicleSection) -> dict[str, float]:
-    """``[plant]`` rotor keys of thrust-to-weight 2: the realistic mixer's, scaled to the vehicle."""
-    mix = scale_limits(load_partial(builtin_preset_path("realistic-vehicle")), vehicle)["controller"]["mixer"]
+    """``[plant]`` rotor keys: none for a vehicle that describes its rotors (the plant flies them);
+    else rotors of thrust-to-weight 2, the realistic mixer's scaled to the vehicle."""
+    if has_rotor_description(vehicle):
+        return {}
+    mix = scale_limits(load_partial(builtin_preset_path(REALISTIC_PRESET)), vehicle)["controller"]["mixer"]
     return {"k_f": float(mix["k_f"]), "k_m": float(mix["k_m"]), "w_max": math.sqrt(float(mix["f_max"]) / float(mix["k_f"]))}
 
 
-def flight_names() -> tuple[str, ...]:
-    return ("case1", "case2", "case3", "drop30")
+def vehicle_limits(vehicle: VehicleSection) -> dict[str, Any]:
+    """The realistic vehicle's limits (``[controller.actuator]`` with tilt 0.6 rad, ``[controller.mixer]``)
+    for ``vehicle``, as an overlay.
+
+    Without a rotor description, exactly the robustness study's (``scale_limits``: forces by the
+    weight ratio, roll and pitch torques also by the arm ratio). With one, moved from the paper's
+    quad by the ratio of the rotors' capabilities (``design.scaling.target_limits``: the largest
+    thrust and each axis's authority at hover from the layout's allocation); the controller's mixer
+    then allocates to the described rotors with their own thrust limits.
+    """
+    from quav_harness.design.scaling import target_limits
+
+    real = load_partial(builtin_preset_path(REALISTIC_PRESET))
+    if not has_rotor_description(vehicle):
+        return scale_limits(real, vehicle)
+    paper = load_vehicle("paper-quad")[0]
+    return {"controller": target_limits(real, paper, vehicle)}
+
+
+def flight_names(vehicle: str | Path | None = None) -> tuple[str, ...]:
+    """The judged flights: cases 1-3 and the 30 % drop, and the drain for a vehicle with a ``[payload]``."""
+    base = ("case1", "case2", "case3", "drop30")
+    return base + ("drain",) if vehicle is not None and load_payload(vehicle) is not None else base
 
 
 def _base(name: str) -> Scenario:
@@ -76,16 +114,27 @@ def _base(name: str) -> Scenario:
         m = sc.vehicle.mass
         return overlay_scenario(sc, {"name": "drop30", "mass": {"points": [
             [0.0, m], [DROP_AT_S, m], [DROP_AT_S, m * (1.0 - DROP_SHARE)]]}}, "drop30")
+    if name == "drain":
+        return overlay_scenario(builtin_scenario(1), {"name": "drain"}, "drain")
     return builtin_scenario(int(name[-1]))
 
 
 def flight_scenario(name: str, vehicle: str | Path, preset: Mapping[str, Any], cond: Conditions) -> Scenario:
     """One judged flight (:func:`flight_names`) of ``vehicle`` with ``preset`` under ``cond``."""
     sc, _ = apply_vehicle(_base(name), vehicle)
+    duration = cond.duration
+    if name == "drain":
+        payload = load_payload(vehicle)
+        if payload is None:
+            raise ValueError(f"the drain flight needs a [payload] in the vehicle file {vehicle}")
+        sc = overlay_scenario(sc, {"mass": {"points": payload_mass_points(sc.vehicle.mass, payload, DRAIN_AT_S)}},
+                              "the vehicle's payload")
+        duration = max(duration, DRAIN_AT_S + payload.drain_s + DRAIN_HOLD_S)
     sc = overlay_scenario(sc, dict(preset), "preset")
+    sc = overlay_scenario(sc, vehicle_limits(sc.vehicle), "the vehicle's realistic limits")
     sd = [s * cond.noise_level for s in STUDY_NOISE]
     ov: dict[str, Any] = {
-        "sim": {"dt": cond.plant_dt, "control_every": cond.control_every, "duration": cond.duration,
+        "sim": {"dt": cond.plant_dt, "control_every": cond.control_every, "duration": duration,
                 "record_interval": 0.01},
         "plant": {"model": "rigid_body", "motor_tau": cond.motor_tau, **rotors_for(sc.vehicle)},
         "vehicle": {"sensor_offset": [0.0, 0.0, -cond.sensor_offset_m]},
