@@ -44,8 +44,8 @@ def line_x(name: str, mass: float, x0: float, x1: float, y: float, z: float, n: 
 
 
 def tensor(parts: list[Part]) -> tuple[float, np.ndarray, np.ndarray]:
-    m = sum(p.mass for p in parts)
-    c = sum(p.mass * np.asarray(p.at) for p in parts) / m
+    m = float(sum(p.mass for p in parts))
+    c = np.sum([p.mass * np.asarray(p.at, dtype=float) for p in parts], axis=0) / m
     j = np.zeros((3, 3))
     for p in parts:
         d = np.asarray(p.at) - c
