@@ -6,10 +6,11 @@
 For every shipped vehicle: its authority and the scaling law's ratios from the paper's quad
 (paper-vehicle-robust, 20 ms of lag), then its preset (the shipped designed one,
 ``scenario/presets/VEHICLE-designed.toml``; the law's scaled start when there is none) flown on
-the judged flights of ``quav_harness.design.flights`` (cases 1-3 and a 30 % payload drop on the
-rigid body with the vehicle's rotor lag, 5 ms delay, the study's noise, the sensor 2 cm below the
-CoM, not told) at 250 and 500 Hz, and on N draws of the robustness study per rate. Prints a
-markdown table. One thread, as on the shared machine.
+the judged flights of ``quav_harness.design.flights`` (cases 1-3, a 30 % payload drop, and the
+drain of the vehicle's ``[payload]`` where its file has one, on the rigid body with the vehicle's
+rotors and rotor lag, its realistic limits through the motor mixer, 5 ms delay, the study's
+noise, the sensor 2 cm below the CoM, not told) at 250 and 500 Hz, and on N draws of the
+robustness study per rate. Prints a markdown table. One thread, as on the shared machine.
 """
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ from quav_harness.scenario.schema import builtin_preset_path, load_partial
 from quav_harness.scenario.vehicle_file import _shipped_dir, load_vehicle, shipped_vehicles
 
 #: each vehicle's rotor lag [s] (its file's header says where from); the paper's quad: the presets' 20 ms
-MOTOR_TAU = {"paper-quad": 0.02, "user-quad-1300g": 0.02, "rotorpy-hummingbird": 0.005, "crazyflie-2": 0.072}
+MOTOR_TAU = {"paper-quad": 0.02, "user-quad-1300g": 0.02, "rotorpy-hummingbird": 0.005, "crazyflie-2": 0.072,
+             "quad-h-800g": 0.03, "hexa-sprayer-25kg": 0.08}
 
 
 def main() -> int:
@@ -41,7 +43,10 @@ def main() -> int:
         start = scale_preset(base, paper, v, to_motor_tau=tau)
         ts = time_scales(paper, v, base["controller"]["actuator"], start["controller"]["actuator"], 0.02, tau)
         designed = _shipped_dir().parent / "presets" / f"{name}-designed.toml"
-        preset, label = (load_partial(designed), f"{name}-designed") if designed.exists() else (start, "scaled start")
+        if designed.exists():
+            preset, label = load_partial(designed), f"{name}-designed"
+        else:  # the paper's quad: the law maps the robust preset to itself
+            preset, label = start, (DEFAULT_PRESET if start == base else "scaled start")
         c = evaluate(preset, name, 1.0, 1.0, 1.0, tau, a.samples, a.seed)
         cells = []
         for r in RATES_HZ:
