@@ -166,7 +166,8 @@ def test_the_scaled_paper_preset_flies_the_nominal_cases_on_the_user_quad() -> N
 
 
 #: shipped vehicle -> (rotor lag [s], the measured worst error after 5 s over cases 1-3 and the drop [m])
-NOMINAL = {"paper-quad": (0.02, 0.050), "rotorpy-hummingbird": (0.005, 0.242), "crazyflie-2": (0.072, 0.657)}
+NOMINAL = {"paper-quad": (0.02, 0.050), "rotorpy-hummingbird": (0.005, 0.242), "crazyflie-2": (0.072, 0.657),
+           "quad-h-800g": (0.03, 0.288)}
 
 
 @pytest.mark.parametrize("name", sorted(NOMINAL))
@@ -319,10 +320,10 @@ def test_the_paper_quad_with_an_untold_offset_diverged_only_without_its_mixer() 
                                                    "mixer": {"enabled": False}}})
     r = quavctl.simulate_batch([to_sim_config(sc, "asmc-arsmc") for sc in (before, now)], threads=1,
                                columns=["t", "x", "y", "z", "x_d", "y_d", "z_d", "m", "m_hat", "theta_cmd"])
-    # THEN both fly the offset's limit cycle (the tilt command swings ~0.5 rad at ~2.5 Hz; measured
-    # 0.53, 0.54 rad), but without the mixer the rotors leave their range in most steps (measured
-    # 86 %) and, once the mass has fallen to 1 kg, the vehicle diverges (measured at 26.5 s); through
-    # the mixer no rotor is clipped and it stays within 0.06 m (measured 0.053 m)
+    # THEN both fly the offset's limit cycle (the tilt command swings up to 0.58 rad at 2.6 Hz, both
+    # measured by scripts/offset_mixer.py), but without the mixer a rotor leaves its range in most
+    # steps (measured 86 %) and, near 1 kg, the vehicle diverges (measured at 26.5 s); through the
+    # mixer no rotor is clipped and it stays within 0.06 m (measured 0.053 m)
     assert bool(r["diverged"][0]) and 24.0 < float(r["divergence_time"][0]) < 29.0
     assert float(r["rotor_clip_steps"][0]) > 0.5 * float(r["control_steps"][0])
     assert not bool(r["diverged"][1]) and float(r["rotor_clip_steps"][1]) == 0
