@@ -116,7 +116,10 @@ def _case1_stretched(k: float) -> tuple[Any, Any]:
         "sim": {"dt": 5e-4 * k, "duration": 15.0 * k, "record_interval": 1e-2 * k},
         "vehicle": {"inertia": list(slow.inertia), "gravity": slow.gravity, "trans_drag": list(slow.trans_drag),
                     "rot_drag": list(slow.rot_drag)},
-        "controller": {"uz_min": 0.05 * src.mass / k ** 2},  # the cases' default floor (0.05 m) in the stretched units
+        # the U_z floor left to the vehicle-relative default (0.05 N per kg of m_hat0: 0.1 N at 2 kg) is
+        # a force: it shrinks with g / k^2 like every other
+        "controller": {"uz_min": (base.controller.uz_min if base.controller.uz_min is not None
+                                  else 0.05 * base.vehicle.mass) / k ** 2},
         "trajectory": traj,
         "mass": {"points": [[t * k, m] for t, m in (sc.mass.points or ())]},
     }, "stretched")
@@ -158,7 +161,8 @@ def test_the_scaled_paper_preset_flies_the_nominal_cases_on_the_user_quad() -> N
 
 
 #: shipped vehicle -> (rotor lag [s], the measured worst error after 5 s over cases 1-3 and the drop [m])
-NOMINAL = {"paper-quad": (0.02, 0.050), "rotorpy-hummingbird": (0.005, 0.242), "crazyflie-2": (0.072, 0.657)}
+NOMINAL = {"paper-quad": (0.02, 0.050), "rotorpy-hummingbird": (0.005, 0.242), "crazyflie-2": (0.072, 0.657),
+           "quad-h-800g": (0.03, 0.288)}
 
 
 @pytest.mark.parametrize("name", sorted(NOMINAL))
@@ -214,3 +218,112 @@ def test_a_30_gram_vehicle_without_m_hat_bounds_gets_the_defaults_scaled_to_it()
     # AND the paper's vehicle keeps the old bounds exactly
     paper = quavctl.CascadeController(to_sim_config(builtin_scenario(1), "asmc-arsmc").controller).params.asmc
     assert paper.m_hat_min == 0.1 and paper.m_hat_max == 100.0
+
+# ---------------------------------------------------------------- authority from the rotors
+
+
+def _with_rotors(v: VehicleSection, **kw: Any) -> VehicleSection:
+    return overlay_scenario(builtin_scenario(1), {"vehicle": {**{
+        "mass": v.mass, "inertia": list(v.inertia), "arm_length": v.arm_length, "gravity": v.gravity}, **kw}}).vehicle
+
+
+def test_a_square_x_described_by_its_rotors_gets_the_same_authority_as_before() -> None:
+    # GIVEN the user quad and the same quad with its rotors described: PX4's Quad X on its arm, the
+    # default rotor constants (k_m / k_f 0.016 m) of thrust-to-weight 2
+    user, _ = load_vehicle("user-quad-1300g")
+    rotors = _with_rotors(user, frame="quad_x")
+    act = _preset()["controller"]["actuator"]
+    before = scale_preset(_preset(), _paper(), user)["controller"]["actuator"]
+    after = scale_preset(_preset(), _paper(), rotors)["controller"]["actuator"]
+    # WHEN the law measures them THEN the limits and the time scales are those of the square-X rule
+    assert after["u1_max"] == pytest.approx(before["u1_max"], rel=1e-12)
+    assert after["torque_max"] == pytest.approx(before["torque_max"], rel=1e-6)
+    t0 = time_scales(_paper(), user, act, before)
+    t1 = time_scales(_paper(), rotors, act, after)
+    assert t1.authority_to == pytest.approx(t0.authority_to, rel=1e-6)
+    assert t1.k_axis == pytest.approx(t0.k_axis, rel=1e-6) and t1.k_pos == pytest.approx(t0.k_pos, rel=1e-6)
+
+
+def test_a_rectangular_h_frame_has_roll_and_pitch_authority_in_its_side_ratio() -> None:
+    # GIVEN the paper's quad with its rotors on a 0.22 m (front-rear) by 0.30 m (left-right) H
+    h = _with_rotors(_paper(), frame="quad_h", frame_size=[0.22, 0.30])
+    act = _preset()["controller"]["actuator"]
+    to = scale_preset(_preset(), _paper(), h)["controller"]["actuator"]
+    ts = time_scales(_paper(), h, act, to)
+    # THEN roll (lever ly / 2) has 0.30 / 0.22 times pitch's (lever lx / 2) authority, each from the
+    # allocation: the rotors at 1/4 of the weight each, every rotor within [0, f_max]
+    assert ts.authority_to[0] / ts.authority_to[1] == pytest.approx(0.30 / 0.22, rel=1e-6)
+    f_h = _paper().mass * _paper().gravity / 4
+    assert to["torque_max"][0] == pytest.approx(1.0 * (4 * f_h * 0.15) / (4 * f_h * 0.25 / 2 ** 0.5), rel=1e-6)
+    assert ts.k_axis[0] < ts.k_axis[1]  # the wider axis is the faster one
+
+
+def test_a_hexa_counts_its_six_rotors() -> None:
+    # GIVEN the paper's quad with six rotors on the same arm (Hexa X), rotors of thrust-to-weight 2
+    hexa = _with_rotors(_paper(), frame="hexa_x")
+    act = _preset()["controller"]["actuator"]
+    to = scale_preset(_preset(), _paper(), hexa)["controller"]["actuator"]
+    ts = time_scales(_paper(), hexa, act, to)
+    # THEN its authority is the allocation's: roll from the rotors' y-levers (2 at 0.25 m, 4 at 0.125 m),
+    # pitch from the x-levers (4 at 0.2165 m), each rotor at f_h = m g / 6 with as much headroom
+    alloc = quavctl.ControlAllocator(quavctl.RotorLayout.hexa_x(0.25, quavctl.Rotor(f_max=2 * 19.6 / 6)))
+    auth = alloc.authority(19.6)
+    paper_auth = quavctl.ControlAllocator(quavctl.RotorLayout.paper_x(0.25, quavctl.Rotor(f_max=9.8))).authority(19.6)
+    for i in range(3):
+        assert to["torque_max"][i] == pytest.approx(act["torque_max"][i] * auth[i] / paper_auth[i], rel=1e-9)
+        assert ts.authority_to[i] == pytest.approx(to["torque_max"][i] / _paper().inertia[i], rel=1e-9)
+    # by hand: the min-norm roll share of rotor k is y_k / sum(y^2), so the rotors at +-90 deg
+    # (|y| = 0.25 m) reach their limit first: f_h sum(y^2) / max|y|, sum(y^2) = 2 0.25^2 + 4 0.125^2
+    f_h = 19.6 / 6
+    assert auth[0] == pytest.approx(f_h * (2 * 0.25 ** 2 + 4 * 0.125 ** 2) / 0.25, rel=1e-6)
+    assert auth[1] == pytest.approx(f_h * 4 * (0.25 * 3 ** 0.5 / 2), rel=1e-6)  # x_k = +-0.2165 m on 4 rotors
+    assert to["u1_max"] == pytest.approx(act["u1_max"], rel=1e-12)  # the same thrust-to-weight 2
+
+
+# ---------------------------------------------------------------- the judged flights fly the vehicle as it is
+
+
+def test_the_judged_flights_fly_the_vehicles_realistic_limits_and_its_rotors() -> None:
+    cond = Conditions(rate_hz=500.0, motor_tau=0.08)
+    # GIVEN a preset with its own, looser limits (tilt 1.0, no mixer)
+    p = scale_preset(_preset(), _paper(), load_vehicle("hexa-sprayer-25kg")[0], to_motor_tau=0.08)
+    assert p["controller"]["actuator"]["tilt_max"] == 1.0 and "mixer" not in p["controller"]
+    # WHEN the paper's quad and the sprayer fly a judged flight
+    paper = flight_scenario("case1", "paper-quad", _preset(), Conditions())
+    sprayer = flight_scenario("case2", "hexa-sprayer-25kg", p, cond)
+    # THEN the realistic limits win, as in the robustness draws: tilt 0.6 rad and the motor mixer
+    for sc in (paper, sprayer):
+        assert sc.controller.actuator is not None and sc.controller.actuator.tilt_max == 0.6
+        assert sc.controller.mixer is not None and sc.controller.mixer.enabled
+    assert paper.controller.actuator is not None and paper.controller.actuator.torque_max == (1.0, 1.0, 0.3)
+    # AND the sprayer flies its six rotors in the plant and allocates to them in the controller
+    cfg = to_sim_config(sprayer, "asmc-arsmc")
+    assert cfg.rigid_body.layout.count == 6 and cfg.controller.mixer.layout.count == 6
+    assert sprayer.plant.k_f is None
+    # AND its tank is one more judged flight: case 1's trajectory, the payload drained over 240 s
+    assert flight_names("hexa-sprayer-25kg") == flight_names() + ("drain",)
+    drain = flight_scenario("drain", "hexa-sprayer-25kg", p, cond)
+    assert drain.mass.points == ((0.0, 25.0), (5.0, 25.0), (245.0, 15.0)) and drain.sim.duration == 255.0
+
+
+def test_the_paper_quad_with_an_untold_offset_diverged_only_without_its_mixer() -> None:
+    # GIVEN case 1 at 500 Hz without noise, the sensor 2 cm below the CoM and not told (paper-vehicle-robust)
+    cond = Conditions(rate_hz=500.0, noise_level=0.0, sensor_offset_m=0.02)
+    now = flight_scenario("case1", "paper-quad", _preset(), cond)
+    # the judged flights as they were: the preset's own limits, no mixer (the plant clips each rotor)
+    before = overlay_scenario(now, {"controller": {"actuator": _preset()["controller"]["actuator"],
+                                                   "mixer": {"enabled": False}}})
+    r = quavctl.simulate_batch([to_sim_config(sc, "asmc-arsmc") for sc in (before, now)], threads=1,
+                               columns=["t", "x", "y", "z", "x_d", "y_d", "z_d", "m", "m_hat", "theta_cmd"])
+    # THEN both fly the offset's limit cycle (the tilt command swings up to 0.58 rad at 2.6 Hz, both
+    # measured by scripts/offset_mixer.py), but without the mixer a rotor leaves its range in most
+    # steps (measured 86 %) and, near 1 kg, the vehicle diverges (measured at 26.5 s); through the
+    # mixer no rotor is clipped and it stays within 0.06 m (measured 0.053 m)
+    assert bool(r["diverged"][0]) and 24.0 < float(r["divergence_time"][0]) < 29.0
+    assert float(r["rotor_clip_steps"][0]) > 0.5 * float(r["control_steps"][0])
+    assert not bool(r["diverged"][1]) and float(r["rotor_clip_steps"][1]) == 0
+    for i in (0, 1):
+        d = r["data"][i][: int(r["rows"][i])]
+        assert 0.4 < float(abs(d[(d[:, 0] > 5) & (d[:, 0] < 20), 9]).max()) < 0.7
+    s = fly([now])[0]
+    assert not s.diverged and s.pos_err_m < 0.06
