@@ -77,9 +77,10 @@ def test_tune_modules_import_down_their_folder() -> None:
 #: listed modules before it (the other modules of its folder are not ordered by this rule).
 ROOMS: dict[str, tuple[str, ...]] = {
     # the schema at the bottom, a scenario's way up from there: checked, read from files, overlaid,
-    # the C++ messages in its key paths, flown (SimConfig), the vehicle files and the writer on top
+    # the C++ messages in its key paths, flown (SimConfig), the vehicle files, the vehicle's
+    # realistic limits and the writer on top
     "scenario": ("schema", "validate", "files", "overlay", "relabel", "disturbances", "vehicle", "sim_config",
-                 "vehicle_file", "writer"),
+                 "vehicle_file", "vehicle_limits", "writer"),
     # report.md: the markdown pieces and the inputs, then one module per section, the assembly on top
     "reproduce": ("report_format", "report_inputs", "report_setup", "report_tables", "report_why",
                   "report_divergence", "report"),

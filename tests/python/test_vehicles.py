@@ -212,6 +212,31 @@ def test_robustness_draws_masses_relative_to_the_vehicle_and_the_sensor_offset()
     assert cfg.controller.actuator.u1_max == pytest.approx(39.2 * 1.3 * 9.81 / 19.6)
 
 
+def test_the_study_flies_a_vehicle_that_describes_its_rotors_on_them() -> None:
+    # GIVEN the H quad (a rotor description) and the study's rotor-lag draws
+    from quav_harness.scenario.vehicle_limits import rotor_capability, vehicle_limits
+    from quav_harness.studies.robustness import StudySettings, draw_sample, sample_config
+
+    v, path = load_vehicle("quad-h-800g")
+    st = StudySettings(vehicle=str(path), motor_tau_max=0.05)
+    s = draw_sample(st.seed, 1, **st.draw_args())
+    assert s.motor_tau is not None
+    # WHEN a draw becomes a flight THEN the rigid body flies the described rotors (no [plant] rotor
+    # keys, which such a vehicle refuses) and the controller the limits its rotors give
+    cfg = sample_config(s, "asmc-arsmc", st)
+    assert cfg.plant_model == quavctl.PlantModel.rigid_body
+    rotors = cfg.rigid_body.layout.rotors
+    assert len(rotors) == 4 and all(r.motor_tau == pytest.approx(s.motor_tau) for r in rotors)
+    assert {(round(abs(r.position[0]), 6), round(abs(r.position[1]), 6)) for r in rotors} == {(0.11, 0.15)}  # the H: 0.22 x 0.30 m
+    act = vehicle_limits(v)["controller"]["actuator"]
+    assert cfg.controller.actuator.u1_max == pytest.approx(act["u1_max"])
+    assert list(cfg.controller.actuator.torque_max) == pytest.approx(act["torque_max"])
+    paper = rotor_capability(load_vehicle("paper-quad")[0])
+    ratio = [b / a for a, b in zip(paper.authority, rotor_capability(v).authority)]
+    assert list(cfg.controller.actuator.torque_max) == pytest.approx([1.0 * ratio[0], 1.0 * ratio[1], 0.3 * ratio[2]])
+    assert ratio[0] != pytest.approx(ratio[1], rel=0.05)  # roll and pitch differ on an H frame
+
+
 def test_the_paper_study_is_unchanged_by_the_new_factors() -> None:
     from quav_harness.studies.robustness import StudySettings, sample_config
 
@@ -316,7 +341,7 @@ def test_the_tuning_objective_torque_limits_follow_the_vehicle(tmp_path: Path) -
 
 
 def test_the_h_quad_and_the_sprayer_fly_their_described_rotors() -> None:
-    from quav_harness.design.scaling import rotor_capability
+    from quav_harness.scenario.vehicle_limits import rotor_capability
 
     h, _ = load_vehicle("quad-h-800g")
     sprayer, _ = load_vehicle("hexa-sprayer-25kg")

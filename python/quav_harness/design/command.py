@@ -46,13 +46,12 @@ from quav_harness.design.flights import (
     fly,
     flight_names,
     flight_scenario,
-    rotors_for,
-    vehicle_limits,
 )
 from quav_harness.design.scaling import PRESET_MOTOR_TAU_S, TimeScales, scale_preset, stretch, time_scales
 from quav_harness.scenario.files import load_partial, resolve_preset
 from quav_harness.scenario.overlay import overlay_scenario
 from quav_harness.scenario.schema import ScenarioError
+from quav_harness.scenario.vehicle_limits import rotors_for, vehicle_limits
 from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle_file import load_vehicle
 from quav_harness.scenario.writer import dumps_toml
@@ -110,7 +109,7 @@ def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, sampl
     """``samples`` draws of the robustness study for ``vehicle`` (masses relative to it, its realistic
     limits), flown by the ARSMC with ``preset`` on its rigid body under ``cond`` (the delay and sensor
     offset of ``cond`` replace the study's drawn delay). The limits are those of the judged flights
-    (``design.flights.vehicle_limits``: the study's own for a vehicle without rotor description,
+    (``scenario.vehicle_limits.vehicle_limits``: the study's own for a vehicle without rotor description,
     from its rotors' allocation for one with) and the rotors the vehicle's."""
     import quavctl
 
@@ -201,7 +200,7 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
              f"k_pos = {ts.k_pos:.3f}; mass ratio {ts.mass_ratio:.4g}.", "",
              "Conditions of every flight: the rigid body with the vehicle's rotor lag and its rotors (those its file "
              "describes, else the paper's X with rotors of thrust-to-weight 2), the vehicle's realistic limits "
-             "(tilt 0.6 rad, the motor mixer allocating to those rotors; `design.flights.vehicle_limits`), "
+             "(tilt 0.6 rad, the motor mixer allocating to those rotors; `scenario.vehicle_limits.vehicle_limits`), "
              "5 ms of measurement delay, the robustness study's noise standard deviations at level 1 "
              "(0.05 m, 0.1 m/s, 0.01 rad, 0.1 rad/s), the sensor 2 cm below the CoM and not told to the controller. "
              "A judged flight *flies* when it stays bounded, within 0.5 m after 5 s, and m_hat is within 5 % of the "

@@ -32,6 +32,7 @@ from quav_harness.scenario.schema import Scenario, VehicleSection
 from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle import has_rotor_description, scale_limits
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_payload, load_vehicle, payload_mass_points
+from quav_harness.scenario.vehicle_limits import REALISTIC_PRESET, rotors_for, vehicle_limits
 
 #: The robustness study's noise standard deviations at level 1 (docs/robustness.md):
 #: position [m], velocity [m/s], attitude [rad], body rate [rad/s].
@@ -41,8 +42,6 @@ DROP_AT_S = 10.0
 #: the drain starts here and is judged from 3 s after it ends; the flight holds the empty mass this long after it
 DRAIN_AT_S = 5.0
 DRAIN_HOLD_S = 10.0
-#: the shipped preset whose limits are the realistic vehicle's (stated for the paper's 2 kg quad)
-REALISTIC_PRESET = "realistic-vehicle"
 #: m_hat within this share of the true mass 3 s after each change (issue 23): a step, or the end of a ramp.
 MASS_TOL = 0.05
 PLANT_DT_S = 2e-4
@@ -67,34 +66,6 @@ class Conditions:
         if every < 1 or abs(every * n - 1.0) > 1e-9:
             raise ValueError(f"rate {self.rate_hz} Hz is not a whole number of plant steps of {self.plant_dt} s")
         return every
-
-
-def rotors_for(vehicle: VehicleSection) -> dict[str, float]:
-    """``[plant]`` rotor keys: none for a vehicle that describes its rotors (the plant flies them);
-    else rotors of thrust-to-weight 2, the realistic mixer's scaled to the vehicle."""
-    if has_rotor_description(vehicle):
-        return {}
-    mix = scale_limits(load_partial(builtin_preset_path(REALISTIC_PRESET)), vehicle)["controller"]["mixer"]
-    return {"k_f": float(mix["k_f"]), "k_m": float(mix["k_m"]), "w_max": math.sqrt(float(mix["f_max"]) / float(mix["k_f"]))}
-
-
-def vehicle_limits(vehicle: VehicleSection) -> dict[str, Any]:
-    """The realistic vehicle's limits (``[controller.actuator]`` with tilt 0.6 rad, ``[controller.mixer]``)
-    for ``vehicle``, as an overlay.
-
-    Without a rotor description, exactly the robustness study's (``scale_limits``: forces by the
-    weight ratio, roll and pitch torques also by the arm ratio). With one, moved from the paper's
-    quad by the ratio of the rotors' capabilities (``design.scaling.target_limits``: the largest
-    thrust and each axis's authority at hover from the layout's allocation); the controller's mixer
-    then allocates to the described rotors with their own thrust limits.
-    """
-    from quav_harness.design.scaling import target_limits
-
-    real = load_partial(builtin_preset_path(REALISTIC_PRESET))
-    if not has_rotor_description(vehicle):
-        return scale_limits(real, vehicle)
-    paper = load_vehicle("paper-quad")[0]
-    return {"controller": target_limits(real, paper, vehicle)}
 
 
 def flight_names(vehicle: str | Path | None = None) -> tuple[str, ...]:

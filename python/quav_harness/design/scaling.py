@@ -59,6 +59,7 @@ from typing import Any
 
 from quav_harness.scenario.schema import VehicleSection
 from quav_harness.scenario.vehicle import has_rotor_description, model_inertia, rotor_layout, scale_limits
+from quav_harness.scenario.vehicle_limits import RotorCapability, rotor_capability, target_limits, uses_rotors
 
 #: The rotor lag the shipped presets were tuned with (docs/rigid-body.md: 20 ms nominal).
 PRESET_MOTOR_TAU_S = 0.02
@@ -96,81 +97,6 @@ def _deep_copy(x: Any) -> Any:
     if isinstance(x, list | tuple):
         return [_deep_copy(v) for v in x]
     return x
-
-
-@dataclass(frozen=True)
-class RotorCapability:
-    """What a vehicle's rotors can do at hover (its take-off mass): from its layout's allocation."""
-
-    max_thrust: float                               # [N] the largest collective thrust with zero torques
-    authority: tuple[float, float, float]           # [N m] roll, pitch, yaw torque each axis alone can add
-
-
-def rotor_capability(v: VehicleSection) -> RotorCapability:
-    """``v``'s rotors (its rotor description, or the paper's X of ``arm_length`` with rotors of
-    thrust-to-weight 2 when it has none) through ``quavctl.ControlAllocator``: the largest collective
-    thrust and each axis's torque authority at the hover thrust m g (docs/allocation.md, "Limits
-    derived from the layout")."""
-    import quavctl
-
-    alloc = quavctl.ControlAllocator(rotor_layout(quavctl, v))
-    a = [float(x) for x in alloc.authority(float(v.mass) * float(v.gravity))]
-    return RotorCapability(max_thrust=float(alloc.max_thrust()), authority=(a[0], a[1], a[2]))
-
-
-def uses_rotors(*vehicles: VehicleSection) -> bool:
-    """True when any of ``vehicles`` describes its rotors: the limits then move by :func:`rotor_capability`."""
-    return any(has_rotor_description(v) for v in vehicles)
-
-
-def target_limits(preset: Mapping[str, Any], from_vehicle: VehicleSection,
-                  to_vehicle: VehicleSection) -> dict[str, Any]:
-    """The preset's ``[controller.actuator]``/``[controller.mixer]`` moved to ``to_vehicle``.
-
-    Without rotor descriptions: ``scale_limits`` states the rule from the paper's vehicle; the
-    ratio of its results for the two vehicles is the same rule from ``from_vehicle`` (weight
-    ratio, arm ratio). When either vehicle describes its rotors: ``u1_max`` and the torques move
-    by the ratio of the two :func:`rotor_capability` (largest thrust; authority per axis), the
-    other forces (``u1_min``, the mixer's ``f_min``, ``f_max``, which the controller's mixer does not
-    use for a vehicle whose rotors it knows) by the weight ratio.
-    """
-    ctl = preset.get("controller", {})
-    sub = {k: ctl[k] for k in ("actuator", "mixer") if isinstance(ctl.get(k), Mapping)}
-    if uses_rotors(from_vehicle, to_vehicle):
-        return _moved_by_rotors(sub, from_vehicle, to_vehicle)
-    a = scale_limits({"controller": sub}, from_vehicle)["controller"]
-    b = scale_limits({"controller": sub}, to_vehicle)["controller"]
-    out: dict[str, Any] = _deep_copy(sub)
-    for table, keys in (("actuator", ("u1_min", "u1_max", "torque_max")), ("mixer", ("f_min", "f_max"))):
-        for key in keys:
-            if table in out and key in out[table]:
-                va, vb, v0 = a[table][key], b[table][key], sub[table][key]
-                if isinstance(v0, list | tuple):
-                    out[table][key] = [x if fa == fb else x * (fb / fa) for x, fa, fb in zip(v0, va, vb)]
-                elif va != vb:
-                    out[table][key] = float(v0) * (vb / va)
-    return out
-
-
-def _moved_by_rotors(sub: Mapping[str, Any], from_vehicle: VehicleSection,
-                     to_vehicle: VehicleSection) -> dict[str, Any]:
-    cf, ct = rotor_capability(from_vehicle), rotor_capability(to_vehicle)
-    w = (to_vehicle.mass * to_vehicle.gravity) / (from_vehicle.mass * from_vehicle.gravity)
-    out: dict[str, Any] = _deep_copy(sub)
-    act = out.get("actuator")
-    if isinstance(act, dict):
-        if "u1_max" in act:
-            act["u1_max"] = float(act["u1_max"]) * (ct.max_thrust / cf.max_thrust)
-        if "u1_min" in act:
-            act["u1_min"] = float(act["u1_min"]) * w
-        if "torque_max" in act:
-            act["torque_max"] = [float(x) * (b / a) for x, a, b in zip(act["torque_max"], cf.authority, ct.authority)]
-    mix = out.get("mixer")
-    if isinstance(mix, dict):
-        for key in ("f_min", "f_max"):
-            if key in mix:
-                mix[key] = float(mix[key]) * w
-    return out
 
 
 def _limits(actuator: Mapping[str, Any]) -> tuple[float, tuple[float, float, float]]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -12,8 +11,8 @@ from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, l
 from quav_harness.scenario.overlay import apply_preset, overlay_scenario
 from quav_harness.scenario.schema import Scenario
 from quav_harness.scenario.sim_config import to_sim_config
-from quav_harness.scenario.vehicle import scale_limits
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle
+from quav_harness.scenario.vehicle_limits import rotors_for, vehicle_limits
 from .draws import RANGES, Sample
 from .settings import DRAW_PERIOD_S, VEHICLE_PRESET, StudySettings
 
@@ -68,10 +67,8 @@ def sample_scenario(sample: Sample, settings: StudySettings = StudySettings()) -
         overlay["vehicle"] = {"sensor_offset": list(sample.sensor_offset)}
     if sample.motor_tau is not None:  # the rigid body with its default rotors (thrust to weight 2 at 2 kg)
         overlay["plant"] = {"model": "rigid_body", "motor_tau": sample.motor_tau}
-        if settings.vehicle is not None:  # rotors as strong as the (scaled) mixer's, thrust to weight 2
-            mix = _vehicle_limits(settings.vehicle)["controller"]["mixer"]
-            overlay["plant"].update({"k_f": mix["k_f"], "k_m": mix["k_m"],
-                                     "w_max": math.sqrt(mix["f_max"] / mix["k_f"])})
+        if settings.vehicle is not None:  # its described rotors, else the (scaled) mixer's, thrust to weight 2
+            overlay["plant"].update(rotors_for(load_vehicle(settings.vehicle)[0]))
     return overlay_scenario(base, overlay, f"robustness sample {sample.index}")
 
 
@@ -88,10 +85,10 @@ def sample_config(sample: Sample, controller: str, settings: StudySettings = Stu
 
 @functools.cache
 def _vehicle_limits(vehicle: str | None = None) -> dict[str, Any]:
-    """The realistic vehicle's preset (:data:`~quav_harness.studies.robustness.settings.VEHICLE_PRESET`), read once, scaled to ``vehicle``'s
-    weight and arm (:func:`~quav_harness.scenario.vehicle.scale_limits`) when one is given."""
-    limits = load_partial(builtin_preset_path(VEHICLE_PRESET))
-    return limits if vehicle is None else scale_limits(limits, load_vehicle(vehicle)[0])
+    """The realistic vehicle's preset (:data:`~quav_harness.studies.robustness.settings.VEHICLE_PRESET`), read once, moved to
+    ``vehicle`` (:func:`~quav_harness.scenario.vehicle_limits.vehicle_limits`: by its rotors when it describes them,
+    else by its weight and arm) when one is given."""
+    return load_partial(builtin_preset_path(VEHICLE_PRESET)) if vehicle is None else vehicle_limits(load_vehicle(vehicle)[0])
 
 
 def draw_scenario(sample: Sample, settings: StudySettings, overlay: Mapping[str, Any]) -> Scenario:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from quav_harness.scenario.schema import CONTROLLERS
 from quav_harness.scenario.vehicle import mass_scale
 from quav_harness.scenario.vehicle_file import load_vehicle
+from quav_harness.scenario.vehicle_limits import REALISTIC_PRESET
 
 
 #: the period the measurement delay is drawn in [s] (the default controller period, 2 x 2e-4 s)
@@ -22,7 +23,7 @@ SETTLE_S = 5.0
 
 
 #: The shipped preset with the limits of the study's 2 kg quadrotor (thrust, torque, tilt, mixer).
-VEHICLE_PRESET = "realistic-vehicle"
+VEHICLE_PRESET = REALISTIC_PRESET
 
 
 @dataclass(frozen=True)
