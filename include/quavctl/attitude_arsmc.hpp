@@ -55,6 +55,8 @@
 
 namespace quavctl {
 
+/// Gains of one axis of the ARSMC (one column of Table 2): the surfaces (9)-(12), the
+/// reaching law (19) and the adaptation rates of (20).
 template <class T>
 struct ArsmcAxisParams {
   T lam = T(0.5);          ///< lambda of (9) (> 0)
@@ -64,7 +66,9 @@ struct ArsmcAxisParams {
   T k1 = T(0.5);           ///< linear reaching gain of (19) (> 0)
   T k2 = T(0.5);           ///< power reaching gain of (19) (> 0)
   T nu = T(0.8);           ///< reaching exponent v of (19), in (0, 1)
+  ///@{
   T eta0 = T(0.5), eta1 = T(0.5), eta2 = T(0.5);  ///< adaptation rates of (20) (>= 0)
+  ///@}
   T s_layer = T(0);        ///< boundary layer phi of (19) [rad] (>= 0; 0: sign(s), the paper's law)
 
   /// Append the violated constraints to r (names "<prefix>.<field>"); no report of its own.
@@ -81,6 +85,7 @@ struct ArsmcAxisParams {
     r.nonnegative(prefix, "eta2", eta2);
     r.nonnegative(prefix, "s_layer", s_layer);
   }
+  /// The violated constraints of these gains as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix) const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -88,6 +93,8 @@ struct ArsmcAxisParams {
   }
 };
 
+/// Parameters of the ARSMC attitude loop, eqs. (8)-(21): the gains of the axes phi, theta,
+/// psi (Table 2), the floor delta of g(e_dot) and the bounds on the adaptation beyond the paper.
 template <class T>
 struct ArsmcParams {
   ArsmcAxisParams<T> axis[3] = {
@@ -116,6 +123,7 @@ struct ArsmcParams {
     r.nonnegative(prefix, "leak_b", leak_b);
     r.nonnegative(prefix, "sigma_max", sigma_max);
   }
+  /// The violated constraints as a report of their own (names as validate_into()).
   ValidationReport validate(const char* prefix = "arsmc") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -123,12 +131,15 @@ struct ArsmcParams {
   }
 };
 
+/// The adaptive recursive sliding-mode attitude controller of eqs. (8)-(21): the torques
+/// U2..U4 from the Euler-angle errors, with the recursive integrals sigma (12) and the
+/// adaptive bounds b_hat (20) as its state.
 template <class T>
 class AttitudeArsmc {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Mat3 = Eigen::Matrix<T, 3, 3>;
-  using State = StateVector<T>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
+  using Mat3 = Eigen::Matrix<T, 3, 3>;  ///< b_hat layout: rows phi, theta, psi; columns b0, b1, b2 of (20)
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   AttitudeArsmc() {
     fold(VehicleParams<T>{});
@@ -157,6 +168,7 @@ class AttitudeArsmc {
     reset();
     return true;
   }
+  /// The gains in use (those of the last set_params() that was applied).
   const ArsmcParams<T>& params() const noexcept { return p_; }
 
   /// b_hat to zero; sigma is set by eq. (13) on the next step.
@@ -179,7 +191,9 @@ class AttitudeArsmc {
       }
     return fl;
   }
+  /// The recursive integrals sigma of (12) per axis, as of the last integrate().
   const Vec3& sigma() const noexcept { return sigma_; }
+  /// The adaptive bound estimates of (20) (rows phi, theta, psi; columns b0, b1, b2).
   const Mat3& b_hat() const noexcept { return b_hat_; }
 
   /// Rates of the internal states, from compute(), applied by integrate().

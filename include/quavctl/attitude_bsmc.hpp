@@ -20,9 +20,11 @@
 
 namespace quavctl {
 
+/// Gains of the backstepping sliding-mode comparison law (per axis phi, theta, psi; see the
+/// header comment for the law).
 template <class T>
 struct BsmcParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis gains (phi, theta, psi)
   Vec3 c1{T(3), T(3), T(1.5)};    ///< first-step gain [1/s] (> 0)
   Vec3 c2{T(3), T(3), T(1.5)};    ///< second-step gain [1/s] (> 0)
   Vec3 eta{T(1), T(1), T(0.5)};   ///< switching gain [rad/s^2] (>= 0)
@@ -33,6 +35,7 @@ struct BsmcParams {
     r.positive_each(prefix, "c2", c2);
     r.nonnegative_each(prefix, "eta", eta);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "bsmc") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -43,6 +46,8 @@ struct BsmcParams {
 /// Per-axis law (see the header comment); `s` receives the sliding variable.
 template <class T>
 struct BsmcLaw {
+  /// Torque of axis i [N m] from the error e [rad], its rate e_dot [rad/s] and the desired
+  /// angular acceleration accel_ref [rad/s^2] of (8); `s` receives z2 = e_dot + c1 e.
   static T axis(const BsmcParams<T>& p, int i, T e, T e_dot, T accel_ref, T& s) noexcept {
     s = e_dot + p.c1[i] * e;  // z2, with z1 = e
     return accel_ref - p.c1[i] * e_dot - e - p.c2[i] * s - p.eta[i] * sgn(s);

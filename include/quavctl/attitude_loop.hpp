@@ -76,11 +76,12 @@ void validate_attitude_law(ValidationReport& r, AttitudeLaw law, const char* pre
 template <class T>
 class SelectableAttitudeLoop {
  public:
-  using State = StateVector<T>;
-  using Rates = typename AttitudeArsmc<T>::Rates;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Rates = typename AttitudeArsmc<T>::Rates;  ///< the ARSMC's state rates, from compute_into() to integrate()
 
+  /// Whether this loop can fly `law`: every AttitudeLaw.
   static constexpr bool allows(AttitudeLaw) noexcept { return true; }
-  static constexpr const char* kLaws = "{0 arsmc, 1 smc, 2 bsmc}";
+  static constexpr const char* kLaws = "{0 arsmc, 1 smc, 2 bsmc}";  ///< the laws it flies, for validation messages
 
   /// The parameters are valid (the cascade checked them); r stays as it was.
   void set_params_into(ValidationReport& r, AttitudeLaw law, const ArsmcParams<T>& arsmc, const SmcParams<T>& smc,
@@ -90,9 +91,13 @@ class SelectableAttitudeLoop {
     smc_.set_params_into(r, smc, model);
     bsmc_.set_params_into(r, bsmc, model);
   }
+  /// Clear the ARSMC's sigma and b_hat (the comparison laws are memoryless).
   void reset() noexcept { arsmc_.reset(); }
+  /// sigma re-initialises by eq. (13) on the next step; b_hat is kept.
   void rearm() noexcept { detail::rearm_arsmc(arsmc_); }
 
+  /// Torques U2..U4 [N m] of the selected law into `out`; for the ARSMC also the rates of
+  /// sigma and b_hat into `rates`. Changes no state (see the header comment).
   void compute_into(const State& x, const AttitudeReference<T>& ref, T dt, AttitudeOutput<T>& out, Rates& rates,
                     bool check_inputs) const noexcept {
     switch (law_) {
@@ -101,6 +106,8 @@ class SelectableAttitudeLoop {
       default: arsmc_.compute_into(x, ref, dt, out, rates, check_inputs); break;
     }
   }
+  /// Advance sigma (12) and b_hat (20) of the ARSMC over dt [s] with the cascade's
+  /// anti-windup (header comment); nothing for the memoryless laws. Returns the flags raised (kAdaptClamp when a projection binds).
   std::uint32_t integrate(const Rates& rates, T dt, std::uint32_t sat_flags, T windup_scale,
                           bool frozen = false) noexcept {
     return law_ == AttitudeLaw::kArsmc ? detail::integrate_arsmc(arsmc_, rates, dt, sat_flags, windup_scale, frozen) : 0u;
@@ -117,23 +124,32 @@ class SelectableAttitudeLoop {
 template <class T>
 class ArsmcAttitudeLoop {
  public:
-  using State = StateVector<T>;
-  using Rates = typename AttitudeArsmc<T>::Rates;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Rates = typename AttitudeArsmc<T>::Rates;  ///< the ARSMC's state rates, from compute_into() to integrate()
 
+  /// Whether this loop can fly `law`: only AttitudeLaw::kArsmc.
   static constexpr bool allows(AttitudeLaw law) noexcept { return law == AttitudeLaw::kArsmc; }
-  static constexpr const char* kLaws = "{0 arsmc} (ArsmcAttitudeLoop flies the ARSMC only)";
+  static constexpr const char* kLaws = "{0 arsmc} (ArsmcAttitudeLoop flies the ARSMC only)";  ///< the laws it flies, for validation messages
 
+  /// Apply the ARSMC gains, nominal model and printed forms (already validated by the cascade);
+  /// the SMC and BSMC gains are ignored.
   void set_params_into(ValidationReport& r, AttitudeLaw, const ArsmcParams<T>& arsmc, const SmcParams<T>&,
                        const BsmcParams<T>&, const VehicleParams<T>& model, const PrintedForms& printed) noexcept {
     arsmc_.set_params_into(r, arsmc, model, printed);
   }
+  /// Clear sigma and b_hat (sigma is seated by eq. (13) on the next step).
   void reset() noexcept { arsmc_.reset(); }
+  /// sigma re-initialises by eq. (13) on the next step; b_hat is kept.
   void rearm() noexcept { detail::rearm_arsmc(arsmc_); }
 
+  /// Torques U2..U4 [N m] of the ARSMC into `out` and the rates of sigma and b_hat into
+  /// `rates`. Changes no state.
   void compute_into(const State& x, const AttitudeReference<T>& ref, T dt, AttitudeOutput<T>& out, Rates& rates,
                     bool check_inputs) const noexcept {
     arsmc_.compute_into(x, ref, dt, out, rates, check_inputs);
   }
+  /// Advance sigma (12) and b_hat (20) over dt [s] with the cascade's anti-windup (header
+  /// comment). Returns the flags raised (kAdaptClamp when a projection binds).
   std::uint32_t integrate(const Rates& rates, T dt, std::uint32_t sat_flags, T windup_scale,
                           bool frozen = false) noexcept {
     return detail::integrate_arsmc(arsmc_, rates, dt, sat_flags, windup_scale, frozen);

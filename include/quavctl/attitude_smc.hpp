@@ -20,9 +20,11 @@
 
 namespace quavctl {
 
+/// Gains of the conventional sliding-mode comparison law (per axis phi, theta, psi; see the
+/// header comment for the law).
 template <class T>
 struct SmcParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis gains (phi, theta, psi)
   Vec3 c{T(4), T(4), T(2)};        ///< surface slope per axis [1/s] (> 0)
   Vec3 k{T(4), T(4), T(2)};        ///< linear reaching gain [1/s] (> 0)
   Vec3 eta{T(1), T(1), T(0.5)};    ///< switching gain [rad/s^2] (>= 0)
@@ -33,6 +35,7 @@ struct SmcParams {
     r.positive_each(prefix, "k", k);
     r.nonnegative_each(prefix, "eta", eta);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "smc") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -43,6 +46,8 @@ struct SmcParams {
 /// Per-axis law (see the header comment); `s` receives the sliding variable.
 template <class T>
 struct SmcLaw {
+  /// Torque of axis i [N m] from the error e [rad], its rate e_dot [rad/s] and the desired
+  /// angular acceleration accel_ref [rad/s^2] of (8); `s` receives s = e_dot + c e.
   static T axis(const SmcParams<T>& p, int i, T e, T e_dot, T accel_ref, T& s) noexcept {
     s = e_dot + p.c[i] * e;
     return accel_ref - p.c[i] * e_dot - p.k[i] * s - p.eta[i] * sgn(s);

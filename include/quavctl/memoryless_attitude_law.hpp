@@ -21,11 +21,13 @@
 
 namespace quavctl {
 
+/// A comparison attitude law of Section IV (SMC, BSMC) from its per-axis `Law`: input checks,
+/// the yaw wrap of (8) and the torque U_i = J_i acc_i - sd k_i d i_dot through the model of (6).
 template <class T, class Params, class Law>
 class MemorylessAttitudeLaw {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using State = StateVector<T>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   /// Set gains and nominal vehicle; invalid input keeps the old ones.
   ValidationReport set_params(const Params& p, const VehicleParams<T>& model = {}) noexcept {
@@ -44,9 +46,13 @@ class MemorylessAttitudeLaw {
     drag_gain_ = model.rot_drag_gain();
     return true;
   }
+  /// The gains in use.
   const Params& params() const noexcept { return p_; }
+  /// Nothing to reset: the law has no state (the same interface as AttitudeArsmc).
   void reset() noexcept {}  // memoryless
 
+  /// Torques U2..U4 [N m] for the measured state x and the reference ref, with the errors and
+  /// sliding variables; faulty input gives zero torque and the fault flags.
   AttitudeOutput<T> step(const State& x, const AttitudeReference<T>& ref, T dt) const noexcept {
     AttitudeOutput<T> out;
     step_into(x, ref, dt, out);

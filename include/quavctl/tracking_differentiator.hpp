@@ -54,6 +54,7 @@ inline T td_dt_max(T eps) noexcept {
   return T(kTdStepRatioMax) * eps;
 }
 
+/// Parameters of the tracking differentiator of eq. (5).
 template <class T>
 struct TdParams {
   T eps = T(0.04);  ///< time scale epsilon of eq. (5) [s]
@@ -63,6 +64,7 @@ struct TdParams {
   void validate_into(ValidationReport& r, const char* prefix = "td") const noexcept {
     r.positive(prefix, "eps", eps);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "td") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -70,10 +72,12 @@ struct TdParams {
   }
 };
 
+/// The third-order tracking differentiator of eq. (5): x1 tracks the input v, x2 and x3
+/// estimate its first and second derivatives (one RK4 step per call).
 template <class T>
 class TrackingDifferentiator {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< the state (x1, x2, x3)
 
   /// Default parameters; others only through set_params(), which validates them (no
   /// constructor takes parameters: it could not report them invalid).
@@ -96,6 +100,7 @@ class TrackingDifferentiator {
     fold();
     return true;
   }
+  /// The parameters in use.
   const TdParams<T>& params() const noexcept { return p_; }
 
   /// Start at v0 with zero derivative estimates.
@@ -110,13 +115,18 @@ class TrackingDifferentiator {
     a_mean_ = T(0);
     initialized_ = true;
   }
+  /// Forget the state: the next input starts the TD (initialized() is false until then).
   void reset() noexcept { initialized_ = false; }
+  /// True once the TD has a state (after reset(v0), reset_to() or its first step).
   bool initialized() const noexcept { return initialized_; }
 
   /// (x1, x2, x3): tracked value and its first and second derivative estimates.
   const Vec3& state() const noexcept { return x_; }
+  /// x1: the tracked value (units of the input v).
   T value() const noexcept { return x_[0]; }
+  /// x2: the estimate of dv/dt.
   T rate() const noexcept { return x_[1]; }
+  /// x3: the estimate of d^2v/dt^2 (reference_accel() is what the loops feed forward).
   T accel() const noexcept { return x_[2]; }
   /// (x2 after - x2 before) / dt of the last step: the mean of x3 over it (0 after reset).
   T mean_accel() const noexcept { return a_mean_; }
