@@ -65,16 +65,18 @@
 
 namespace quavctl {
 
+/// Everything the cascade of Fig. 1 is configured with: the nominal model, the gains of each
+/// loop, the TDs, the printed-form switches, the attitude law and the limits beyond the paper.
 template <class T>
 struct CascadeParams {
   VehicleParams<T> model{};   ///< the vehicle the controller assumes (nominal)
-  AsmcParams<T> asmc{};
-  ArsmcParams<T> arsmc{};
-  SmcParams<T> smc{};
-  BsmcParams<T> bsmc{};
-  TdParams<T> td{};
+  AsmcParams<T> asmc{};  ///< position loop gains, eqs. (35)-(48) and Table 2
+  ArsmcParams<T> arsmc{};  ///< ARSMC attitude gains, eqs. (8)-(21) and Table 2
+  SmcParams<T> smc{};  ///< gains of the comparison SMC (attitude_smc.hpp)
+  BsmcParams<T> bsmc{};  ///< gains of the comparison backstepping SMC (attitude_bsmc.hpp)
+  TdParams<T> td{};  ///< tracking differentiators of eq. (5), one per commanded angle
   PrintedForms printed{};     ///< all false: the consistent forms
-  AttitudeLaw attitude_law = AttitudeLaw::kArsmc;
+  AttitudeLaw attitude_law = AttitudeLaw::kArsmc;  ///< the law that closes the attitude loop (SelectableAttitudeLoop)
   bool td_on_position = false;  ///< derive p_d's derivatives with TDs instead of taking them
   bool td_on_yaw = false;       ///< derive psi_d's derivatives with a TD
   T uz_min = T(0);              ///< floor of the commanded vertical force U_z [N] (>= 0; 0: 0.05 model.mass, 0.1 N at 2 kg)
@@ -104,6 +106,7 @@ struct CascadeParams {
     const int law = int(attitude_law);
     if (law < 0 || law > 2) r.add(prefix, "attitude_law", "{0 arsmc, 1 smc, 2 bsmc}", double(law));
   }
+  /// The violated constraints as a report of their own (names as validate_into()).
   ValidationReport validate() const noexcept {
     ValidationReport r;
     validate_into(r);
@@ -127,9 +130,10 @@ struct CascadeParams {
   }
 };
 
+/// One step of the cascade: the command U1..U4 and every stage's diagnostics.
 template <class T>
 struct CascadeOutput {
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
   Vec4 u = Vec4::Zero();                 ///< U1 [N], U2, U3, U4 [N m]
   PositionReference<T> position_ref{};   ///< position reference used (TD outputs if td_on_position)
   AsmcOutput<T> position{};              ///< s_x,s_y,s_z, U_x,U_y,U_z, m_hat, Delta_hat
@@ -139,6 +143,7 @@ struct CascadeOutput {
   Vec4 u_unlimited = Vec4::Zero();       ///< U1..U4 before limits and mixing
   RotorVector<T> motor_thrust = RotorVector<T>::Zero(4);  ///< per-motor thrusts [N] (size N) when the mixer is enabled
   std::uint32_t flags = 0;               ///< OR of every stage's flags (quavctl::flag)
+  /// True when the step was rejected and the safe output returned (flag::kFaultMask).
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
 
@@ -147,9 +152,9 @@ struct CascadeOutput {
 template <class T, class Loop = SelectableAttitudeLoop<T>>
 class CascadeController {
  public:
-  using State = StateVector<T>;
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< 3-vector in the scalar T
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1..U4 vector
 
   /// The default parameters (Tables 1 and 2): every member starts as set_params() with
   /// CascadeParams<T>{} leaves it (tests/cpp/test_cascade.cpp checks it), so construction
@@ -190,11 +195,16 @@ class CascadeController {
   }
   /// m_hat := m (PositionTask::seed_mass); from a hover thrust [N]: seed_hover_thrust().
   std::uint32_t seed_mass(T m) noexcept { return pos_.seed_mass(m); }
+  /// m_hat from a hover thrust [N]: m_hat = thrust / g (PositionTask::seed_hover_thrust).
   std::uint32_t seed_hover_thrust(T thrust) noexcept { return pos_.seed_hover_thrust(thrust); }
 
+  /// The ASMC's mass estimate m_hat [kg] of (38).
   T m_hat() const noexcept { return pos_.m_hat(); }
+  /// The ASMC's disturbance estimates Delta_hat_x, _y, _z of (38) [N].
   const Vec3& delta_hat() const noexcept { return pos_.delta_hat(); }
+  /// The outer task: reference -> ASMC -> eq. (3) -> tilt and thrust limits.
   const PositionTask<T>& position_task() const noexcept { return pos_; }
+  /// The inner task: attitude TDs -> attitude law -> torque limits.
   const AttitudeTask<T, Loop>& attitude_task() const noexcept { return att_; }
 
   /// The command for this step: U1..U4 and every diagnostic, before any internal state

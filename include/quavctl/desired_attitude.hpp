@@ -27,11 +27,15 @@
 
 namespace quavctl {
 
+/// Result of eq. (3): the commanded attitude and collective thrust for a commanded force.
 template <class T>
 struct DesiredAttitude {
+  /// Commanded roll phi_d, pitch theta_d [rad] (after the tilt limit) and collective thrust U1 [N].
+  ///@{
   T phi_d = T(0), theta_d = T(0), u1 = T(0);
+  ///@}
   T uz = T(0);  ///< the vertical force U_z used (after the uz_min guard) [N]
-  std::uint32_t flags = 0;
+  std::uint32_t flags = 0;  ///< kUzGuard, kTiltLimit, kNonFiniteReference (quavctl::flag)
 };
 
 /// Eq. (3). `psi` is the measured yaw; `theta` the measured pitch (printed form only).

@@ -42,9 +42,11 @@
 
 namespace quavctl {
 
+/// Parameters of the ASMC position loop, eqs. (35)-(48): the gains of Table 2 and the
+/// projections, leakage and rate scaling beyond the paper.
 template <class T>
 struct AsmcParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
   T c1 = T(6);                                   ///< reaching gain c_1 (Table 2)
   Vec3 r{T(0.005), T(0.005), T(0.1)};            ///< surface gains r_x, r_y, r_z (36)
   Vec3 beta1{T(0.5), T(0.5), T(0.5)};            ///< disturbance adaptation beta_x1, beta_y1, beta_z1
@@ -119,6 +121,7 @@ struct AsmcParams {
   }
   /// The initial mass estimate for the vehicle `model`.
   T initial_mass(const VehicleParams<T>& model) const noexcept { return m_hat0 > T(0) ? m_hat0 : model.mass; }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "asmc") const noexcept {
     ValidationReport rep;
     validate_into(rep, prefix);
@@ -129,27 +132,35 @@ struct AsmcParams {
 /// Position and its first two derivatives, the reference of the outer loop.
 template <class T>
 struct PositionReference {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
+  /// Desired position p_d [m], velocity v_d [m/s] and acceleration [m/s^2] of (35).
+  ///@{
   Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
+  ///@}
+  /// True when every component is finite (the loop rejects the step otherwise).
   bool finite() const noexcept { return all_finite(p) && all_finite(v) && all_finite(a); }
 };
 
+/// One step of the ASMC: the commanded force and the signals of eqs. (36)-(48).
 template <class T>
 struct AsmcOutput {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
   Vec3 force = Vec3::Zero();      ///< commanded force U_x, U_y, U_z [N] (input of eq. 3)
   Vec3 s = Vec3::Zero();          ///< sliding variables s_x, s_y, s_z (36)
   Vec3 ubar = Vec3::Zero();  ///< Ubar_b, Ubar_c, Ubar_a of (40), (48) [m/s^2]
   T m_hat = T(0);                 ///< mass estimate used in this step [kg]
   Vec3 delta_hat = Vec3::Zero();  ///< disturbance estimates used in this step [N]
-  std::uint32_t flags = 0;
+  std::uint32_t flags = 0;  ///< OR of the quavctl::flag bits this step raised
 };
 
+/// The adaptive sliding-mode position controller of eqs. (35)-(48): the commanded force
+/// U_x, U_y, U_z from the position error, with the mass estimate m_hat and the disturbance
+/// estimates Delta_hat of (38) as its state.
 template <class T>
 class PositionAsmc {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using State = StateVector<T>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   PositionAsmc() { reset(); }
 
@@ -193,13 +204,15 @@ class PositionAsmc {
     m_hat_ = sat(m, p_.m_hat_min, p_.m_hat_max);
     return m_hat_ != m ? flag::kAdaptClamp : 0u;
   }
+  /// The mass estimate m_hat of (38) [kg], as of the last integrate().
   T m_hat() const noexcept { return m_hat_; }
+  /// The disturbance estimates Delta_hat of (38), force-equivalent [N], as of the last integrate().
   const Vec3& delta_hat() const noexcept { return delta_hat_; }
 
   /// Time derivatives of the estimates, from compute(), applied by integrate().
   struct Rates {
-    Vec3 delta_hat_dot = Vec3::Zero();
-    T m_hat_dot = T(0);
+    Vec3 delta_hat_dot = Vec3::Zero();  ///< Delta_hat' of (38) [N/s]
+    T m_hat_dot = T(0);  ///< m_hat' of (38) [kg/s]
   };
 
   /// Control for the current estimates; fills the adaptive-law rates. Changes nothing.

@@ -63,9 +63,16 @@ class CascadeController;
 /// Position and yaw reference with derivatives (position loop input).
 template <class T>
 struct Reference {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< world ENU vector
+  /// Desired position p_d [m], velocity v_d [m/s] and acceleration a_d [m/s^2], world ENU.
+  ///@{
   Vec3 p = Vec3::Zero(), v = Vec3::Zero(), a = Vec3::Zero();
+  ///@}
+  /// Desired yaw psi_d [rad] and its first two derivatives [rad/s], [rad/s^2].
+  ///@{
   T psi = T(0), psi_dot = T(0), psi_ddot = T(0);
+  ///@}
+  /// True when every field is finite (the position task rejects the step otherwise).
   bool finite() const noexcept {
     return all_finite(p) && all_finite(v) && all_finite(a) && is_finite(psi) && is_finite(psi_dot) &&
            is_finite(psi_ddot);
@@ -85,11 +92,15 @@ struct AutopilotStatus {
 /// What the position task hands the attitude task.
 template <class T>
 struct AttitudeCommand {
+  ///@{
   T phi_d = T(0), theta_d = T(0);  ///< commanded roll, pitch after the tilt limit [rad]
+  ///@}
   T u1 = T(0);                     ///< collective thrust after its limit [N]
+  ///@{
   T psi = T(0), psi_dot = T(0), psi_ddot = T(0);  ///< yaw reference (from Reference)
+  ///@}
   T u1_hover = T(0);               ///< the safe output's thrust: m_hat g within the thrust limits [N]
-  std::uint32_t flags = 0;
+  std::uint32_t flags = 0;  ///< the position task's flags (quavctl::flag)
   /// The fields the attitude law uses (u1_hover is the fallback, checked where it is used).
   bool finite() const noexcept {
     return is_finite(phi_d) && is_finite(theta_d) && is_finite(u1) && is_finite(psi) && is_finite(psi_dot) &&
@@ -97,24 +108,28 @@ struct AttitudeCommand {
   }
 };
 
+/// One step of the PositionTask: the attitude command and the position loop's diagnostics.
 template <class T>
 struct PositionTaskOutput {
-  AttitudeCommand<T> command{};
+  AttitudeCommand<T> command{};  ///< what the attitude task takes
   PositionReference<T> position_ref{};  ///< position reference used (TD outputs if td_on_position)
   AsmcOutput<T> position{};             ///< s, U_x, U_y, U_z, m_hat, Delta_hat
   DesiredAttitude<T> desired{};         ///< eq. (3) with the tilt limit, before the thrust limit
-  std::uint32_t flags = 0;
+  std::uint32_t flags = 0;  ///< OR of the task's flags (quavctl::flag)
+  /// True when the step was rejected and the safe command returned (flag::kFaultMask).
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
 
+/// One step of the AttitudeTask: U1..U4 and the attitude law's diagnostics.
 template <class T>
 struct AttitudeTaskOutput {
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
   Vec4 u = Vec4::Zero();                  ///< U1 (from the command) [N], U2..U4 [N m] after limits
-  Vec4 u_unlimited = Vec4::Zero();
+  Vec4 u_unlimited = Vec4::Zero();  ///< U1..U4 before the torque limits and the mixer
   AttitudeReference<T> attitude_ref{};    ///< the TD outputs tracked
-  AttitudeOutput<T> attitude{};
-  std::uint32_t flags = 0;
+  AttitudeOutput<T> attitude{};  ///< e, e_dot, eps, s, sigma, b_hat of the attitude law
+  std::uint32_t flags = 0;  ///< OR of the task's flags (quavctl::flag)
+  /// True when the step was rejected and the safe output returned (flag::kFaultMask).
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
 
@@ -144,8 +159,8 @@ void td_current(const TrackingDifferentiator<T>& td, T v, T& y, T& yd, T& ydd) n
 template <class T>
 class PositionTask {
  public:
-  using State = StateVector<T>;
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
 
   PositionTask() noexcept = default;  ///< as set_params(CascadeParams<T>{}) leaves it (tested)
   /// Validate and apply (the cascade's parameters; what the position loop uses of them).
@@ -171,7 +186,9 @@ class PositionTask {
   /// m_hat from a hover thrust [N] (PX4: hover_thrust_estimate.hover_thrust times the
   /// thrust at setpoint 1): m_hat = thrust / g.
   std::uint32_t seed_hover_thrust(T thrust) noexcept { return asmc_.seed_mass(thrust / gravity_); }
+  /// The ASMC's mass estimate m_hat [kg] of (38).
   T m_hat() const noexcept { return asmc_.m_hat(); }
+  /// The ASMC's disturbance estimates Delta_hat of (38), force-equivalent [N].
   const Vec3& delta_hat() const noexcept { return asmc_.delta_hat(); }
   /// The safe output's thrust: m_hat g within the thrust limits [N].
   T hover_thrust() const noexcept {
@@ -339,13 +356,15 @@ class PositionTask {
 template <class T, class Loop = SelectableAttitudeLoop<T>>
 class AttitudeTask {
  public:
-  using State = StateVector<T>;
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
   /// The yaw TD's input and state are re-based by whole turns beyond this [rad].
   static constexpr T kYawRebase = T(4) * pi_v<T>();
 
   AttitudeTask() noexcept = default;  ///< as set_params(CascadeParams<T>{}) leaves it (tested)
+  /// Validate the cascade's parameters (and that `Loop` can fly attitude_law) and apply what the
+  /// attitude task uses of them; invalid input keeps the old ones and returns the issues.
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
     ValidationReport r = p.validate();
     validate_attitude_law<Loop>(r, p.attitude_law);
