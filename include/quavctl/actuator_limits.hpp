@@ -18,10 +18,12 @@
 
 namespace quavctl {
 
+/// The actuator limits the paper leaves out (Section V): collective thrust, per-axis torque
+/// and commanded tilt, each clamp reported by a flag; off by default (the paper's unlimited actuator).
 template <class T>
 struct ActuatorLimits {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  bool enabled = false;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis torque vector (roll, pitch, yaw)
+  bool enabled = false;  ///< false: nothing is clamped (the paper's actuator)
   T u1_min = T(0);                       ///< [N]
   T u1_max = T(2 * 2 * 9.8);             ///< [N], twice the weight of the 2 kg vehicle
   Vec3 torque_max{T(1), T(1), T(0.3)};   ///< |U2|, |U3|, |U4| [N m]
@@ -34,6 +36,7 @@ struct ActuatorLimits {
     r.positive_each(prefix, "torque_max", torque_max);
     r.open_interval(prefix, "tilt_max", tilt_max, T(0), pi_v<T>() / 2, "(0, pi/2)");
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "actuator") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);

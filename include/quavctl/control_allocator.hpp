@@ -40,13 +40,15 @@
 
 namespace quavctl {
 
+/// U1..U4 to the thrusts of N motors by the minimum-norm inverse of the effectiveness matrix,
+/// with per-motor limits and the prioritised desaturation of the header comment.
 template <class T>
 class ControlAllocator {
  public:
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
-  using Thrusts = RotorVector<T>;
-  using Effectiveness = Eigen::Matrix<T, 4, Eigen::Dynamic, Eigen::ColMajor, 4, kMaxRotors>;
-  using PseudoInverse = Eigen::Matrix<T, Eigen::Dynamic, 4, Eigen::ColMajor, kMaxRotors, 4>;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
+  using Thrusts = RotorVector<T>;  ///< per-motor thrusts [N] (size N)
+  using Effectiveness = Eigen::Matrix<T, 4, Eigen::Dynamic, Eigen::ColMajor, 4, kMaxRotors>;  ///< B, 4 x N: U = B f (fixed storage)
+  using PseudoInverse = Eigen::Matrix<T, Eigen::Dynamic, 4, Eigen::ColMajor, kMaxRotors, 4>;  ///< P = B^T (B B^T)^-1, N x 4 (fixed storage)
 
   /// The paper's X of arm 0.25 m with MixerParams' defaults (what motor_mixer.hpp sets).
   ControlAllocator() noexcept { set_paper_x(T(0.25), T(1.6e-7) / T(1e-5), T(0), T(9.8)); }
@@ -95,10 +97,15 @@ class ControlAllocator {
     update_pinv();
   }
 
+  /// The number N of motors of the layout in use.
   int count() const noexcept { return n_; }
+  /// The effectiveness matrix B (4 x N) of the layout in use.
   const Effectiveness& effectiveness() const noexcept { return b_; }
+  /// The allocation P = B^T (B B^T)^-1 (N x 4).
   const PseudoInverse& pseudo_inverse() const noexcept { return p_; }
+  /// The lower thrust limit of motor k [N].
   T f_min(int k) const noexcept { return lo_[k]; }
+  /// The upper thrust limit of motor k [N].
   T f_max(int k) const noexcept { return hi_[k]; }
 
   /// Motor thrusts P u, without limits.

@@ -33,6 +33,8 @@
 
 namespace quavctl {
 
+/// The controllers' mixer settings (CascadeParams::mixer, PidParams::mixer): off by default;
+/// when enabled, the paper's X of Fig. 2 or a RotorLayout, with per-motor limits.
 template <class T>
 struct MixerParams {
   bool enabled = false;       ///< off: U1..U4 pass unchanged (the paper's model)
@@ -50,6 +52,7 @@ struct MixerParams {
     if (!(is_finite(f_max) && f_max > f_min)) r.add(prefix, "f_max", "(f_min, inf)", double(f_max));
     if (layout.count != 0) layout.validate_into(r, prefix);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "mixer") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -57,11 +60,13 @@ struct MixerParams {
   }
 };
 
+/// U1..U4 to per-motor thrusts for the X of Fig. 2 or any rotor layout, with per-motor
+/// limits and desaturation (ControlAllocator does the allocation).
 template <class T>
 class MotorMixer {
  public:
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
-  using Thrusts = RotorVector<T>;
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
+  using Thrusts = RotorVector<T>;  ///< per-motor thrusts [N] (size N)
 
   /// Mixer parameters and the arm length d of the vehicle model (Table 1; used by the default X).
   ValidationReport set_params(const MixerParams<T>& p, T arm_length) noexcept {
@@ -90,9 +95,11 @@ class MotorMixer {
     p_ = p;
     arm_ = arm_length;
   }
+  /// The parameters in use.
   const MixerParams<T>& params() const noexcept { return p_; }
   /// The allocation in use (effectiveness, pseudo-inverse, derived limits).
   const ControlAllocator<T>& allocator() const noexcept { return alloc_; }
+  /// The number of motors of the layout in use (4 for the default X).
   int count() const noexcept { return alloc_.count(); }
 
   /// Motor thrusts for U1..U4 without limits (the inverse of to_inputs()).

@@ -58,18 +58,21 @@ inline const char* control_axis_name(int j) noexcept {
   return (j >= 0 && j < 4) ? kNames[j] : "?";
 }
 
+/// One rotor: where it sits, its thrust axis and spin, its coefficients and limits (header
+/// comment: its column of B).
 template <class T>
 struct Rotor {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< body FLU vector [m] or unit axis
   Vec3 position = Vec3::Zero();          ///< r_k in body FLU from the CoM [m]
   Vec3 axis{T(0), T(0), T(1)};           ///< unit thrust direction, body FLU
   int spin = 1;                          ///< +1 counter-clockwise seen from above (PX4 KM > 0), -1 clockwise
   T k_f = T(1e-5);                       ///< thrust coefficient [N/(rad/s)^2]
   T k_m = T(1.6e-7);                     ///< drag-torque coefficient [N m/(rad/s)^2]; k_m/k_f [m]
   T f_min = T(0);                        ///< thrust limits [N]
-  T f_max = T(9.8);
+  T f_max = T(9.8);  ///< upper thrust limit [N] (f_min above is the lower one)
   T motor_tau = T(0.02);                 ///< rotor-speed time constant [s] (the rigid-body plant's lag; 0 = instant)
 
+  /// c = k_m / k_f [m]: drag torque about the thrust axis per newton of thrust.
   T torque_ratio() const noexcept { return k_m / k_f; }
 
   /// The rotor's own report, names "<owner>.<field>".
@@ -105,8 +108,12 @@ struct Rotor {
 /// One rotor as PX4's CA_ROTORn_* parameters give it (FRD body frame, PX4's units).
 template <class T>
 struct Px4Rotor {
+  ///@{
   T px = T(0), py = T(0), pz = T(0);     ///< CA_ROTORn_PX/PY/PZ [m], FRD, from the CoM
+  ///@}
+  ///@{
   T ax = T(0), ay = T(0), az = T(-1);    ///< CA_ROTORn_AX/AY/AZ, thrust axis (FRD; default up)
+  ///@}
   T ct = T(6.5);                         ///< CA_ROTORn_CT [N], thrust at full command
   T km = T(0.05);                        ///< CA_ROTORn_KM [m], > 0 counter-clockwise
 
@@ -127,17 +134,20 @@ struct Px4Rotor {
   }
 };
 
+/// A vehicle's rotors (N in [4, 8], body FLU from the CoM) and what follows from them: the
+/// effectiveness matrix B with U = B f, its rank and the authority per axis; the named PX4
+/// layouts (quad_x, hexa_x, ...) and from_px4().
 template <class T>
 struct RotorLayout {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
-  static constexpr int kMax = kMaxRotors;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< body FLU vector [m]
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
+  static constexpr int kMax = kMaxRotors;  ///< largest rotor count N (kMaxRotors)
   /// Rank tolerance: squared sine of the angle between an axis's row of B and the span of
   /// the rows before it.
   static constexpr double kRankTol = 1e-5;
 
   int count = 0;                         ///< N, in [4, 8] (0 where an owner means "the paper X")
-  Rotor<T> rotors[kMaxRotors]{};
+  Rotor<T> rotors[kMaxRotors]{};  ///< the rotors; the first `count` are used
   Vec4 min_authority = Vec4::Zero();     ///< [N, N m, N m, N m]: max collective thrust; torque at hover_thrust
   T hover_thrust = T(0);                 ///< [N] where the torque authority is checked (needed when min_authority[1..3] > 0)
 
@@ -266,6 +276,7 @@ struct RotorLayout {
     if (!validate_fields_into(r, owner)) return;  // B is not meaningful with bad rotors
     analyse<float>(float(hover_thrust), nullptr, &r, owner);
   }
+  /// The violated constraints as a report of their own (names as validate_into()).
   ValidationReport validate(const char* owner = "") const noexcept {
     ValidationReport r;
     validate_into(r, owner);
