@@ -30,6 +30,8 @@
 
 namespace quavctl {
 
+/// Tuning of the hover-thrust Kalman filter (header comment); a field left at 0 takes its
+/// default for the vehicle's weight (resolved()).
 template <class T>
 struct HoverThrustParams {
   T hover_thrust0 = T(0);        ///< initial estimate T_h(0) [N]; 0: the vehicle's weight m g
@@ -68,6 +70,7 @@ struct HoverThrustParams {
     if (bounds && hover_thrust0 > T(0) && !(hover_thrust0 >= th_min && hover_thrust0 <= th_max))
       r.add(prefix, "hover_thrust0", "[th_min, th_max]", double(hover_thrust0));
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "hte") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -75,6 +78,8 @@ struct HoverThrustParams {
   }
 };
 
+/// One-state Kalman filter of the hover thrust T_h [N] (PX4's mc_hover_thrust_estimator
+/// structure): the PID baseline's estimate of a time-varying mass, m_hat = T_h / g.
 template <class T>
 class HoverThrustEstimator {
  public:
@@ -98,14 +103,18 @@ class HoverThrustEstimator {
     reset();
     return true;
   }
+  /// The parameters in use, with their 0 fields resolved for the vehicle.
   const HoverThrustParams<T>& params() const noexcept { return p_; }
 
+  /// T_h back to hover_thrust0 and its variance to std0^2.
   void reset() noexcept {
     hover_thrust_ = p_.hover_thrust0;
     P_ = p_.std0 * p_.std0;
   }
 
+  /// The current estimate T_h [N].
   T hover_thrust() const noexcept { return hover_thrust_; }
+  /// The standard deviation sqrt(P) of the estimate [N].
   T stddev() const noexcept { return std::sqrt(P_); }
 
   /// Predict over dt, then fuse a_z measured for the vertical thrust t_z. Returns

@@ -31,7 +31,7 @@ namespace quavctl {
 /// 2 ms loop delay; tests/python/test_linear.py checks them.
 template <class T>
 struct PidAttitudeParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
   Vec3 kp_att{T(8.86391), T(8.86391), T(4.44118)};     ///< attitude P [1/s]
   Vec3 rate_max{T(10), T(10), T(5)};                    ///< |w_sp| [rad/s]
   Vec3 kp_rate{T(39.2232), T(39.2232), T(19.6116)};    ///< rate P [1/s]
@@ -50,6 +50,7 @@ struct PidAttitudeParams {
     r.nonnegative_each(prefix, "kff_rate", kff_rate);
     r.positive_each(prefix, "rate_int_max", rate_int_max);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "attitude") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -57,22 +58,27 @@ struct PidAttitudeParams {
   }
 };
 
+/// One evaluation of the attitude half of the PID baseline (no state changed).
 template <class T>
 struct PidAttitudeOutput {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
   Vec3 att_err = Vec3::Zero();   ///< e [rad]
   Vec3 rate_sp = Vec3::Zero();   ///< w_sp [rad/s]
   Vec3 rate_err = Vec3::Zero();  ///< e_w [rad/s]
   Vec3 rate_int = Vec3::Zero();  ///< i_w used [rad/s^2]
   Vec3 torque = Vec3::Zero();    ///< U2, U3, U4 before the limits [N m]
-  std::uint32_t flags = 0;
+  std::uint32_t flags = 0;  ///< kRateLimit and the fault flags (quavctl::flag)
 };
 
+/// The attitude half of the PID baseline: P on the Euler-angle error to a rate setpoint,
+/// then a rate PID with feed-forward to the torques U2..U4 (header comment).
 template <class T>
 class PidAttitude {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
 
+  /// Set the gains and the inertia J [kg m^2] the torques are scaled by; invalid input keeps
+  /// the old ones and returns the issues.
   ValidationReport set_params(const PidAttitudeParams<T>& p, const Vec3& inertia) noexcept {
     ValidationReport r;
     set_params_into(r, p, inertia);
@@ -89,8 +95,11 @@ class PidAttitude {
     reset();
     return true;
   }
+  /// The gains in use.
   const PidAttitudeParams<T>& params() const noexcept { return p_; }
+  /// Rate integrators i_w to zero.
   void reset() noexcept { i_w_.setZero(); }
+  /// The rate integrators i_w [rad/s^2].
   const Vec3& integrator() const noexcept { return i_w_; }
 
   /// The laws for attitude `att`, rates `rate`, measured rate derivative `rate_dot`,

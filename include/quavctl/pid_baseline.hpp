@@ -34,12 +34,14 @@
 
 namespace quavctl {
 
+/// Everything the PID baseline is configured with: the nominal model, the position and
+/// attitude gains, the hover-thrust estimator, the derivative filters, limits and mixer.
 template <class T>
 struct PidParams {
   VehicleParams<T> model{};          ///< the vehicle the controller assumes (gravity, inertia, arm)
-  PidPositionParams<T> position{};
-  PidAttitudeParams<T> attitude{};
-  HoverThrustParams<T> hte{};
+  PidPositionParams<T> position{};  ///< position half (pid_position.hpp)
+  PidAttitudeParams<T> attitude{};  ///< attitude half (pid_attitude.hpp)
+  HoverThrustParams<T> hte{};  ///< hover-thrust estimator (hover_thrust_estimator.hpp)
   bool hte_enabled = true;           ///< false: T_h stays hte.hover_thrust0
   T accel_lpf_hz = T(20);            ///< cut-off of the measured acceleration (and thrust) filter [Hz]
   T dterm_lpf_hz = T(30);            ///< cut-off of the rate derivative filter [Hz]
@@ -61,6 +63,7 @@ struct PidParams {
     mixer.validate_into(r, ValidationReport::join(b, prefix, "mixer"));
     r.positive(prefix, "dt_max", dt_max);
   }
+  /// The violated constraints as a report of their own (names as validate_into()).
   ValidationReport validate() const noexcept {
     ValidationReport r;
     validate_into(r);
@@ -68,10 +71,11 @@ struct PidParams {
   }
 };
 
+/// One step of the PID baseline: the command U1..U4 and every stage's diagnostics.
 template <class T>
 struct PidOutput {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< 3-vector in the scalar T
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1..U4 vector
   Vec4 u = Vec4::Zero();              ///< U1 [N], U2, U3, U4 [N m] sent
   Vec4 u_unlimited = Vec4::Zero();    ///< before the actuator limits and the mixer
   RotorVector<T> motor_thrust = RotorVector<T>::Zero(4);  ///< per-motor thrusts [N] (size N) when the mixer is enabled
@@ -83,20 +87,24 @@ struct PidOutput {
   Vec3 accel = Vec3::Zero();          ///< filtered measured acceleration [m/s^2]
   Vec3 rate_dot = Vec3::Zero();       ///< filtered rate derivative [rad/s^2]
   std::uint32_t flags = 0;            ///< OR of every stage's flags (quavctl::flag)
+  /// True when the step was rejected and the safe output returned (flag::kFaultMask).
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
 
+/// The PID baseline (beyond the paper): PX4's cascaded P/PID structure on the plant of eq. (4),
+/// with a hover-thrust estimator for the mass, and the cascade's limits and mixer.
 template <class T>
 class PidController {
  public:
-  using State = StateVector<T>;
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< 3-vector in the scalar T
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1..U4 vector
 
   /// The default parameters: every member starts as set_params(PidParams<T>{}) leaves it
   /// (tests/cpp/test_pid_baseline.cpp), with no report or parameter copy on the stack.
   PidController() noexcept = default;
 
+  /// Validate and apply the parameters; invalid input keeps the old ones and returns the issues.
   ValidationReport set_params(const PidParams<T>& p) noexcept {
     ValidationReport r;
     set_params_into(r, p);
@@ -110,6 +118,7 @@ class PidController {
     apply(p, r);
     return true;
   }
+  /// The parameters in use.
   const PidParams<T>& params() const noexcept { return p_; }
 
   /// Integrators to zero, T_h to hover_thrust0; the derivative filters restart.
@@ -123,10 +132,14 @@ class PidController {
     tz_f_ = tz_prev_ = T(0);
   }
 
+  /// The hover-thrust estimate T_h [N].
   T hover_thrust() const noexcept { return hte_.hover_thrust(); }
   /// The mass the hover-thrust estimate implies, T_h / g [kg].
   T m_hat() const noexcept { return hte_.hover_thrust() / p_.model.gravity; }
 
+  /// One control step of dt [s] for the measured state x and the reference ref: the command
+  /// and diagnostics, with the integrators, filters and T_h advanced. A faulty input returns the
+  /// safe output (U1 = T_h, zero torques) and changes no state.
   PidOutput<T> step(const State& x, const Reference<T>& ref, T dt) noexcept {
     PidOutput<T> out;
     out.flags = input_faults(x, ref, dt);

@@ -36,7 +36,7 @@ namespace quavctl {
 /// position 0.625 rad/s, PI zero 5x below crossover; tests/python/test_linear.py checks them.
 template <class T>
 struct PidPositionParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
   Vec3 kp_pos{T(0.550447), T(0.550447), T(0.555745)};  ///< position P [1/s]
   Vec3 kp_vel{T(2.53985), T(2.53985), T(2.45145)};     ///< velocity P [1/s]
   Vec3 ki_vel{T(1.26993), T(1.26993), T(1.22573)};     ///< velocity I [1/s^2]
@@ -57,6 +57,7 @@ struct PidPositionParams {
     r.positive(prefix, "vel_max_up", vel_max_up);
     r.positive(prefix, "vel_max_down", vel_max_down);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "position") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
@@ -67,22 +68,28 @@ struct PidPositionParams {
 /// One evaluation of the position law (no state changed).
 template <class T>
 struct PidPositionOutput {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
   Vec3 vel_sp = Vec3::Zero();   ///< velocity setpoint [m/s]
   Vec3 vel_err = Vec3::Zero();  ///< v_sp - v [m/s]
   Vec3 acc_sp = Vec3::Zero();   ///< acceleration setpoint [m/s^2]
   Vec3 thrust = Vec3::Zero();   ///< thrust vector F after the tilt and thrust limits [N], world frame
   Vec3 vel_int = Vec3::Zero();  ///< integrator i_v used [m/s^2]
   Vec3 int_err = Vec3::Zero();  ///< what integrate() will accumulate (after anti-windup) [m/s]
+  /// Commanded roll phi_d, pitch theta_d [rad] and collective thrust U1 = |F| [N].
+  ///@{
   T phi_d = T(0), theta_d = T(0), u1 = T(0);
-  std::uint32_t flags = 0;
+  ///@}
+  std::uint32_t flags = 0;  ///< kVelLimit, kTiltLimit, kSatU1 (quavctl::flag)
 };
 
+/// The position half of the PID baseline: PX4's PositionControl structure (position P to a
+/// velocity setpoint, velocity PID to a thrust vector, then the attitude command).
 template <class T>
 class PidPosition {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
 
+  /// Validate and apply the gains; invalid input keeps the old ones and returns the issues.
   ValidationReport set_params(const PidPositionParams<T>& p) noexcept {
     ValidationReport r;
     set_params_into(r, p);
@@ -97,8 +104,11 @@ class PidPosition {
     reset();
     return true;
   }
+  /// The gains in use.
   const PidPositionParams<T>& params() const noexcept { return p_; }
+  /// Velocity integrator i_v to zero.
   void reset() noexcept { i_v_.setZero(); }
+  /// The velocity integrator i_v [m/s^2].
   const Vec3& integrator() const noexcept { return i_v_; }
 
   /// The law for position p, velocity v, measured acceleration a_meas, reference
