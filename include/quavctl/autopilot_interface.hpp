@@ -82,7 +82,7 @@ namespace quavctl {
 /// The controller's 12-state (state.hpp layout) and the flags of the conversion.
 template <class T>
 struct ControllerState {
-  StateVector<T> x = StateVector<T>::Zero();
+  StateVector<T> x = StateVector<T>::Zero();  ///< the 12 states of state.hpp: ENU position, velocity, ZYX Euler angles and rates
   std::uint32_t flags = 0;  ///< kEulerSingular, kNonFiniteState (x then holds NaN: a controller rejects it)
 };
 
@@ -182,7 +182,7 @@ inline bool is_nan_bits(double x) noexcept {
 /// PX4's trajectory_setpoint (NED; NaN = not controlled, per component).
 template <class T>
 struct TrajectorySetpoint {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< NED vector [m], [m/s], [m/s^2]
   Vec3 position = Vec3::Zero();      ///< [m], NED
   Vec3 velocity = Vec3::Zero();      ///< [m/s], NED (feed-forward)
   Vec3 acceleration = Vec3::Zero();  ///< [m/s^2], NED (feed-forward)
@@ -194,8 +194,8 @@ struct TrajectorySetpoint {
 /// i (NED x, y, z), 8 << i for velocity, 64 << i for acceleration, 512 yaw, 1024 yawspeed.
 template <class T>
 struct SetpointReference {
-  Reference<T> ref{};
-  std::uint32_t not_controlled = 0;
+  Reference<T> ref{};  ///< the controller's reference (NaN fields replaced; see reference_from_setpoint())
+  std::uint32_t not_controlled = 0;  ///< bits of the fields that were NaN (layout above)
 };
 
 /// PX4's trajectory_setpoint with its NaN semantics -> the controller's reference, given the
@@ -314,7 +314,7 @@ BodyWrench<T> body_wrench_frd(const Eigen::Matrix<T, 4, 1>& u, const Eigen::Matr
 /// The vehicle's limits that PX4's normalised setpoints are relative to.
 template <class T>
 struct SetpointLimits {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis torque vector (roll, pitch, yaw)
   T thrust_max = T(39.2);              ///< collective thrust at setpoint 1 [N] (default: 2 x weight of 2 kg)
   Vec3 torque_max{T(1), T(1), T(0.3)}; ///< |moment| at setpoint +-1 about FRD x, y, z [N m]
   // (the defaults are the paper vehicle's actuator limits; setpoint_limits_from_effectiveness()
@@ -325,6 +325,7 @@ struct SetpointLimits {
     r.positive(prefix, "thrust_max", thrust_max);
     r.positive_each(prefix, "torque_max", torque_max);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "setpoint_limits") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);

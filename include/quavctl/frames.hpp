@@ -123,6 +123,7 @@ struct EulerGuard {
   void validate_into(ValidationReport& r, const char* prefix = "euler_guard") const noexcept {
     r.open_interval(prefix, "theta_max", theta_max, T(0), pi_v<T>() / 2, "(0, pi/2)");
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "euler_guard") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);

@@ -20,14 +20,16 @@
 
 namespace quavctl {
 
+/// The quadrotor model of eq. (4) and a fixed-step RK4 integrator of it.
 template <class T>
 class Plant {
  public:
-  using State = StateVector<T>;
-  using Input = Eigen::Matrix<T, 4, 1>;
-  using Disturbance = Eigen::Matrix<T, 6, 1>;
+  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Input = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
+  using Disturbance = Eigen::Matrix<T, 6, 1>;  ///< Delta_x, _y, _z [m/s^2], Delta_phi, _theta, _psi [rad/s^2] of eq. (4)
 
   Plant() = default;
+  /// A model with the vehicle parameters vp (not validated: see set_params()).
   explicit Plant(const VehicleParams<T>& vp) noexcept : vp_(vp) {}
 
   /// Set the vehicle; returns the validation report and keeps the old vehicle if invalid.
@@ -36,6 +38,7 @@ class Plant {
     if (r.ok()) vp_ = vp;
     return r;
   }
+  /// The vehicle parameters in use.
   const VehicleParams<T>& params() const noexcept { return vp_; }
 
   /// dx/dt of eq. (4) for mass m and disturbance vector d.

@@ -25,6 +25,8 @@ inline constexpr bool kPrintedFormsCompiled = false;
 /// A printed-form switch as the laws read it: the constant false in a flight build.
 constexpr bool printed(bool on) noexcept { return kPrintedFormsCompiled && on; }
 
+/// Switches that select the paper's printed forms instead of the consistent ones, one per
+/// departure (docs/paper-errata.md); all false by default.
 struct PrintedForms {
   bool td_eps_cubed = false;        ///< eq. (5): 4 sig^(3/5)(eps^3 x3) instead of eps^2
   bool ntsm_e_power = false;        ///< eq. (9): lambda |e|^alpha sign(e_dot) instead of lambda sig^alpha(e_dot)
@@ -37,6 +39,7 @@ struct PrintedForms {
   bool asmc_k_for_r = false;        ///< eqs. (38)-(40), (48): drag k_x,k_y,k_z where the gains r_x,r_y,r_z belong
   bool eq3_measured_theta = false;  ///< eq. (3): cos(theta) (measured) in phi_d instead of cos(theta_d)
 
+  /// Every switch set: the paper's laws exactly as printed.
   static constexpr PrintedForms all_as_printed() noexcept {
     PrintedForms p;
     p.td_eps_cubed = p.ntsm_e_power = p.sigma0_stray_omega = p.eq18_drag_plus = true;
@@ -44,6 +47,7 @@ struct PrintedForms {
     p.asmc_k_for_r = p.eq3_measured_theta = true;
     return p;
   }
+  /// True when any printed form is selected.
   bool any() const noexcept {
     return td_eps_cubed || ntsm_e_power || sigma0_stray_omega || eq18_drag_plus || eq19_plus_sign ||
            eq19_no_inertia || eq38_abs_s || eq38_xy_swap || asmc_k_for_r || eq3_measured_theta;
@@ -65,6 +69,7 @@ struct PrintedForms {
     if (asmc_k_for_r) r.add(prefix, "asmc_k_for_r", range, 1.0);
     if (eq3_measured_theta) r.add(prefix, "eq3_measured_theta", range, 1.0);
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "printed") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);

@@ -12,9 +12,19 @@ namespace quavctl {
 
 /// Index layout of the 12-element state vector.
 namespace idx {
+/// Indices of the position x, y, z [m] and the velocity vx, vy, vz [m/s] (ENU).
+///@{
 constexpr int x = 0, y = 1, z = 2, vx = 3, vy = 4, vz = 5;
+///@}
+/// Indices of the ZYX Euler angles phi, theta, psi [rad] and of their rates p, q, r [rad/s]
+/// (Euler rates phi_dot, theta_dot, psi_dot, not gyro rates).
+///@{
 constexpr int phi = 6, theta = 7, psi = 8, p = 9, q = 10, r = 11;
+///@}
+/// First index of each 3-element block: position, velocity, attitude, rates.
+///@{
 constexpr int pos = 0, vel = 3, att = 6, rate = 9;
+///@}
 }  // namespace idx
 
 /// The 12-element state vector (layout: quavctl::idx).

@@ -18,21 +18,27 @@
 
 namespace quavctl {
 
+/// One violated constraint: which field, the range it must lie in, and its value.
 struct ParamIssue {
-  static constexpr std::size_t kNameLen = 40;
+  static constexpr std::size_t kNameLen = 40;  ///< size of the field-name buffer, terminator included (longer names are cut)
   char field[kNameLen] = {0};   ///< dotted field path, e.g. "arsmc.phi.alpha"
   const char* range = "";       ///< allowed range, e.g. "(1, 2)"
   double value = 0.0;           ///< offending value (NaN shown as nan)
 };
 
+/// Fixed-capacity report of the violated parameter constraints (no heap, no exceptions):
+/// what every validate() and set_params() returns.
 class ValidationReport {
  public:
   static constexpr std::size_t kCapacity = 10;  ///< stored issues; more are counted (dropped())
 
+  /// True when no constraint was violated (none stored and none dropped).
   bool ok() const noexcept { return count_ == 0 && dropped_ == 0; }
+  /// The number of stored issues (at most kCapacity).
   std::size_t size() const noexcept { return count_; }
   /// Issues beyond kCapacity are counted but not stored.
   std::size_t dropped() const noexcept { return dropped_; }
+  /// Stored issue i, for i < size().
   const ParamIssue& operator[](std::size_t i) const noexcept { return issues_[i]; }
 
   /// Record a violated constraint. `prefix` and `name` are joined with '.'.
@@ -104,12 +110,14 @@ class ValidationReport {
   }
 
   // ---- checks: each records an issue and returns false when violated ----
+  /// Record an issue unless v is finite and > 0; true when it holds.
   template <class T>
   bool positive(const char* prefix, const char* name, T v) noexcept {
     if (is_finite(v) && v > T(0)) return true;
     add(prefix, name, "(0, inf)", double(v));
     return false;
   }
+  /// Record an issue unless v is finite and >= 0; true when it holds.
   template <class T>
   bool nonnegative(const char* prefix, const char* name, T v) noexcept {
     if (is_finite(v) && v >= T(0)) return true;
@@ -134,6 +142,7 @@ class ValidationReport {
       }
     return ok;
   }
+  /// Element-wise nonnegative(); names are "<name>[i]".
   template <class V>
   bool nonnegative_each(const char* prefix, const char* name, const V& v) noexcept {
     bool ok = true;
@@ -144,6 +153,7 @@ class ValidationReport {
       }
     return ok;
   }
+  /// Record an issue for each element that is not finite; names are "<name>[i]".
   template <class V>
   bool finite_each(const char* prefix, const char* name, const V& v) noexcept {
     bool ok = true;
@@ -154,6 +164,7 @@ class ValidationReport {
       }
     return ok;
   }
+  /// Record an issue unless v is finite; true when it is.
   template <class T>
   bool finite_value(const char* prefix, const char* name, T v) noexcept {
     if (is_finite(v)) return true;

@@ -15,9 +15,11 @@
 
 namespace quavctl {
 
+/// The vehicle of Table 1: mass, inertia, arm, drag, gravity and the sign of the rotational
+/// drag of eq. (4); the nominal model every controller takes.
 template <class T>
 struct VehicleParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector
 
   T mass = T(2);                 ///< m [kg] (Table 1); the plant takes m(t) as an input
   Vec3 inertia{T(4e-3), T(4e-3), T(8e-3)};   ///< J_x, J_y, J_z [kg m^2]
@@ -41,6 +43,7 @@ struct VehicleParams {
     if (!(rot_drag_sign == T(1) || rot_drag_sign == T(-1)))
       r.add(prefix, "rot_drag_sign", "{-1, +1}", double(rot_drag_sign));
   }
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "vehicle") const noexcept {
     ValidationReport r;
     validate_into(r, prefix);
