@@ -83,14 +83,16 @@ enum class AxisRunStatus : int {
   kFault = 2,      ///< the controller rejected step fault_step (fault_flags): rows [0, fault_step) recorded
 };
 
+/// What a single-axis run did: how it ended, how many rows it recorded, the flags it saw.
 template <class T>
 struct AxisRunResult {
-  AxisRunStatus status = AxisRunStatus::kOk;
+  AxisRunStatus status = AxisRunStatus::kOk;  ///< how the run ended (kFault: see fault_step, fault_flags)
   long rows = 0;                    ///< rows recorded
   long fault_step = -1;             ///< the rejected step (kFault), else -1
   std::uint32_t fault_flags = 0;    ///< that step's flags (kFault)
   std::uint32_t flags_seen = 0;     ///< OR of the flags of every recorded step
   T other_axes_max_abs_e = T(0);    ///< max |e| over the recorded steps of the two axes at zero reference
+  /// True when the run completed every step (status kOk).
   bool ok() const noexcept { return status == AxisRunStatus::kOk; }
 };
 

@@ -15,12 +15,14 @@
 namespace quavctl {
 namespace sim {
 
+/// The disturbances Delta_j of eq. (4), one SineSeries per channel times a common scale.
 template <class T>
 struct Disturbance {
-  using Vec6 = Eigen::Matrix<T, 6, 1>;
+  using Vec6 = Eigen::Matrix<T, 6, 1>;  ///< Delta_x, _y, _z [m/s^2], Delta_phi, _theta, _psi [rad/s^2]
   SineSeries<T> channel[6] = {};  ///< x, y, z, phi, theta, psi
-  T scale = T(1);
+  T scale = T(1);  ///< factor on every channel (0 turns the disturbance off)
 
+  /// The six disturbances at time t [s]: scale times each channel's series.
   Vec6 operator()(T t) const noexcept {
     Vec6 d;
     for (int j = 0; j < 6; ++j) d[j] = scale * channel[j].value(t);
@@ -57,8 +59,10 @@ struct Disturbance {
     return d;
   }
 
+  /// No disturbance: every channel empty (zero).
   static Disturbance none() noexcept { return Disturbance{}; }
 
+  /// The violated constraints of every channel and of scale (names "<prefix>.<channel>.<field>", "<prefix>.scale").
   ValidationReport validate(const char* prefix = "disturbance") const noexcept {
     static const char* names[6] = {"x", "y", "z", "phi", "theta", "psi"};
     ValidationReport r;

@@ -39,6 +39,7 @@
 namespace quavctl {
 namespace sim {
 
+/// The windows and thresholds of the flight metrics (header comment).
 template <class T>
 struct SummaryParams {
   T settle_s = T(5);            ///< [s] start of the "after settle" rows
@@ -47,6 +48,7 @@ struct SummaryParams {
   T torque_skip_s = T(0.05);    ///< [s] torque peaks and chatter count from here
   Eigen::Matrix<T, 3, 1> chatter_deadband{T(1e-4), T(1e-4), T(0.3e-4)};  ///< [N m] per U2, U3, U4
 
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "summary") const noexcept {
     ValidationReport r;
     if (!(std::isfinite(settle_s) && settle_s >= T(0))) r.add(prefix, "settle_s", "[0, inf)", double(settle_s));
@@ -63,51 +65,55 @@ struct SummaryParams {
   }
 };
 
+/// The metrics of one flight, reduced row by row (header comment: each quantity is the
+/// Python harness's on the same rows). Position errors in [m], masses in [kg], torques in [N m].
 template <class T>
 struct FlightSummary {
   static constexpr int kMaxSteps = 32;  ///< payload steps kept; more are counted in steps_dropped and
                                         ///< then miss from the quiet-row windows (the caller reports it)
-  static constexpr T nan = std::numeric_limits<T>::quiet_NaN();
+  static constexpr T nan = std::numeric_limits<T>::quiet_NaN();  ///< quiet NaN: a mean or time that no row defined
   static constexpr T none = -std::numeric_limits<T>::infinity();  ///< a maximum over no row
 
   // whole flight
-  long rows = 0;
-  T t_end = nan;
+  long rows = 0;  ///< rows reduced
+  T t_end = nan;  ///< t of the last row [s]
   T final_err_norm = nan;            ///< ||e_p|| at the last row
-  T max_abs_pos_err[3] = {none, none, none};
+  T max_abs_pos_err[3] = {none, none, none};  ///< max |e_p| per axis x, y, z [m]
   T max_abs_mass_err = none;          ///< |m_hat - m|
   bool nonfinite_u = false;          ///< a recorded U1..U4 is not finite
-  T peak_abs_u[4] = {none, none, none, none};
-  T max_u1 = none;
+  T peak_abs_u[4] = {none, none, none, none};  ///< max |U1| [N], |U2..U4| [N m]
+  T max_u1 = none;  ///< largest U1 [N]
   T m0 = nan;                        ///< m at the first row
   // after settle
-  long rows_after_settle = 0;
-  T max_err_norm_after_settle = none;
-  T max_abs_pos_err_after_settle[3] = {none, none, none};
-  T rms_pos_err_after_settle[3] = {nan, nan, nan};
+  long rows_after_settle = 0;  ///< rows with t >= settle_s
+  T max_err_norm_after_settle = none;  ///< max ||e_p|| over those rows [m]
+  T max_abs_pos_err_after_settle[3] = {none, none, none};  ///< max |e_p| per axis over those rows [m]
+  T rms_pos_err_after_settle[3] = {nan, nan, nan};  ///< RMS e_p per axis over those rows [m]
   T max_abs_att_err_after_settle[3] = {none, none, none};  ///< [rad], wrapped
-  T max_abs_mass_err_after_settle = none;
+  T max_abs_mass_err_after_settle = none;  ///< max |m_hat - m| over those rows [kg]
   // quiet rows (after settle, outside every payload-step window)
-  long rows_quiet = 0;
-  T max_abs_pos_err_quiet[3] = {none, none, none};
+  long rows_quiet = 0;  ///< number of quiet rows: after settle and outside every payload-step window
+  T max_abs_pos_err_quiet[3] = {none, none, none};  ///< max |e_p| per axis over the quiet rows [m]
   T max_abs_att_err_quiet[3] = {none, none, none};     ///< [rad], wrapped
-  T max_abs_mass_err_quiet = none;
+  T max_abs_mass_err_quiet = none;  ///< max |m_hat - m| over the quiet rows [kg]
   T max_abs_m_dist_z_quiet = none;    ///< max |m dist_z| (the mass-estimate floor times g)
   // payload steps
-  int n_steps = 0;
-  int steps_dropped = 0;
-  T step_t[kMaxSteps] = {};
+  int n_steps = 0;  ///< payload steps stored (at most kMaxSteps)
+  int steps_dropped = 0;  ///< payload steps beyond kMaxSteps, counted only
+  T step_t[kMaxSteps] = {};  ///< time of each stored payload step [s]
   T step_dm[kMaxSteps] = {};         ///< |dm| [kg]
   T step_max_abs_ez[kMaxSteps] = {}; ///< max |e_z| over the step's window
   // yaw
   bool yaw_const_ref = false;        ///< psi_d exactly constant over the flight
   T yaw_step = nan;                  ///< psi_d - psi(0)
+  ///@{
   T yaw_t10 = nan, yaw_t90 = nan;    ///< first rows at or past 10 % / 90 % (NaN: never)
+  ///@}
   T yaw_overshoot = none;             ///< max sign(step) (psi - psi_d) [rad]
   // torques after torque_skip_s
-  long rows_torque = 0;
-  T peak_abs_torque_late[3] = {none, none, none};
-  long chatter_reversals[3] = {0, 0, 0};
+  long rows_torque = 0;  ///< rows with t >= torque_skip_s
+  T peak_abs_torque_late[3] = {none, none, none};  ///< max |U2|, |U3|, |U4| over those rows [N m]
+  long chatter_reversals[3] = {0, 0, 0};  ///< sign reversals of the U2..U4 increments beyond chatter_deadband
   T torque_span_s = T(0);            ///< t of the last minus the first late row
 };
 
@@ -115,8 +121,10 @@ struct FlightSummary {
 template <class T>
 class SummaryReducer {
  public:
+  /// A reducer with the metric windows p, for the columns of column_names().
   explicit SummaryReducer(const SummaryParams<T>& p = SummaryParams<T>()) : p_(p) { find_columns(); }
 
+  /// Start a new flight: the summary back to no rows.
   void reset() noexcept {
     s_ = FlightSummary<T>();
     first_ = true;
@@ -128,8 +136,10 @@ class SummaryReducer {
     }
   }
 
+  /// The metrics of the rows reduced since reset().
   const FlightSummary<T>& summary() const noexcept { return s_; }
 
+  /// Reduce one recorded row (column_names() layout) into the summary.
   void operator()(const T* row) noexcept {
     FlightSummary<T>& s = s_;
     const T t = row[c_t_];

@@ -13,16 +13,20 @@
 namespace quavctl {
 namespace sim {
 
+/// The vehicle mass m(t) of Section IV [kg]: piecewise linear through breakpoints (t_k, m_k)
+/// sorted by time, constant outside them; two breakpoints at one time make a step.
 template <class T>
 struct MassProfile {
-  static constexpr int kMaxPoints = 32;
-  T t[kMaxPoints] = {};
-  T m[kMaxPoints] = {};
-  int n = 0;
+  static constexpr int kMaxPoints = 32;  ///< breakpoint capacity
+  T t[kMaxPoints] = {};  ///< breakpoint times t_k [s], non-decreasing
+  T m[kMaxPoints] = {};  ///< breakpoint masses m_k [kg]
+  int n = 0;  ///< breakpoints in use
 
   MassProfile() { add(T(0), T(2)); }
 
+  /// Remove every breakpoint (m(t) is then 0).
   void clear() noexcept { n = 0; }
+  /// Append the breakpoint (tk [s], mk [kg]); false when the profile is full.
   bool add(T tk, T mk) noexcept {
     if (n >= kMaxPoints) return false;
     t[n] = tk;
@@ -31,6 +35,7 @@ struct MassProfile {
     return true;
   }
 
+  /// A profile through the N breakpoints {t_k [s], m_k [kg]}.
   template <int N>
   static MassProfile from(const T (&pts)[N][2]) noexcept {
     MassProfile p;
@@ -39,6 +44,7 @@ struct MassProfile {
     return p;
   }
 
+  /// The mass at `time` [s] [kg].
   T operator()(T time) const noexcept {
     if (n == 0) return T(0);
     if (time < t[0]) return m[0];
@@ -61,8 +67,10 @@ struct MassProfile {
   }
   /// Case 3 as the text reads it: a linear decrease from 2 kg at 5 s to 1 kg at 20 s.
   static MassProfile case3_text() noexcept { return from({{T(0), T(2)}, {T(5), T(2)}, {T(20), T(1)}}); }
+  /// The constant mass `mass` [kg].
   static MassProfile constant(T mass) noexcept { return from({{T(0), mass}}); }
 
+  /// The violated constraints as a report of their own (names "<prefix>.points", "<prefix>.t[k]", "<prefix>.m[k]").
   ValidationReport validate(const char* prefix = "mass") const noexcept {
     ValidationReport r;
     if (n < 1 || n > kMaxPoints) r.add(prefix, "points", "1 to 32 breakpoints", double(n));

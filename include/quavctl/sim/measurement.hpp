@@ -29,14 +29,16 @@
 namespace quavctl {
 namespace sim {
 
+/// The sensor model: offset of the sensor point, noise per group, delay, and the offset
+/// the autopilot corrects for (header comment). All zero: the true state.
 template <class T>
 struct MeasurementParams {
-  static constexpr int kMaxDelay = 64;
+  static constexpr int kMaxDelay = 64;  ///< longest delay, in controller periods
   T pos_std = T(0);    ///< [m]
   T vel_std = T(0);    ///< [m/s]
   T att_std = T(0);    ///< [rad]
   T rate_std = T(0);   ///< [rad/s]
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;  ///< seed of the noise generator (NormalRng)
   int delay = 0;       ///< controller periods, [0, kMaxDelay]
   T delay_s = T(0);    ///< [s], instead of `delay` (at most kMaxDelay controller periods)
   Eigen::Matrix<T, 3, 1> sensor_offset = Eigen::Matrix<T, 3, 1>::Zero();      ///< sensor point from the CoM, body FLU [m]
@@ -45,6 +47,7 @@ struct MeasurementParams {
   /// The delay in controller periods of length dt_c (fractional with delay_s).
   T delay_periods(T dt_c) const noexcept { return delay_s > T(0) ? delay_s / dt_c : T(delay); }
 
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "measurement") const noexcept {
     ValidationReport r;
     r.nonnegative(prefix, "delay_s", delay_s);
@@ -63,7 +66,9 @@ struct MeasurementParams {
 /// Portable seeded normal variates (splitmix64 + Box-Muller).
 class NormalRng {
  public:
+  /// A generator started from `seed` (the same sequence on every platform).
   explicit NormalRng(std::uint64_t seed) noexcept : s_(seed) {}
+  /// The next standard normal variate (mean 0, variance 1).
   double operator()() noexcept {
     if (has_spare_) {
       has_spare_ = false;
@@ -92,10 +97,12 @@ class NormalRng {
   bool has_spare_ = false;
 };
 
+/// What the controller sees each period: the true CoM state moved to the sensor point,
+/// noisy, delayed and corrected back to the CoM (MeasurementParams).
 template <class T>
 class Measurement {
  public:
-  using State = typename Plant<T>::State;
+  using State = typename Plant<T>::State;  ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   /// p: the sensor model; dt_c: the controller period [s], which turns delay_s into periods
   /// (clamped to [0, kMaxDelay] periods: SimConfig::validate() rejects a longer one).

@@ -69,12 +69,14 @@ constexpr std::uint32_t kClipMin = 1u << 0;         ///< a rotor speed command b
 constexpr std::uint32_t kClipMax = 1u << 1;         ///< a rotor speed command above w_max was lowered to it
 constexpr std::uint32_t kNonFiniteInput = 1u << 2;  ///< U had NaN/inf: the previous command was held
 constexpr std::uint32_t kBadDt = 1u << 3;           ///< dt <= 0 or not finite: the step was not taken
-constexpr std::uint32_t kClipMask = kClipMin | kClipMax;
+constexpr std::uint32_t kClipMask = kClipMin | kClipMax;  ///< either rotor speed clip
 }  // namespace rotor_flag
 
+/// The rigid body's actuator and inertia beyond VehicleParams: rotor coefficients, speed
+/// limits and lag of the default X (or a RotorLayout), the drag switch and the full inertia tensor.
 template <class T>
 struct RigidBodyParams {
-  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;  ///< 3x3 matrix (the inertia tensor)
   T k_f = T(1e-5);                         ///< rotor thrust coefficient [N/(rad/s)^2] (the default X)
   T k_m = T(1.6e-7);                       ///< rotor drag-torque coefficient [N m/(rad/s)^2] (the default X)
   T motor_tau = T(0.02);                   ///< rotor-speed time constant [s]; 0 = instant rotors (the default X)
@@ -84,8 +86,10 @@ struct RigidBodyParams {
   RotorLayout<T> layout{};                 ///< count 0: the paper's X with the fields above; else these rotors
   Mat3 inertia = Mat3::Zero();             ///< body-frame tensor [kg m^2]; zero: diag(VehicleParams::inertia)
 
+  /// The thrust of one default-X rotor at w_max, k_f w_max^2 [N].
   T max_rotor_thrust() const noexcept { return k_f * w_max * w_max; }
 
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "rigid_body") const noexcept {
     ValidationReport r;
     r.positive(prefix, "k_f", k_f);
@@ -112,18 +116,23 @@ struct RigidBodyParams {
   }
 };
 
+/// A rigid-body multirotor with N rotors (4 to 8) and first-order rotor-speed lag: quaternion
+/// attitude, body rates, the plant that replaces eq. (4) when the actuator matters (header comment).
 template <class T>
 class RigidBody {
  public:
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Vec4 = Eigen::Matrix<T, 4, 1>;
-  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< 3-vector (world or body frame, as named)
+  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m], or (F, tau_x, tau_y, tau_z)
+  using Mat3 = Eigen::Matrix<T, 3, 3>;  ///< 3x3 matrix (rotation, inertia)
   using Rotors = RotorVector<T>;          ///< per-rotor speeds [rad/s] (size N)
   using Body = Eigen::Matrix<T, 13, 1>;  ///< p (0-2), v (3-5), q = (w, x, y, z) (6-9), omega (10-12)
-  using State = typename Plant<T>::State;
-  using Input = typename Plant<T>::Input;
-  using Disturbance = typename Plant<T>::Disturbance;
+  using State = typename Plant<T>::State;  ///< the 12-element Euler state of eq. (4) the controllers see
+  using Input = typename Plant<T>::Input;  ///< the controller's U1 [N], U2..U4 [N m]
+  using Disturbance = typename Plant<T>::Disturbance;  ///< Delta of eq. (4): x, y, z [m/s^2], phi, theta, psi [rad/s^2]
+  /// Offsets into Body: position p, velocity v, quaternion q = (w, x, y, z), body rates omega.
+  ///@{
   static constexpr int kP = 0, kV = 3, kQ = 6, kW = 10;
+  ///@}
 
   RigidBody() noexcept {
     set_params(VehicleParams<T>{}, RigidBodyParams<T>{});
@@ -172,7 +181,9 @@ class RigidBody {
     rp_ = rp;
     return r;
   }
+  /// The true vehicle (mass, inertia diagonal, arm, drag, gravity).
   const VehicleParams<T>& vehicle() const noexcept { return vp_; }
+  /// The rotor, inertia and drag parameters in use.
   const RigidBodyParams<T>& params() const noexcept { return rp_; }
   /// The rotors flown (the paper's X built from the parameters when layout.count is 0).
   const RotorLayout<T>& layout() const noexcept { return layout_; }
@@ -180,6 +191,7 @@ class RigidBody {
   const ControlAllocator<T>& allocator() const noexcept { return alloc_; }
   /// The body-frame inertia tensor in use [kg m^2].
   const Mat3& inertia() const noexcept { return J_; }
+  /// The number N of rotors flown.
   int rotor_count() const noexcept { return n_; }
 
   /// Rotor speed that carries `mass` in hover, sqrt(m g / (4 k_f)), within the limits
@@ -353,7 +365,9 @@ class RigidBody {
     return Vec3(fd - pd * st, td * cf + pd * sf * ct, -td * sf + pd * cf * ct);
   }
 
+  /// The 13-element rigid-body state (layout of Body).
   const Body& body() const noexcept { return b_; }
+  /// The body rates omega = (p, q, r) [rad/s], body frame.
   Vec3 body_rates() const noexcept { return b_.template segment<3>(kW); }
   /// Rotation body -> world.
   Eigen::Matrix<T, 3, 3> rotation() const noexcept {
@@ -364,7 +378,9 @@ class RigidBody {
         T(2) * (qx * qz - qw * qy), T(2) * (qy * qz + qw * qx), T(1) - T(2) * (qx * qx + qy * qy);
     return R;
   }
+  /// The rotor speeds w_k [rad/s] now.
   const Rotors& rotor_speeds() const noexcept { return w_; }
+  /// The rotor speed commands w_c,k [rad/s] of the last step, after the clip to [w_min, w_max].
   const Rotors& rotor_command() const noexcept { return w_cmd_; }
   /// (F, tau_x, tau_y, tau_z) the rotors produce now (F: the thrust along body z).
   Vec4 rotor_inputs() const noexcept { return alloc_.to_inputs(thrusts(w_)); }

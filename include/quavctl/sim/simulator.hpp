@@ -47,12 +47,14 @@
 namespace quavctl {
 namespace sim {
 
+/// The thresholds beyond which the simulator calls a flight diverged and stops it.
 template <class T>
 struct DivergenceLimits {
   T max_pos_err = T(10);    ///< [m], any axis
   T max_tilt = T(1.5);      ///< [rad], |phi| or |theta|
   T max_rate = T(100);      ///< [rad/s], any body rate
 
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix = "limits") const noexcept {
     ValidationReport r;
     r.positive(prefix, "max_pos_err", max_pos_err);
@@ -67,29 +69,33 @@ enum class ControllerKind : int { kCascade = 0, kPid = 1 };
 /// Which model is the true plant.
 enum class PlantModel : int { kPaper = 0, kRigidBody = 1 };
 
+/// One closed-loop flight of Section IV: the true plant, the controller, the reference,
+/// mass and disturbance, the step sizes and what the controller sees.
 template <class T>
 struct SimConfig {
-  using State = typename Plant<T>::State;
+  using State = typename Plant<T>::State;  ///< the 12 states of eq. (4) (layout quavctl::idx)
   VehicleParams<T> plant{};          ///< the true vehicle (its mass is replaced by `mass`)
   CascadeParams<T> controller{};     ///< controller gains, nominal model and printed forms
   ControllerKind controller_kind = ControllerKind::kCascade;  ///< the cascade or the PID baseline
   PidParams<T> pid{};                ///< the PID baseline (used when controller_kind is kPid)
-  Trajectory<T> trajectory = Trajectory<T>::case1();
-  MassProfile<T> mass = MassProfile<T>::case1();
-  Disturbance<T> disturbance = Disturbance<T>::sines();
+  Trajectory<T> trajectory = Trajectory<T>::case1();  ///< reference p_d(t), psi_d(t) (default: case 1, eq. 50)
+  MassProfile<T> mass = MassProfile<T>::case1();  ///< true mass m(t) (default: case 1, eq. 49)
+  Disturbance<T> disturbance = Disturbance<T>::sines();  ///< Delta(t) of eq. (4) (default: the project's two sines per channel)
   T dt = T(1e-4);                    ///< plant step [s]
   int control_every = 1;             ///< controller period in plant steps (>= 1)
   T duration = T(30);                ///< [s]
   T record_interval = T(1e-3);       ///< [s], a whole multiple of dt
   bool x0_at_reference = true;       ///< start at rest at p_d(0), level, psi = 0
   State x0 = State::Zero();          ///< used when x0_at_reference is false
-  DivergenceLimits<T> limits{};
+  DivergenceLimits<T> limits{};  ///< when the run stops as diverged
   MeasurementParams<T> measurement{};  ///< noise and delay of what the controller sees (none by default)
   PlantModel plant_model = PlantModel::kPaper;  ///< eq. (4), or the rigid body with rotors
   RigidBodyParams<T> rigid_body{};   ///< rotors, motor lag and drag switch of the rigid body (body: `plant`)
 
+  /// Plant steps per recorded row, record_interval / dt rounded.
   int record_every() const noexcept { return int(std::lround(record_interval / dt)); }
 
+  /// The violated constraints of the whole configuration (names "plant.<field>", "controller.<field>", "pid.<field>", ...).
   ValidationReport validate() const noexcept {
     ValidationReport r = plant.validate("plant");
     r.merge(controller.validate(), "controller");
@@ -154,13 +160,14 @@ inline const char* const* column_names(std::size_t& n) noexcept {
   return names;
 }
 
+/// The recording and the counts of one run of Simulator.
 template <class T>
 struct SimResult {
   std::vector<T> data;              ///< row-major, rows() x cols()
-  std::size_t n_cols = 0;
-  bool diverged = false;
+  std::size_t n_cols = 0;  ///< columns per row (those of column_names())
+  bool diverged = false;  ///< the run stopped early (divergence_time, divergence_reason say when and why)
   T divergence_time = T(-1);        ///< [s], -1 when not diverged
-  const char* divergence_reason = "";
+  const char* divergence_reason = "";  ///< why it diverged ("" when it did not)
   std::size_t fault_steps = 0;      ///< controller steps that returned the safe output
   std::uint32_t flags_seen = 0;     ///< OR of every controller step's flags
   std::size_t control_steps = 0;    ///< controller steps taken
@@ -168,15 +175,18 @@ struct SimResult {
   std::size_t plant_steps = 0;      ///< plant steps taken
   std::size_t rotor_clip_steps = 0; ///< rigid body: plant steps with a rotor command clipped (0 for eq. 4)
 
+  /// The number of recorded rows.
   std::size_t rows() const noexcept { return n_cols ? data.size() / n_cols : 0; }
 };
 
+/// The closed loop of Section IV: the plant of eq. (4) (or the rigid body) under the cascade
+/// of Fig. 1 or the PID baseline, with m(t) and Delta(t), recorded every record_interval.
 template <class T>
 class Simulator {
  public:
-  using State = typename Plant<T>::State;
-  using Input = typename Plant<T>::Input;
-  using Dist = typename Plant<T>::Disturbance;
+  using State = typename Plant<T>::State;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using Input = typename Plant<T>::Input;  ///< U1 [N], U2..U4 [N m]
+  using Dist = typename Plant<T>::Disturbance;  ///< Delta of eq. (4): x, y, z [m/s^2], phi, theta, psi [rad/s^2]
 
   /// Validate the configuration; nothing runs on invalid input.
   ValidationReport configure(const SimConfig<T>& cfg) {
@@ -185,6 +195,7 @@ class Simulator {
     configured_ = r.ok();
     return r;
   }
+  /// The configuration of the last successful configure().
   const SimConfig<T>& config() const noexcept { return cfg_; }
 
   /// Number of recorded columns (the length of one row).

@@ -13,6 +13,7 @@
 namespace quavctl {
 namespace sim {
 
+/// One term A sin(omega t + phase) of a SineSeries.
 template <class T>
 struct SineTerm {
   T amp = T(0);    ///< amplitude
@@ -20,13 +21,15 @@ struct SineTerm {
   T phase = T(0);  ///< phase [rad]
 };
 
+/// f(t) = offset + rate t + sum_k A_k sin(omega_k t + phase_k), with analytic first and
+/// second derivatives: the form of every reference of Section IV and of the default disturbances.
 template <class T>
 struct SineSeries {
-  static constexpr int kMaxTerms = 8;
-  T offset = T(0);
+  static constexpr int kMaxTerms = 8;  ///< term capacity
+  T offset = T(0);  ///< constant part of f
   T rate = T(0);  ///< linear drift per second
-  SineTerm<T> terms[kMaxTerms] = {};
-  int n_terms = 0;
+  SineTerm<T> terms[kMaxTerms] = {};  ///< the sine terms; the first n_terms are used
+  int n_terms = 0;  ///< terms in use
 
   /// Append a term; returns false (and changes nothing) when full.
   bool add(T amp, T omega, T phase) noexcept {
@@ -35,6 +38,7 @@ struct SineSeries {
     return true;
   }
 
+  /// f(t) at time t [s].
   T value(T t) const noexcept {
     T f = offset + rate * t;
     for (int k = 0; k < n_terms; ++k) f += terms[k].amp * std::sin(terms[k].omega * t + terms[k].phase);
@@ -56,6 +60,7 @@ struct SineSeries {
     }
   }
 
+  /// The violated constraints as a report of their own (names "<prefix>.<field>").
   ValidationReport validate(const char* prefix) const noexcept {
     ValidationReport r;
     r.finite_value(prefix, "offset", offset);

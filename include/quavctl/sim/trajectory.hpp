@@ -12,12 +12,17 @@
 namespace quavctl {
 namespace sim {
 
+/// The analytic reference p_d(t), psi_d(t) of Section IV, one SineSeries per coordinate.
 template <class T>
 struct Trajectory {
+  /// x_d, y_d, z_d [m] (world ENU) and psi_d [rad] as functions of time.
+  ///@{
   SineSeries<T> x{}, y{}, z{}, psi{};
+  ///@}
 
   Trajectory() { psi.offset = pi_v<T>() / 6; }
 
+  /// The reference at time t [s], with the analytic velocity and acceleration.
   Reference<T> operator()(T t) const noexcept {
     Reference<T> r;
     x.eval(t, r.p[0], r.v[0], r.a[0]);
@@ -53,6 +58,7 @@ struct Trajectory {
     return tr;
   }
 
+  /// The violated constraints as a report of their own (names "<prefix>.<coordinate>.<field>").
   ValidationReport validate(const char* prefix = "trajectory") const noexcept {
     ValidationReport r;
     r.merge(x.validate("x"), prefix);
