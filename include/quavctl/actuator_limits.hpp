@@ -23,7 +23,7 @@ namespace quavctl {
 template <class T>
 struct ActuatorLimits {
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis torque vector (roll, pitch, yaw)
-  bool enabled = false;  ///< false: nothing is clamped (the paper's actuator)
+  bool enabled = false;                 ///< false: nothing is clamped (the paper's actuator)
   T u1_min = T(0);                       ///< [N]
   T u1_max = T(2 * 2 * 9.8);             ///< [N], twice the weight of the 2 kg vehicle
   Vec3 torque_max{T(1), T(1), T(0.3)};   ///< |U2|, |U3|, |U4| [N m]

@@ -139,7 +139,7 @@ class AttitudeArsmc {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
   using Mat3 = Eigen::Matrix<T, 3, 3>;  ///< b_hat layout: rows phi, theta, psi; columns b0, b1, b2 of (20)
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   AttitudeArsmc() {
     fold(VehicleParams<T>{});

@@ -76,7 +76,7 @@ void validate_attitude_law(ValidationReport& r, AttitudeLaw law, const char* pre
 template <class T>
 class SelectableAttitudeLoop {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;                    ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Rates = typename AttitudeArsmc<T>::Rates;  ///< the ARSMC's state rates, from compute_into() to integrate()
 
   /// Whether this loop can fly `law`: every AttitudeLaw.
@@ -124,7 +124,7 @@ class SelectableAttitudeLoop {
 template <class T>
 class ArsmcAttitudeLoop {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;                    ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Rates = typename AttitudeArsmc<T>::Rates;  ///< the ARSMC's state rates, from compute_into() to integrate()
 
   /// Whether this loop can fly `law`: only AttitudeLaw::kArsmc.

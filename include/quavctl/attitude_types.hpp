@@ -33,7 +33,7 @@ struct AttitudeOutput {
   Vec3 s = Vec3::Zero();       ///< outer sliding variable: s of (11) (ARSMC), s or z2 (SMC, BSMC)
   Vec3 sigma = Vec3::Zero();   ///< integral states sigma of (12) used in this step (ARSMC)
   Mat3 b_hat = Mat3::Zero();   ///< rows phi, theta, psi; columns b0, b1, b2 (20) (ARSMC)
-  std::uint32_t flags = 0;  ///< OR of the quavctl::flag bits this step raised
+  std::uint32_t flags = 0;     ///< OR of the quavctl::flag bits this step raised
 };
 
 }  // namespace quavctl

@@ -194,7 +194,7 @@ struct TrajectorySetpoint {
 /// i (NED x, y, z), 8 << i for velocity, 64 << i for acceleration, 512 yaw, 1024 yawspeed.
 template <class T>
 struct SetpointReference {
-  Reference<T> ref{};  ///< the controller's reference (NaN fields replaced; see reference_from_setpoint())
+  Reference<T> ref{};                ///< the controller's reference (NaN fields replaced; see reference_from_setpoint())
   std::uint32_t not_controlled = 0;  ///< bits of the fields that were NaN (layout above)
 };
 

@@ -70,11 +70,11 @@ namespace quavctl {
 template <class T>
 struct CascadeParams {
   VehicleParams<T> model{};   ///< the vehicle the controller assumes (nominal)
-  AsmcParams<T> asmc{};  ///< position loop gains, eqs. (35)-(48) and Table 2
-  ArsmcParams<T> arsmc{};  ///< ARSMC attitude gains, eqs. (8)-(21) and Table 2
-  SmcParams<T> smc{};  ///< gains of the comparison SMC (attitude_smc.hpp)
-  BsmcParams<T> bsmc{};  ///< gains of the comparison backstepping SMC (attitude_bsmc.hpp)
-  TdParams<T> td{};  ///< tracking differentiators of eq. (5), one per commanded angle
+  AsmcParams<T> asmc{};       ///< position loop gains, eqs. (35)-(48) and Table 2
+  ArsmcParams<T> arsmc{};     ///< ARSMC attitude gains, eqs. (8)-(21) and Table 2
+  SmcParams<T> smc{};         ///< gains of the comparison SMC (attitude_smc.hpp)
+  BsmcParams<T> bsmc{};       ///< gains of the comparison backstepping SMC (attitude_bsmc.hpp)
+  TdParams<T> td{};           ///< tracking differentiators of eq. (5), one per commanded angle
   PrintedForms printed{};     ///< all false: the consistent forms
   AttitudeLaw attitude_law = AttitudeLaw::kArsmc;  ///< the law that closes the attitude loop (SelectableAttitudeLoop)
   bool td_on_position = false;  ///< derive p_d's derivatives with TDs instead of taking them
@@ -133,7 +133,7 @@ struct CascadeParams {
 /// One step of the cascade: the command U1..U4 and every stage's diagnostics.
 template <class T>
 struct CascadeOutput {
-  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
+  using Vec4 = Eigen::Matrix<T, 4, 1>;   ///< U1 [N], U2..U4 [N m]
   Vec4 u = Vec4::Zero();                 ///< U1 [N], U2, U3, U4 [N m]
   PositionReference<T> position_ref{};   ///< position reference used (TD outputs if td_on_position)
   AsmcOutput<T> position{};              ///< s_x,s_y,s_z, U_x,U_y,U_z, m_hat, Delta_hat
@@ -152,7 +152,7 @@ struct CascadeOutput {
 template <class T, class Loop = SelectableAttitudeLoop<T>>
 class CascadeController {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< 3-vector in the scalar T
   using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1..U4 vector
 

@@ -46,7 +46,7 @@ template <class T>
 class ControlAllocator {
  public:
   using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
-  using Thrusts = RotorVector<T>;  ///< per-motor thrusts [N] (size N)
+  using Thrusts = RotorVector<T>;       ///< per-motor thrusts [N] (size N)
   using Effectiveness = Eigen::Matrix<T, 4, Eigen::Dynamic, Eigen::ColMajor, 4, kMaxRotors>;  ///< B, 4 x N: U = B f (fixed storage)
   using PseudoInverse = Eigen::Matrix<T, Eigen::Dynamic, 4, Eigen::ColMajor, kMaxRotors, 4>;  ///< P = B^T (B B^T)^-1, N x 4 (fixed storage)
 

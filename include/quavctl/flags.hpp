@@ -14,8 +14,8 @@ constexpr std::uint32_t kNonFiniteReference = 1u << 1;  ///< reference had NaN/i
 constexpr std::uint32_t kBadDt = 1u << 2;               ///< dt <= 0, > dt_max or not finite: step rejected
 constexpr std::uint32_t kUzGuard = 1u << 3;             ///< eq. (3): U_z below uz_min, raised to it
 constexpr std::uint32_t kEdotFloorPhi = 1u << 4;        ///< |e_dot| < delta: floor of eqs. (18)-(19) active
-constexpr std::uint32_t kEdotFloorTheta = 1u << 5;  ///< as kEdotFloorPhi, pitch axis
-constexpr std::uint32_t kEdotFloorPsi = 1u << 6;  ///< as kEdotFloorPhi, yaw axis
+constexpr std::uint32_t kEdotFloorTheta = 1u << 5;      ///< as kEdotFloorPhi, pitch axis
+constexpr std::uint32_t kEdotFloorPsi = 1u << 6;        ///< as kEdotFloorPhi, yaw axis
 constexpr std::uint32_t kNonFiniteOutput = 1u << 7;     ///< a law produced NaN/inf: safe output sent
 constexpr std::uint32_t kSatU1 = 1u << 8;               ///< collective thrust limited
 constexpr std::uint32_t kSatU2 = 1u << 9;               ///< roll torque limited

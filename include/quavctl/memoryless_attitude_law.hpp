@@ -27,7 +27,7 @@ template <class T, class Params, class Law>
 class MemorylessAttitudeLaw {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   /// Set gains and nominal vehicle; invalid input keeps the old ones.
   ValidationReport set_params(const Params& p, const VehicleParams<T>& model = {}) noexcept {

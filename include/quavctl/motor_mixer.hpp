@@ -66,7 +66,7 @@ template <class T>
 class MotorMixer {
  public:
   using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
-  using Thrusts = RotorVector<T>;  ///< per-motor thrusts [N] (size N)
+  using Thrusts = RotorVector<T>;       ///< per-motor thrusts [N] (size N)
 
   /// Mixer parameters and the arm length d of the vehicle model (Table 1; used by the default X).
   ValidationReport set_params(const MixerParams<T>& p, T arm_length) noexcept {

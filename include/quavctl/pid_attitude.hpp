@@ -31,7 +31,7 @@ namespace quavctl {
 /// 2 ms loop delay; tests/python/test_linear.py checks them.
 template <class T>
 struct PidAttitudeParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;                 ///< per-axis vector (phi, theta, psi)
   Vec3 kp_att{T(8.86391), T(8.86391), T(4.44118)};     ///< attitude P [1/s]
   Vec3 rate_max{T(10), T(10), T(5)};                    ///< |w_sp| [rad/s]
   Vec3 kp_rate{T(39.2232), T(39.2232), T(19.6116)};    ///< rate P [1/s]
@@ -67,7 +67,7 @@ struct PidAttitudeOutput {
   Vec3 rate_err = Vec3::Zero();  ///< e_w [rad/s]
   Vec3 rate_int = Vec3::Zero();  ///< i_w used [rad/s^2]
   Vec3 torque = Vec3::Zero();    ///< U2, U3, U4 before the limits [N m]
-  std::uint32_t flags = 0;  ///< kRateLimit and the fault flags (quavctl::flag)
+  std::uint32_t flags = 0;       ///< kRateLimit and the fault flags (quavctl::flag)
 };
 
 /// The attitude half of the PID baseline: P on the Euler-angle error to a rate setpoint,

@@ -39,9 +39,9 @@ namespace quavctl {
 template <class T>
 struct PidParams {
   VehicleParams<T> model{};          ///< the vehicle the controller assumes (gravity, inertia, arm)
-  PidPositionParams<T> position{};  ///< position half (pid_position.hpp)
-  PidAttitudeParams<T> attitude{};  ///< attitude half (pid_attitude.hpp)
-  HoverThrustParams<T> hte{};  ///< hover-thrust estimator (hover_thrust_estimator.hpp)
+  PidPositionParams<T> position{};   ///< position half (pid_position.hpp)
+  PidAttitudeParams<T> attitude{};   ///< attitude half (pid_attitude.hpp)
+  HoverThrustParams<T> hte{};        ///< hover-thrust estimator (hover_thrust_estimator.hpp)
   bool hte_enabled = true;           ///< false: T_h stays hte.hover_thrust0
   T accel_lpf_hz = T(20);            ///< cut-off of the measured acceleration (and thrust) filter [Hz]
   T dterm_lpf_hz = T(30);            ///< cut-off of the rate derivative filter [Hz]
@@ -96,7 +96,7 @@ struct PidOutput {
 template <class T>
 class PidController {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< 3-vector in the scalar T
   using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1..U4 vector
 

@@ -36,7 +36,7 @@ namespace quavctl {
 /// position 0.625 rad/s, PI zero 5x below crossover; tests/python/test_linear.py checks them.
 template <class T>
 struct PidPositionParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;                 ///< per-axis vector (x, y, z)
   Vec3 kp_pos{T(0.550447), T(0.550447), T(0.555745)};  ///< position P [1/s]
   Vec3 kp_vel{T(2.53985), T(2.53985), T(2.45145)};     ///< velocity P [1/s]
   Vec3 ki_vel{T(1.26993), T(1.26993), T(1.22573)};     ///< velocity I [1/s^2]

@@ -24,7 +24,7 @@ namespace quavctl {
 template <class T>
 class Plant {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;          ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Input = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
   using Disturbance = Eigen::Matrix<T, 6, 1>;  ///< Delta_x, _y, _z [m/s^2], Delta_phi, _theta, _psi [rad/s^2] of eq. (4)
 

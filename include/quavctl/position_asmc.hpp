@@ -46,7 +46,7 @@ namespace quavctl {
 /// projections, leakage and rate scaling beyond the paper.
 template <class T>
 struct AsmcParams {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
+  using Vec3 = Eigen::Matrix<T, 3, 1>;           ///< per-axis vector (x, y, z)
   T c1 = T(6);                                   ///< reaching gain c_1 (Table 2)
   Vec3 r{T(0.005), T(0.005), T(0.1)};            ///< surface gains r_x, r_y, r_z (36)
   Vec3 beta1{T(0.5), T(0.5), T(0.5)};            ///< disturbance adaptation beta_x1, beta_y1, beta_z1
@@ -150,7 +150,7 @@ struct AsmcOutput {
   Vec3 ubar = Vec3::Zero();  ///< Ubar_b, Ubar_c, Ubar_a of (40), (48) [m/s^2]
   T m_hat = T(0);                 ///< mass estimate used in this step [kg]
   Vec3 delta_hat = Vec3::Zero();  ///< disturbance estimates used in this step [N]
-  std::uint32_t flags = 0;  ///< OR of the quavctl::flag bits this step raised
+  std::uint32_t flags = 0;        ///< OR of the quavctl::flag bits this step raised
 };
 
 /// The adaptive sliding-mode position controller of eqs. (35)-(48): the commanded force
@@ -160,7 +160,7 @@ template <class T>
 class PositionAsmc {
  public:
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
 
   PositionAsmc() { reset(); }
 
@@ -212,7 +212,7 @@ class PositionAsmc {
   /// Time derivatives of the estimates, from compute(), applied by integrate().
   struct Rates {
     Vec3 delta_hat_dot = Vec3::Zero();  ///< Delta_hat' of (38) [N/s]
-    T m_hat_dot = T(0);  ///< m_hat' of (38) [kg/s]
+    T m_hat_dot = T(0);                 ///< m_hat' of (38) [kg/s]
   };
 
   /// Control for the current estimates; fills the adaptive-law rates. Changes nothing.

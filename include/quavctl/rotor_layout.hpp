@@ -62,14 +62,14 @@ inline const char* control_axis_name(int j) noexcept {
 /// comment: its column of B).
 template <class T>
 struct Rotor {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< body FLU vector [m] or unit axis
+  using Vec3 = Eigen::Matrix<T, 3, 1>;   ///< body FLU vector [m] or unit axis
   Vec3 position = Vec3::Zero();          ///< r_k in body FLU from the CoM [m]
   Vec3 axis{T(0), T(0), T(1)};           ///< unit thrust direction, body FLU
   int spin = 1;                          ///< +1 counter-clockwise seen from above (PX4 KM > 0), -1 clockwise
   T k_f = T(1e-5);                       ///< thrust coefficient [N/(rad/s)^2]
   T k_m = T(1.6e-7);                     ///< drag-torque coefficient [N m/(rad/s)^2]; k_m/k_f [m]
   T f_min = T(0);                        ///< thrust limits [N]
-  T f_max = T(9.8);  ///< upper thrust limit [N] (f_min above is the lower one)
+  T f_max = T(9.8);                      ///< upper thrust limit [N] (f_min above is the lower one)
   T motor_tau = T(0.02);                 ///< rotor-speed time constant [s] (the rigid-body plant's lag; 0 = instant)
 
   /// c = k_m / k_f [m]: drag torque about the thrust axis per newton of thrust.
@@ -147,7 +147,7 @@ struct RotorLayout {
   static constexpr double kRankTol = 1e-5;
 
   int count = 0;                         ///< N, in [4, 8] (0 where an owner means "the paper X")
-  Rotor<T> rotors[kMaxRotors]{};  ///< the rotors; the first `count` are used
+  Rotor<T> rotors[kMaxRotors]{};         ///< the rotors; the first `count` are used
   Vec4 min_authority = Vec4::Zero();     ///< [N, N m, N m, N m]: max collective thrust; torque at hover_thrust
   T hover_thrust = T(0);                 ///< [N] where the torque authority is checked (needed when min_authority[1..3] > 0)
 

@@ -100,7 +100,7 @@ struct AttitudeCommand {
   T psi = T(0), psi_dot = T(0), psi_ddot = T(0);  ///< yaw reference (from Reference)
   ///@}
   T u1_hover = T(0);               ///< the safe output's thrust: m_hat g within the thrust limits [N]
-  std::uint32_t flags = 0;  ///< the position task's flags (quavctl::flag)
+  std::uint32_t flags = 0;         ///< the position task's flags (quavctl::flag)
   /// The fields the attitude law uses (u1_hover is the fallback, checked where it is used).
   bool finite() const noexcept {
     return is_finite(phi_d) && is_finite(theta_d) && is_finite(u1) && is_finite(psi) && is_finite(psi_dot) &&
@@ -111,11 +111,11 @@ struct AttitudeCommand {
 /// One step of the PositionTask: the attitude command and the position loop's diagnostics.
 template <class T>
 struct PositionTaskOutput {
-  AttitudeCommand<T> command{};  ///< what the attitude task takes
+  AttitudeCommand<T> command{};         ///< what the attitude task takes
   PositionReference<T> position_ref{};  ///< position reference used (TD outputs if td_on_position)
   AsmcOutput<T> position{};             ///< s, U_x, U_y, U_z, m_hat, Delta_hat
   DesiredAttitude<T> desired{};         ///< eq. (3) with the tilt limit, before the thrust limit
-  std::uint32_t flags = 0;  ///< OR of the task's flags (quavctl::flag)
+  std::uint32_t flags = 0;              ///< OR of the task's flags (quavctl::flag)
   /// True when the step was rejected and the safe command returned (flag::kFaultMask).
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
@@ -123,12 +123,12 @@ struct PositionTaskOutput {
 /// One step of the AttitudeTask: U1..U4 and the attitude law's diagnostics.
 template <class T>
 struct AttitudeTaskOutput {
-  using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
+  using Vec4 = Eigen::Matrix<T, 4, 1>;    ///< U1 [N], U2..U4 [N m]
   Vec4 u = Vec4::Zero();                  ///< U1 (from the command) [N], U2..U4 [N m] after limits
-  Vec4 u_unlimited = Vec4::Zero();  ///< U1..U4 before the torque limits and the mixer
+  Vec4 u_unlimited = Vec4::Zero();        ///< U1..U4 before the torque limits and the mixer
   AttitudeReference<T> attitude_ref{};    ///< the TD outputs tracked
-  AttitudeOutput<T> attitude{};  ///< e, e_dot, eps, s, sigma, b_hat of the attitude law
-  std::uint32_t flags = 0;  ///< OR of the task's flags (quavctl::flag)
+  AttitudeOutput<T> attitude{};           ///< e, e_dot, eps, s, sigma, b_hat of the attitude law
+  std::uint32_t flags = 0;                ///< OR of the task's flags (quavctl::flag)
   /// True when the step was rejected and the safe output returned (flag::kFaultMask).
   bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
 };
@@ -159,7 +159,7 @@ void td_current(const TrackingDifferentiator<T>& td, T v, T& y, T& yd, T& ydd) n
 template <class T>
 class PositionTask {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (x, y, z)
 
   PositionTask() noexcept = default;  ///< as set_params(CascadeParams<T>{}) leaves it (tested)
@@ -356,7 +356,7 @@ class PositionTask {
 template <class T, class Loop = SelectableAttitudeLoop<T>>
 class AttitudeTask {
  public:
-  using State = StateVector<T>;  ///< the 12 states of eq. (4) (layout quavctl::idx)
+  using State = StateVector<T>;         ///< the 12 states of eq. (4) (layout quavctl::idx)
   using Vec3 = Eigen::Matrix<T, 3, 1>;  ///< per-axis vector (phi, theta, psi)
   using Vec4 = Eigen::Matrix<T, 4, 1>;  ///< U1 [N], U2..U4 [N m]
   /// The yaw TD's input and state are re-based by whole turns beyond this [rad].

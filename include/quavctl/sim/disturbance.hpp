@@ -20,7 +20,7 @@ template <class T>
 struct Disturbance {
   using Vec6 = Eigen::Matrix<T, 6, 1>;  ///< Delta_x, _y, _z [m/s^2], Delta_phi, _theta, _psi [rad/s^2]
   SineSeries<T> channel[6] = {};  ///< x, y, z, phi, theta, psi
-  T scale = T(1);  ///< factor on every channel (0 turns the disturbance off)
+  T scale = T(1);                 ///< factor on every channel (0 turns the disturbance off)
 
   /// The six disturbances at time t [s]: scale times each channel's series.
   Vec6 operator()(T t) const noexcept {

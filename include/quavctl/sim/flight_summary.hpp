@@ -71,7 +71,7 @@ template <class T>
 struct FlightSummary {
   static constexpr int kMaxSteps = 32;  ///< payload steps kept; more are counted in steps_dropped and
                                         ///< then miss from the quiet-row windows (the caller reports it)
-  static constexpr T nan = std::numeric_limits<T>::quiet_NaN();  ///< quiet NaN: a mean or time that no row defined
+  static constexpr T nan = std::numeric_limits<T>::quiet_NaN();   ///< quiet NaN: a mean or time that no row defined
   static constexpr T none = -std::numeric_limits<T>::infinity();  ///< a maximum over no row
 
   // whole flight
@@ -82,23 +82,23 @@ struct FlightSummary {
   T max_abs_mass_err = none;          ///< |m_hat - m|
   bool nonfinite_u = false;          ///< a recorded U1..U4 is not finite
   T peak_abs_u[4] = {none, none, none, none};  ///< max |U1| [N], |U2..U4| [N m]
-  T max_u1 = none;  ///< largest U1 [N]
+  T max_u1 = none;                             ///< largest U1 [N]
   T m0 = nan;                        ///< m at the first row
   // after settle
-  long rows_after_settle = 0;  ///< rows with t >= settle_s
+  long rows_after_settle = 0;          ///< rows with t >= settle_s
   T max_err_norm_after_settle = none;  ///< max ||e_p|| over those rows [m]
   T max_abs_pos_err_after_settle[3] = {none, none, none};  ///< max |e_p| per axis over those rows [m]
-  T rms_pos_err_after_settle[3] = {nan, nan, nan};  ///< RMS e_p per axis over those rows [m]
+  T rms_pos_err_after_settle[3] = {nan, nan, nan};         ///< RMS e_p per axis over those rows [m]
   T max_abs_att_err_after_settle[3] = {none, none, none};  ///< [rad], wrapped
-  T max_abs_mass_err_after_settle = none;  ///< max |m_hat - m| over those rows [kg]
+  T max_abs_mass_err_after_settle = none;                  ///< max |m_hat - m| over those rows [kg]
   // quiet rows (after settle, outside every payload-step window)
-  long rows_quiet = 0;  ///< number of quiet rows: after settle and outside every payload-step window
+  long rows_quiet = 0;                              ///< number of quiet rows: after settle and outside every payload-step window
   T max_abs_pos_err_quiet[3] = {none, none, none};  ///< max |e_p| per axis over the quiet rows [m]
   T max_abs_att_err_quiet[3] = {none, none, none};     ///< [rad], wrapped
-  T max_abs_mass_err_quiet = none;  ///< max |m_hat - m| over the quiet rows [kg]
+  T max_abs_mass_err_quiet = none;                     ///< max |m_hat - m| over the quiet rows [kg]
   T max_abs_m_dist_z_quiet = none;    ///< max |m dist_z| (the mass-estimate floor times g)
   // payload steps
-  int n_steps = 0;  ///< payload steps stored (at most kMaxSteps)
+  int n_steps = 0;        ///< payload steps stored (at most kMaxSteps)
   int steps_dropped = 0;  ///< payload steps beyond kMaxSteps, counted only
   T step_t[kMaxSteps] = {};  ///< time of each stored payload step [s]
   T step_dm[kMaxSteps] = {};         ///< |dm| [kg]
@@ -111,9 +111,9 @@ struct FlightSummary {
   ///@}
   T yaw_overshoot = none;             ///< max sign(step) (psi - psi_d) [rad]
   // torques after torque_skip_s
-  long rows_torque = 0;  ///< rows with t >= torque_skip_s
+  long rows_torque = 0;                            ///< rows with t >= torque_skip_s
   T peak_abs_torque_late[3] = {none, none, none};  ///< max |U2|, |U3|, |U4| over those rows [N m]
-  long chatter_reversals[3] = {0, 0, 0};  ///< sign reversals of the U2..U4 increments beyond chatter_deadband
+  long chatter_reversals[3] = {0, 0, 0};           ///< sign reversals of the U2..U4 increments beyond chatter_deadband
   T torque_span_s = T(0);            ///< t of the last minus the first late row
 };
 

@@ -18,9 +18,9 @@ namespace sim {
 template <class T>
 struct MassProfile {
   static constexpr int kMaxPoints = 32;  ///< breakpoint capacity
-  T t[kMaxPoints] = {};  ///< breakpoint times t_k [s], non-decreasing
-  T m[kMaxPoints] = {};  ///< breakpoint masses m_k [kg]
-  int n = 0;  ///< breakpoints in use
+  T t[kMaxPoints] = {};                  ///< breakpoint times t_k [s], non-decreasing
+  T m[kMaxPoints] = {};                  ///< breakpoint masses m_k [kg]
+  int n = 0;                             ///< breakpoints in use
 
   MassProfile() { add(T(0), T(2)); }
 

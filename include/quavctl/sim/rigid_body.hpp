@@ -76,7 +76,7 @@ constexpr std::uint32_t kClipMask = kClipMin | kClipMax;  ///< either rotor spee
 /// limits and lag of the default X (or a RotorLayout), the drag switch and the full inertia tensor.
 template <class T>
 struct RigidBodyParams {
-  using Mat3 = Eigen::Matrix<T, 3, 3>;  ///< 3x3 matrix (the inertia tensor)
+  using Mat3 = Eigen::Matrix<T, 3, 3>;     ///< 3x3 matrix (the inertia tensor)
   T k_f = T(1e-5);                         ///< rotor thrust coefficient [N/(rad/s)^2] (the default X)
   T k_m = T(1.6e-7);                       ///< rotor drag-torque coefficient [N m/(rad/s)^2] (the default X)
   T motor_tau = T(0.02);                   ///< rotor-speed time constant [s]; 0 = instant rotors (the default X)

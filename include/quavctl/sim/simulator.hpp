@@ -79,7 +79,7 @@ struct SimConfig {
   ControllerKind controller_kind = ControllerKind::kCascade;  ///< the cascade or the PID baseline
   PidParams<T> pid{};                ///< the PID baseline (used when controller_kind is kPid)
   Trajectory<T> trajectory = Trajectory<T>::case1();  ///< reference p_d(t), psi_d(t) (default: case 1, eq. 50)
-  MassProfile<T> mass = MassProfile<T>::case1();  ///< true mass m(t) (default: case 1, eq. 49)
+  MassProfile<T> mass = MassProfile<T>::case1();      ///< true mass m(t) (default: case 1, eq. 49)
   Disturbance<T> disturbance = Disturbance<T>::sines();  ///< Delta(t) of eq. (4) (default: the project's two sines per channel)
   T dt = T(1e-4);                    ///< plant step [s]
   int control_every = 1;             ///< controller period in plant steps (>= 1)
@@ -87,7 +87,7 @@ struct SimConfig {
   T record_interval = T(1e-3);       ///< [s], a whole multiple of dt
   bool x0_at_reference = true;       ///< start at rest at p_d(0), level, psi = 0
   State x0 = State::Zero();          ///< used when x0_at_reference is false
-  DivergenceLimits<T> limits{};  ///< when the run stops as diverged
+  DivergenceLimits<T> limits{};      ///< when the run stops as diverged
   MeasurementParams<T> measurement{};  ///< noise and delay of what the controller sees (none by default)
   PlantModel plant_model = PlantModel::kPaper;  ///< eq. (4), or the rigid body with rotors
   RigidBodyParams<T> rigid_body{};   ///< rotors, motor lag and drag switch of the rigid body (body: `plant`)
@@ -164,8 +164,8 @@ inline const char* const* column_names(std::size_t& n) noexcept {
 template <class T>
 struct SimResult {
   std::vector<T> data;              ///< row-major, rows() x cols()
-  std::size_t n_cols = 0;  ///< columns per row (those of column_names())
-  bool diverged = false;  ///< the run stopped early (divergence_time, divergence_reason say when and why)
+  std::size_t n_cols = 0;           ///< columns per row (those of column_names())
+  bool diverged = false;            ///< the run stopped early (divergence_time, divergence_reason say when and why)
   T divergence_time = T(-1);        ///< [s], -1 when not diverged
   const char* divergence_reason = "";  ///< why it diverged ("" when it did not)
   std::size_t fault_steps = 0;      ///< controller steps that returned the safe output

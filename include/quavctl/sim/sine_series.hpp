@@ -26,10 +26,10 @@ struct SineTerm {
 template <class T>
 struct SineSeries {
   static constexpr int kMaxTerms = 8;  ///< term capacity
-  T offset = T(0);  ///< constant part of f
+  T offset = T(0);                     ///< constant part of f
   T rate = T(0);  ///< linear drift per second
   SineTerm<T> terms[kMaxTerms] = {};  ///< the sine terms; the first n_terms are used
-  int n_terms = 0;  ///< terms in use
+  int n_terms = 0;                    ///< terms in use
 
   /// Append a term; returns false (and changes nothing) when full.
   bool add(T amp, T omega, T phase) noexcept {
