@@ -57,7 +57,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 1: p.asmc.r[sel % 3] = v; break;
       case 2: p.arsmc.axis[sel % 3].alpha = v; break;
       case 3: p.arsmc.axis[sel % 3].beta = v; break;
-      case 4: p.arsmc.axis[sel % 3].lambda = v; break;
+      case 4: p.arsmc.axis[sel % 3].lam = v; break;
       case 5: p.arsmc.e_dot_floor = v; break;
       case 6: p.td.eps = v; break;
       case 7: p.model.inertia[sel % 3] = v; break;

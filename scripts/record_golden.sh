@@ -5,9 +5,9 @@
 #   bash scripts/record_golden.sh <commit> [out_dir = tests/data] [patch ...]
 # The commit's include/ is exported with `git archive` into a scratch directory and
 # tests/cpp/record_golden.cpp (of the working tree) is compiled against it with the test
-# options (-O2, no -ffast-math, no -march). Where that commit's AsmcOutput still calls
-# the virtual input `ubar` (before the rename to virtual_input), the recorder's copy of
-# golden_replay.hpp is adapted to the old name. Each patch (tests/data/golden_patches/) is
+# options (-O2, no -ffast-math, no -march). Where that commit's AsmcOutput calls the
+# virtual input `virtual_input` (its name between two renames; `ubar` before and after), the
+# recorder's copy of golden_replay.hpp is adapted to that name. Each patch (tests/data/golden_patches/) is
 # applied to the exported headers with `patch -p1` before the build: an intended change of
 # results (a fix), written against that commit's unoptimised headers.
 # Run by hand only when a change of results is intended and understood; say so in the commit.
@@ -24,8 +24,8 @@ for p in "$@"; do
   patch -s -p1 -d "$scratch" < "$p"
 done
 cp "$repo/tests/cpp/record_golden.cpp" "$scratch/"
-if grep -q "Vec3 ubar" "$scratch/include/quavctl/position_asmc.hpp"; then
-  sed 's/o\.position\.virtual_input/o.position.ubar/' "$repo/tests/cpp/golden_replay.hpp" >"$scratch/golden_replay.hpp"
+if grep -q "Vec3 virtual_input" "$scratch/include/quavctl/position_asmc.hpp"; then
+  sed 's/o\.position\.ubar/o.position.virtual_input/' "$repo/tests/cpp/golden_replay.hpp" >"$scratch/golden_replay.hpp"
 else
   cp "$repo/tests/cpp/golden_replay.hpp" "$scratch/"
 fi
