@@ -48,7 +48,10 @@ void bind_params(py::module_& m) {
                "sigma-modification -leak_delta Delta_hat [1/s] (>= 0)")
         .field("scale_rates_by_mass", [](AsmcParams& s) -> auto& { return s.scale_rates_by_mass; },
                "adaptation rates times m_hat / m_hat0, so their loop gain does not grow as the payload "
-               "is dropped (not in the paper; default False)");
+               "is dropped (not in the paper; default False)")
+        .field("vel_filter_tau", [](AsmcParams& s) -> auto& { return s.vel_filter_tau; },
+               "first-order low-pass time constant of the measured velocity the law reads, per axis [s] "
+               "(each >= 0; 0, the default: off, the paper's law)");
     b.finish();
   }
   {

@@ -367,7 +367,10 @@ void bind_sim(py::module_& m) {
         .field("sensor_offset", [](MeasurementParams& s) -> auto& { return s.sensor_offset; },
                "sensor point from the CoM, body FLU [m]")
         .field("offset_correction", [](MeasurementParams& s) -> auto& { return s.offset_correction; },
-               "the sensor offset the autopilot subtracts (PX4 EKF2_IMU_POS) [m]");
+               "the sensor offset the autopilot subtracts (PX4 EKF2_IMU_POS) [m]")
+        .field("offset_channels", [](MeasurementParams& s) -> auto& { return s.offset_channels; },
+               "what sensor_offset moves: 1 the position, 2 the velocity, 3 both (default; a diagnostic "
+               "that breaks one path of the loop)");
     b.finish();
   }
   py::class_<Measurement>(m, "Measurement", "The sensor model of the simulator (noise, delay), one call per period.")

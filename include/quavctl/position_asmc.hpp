@@ -24,6 +24,15 @@
 // at 2 kg oscillate or diverge at 1 kg, docs/rigid-body.md); k keeps it as tuned at m_hat0.
 // The proof (47) takes constant rates; with k the rates are positive and bounded by the
 // projection, and V_dot gains a term in k' that the proof does not cover.
+// Optional velocity low-pass (vel_filter_tau, per axis; 0, the default, is the paper's law):
+//   v_f(t_k) = v_f(t_{k-1}) + (1 - exp(-dt / tau)) (v(t_k) - v_f(t_{k-1})),  v_f(t_0) = v(t_0)
+// and v_f replaces the measured v everywhere the law reads it (e_dot, s, the drag term).
+// Why: an IMU d below the CoM, not told to the estimator, reads v_s = v + R (w x r): the
+// measured lateral motion per unit tilt is (g + d w^2) / w^2 instead of g / w^2, so the
+// position loop's gain rises with frequency (x 1.54 at 2.6 Hz for d = 2 cm) and the loop
+// whose gain margin is smaller limit-cycles through the attitude loop (docs/vehicles.md,
+// "The untold offset's limit cycle"). The low-pass bounds the velocity path's extra gain
+// (c1 + r) d w / g by (c1 + r) d / (g tau) at the cost of its phase lag atan(w tau).
 // The estimates integrate with forward Euler over the dt given to step();
 // compute() + integrate() split the step for a caller (the cascade) that decides
 // the anti-windup scale between the two.
@@ -62,6 +71,7 @@ struct AsmcParams {
   T leak_m = T(0);                               ///< sigma-modification: -leak_m (m_hat - m_hat0) [1/s]
   T leak_delta = T(0);                           ///< sigma-modification: -leak_delta Delta_hat [1/s]
   bool scale_rates_by_mass = false;              ///< adaptation rates times m_hat / m_hat0 (not in the paper)
+  Vec3 vel_filter_tau = Vec3::Zero();            ///< first-order low-pass of the measured velocity per axis [s] (0: off, the paper)
 
   /// Append the violated constraints to rep (names "<prefix>.<field>"); no report of its own.
   void validate_into(ValidationReport& rep, const char* prefix = "asmc") const noexcept {
@@ -81,6 +91,7 @@ struct AsmcParams {
         rep.add_elem(prefix, "delta_hat_max", i, "[0, inf) (0: 500 model.mass)", double(delta_hat_max[i]));
     rep.nonnegative(prefix, "leak_m", leak_m);
     rep.nonnegative(prefix, "leak_delta", leak_delta);
+    rep.nonnegative_each(prefix, "vel_filter_tau", vel_filter_tau);
   }
   /// With the nominal vehicle: the bounds relative to its mass (when zero) must hold
   /// together with the given ones, and the hover thrust m_hat g of every safe output must be
@@ -171,6 +182,7 @@ class PositionAsmc {
     if (r.size() + r.dropped() != before) return false;
     p_ = p;
     p_.resolve_for(model);
+    filtering_ = (p_.vel_filter_tau.array() > T(0)).any();
     gravity_ = model.gravity;
     trans_drag_ = model.trans_drag;
     printed_ = f;
@@ -184,6 +196,8 @@ class PositionAsmc {
   void reset() noexcept {
     m_hat_ = p_.m_hat0;
     delta_hat_ = p_.delta_hat0;
+    vel_f_.setZero();
+    vel_f_started_ = false;
   }
   /// m_hat := m (e.g. seeded from a hover-thrust estimate), projected into [m_hat_min,
   /// m_hat_max] (kAdaptClamp when it was); a non-finite or non-positive m changes nothing
@@ -200,7 +214,11 @@ class PositionAsmc {
   struct Rates {
     Vec3 delta_hat_dot = Vec3::Zero();
     T m_hat_dot = T(0);
+    Vec3 vel_filtered = Vec3::Zero();  ///< the velocity low-pass's next state (vel_filter_tau)
+    bool vel_filter_step = false;      ///< integrate() commits vel_filtered
   };
+  /// The velocity low-pass's state (the measured velocity when it is off or not started).
+  const Vec3& filtered_velocity() const noexcept { return vel_f_; }
 
   /// Control for the current estimates; fills the adaptive-law rates. Changes nothing.
   /// Non-finite input or dt <= 0 gives the hover force m_hat g, zero s and a fault flag;
@@ -226,7 +244,15 @@ class PositionAsmc {
       return;
     }
     const Vec3 pos = x.template segment<3>(idx::pos);
-    const Vec3 vel = x.template segment<3>(idx::vel);
+    Vec3 vel = x.template segment<3>(idx::vel);
+    rates.vel_filter_step = false;
+    if (filtering_) {
+      for (int i = 0; i < 3; ++i) {
+        const T tau = p_.vel_filter_tau[i];
+        if (tau > T(0) && vel_f_started_) vel[i] = vel_f_[i] + (T(1) - std::exp(-dt / tau)) * (vel[i] - vel_f_[i]);
+      }
+      rates.vel_filtered = vel;
+    }
     const Vec3 e = pos - ref.p;
     const Vec3 ed = vel - ref.v;
     const Vec3 s = ed + p_.r.cwiseProduct(e);
@@ -247,6 +273,7 @@ class PositionAsmc {
     Vec3 drive = s;
     if (printed(printed_.eq38_xy_swap)) std::swap(drive[0], drive[1]);
     if (printed(printed_.eq38_abs_s)) drive = drive.cwiseAbs();
+    rates.vel_filter_step = filtering_;
     const T k = p_.scale_rates_by_mass ? m_hat_ / p_.m_hat0 : T(1);
     rates.delta_hat_dot = k * p_.beta1.cwiseProduct(drive) - p_.leak_delta * delta_hat_;
     rates.m_hat_dot = -k * p_.beta2[2] * s[2] * ubar[2] - p_.leak_m * (m_hat_ - p_.m_hat0);
@@ -263,6 +290,10 @@ class PositionAsmc {
   /// [-delta_hat_max, delta_hat_max]. Returns kAdaptClamp when a bound was hit.
   std::uint32_t integrate(const Rates& rates, T dt, T scale = T(1)) noexcept {
     std::uint32_t fl = 0;
+    if (rates.vel_filter_step) {  // a measurement filter: advances whatever the anti-windup scale
+      vel_f_ = rates.vel_filtered;
+      vel_f_started_ = true;
+    }
     m_hat_ += scale * dt * rates.m_hat_dot;
     delta_hat_ += (scale * dt) * rates.delta_hat_dot;
     if (m_hat_ < p_.m_hat_min || m_hat_ > p_.m_hat_max) {
@@ -293,6 +324,9 @@ class PositionAsmc {
   PrintedForms printed_{};
   T m_hat_ = T(2);
   Vec3 delta_hat_ = Vec3::Zero();
+  Vec3 vel_f_ = Vec3::Zero();    ///< velocity low-pass state (vel_filter_tau)
+  bool vel_f_started_ = false;   ///< vel_f_ holds a measurement (false: the next one starts it)
+  bool filtering_ = false;       ///< some vel_filter_tau > 0
 };
 
 using AsmcParamsd = AsmcParams<double>;

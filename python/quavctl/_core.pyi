@@ -112,7 +112,7 @@ class AsmcParams:
     Gains of the adaptive sliding-mode position loop, eqs. (36)-(48); Table 2.
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta', 'scale_rates_by_mass')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('c1', 'r', 'beta1', 'beta2', 'm_hat0', 'delta_hat0', 'm_hat_min', 'm_hat_max', 'delta_hat_max', 'leak_m', 'leak_delta', 'scale_rates_by_mass', 'vel_filter_tau')
     def __copy__(self) -> AsmcParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> AsmcParams:
@@ -121,7 +121,7 @@ class AsmcParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, c1: typing.SupportsFloat | typing.SupportsIndex = ..., r: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., beta1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., beta2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., m_hat0: typing.SupportsFloat | typing.SupportsIndex = ..., delta_hat0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., m_hat_min: typing.SupportsFloat | typing.SupportsIndex = ..., m_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., delta_hat_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., leak_m: typing.SupportsFloat | typing.SupportsIndex = ..., leak_delta: typing.SupportsFloat | typing.SupportsIndex = ..., scale_rates_by_mass: bool = ...) -> None:
+    def __init__(self, *, c1: typing.SupportsFloat | typing.SupportsIndex = ..., r: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., beta1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., beta2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., m_hat0: typing.SupportsFloat | typing.SupportsIndex = ..., delta_hat0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., m_hat_min: typing.SupportsFloat | typing.SupportsIndex = ..., m_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., delta_hat_max: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., leak_m: typing.SupportsFloat | typing.SupportsIndex = ..., leak_delta: typing.SupportsFloat | typing.SupportsIndex = ..., scale_rates_by_mass: bool = ..., vel_filter_tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -236,6 +236,14 @@ class AsmcParams:
         """
     @scale_rates_by_mass.setter
     def scale_rates_by_mass(self, value: bool) -> None:
+        ...
+    @property
+    def vel_filter_tau(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        first-order low-pass time constant of the measured velocity the law reads, per axis [s] (each >= 0; 0, the default: off, the paper's law)
+        """
+    @vel_filter_tau.setter
+    def vel_filter_tau(self, value: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
         ...
 class ArsmcAxisParams:
     """
@@ -3384,7 +3392,7 @@ class MeasurementParams:
     What the controller sees: the state of a sensor point off the CoM, with seeded Gaussian noise, delayed, corrected by the offset the autopilot was told (none by default).
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay', 'delay_s', 'sensor_offset', 'offset_correction')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('pos_std', 'vel_std', 'att_std', 'rate_std', 'seed', 'delay', 'delay_s', 'sensor_offset', 'offset_correction', 'offset_channels')
     def __copy__(self) -> MeasurementParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> MeasurementParams:
@@ -3393,7 +3401,7 @@ class MeasurementParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, pos_std: typing.SupportsFloat | typing.SupportsIndex = ..., vel_std: typing.SupportsFloat | typing.SupportsIndex = ..., att_std: typing.SupportsFloat | typing.SupportsIndex = ..., rate_std: typing.SupportsFloat | typing.SupportsIndex = ..., seed: typing.SupportsInt | typing.SupportsIndex = ..., delay: typing.SupportsInt | typing.SupportsIndex = ..., delay_s: typing.SupportsFloat | typing.SupportsIndex = ..., sensor_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., offset_correction: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ...) -> None:
+    def __init__(self, *, pos_std: typing.SupportsFloat | typing.SupportsIndex = ..., vel_std: typing.SupportsFloat | typing.SupportsIndex = ..., att_std: typing.SupportsFloat | typing.SupportsIndex = ..., rate_std: typing.SupportsFloat | typing.SupportsIndex = ..., seed: typing.SupportsInt | typing.SupportsIndex = ..., delay: typing.SupportsInt | typing.SupportsIndex = ..., delay_s: typing.SupportsFloat | typing.SupportsIndex = ..., sensor_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., offset_correction: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] = ..., offset_channels: typing.SupportsInt | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -3436,6 +3444,14 @@ class MeasurementParams:
         """
     @delay_s.setter
     def delay_s(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def offset_channels(self) -> int:
+        """
+        what sensor_offset moves: 1 the position, 2 the velocity, 3 both (default; a diagnostic that breaks one path of the loop)
+        """
+    @offset_channels.setter
+    def offset_channels(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def offset_correction(self) -> numpy.typing.NDArray[numpy.float64]:

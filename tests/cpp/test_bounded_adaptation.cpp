@@ -183,4 +183,64 @@ TYPED_TEST(BoundedAdaptationTest, DtAboveDtMaxRejected) {
   EXPECT_TRUE(out.fault());
 }
 
+// GIVEN the velocity low-pass on x and y (vel_filter_tau = 50 ms) WHEN the measured velocity steps
+// from 0 to 1 m/s on every axis THEN s_x, s_y (= the filtered velocity at p = p_d) follow
+// 1 - exp(-t / tau) exactly while s_z takes the step; the anti-windup scale 0 (frozen estimates)
+// does not stop the filter; reset() restarts it at the next measurement; tau < 0 is named.
+TYPED_TEST(BoundedAdaptationTest, VelocityLowPassFiltersTheLawsVelocity) {
+  using T = TypeParam;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  AsmcParams<T> p;
+  p.vel_filter_tau = Vec3(T(0.05), T(0.05), T(0));
+  PositionAsmc<T> a;
+  ASSERT_TRUE(a.set_params(p).ok());
+  typename PositionAsmc<T>::State x = PositionAsmc<T>::State::Zero();
+  PositionReference<T> r;
+  const T dt = T(1e-3);
+  typename PositionAsmc<T>::Rates rates;
+  a.compute(x, r, dt, rates);  // the first measurement (0) starts the filter
+  a.integrate(rates, dt, T(1));
+  x[idx::vx] = x[idx::vy] = x[idx::vz] = T(1);
+  for (int k = 1; k <= 100; ++k) {
+    const AsmcOutput<T> out = a.compute(x, r, dt, rates);
+    const T want = T(1) - std::exp(-T(k) * dt / T(0.05));
+    ASSERT_NEAR(out.s[0], want, loose<T>()) << k;
+    ASSERT_NEAR(out.s[1], want, loose<T>()) << k;
+    ASSERT_EQ(out.s[2], T(1));
+    a.integrate(rates, dt, k > 50 ? T(0) : T(1));
+  }
+  a.reset();
+  EXPECT_EQ(a.compute(x, r, dt, rates).s[0], T(1));  // restarts at the measurement
+  p.vel_filter_tau[1] = T(-0.01);
+  const ValidationReport bad = a.set_params(p);
+  ASSERT_EQ(bad.size(), 1u);
+  EXPECT_STREQ(bad[0].field, "asmc.vel_filter_tau[1]");
+}
+
+// GIVEN the default (vel_filter_tau = 0, the paper's law) and a law filtering z alone THEN x and y
+// of the two are bit for bit the same: each axis is filtered on its own, and 0 is no filter.
+TYPED_TEST(BoundedAdaptationTest, VelocityLowPassOffIsThePapersLaw) {
+  using T = TypeParam;
+  AsmcParams<T> p;
+  EXPECT_TRUE((p.vel_filter_tau.array() == T(0)).all());
+  PositionAsmc<T> plain, z_only;
+  ASSERT_TRUE(plain.set_params(p).ok());
+  p.vel_filter_tau[2] = T(0.05);
+  ASSERT_TRUE(z_only.set_params(p).ok());
+  typename PositionAsmc<T>::State x = PositionAsmc<T>::State::Zero();
+  PositionReference<T> r;
+  for (int k = 0; k < 200; ++k) {
+    x[idx::vx] = T(0.3) * std::sin(T(0.1) * T(k));
+    x[idx::vy] = T(-0.2) * std::cos(T(0.07) * T(k));
+    x[idx::vz] = T(0.1) * std::sin(T(0.2) * T(k));
+    const AsmcOutput<T> a = plain.step(x, r, T(2e-3));
+    const AsmcOutput<T> b = z_only.step(x, r, T(2e-3));
+    ASSERT_EQ(a.s[0], b.s[0]);
+    ASSERT_EQ(a.s[1], b.s[1]);
+    if (k > 0) {
+      ASSERT_NE(a.s[2], b.s[2]);
+    }
+  }
+}
+
 }  // namespace

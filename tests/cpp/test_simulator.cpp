@@ -176,6 +176,30 @@ TEST(Measurement, SensorOffsetAndItsCorrection) {
   EXPECT_NEAR((corrected(x) - x).norm(), 0.0, 1e-15);
 }
 
+// GIVEN the same rolling vehicle WHEN offset_channels moves only the position (1) or only the
+// velocity (2) THEN the other channel is the CoM's (the loop-breaking diagnostic of
+// scripts/offset_loop.py); a value outside {1, 2, 3} is named by validation.
+TEST(Measurement, OffsetChannelsMoveOnePathOnly) {
+  MeasurementParams<double> p;
+  p.sensor_offset = Eigen::Vector3d(0, 0, -0.02);
+  Plant<double>::State x = Plant<double>::State::Zero();
+  x[idx::p] = 3.0;
+  p.offset_channels = 1;
+  Measurement<double> pos_only(p);
+  const auto a = pos_only(x);
+  EXPECT_NEAR(a[idx::z], -0.02, 1e-15);
+  EXPECT_EQ(a[idx::vy], 0.0);
+  p.offset_channels = 2;
+  Measurement<double> vel_only(p);
+  const auto b = vel_only(x);
+  EXPECT_EQ(b[idx::z], 0.0);
+  EXPECT_NEAR(b[idx::vy], 0.06, 1e-15);
+  p.offset_channels = 0;
+  const ValidationReport r = p.validate();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "measurement.offset_channels");
+}
+
 TEST(Simulator, RecordsOnTheGridAndFlies) {
   SimConfig<double> cfg;
   cfg.duration = 2.0;

@@ -6,6 +6,9 @@
 // as future work (Section V). In order, per controller period:
 //  1. the sensor point: the true CoM state moved to `sensor_offset` r (body FLU, from the
 //     CoM): p_s = p + R r, v_s = v + R (w x r) (sensor_offset.hpp); angles, rates unchanged;
+//     `offset_channels` (a diagnostic, default both) moves only the position (1) or only the
+//     velocity (2), to break one of the two paths the offset closes through the controller
+//     (docs/vehicles.md, "The untold offset's limit cycle");
 //  2. noise per group (position, velocity, angles, rates) with its own standard deviation;
 //     the generator is a portable splitmix64 with Box-Muller, so a seed gives the same
 //     noise on every platform;
@@ -41,6 +44,9 @@ struct MeasurementParams {
   T delay_s = T(0);    ///< [s], instead of `delay` (at most kMaxDelay controller periods)
   Eigen::Matrix<T, 3, 1> sensor_offset = Eigen::Matrix<T, 3, 1>::Zero();      ///< sensor point from the CoM, body FLU [m]
   Eigen::Matrix<T, 3, 1> offset_correction = Eigen::Matrix<T, 3, 1>::Zero();  ///< the offset the autopilot subtracts [m]
+  /// Which of the sensor point's quantities `sensor_offset` moves: 1 the position, 2 the
+  /// velocity, 3 both (the physical sensor); a diagnostic that breaks one path of the loop.
+  int offset_channels = 3;
 
   /// The delay in controller periods of length dt_c (fractional with delay_s).
   T delay_periods(T dt_c) const noexcept { return delay_s > T(0) ? delay_s / dt_c : T(delay); }
@@ -56,6 +62,8 @@ struct MeasurementParams {
     r.nonnegative(prefix, "att_std", att_std);
     r.nonnegative(prefix, "rate_std", rate_std);
     if (delay < 0 || delay > kMaxDelay) r.add(prefix, "delay", "[0, 64]", double(delay));
+    if (offset_channels < 1 || offset_channels > 3)
+      r.add(prefix, "offset_channels", "{1 position, 2 velocity, 3 both}", double(offset_channels));
     return r;
   }
 };
@@ -115,6 +123,8 @@ class Measurement {
   /// until the delay line is filled).
   State operator()(const State& truth) noexcept {
     State m = offset_ ? sensor_state_from_com<T>(truth, p_.sensor_offset) : truth;
+    if (offset_ && !(p_.offset_channels & 1)) m.template segment<3>(0) = truth.template segment<3>(0);
+    if (offset_ && !(p_.offset_channels & 2)) m.template segment<3>(3) = truth.template segment<3>(3);
     const T sd[4] = {p_.pos_std, p_.vel_std, p_.att_std, p_.rate_std};
     for (int g = 0; g < 4; ++g)
       if (sd[g] > T(0))
