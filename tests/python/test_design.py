@@ -327,3 +327,39 @@ def test_the_paper_quad_with_an_untold_offset_diverged_only_without_its_mixer() 
         assert 0.4 < float(abs(d[(d[:, 0] > 5) & (d[:, 0] < 20), 9]).max()) < 0.7
     s = fly([now])[0]
     assert not s.diverged and s.pos_err_m < 0.06
+
+
+def _tilt_swing(r: dict[str, Any], i: int) -> float:
+    d = r["data"][i][: int(r["rows"][i])]
+    w = d[(d[:, 0] > 5) & (d[:, 0] < 20)]
+    return float(max(abs(w[:, 1]).max(), abs(w[:, 2]).max()))
+
+
+def test_the_untold_offsets_cycle_runs_through_the_velocity_and_a_slower_position_loop_removes_it() -> None:
+    # GIVEN case 1 at 500 Hz without noise, the sensor 2 cm below the CoM and not told (paper-vehicle-robust)
+    cond = Conditions(rate_hz=500.0, noise_level=0.0, sensor_offset_m=0.02)
+    robust = flight_scenario("case1", "paper-quad", _preset(), cond)
+    offset = flight_scenario("case1", "paper-quad", load_partial(builtin_preset_path("paper-vehicle-robust-offset")),
+                             cond)
+    cfgs = [to_sim_config(sc, "asmc-arsmc") for sc in (robust, robust, robust, offset)]
+    # WHEN the offset moves only the measured position (1) or only the measured velocity (2)
+    cfgs[1].measurement.offset_channels = 1
+    cfgs[2].measurement.offset_channels = 2
+    r = quavctl.simulate_batch(cfgs, threads=1, columns=["t", "phi_cmd", "theta_cmd"])
+    # THEN the velocity path alone carries the limit cycle (tilt command swing measured 0.58 rad with
+    # both, 0.03 with the position alone, 0.60 with the velocity alone: scripts/offset_loop.py --table paths)
+    swings = [_tilt_swing(r, i) for i in range(4)]
+    assert swings[0] > 0.5 and swings[1] < 0.06 and swings[2] > 0.5
+    # AND paper-vehicle-robust-offset (the position loop 1.5 times slower) does not cycle at 2 cm (measured
+    # 0.06 rad, --pos-stretch 1.5) and flies the judged flight within 0.06 m
+    assert swings[3] < 0.1
+    s = fly([offset])[0]
+    assert not s.diverged and s.pos_err_m < 0.06
+    # AND the preset is paper-vehicle-robust with the position loop stretched by the law's table
+    from quav_harness.design.command import candidate_preset
+    shipped = load_partial(builtin_preset_path("paper-vehicle-robust-offset"))
+    made = candidate_preset(_preset(), 1.0, 1.5, 1.0)
+    for key in ("c1", "r", "beta1", "beta2"):
+        assert shipped["controller"]["asmc"][key] == pytest.approx(made["controller"]["asmc"][key], rel=1e-12)
+    assert shipped["controller"]["arsmc"] == _preset()["controller"]["arsmc"]
+    assert shipped["controller"]["td"] == _preset()["controller"]["td"]
