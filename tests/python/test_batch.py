@@ -1,10 +1,11 @@
 """quavctl.simulate_batch: the same flights as simulate, bit for bit, on 1 or 2 threads; the
 stacked columns; the summary against the metrics computed from the full recording; bad input.
 
-The summary is checked against the harness's own measurement code run on the full
-recording (studies.robustness.classify, tune.objective.measure_flight) and against direct
-numpy reductions of the recorded columns, on flights chosen to exercise every branch:
-payload steps (case 2), a yaw step, measurement noise, and a flight that diverges.
+The summary is checked against the harness's numpy reduction of the full recording
+(reproduce.flight_summary) field by field, and the objective and the classification (computed
+once, on the summary) through their recording paths (tune.objective.measure_flight,
+studies.robustness.classify), on flights chosen to exercise every branch: payload steps
+(case 2), a yaw step, measurement noise, and a flight that diverges.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ if not hasattr(q, "simulate_batch"):  # pragma: no cover
 from quav_harness.studies import robustness  # noqa: E402
 from quav_harness.scenario.files import builtin_scenario
 from quav_harness.scenario.sim_config import to_sim_config
+from quav_harness.reproduce.flight_summary import summary_of_result  # noqa: E402
 from quav_harness.tune.objective import Objective, measure_flight, measure_summary, summary_params  # noqa: E402
 
 
@@ -98,124 +100,74 @@ def test_stacked_columns_are_the_recorded_ones(configs: list[Any], sequential: l
     assert math.isnan(out["divergence_time"][0]) and out["divergence_time"][3] == sequential[3].divergence_time
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.asarray(np.mod(a + math.pi, 2.0 * math.pi) - math.pi)
-
-
-def _nmax(a: np.ndarray) -> float:
-    return float(np.max(a)) if a.size else -math.inf
-
-
 @pytest.mark.parametrize("threads", [1, 2])
 def test_summary_is_the_metrics_of_the_full_recording(configs: list[Any], sequential: list[Any],
                                                       threads: int) -> None:
+    # the C++ reduction against the harness's numpy one on the recording (reproduce.flight_summary,
+    # the recording path of the objective and the classification), field by field
     params = q.SummaryParams(settle_s=2.0, event_window_s=1.5, torque_skip_s=0.05,
                              chatter_deadband=np.array([1e-4, 2e-4, 3e-5]))
     summ = q.simulate_batch(configs, threads=threads, summary=params)
     assert summ["rows"].shape == (len(configs),)
     for i, res in enumerate(sequential):
-        c = res.as_dict()
-        t = c["t"]
-        e = np.column_stack([c["x"] - c["x_d"], c["y"] - c["y_d"], c["z"] - c["z_d"]])
-        norm = np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2 + e[:, 2] ** 2)
-        ea = np.abs(np.column_stack([_wrap(c["phi"] - c["phi_cmd"]), _wrap(c["theta"] - c["theta_cmd"]),
-                                     _wrap(c["psi"] - c["psi_d"])]))
-        merr = np.abs(c["m_hat"] - c["m"])
-        late = t >= 2.0 - 1e-9
-        steps = np.nonzero(np.abs(np.diff(c["m"])) > 0.01)[0] + 1
-        quiet = late.copy()
-        for k in steps:
-            quiet &= ~((t >= t[k] - 1e-9) & (t <= t[k] + 1.5 + 1e-9))
-        u = np.column_stack([c[f"U{k}"] for k in range(1, 5)])
-        tl = t >= 0.05 - 1e-12
-
-        def eq(key: str, want: Any) -> None:
-            got, w = np.asarray(summ[key][i]), np.asarray(want)
-            same = np.array_equal(got, w, equal_nan=got.dtype.kind == "f")
-            assert same, (i, key, got, want)
-
-        eq("rows", t.size)
-        eq("t_end", t[-1])
-        eq("final_err_norm", norm[-1])
-        eq("max_abs_pos_err", np.max(np.abs(e), axis=0))
-        eq("max_abs_mass_err", np.max(merr))
-        eq("nonfinite_u", not np.all(np.isfinite(u)))
-        eq("peak_abs_u", np.max(np.abs(u), axis=0))
-        eq("max_u1", np.max(c["U1"]))
-        eq("m0", c["m"][0])
-        eq("rows_after_settle", np.count_nonzero(late))
-        eq("max_err_norm_after_settle", _nmax(norm[late]))
-        eq("max_abs_pos_err_after_settle", [_nmax(np.abs(e[late, j])) for j in range(3)])
-        eq("max_abs_att_err_after_settle", [_nmax(ea[late, j]) for j in range(3)])
-        eq("max_abs_mass_err_after_settle", _nmax(merr[late]))
-        if np.any(late):
-            np.testing.assert_allclose(summ["rms_pos_err_after_settle"][i], np.sqrt(np.mean(e[late] ** 2, axis=0)),
-                                       rtol=1e-12)
-        eq("rows_quiet", np.count_nonzero(quiet))
-        eq("max_abs_pos_err_quiet", [_nmax(np.abs(e[quiet, j])) for j in range(3)])
-        eq("max_abs_att_err_quiet", [_nmax(ea[quiet, j]) for j in range(3)])
-        eq("max_abs_mass_err_quiet", _nmax(merr[quiet]))
-        eq("max_abs_m_dist_z_quiet", _nmax(np.abs(c["m"][quiet] * c["dist_z"][quiet])))
-        eq("n_steps", steps.size)
-        for j, k in enumerate(steps):
-            w = (t >= t[k] - 1e-9) & (t <= t[k] + 1.5 + 1e-9)
-            eq("step_t", np.concatenate([t[steps], np.full(32 - steps.size, np.nan)]))
-            assert summ["step_dm"][i][j] == abs(c["m"][k] - c["m"][k - 1])
-            assert summ["step_max_abs_ez"][i][j] == np.max(np.abs(e[w, 2]))
-        psi, psi_d = c["psi"], c["psi_d"]
-        eq("yaw_const_ref", bool(np.all(psi_d == psi_d[0])))
-        step = psi_d[0] - psi[0]
-        eq("yaw_step", step)
-        eq("yaw_overshoot", np.max(np.sign(step) * (psi - psi_d)))
-        if step != 0:
-            frac = np.sign(step) * (psi - psi[0]) / abs(step)
-            for key, lvl in (("yaw_t10", 0.1), ("yaw_t90", 0.9)):
-                hit = np.nonzero(frac >= lvl)[0]
-                eq(key, t[hit[0]] if hit.size else math.nan)
-        eq("rows_torque", np.count_nonzero(tl))
-        eq("peak_abs_torque_late", np.max(np.abs(u[tl, 1:]), axis=0))
-        db = [1e-4, 2e-4, 3e-5]
-        rev = []
-        for j in range(3):
-            d = np.diff(u[tl, 1 + j])
-            d = d[np.abs(d) > db[j]]
-            s = np.sign(d)
-            rev.append(int(np.count_nonzero(s[1:] != s[:-1])))
-        eq("chatter_reversals", rev)
-        eq("torque_span_s", t[tl][-1] - t[tl][0])
-        eq("diverged", res.diverged)
-        eq("divergence_reason", res.divergence_reason)
-        eq("fault_steps", res.fault_steps)
-        eq("flags_seen", res.flags_seen)
+        mine = summary_of_result(res, params)
+        assert sorted(mine) == sorted(summ)
+        for key in summ:
+            got, want = np.asarray(summ[key][i]), np.asarray(mine[key][0])
+            if key == "rms_pos_err_after_settle":  # summed in row order in C++, pairwise in numpy
+                np.testing.assert_allclose(got, want, rtol=1e-12)
+                continue
+            assert got.dtype.kind == want.dtype.kind or {got.dtype.kind, want.dtype.kind} <= {"i", "u"}, key
+            assert np.array_equal(got, want, equal_nan=got.dtype.kind == "f"), (i, key, got, want)
     assert summ["yaw_const_ref"][2] and summ["yaw_t90"][2] > 0  # the yaw step flight reached 90 %
     assert summ["n_steps"][1] == 1
+    assert summ["diverged"][3] and summ["rows"][3] > 10
 
 
 def test_robustness_record_from_a_summary_is_the_one_from_the_recording() -> None:
+    # one classification (classify_summary); the recording path reduces the recording first
     settings = robustness.StudySettings(samples=3, seed=5, duration=6.0)
     pairs = [(k, c) for k in range(3) for c in robustness.CONTROLLERS]
     recs = robustness.fly_chunk((settings, tuple(pairs)))
     assert len(recs) == len(pairs)
+    outcomes = set()
     for rec, (k, c) in zip(recs, pairs):
         s = robustness.draw_sample(settings.seed, k)
         full = robustness.classify(q.simulate(robustness.sample_config(s, c, settings)), s, c, settings)
-        rec.wall_s = full.wall_s = 0.0
-        assert rec == full
+        assert (full.outcome, full.saturates, full.sat_flags, full.divergence_reason, full.fault_steps,
+                full.nonfinite_u, full.adapt_clamp) == (rec.outcome, rec.saturates, rec.sat_flags,
+                                                         rec.divergence_reason, rec.fault_steps, rec.nonfinite_u,
+                                                         rec.adapt_clamp), (k, c)
+        # the errors are metres of a flight within ~1 m: equal to well below a micrometre
+        assert full.max_err_m == pytest.approx(rec.max_err_m, rel=1e-12, abs=1e-12)
+        assert full.final_err_m == pytest.approx(rec.final_err_m, rel=1e-12, abs=1e-12)
+        assert full.torque_sat_share == pytest.approx(rec.torque_sat_share, abs=1e-12)
+        assert (full.divergence_time is None) == (rec.divergence_time is None)
+        outcomes.add(rec.outcome)
+    assert len(outcomes) >= 2  # the draws are not all alike
 
 
 def test_tuning_measure_from_a_summary_is_the_one_from_the_recording(configs: list[Any],
                                                                     sequential: list[Any]) -> None:
+    # one objective (measure_summary); the recording path reduces the recording first. Flights:
+    # case 1, case 2 with noise and a payload drop, a yaw step
     obj = Objective()
     summ = q.simulate_batch(configs[:3], threads=2, summary=summary_params(obj))
     for i, res in enumerate(sequential[:3]):
-        cols = res.as_dict()
-        full = measure_flight(cols, f"f{i}", 9.81, obj)
+        full = measure_flight(res.as_dict(), f"f{i}", 9.81, obj)
         mine = measure_summary(summ, i, f"f{i}", 9.81, obj)
-        assert mine.values == full.values
-        assert mine.ratios == full.ratios
-        assert mine.usage == full.usage
-        assert mine.constraint_values == full.constraint_values
-        assert mine.details == full.details
+        assert set(mine.values) == set(full.values) and set(mine.usage) == set(full.usage)
+        for k, v in mine.values.items():  # m, deg, kg, m/kg, s: tolerances far below a target's 1 %
+            assert (v is None) == (full.values[k] is None), k
+            if v is not None:
+                assert full.values[k] == pytest.approx(v, rel=1e-12, abs=1e-12), (i, k)
+        for got, want in ((full.ratios, mine.ratios), (full.usage, mine.usage),
+                          (full.constraint_values, mine.constraint_values)):
+            assert set(got) == set(want)
+            assert all(got[k] == pytest.approx(want[k], rel=1e-12, abs=1e-12) for k in want), (i, got, want)
+        assert full.details["mass_steps"] == mine.details["mass_steps"]
+    assert measure_summary(summ, 1, "f1", 9.81, obj).values["drop_z"] is not None  # the drop is measured
+    assert measure_summary(summ, 2, "f2", 9.81, obj).values["yaw_rise"] is not None  # and the yaw step
 
 
 def test_summary_memory_does_not_grow_with_the_flight_length() -> None:

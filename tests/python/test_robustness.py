@@ -94,6 +94,7 @@ def fake_result(err_z: np.ndarray, t: np.ndarray, diverged: bool = False, flags_
     return SimpleNamespace(columns=cols, data=data, diverged=diverged, flags_seen=flags_seen, fault_steps=0,
                            divergence_reason="tilt above limits.max_tilt" if diverged else "",
                            divergence_time=float(t[-1]) if diverged else -1.0, control_steps=t.size,
+                           plant_steps=t.size, rotor_clip_steps=0,
                            torque_sat_steps=t.size // 4 if flags_seen & q.flag.SAT_U2 else 0)
 
 

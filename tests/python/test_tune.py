@@ -81,7 +81,7 @@ def _flight(dt: float = 1e-3, duration: float = 20.0) -> dict[str, np.ndarray]:
     t = np.round(np.arange(0.0, duration + dt / 2, dt), 12)
     n = t.size
     z = np.zeros(n)
-    c = {k: z.copy() for k in ("x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "phi_cmd", "theta_cmd")}
+    c = {k: z.copy() for k in ("x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "phi_cmd", "theta_cmd", "dist_z")}
     c["t"] = t
     # position error: x 0.01 sin(t) everywhere; z error 0.05 for 1 s after the drop at 10 s
     c["x"] = 0.01 * np.sin(t)

@@ -3,7 +3,6 @@
 :func:`prepare_scenarios` loads the scenarios (a file or a shipped one by name) with the
 tuning overrides and pruning limits; :func:`evaluate_gains` flies them with one set of
 gains as one batch in summary mode and scores them (:mod:`quav_harness.tune.objective`);
-:func:`fly_gains` flies one with its recording (the same score, checked by the tests);
 :func:`fly_monte_carlo` adds the Monte Carlo term.
 """
 
@@ -29,19 +28,15 @@ from quav_harness.tune.objective import (
     Objective,
     TrialEval,
     aggregate,
-    measure_flight,
     measure_summary,
     monte_carlo_flight,
     summary_params,
 )
 
-__all__ = ['TuneError', 'FlightDiverged', 'TuneScenario', 'prepare_scenarios', 'fly_gains', 'evaluate_gains', 'fly_monte_carlo', 'CONTROLLER']
+__all__ = ['TuneError', 'FlightDiverged', 'TuneScenario', 'prepare_scenarios', 'evaluate_gains', 'fly_monte_carlo', 'CONTROLLER']
 
 #: The law the tuner tunes (the paper's controller 3).
 CONTROLLER = "asmc-arsmc"
-#: Columns the objective reads.
-_COLUMNS = ("t", "x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "psi", "phi_cmd", "theta_cmd", "psi_d",
-            "m", "m_hat", "U1", "U2", "U3", "U4", "dist_z")
 
 
 
@@ -142,23 +137,6 @@ def prepare_scenarios(
     return out
 
 
-def fly_gains(ts: TuneScenario, overlay: Mapping[str, Any], objective: Objective) -> FlightEval:
-    """One flight of ``ts`` with the gains of ``overlay`` (a partial scenario); FlightDiverged if it diverges."""
-    import quavctl
-
-    sc = overlay_scenario(ts.scenario, dict(overlay), "gains") if overlay else ts.scenario
-    res = quavctl.simulate(to_sim_config(sc, CONTROLLER))
-    if res.diverged:
-        t_div = res.divergence_time
-        raise FlightDiverged(ts.label, None if t_div is None else float(t_div), str(res.divergence_reason))
-    cols = {c: np.array(res.column(c), dtype=float) for c in _COLUMNS}
-    plant_steps, clip_steps = int(res.plant_steps), int(res.rotor_clip_steps)
-    del res
-    if not all(np.all(np.isfinite(v)) for v in cols.values()):
-        raise FlightDiverged(ts.label, None, "non-finite recording")
-    return _scored(measure_flight(cols, ts.label, ts.gravity, objective), ts, objective, plant_steps, clip_steps)
-
-
 def _scored(f: FlightEval, ts: TuneScenario, objective: Objective, plant_steps: int, clip_steps: int) -> FlightEval:
     """``f`` with the rigid body's rotor-clip constraint and a --relaxed scenario's looser targets."""
     if ts.scenario.plant.model == "rigid_body":  # share of plant steps with a rotor command clipped
@@ -176,9 +154,7 @@ def evaluate_gains(overlay: Mapping[str, Any], scenarios: Sequence[TuneScenario]
 
     The flights run as one batch on ``jobs`` C++ threads (``quavctl.simulate_batch``) in
     summary mode: the objective's numbers are reduced while each flight runs
-    (:func:`~quav_harness.tune.objective.measure_summary`, equal to
-    :func:`~quav_harness.tune.objective.measure_flight` on the recording), so a trial
-    holds no recording. A flight with a non-finite measured value counts as diverged.
+    (:func:`~quav_harness.tune.objective.measure_summary`), so a trial holds no recording. A flight with a non-finite measured value counts as diverged.
     """
     import quavctl
 

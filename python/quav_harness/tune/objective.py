@@ -1,7 +1,8 @@
 """The objective of ``quav-harness tune``: worst-case margin against accuracy targets.
 
-Per flight (one scenario, the ASMC + ARSMC controller), from the columns recorded
-at every plant step (:func:`measure_flight`):
+Per flight (one scenario, the ASMC + ARSMC controller), from the flight's C++ summary
+(:func:`measure_summary`; a recording is reduced to the same summary first, :func:`measure_flight`),
+every row being a plant step:
 
 Accuracy terms (value / target = the term's *ratio*; <= 1 meets the target):
 
@@ -57,9 +58,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
-from quav_harness.reproduce.metrics import bang_bang_rise_time, mass_events, wrap_angle, yaw_step
+from quav_harness.reproduce.flight_summary import summary_of_recording
+from quav_harness.reproduce.metrics import bang_bang_rise_time
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -83,11 +84,9 @@ __all__ = [
     "summary_params",
     "aggregate",
     "monte_carlo_flight",
-    "mass_steps",
     "bang_bang_rise_time",
 ]
 
-Array = npt.NDArray[np.float64]
 
 #: Accuracy terms, in report order.
 TERMS: tuple[str, ...] = ("pos", "att", "mass", "drop_z", "yaw_rise", "yaw_overshoot")
@@ -356,102 +355,16 @@ class _ObjectiveScalars:
 # --------------------------------------------------------------------------------------
 
 
-def mass_steps(t: Array, m: Array, min_step: float = 0.01) -> list[tuple[float, float]]:
-    """(time, |dm|) of each jump of the recorded mass by more than ``min_step`` kg between samples."""
-    mm = np.asarray(m, dtype=float)
-    steps, _ = mass_events(t, mm, step_kg=min_step)
-    return [(float(t[i + 1]), float(abs(mm[i + 1] - mm[i]))) for i in steps]
-
-
-def _chatter_rate(t: Array, u: Array, deadband: float) -> float:
-    """Sign reversals per second of the increments of u larger than deadband."""
-    if u.size < 3:
-        return 0.0
-    d = np.diff(u)
-    d = d[np.abs(d) > deadband]
-    if d.size < 2:
-        return 0.0
-    s = np.sign(d)
-    span = float(t[-1] - t[0])
-    return float(np.count_nonzero(s[1:] != s[:-1])) / span if span > 0 else 0.0
-
-
 def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objective: Objective) -> FlightEval:
-    """The terms and constraints of one flight from its columns (recorded at every plant step)."""
-    tg, cs = objective.targets, objective.constraints
-    t = np.asarray(cols["t"], dtype=float)
-    if t.size < 2:
-        raise ValueError(f"{scenario}: the recording has {t.size} samples; a flight needs at least 2")
-
-    def col(name: str) -> Array:
-        return np.asarray(cols[name], dtype=float)
-
-    m, m_hat = col("m"), col("m_hat")
-    ex, ey, ez = col("x") - col("x_d"), col("y") - col("y_d"), col("z") - col("z_d")
-    e_att = [wrap_angle(col("phi") - col("phi_cmd")), wrap_angle(col("theta") - col("theta_cmd")),
-             wrap_angle(col("psi") - col("psi_d"))]
-    steps = mass_steps(t, m)
-    quiet = t >= tg.settle_s - 1e-9
-    for ts, _ in steps:
-        quiet &= ~((t >= ts - 1e-9) & (t <= ts + tg.event_window_s + 1e-9))
-    values: dict[str, float | None] = {k: None for k in TERMS}
-    details: dict[str, Any] = {"mass_steps": steps}
-    if np.any(quiet):
-        pos = [float(np.max(np.abs(e[quiet]))) for e in (ex, ey, ez)]
-        att = [float(np.degrees(np.max(np.abs(e[quiet])))) for e in e_att]
-        values["pos"] = max(pos)
-        values["att"] = max(att)
-        values["mass"] = float(np.max(np.abs(m_hat[quiet] - m[quiet])))
-        details["pos_xyz_m"] = pos
-        details["att_deg"] = att
-        if "dist_z" in cols:
-            # m_hat and Delta_hat_z see the thrust only as m_hat g - Delta_hat_z (NOTES): an estimate that
-            # carries the whole vertical force error reads m Delta_z / g as mass
-            dz = col("dist_z")
-            details["mass_floor_kg"] = float(np.max(np.abs(m[quiet] * dz[quiet])) / gravity)
-    drops = []
-    for ts, dm in steps:
-        w = (t >= ts - 1e-9) & (t <= ts + tg.event_window_s + 1e-9)
-        if np.any(w):
-            z = float(np.max(np.abs(ez[w])))
-            drops.append({"t": ts, "dm_kg": dm, "max_abs_ez_m": z, "m_per_kg": z / dm})
-    if drops:
-        values["drop_z"] = max(d["m_per_kg"] for d in drops)
-        details["drops"] = drops
-    info = yaw_step(t, col("psi"), col("psi_d"))
-    if info is not None:
-        rt = info.rise_time
-        values["yaw_rise"] = float(t[-1] - t[0]) if rt is None else rt  # never reached 90 %: the whole flight
-        values["yaw_overshoot"] = math.degrees(info.overshoot)
-        details["yaw_reached_90pct"] = rt is not None
-    ratios: dict[str, float] = {}
-    target_of = {"pos": tg.pos_m, "att": tg.att_deg, "mass": tg.mass_kg, "drop_z": tg.drop_z_m_per_kg,
-                 "yaw_rise": tg.yaw_rise_s, "yaw_overshoot": tg.yaw_overshoot_deg}
-    for k in objective.terms:
-        v = values[k]
-        if v is not None:
-            ratios[k] = v / target_of[k]
-
-    cvals: dict[str, float] = {}
-    usage: dict[str, float] = {}
-    m0 = float(m[0])
-    cvals["thrust"] = float(np.max(col("U1")))
-    usage["thrust"] = cvals["thrust"] / (cs.thrust_ratio * m0 * gravity)
-    late = t >= cs.torque_skip_s - 1e-12
-    if not np.any(late):
-        late = np.ones_like(t, dtype=bool)
-    details["peak_torque_incl_start_Nm"] = [float(np.max(np.abs(col(u)))) for u in ("U2", "U3", "U4")]
-    for i, u in enumerate(("U2", "U3", "U4")):
-        x = col(u)[late]
-        cvals[f"torque_{u}"] = float(np.max(np.abs(x)))
-        usage[f"torque_{u}"] = cvals[f"torque_{u}"] / cs.torque_max[i]
-        cvals[f"chatter_{u}"] = _chatter_rate(t[late], x, cs.chatter_deadband * cs.torque_max[i])
-        usage[f"chatter_{u}"] = cvals[f"chatter_{u}"] / cs.chatter_max_per_s
-    return FlightEval(scenario, values, ratios, usage, cvals, details)
+    """:func:`measure_summary` of a recorded flight (its columns at every plant step): the recording
+    reduced to the batch summary (:func:`~quav_harness.reproduce.flight_summary.summary_of_recording`)
+    and scored by the one objective."""
+    summ = summary_of_recording(cols, summary_params(objective))
+    return measure_summary(summ, 0, scenario, gravity, objective)
 
 
 def summary_params(objective: Objective) -> Any:
-    """The ``quavctl.SummaryParams`` that make a batch summary measure what :func:`measure_flight` does."""
+    """The ``quavctl.SummaryParams`` of the objective's windows, deadbands and skipped start."""
     import quavctl
 
     tg, cs = objective.targets, objective.constraints
@@ -462,8 +375,8 @@ def summary_params(objective: Objective) -> Any:
 
 def measure_summary(summ: Mapping[str, Any], i: int, scenario: str, gravity: float, objective: Objective
                     ) -> FlightEval:
-    """:func:`measure_flight` from flight ``i`` of ``quavctl.simulate_batch(..., summary=summary_params(objective))``
-    (no recording needed; equal to :func:`measure_flight` on the same rows: tests/python/test_batch.py)."""
+    """The terms and constraints of flight ``i`` of ``quavctl.simulate_batch(..., summary=summary_params(objective))``
+    (module doc; the one definition: a recording is scored through :func:`measure_flight`)."""
     tg, cs = objective.targets, objective.constraints
     if int(summ["rows"][i]) < 2:
         raise ValueError(f"{scenario}: the recording has {int(summ['rows'][i])} samples; a flight needs at least 2")

@@ -53,7 +53,6 @@ from quav_harness.tune.flights import (
     CONTROLLER,
     evaluate_gains,
     FlightDiverged,
-    fly_gains,
     fly_monte_carlo,
     prepare_scenarios,
     TuneError,
@@ -81,7 +80,7 @@ from quav_harness.tune.trials import (
     TuneSettings,
 )
 
-__all__ = ['CONTROLLER', 'FlightDiverged', 'StudyOutcome', 'TrialReport', 'TrialTask', 'TuneError', 'TuneScenario', 'TuneSettings', 'best_text', 'best_trial', 'evaluate_gains', 'evaluation_markdown', 'fly_gains', 'fly_monte_carlo', 'make_sampler', 'open_storage', 'pareto_front', 'plot_pareto', 'prepare_scenarios', 'record_constraints', 'run_trial_task', 'storage_url', 'write_outputs', 'run_study']
+__all__ = ['CONTROLLER', 'FlightDiverged', 'StudyOutcome', 'TrialReport', 'TrialTask', 'TuneError', 'TuneScenario', 'TuneSettings', 'best_text', 'best_trial', 'evaluate_gains', 'evaluation_markdown', 'fly_monte_carlo', 'make_sampler', 'open_storage', 'pareto_front', 'plot_pareto', 'prepare_scenarios', 'record_constraints', 'run_trial_task', 'storage_url', 'write_outputs', 'run_study']
 
 def _run_rounds(study: Any, settings: TuneSettings, url: str, dists: Mapping[str, Any], ex: Executor,
                 say: Callable[[str], None], progress: Progress) -> int:

@@ -46,7 +46,8 @@ vehicle (a vehicle file, docs/vehicles.md) in every case, with those limits scal
 torques also by the arm ratio). Plant RK4 step 2e-4 s,
 controller every 2 steps (0.4 ms, 2.5 kHz), 15 s flights recorded every 10 ms.
 
-Outcome of one flight (:func:`~quav_harness.studies.robustness.outcome.classify`), exactly one of
+Outcome of one flight (:func:`~quav_harness.studies.robustness.outcome.classify_summary`, on the batch
+simulator's summary), exactly one of
 
 - ``diverges``: the simulator stopped the run (``SimResult.diverged``: a
   non-finite state, a position error above 10 m on an axis, |phi| or |theta|

@@ -1,4 +1,5 @@
-"""The outcome of one flight (flies, degraded, diverges; saturates) from its recording or its C++ summary."""
+"""The outcome of one flight (flies, degraded, diverges; saturates), from its C++ summary (a recording
+is reduced to the same summary first)."""
 
 from __future__ import annotations
 
@@ -9,12 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.reproduce.flight_summary import summary_of_result
 from .draws import Sample
 from .settings import StudySettings
-
-
-#: Rows at t >= SETTLE_S - SETTLE_TOL are in the window (the harness's window tolerance).
-SETTLE_TOL = 1e-9
 
 
 def sat_flags() -> int:
@@ -58,44 +56,19 @@ class FlightRecord:
 
 def classify(result: Any, sample: Sample, controller: str, settings: StudySettings = StudySettings(),
              wall_s: float = 0.0) -> FlightRecord:
-    """The outcome of one flight (definitions in the module docstring)."""
+    """:func:`classify_summary` of a recorded flight (a ``quavctl.SimResult``): the recording reduced
+    to the batch summary (:func:`~quav_harness.reproduce.flight_summary.summary_of_result`) and
+    classified by the one definition."""
     import quavctl
 
-    cols = list(result.columns)
-    data = np.asarray(result.data, dtype=float).reshape(-1, len(cols))
-    col = {n: data[:, i] for i, n in enumerate(cols)}
-    u = np.column_stack([col[f"U{k}"] for k in range(1, 5)]) if data.size else np.zeros((0, 4))
-    nonfinite_u = bool(u.size and not np.all(np.isfinite(u)))
-    err = np.sqrt((col["x"] - col["x_d"]) ** 2 + (col["y"] - col["y_d"]) ** 2 + (col["z"] - col["z_d"]) ** 2) \
-        if data.size else np.zeros(0)
-    late = col["t"] >= settings.settle_s - SETTLE_TOL if data.size else np.zeros(0, dtype=bool)
-    diverged = bool(result.diverged) or nonfinite_u
-    max_err = float(np.max(err[late])) if np.any(late) else math.inf
-    if diverged:
-        outcome = "diverges"
-        if not np.isfinite(max_err):
-            max_err = math.inf
-    elif max_err <= settings.threshold_m:
-        outcome = "flies"
-    else:
-        outcome = "degraded"
-    seen = int(result.flags_seen)
-    sat = seen & sat_flags()
-    reason = str(result.divergence_reason) if result.diverged else ("non-finite U" if nonfinite_u else "")
-    return FlightRecord(
-        sample=sample, controller=controller, outcome=outcome, saturates=bool(sat),
-        sat_flags=list(quavctl.flag.names(sat)), max_err_m=max_err,
-        final_err_m=float(err[-1]) if err.size else math.nan,
-        divergence_time=(float(result.divergence_time) if result.diverged else None),
-        divergence_reason=reason, fault_steps=int(result.fault_steps), nonfinite_u=nonfinite_u,
-        adapt_clamp=bool(seen & quavctl.flag.ADAPT_CLAMP), wall_s=wall_s,
-        torque_sat_share=int(result.torque_sat_steps) / max(1, int(result.control_steps)))
+    summ = summary_of_result(result, quavctl.SummaryParams(settle_s=settings.settle_s))
+    return classify_summary(summ, 0, sample, controller, settings, wall_s)
 
 
 def classify_summary(summ: Mapping[str, Any], i: int, sample: Sample, controller: str,
                      settings: StudySettings = StudySettings(), wall_s: float = 0.0) -> FlightRecord:
-    """:func:`classify` from flight ``i`` of a ``quavctl.simulate_batch(..., summary=...)`` result
-    (the same record as from the full recording: tests/python/test_batch.py)."""
+    """The outcome of flight ``i`` of a ``quavctl.simulate_batch(..., summary=...)`` result (the
+    definitions in the package docstring; a recording is classified through :func:`classify`)."""
     import quavctl
 
     rows = int(summ["rows"][i])
