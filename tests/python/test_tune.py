@@ -396,6 +396,38 @@ def test_diverging_trials_are_pruned_not_crashed(tmp_path: Path, capsys) -> None
     assert summary["n_pruned"] >= 1 and "pruned: case1 diverged at t =" in out
 
 
+
+@needs_ext
+@needs_optuna
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_ctrl_c_finishes_the_running_trials_and_writes_the_outputs(tmp_path: Path, jobs: int) -> None:
+    # Ctrl-C (here: SIGINT to the main thread after the first trial's progress line) stops Optuna's
+    # loop once the trials in the air are told; none is failed, every finished trial is counted and written
+    import signal
+    import threading
+
+    from quav_harness.tune.flights import prepare_scenarios
+    from quav_harness.tune.study import run_study
+    from quav_harness.tune.trials import TuneSettings
+
+    obj = Objective()
+    scen = prepare_scenarios(["case1"], obj, dt=5e-4, duration=2.0)
+    lines: list[str] = []
+
+    def log(text: str) -> None:
+        lines.append(text)
+        if text.startswith("[1/"):
+            signal.pthread_kill(threading.main_thread().ident or 0, signal.SIGINT)
+
+    res = run_study(TuneSettings(scenarios=scen, objective=obj, trials=30, jobs=jobs, out_dir=tmp_path / "s"),
+                    log=log)
+    states = [t.state.name for t in res.study.trials]
+    assert res.interrupted and "interrupted: finishing the running trials" in lines
+    assert 1 <= res.n_new == len(states) < 30 and set(states) <= {"COMPLETE", "PRUNED"}
+    assert res.n_new <= 1 + jobs  # the ones in the air, and at most one asked meanwhile
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert summary["n_trials"] == res.n_new and (tmp_path / "s" / "best.toml").is_file()
+
 # ----------------------------------------------------------------- presets on the CLI
 
 @pytest.mark.parametrize("name", ["paper-vehicle-tuned", "paper-vehicle-robust", "paper-vehicle-ideal"])
@@ -647,3 +679,32 @@ def test_best_toml_carries_the_scenarios_fixed_controller_settings(tmp_path: Pat
     sc = apply_preset(builtin_scenario(1), out / "best.toml")  # a plain case file flies the tuned controller
     assert sc.controller.actuator is not None and sc.controller.actuator.u1_max == 35.0
     assert sc.controller.actuator.tilt_max == 0.8 and not sc.controller.asmc.scale_rates_by_mass
+
+
+@needs_optuna
+def test_two_threads_never_pop_the_same_enqueued_trial(tmp_path: Path) -> None:
+    # study.optimize(n_jobs=2) asks from two threads; on SQLite Optuna's WAITING -> RUNNING
+    # check-and-set is not locked, so the centre trial could run twice (open_storage serialises it)
+    import threading
+
+    import optuna
+
+    from quav_harness.tune.trials import open_storage
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    for rep in range(20):
+        study = optuna.create_study(storage=open_storage(f"sqlite:///{tmp_path / f's{rep}.db'}"))
+        study.enqueue_trial({"x": 1.0})
+        got: list[int] = []
+        gate = threading.Barrier(2)
+
+        def ask() -> None:
+            gate.wait()
+            got.append(study.ask().number)
+
+        threads = [threading.Thread(target=ask) for _ in range(2)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        assert sorted(got) == [0, 1], rep

@@ -12,11 +12,16 @@ gains (:mod:`quav_harness.tune.space`), as one batch in summary mode (no recordi
 kept), and scores the flights together (:mod:`quav_harness.tune.objective`): the
 objective is the worst ratio value/target over every scenario and accuracy
 term, plus a penalty for constraint excess. A trial whose flight diverges is
-*pruned*. Trials run in parallel threads (``quavctl.simulate`` releases the
+*pruned*. Trials run in parallel threads by Optuna's own loop (``study.optimize`` with
+``n_jobs``, ``timeout`` and a callback for the progress line; ``quavctl.simulate`` releases the
 GIL), or, with ``--scheduler`` (or ``--batch``), in rounds of B trials asked by the
 client and flown on Dask workers (or local threads), each worker recording its trial
 in the shared storage; the client waits for a round before asking the next, so a
-seed and B give the same study on any cluster (docs/scale.md). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
+seed and B give the same study on any cluster (docs/scale.md). The rounds keep Optuna's
+ask/tell interface (:func:`_run_rounds`): ``optimize`` runs each trial's objective in the
+calling process, where the trial is asked, so it can neither hand a trial to a Dask worker
+in another process (which tells the storage itself) nor hold the next ask until a whole round
+is told (which makes the study independent of the cluster). The study lives in an Optuna storage: by default ``sqlite:///DIR/study.db``,
 so a study can be resumed (run the same command again) and inspected; any RDB
 URL (``postgresql://...``) lets several machines work on one study.
 
@@ -183,75 +188,91 @@ def run_study(settings: TuneSettings, log: Callable[[str], None] | None = None) 
         best_path = write_outputs(study, settings, baseline, wall)
         return StudyOutcome(study, baseline, n_new, wall, best_path, False)
 
+    t_start = time.perf_counter()
+    try:
+        n_new, interrupted = _optimize(study, settings, dists, jobs, say, progress)
+    finally:
+        progress.close()
+    wall = time.perf_counter() - t_start
+    best_path = write_outputs(study, settings, baseline, wall)
+    return StudyOutcome(study, baseline, n_new, wall, best_path, interrupted)
+
+
+def _optimize(study: Any, settings: TuneSettings, dists: Mapping[str, Any], jobs: int, say: Callable[[str], None],
+              progress: Progress) -> tuple[int, bool]:
+    """``settings.trials`` trials on ``jobs`` threads by Optuna's own loop (``study.optimize``, module
+    doc); (the trials finished, whether Ctrl-C stopped the study). Ctrl-C lets the running trials
+    finish and starts no other; a trial that raises (not a divergence) fails the study with its error."""
+    import optuna
+
+    base_sc = settings.scenarios[0].scenario
     lock = threading.Lock()
     stop = threading.Event()
-    counter = {"started": 0, "done": 0}
-    t_start = time.perf_counter()
+    done = [0]
+    notes: dict[int, tuple[str, float]] = {}  # trial number -> (its progress text, its start)
+
+    def objective(trial: Any) -> float:
+        values = {k: trial.suggest_float(k, d.low, d.high, log=d.log) for k, d in dists.items()}
+        t0 = time.perf_counter()  # the trial's time: its flights and its record, not the sampler's (as before)
+        overlay = overlay_from_values(values, settings.space, base_sc)
+        ev: TrialEval | None = None
+        try:
+            ev = evaluate_gains(overlay, settings.scenarios, settings.objective, jobs=1)
+        except FlightDiverged as exc:
+            msg = f"pruned: {exc}"
+        except ScenarioError as exc:  # a sampled value the simulator rejects: not a crash
+            msg = f"pruned: gains rejected: {exc}"
+        if settings.sampler == "tpe":
+            record_constraints(trial, ev)
+        if ev is None:
+            trial.set_user_attr("pruned_reason", msg)
+            trial.set_user_attr("constraints", [1.0])
+            notes[trial.number] = (msg, t0)
+            raise optuna.TrialPruned(msg)
+        for k, v in _trial_attrs(ev).items():
+            trial.set_user_attr(k, v)
+        notes[trial.number] = (_short(ev), t0)
+        return ev.objective
+
+    def report(study: Any, trial: Any) -> None:  # after each trial is told (not after a failed one)
+        with lock:
+            done[0] += 1
+            text, t0 = notes.pop(trial.number)
+            progress.advance()
+            say(f"[{done[0]}/{settings.trials}] trial #{trial.number}: {text}; {best_text(study)} "
+                f"[{time.perf_counter() - t0:.1f} s]")
+        if stop.is_set():
+            study.stop()
+
     errors: list[BaseException] = []
+    finished = threading.Event()
 
-    def worker() -> None:
-        while not stop.is_set():
-            with lock:
-                if counter["started"] >= settings.trials:
-                    return
-                if settings.timeout_s is not None and time.perf_counter() - t_start > settings.timeout_s:
-                    return
-                counter["started"] += 1
-                trial = study.ask(fixed_distributions=dists)
-            t0 = time.perf_counter()
-            values = {**trial.params}
-            overlay = overlay_from_values(values, settings.space, base_sc)
-            state: Any = TrialState.COMPLETE
-            ev: TrialEval | None = None
-            msg = ""
-            try:
-                ev = evaluate_gains(overlay, settings.scenarios, settings.objective, jobs=1)
-            except FlightDiverged as exc:
-                state, msg = TrialState.PRUNED, f"pruned: {exc}"
-            except ScenarioError as exc:  # a sampled value the simulator rejects: not a crash
-                state, msg = TrialState.PRUNED, f"pruned: gains rejected: {exc}"
-            except BaseException as exc:  # noqa: BLE001 - recorded, then re-raised in the main thread
-                state, msg = TrialState.FAIL, f"FAILED: {type(exc).__name__}: {exc}"
-                errors.append(exc)
-                stop.set()
-            with lock:
-                if settings.sampler == "tpe" and state != TrialState.FAIL:
-                    record_constraints(trial, ev)
-                if ev is not None:
-                    for k, v in _trial_attrs(ev).items():
-                        trial.set_user_attr(k, v)
-                    study.tell(trial, ev.objective)
-                else:
-                    trial.set_user_attr("pruned_reason", msg)
-                    trial.set_user_attr("constraints", [1.0])
-                    study.tell(trial, state=state)
-                counter["done"] += 1
-                n = counter["done"]
-                text = _short(ev) if ev is not None else msg
-                progress.advance()
-                say(f"[{n}/{settings.trials}] trial #{trial.number}: {text}; {best_text(study)} "
-                    f"[{time.perf_counter() - t0:.1f} s]")
+    def run() -> None:
+        # Optuna logs a failed trial with its traceback at WARNING: the error is re-raised instead
+        optuna.logging.set_verbosity(optuna.logging.ERROR)
+        try:
+            study.optimize(objective, n_trials=settings.trials, n_jobs=max(1, jobs), timeout=settings.timeout_s,
+                           callbacks=[report])
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the main thread
+            errors.append(exc)
+        finally:
+            optuna.logging.set_verbosity(optuna.logging.WARNING)
+            finished.set()
 
+    # the loop runs beside the main thread, which alone receives Ctrl-C: then the next report stops it.
+    # (waited for on an Event: a Thread.join interrupted by Ctrl-C can leave the thread looking finished)
+    loop = threading.Thread(target=run, name="tune", daemon=True)
     interrupted = False
-    threads = [threading.Thread(target=worker, name=f"tune-{i}", daemon=True) for i in range(max(1, jobs))]
-    for th in threads:
-        th.start()
+    loop.start()
     try:
-        for th in threads:
-            while th.is_alive():
-                th.join(timeout=0.5)
+        while not finished.wait(timeout=0.5):
+            pass
     except KeyboardInterrupt:  # pragma: no cover - interactive
         interrupted = True
         stop.set()
         say("interrupted: finishing the running trials")
-        for th in threads:
-            th.join()
-    stop.set()
-    progress.close()
-    wall = time.perf_counter() - t_start
+        finished.wait()
+    loop.join()
     if errors:
         raise errors[0]
-    best_path = write_outputs(study, settings, baseline, wall)
-    return StudyOutcome(study, baseline, counter["done"], wall, best_path, interrupted)
-
-
+    return done[0], interrupted

@@ -5,6 +5,7 @@ and recorded (the unit a local thread or a Dask worker runs, :func:`run_trial_ta
 from __future__ import annotations
 
 import dataclasses
+import functools
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -65,14 +66,33 @@ def storage_url(settings: TuneSettings) -> str:
 
 
 def open_storage(url: str) -> Any:
-    """An Optuna RDB storage; TuneError (one line) if it cannot be opened."""
-    import optuna
-
+    """An Optuna RDB storage (:func:`_storage_class`); TuneError (one line) if it cannot be opened."""
     try:
-        return optuna.storages.RDBStorage(url)
+        return _storage_class()(url)
     except Exception as exc:  # noqa: BLE001 - sqlalchemy raises many kinds
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise TuneError(f"cannot open the storage URL {url!r}: {text}") from None
+
+
+@functools.cache
+def _storage_class() -> Any:
+    """Optuna's RDBStorage with its trial state changes one at a time in this process.
+
+    Optuna pops an enqueued trial (the centre, ``--start``) by a check-and-set of its state,
+    WAITING -> RUNNING, which SQLite does not lock (no ``SELECT ... FOR UPDATE``): two threads
+    of ``study.optimize(n_jobs=2)`` asking at once got the same trial in 16 of 40 tries, and the
+    second one failed the study ("Cannot tell a COMPLETE trial"). Serialised, none did.
+    """
+    import optuna
+
+    class LockedRDBStorage(optuna.storages.RDBStorage):
+        _state_lock = threading.Lock()
+
+        def set_trial_state_values(self, trial_id: int, state: Any, values: Any = None) -> bool:
+            with self._state_lock:
+                return bool(super().set_trial_state_values(trial_id, state, values))
+
+    return LockedRDBStorage
 
 
 def make_sampler(kind: str, seed: int, x0: Mapping[str, float] | None = None, sigma0: float | None = None) -> Any:
