@@ -337,6 +337,13 @@ def test_a_bad_space_or_objective_file_exits_2(tmp_path: Path) -> None:
     r = run_cli("tune", "case1", "--space", str(sp), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "asmc.c1: low = 10 must be below high = 2" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+    # a file that is not UTF-8 text is one line too, worded as for a scenario file (common.toml_files)
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b"[targets]\n# caf\xe9\n")
+    for opt, kind in (("--objective", "objective"), ("--space", "space")):
+        r = run_cli("tune", "case1", opt, str(latin), "--out", str(tmp_path / "o"))
+        assert r.returncode == 2 and r.stderr.strip().endswith(f"{kind} file {str(latin)!r} is not UTF-8 text")
+        assert len(r.stderr.strip().splitlines()) == 1
 
 
 # ----------------------------------------------------------------- a small study (CI-sized)

@@ -3,18 +3,13 @@
 from __future__ import annotations
 
 import functools
-import sys
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from quav_harness.common.toml_files import TomlFileError, parse_toml, read_text, read_toml
 from quav_harness.scenario.schema import Scenario, ScenarioError
 from quav_harness.scenario.validate import parse_scenario
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = [
     "load_scenario",
@@ -32,9 +27,9 @@ __all__ = [
 def loads_scenario(text: str, source: str = "<string>") -> Scenario:
     """Parse scenario TOML text."""
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError("", f"{source}: TOML syntax error: {exc}") from None
+        data = parse_toml(text, source)
+    except TomlFileError as exc:
+        raise ScenarioError("", str(exc)) from None
     return parse_scenario(data, source)
 
 
@@ -42,11 +37,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and parse a scenario file."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read scenario file {str(p)!r}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError("", f"scenario file {str(p)!r} is not UTF-8 text") from None
+        text = read_text(p, "scenario")
+    except TomlFileError as exc:
+        raise ScenarioError("", str(exc)) from None
     return loads_scenario(text, str(p))
 
 
@@ -77,15 +70,9 @@ def load_partial(path: str | Path) -> dict[str, Any]:
     """
     p = resolve_preset(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read preset file {str(p)!r}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError("", f"preset file {str(p)!r} is not UTF-8 text") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError("", f"{p}: TOML syntax error: {exc}") from None
+        return read_toml(p, "preset")
+    except TomlFileError as exc:
+        raise ScenarioError("", str(exc)) from None
 
 
 def builtin_preset_path(name: str) -> Path:

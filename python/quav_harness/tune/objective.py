@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,13 +58,9 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.common.toml_files import TomlFileError, read_toml
 from quav_harness.reproduce.flight_summary import summary_of_recording
 from quav_harness.reproduce.metrics import bang_bang_rise_time
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = [
     "TERMS",
@@ -264,11 +259,9 @@ def load_objective(path: str | Path | None) -> Objective:
         return Objective()
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ObjectiveError(f"cannot read objective file {str(p)!r}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ObjectiveError(f"{p}: TOML syntax error: {exc}") from None
+        data = read_toml(p, "objective")
+    except TomlFileError as exc:
+        raise ObjectiveError(str(exc)) from None
     bad = [k for k in data if k not in ("targets", "constraints", "objective", "relaxed", "monte_carlo")]
     if bad:
         raise ObjectiveError(f"{p}: unknown table [{bad[0]}]; allowed: [targets], [constraints], [objective], "

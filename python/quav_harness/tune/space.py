@@ -31,17 +31,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
+from quav_harness.common.toml_files import TomlFileError, read_toml
 from quav_harness.scenario.schema import Scenario, scenario_to_dict
 from quav_harness.scenario.writer import dumps_toml
 
@@ -220,11 +215,9 @@ def load_space(path: str | Path | None, base: Sequence[Param] = DEFAULT_SPACE) -
     if path is not None:
         p = Path(path)
         try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise SpaceError(f"cannot read space file {str(p)!r}: {exc.strerror or exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SpaceError(f"{p}: TOML syntax error: {exc}") from None
+            data = read_toml(p, "space")
+        except TomlFileError as exc:
+            raise SpaceError(str(exc)) from None
         for name, spec in _flatten_space(data):
             if not isinstance(spec, dict):
                 raise SpaceError(f"{p}: [{name}] must be a table with low/high/log or fixed")
