@@ -6,7 +6,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from quav_harness.common.numbers import number_text
+from quav_harness.common.numbers import finite_or_none, number_text
 
 
 def num(v: Any, digits: int = 4) -> str:
@@ -72,14 +72,8 @@ def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
     return out
 
 
-def _fnum(v: Any) -> float | None:
-    if v is None:
-        return None
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return f if math.isfinite(f) else None
+#: A finite number or None (the report's inputs are JSON values that may be missing, NaN or text).
+_fnum = finite_or_none
 
 
 def _max_of(d: Any, keys: Sequence[str]) -> float | None:

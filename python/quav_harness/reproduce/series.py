@@ -12,7 +12,6 @@ the ``#``, comma- or whitespace-delimited; only the columns a caller needs are p
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from quav_harness.common.numbers import finite_or_none
 
 FloatArray = NDArray[np.float64]
 
@@ -108,14 +109,8 @@ class Run:
 
     @property
     def divergence_time(self) -> float | None:
-        v = self.metrics.get("divergence_time_s")
-        if v is None:
-            return None
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            return None
-        return f if math.isfinite(f) and f >= 0 else None
+        f = finite_or_none(self.metrics.get("divergence_time_s"))
+        return f if f is not None and f >= 0 else None
 
 
 #: Flights recorded in this process: flight folder (``<case_dir>/<controller>``) -> Run.
