@@ -4,13 +4,13 @@ pareto.png (:func:`write_outputs`) and the evaluation tables (:func:`evaluation_
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from quav_harness.common.csv_rows import write_csv
 from quav_harness.common.jsonio import write_json
 from quav_harness.common.numbers import number_text
 from quav_harness.tune.flights import FlightDiverged, evaluate_gains
@@ -111,19 +111,6 @@ def _trial_rows(study: Any) -> list[dict[str, Any]]:
     return rows
 
 
-def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    keys: list[str] = []
-    for r in rows:
-        for k in r:
-            if k not in keys:
-                keys.append(k)
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
-
-
 def _reevaluate(values: Mapping[str, float], settings: TuneSettings) -> TrialEval:
     overlay = overlay_from_values(values, settings.space, settings.scenarios[0].scenario)
     return evaluate_gains(overlay, settings.scenarios, settings.objective, jobs=settings.jobs or os.cpu_count() or 1)
@@ -137,7 +124,7 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
     out = settings.out_dir
     out.mkdir(parents=True, exist_ok=True)
     rows = _trial_rows(study)
-    _write_csv(out / "trials.csv", rows)
+    write_csv(out / "trials.csv", rows)
     complete = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
     summary: dict[str, Any] = {
         "study": settings.study_name, "storage": storage_url(settings), "sampler": settings.sampler,

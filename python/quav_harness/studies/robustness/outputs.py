@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-import csv
 import os
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
+from quav_harness.common.csv_rows import write_csv
 from quav_harness.common.jsonio import write_json
 from quav_harness.scenario.files import builtin_preset_path, load_partial
 from quav_harness.scenario.writer import scenario_toml
@@ -30,19 +30,11 @@ def write_outputs(records: Sequence[FlightRecord], settings: StudySettings, out_
     out_dir.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     rows = [r.row() for r in records]
-    p = out_dir / "flights.csv"
-    with p.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["sample"])
-        w.writeheader()
-        w.writerows(rows)
-    paths["flights"] = p
+    paths["flights"] = out_dir / "flights.csv"
+    write_csv(paths["flights"], rows, ["sample"])
     summ = summarize(records, settings.controllers)
-    p = out_dir / "summary.csv"
-    with p.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(summ[0]) if summ else ["controller"])
-        w.writeheader()
-        w.writerows(summ)
-    paths["summary_csv"] = p
+    paths["summary_csv"] = out_dir / "summary.csv"
+    write_csv(paths["summary_csv"], summ, ["controller"])
     md = summary_markdown(summ, records, settings)
     planned = settings.samples * len(settings.controllers)
     if interrupted:
