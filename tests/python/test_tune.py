@@ -81,7 +81,7 @@ def _flight(dt: float = 1e-3, duration: float = 20.0) -> dict[str, np.ndarray]:
     t = np.round(np.arange(0.0, duration + dt / 2, dt), 12)
     n = t.size
     z = np.zeros(n)
-    c = {k: z.copy() for k in ("x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "phi_cmd", "theta_cmd")}
+    c = {k: z.copy() for k in ("x", "y", "z", "x_d", "y_d", "z_d", "phi", "theta", "phi_cmd", "theta_cmd", "dist_z")}
     c["t"] = t
     # position error: x 0.01 sin(t) everywhere; z error 0.05 for 1 s after the drop at 10 s
     c["x"] = 0.01 * np.sin(t)
@@ -337,6 +337,13 @@ def test_a_bad_space_or_objective_file_exits_2(tmp_path: Path) -> None:
     r = run_cli("tune", "case1", "--space", str(sp), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "asmc.c1: low = 10 must be below high = 2" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+    # a file that is not UTF-8 text is one line too, worded as for a scenario file (common.toml_files)
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b"[targets]\n# caf\xe9\n")
+    for opt, kind in (("--objective", "objective"), ("--space", "space")):
+        r = run_cli("tune", "case1", opt, str(latin), "--out", str(tmp_path / "o"))
+        assert r.returncode == 2 and r.stderr.strip().endswith(f"{kind} file {str(latin)!r} is not UTF-8 text")
+        assert len(r.stderr.strip().splitlines()) == 1
 
 
 # ----------------------------------------------------------------- a small study (CI-sized)
@@ -395,6 +402,38 @@ def test_diverging_trials_are_pruned_not_crashed(tmp_path: Path, capsys) -> None
     summary = json.loads((tmp_path / "p" / "summary.json").read_text())
     assert summary["n_pruned"] >= 1 and "pruned: case1 diverged at t =" in out
 
+
+
+@needs_ext
+@needs_optuna
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_ctrl_c_finishes_the_running_trials_and_writes_the_outputs(tmp_path: Path, jobs: int) -> None:
+    # Ctrl-C (here: SIGINT to the main thread after the first trial's progress line) stops Optuna's
+    # loop once the trials in the air are told; none is failed, every finished trial is counted and written
+    import signal
+    import threading
+
+    from quav_harness.tune.flights import prepare_scenarios
+    from quav_harness.tune.study import run_study
+    from quav_harness.tune.trials import TuneSettings
+
+    obj = Objective()
+    scen = prepare_scenarios(["case1"], obj, dt=5e-4, duration=2.0)
+    lines: list[str] = []
+
+    def log(text: str) -> None:
+        lines.append(text)
+        if text.startswith("[1/"):
+            signal.pthread_kill(threading.main_thread().ident or 0, signal.SIGINT)
+
+    res = run_study(TuneSettings(scenarios=scen, objective=obj, trials=30, jobs=jobs, out_dir=tmp_path / "s"),
+                    log=log)
+    states = [t.state.name for t in res.study.trials]
+    assert res.interrupted and "interrupted: finishing the running trials" in lines
+    assert 1 <= res.n_new == len(states) < 30 and set(states) <= {"COMPLETE", "PRUNED"}
+    assert res.n_new <= 1 + jobs  # the ones in the air, and at most one asked meanwhile
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert summary["n_trials"] == res.n_new and (tmp_path / "s" / "best.toml").is_file()
 
 # ----------------------------------------------------------------- presets on the CLI
 
@@ -647,3 +686,32 @@ def test_best_toml_carries_the_scenarios_fixed_controller_settings(tmp_path: Pat
     sc = apply_preset(builtin_scenario(1), out / "best.toml")  # a plain case file flies the tuned controller
     assert sc.controller.actuator is not None and sc.controller.actuator.u1_max == 35.0
     assert sc.controller.actuator.tilt_max == 0.8 and not sc.controller.asmc.scale_rates_by_mass
+
+
+@needs_optuna
+def test_two_threads_never_pop_the_same_enqueued_trial(tmp_path: Path) -> None:
+    # study.optimize(n_jobs=2) asks from two threads; on SQLite Optuna's WAITING -> RUNNING
+    # check-and-set is not locked, so the centre trial could run twice (open_storage serialises it)
+    import threading
+
+    import optuna
+
+    from quav_harness.tune.trials import open_storage
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    for rep in range(20):
+        study = optuna.create_study(storage=open_storage(f"sqlite:///{tmp_path / f's{rep}.db'}"))
+        study.enqueue_trial({"x": 1.0})
+        got: list[int] = []
+        gate = threading.Barrier(2)
+
+        def ask() -> None:
+            gate.wait()
+            got.append(study.ask().number)
+
+        threads = [threading.Thread(target=ask) for _ in range(2)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        assert sorted(got) == [0, 1], rep
