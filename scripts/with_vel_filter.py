@@ -34,7 +34,7 @@ def install(tau_xy: float, tau_z: float = 0.0) -> None:
     for name in ("quav_harness", "quav_harness.scenario", "quav_harness.design.flights",
                  "quav_harness.design.command", "quav_harness.studies.robustness.scenarios",
                  "quav_harness.studies.robustness.flights", "quav_harness.studies.rigid_body",
-                 "quav_harness.reproduce.runner"):
+                 "quav_harness.flight.runner"):
         mod = importlib.import_module(name)
         if getattr(mod, "to_sim_config", None) is original:
             setattr(mod, "to_sim_config", patched)

@@ -5,8 +5,8 @@ Reproduces Section IV of the paper with the ``quavctl`` simulator:
 - :mod:`quav_harness.scenario`: TOML scenario files -> dataclasses -> ``quavctl.SimConfig``
   (:func:`load_scenario`, :func:`builtin_scenario`, :class:`ScenarioError`);
 - :mod:`quav_harness.scenario.disturbances`: disturbance presets and the seeded random one;
-- :mod:`quav_harness.reproduce.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
-- :mod:`quav_harness.reproduce.metrics`: the flight metrics;
+- :mod:`quav_harness.flight.runner`: fly scenarios in parallel, write timeseries.csv / metrics.json;
+- :mod:`quav_harness.flight.metrics`: the flight metrics;
 - :mod:`quav_harness.cli`: ``quav-harness reproduce | run | bounds | tune | robustness | longflight | linear``.
 
 Importing the package does not need the compiled extension; flying does.

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.reproduce.metrics import ERROR_COLUMNS
+from quav_harness.flight.metrics import ERROR_COLUMNS
 
 #: the simulator's recorded columns, from the extension itself
 SIM_COLUMNS: tuple[str, ...] = tuple(quavctl.column_names())

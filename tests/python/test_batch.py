@@ -23,7 +23,7 @@ if not hasattr(q, "simulate_batch"):  # pragma: no cover
 from quav_harness.studies import robustness  # noqa: E402
 from quav_harness.scenario.files import builtin_scenario
 from quav_harness.scenario.sim_config import to_sim_config
-from quav_harness.reproduce.flight_summary import summary_of_result  # noqa: E402
+from quav_harness.flight.flight_summary import summary_of_result  # noqa: E402
 from quav_harness.tune.objective import Objective, measure_flight, measure_summary, summary_params  # noqa: E402
 
 

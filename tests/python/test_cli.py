@@ -309,7 +309,7 @@ def test_missing_dask_exits_1_with_the_install_command(monkeypatch, capsys, tmp_
 
 @needs_ext
 def test_missing_rotorpy_exits_1_with_the_install_command(monkeypatch, capsys, tmp_path) -> None:
-    from quav_harness.reproduce import rotorpy_plant
+    from quav_harness.flight import rotorpy_plant
 
     monkeypatch.setattr(rotorpy_plant, "available", lambda: False)
     p = tmp_path / "small.toml"
@@ -431,7 +431,7 @@ def test_ctrl_c_in_longflight_does_not_wait_for_the_flights_in_the_air(tmp_path:
 @needs_ext
 def test_one_data_path_nothing_reads_the_timeseries_back(tmp_path, monkeypatch):
     """The figures of a run take the flights from memory: timeseries.csv is written, never read."""
-    from quav_harness.reproduce import series
+    from quav_harness.flight import series
 
     def no_read(*a: object, **k: object) -> None:
         raise AssertionError("timeseries.csv read back in the run that wrote it")

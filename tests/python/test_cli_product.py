@@ -230,7 +230,7 @@ def test_a_1e308_trajectory_leaks_no_numpy_warning(tmp_path: Path) -> None:
 
 
 def test_mean_abs_and_rms_do_not_overflow_and_keep_the_usual_values() -> None:
-    from quav_harness.reproduce.metrics import mean_abs, rms
+    from quav_harness.flight.metrics import mean_abs, rms
 
     v = np.array([0.1, -0.2, 0.3])
     assert mean_abs(v) == float(np.mean(np.abs(v))) and rms(v) == float(np.sqrt(np.mean(v ** 2)))

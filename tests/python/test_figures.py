@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from quav_harness.reproduce import figures
-from quav_harness.reproduce.series import load_timeseries
+from quav_harness.flight.series import load_timeseries
 from synthetic_runs import ALL_COLUMNS, ERROR_COLUMNS, synthetic_columns, write_run, write_timeseries
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -138,7 +138,7 @@ def test_real_short_flight(tmp_path: Path) -> None:
     assert hasattr(quavctl, "simulate")
     import dataclasses
 
-    from quav_harness.reproduce.runner import Flight, run_flight
+    from quav_harness.flight.runner import Flight, run_flight
     from quav_harness.scenario.files import builtin_scenario
 
     sc = builtin_scenario(2)

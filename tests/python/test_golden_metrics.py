@@ -23,7 +23,7 @@ from typing import Any
 
 import pytest
 
-from quav_harness.reproduce.runner import plan_flights, run_flights
+from quav_harness.flight.runner import plan_flights, run_flights
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario
 from quav_harness.scenario.overlay import overlay_scenario
 

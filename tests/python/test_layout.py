@@ -8,7 +8,7 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parents[2] / "python" / "quav_harness"
 
 #: folder -> layer; a module may import its own folder or a lower layer only.
-LAYER = {"common": 0, "scenario": 1, "reproduce": 2, "bounds": 3, "studies": 3, "tune": 4, "design": 5,
+LAYER = {"common": 0, "scenario": 1, "flight": 2, "reproduce": 3, "bounds": 3, "studies": 3, "tune": 4, "design": 5,
          "cli": 6, "__init__": 6, "__main__": 7}
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from quav_harness.reproduce import metrics as M
+from quav_harness.flight import metrics as M
 PSI_D = math.pi / 6
 
 
@@ -216,7 +216,7 @@ def test_compute_metrics_rejects_bad_input():
 
 
 def test_mass_error_after_steps_judges_each_step_from_3_s_after_it() -> None:
-    from quav_harness.reproduce.metrics import mass_error_after_steps
+    from quav_harness.flight.metrics import mass_error_after_steps
 
     t = np.arange(0.0, 30.0, 1e-3)
     m = np.where(t < 10.0, 2.0, np.where(t < 20.0, 1.5, 1.0))

@@ -214,7 +214,7 @@ def test_markdown_tables_are_well_formed(report_text: str) -> None:
 @pytest.fixture(scope="module")
 def real_case1(tmp_path_factory: pytest.TempPathFactory) -> Path:
     pytest.importorskip("quavctl")
-    from quav_harness.reproduce.runner import Flight, run_flight
+    from quav_harness.flight.runner import Flight, run_flight
     from quav_harness.scenario.files import builtin_scenario
 
     out = tmp_path_factory.mktemp("real")

@@ -2,7 +2,7 @@
 
 The full reproduction runs once per session (a session-scoped fixture) and the
 tests read its files. Every metric is recomputed here from timeseries.csv with
-this file's own numpy code, not with quav_harness.reproduce.metrics.
+this file's own numpy code, not with quav_harness.flight.metrics.
 """
 
 from __future__ import annotations

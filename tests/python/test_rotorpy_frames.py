@@ -15,7 +15,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
-from quav_harness.reproduce import rotorpy_plant as rp
+from quav_harness.flight import rotorpy_plant as rp
 
 
 def rx(a: float) -> np.ndarray:

@@ -19,8 +19,8 @@ pytest.importorskip("rotorpy", reason="the optional extra rotorpy is not install
 import quavctl  # noqa: E402
 
 from quav_harness import cli  # noqa: E402
-from quav_harness.reproduce import rotorpy_plant  # noqa: E402
-from quav_harness.reproduce.runner import Flight, run_flight  # noqa: E402
+from quav_harness.flight import rotorpy_plant  # noqa: E402
+from quav_harness.flight.runner import Flight, run_flight  # noqa: E402
 from quav_harness.scenario.files import loads_scenario
 from quav_harness.scenario.sim_config import to_sim_config
 

@@ -421,7 +421,7 @@ def test_custom_disturbance_and_initial_state():
 
 @needs_ext
 def test_run_flights_validates_every_flight_before_flying(tmp_path):
-    from quav_harness.reproduce.runner import plan_flights, run_flights
+    from quav_harness.flight.runner import plan_flights, run_flights
 
     bad = loads_scenario("name = 'bad'\ncontrollers = ['asmc-arsmc', 'asmc-smc']\n[controller.smc]\nc = [1, 1, -1]")
     flights = plan_flights(bad, tmp_path / "bad")

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from quav_harness import cli
-from quav_harness.reproduce.metrics import step_response
+from quav_harness.flight.metrics import step_response
 from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_scenario
 from quav_harness.scenario.overlay import apply_preset, overlay_scenario
 from quav_harness.scenario.schema import ScenarioError

@@ -198,7 +198,7 @@ def _report(out_dir: Path, cases: list[int], variant: str, recorded: Any = None,
 
 def _fly(scenarios: list[tuple[Scenario, Path, int]], args: argparse.Namespace, root: Path | None = None,
          plant: Any = None) -> list[Any]:
-    from quav_harness.reproduce.runner import plan_flights, run_flights
+    from quav_harness.flight.runner import plan_flights, run_flights
 
     flights = []
     for sc, folder, case in scenarios:
@@ -254,7 +254,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     print(f"flights: {len(outcomes)} in {wall:.2f} s wall time ({n_div} diverged); results in {args.out}",
           flush=True)
     status = EXIT_OK
-    from quav_harness.reproduce.runner import recorded_runs
+    from quav_harness.flight.runner import recorded_runs
 
     rec = recorded_runs(outcomes)
     ok = True
@@ -293,7 +293,7 @@ def run_run(args: argparse.Namespace) -> int:
     """Fly one scenario file (or shipped scenario) and write its folder and figures; the exit status."""
     plant: Any = None
     if args.plant == "rotorpy":
-        from quav_harness.reproduce import rotorpy_plant
+        from quav_harness.flight import rotorpy_plant
 
         sc = _with_vehicle(load_scenario(resolve_scenario(args.scenario)), args)
         plant = rotorpy_plant.RotorPyPlant.from_scenario(sc, motor_tau=args.motor_tau)  # bad input first
@@ -315,7 +315,7 @@ def run_run(args: argparse.Namespace) -> int:
           f"results in {folder}", flush=True)
     status = EXIT_OK
     if not args.no_figures:
-        from quav_harness.reproduce.runner import recorded_runs
+        from quav_harness.flight.runner import recorded_runs
 
         ok, msgs = _figures([(folder, 0, list(sc.controllers))], recorded_runs(outcomes))
         for m in msgs:

@@ -1,7 +1,7 @@
 """Why our numbers differ from the paper's: each explanation as a prediction from the gains
 next to a measurement from the flight's own recorded columns.
 
-Every function takes a :class:`~quav_harness.reproduce.series.Timeseries` (and the gains that
+Every function takes a :class:`~quav_harness.flight.series.Timeseries` (and the gains that
 flew, :class:`Gains`) and returns a small frozen dataclass of plain floats, so the
 report prints numbers computed here and never hard-coded prose numbers.
 
@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import MASS_STEP_KG, mass_events, step_response
-from .series import FloatArray, Timeseries
+from quav_harness.flight.metrics import MASS_STEP_KG, mass_events, step_response
+from quav_harness.flight.series import FloatArray, Timeseries
 
 RAD2DEG = 180.0 / math.pi
 

@@ -40,9 +40,9 @@ from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d project
 
 from quav_harness.common.palette import REFERENCE_COLOR, controller_color
 
-from .metrics import mass_events
+from quav_harness.flight.metrics import mass_events
 from .paper_values import CONTROLLER_NUMBER, controller_label, figure_number
-from .series import FloatArray, Recorded, Run, Timeseries, has_run, load_run
+from quav_harness.flight.series import FloatArray, Recorded, Run, Timeseries, has_run, load_run
 
 RAD2DEG = 180.0 / math.pi
 
@@ -297,7 +297,7 @@ def make_figures(case_dir: Path, case: int, controllers: Sequence[str], recorded
                  ) -> dict[str, Figure]:
     """The case's figures by file name, not yet written (empty when no controller has a flight).
 
-    ``recorded``: flights of this process (see :mod:`quav_harness.reproduce.series`); the rest are read
+    ``recorded``: flights of this process (see :mod:`quav_harness.flight.series`); the rest are read
     from ``case_dir``.
     """
     flights = _flights(Path(case_dir), controllers, recorded)

@@ -2,7 +2,7 @@
 
 ``write_report(out_dir, cases, variant, recorded=...)`` takes the flights of
 ``out_dir/case<N>/<controller>/`` from ``recorded`` (the runner's in-memory recordings,
-:mod:`quav_harness.reproduce.series`) or, for a folder flown earlier, from their
+:mod:`quav_harness.flight.series`) or, for a folder flown earlier, from their
 ``{timeseries.csv, metrics.json}``; with ``case<N>/scenario.json`` (the effective scenario
 the harness wrote) it writes ``out_dir/report.md`` with
 
@@ -50,7 +50,7 @@ from .report_why import (
     _explain_yaw,
     _explain_z_floor,
 )
-from .series import Recorded, Run, nested_get
+from quav_harness.flight.series import Recorded, Run, nested_get
 
 
 REPORT_NAME = "report.md"

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 
 from .attribution import Attribution, FormFlight
 from .report_format import _table, num
-from .series import Run
+from quav_harness.flight.series import Run
 
 
 def _divergence(variant: str, runs: Mapping[int, Mapping[str, Run]], attribution: bool | None,

@@ -10,7 +10,7 @@ from typing import Any
 from . import paper_values as pv
 from .explanations import Gains
 from .report_format import _fnum
-from .series import Recorded, Run, controllers_in, load_run, nested_get
+from quav_harness.flight.series import Recorded, Run, controllers_in, load_run, nested_get
 
 
 #: Columns the report reads from each timeseries.csv (others are not parsed).

@@ -9,7 +9,7 @@ from typing import Any
 from . import paper_values as pv
 from .explanations import Gains, mass_ramps, mass_steps
 from .report_format import _table, num
-from .series import Run, nested_get
+from quav_harness.flight.series import Run, nested_get
 
 
 def _header(variant: str, cases: Sequence[int], runs: Mapping[int, Mapping[str, Run]]) -> list[str]:

@@ -19,7 +19,7 @@ from .report_format import (
     fixed,
     num,
 )
-from .series import Run
+from quav_harness.flight.series import Run
 
 
 def _diverged_note(*runs: Run) -> list[str]:
@@ -185,7 +185,7 @@ def _baseline_table(runs: Mapping[str, Run]) -> list[str]:
 
 def _yaw_limit_note(tuned: Mapping[str, Run], jz: float) -> list[str]:
     """The physical limit of the yaw rise time beside the paper's and the tuned controller 3's."""
-    from .metrics import bang_bang_rise_time
+    from quav_harness.flight.metrics import bang_bang_rise_time
 
     r = tuned.get("asmc-arsmc")
     if r is None:

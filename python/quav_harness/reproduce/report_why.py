@@ -24,7 +24,7 @@ from .explanations import (
     z_ramp_floor,
 )
 from .report_format import _fnum, _max_of, _table, fixed, num
-from .series import Run, nested_get
+from quav_harness.flight.series import Run, nested_get
 
 
 def _explain_table3(runs: Mapping[str, Run]) -> list[str]:

@@ -33,7 +33,7 @@ import numpy as np
 
 import quavctl
 from quav_harness.common.numbers import number_text
-from quav_harness.reproduce.metrics import compute_metrics, derived_errors, mass_error_after_steps, yaw_step
+from quav_harness.flight.metrics import compute_metrics, derived_errors, mass_error_after_steps, yaw_step
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 from quav_harness.scenario.files import load_scenario
 from quav_harness.scenario.schema import PlantSection

@@ -7,14 +7,14 @@ Usage::
                                          [--scenarios case1,hover-drop,case2,...]
     python -m quav_harness.studies.rotorpy --check-integrator [--duration 3]
 
-Flies every combination on RotorPy (:mod:`quav_harness.reproduce.rotorpy_plant`) and, for
+Flies every combination on RotorPy (:mod:`quav_harness.flight.rotorpy_plant`) and, for
 reference, on quavctl's own plant (instant actuator, eq. 4) at the same control rate;
 writes each flight's folder (``DIR/<gains>/<scenario>/<plant>-tau<ms>-<hz>hz/``) and
 ``DIR/summary.json`` and ``DIR/summary.md``. RotorPy flights are pure Python, so they
 run in processes (``--jobs``), not threads.
 
 ``--check-integrator`` flies a hover with a 0.5 kg drop at 2 s (tau_m = 20 ms, 1 kHz) with
-RotorPy's integrator at :data:`~quav_harness.reproduce.rotorpy_plant.INTEGRATOR`, at rtol 1e-9 and
+RotorPy's integrator at :data:`~quav_harness.flight.rotorpy_plant.INTEGRATOR`, at rtol 1e-9 and
 at scipy's defaults, and prints how far the z error and m_hat move.
 
 Scenarios: ``case1`` .. ``case3`` and ``holdout_figure8``, ``holdout_spiral`` are the
@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser
-from quav_harness.reproduce.metrics import mass_error_after_steps, yaw_step
+from quav_harness.flight.metrics import mass_error_after_steps, yaw_step
 from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_scenario
 from quav_harness.scenario.overlay import apply_preset
 from quav_harness.scenario.schema import MassSection, Scenario, SeriesSection, TrajectorySection
@@ -107,8 +107,8 @@ def _summary(m: dict[str, Any], ts: Path, name: str) -> dict[str, Any]:
 
 def fly_one(out: str, gains: str, name: str, plant: str, tau: float, rate_hz: float) -> dict[str, Any]:
     """Fly one combination and return its summary row (runs in a worker process)."""
-    from quav_harness.reproduce import rotorpy_plant
-    from quav_harness.reproduce.runner import Flight, run_flight
+    from quav_harness.flight import rotorpy_plant
+    from quav_harness.flight.runner import Flight, run_flight
 
     sc = scenario(name, gains, rate_hz)
     tag = f"{plant}-tau{tau * 1e3:g}ms-{rate_hz:g}hz"
@@ -250,7 +250,7 @@ enabled = true
 
 def check_integrator(duration: float) -> list[dict[str, Any]]:
     """The tolerance check of docs/rotorpy.md: max |ez| after 2 s and the final m_hat per setting."""
-    from quav_harness.reproduce import rotorpy_plant as rp
+    from quav_harness.flight import rotorpy_plant as rp
     from quav_harness.scenario.files import loads_scenario
 
     sc = loads_scenario(HOVER_CHECK)
@@ -269,7 +269,7 @@ def check_integrator(duration: float) -> list[dict[str, Any]]:
 
 
 def _write(out: Path, rows: list[dict[str, Any]], wall: float) -> str:
-    from quav_harness.reproduce.runner import write_json
+    from quav_harness.flight.runner import write_json
 
     rows.sort(key=lambda r: (r["gains"], r["scenario"], -r["rate_hz"], r["plant"], r["motor_tau_s"]))
     out.mkdir(parents=True, exist_ok=True)
@@ -303,7 +303,7 @@ def cli_main(argv: Sequence[str] | None = None) -> int:
         _write(a.out, again, wall)
         print(long_markdown(again), flush=True)
         return 0
-    from quav_harness.reproduce import rotorpy_plant
+    from quav_harness.flight import rotorpy_plant
 
     if not rotorpy_plant.available():
         print("rotorpy_study: the optional extra is missing: pip install '.[rotorpy]'", flush=True)

@@ -59,8 +59,8 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.toml_files import TomlFileError, read_toml
-from quav_harness.reproduce.flight_summary import summary_of_recording
-from quav_harness.reproduce.metrics import bang_bang_rise_time
+from quav_harness.flight.flight_summary import summary_of_recording
+from quav_harness.flight.metrics import bang_bang_rise_time
 
 __all__ = [
     "TERMS",
@@ -350,7 +350,7 @@ class _ObjectiveScalars:
 
 def measure_flight(cols: Mapping[str, Any], scenario: str, gravity: float, objective: Objective) -> FlightEval:
     """:func:`measure_summary` of a recorded flight (its columns at every plant step): the recording
-    reduced to the batch summary (:func:`~quav_harness.reproduce.flight_summary.summary_of_recording`)
+    reduced to the batch summary (:func:`~quav_harness.flight.flight_summary.summary_of_recording`)
     and scored by the one objective."""
     summ = summary_of_recording(cols, summary_params(objective))
     return measure_summary(summ, 0, scenario, gravity, objective)

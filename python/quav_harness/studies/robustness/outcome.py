@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from quav_harness.reproduce.flight_summary import summary_of_result
+from quav_harness.flight.flight_summary import summary_of_result
 from .draws import Sample
 from .settings import StudySettings
 
@@ -57,7 +57,7 @@ class FlightRecord:
 def classify(result: Any, sample: Sample, controller: str, settings: StudySettings = StudySettings(),
              wall_s: float = 0.0) -> FlightRecord:
     """:func:`classify_summary` of a recorded flight (a ``quavctl.SimResult``): the recording reduced
-    to the batch summary (:func:`~quav_harness.reproduce.flight_summary.summary_of_result`) and
+    to the batch summary (:func:`~quav_harness.flight.flight_summary.summary_of_result`) and
     classified by the one definition."""
     import quavctl
 

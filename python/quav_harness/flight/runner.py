@@ -5,8 +5,8 @@ For each (scenario, attitude law) pair, :func:`run_flight` runs
 
 - ``timeseries.csv``: a header row, then one row per recorded sample (1 ms
   grid): every simulator column, then the derived errors of
-  :data:`quav_harness.reproduce.metrics.ERROR_COLUMNS`; ``%.9g``, written in C++ (``quavctl.write_csv``);
-- ``metrics.json``: :func:`quav_harness.reproduce.metrics.compute_metrics` plus the run's
+  :data:`quav_harness.flight.metrics.ERROR_COLUMNS`; ``%.9g``, written in C++ (``quavctl.write_csv``);
+- ``metrics.json``: :func:`quav_harness.flight.metrics.compute_metrics` plus the run's
   settings (case, controller, scenario, variant, printed forms, dt, ...).
 
 :func:`run_flights` flies several in parallel threads (``simulate`` releases
@@ -18,7 +18,7 @@ metrics say ``diverged: true`` and when.
 A flight's ``plant`` (default None: quavctl's own simulator) may be an adapter with
 ``configure(scenario, controller)``, ``simulate(config)`` (a result with the
 attributes of ``quavctl.SimResult`` and ``extra_metrics``) and ``describe()``, e.g.
-:class:`quav_harness.reproduce.rotorpy_plant.RotorPyPlant`; the files written are the same.
+:class:`quav_harness.flight.rotorpy_plant.RotorPyPlant`; the files written are the same.
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.jsonio import write_json
-from quav_harness.reproduce import metrics as _metrics
-from quav_harness.reproduce.series import Run, Timeseries
+from quav_harness.flight import metrics as _metrics
+from quav_harness.flight.series import Run, Timeseries
 from quav_harness.scenario.schema import Scenario, scenario_to_dict
 from quav_harness.scenario.sim_config import printed_forms_used, to_sim_config
 

@@ -155,7 +155,7 @@ def _plant_number(table: Mapping[str, Any], key: str, lo: float, lo_closed: bool
 
 @dataclass(frozen=True)
 class RotorPyPlant:
-    """RotorPy's multirotor with this scenario's vehicle; the plant adapter of :mod:`quav_harness.reproduce.runner`.
+    """RotorPy's multirotor with this scenario's vehicle; the plant adapter of :mod:`quav_harness.flight.runner`.
 
     ``motor_tau`` [s] is RotorPy's ``tau_m`` (0: instant rotors). Rotor limits and
     coefficients default to the scenario's ``[controller.mixer]`` (or the mixer's defaults:
