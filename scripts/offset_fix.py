@@ -74,12 +74,7 @@ def main() -> int:
         c = evaluate(preset, a.vehicle, 1.0, stretch, 1.0, a.motor_tau, a.samples, a.seed)
         cells = []
         for i, r in enumerate(RATES_HZ):
-            fs = c.flights[r]
-            ok = [f for f in fs if not f.diverged]
-            worst = f"{max(f.pos_err_m for f in ok):.3f} m" if ok else "-"
-            mass = f"{100 * max(f.mass_err_share for f in ok):.1f} %" if ok else "-"
-            div = len(fs) - len(ok)
-            cells.append(f"{sum(f.flies for f in fs)}/{len(fs)}; {worst}; {mass}" + (f"; {div} diverge" if div else ""))
+            cells.append(df.judged_cell(c.flights[r]))
             cells.append(f"{c.mc[i].flies}/{c.mc[i].n} / {c.mc[i].diverges}" if c.mc else "-")
         print(f"| {var} | " + " | ".join(cells) + " |", flush=True)
     return 0

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 
 from quav_harness.design.command import DEFAULT_PRESET, RATES_HZ, evaluate
+from quav_harness.design.flights import judged_cell
 from quav_harness.design.scaling import scale_preset, time_scales
 from quav_harness.scenario.files import builtin_preset_path, load_partial
 from quav_harness.scenario.vehicle_file import _shipped_dir, load_vehicle, shipped_vehicles
@@ -48,14 +49,7 @@ def main() -> int:
         else:  # the paper's quad: the law maps the robust preset to itself
             preset, label = start, (DEFAULT_PRESET if start == base else "scaled start")
         c = evaluate(preset, name, 1.0, 1.0, 1.0, tau, a.samples, a.seed)
-        cells = []
-        for r in RATES_HZ:
-            fs = c.flights[r]
-            ok = [f for f in fs if not f.diverged]
-            worst = f"{max(f.pos_err_m for f in ok):.3f} m" if ok else "-"
-            mass = f"{100 * max(f.mass_err_share for f in ok):.1f} %" if ok else "-"
-            div = len(fs) - len(ok)
-            cells.append(f"{sum(f.flies for f in fs)}/{len(fs)}; {worst}; {mass}" + (f"; {div} diverge" if div else ""))
+        cells = [judged_cell(c.flights[r]) for r in RATES_HZ]
         mc = [f"{m.flies}/{m.n} / {m.diverges}" for m in c.mc]
         print(f"| {name} | {1000 * tau:g} | {ts.authority_to[0]:.1f} / {ts.authority_to[1]:.1f} / "
               f"{ts.authority_to[2]:.1f} | {ts.k_axis[0]:.2f}, {ts.k_axis[1]:.2f}, {ts.k_axis[2]:.2f}; {ts.k_pos:.2f} | "

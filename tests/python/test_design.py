@@ -363,3 +363,18 @@ def test_the_untold_offsets_cycle_runs_through_the_velocity_and_a_slower_positio
         assert shipped["controller"]["asmc"][key] == pytest.approx(made["controller"]["asmc"][key], rel=1e-12)
     assert shipped["controller"]["arsmc"] == _preset()["controller"]["arsmc"]
     assert shipped["controller"]["td"] == _preset()["controller"]["td"]
+
+
+def test_a_rates_judged_flights_read_as_one_cell() -> None:
+    # GIVEN two bounded judged flights (one within every criterion) and one that diverged
+    import math
+
+    from quav_harness.design.flights import FlightScore, judged_cell
+
+    good = FlightScore("case1", False, 0.12, 0.04, 0.0)
+    slow = FlightScore("case2", False, 0.61, 0.031, 0.0)
+    lost = FlightScore("case3", True, math.inf, math.inf, 0.0)
+    # THEN the cell counts what flies, gives the worst of the bounded ones and the divergences
+    assert judged_cell([good, slow, lost]) == "1/3; 0.610 m; 4.0 %; 1 diverge"
+    assert judged_cell([lost]) == "0/1; -; -; 1 diverge"
+    assert judged_cell([good]) == "1/1; 0.120 m; 4.0 %"

@@ -124,6 +124,16 @@ class FlightScore:
         return (not self.diverged) and self.pos_err_m <= FLY_THRESHOLD_M and self.mass_err_share <= MASS_TOL
 
 
+def judged_cell(flights: Sequence[FlightScore]) -> str:
+    """A rate's judged flights as one table cell (docs/vehicles.md): "flies/n; worst error; worst
+    m_hat error" over the bounded ones, and how many diverge when any does."""
+    ok = [f for f in flights if not f.diverged]
+    worst = f"{max(f.pos_err_m for f in ok):.3f} m" if ok else "-"
+    mass = f"{100 * max(f.mass_err_share for f in ok):.1f} %" if ok else "-"
+    div = len(flights) - len(ok)
+    return f"{sum(f.flies for f in flights)}/{len(flights)}; {worst}; {mass}" + (f"; {div} diverge" if div else "")
+
+
 SETTLE_S = 5.0
 MASS_WAIT_S = 3.0
 FLY_THRESHOLD_M = 0.5
