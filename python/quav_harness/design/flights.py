@@ -26,13 +26,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_partial
+from quav_harness.scenario.files import builtin_scenario
 from quav_harness.scenario.overlay import overlay_scenario
-from quav_harness.scenario.schema import Scenario, VehicleSection
+from quav_harness.scenario.schema import Scenario
 from quav_harness.scenario.sim_config import to_sim_config
-from quav_harness.scenario.vehicle import has_rotor_description, scale_limits
-from quav_harness.scenario.vehicle_file import apply_vehicle, load_payload, load_vehicle, payload_mass_points
-from quav_harness.scenario.vehicle_limits import REALISTIC_PRESET, rotors_for, vehicle_limits
+from quav_harness.scenario.vehicle_file import apply_vehicle, load_payload, payload_mass_points
+from quav_harness.scenario.vehicle_limits import rotors_for, vehicle_limits
 
 #: The robustness study's noise standard deviations at level 1 (docs/robustness.md):
 #: position [m], velocity [m/s], attitude [rad], body rate [rad/s].

@@ -58,8 +58,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from quav_harness.scenario.schema import VehicleSection
-from quav_harness.scenario.vehicle import has_rotor_description, model_inertia, rotor_layout, scale_limits
-from quav_harness.scenario.vehicle_limits import RotorCapability, rotor_capability, target_limits, uses_rotors
+from quav_harness.scenario.vehicle import model_inertia
+from quav_harness.scenario.vehicle_limits import plain_copy, rotor_capability, target_limits, uses_rotors
 
 #: The rotor lag the shipped presets were tuned with (docs/rigid-body.md: 20 ms nominal).
 PRESET_MOTOR_TAU_S = 0.02
@@ -89,14 +89,6 @@ class TimeScales:
     @property
     def k_rp(self) -> float:
         return max(self.k_axis[0], self.k_axis[1])
-
-
-def _deep_copy(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {k: _deep_copy(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_deep_copy(v) for v in x]
-    return x
 
 
 def _limits(actuator: Mapping[str, Any]) -> tuple[float, tuple[float, float, float]]:
@@ -161,14 +153,14 @@ def scale_preset(preset: Mapping[str, Any], from_vehicle: VehicleSection, to_veh
     Keys the preset does not set stay unset (the schema's defaults are Table 2's, a 2 kg value
     for the mass ones: give them in the preset to have them scaled).
     """
-    out: dict[str, Any] = _deep_copy(preset)
+    out: dict[str, Any] = plain_copy(preset)
     ctl = out.setdefault("controller", {})
     if not isinstance(ctl.get("actuator"), Mapping):
         raise ValueError("scale_preset: the preset needs [controller.actuator] limits (the vehicle's authority)")
     moved = target_limits(out, from_vehicle, to_vehicle)
     new_act = dict(to_actuator) if to_actuator is not None else moved["actuator"]
     ts = time_scales(from_vehicle, to_vehicle, ctl["actuator"], new_act, from_motor_tau, to_motor_tau)
-    ctl["actuator"] = {**ctl["actuator"], **_deep_copy(new_act)}
+    ctl["actuator"] = {**ctl["actuator"], **plain_copy(new_act)}
     if "mixer" in moved:
         ctl["mixer"] = moved["mixer"]
     # the bounds sized for the 2 kg quad that a preset may leave at their defaults (a 30 g vehicle
@@ -187,7 +179,7 @@ def scale_preset(preset: Mapping[str, Any], from_vehicle: VehicleSection, to_veh
 
 def apply_scales(preset: Mapping[str, Any], ts: TimeScales) -> dict[str, Any]:
     """The gains of ``preset`` moved by the ratios ``ts`` (the module's table); limits untouched."""
-    out: dict[str, Any] = _deep_copy(preset)
+    out: dict[str, Any] = plain_copy(preset)
     ctl = out.setdefault("controller", {})
 
     ar = ctl.get("arsmc")

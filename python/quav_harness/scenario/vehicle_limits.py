@@ -10,7 +10,6 @@ through ``quavctl.ControlAllocator``).
 
 from __future__ import annotations
 
-import copy
 import functools
 import math
 from collections.abc import Mapping
@@ -26,9 +25,24 @@ from quav_harness.scenario.vehicle_file import load_vehicle
 REALISTIC_PRESET = "realistic-vehicle"
 
 
+def plain_copy(x: Any) -> Any:
+    """A deep copy of a TOML-shaped table: every mapping a dict, every sequence a list."""
+    if isinstance(x, Mapping):
+        return {k: plain_copy(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [plain_copy(v) for v in x]
+    return x
+
+
 @functools.cache
 def _realistic() -> dict[str, Any]:
     return load_partial(builtin_preset_path(REALISTIC_PRESET))
+
+
+def realistic_limits() -> dict[str, Any]:
+    """The realistic vehicle's preset as stated, for the paper's 2 kg quad (read once; a copy)."""
+    out: dict[str, Any] = plain_copy(_realistic())
+    return out
 
 
 @dataclass(frozen=True)
@@ -73,7 +87,7 @@ def target_limits(preset: Mapping[str, Any], from_vehicle: VehicleSection,
         return _moved_by_rotors(sub, from_vehicle, to_vehicle)
     a = scale_limits({"controller": sub}, from_vehicle)["controller"]
     b = scale_limits({"controller": sub}, to_vehicle)["controller"]
-    out: dict[str, Any] = copy.deepcopy(dict(sub))
+    out: dict[str, Any] = plain_copy(sub)
     for table, keys in (("actuator", ("u1_min", "u1_max", "torque_max")), ("mixer", ("f_min", "f_max"))):
         for key in keys:
             if table in out and key in out[table]:
@@ -89,7 +103,7 @@ def _moved_by_rotors(sub: Mapping[str, Any], from_vehicle: VehicleSection,
                      to_vehicle: VehicleSection) -> dict[str, Any]:
     cf, ct = rotor_capability(from_vehicle), rotor_capability(to_vehicle)
     w = (to_vehicle.mass * to_vehicle.gravity) / (from_vehicle.mass * from_vehicle.gravity)
-    out: dict[str, Any] = copy.deepcopy(dict(sub))
+    out: dict[str, Any] = plain_copy(sub)
     act = out.get("actuator")
     if isinstance(act, dict):
         if "u1_max" in act:
@@ -111,7 +125,7 @@ def rotors_for(vehicle: VehicleSection) -> dict[str, float]:
     else rotors of thrust-to-weight 2, the realistic mixer's scaled to the vehicle."""
     if has_rotor_description(vehicle):
         return {}
-    mix = scale_limits(copy.deepcopy(_realistic()), vehicle)["controller"]["mixer"]
+    mix = scale_limits(realistic_limits(), vehicle)["controller"]["mixer"]
     return {"k_f": float(mix["k_f"]), "k_m": float(mix["k_m"]), "w_max": math.sqrt(float(mix["f_max"]) / float(mix["k_f"]))}
 
 
@@ -125,7 +139,7 @@ def vehicle_limits(vehicle: VehicleSection) -> dict[str, Any]:
     thrust and each axis's authority at hover from the layout's allocation); the controller's mixer
     then allocates to the described rotors with their own thrust limits.
     """
-    real = copy.deepcopy(_realistic())
+    real = realistic_limits()
     if not has_rotor_description(vehicle):
         return scale_limits(real, vehicle)
     paper = load_vehicle("paper-quad")[0]

@@ -7,12 +7,12 @@ from collections.abc import Mapping
 from typing import Any
 
 from quav_harness.scenario import disturbances as _dist
-from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_partial
+from quav_harness.scenario.files import builtin_scenario
 from quav_harness.scenario.overlay import apply_preset, overlay_scenario
 from quav_harness.scenario.schema import Scenario
 from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_vehicle
-from quav_harness.scenario.vehicle_limits import rotors_for, vehicle_limits
+from quav_harness.scenario.vehicle_limits import realistic_limits, rotors_for, vehicle_limits
 from .draws import RANGES, Sample
 from .settings import DRAW_PERIOD_S, VEHICLE_PRESET, StudySettings
 
@@ -88,7 +88,7 @@ def _vehicle_limits(vehicle: str | None = None) -> dict[str, Any]:
     """The realistic vehicle's preset (:data:`~quav_harness.studies.robustness.settings.VEHICLE_PRESET`), read once, moved to
     ``vehicle`` (:func:`~quav_harness.scenario.vehicle_limits.vehicle_limits`: by its rotors when it describes them,
     else by its weight and arm) when one is given."""
-    return load_partial(builtin_preset_path(VEHICLE_PRESET)) if vehicle is None else vehicle_limits(load_vehicle(vehicle)[0])
+    return realistic_limits() if vehicle is None else vehicle_limits(load_vehicle(vehicle)[0])
 
 
 def draw_scenario(sample: Sample, settings: StudySettings, overlay: Mapping[str, Any]) -> Scenario:
