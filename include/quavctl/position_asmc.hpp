@@ -258,7 +258,6 @@ class PositionAsmc {
     }
     const Vec3 pos = x.template segment<3>(idx::pos);
     Vec3 vel = x.template segment<3>(idx::vel);
-    rates.vel_filter_step = false;
     if (filtering_) {
       for (int i = 0; i < 3; ++i) {
         const T tau = p_.vel_filter_tau[i];

@@ -5,31 +5,21 @@
 
 #include <cmath>
 
+#include "case1_reference.hpp"
 #include "test_common.hpp"
 
 using namespace quavctl;
 
 namespace {
 
-/// Case 1's path (eq. 50), psi_d = pi/6.
-template <class T>
-Reference<T> inputs_case1(T t) {
-  Reference<T> r;
-  r.p << T(0.2) * std::cos(t / 4), T(0.2) * std::sin(t / 8), T(0.5) + T(0.4) * std::sin(t);
-  r.v << -T(0.05) * std::sin(t / 4), T(0.025) * std::cos(t / 8), T(0.4) * std::cos(t);
-  r.a << -T(0.0125) * std::cos(t / 4), -T(0.003125) * std::sin(t / 8), -T(0.4) * std::sin(t);
-  r.psi = pi_v<T>() / 6;
-  return r;
-}
-
 /// Fly case 1 for `steps` of dt from its start; the controller keeps its estimates.
 template <class T, class C>
 typename Plant<T>::State inputs_fly(C& c, int steps, T dt) {
   Plant<T> plant;
   typename Plant<T>::State x = Plant<T>::State::Zero();
-  x.template segment<3>(idx::pos) = inputs_case1(T(0)).p;
+  x.template segment<3>(idx::pos) = quavctl_test::case1_reference(T(0)).p;
   for (int k = 0; k < steps; ++k) {
-    const CascadeOutput<T>& o = c.step(x, inputs_case1(T(k) * dt), dt);
+    const CascadeOutput<T>& o = c.step(x, quavctl_test::case1_reference(T(k) * dt), dt);
     EXPECT_FALSE(o.fault()) << k;
     x = plant.rk4_step(x, o.u, T(2), Plant<T>::Disturbance::Zero(), dt);
   }
@@ -99,11 +89,11 @@ TYPED_TEST(AutopilotInputsTest, SaturationInputFreezesWhatTheInternalLimitsFreez
   ASSERT_TRUE(b.set_params(open).ok());
   Plant<T> plant;
   typename Plant<T>::State x = Plant<T>::State::Zero();
-  x.template segment<3>(idx::pos) = inputs_case1(T(0)).p;
+  x.template segment<3>(idx::pos) = quavctl_test::case1_reference(T(0)).p;
   const T dt = T(2e-3);
   std::uint32_t seen = 0;
   for (int k = 0; k < 3000; ++k) {
-    const Reference<T> ref = inputs_case1(T(k) * dt);
+    const Reference<T> ref = quavctl_test::case1_reference(T(k) * dt);
     const CascadeOutput<T> oa = a.step(x, ref, dt);
     ASSERT_FALSE(oa.flags & flag::kTiltLimit) << k;
     AutopilotStatus allocator;
@@ -123,13 +113,13 @@ TYPED_TEST(AutopilotInputsTest, SaturationInputFreezesWhatTheInternalLimitsFreez
   CascadeController<T> free_run;
   ASSERT_TRUE(free_run.set_params(open).ok());
   typename Plant<T>::State y = Plant<T>::State::Zero();
-  y.template segment<3>(idx::pos) = inputs_case1(T(0)).p;
-  for (int k = 0; k < 50; ++k) free_run.step(y, inputs_case1(T(k) * dt), dt);
+  y.template segment<3>(idx::pos) = quavctl_test::case1_reference(T(0)).p;
+  for (int k = 0; k < 50; ++k) free_run.step(y, quavctl_test::case1_reference(T(k) * dt), dt);
   CascadeController<T> told;
   ASSERT_TRUE(told.set_params(open).ok());
   AutopilotStatus all;
   all.saturation = flag::kSatMask;
-  for (int k = 0; k < 50; ++k) told.step(y, inputs_case1(T(k) * dt), dt, all);
+  for (int k = 0; k < 50; ++k) told.step(y, quavctl_test::case1_reference(T(k) * dt), dt, all);
   EXPECT_NE(free_run.m_hat(), told.m_hat());
 }
 
@@ -165,13 +155,13 @@ TYPED_TEST(AutopilotInputsTest, RearmKeepsTheEstimatesResetDropsThem) {
   const T dt = T(0.01);
   const typename Plant<T>::State x = inputs_fly<T>(c, 300, dt);
   const T m_hat = c.m_hat();
-  const Eigen::Matrix<T, 3, 3> b_hat = c.output(x, inputs_case1(T(3)), dt).attitude.b_hat;
+  const Eigen::Matrix<T, 3, 3> b_hat = c.output(x, quavctl_test::case1_reference(T(3)), dt).attitude.b_hat;
   ASSERT_GT(b_hat.maxCoeff(), T(0));
   c.rearm();
-  const CascadeOutput<T> o = c.output(x, inputs_case1(T(3)), dt);
+  const CascadeOutput<T> o = c.output(x, quavctl_test::case1_reference(T(3)), dt);
   EXPECT_EQ(o.position.m_hat, m_hat);
   EXPECT_EQ(o.attitude.b_hat, b_hat);
-  EXPECT_EQ(o.position_ref.p, inputs_case1(T(3)).p);  // the position TDs start at their input
+  EXPECT_EQ(o.position_ref.p, quavctl_test::case1_reference(T(3)).p);  // the position TDs start at their input
   EXPECT_TRUE(o.position_ref.v.isZero());
   EXPECT_EQ(o.attitude_ref.angle[0], o.command.phi_d);  // the attitude TDs too
   EXPECT_EQ(o.attitude_ref.rate[0], T(0));
@@ -179,7 +169,7 @@ TYPED_TEST(AutopilotInputsTest, RearmKeepsTheEstimatesResetDropsThem) {
   c.reset();
   EXPECT_EQ(c.m_hat(), c.params().asmc.m_hat0);
   EXPECT_EQ(c.m_hat(), p.model.mass);  // m_hat0 = 0: the model's mass
-  EXPECT_TRUE(c.output(x, inputs_case1(T(3)), dt).attitude.b_hat.isZero());
+  EXPECT_TRUE(c.output(x, quavctl_test::case1_reference(T(3)), dt).attitude.b_hat.isZero());
 }
 
 // GIVEN a state conversion that flagged the Euler singularity WHEN its flags go to the step

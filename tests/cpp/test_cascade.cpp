@@ -6,23 +6,14 @@
 #include <cmath>
 #include <string>
 
+#include "case1_reference.hpp"
 #include "test_common.hpp"
 
 using namespace quavctl;
+using quavctl_test::case1_reference;
 using quavctl_test::nan;
 
 namespace {
-
-/// Eq. (50) with analytic derivatives, psi_d = pi/6.
-template <class T>
-Reference<T> case1_reference(T t) {
-  Reference<T> r;
-  r.p << T(0.2) * std::cos(t / 4), T(0.2) * std::sin(t / 8), T(0.5) + T(0.4) * std::sin(t);
-  r.v << -T(0.05) * std::sin(t / 4), T(0.025) * std::cos(t / 8), T(0.4) * std::cos(t);
-  r.a << -T(0.0125) * std::cos(t / 4), -T(0.003125) * std::sin(t / 8), -T(0.4) * std::sin(t);
-  r.psi = pi_v<T>() / 6;
-  return r;
-}
 
 /// Eq. (49): 2 kg to 5 s, then -0.05 kg/s to 25 s, then 1 kg.
 template <class T>

@@ -33,6 +33,7 @@ inline void eigen_assert_failed(const char* what, const char* file, int line) {
 #include <new>
 #include <vector>
 
+#include "case1_reference.hpp"
 #include "test_common.hpp"
 
 // ---------------------------------------------------------------- counting operator new/delete
@@ -205,11 +206,7 @@ TYPED_TEST(NoAllocTest, EveryStepIsHeapFree) {
   NoHeapScope scope;
   for (int k = 0; k < 3000; ++k) {
     const T t = T(k) * dt;
-    Reference<T> ref;
-    ref.p << T(0.2) * std::cos(t / 4), T(0.2) * std::sin(t / 8), T(0.5) + T(0.4) * std::sin(t);
-    ref.v << -T(0.05) * std::sin(t / 4), T(0.025) * std::cos(t / 8), T(0.4) * std::cos(t);
-    ref.a << -T(0.0125) * std::cos(t / 4), -T(0.003125) * std::sin(t / 8), -T(0.4) * std::sin(t);
-    ref.psi = T(0.5);
+    Reference<T> ref = quavctl_test::case1_reference(t, T(0.5));
     const bool fault_step = (k % 97) == 13;
     State xs = x;
     T dts = dt;
