@@ -1,5 +1,6 @@
 // Cost of the flight code, in float and double:
 //  - one full control step of the cascade (CascadeController::step: output() + update()),
+//    and the same step for a flight loop (step_lean(): no copy of the diagnostics),
 //  - the command-ready latency (CascadeController::output(): U1..U4 before the internal
 //    states advance, what an autopilot waits for before it writes the motors),
 //  - one RK4 step of the plant of eq. (4) (Plant::rk4_step),
@@ -94,6 +95,12 @@ struct ControllerReplay {
     next();
     return u1;
   }
+  /// step_lean(): the same step without copying the diagnostics into the output.
+  T step_lean() {
+    const T u1 = ctl.step_lean(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0];
+    next();
+    return u1;
+  }
   /// output() alone, after a warm-up of 2,000 full steps; the inputs advance, the states do not.
   T output() {
     if (!warm) {
@@ -144,6 +151,12 @@ __attribute__((noinline)) T count_step(ControllerReplay<T>& c, long n) {
   return s;
 }
 template <class T>
+__attribute__((noinline)) T count_step_lean(ControllerReplay<T>& c, long n) {
+  T s = T(0);
+  for (long k = 0; k < n; ++k) s += c.step_lean();
+  return s;
+}
+template <class T>
 __attribute__((noinline)) T count_output(ControllerReplay<T>& c, long n) {
   T s = T(0);
   for (long k = 0; k < n; ++k) s += c.output();
@@ -159,12 +172,14 @@ __attribute__((noinline)) T count_rk4(PlantReplay<T>& p, long n) {
 template <class T>
 void count(long n) {
   ControllerReplay<T> c;
+  ControllerReplay<T> l;
   ControllerReplay<T> o;
   PlantReplay<T> p;
   o.output();  // warm-up outside the counted region
-  volatile T sink = count_step(c, n) + count_rk4(p, n) + count_output(o, n - 1);
+  volatile T sink = count_step(c, n) + count_step_lean(l, n) + count_rk4(p, n) + count_output(o, n - 1);
   (void)sink;
-  std::printf("%s: %ld calls of count_step and count_rk4, %ld of count_output\n", scalar_name<T>(), n, n - 1);
+  std::printf("%s: %ld calls of count_step, count_step_lean and count_rk4, %ld of count_output\n", scalar_name<T>(), n,
+              n - 1);
 }
 
 // ---- plain std::chrono harness ----
@@ -182,11 +197,13 @@ void run_chrono(long iters) {
   ControllerReplay<T> c, o;
   PlantReplay<T> p;
   volatile T sink = T(0);
+  ControllerReplay<T> l;
   const double step_ns = ns_per_call(iters, [&] { sink = sink + c.step(); });
+  const double lean_ns = ns_per_call(iters, [&] { sink = sink + l.step_lean(); });
   const double out_ns = ns_per_call(iters, [&] { sink = sink + o.output(); });
   const double plant_ns = ns_per_call(iters, [&] { sink = sink + p.step()[2]; });
-  std::printf("%-6s step %7.1f ns   output() %7.1f ns   rk4_step %7.1f ns\n", scalar_name<T>(), step_ns, out_ns,
-              plant_ns);
+  std::printf("%-6s step %7.1f ns   step_lean %7.1f ns   output() %7.1f ns   rk4_step %7.1f ns\n", scalar_name<T>(),
+              step_ns, lean_ns, out_ns, plant_ns);
   (void)sink;
 }
 
@@ -201,6 +218,16 @@ void BM_CascadeStep(benchmark::State& st) {
   ControllerReplay<T> replay;
   for (auto _ : st) {
     T u1 = replay.step();
+    benchmark::DoNotOptimize(u1);
+  }
+  st.SetItemsProcessed(st.iterations());
+}
+
+template <class T>
+void BM_CascadeStepLean(benchmark::State& st) {
+  ControllerReplay<T> replay;
+  for (auto _ : st) {
+    T u1 = replay.step_lean();
     benchmark::DoNotOptimize(u1);
   }
   st.SetItemsProcessed(st.iterations());
@@ -239,6 +266,8 @@ void BM_Flight30s(benchmark::State& st) {
 
 BENCHMARK_TEMPLATE(BM_CascadeStep, float);
 BENCHMARK_TEMPLATE(BM_CascadeStep, double);
+BENCHMARK_TEMPLATE(BM_CascadeStepLean, float);
+BENCHMARK_TEMPLATE(BM_CascadeStepLean, double);
 BENCHMARK_TEMPLATE(BM_CascadeOutput, float);
 BENCHMARK_TEMPLATE(BM_CascadeOutput, double);
 BENCHMARK_TEMPLATE(BM_PlantRk4Step, float);

@@ -170,7 +170,8 @@ def main() -> int:
                 errors.append(f"{name}: RESULT {key}={res.get(key)}, host {host_res[scalar].get(key)}")
         print(f"{name}: {len(trace)} trace rows ({kv['flight']}) "
               + (f"within tolerance, worst |diff|/tol = {worst:.3f}" if not errs else "differ from the host's"))
-        if "quav_ctl_step.soft_double" not in kv or "quav_ctl_set_params.forbidden" not in kv:
+        if any(k not in kv for k in ("quav_ctl_step.soft_double", "quav_ctl_step_full.soft_double",
+                                     "quav_ctl_set_params.forbidden")):
             errors.append(f"{name}: the static check (analyze_elf.py) printed no result")
         for line in (d / f"{name}.static").read_text().splitlines() if (d / f"{name}.static").exists() else []:
             if line.startswith("ERROR"):
@@ -180,8 +181,9 @@ def main() -> int:
     print("| | " + " | ".join(f"{cpu} {scalar}" for _, _, cpu, scalar, _ in RUNS) + " |")
     print("|---|" + "---:|" * len(RUNS))
     rows = [
-        ("instructions / `CascadeController::step` (mean)", "step_instructions_mean"),
-        ("instructions / step (min .. max)", None),
+        ("instructions / `CascadeController::step_lean` (mean)", "step_instructions_mean"),
+        ("instructions / step_lean (min .. max)", None),
+        ("instructions / `CascadeController::step` with the diagnostics (mean)", "step_full_instructions_mean"),
         ("instructions / step, paper configuration (limits, mixer off)", "step_paper_config_instructions_mean"),
         ("instructions / `Plant::rk4_step` (mean)", "rk4_instructions_mean"),
         ("instructions / `set_params` (valid)", "set_params_instructions_valid"),
@@ -209,7 +211,7 @@ def main() -> int:
             if key:
                 v = kv.get(key, "?")
                 cells.append(f"{int(v):,}" if v.isdigit() else v.replace(",", ", "))
-            elif label.startswith("instructions / step (min"):
+            elif label.startswith("instructions / step_lean (min"):
                 cells.append(f"{int(kv.get('step_instructions_min', 0)):,} .. {int(kv.get('step_instructions_max', 0)):,}")
             elif label.startswith("instructions / libm"):
                 a, b = [w.strip("`(,") for w in label.split()[3:] if w.startswith("`")][:2]

@@ -126,7 +126,7 @@ for run in "${runs[@]}"; do
   policy=""
   [ "$name" = m4f_float ] && policy="=forbid-soft-double"
   python3 embedded/analyze_elf.py "$elf" "$build/mission_$name.map" --root "quav_ctl_step$policy" \
-    --root quav_ctl_set_params --root quav_plant_rk4 > "$out/$name.static" || true
+    --root "quav_ctl_step_full$policy" --root quav_ctl_set_params --root quav_plant_rk4 > "$out/$name.static" || true
 done
 echo "embedded: four QEMU runs in $(( $(date +%s) - start )) s ($jobs at a time)"
 

@@ -10,6 +10,11 @@ extern "C" {
 fw::Controller& quav_controller(unsigned i) { return g_controllers[i & 1u]; }
 
 const fw::Output& quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt) {
+  return c.step_lean(x, r, dt);
+}
+
+const fw::FullOutput& quav_ctl_step_full(fw::Controller& c, const fw::State& x, const fw::Reference& r,
+                                         fw::Scalar dt) {
   return c.step(x, r, dt);
 }
 

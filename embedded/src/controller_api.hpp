@@ -17,7 +17,8 @@ using Params = quavctl::CascadeParams<Scalar>;
 using Plant = quavctl::Plant<Scalar>;
 using State = Plant::State;
 using Input = Plant::Input;
-using Output = quavctl::CascadeOutput<Scalar>;
+using Output = quavctl::LeanOutput<Scalar>;       // what the flight loop takes: U1..U4, motor thrusts, flags
+using FullOutput = quavctl::CascadeOutput<Scalar>;  // the same step with every stage's diagnostics
 using Reference = quavctl::Reference<Scalar>;
 
 /// The mission's payload: 2 kg, dropping to 1.5 kg at t = 1.5 s (a released payload).
@@ -28,9 +29,13 @@ extern "C" {
 /// The firmware's controllers (static storage in controller_api.cpp, constructed at start-up
 /// with the default parameters): 0 flies, 1 runs the paper's configuration beside it.
 fw::Controller& quav_controller(unsigned i);
-/// CascadeController::step: the output the controller holds (valid until its next step),
-/// as the library returns it, so no copy of it sits in the step's stack.
+/// CascadeController::step_lean, the flight loop's step: the output the controller holds
+/// (valid until its next step), as the library returns it, so no copy of it sits in the
+/// step's stack.
 const fw::Output& quav_ctl_step(fw::Controller& c, const fw::State& x, const fw::Reference& r, fw::Scalar dt);
+/// CascadeController::step: the same step with every stage's diagnostics copied into the output.
+const fw::FullOutput& quav_ctl_step_full(fw::Controller& c, const fw::State& x, const fw::Reference& r,
+                                         fw::Scalar dt);
 /// CascadeController::set_params; returns the report's issue count (stored + dropped).
 /// The report lives in this function's frame, as it would at a firmware call site.
 unsigned quav_ctl_set_params(fw::Controller& c, const fw::Params& p);

@@ -4,9 +4,9 @@
 // Flight: the paper's case-1 path (eq. 50, as in examples/autopilot_loop) from rest at its
 // start point, yaw reference pi/6 from psi = 0, a 2 kg vehicle releasing 0.5 kg of payload
 // at t = 1.5 s, for 3 s. Controller at 1 kHz with the actuator limits and the X-motor mixer
-// on (what an onboard build runs); plant (eq. 4, RK4) at 2 kHz, input held between control
-// steps. A second controller in the paper's configuration (limits and mixer off) steps on
-// the same states, timed only.
+// on (what an onboard build runs), stepped lean (step_lean, every 10th step the full step());
+// plant (eq. 4, RK4) at 2 kHz, input held between control steps. A second controller in
+// the paper's configuration (limits and mixer off) steps on the same states, timed only.
 // Output, one record per line:
 //   QUAV board=<name> scalar=<float|double>
 //   TRACE t U1 U2 U3 U4 x y z phi theta psi m_hat mean(U1..U4)   every 0.25 s
@@ -107,9 +107,9 @@ std::uint32_t stack_of(std::uint32_t depth, F&& f) {
 /// (`u_sum` over `n` steps; zeros on the first line). The torques of a sliding-mode law
 /// switch around zero from sample to sample, so the means are the better-conditioned
 /// comparison of U2..U4.
-void trace(Scalar t, const fw::Output& out, const fw::State& x, Scalar m_hat, const fw::Input& u_sum, int n) {
+void trace(Scalar t, const fw::Input& u_cmd, const fw::State& x, Scalar m_hat, const fw::Input& u_sum, int n) {
   std::printf("TRACE %.4f", double(t));
-  for (int i = 0; i < 4; ++i) std::printf(" %.17g", double(out.u[i]));
+  for (int i = 0; i < 4; ++i) std::printf(" %.17g", double(u_cmd[i]));
   for (int i = 0; i < 3; ++i) std::printf(" %.17g", double(x[pos + i]));
   for (int i = 0; i < 3; ++i) std::printf(" %.17g", double(x[att + i]));
   std::printf(" %.17g", double(m_hat));
@@ -193,38 +193,53 @@ int main() {
   fw::Input u = fw::Input::Zero(), u_sum = fw::Input::Zero();
   int u_n = 0;
   const Scalar dt_ctl = Scalar(1) / Scalar(kControlHz), dt_plant = Scalar(1) / Scalar(kPlantHz);
-  Timing step_t, rk4_t, paper_t;
+  Timing step_t, full_t, rk4_t, paper_t;
   std::uint32_t stack_step = 0, faults = 0, flags_or = 0;
   Scalar max_err = 0, max_tilt = 0;
   bool finite = true;
   for (int k = 0; k < kControlSteps && finite; ++k) {
     const Scalar t = Scalar(k) / Scalar(kControlHz);
     const fw::Reference ref = mission(t);
-    fw::Output out;
+    // the flight loop's step (step_lean); every kStackEvery-th step measures its stack, and
+    // the one after it is the full step (step: the same command with the diagnostics), timed
+    // on its own. The output is read where the library holds it: no copy is timed.
+    fw::Input u_cmd;
+    std::uint32_t out_flags = 0;
     if (k % kStackEvery == 0) {
-      const std::uint32_t s = stack_of(kStepPaint, [&] { out = quav_ctl_step(ctl, x, ref, dt_ctl); });
+      const fw::Output* o = nullptr;
+      const std::uint32_t s = stack_of(kStepPaint, [&] { o = &quav_ctl_step(ctl, x, ref, dt_ctl); });
       if (s > stack_step) stack_step = s;
+      u_cmd = o->u;
+      out_flags = o->flags;
+    } else if (k % kStackEvery == 1) {
+      const std::uint32_t t0 = board::ticks();
+      const fw::FullOutput& o = quav_ctl_step_full(ctl, x, ref, dt_ctl);
+      full_t.add(board::ticks() - t0);
+      u_cmd = o.u;
+      out_flags = o.flags;
     } else {
       const std::uint32_t t0 = board::ticks();
-      out = quav_ctl_step(ctl, x, ref, dt_ctl);
+      const fw::Output& o = quav_ctl_step(ctl, x, ref, dt_ctl);
       step_t.add(board::ticks() - t0);
+      u_cmd = o.u;
+      out_flags = o.flags;
     }
     if (k % kTraceEvery == 0) {
-      trace(t, out, x, ctl.m_hat(), u_sum, u_n);
+      trace(t, u_cmd, x, ctl.m_hat(), u_sum, u_n);
       u_sum.setZero();
       u_n = 0;
     }
-    u_sum += out.u;
+    u_sum += u_cmd;
     ++u_n;
     if (k % kStackEvery == kStackEvery / 2) {
       const std::uint32_t t0 = board::ticks();
-      const fw::Output po = quav_ctl_step(ctl_paper, x, ref, dt_ctl);
+      const fw::Output& po = quav_ctl_step(ctl_paper, x, ref, dt_ctl);
       paper_t.add(board::ticks() - t0);
       if (po.fault()) ++faults;
     }
-    if (out.fault()) ++faults;
-    flags_or |= out.flags;
-    u = out.u;
+    if (out_flags & quavctl::flag::kFaultMask) ++faults;
+    flags_or |= out_flags;
+    u = u_cmd;
     for (int j = 0; j < kPlantPerControl; ++j) {
       const Scalar tp = Scalar(k * kPlantPerControl + j) / Scalar(kPlantHz);
       const std::uint32_t t0 = board::ticks();
@@ -249,6 +264,7 @@ int main() {
   measure("step_instructions_min", step_t.min * board::kInstructionsPerTick > base ? step_t.min * board::kInstructionsPerTick - base : 0);
   measure("step_instructions_max", step_t.max * board::kInstructionsPerTick - base);
   measure("step_calls_timed", step_t.n);
+  measure("step_full_instructions_mean", full_t.mean(base));
   measure("step_paper_config_instructions_mean", paper_t.mean(base));
   measure("rk4_instructions_mean", rk4_t.mean(base));
   measure("set_params_instructions_valid", set_ok.mean(base));
@@ -258,6 +274,7 @@ int main() {
   measure("set_params_stack_bytes_invalid", stack_set_bad);
   measure("controller_bytes", std::uint32_t(sizeof(fw::Controller)));
   measure("output_bytes", std::uint32_t(sizeof(fw::Output)));
+  measure("full_output_bytes", std::uint32_t(sizeof(fw::FullOutput)));
   measure("params_bytes", std::uint32_t(sizeof(fw::Params)));
   measure("report_bytes", std::uint32_t(sizeof(quavctl::ValidationReport)));
 

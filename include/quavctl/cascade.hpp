@@ -19,9 +19,12 @@
 // input's first value with zero derivatives. The attitude TDs take the commanded
 // angles after the tilt limit (phi_d computed with the limited theta_d).
 // output() computes the command (U1..U4 and every diagnostic) without advancing any
-// state, update() then advances them; step() = output() + update(). The inputs are
-// checked once per step, constants are folded at set_params, and only the TDs in use
-// advance.
+// state, update() then advances them; step() = output() + update(). output_lean() and
+// step_lean() are the same step for a flight loop: U1..U4, motor thrusts and flags
+// (LeanOutput) without copying every stage's diagnostics into the output (the tasks keep
+// them: position_task().last(), attitude_task().last()). The inputs are checked once per
+// step (by the position task; the attitude task takes them as checked), constants are
+// folded at set_params, and only the TDs in use advance.
 // Beyond the paper (Section V leaves saturation to future work): a tilt limit on
 // phi_d, theta_d; collective-thrust and torque limits; an X-configuration motor
 // mixer with per-motor limits (motor_mixer.hpp); and anti-windup: while U1 is
@@ -130,6 +133,19 @@ struct CascadeParams {
   }
 };
 
+/// One step of the cascade as a flight loop needs it: the command and the flags, without the
+/// diagnostics (output_lean(), step_lean()). The diagnostics of the same step stay available
+/// through position_task().last() and attitude_task().last().
+template <class T>
+struct LeanOutput {
+  using Vec4 = Eigen::Matrix<T, 4, 1>;   ///< U1 [N], U2..U4 [N m]
+  Vec4 u = Vec4::Zero();                 ///< U1 [N], U2, U3, U4 [N m]
+  RotorVector<T> motor_thrust = RotorVector<T>::Zero(4);  ///< per-motor thrusts [N] (size N) when the mixer is enabled
+  std::uint32_t flags = 0;               ///< OR of every stage's flags (quavctl::flag)
+  /// True when the step was rejected and the safe output returned (flag::kFaultMask).
+  bool fault() const noexcept { return (flags & flag::kFaultMask) != 0; }
+};
+
 /// One step of the cascade: the command U1..U4 and every stage's diagnostics.
 template <class T>
 struct CascadeOutput {
@@ -212,45 +228,65 @@ class CascadeController {
   /// update() then advances the states with what this call computed. The reference stays
   /// valid until the next call of output(), step() or set_params(). `state_flags`: the
   /// flags of the state conversion (ControllerState::flags), OR-ed into the output's.
+  /// output_lean() plus a copy of every stage's diagnostics: the same U1..U4 and flags.
   const CascadeOutput<T>& output(const State& x, const Reference<T>& ref, T dt,
                                  std::uint32_t state_flags = 0) noexcept {
-    pending_ = false;
+    const LeanOutput<T>& c = output_lean(x, ref, dt, state_flags);
     CascadeOutput<T>& out = out_;
-    const PositionTaskOutput<T>& po = pos_.output(x, ref, dt);  // the one input check of the step
-    const std::uint32_t in_flags = (po.flags & (flag::kNonFiniteState | flag::kNonFiniteReference | flag::kBadDt)) |
-                                   (state_flags & flag::kFaultMask);
-    if (in_flags) {
+    if (input_fault_) {
       reset_in_place(out);
-      out.flags = in_flags | state_flags;
-      return safe(out);
+    } else {
+      const PositionTaskOutput<T>& po = pos_.out_;
+      const AttitudeTaskOutput<T>& ao = att_.out_;
+      out.position_ref = po.position_ref;
+      out.position = po.position;
+      out.command = po.desired;
+      out.attitude_ref = ao.attitude_ref;
+      out.attitude = ao.attitude;
+      out.u_unlimited << po.desired.u1, ao.u_unlimited.template tail<3>();
     }
-    const AttitudeTaskOutput<T>& ao = att_.output(x, po.command, dt, true);
-    out.position_ref = po.position_ref;
-    out.position = po.position;
-    out.command = po.desired;
-    out.attitude_ref = ao.attitude_ref;
-    out.attitude = ao.attitude;
-
-    // limits (applied by the tasks) and mixing
-    out.u = ao.u;
-    out.u_unlimited << po.desired.u1, ao.u_unlimited.template tail<3>();
-    std::uint32_t sat_flags = 0;
-    if (p_.mixer.enabled) sat_flags |= mixer_.mix(out.u, out.motor_thrust);
-    out.flags = po.flags | ao.flags | sat_flags | state_flags;
-    if (!all_finite(out.u) || out.fault()) {
-      out.flags |= flag::kNonFiniteOutput;
-      return safe(out);
-    }
-    pending_ = true;
-    pending_sat_ = sat_flags;
+    mirror(out, c);
     return out;
   }
 
+  /// The command for this step without the diagnostics (LeanOutput: U1..U4, the motor
+  /// thrusts, the flags): what a flight loop needs, with no copy of the stages' outputs.
+  /// Otherwise as output(); update() follows it the same way.
+  const LeanOutput<T>& output_lean(const State& x, const Reference<T>& ref, T dt,
+                                   std::uint32_t state_flags = 0) noexcept {
+    pending_ = false;
+    LeanOutput<T>& c = lean_;
+    const PositionTaskOutput<T>& po = pos_.output(x, ref, dt);  // the one input check of the step
+    const std::uint32_t in_flags = (po.flags & (flag::kNonFiniteState | flag::kNonFiniteReference | flag::kBadDt)) |
+                                   (state_flags & flag::kFaultMask);
+    input_fault_ = in_flags != 0;
+    if (input_fault_) {
+      c.flags = in_flags | state_flags;
+      return safe(c);
+    }
+    att_.accept(po.command);
+    const AttitudeTaskOutput<T>& ao = att_.compute(x, po.command, dt, true);  // x, dt checked; the command is finite
+
+    // limits (applied by the tasks) and mixing
+    c.u = ao.u;
+    std::uint32_t sat_flags = 0;
+    if (p_.mixer.enabled) sat_flags |= mixer_.mix(c.u, c.motor_thrust);
+    c.flags = po.flags | ao.flags | sat_flags | state_flags;
+    safe_ = false;
+    if (!all_finite(c.u) || c.fault()) {
+      c.flags |= flag::kNonFiniteOutput;
+      return safe(c);
+    }
+    pending_ = true;
+    pending_sat_ = sat_flags;
+    return c;
+  }
+
   /// Advance every internal state (TDs, ASMC estimates with anti-windup, sigma, b_hat)
-  /// over the dt of the last output(), with what it computed; once per output(). When a
-  /// TD's next state would not be finite nothing advances and kNonFiniteOutput is
-  /// returned (step() then sends the safe output). Returns the flags the update added
-  /// (also OR-ed into the last output's flags); 0 with nothing pending.
+  /// over the dt of the last output() or output_lean(), with what it computed; once per
+  /// output. When a TD's next state would not be finite nothing advances and
+  /// kNonFiniteOutput is returned (step() then sends the safe output). Returns the flags the
+  /// update added (also OR-ed into the last output's flags); 0 with nothing pending.
   /// `status`: the allocator's saturation and the landed / disarmed freeze (split_rate.hpp).
   std::uint32_t update(const AutopilotStatus& status = {}) noexcept {
     if (!pending_) return 0;
@@ -260,12 +296,14 @@ class CascadeController {
     const bool att_ok = att_.prepare();
     if (!(pos_ok && att_ok)) {
       pos_.pending_ = att_.pending_ = false;
+      lean_.flags |= flag::kNonFiniteOutput;
       out_.flags |= flag::kNonFiniteOutput;
       return flag::kNonFiniteOutput;
     }
     AutopilotStatus s = status;
     s.saturation |= pending_sat_;  // the mixer's, passed back to both tasks
     const std::uint32_t fl = pos_.commit(s) | att_.commit(s);
+    lean_.flags |= fl;
     out_.flags |= fl;
     return fl;
   }
@@ -273,16 +311,21 @@ class CascadeController {
   /// output() then update(): one full control step. A step whose TD update would
   /// overflow returns the safe output with kNonFiniteOutput and advances nothing.
   const CascadeOutput<T>& step(const State& x, const Reference<T>& ref, T dt) noexcept {
-    output(x, ref, dt);
-    if (update() & flag::kNonFiniteOutput) safe(out_);
-    return out_;
+    return step(x, ref, dt, AutopilotStatus{});
   }
   /// step() with the autopilot's status and the state conversion's flags.
   const CascadeOutput<T>& step(const State& x, const Reference<T>& ref, T dt, const AutopilotStatus& status,
                                std::uint32_t state_flags = 0) noexcept {
     output(x, ref, dt, state_flags);
-    if (update(status) & flag::kNonFiniteOutput) safe(out_);
+    if (update(status) & flag::kNonFiniteOutput) mirror(out_, safe(lean_));
     return out_;
+  }
+  /// output_lean() then update(): step() without the diagnostics, the same U1..U4 and flags.
+  const LeanOutput<T>& step_lean(const State& x, const Reference<T>& ref, T dt, const AutopilotStatus& status = {},
+                                 std::uint32_t state_flags = 0) noexcept {
+    output_lean(x, ref, dt, state_flags);
+    if (update(status) & flag::kNonFiniteOutput) safe(lean_);
+    return lean_;
   }
 
  private:
@@ -295,17 +338,28 @@ class CascadeController {
     att_.apply(p, r);
     mixer_.apply(p.mixer, p.model.arm_length);  // validated with p (CascadeParams::validate_into)
     reset_in_place(out_);
+    reset_in_place(lean_);
     reset();
   }
 
   /// Hover thrust from the current mass estimate, zero torques, through the same
   /// limits and mixer as a normal output.
-  CascadeOutput<T>& safe(CascadeOutput<T>& out) const noexcept {
-    out.u << pos_.m_hat() * p_.model.gravity, T(0), T(0), T(0);
-    out.u_unlimited = out.u;
-    p_.actuator.apply(out.u);
-    if (p_.mixer.enabled) mixer_.mix(out.u, out.motor_thrust);
-    return out;
+  LeanOutput<T>& safe(LeanOutput<T>& c) noexcept {
+    safe_ = true;
+    c.u << hover_unlimited(), T(0), T(0), T(0);
+    p_.actuator.apply(c.u);
+    if (p_.mixer.enabled) mixer_.mix(c.u, c.motor_thrust);
+    return c;
+  }
+  /// The safe output's thrust before the limits: m_hat g [N].
+  T hover_unlimited() const noexcept { return pos_.m_hat() * p_.model.gravity; }
+  /// The full output's command fields from the lean one (a safe output's U before its
+  /// limits is the hover thrust and zero torques).
+  void mirror(CascadeOutput<T>& out, const LeanOutput<T>& c) const noexcept {
+    out.u = c.u;
+    out.motor_thrust = c.motor_thrust;
+    out.flags = c.flags;
+    if (safe_) out.u_unlimited << hover_unlimited(), T(0), T(0), T(0);
   }
 
   CascadeParams<T> p_ = CascadeParams<T>{}.resolved();
@@ -313,10 +367,15 @@ class CascadeController {
   AttitudeTask<T, Loop> att_{};
   MotorMixer<T> mixer_{};
   CascadeOutput<T> out_{};  ///< the last output()
+  LeanOutput<T> lean_{};    ///< the last output_lean(), or output()'s command
   std::uint32_t pending_sat_ = 0;
   bool pending_ = false;
+  bool input_fault_ = false;  ///< the last output rejected its inputs (its diagnostics are zero)
+  bool safe_ = false;         ///< the last output is the safe one
 };
 
+using LeanOutputd = LeanOutput<double>;
+using LeanOutputf = LeanOutput<float>;
 using CascadeParamsd = CascadeParams<double>;
 using CascadeParamsf = CascadeParams<float>;
 using CascadeControllerd = CascadeController<double>;

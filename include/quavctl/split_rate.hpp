@@ -190,6 +190,8 @@ class PositionTask {
   T m_hat() const noexcept { return asmc_.m_hat(); }
   /// The ASMC's disturbance estimates Delta_hat of (38), force-equivalent [N].
   const Vec3& delta_hat() const noexcept { return asmc_.delta_hat(); }
+  /// The last output() (the command and the position loop's diagnostics).
+  const PositionTaskOutput<T>& last() const noexcept { return out_; }
   /// The safe output's thrust: m_hat g within the thrust limits [N].
   T hover_thrust() const noexcept {
     T u1 = asmc_.m_hat() * gravity_;
@@ -400,21 +402,29 @@ class AttitudeTask {
            a.psi_ddot == b.psi_ddot;
   }
 
-  /// `fresh`: the command is new this step (the cascade's always is), else held.
+  /// `fresh`: the command is new this step, else held.
   const AttitudeTaskOutput<T>& output(const State& x, const AttitudeCommand<T>& cmd, T dt, bool fresh) noexcept {
-    pending_ = false;
-    AttitudeTaskOutput<T>& out = out_;
-    if (is_finite(cmd.u1_hover)) hover_ = cmd.u1_hover;
+    accept(cmd);
     std::uint32_t in_flags = 0;
     if (!all_finite(x)) in_flags |= flag::kNonFiniteState;
     if (!cmd.finite()) in_flags |= flag::kNonFiniteReference;
     if (!(is_finite(dt) && dt > T(0) && dt <= dt_max_)) in_flags |= flag::kBadDt;
     if (in_flags) {
-      reset_in_place(out);
-      out.flags = in_flags;
-      return safe(out);
+      reset_in_place(out_);
+      out_.flags = in_flags;
+      return safe(out_);
     }
-
+    return compute(x, cmd, dt, fresh);
+  }
+  /// A new output() begins: nothing pending, and the command's hover thrust kept if finite.
+  void accept(const AttitudeCommand<T>& cmd) noexcept {
+    pending_ = false;
+    if (is_finite(cmd.u1_hover)) hover_ = cmd.u1_hover;
+  }
+  /// output() on inputs known to be valid: x and dt checked by the caller, and cmd finite
+  /// (the cascade's position task checks all three, and hands on a finite command).
+  const AttitudeTaskOutput<T>& compute(const State& x, const AttitudeCommand<T>& cmd, T dt, bool fresh) noexcept {
+    AttitudeTaskOutput<T>& out = out_;
     AttitudeReference<T>& ar = out.attitude_ref;
     detail::td_current(td_[0], cmd.phi_d, ar.angle[0], ar.rate[0], ar.accel[0]);
     detail::td_current(td_[1], cmd.theta_d, ar.angle[1], ar.rate[1], ar.accel[1]);
@@ -475,6 +485,9 @@ class AttitudeTask {
     return out_;
   }
 
+  /// The last output() (U1..U4 and the attitude law's diagnostics). In the cascade: of the
+  /// last step whose inputs were valid (a rejected step does not reach the attitude task).
+  const AttitudeTaskOutput<T>& last() const noexcept { return out_; }
   /// The yaw TD's current input (unwrapped, re-based; 0 before the first yaw step).
   T yaw_input() const noexcept { return yaw_in_; }
 

@@ -465,3 +465,88 @@ TYPED_TEST(CascadeTest, DefaultConstructedIsSetParamsOfTheDefaults) {
   expect_default_is_set_params_of_defaults<CascadeController<T>, T>();
   expect_default_is_set_params_of_defaults<ArsmcCascadeController<T>, T>();
 }
+
+// The lean step (step_lean: U1..U4, motor thrusts and flags, no copy of the diagnostics) is
+// the full step: the same bits every step, through limits, mixer, anti-windup, the
+// autopilot's status and every kind of rejected step; the diagnostics it does not copy are
+// the tasks' (position_task().last(), attitude_task().last()).
+TYPED_TEST(CascadeTest, LeanStepIsTheFullStepWithoutTheDiagnostics) {
+  using T = TypeParam;
+  // GIVEN two controllers with the limits, the mixer, anti-windup and the yaw TD
+  CascadeParams<T> p;
+  p.actuator.enabled = true;
+  p.actuator.torque_max << T(0.05), T(0.05), T(0.005);
+  p.mixer.enabled = true;
+  p.windup_scale = T(0.5);
+  p.td_on_yaw = true;
+  CascadeController<T> full, lean;
+  ASSERT_TRUE(full.set_params(p).ok());
+  ASSERT_TRUE(lean.set_params(p).ok());
+  Plant<T> plant;
+  typename TestFixture::State x = TestFixture::rest_at(case1_reference(T(0)).p, T(0));
+  const T dt = T(1e-3);
+  std::uint32_t seen = 0;
+  int rejected = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const T t = T(k) * dt;
+    // WHEN both fly case 1 with a NaN state, a zero and a too long dt, a fault from the state
+    // conversion, a saturated allocator and a landed stretch along the way
+    typename TestFixture::State xs = x;
+    if (k == 500) xs[idx::q] = nan<T>();
+    const T dts = k == 700 ? T(0) : (k == 900 ? T(1) : dt);
+    const std::uint32_t state_flags = k == 1100 ? flag::kNonFiniteState : (k == 1300 ? flag::kEulerSingular : 0u);
+    AutopilotStatus st;
+    if (k >= 1500 && k < 1600) st.saturation = flag::kSatU1 | flag::kSatU3;
+    st.frozen = k >= 2000 && k < 2100;
+    const auto& a = full.step(xs, case1_reference(t), dts, st, state_flags);
+    const auto& b = lean.step_lean(xs, case1_reference(t), dts, st, state_flags);
+    // THEN the command, the motor thrusts and the flags are the same bits
+    ASSERT_EQ(a.u, b.u) << k;
+    ASSERT_EQ(a.motor_thrust, b.motor_thrust) << k;
+    ASSERT_EQ(a.flags, b.flags) << k;
+    if (b.fault()) {
+      ++rejected;
+    } else {
+      // AND the diagnostics are there, in the tasks
+      ASSERT_EQ(a.position.s, lean.position_task().last().position.s) << k;
+      ASSERT_EQ(a.position.m_hat, lean.position_task().last().position.m_hat) << k;
+      ASSERT_EQ(a.command.phi_d, lean.position_task().last().desired.phi_d) << k;
+      ASSERT_EQ(a.attitude.sigma, lean.attitude_task().last().attitude.sigma) << k;
+      ASSERT_EQ(a.attitude_ref.accel, lean.attitude_task().last().attitude_ref.accel) << k;
+    }
+    seen |= a.flags;
+    x = plant.rk4_step(x, a.u, T(2), Plant<T>::Disturbance::Zero(), dt);
+  }
+  EXPECT_EQ(rejected, 4) << "the NaN state, the two bad dt and the state conversion's fault";
+  EXPECT_TRUE(seen & flag::kSatU4) << "the torque limit never bound; flags " << seen;
+  EXPECT_TRUE(seen & flag::kEulerSingular);
+  EXPECT_EQ(full.m_hat(), lean.m_hat());
+  EXPECT_EQ(full.delta_hat(), lean.delta_hat());
+  // it flew: within 2 cm of the reference at 3 s
+  EXPECT_LT(double((x.template segment<3>(idx::pos) - case1_reference(T(3)).p).norm()), 0.02);
+}
+
+// output_lean() changes no state, as output() does: calling it twice before update() gives
+// the same command, and output() after it the same as well.
+TYPED_TEST(CascadeTest, OutputLeanChangesNoState) {
+  using T = TypeParam;
+  const auto x = TestFixture::rest_at(case1_reference(T(0)).p + Eigen::Matrix<T, 3, 1>(T(0.1), T(0), T(0)), T(0.2));
+  const auto ref = case1_reference(T(0));
+  const T dt = T(1e-3);
+  for (int k = 0; k < 10; ++k) this->c.step(x, ref, dt);
+  // GIVEN a controller mid-flight; WHEN output_lean() is called twice, then output()
+  const typename TestFixture::Vec4 u1 = this->c.output_lean(x, ref, dt).u;
+  const typename TestFixture::Vec4 u2 = this->c.output_lean(x, ref, dt).u;
+  const auto& full = this->c.output(x, ref, dt);
+  // THEN all three are the same command: a torque that corrects the 0.1 m and 0.2 rad errors
+  EXPECT_EQ(u1, u2);
+  EXPECT_EQ(u1, full.u);
+  EXPECT_GT(double(u1.template tail<3>().norm()), 0.0);
+  // AND update() after the lean output advances the estimates as after output()
+  CascadeController<T> other;
+  ASSERT_TRUE(other.set_params(this->p).ok());
+  for (int k = 0; k < 10; ++k) other.step(x, ref, dt);
+  other.output(x, ref, dt);
+  EXPECT_EQ(other.update(), this->c.update());
+  EXPECT_EQ(other.m_hat(), this->c.m_hat());
+}

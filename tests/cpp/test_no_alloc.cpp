@@ -184,6 +184,7 @@ TYPED_TEST(NoAllocTest, EveryStepIsHeapFree) {
   AttitudeSmc<T> smc;
   AttitudeBsmc<T> bsmc;
   CascadeController<T> cascade, cascade_smc, cascade_td;
+  ArsmcCascadeController<T> cascade_lean;  // the flight build, stepped lean with the mixer
   ASSERT_TRUE(td.set_params(TdParams<T>{}).ok());
   ASSERT_TRUE(asmc.set_params(AsmcParams<T>{}).ok());
   ASSERT_TRUE(arsmc.set_params(ArsmcParams<T>{}).ok());
@@ -197,6 +198,9 @@ TYPED_TEST(NoAllocTest, EveryStepIsHeapFree) {
   pt.attitude_law = AttitudeLaw::kBsmc;
   pt.td_on_position = pt.td_on_yaw = true;
   ASSERT_TRUE(cascade_td.set_params(pt).ok());
+  CascadeParams<T> pl;
+  pl.actuator.enabled = pl.mixer.enabled = true;
+  ASSERT_TRUE(cascade_lean.set_params(pl).ok());
 
   State x = State::Zero();
   x[idx::z] = T(0.5);
@@ -233,6 +237,7 @@ TYPED_TEST(NoAllocTest, EveryStepIsHeapFree) {
     const auto c1 = cascade.step(xs, ref, dts);
     const auto c2 = cascade_smc.step(xs, ref, dts);
     const auto c3 = cascade_td.step(xs, ref, dts);
+    const auto& c4 = cascade_lean.step_lean(xs, ref, dts);
     fault_flags |= c1.flags & flag::kFaultMask;
     // the plant, both RK4 overloads
     x = plant.rk4_step(x, c1.u, T(2), Dist::Zero(), dt);
@@ -241,7 +246,7 @@ TYPED_TEST(NoAllocTest, EveryStepIsHeapFree) {
       d.setConstant(T(0.01));
     });
     checksum += double(tdx[0] + a.force.sum() + da.u1 + o1.torque.sum() + o2.torque.sum() + o3.torque.sum() +
-                       c2.u.sum() + c3.u.sum() + y[0]);
+                       c2.u.sum() + c3.u.sum() + c4.u.sum() + y[0]);
   }
   // reset and re-initialisation paths too
   cascade.reset();
