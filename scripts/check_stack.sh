@@ -3,7 +3,8 @@
 # -fstack-usage -fcallgraph-info=su (the .su frames plus the call graph) and checks the
 # peak of each entry point with scripts/stack_peak.py:
 #   CascadeController::set_params and CascadeParams::validate <= 1024 B (float and double),
-#   CascadeController::step, output() and update() in float <= 512 B.
+#   CascadeController::step, step_lean, output() and update() in float <= 512 B;
+#   the default constructor (ArsmcCascadeController, float and double) <= 512 B.
 # The peaks include the report the entry receives and exclude libm (calls out of the unit;
 # scripts/embedded.sh paints the real stack on the MCU). Built with the host g++ (-O2, as
 # the tests) and, when installed, arm-none-eabi-g++ for a Cortex-M4F (-O2, hard float),
@@ -15,7 +16,8 @@ mkdir -p "$out"
 eigen="$(pkg-config --cflags eigen3 2>/dev/null || echo -I/usr/include/eigen3)"
 limits=(--limit quav_stack_set_params_f=1024 --limit quav_stack_set_params_d=1024
         --limit quav_stack_validate_f=1024 --limit quav_stack_validate_d=1024
-        --limit quav_stack_step_f=512 --limit quav_stack_output_f=512 --limit quav_stack_update_f=512)
+        --limit quav_stack_step_f=512 --limit quav_stack_output_f=512 --limit quav_stack_update_f=512
+        --limit quav_stack_step_lean_f=512 --limit quav_stack_construct_f=512 --limit quav_stack_construct_d=512)
 flags=(-std=c++17 -O2 -fno-exceptions -fno-rtti -Wall -Wextra -Werror -fstack-usage -fcallgraph-info=su
        -I"$repo/include" $eigen)
 status=0

@@ -37,12 +37,25 @@ def load(files: list[str]) -> tuple[dict[str, tuple[int, str, str]], dict[str, s
     return nodes, edges
 
 
+CTOR_DTOR_C1 = re.compile(r"([CD])1E(v|[^v])")
+
+
+def alias(n: str, nodes: dict[str, tuple[int, str, str]]) -> str:
+    """The node of a complete-object constructor or destructor (Itanium C1 / D1), which GCC
+    emits as an alias of the base-object one (C2 / D2) that the graph holds."""
+    if n in nodes:
+        return n
+    alt = CTOR_DTOR_C1.sub(lambda m: m.group(1) + "2E" + m.group(2), n)
+    return alt if alt in nodes else n
+
+
 def peak(root: str, nodes: dict[str, tuple[int, str, str]], edges: dict[str, set[str]],
          problems: list[str], externals: set[str]) -> tuple[int, list[str]]:
     memo: dict[str, tuple[int, list[str]]] = {}
     active: set[str] = set()
 
     def go(n: str) -> tuple[int, list[str]]:
+        n = alias(n, nodes)
         if n in memo:
             return memo[n]
         if n in active:
@@ -55,7 +68,7 @@ def peak(root: str, nodes: dict[str, tuple[int, str, str]], edges: dict[str, set
         if kind not in ("static", "dynamic,bounded"):  # GCC: "bounded" = the number is the bound
             problems.append(f"{name}: {kind} frame (unbounded)")
         active.add(n)
-        best = (0, [])
+        best: tuple[int, list[str]] = (0, [])
         for d in sorted(edges.get(n, ())):
             sub = go(d)
             if sub[0] > best[0]:

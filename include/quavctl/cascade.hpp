@@ -175,7 +175,7 @@ class CascadeController {
   /// The default parameters (Tables 1 and 2): every member starts as set_params() with
   /// CascadeParams<T>{} leaves it (tests/cpp/test_cascade.cpp checks it), so construction
   /// holds no report or parameter copy on the caller's stack.
-  CascadeController() noexcept = default;
+  CascadeController() noexcept { p_.resolve_in_place(); }
 
   /// Validate and apply; invalid parameters leave the controller as it was.
   ValidationReport set_params(const CascadeParams<T>& p) noexcept {
@@ -243,7 +243,8 @@ class CascadeController {
       out.command = po.desired;
       out.attitude_ref = ao.attitude_ref;
       out.attitude = ao.attitude;
-      out.u_unlimited << po.desired.u1, ao.u_unlimited.template tail<3>();
+      out.u_unlimited = ao.u_unlimited;
+      out.u_unlimited[0] = po.desired.u1;
     }
     mirror(out, c);
     return out;
@@ -359,10 +360,13 @@ class CascadeController {
     out.u = c.u;
     out.motor_thrust = c.motor_thrust;
     out.flags = c.flags;
-    if (safe_) out.u_unlimited << hover_unlimited(), T(0), T(0), T(0);
+    if (safe_) {
+      out.u_unlimited.setZero();
+      out.u_unlimited[0] = hover_unlimited();
+    }
   }
 
-  CascadeParams<T> p_ = CascadeParams<T>{}.resolved();
+  CascadeParams<T> p_{};  ///< resolved in the constructor, in place: no parameter temporary on its stack
   PositionTask<T> pos_{};
   AttitudeTask<T, Loop> att_{};
   MotorMixer<T> mixer_{};

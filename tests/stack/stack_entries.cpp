@@ -4,6 +4,8 @@
 // the peak the check computes from here down is what the task's stack must hold.
 #include <quavctl/cascade.hpp>
 
+#include <new>
+
 using namespace quavctl;
 
 #define QUAV_ENTRY extern "C" __attribute__((noinline, used))
@@ -38,3 +40,14 @@ QUAV_ENTRY std::uint32_t quav_stack_output_f(CascadeControllerf& c, const Cascad
   return o.flags;
 }
 QUAV_ENTRY std::uint32_t quav_stack_update_f(CascadeControllerf& c) { return c.update(); }
+QUAV_ENTRY std::uint32_t quav_stack_step_lean_f(CascadeControllerf& c, const CascadeControllerf::State& x,
+                                                const Referencef& r, float dt, float* u) {
+  const LeanOutput<float>& o = c.step_lean(x, r, dt);
+  for (int i = 0; i < 4; ++i) u[i] = o.u[i];
+  return o.flags;
+}
+/// Construction in place (an autopilot module constructs its controller on its task's stack
+/// or in static storage): the default parameters are resolved where they live, no
+/// 900-byte parameter temporary (the constructor's frame was 1,024 B on a Cortex-M4F).
+QUAV_ENTRY void quav_stack_construct_f(void* where) { ::new (where) ArsmcCascadeController<float>(); }
+QUAV_ENTRY void quav_stack_construct_d(void* where) { ::new (where) ArsmcCascadeController<double>(); }
