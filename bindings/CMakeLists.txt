@@ -21,6 +21,11 @@ pybind11_add_module(_core MODULE
 target_link_libraries(_core PRIVATE quavctl::quavctl)
 # The harness reproduces the paper's printed forms: compile them (printed_forms.hpp).
 target_compile_definitions(_core PRIVATE QUAVCTL_PRINTED_FORMS)
+# The fast math policy (fast_pow.hpp), to fly the studies with the firmware's math:
+# pip install -C cmake.define.QUAVCTL_PYTHON_MATH_FAST=ON ... (scripts/fast_policy_studies.py)
+if(QUAVCTL_PYTHON_MATH_FAST)
+  target_compile_definitions(_core PRIVATE QUAVCTL_MATH_FAST)
+endif()
 target_compile_features(_core PRIVATE cxx_std_17)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(_core PRIVATE $<$<CONFIG:Release>:-O2>)

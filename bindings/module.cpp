@@ -1,6 +1,7 @@
 // bindings/module.cpp - the quavctl._core extension: module setup, ParamError, and the
 // generic struct helpers (__repr__, __eq__, keyword construction) used by StructBinder.
 #include "common.hpp"
+#include "quavctl/fast_pow.hpp"
 #include "quavctl/version.hpp"
 
 namespace quavctl_py {
@@ -58,6 +59,8 @@ PYBIND11_MODULE(_core, m) {
       "quavctl._core: Python bindings of the quavctl flight-control library (double precision) and its "
       "closed-loop simulator.";
   m.attr("__version__") = QUAVCTL_VERSION_STRING;
+  // the math policy this extension was built with (fast_pow.hpp; CMake QUAVCTL_PYTHON_MATH_FAST)
+  m.attr("math_policy") = quavctl::kMathFast ? "fast" : "exact";
 
   param_error_type = PyErr_NewExceptionWithDoc(
       "quavctl._core.ParamError",

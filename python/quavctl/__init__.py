@@ -93,6 +93,7 @@ from quavctl._core import (
     run_attitude_axis,
     simulate,
     write_csv,
+    math_policy,
     __version__,
 )
 from quavctl.batch import simulate_batch
@@ -174,6 +175,7 @@ __all__ = [
     "simulate",
     "write_csv",
     "simulate_batch",
+    "math_policy",
     "__version__",
     "ControllerKind",
     "HoverThrustParams",
