@@ -1,4 +1,6 @@
-"""The row type of the bounds report and its two renderings (table and JSON)."""
+"""The row type of the bounds report and its two renderings (a fixed-width text table and JSON).
+
+The text table is a terminal's, not markdown; its numbers are :mod:`quav_harness.common.markdown`'s."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from quav_harness.common.jsonio import dumps, json_safe
+from quav_harness.common.markdown import number_text
 
 import numpy as np
 
@@ -50,14 +53,6 @@ def rel_diff(measured: float, predicted: float) -> float:
     return (measured - predicted) / predicted if predicted != 0 else math.nan
 
 
-def _fmt_num(x: float) -> str:
-    return "-" if not math.isfinite(x) else f"{x:.10g}"
-
-
-def _fmt_rel(x: float) -> str:
-    return "-" if not math.isfinite(x) else f"{x:+.2e}"
-
-
 def _fmt_params(p: dict[str, Any]) -> str:
     out = []
     for k, v in p.items():
@@ -83,8 +78,8 @@ def format_table(rows: Sequence[CheckResult]) -> str:
     ]
     for n, r in enumerate(rows, 1):
         lines.append(
-            f"{n:>2}  {r.name:<{w}} {r.kind:<14} {_fmt_num(r.predicted_s):>17} "
-            f"{_fmt_num(r.measured_s):>17} {_fmt_rel(r.rel_err):>10}  {_verdict(r)}"
+            f"{n:>2}  {r.name:<{w}} {r.kind:<14} {number_text(r.predicted_s, '.10g', '-'):>17} "
+            f"{number_text(r.measured_s, '.10g', '-'):>17} {number_text(r.rel_err, '+.2e', '-'):>10}  {_verdict(r)}"
         )
         lines.append(f"    params: {_fmt_params(r.params)}")
         lines.append(f"    pass if: {r.criterion} (tol {r.tolerance:g})")

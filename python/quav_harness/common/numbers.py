@@ -1,8 +1,8 @@
-"""Numbers as the reports and progress lines print them: one formatter for every command.
+"""A JSON value as a number, when it is one.
 
-``number_text(v, ".4g")`` formats a number with a format spec and prints ``n/a`` (or ``missing``)
-for a value that is None, NaN or infinite; a value that is not a number prints as itself.
-``finite_or_none(v)`` is the value as a float when it is a finite number, else None.
+``finite_or_none(v)`` is the value as a float when it is a finite number, else None (the reports'
+inputs are JSON values that may be missing, NaN or text). Printing numbers is
+:mod:`quav_harness.common.markdown`'s job (``number_text``, ``fixed``, ``percent``).
 """
 
 from __future__ import annotations
@@ -10,18 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["number_text", "finite_or_none"]
-
-
-def number_text(v: Any, spec: str = ".4g", missing: str = "n/a") -> str:
-    """``v`` formatted with ``spec``; ``missing`` for None, NaN or +-inf; ``str(v)`` if not a number."""
-    if v is None:
-        return missing
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return str(v)
-    return format(f, spec) if math.isfinite(f) else missing
+__all__ = ["finite_or_none"]
 
 
 def finite_or_none(v: Any) -> float | None:

@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_jobs, add_out, add_quiet, exit_codes, number, resolve_jobs
+from quav_harness.common.markdown import fixed, percent, table
 from quav_harness.design.flights import (
     Conditions,
     FlightScore,
@@ -206,9 +207,8 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
              "A judged flight *flies* when it stays bounded, within 0.5 m after 5 s, and m_hat is within 5 % of the "
              "(smallest) true mass outside the 3 s after each change. "
              f"Monte Carlo: {samples} draws of the robustness study per rate (seed {seed}), masses relative to the "
-             "vehicle, its realistic limits, 15 s; outcome as the study classifies it.", "",
-             "| candidate | rate [Hz] | " + " | ".join(names) + " | MC flies | MC diverges |",
-             "|---|---|" + "---|" * len(names) + "---|---|"]
+             "vehicle, its realistic limits, 15 s; outcome as the study classifies it.", ""]
+    rows: list[list[str]] = []
     for c in cands:
         for i, rate in enumerate(RATES_HZ):
             cells = []
@@ -216,12 +216,13 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
                 if f.diverged:
                     cells.append("diverges")
                 else:
-                    cells.append(f"{f.pos_err_m:.3f} m, m_hat {100 * f.mass_err_share:.1f} %"
+                    cells.append(f"{fixed(f.pos_err_m, 3)} m, m_hat {percent(f.mass_err_share, 1)}"
                                  + ("" if f.flies else " (fails)"))
             mc = c.mc[i] if i < len(c.mc) else None
             mcs = (f"{mc.flies}/{mc.n}", f"{mc.diverges}/{mc.n}") if mc else ("", "")
             mark = " **chosen**" if c is chosen else ""
-            lines.append(f"| {c.label}{mark} | {rate:g} | " + " | ".join(cells) + f" | {mcs[0]} | {mcs[1]} |")
+            rows.append([f"{c.label}{mark}", f"{rate:g}", *cells, *mcs])
+    lines += table(["candidate", "rate [Hz]", *names, "MC flies", "MC diverges"], rows)
     lines += ["", f"Chosen: {chosen.label} ({'every judged flight flies' if chosen.judged_fail == 0 else f'{chosen.judged_fail} judged flights fail'}). "
               f"Wall time {wall_s:.0f} s ({wall_s / 60:.1f} min) for {len(cands)} candidates.", ""]
     return "\n".join(lines)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from quav_harness.common.markdown import percent
 from quav_harness.scenario.files import builtin_scenario
 from quav_harness.scenario.overlay import overlay_scenario
 from quav_harness.scenario.schema import Scenario
@@ -128,7 +129,7 @@ def judged_cell(flights: Sequence[FlightScore]) -> str:
     m_hat error" over the bounded ones, and how many diverge when any does."""
     ok = [f for f in flights if not f.diverged]
     worst = f"{max(f.pos_err_m for f in ok):.3f} m" if ok else "-"
-    mass = f"{100 * max(f.mass_err_share for f in ok):.1f} %" if ok else "-"
+    mass = percent(max(f.mass_err_share for f in ok), 1) if ok else "-"
     div = len(flights) - len(ok)
     return f"{sum(f.flies for f in flights)}/{len(flights)}; {worst}; {mass}" + (f"; {div} diverge" if div else "")
 

@@ -31,7 +31,7 @@ from quav_harness.common.cli_args import (
     exit_codes,
     number,
 )
-from quav_harness.common.numbers import number_text
+from quav_harness.common.markdown import fixed, sig
 from quav_harness.common.progress import Progress
 from quav_harness.scenario.files import (
     builtin_preset_path,
@@ -137,23 +137,19 @@ def apply_overrides(sc: Scenario, args: argparse.Namespace) -> Scenario:
 
 # ---------------------------------------------------------------------- output
 
-def _fmt(v: Any, spec: str = ".3g") -> str:
-    return number_text(v, spec)
-
-
 def _summary(outcome: Any) -> str:
     m = outcome.metrics
     if outcome.diverged:
         t = outcome.divergence_time
-        return (f"DIVERGED at t = {_fmt(t, '.3f')} s ({outcome.divergence_reason}); "
+        return (f"DIVERGED at t = {fixed(t, 3)} s ({outcome.divergence_reason}); "
                 f"metrics over the recorded part; flown in {outcome.wall_time_s:.2f} s")
     pe = m["max_abs_pos_err_after_5s_m"]
     ae, window = m["max_abs_att_err_25_30s_deg"], "25-30 s"
     if any(ae[a] is None for a in ("phi", "theta", "psi")):  # a flight shorter than the paper's window
         ae, window = m["max_abs_att_err_after_5s_deg"], "after 5 s"
-    return (f"ok in {outcome.wall_time_s:.2f} s; max |e| after 5 s = ({_fmt(pe['x'])}, {_fmt(pe['y'])}, "
-            f"{_fmt(pe['z'])}) m; max att err {window} = ({_fmt(ae['phi'])}, {_fmt(ae['theta'])}, "
-            f"{_fmt(ae['psi'])}) deg")
+    return (f"ok in {outcome.wall_time_s:.2f} s; max |e| after 5 s = ({sig(pe['x'], 3)}, {sig(pe['y'], 3)}, "
+            f"{sig(pe['z'], 3)}) m; max att err {window} = ({sig(ae['phi'], 3)}, {sig(ae['theta'], 3)}, "
+            f"{sig(ae['psi'], 3)}) deg")
 
 
 def _note(msg: str) -> None:

@@ -33,7 +33,9 @@ from pathlib import Path
 
 from . import paper_values as pv
 from .report_divergence import _divergence
-from .report_format import _fnum, _max_of, num
+from quav_harness.common.markdown import sig as num
+
+from .report_format import _fnum, _max_of
 from .report_inputs import gains_from_scenario, load_case_runs, load_scenario_dict
 from .report_setup import _header, _setup
 from .report_tables import _baseline_table, _case1_table, _case2_table, _table3, _table4

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .attribution import Attribution, FormFlight
-from .report_format import _table, num
+from quav_harness.common.markdown import sig as num, table as _table
 from quav_harness.flight.series import Run
 
 

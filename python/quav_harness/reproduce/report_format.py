@@ -1,4 +1,6 @@
-"""The report's markdown pieces: numbers, verdicts (paper versus ours), cells and tables."""
+"""The report's verdicts (paper versus ours) and the lookups of its JSON inputs.
+
+Tables and numbers are :mod:`quav_harness.common.markdown`'s (one of each for every study)."""
 
 from __future__ import annotations
 
@@ -6,17 +8,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from quav_harness.common.numbers import finite_or_none, number_text
-
-
-def num(v: Any, digits: int = 4) -> str:
-    """``v`` with ``digits`` significant digits (``n/a`` for None/NaN)."""
-    return number_text(v, f".{digits}g")
-
-
-def fixed(v: Any, decimals: int) -> str:
-    """``v`` with ``decimals`` decimals (``n/a`` for None/NaN)."""
-    return number_text(float(v) if v is not None else None, f".{decimals}f")
+from quav_harness.common.numbers import finite_or_none
 
 
 def _ratio(ours: float | None, paper: float) -> str:
@@ -59,17 +51,6 @@ def _bound_verdict(ours: float | None, bound: float, anchor: str = "") -> str:
     if ours < bound:
         return "meets the bound"
     return f"exceeds the bound ({_ratio(ours, bound)}){_see(anchor)}"
-
-
-def _cell(text: str) -> str:
-    """A table cell: a literal '|' (as in |x|) must not end the cell."""
-    return text.replace("|", "\\|")
-
-
-def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
-    out = ["| " + " | ".join(_cell(h) for h in header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(_cell(c) for c in r) + " |" for r in rows]
-    return out
 
 
 #: A finite number or None (the report's inputs are JSON values that may be missing, NaN or text).

@@ -8,7 +8,7 @@ from typing import Any
 
 from . import paper_values as pv
 from .explanations import Gains, mass_ramps, mass_steps
-from .report_format import _table, num
+from quav_harness.common.markdown import sig as num, table as _table
 from quav_harness.flight.series import Run, nested_get
 
 

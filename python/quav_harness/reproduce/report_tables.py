@@ -14,11 +14,9 @@ from .report_format import (
     _claim_verdict,
     _fnum,
     _max_of,
-    _table,
     _verdict,
-    fixed,
-    num,
 )
+from quav_harness.common.markdown import fixed, sig as num, table as _table
 from quav_harness.flight.series import Run
 
 

@@ -23,7 +23,9 @@ from .explanations import (
     z_drops,
     z_ramp_floor,
 )
-from .report_format import _fnum, _max_of, _table, fixed, num
+from quav_harness.common.markdown import fixed, sig as num, table as _table
+
+from .report_format import _fnum, _max_of
 from quav_harness.flight.series import Run, nested_get
 
 

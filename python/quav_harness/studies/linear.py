@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from quav_harness.common.markdown import fixed, table
 from quav_harness.common.cli_args import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number, out_dir
 
 __all__ = ["DesignRule", "LoopResult", "Design", "plant_system", "linearize_hover", "design", "preset_text", "bode_curves",
@@ -328,14 +329,11 @@ def preset_text(d: Design) -> str:
 
 
 def _table(d: Design) -> str:
-    head = "| loop | gains | target wc [rad/s] | wc [rad/s] | PM [deg] | GM [dB] | rise [s] | settle 2 % [s] | overshoot [%] |"
-    rows = [head, "|" + "---|" * 9]
-    for lp in d.loops:
-        gains = ", ".join(f"{k} {v:.4g}" for k, v in lp.gains.items())
-        gm = "inf" if not math.isfinite(lp.gm_db) else f"{lp.gm_db:.1f}"
-        rows.append(f"| {lp.name} | {gains} | {lp.wc_target:.3g} | {lp.wc:.3g} | {lp.pm:.1f} | {gm} | "
-                    f"{lp.rise_time:.3g} | {lp.settling_time:.3g} | {lp.overshoot:.1f} |")
-    return "\n".join(rows)
+    rows = [[lp.name, ", ".join(f"{k} {v:.4g}" for k, v in lp.gains.items()), f"{lp.wc_target:.3g}", f"{lp.wc:.3g}",
+             fixed(lp.pm, 1), fixed(lp.gm_db, 1, keep_inf=True), f"{lp.rise_time:.3g}", f"{lp.settling_time:.3g}",
+             fixed(lp.overshoot, 1)] for lp in d.loops]
+    return "\n".join(table(["loop", "gains", "target wc [rad/s]", "wc [rad/s]", "PM [deg]", "GM [dB]", "rise [s]",
+                            "settle 2 % [s]", "overshoot [%]"], rows))
 
 
 def write_report(d: Design, out: Path, figure: bool = True) -> list[Path]:
@@ -414,7 +412,7 @@ def _print(d: Design, file: Any = None) -> None:
     print(f"{'loop':<15} {'wc [rad/s]':>10} {'PM [deg]':>9} {'GM [dB]':>8} {'rise [s]':>9} {'settle [s]':>10}"
           f" {'OS [%]':>7}  gains", file=file)
     for lp in d.loops:
-        gm = "inf" if not math.isfinite(lp.gm_db) else f"{lp.gm_db:.1f}"
+        gm = fixed(lp.gm_db, 1, keep_inf=True)
         gains = ", ".join(f"{k}={v:.4g}" for k, v in lp.gains.items())
         print(f"{lp.name:<15} {lp.wc:>10.3g} {lp.pm:>9.1f} {gm:>8} {lp.rise_time:>9.3g} {lp.settling_time:>10.3g}"
               f" {lp.overshoot:>7.1f}  {gains}", file=file)

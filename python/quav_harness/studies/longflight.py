@@ -64,6 +64,7 @@ from quav_harness.common.cli_args import (
     resolve_jobs,
 )
 from quav_harness.common.jsonio import write_json
+from quav_harness.common.markdown import fixed, number_text, sig, table
 from quav_harness.common.palette import AXIS_COLORS, controller_color
 from quav_harness.scenario.files import builtin_preset_path
 from quav_harness.scenario.overlay import apply_preset, overlay_scenario
@@ -414,31 +415,27 @@ def summary_markdown(results: dict[str, LongFlightResult], settings: LongFlightS
     t_early = min(600.0, settings.duration / 6) / 60
     w = min(DRIFT_WINDOW_S, settings.duration / 12)
     lines += ["", f"Estimates as {w:g} s means ending at the stated time; slope: least squares over the second "
-                  "half.", "",
-              f"| estimate | variant | at {t_early:.3g} min | at half | at end | change over 2nd half | "
-              "slope 2nd half [/h] |",
-              "|---|---|---|---|---|---|---|"]
+                  "half.", ""]
     tables = {v: drift_table(r) for v, r in results.items()}
-    for name in ESTIMATES:
-        for v in results:
-            d = tables[v][name]
-            lines.append(f"| {name} | {v} | {d['at_10min']:.4g} | {d['at_half']:.4g} | {d['at_end']:.4g} | "
-                         f"{d['change_second_half']:+.3g} | {d['slope_second_half_per_h']:+.3g} |")
-    lines += ["", "| block | " + " | ".join(f"{v} RMS / max ||e|| [m]" for v in results) + " |",
-              "|---|" + "---|" * len(results)]
+    lines += table(["estimate", "variant", f"at {t_early:.3g} min", "at half", "at end", "change over 2nd half",
+                    "slope 2nd half [/h]"],
+                   [[name, v, sig(d["at_10min"]), sig(d["at_half"]), sig(d["at_end"]),
+                     number_text(d["change_second_half"], "+.3g"), number_text(d["slope_second_half_per_h"], "+.3g")]
+                    for name in ESTIMATES for v in results for d in (tables[v][name],)])
     blocks = {v: block_errors(r) for v, r in results.items()}
-    n = max(len(b) for b in blocks.values())
-    for i in range(n):
+    rows: list[list[str]] = []
+    for i in range(max(len(b) for b in blocks.values())):
         cells = []
         label = ""
         for v in results:
             if i < len(blocks[v]):
                 b = blocks[v][i]
                 label = f"{b['start_s'] / 60:.0f}-{b['end_s'] / 60:.0f} min"
-                cells.append(f"{b['rms_err_m']:.3f} / {b['max_err_m']:.3f}")
+                cells.append(f"{fixed(b['rms_err_m'], 3)} / {fixed(b['max_err_m'], 3)}")
             else:
                 cells.append("n/a")
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        rows.append([label, *cells])
+    lines += ["", *table(["block", *(f"{v} RMS / max ||e|| [m]" for v in results)], rows)]
     return "\n".join(lines) + "\n"
 
 

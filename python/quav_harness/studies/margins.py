@@ -41,6 +41,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from quav_harness.common.markdown import fixed, table
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_quiet, exit_codes, number
 from quav_harness.scenario import apply_preset, builtin_scenario
 from quav_harness.scenario.files import resolve_preset
@@ -139,17 +140,11 @@ def margins_of(sc: Scenario, delay_s: float, lag_s: float, edot: float = 0.1,
     return out
 
 
-def _fmt(v: float, spec: str) -> str:
-    return "inf" if math.isinf(v) else format(v, spec)
-
-
 def markdown(rows: Sequence[AxisMargins]) -> str:
-    lines = ["| law | axis | crossover [rad/s] | phase margin [deg] | gain margin | delay margin [ms] |",
-             "|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r.law} | {r.axis} | {_fmt(r.crossover_rad_s, '.1f')} | {_fmt(r.phase_margin_deg, '.1f')} "
-                     f"| {_fmt(r.gain_margin, '.2f')} | {_fmt(1e3 * r.delay_margin_s, '.1f')} |")
-    return "\n".join(lines)
+    return "\n".join(table(
+        ["law", "axis", "crossover [rad/s]", "phase margin [deg]", "gain margin", "delay margin [ms]"],
+        [[r.law, r.axis, fixed(r.crossover_rad_s, 1, keep_inf=True), fixed(r.phase_margin_deg, 1, keep_inf=True),
+          fixed(r.gain_margin, 2, keep_inf=True), fixed(1e3 * r.delay_margin_s, 1, keep_inf=True)] for r in rows]))
 
 
 def setup_parser(p: argparse.ArgumentParser) -> None:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 import quavctl
-from quav_harness.common.numbers import number_text
+from quav_harness.common.markdown import number_text, table
 from quav_harness.flight.metrics import compute_metrics, derived_errors, mass_error_after_steps, yaw_step
 from quav_harness.scenario import Scenario, apply_preset, builtin_preset_path, builtin_scenario, to_sim_config
 from quav_harness.scenario.files import load_scenario
@@ -135,20 +135,19 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     print(f"dt = {a.dt:g} s, {'each file' if a.duration is None else a.duration}'s flight length, errors are maxima after 5 s (any axis); "
           f"{len(flights)} flights in {wall:.0f} s\n")
-    print("| gains | case | plant | motor_tau [ms] | rate [Hz] | pos err [m] | att err [deg] | mass err [kg] "
-          f"| mass err {RECOVER_S:g} s after steps [kg] | yaw rise [s] | diverged at [s] | U1 on limit [%] "
-          "| rotors clipped [% steps] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     order = sorted(range(len(flights)), key=lambda i: (a.gains.index(flights[i].gains), CASES.index(flights[i].case),
                                                        flights[i].plant != "paper", flights[i].tau,
                                                        flights[i].rate))
+    rows = []
     for i in order:
         f, r = flights[i], results[i]
-        plant = "eq. (4)" if f.plant == "paper" else "rigid body"
-        tau = "-" if f.plant == "paper" else f"{1000 * f.tau:g}"
-        print(f"| {f.gains} | {f.case} | {plant} | {tau} | {f.rate:g} | {fmt(r['pos'], '.4f')} | "
-              f"{fmt(r['att'], '.4f')} | {fmt(r['mass'], '.4f')} | {fmt(r['mass_rec'], '.4f')} | "
-              f"{fmt(r['yaw_rise'], '.3f')} | {fmt(r['div'], '.2f')} | {fmt(r['u1_lim'], '.1f')} | {r['clip']:.1f} |")
+        rows.append([f.gains, f.case, "eq. (4)" if f.plant == "paper" else "rigid body",
+                     "-" if f.plant == "paper" else f"{1000 * f.tau:g}", f"{f.rate:g}", fmt(r["pos"], ".4f"),
+                     fmt(r["att"], ".4f"), fmt(r["mass"], ".4f"), fmt(r["mass_rec"], ".4f"),
+                     fmt(r["yaw_rise"], ".3f"), fmt(r["div"], ".2f"), fmt(r["u1_lim"], ".1f"), f"{r['clip']:.1f}"])
+    print("\n".join(table(["gains", "case", "plant", "motor_tau [ms]", "rate [Hz]", "pos err [m]", "att err [deg]",
+                           "mass err [kg]", f"mass err {RECOVER_S:g} s after steps [kg]", "yaw rise [s]",
+                           "diverged at [s]", "U1 on limit [%]", "rotors clipped [% steps]"], rows)))
     return 0
 
 

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from quav_harness.common.cli_args import OneLineParser
+from quav_harness.common.markdown import fixed, percent, table
 from quav_harness.flight.metrics import mass_error_after_steps, yaw_step
 from quav_harness.scenario.files import builtin_preset_path, builtin_scenario, load_scenario
 from quav_harness.scenario.overlay import apply_preset
@@ -143,27 +144,23 @@ def _priority(j: tuple[str, str, str, str, float, float]) -> tuple[int, float]:
     return rank, -tau
 
 
-def _fmt(v: Any, spec: str) -> str:
-    return "-" if v is None else format(v, spec)
-
-
 def _cell(r: dict[str, Any]) -> str:
     if r["diverged"]:
-        s = f"**diverges at {_fmt(r['divergence_time_s'], '.1f')} s**"
+        s = f"**diverges at {fixed(r['divergence_time_s'], 1, '-')} s**"
         clip = r.get("rotor_clip_fraction")
-        return s + (f" (rotors clipped {100 * clip:.0f} % of the steps)" if clip else "")
-    s = (f"{_fmt(r['pos_err_after_5s_m'], '.3f')} m / {_fmt(r['att_err_after_5s_deg'], '.2f')} deg / "
-         f"{_fmt(r['mass_err_after_5s_kg'], '.3f')} kg")
+        return s + (f" (rotors clipped {percent(clip)} of the steps)" if clip else "")
+    s = (f"{fixed(r['pos_err_after_5s_m'], 3, '-')} m / {fixed(r['att_err_after_5s_deg'], 2, '-')} deg / "
+         f"{fixed(r['mass_err_after_5s_kg'], 3, '-')} kg")
     if r.get("mass_err_3s_after_drop_kg") is not None:
-        s += f" (m 3 s after steps: {_fmt(r['mass_err_3s_after_drop_kg'], '.3f')} kg)"
+        s += f" (m 3 s after steps: {fixed(r['mass_err_3s_after_drop_kg'], 3, '-')} kg)"
     if r.get("yaw_rise_s") is not None:
         s += f", yaw rise {r['yaw_rise_s']:.2f} s"
     clip = r.get("rotor_clip_fraction")
     if clip:
-        s += f", clip {100 * clip:.0f} %"
+        s += f", clip {percent(clip)}"
     u1 = r.get("u1_at_max_fraction")
     if u1:
-        s += f", U1 at max {100 * u1:.0f} %"
+        s += f", U1 at max {percent(u1)}"
     return s
 
 
@@ -171,37 +168,36 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The summary table: one line per gains/scenario/rate, one column per plant and motor_tau."""
     taus = sorted({r["motor_tau_s"] for r in rows if r["plant"] == "rotorpy"})
     head = ["gains", "scenario", "rate", "quavctl plant (instant)"] + [f"RotorPy tau_m = {t * 1e3:g} ms" for t in taus]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = sorted({(r["gains"], r["scenario"], r["rate_hz"]) for r in rows},
                   key=lambda k: (GAINS.index(k[0]), SCENARIOS.index(k[1]), -k[2]))
+    body = []
     for g, s, hz in keys:
         sel = {(r["plant"], r["motor_tau_s"]): r for r in rows
                if (r["gains"], r["scenario"], r["rate_hz"]) == (g, s, hz)}
         cells = [g, s, f"{hz:g} Hz", _cell(sel[("quavctl", 0.0)]) if ("quavctl", 0.0) in sel else "-"]
         cells += [_cell(sel[("rotorpy", t)]) if ("rotorpy", t) in sel else "-" for t in taus]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+        body.append(cells)
+    return "\n".join(table(head, body)) + "\n"
 
 
 def long_markdown(rows: list[dict[str, Any]]) -> str:
     """One line per RotorPy flight: the figures of docs/rigid-body.md's RotorPy table."""
-    def f(v: Any, spec: str) -> str:
-        return "-" if v is None else format(v, spec)
+    def f(v: Any, decimals: int) -> str:
+        return fixed(v, decimals, "-")
 
-    lines = ["| gains | scenario | motor_tau [ms] | rate [Hz] | pos err [m] | att err [deg] | mass err [kg] | "
-             "mass err 3 s after steps [kg] | yaw rise [s] | diverged | rotors clipped [% steps] | U1 on limit [%] |",
-             "|" + "---|" * 12]
+    out = []
     sel = [r for r in rows if r["plant"] == "rotorpy"]
     for r in sorted(sel, key=lambda r: (GAINS.index(r["gains"]), SCENARIOS.index(r["scenario"]), r["motor_tau_s"],
                                         r["rate_hz"])):
         att = [v for v in (r["att_err_after_5s_deg"], r.get("psi_err_after_5s_deg")) if v is not None]
         div = f"at {r['divergence_time_s']:.1f} s" if r["diverged"] else "no"
-        lines.append(f"| {r['gains']} | {r['scenario']} | {r['motor_tau_s'] * 1e3:g} | {r['rate_hz']:g} | "
-                     f"{f(r['pos_err_after_5s_m'], '.4f')} | {f(max(att) if att else None, '.4f')} | "
-                     f"{f(r['mass_err_after_5s_kg'], '.4f')} | {f(r.get('mass_err_3s_after_drop_kg'), '.4f')} | "
-                     f"{f(r.get('yaw_rise_s'), '.3f')} | {div} | {100 * (r.get('rotor_clip_fraction') or 0):.1f} | "
-                     f"{100 * (r.get('u1_at_max_fraction') or 0):.1f} |")
-    return "\n".join(lines) + "\n"
+        out.append([r["gains"], r["scenario"], f"{r['motor_tau_s'] * 1e3:g}", f"{r['rate_hz']:g}",
+                    f(r["pos_err_after_5s_m"], 4), f(max(att) if att else None, 4), f(r["mass_err_after_5s_kg"], 4),
+                    f(r.get("mass_err_3s_after_drop_kg"), 4), f(r.get("yaw_rise_s"), 3), div,
+                    f"{100 * (r.get('rotor_clip_fraction') or 0):.1f}", f"{100 * (r.get('u1_at_max_fraction') or 0):.1f}"])
+    return "\n".join(table(["gains", "scenario", "motor_tau [ms]", "rate [Hz]", "pos err [m]", "att err [deg]",
+                            "mass err [kg]", "mass err 3 s after steps [kg]", "yaw rise [s]", "diverged",
+                            "rotors clipped [% steps]", "U1 on limit [%]"], out)) + "\n"
 
 
 def resummarize(out: Path) -> list[dict[str, Any]]:

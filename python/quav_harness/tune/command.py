@@ -40,7 +40,8 @@ from quav_harness.tune.flights import (
     prepare_scenarios,
 )
 from quav_harness.tune.objective import Objective, ObjectiveError, for_vehicle, load_objective
-from quav_harness.tune.outputs import _fmt, evaluation_markdown
+from quav_harness.common.markdown import number_text
+from quav_harness.tune.outputs import evaluation_markdown
 from quav_harness.tune.space import (
     Param,
     SpaceError,
@@ -282,7 +283,7 @@ def run(args: argparse.Namespace) -> int:
                 + ("" if b.user_attrs.get("feasible", True) else " (no trial met every constraint)"))
         base = res.baseline.get("objective") if res.baseline else None
         print(f"{res.n_new} trials in {res.wall_s:.1f} s ({time.perf_counter() - t0:.1f} s total); {best}; "
-              f"baseline J = {_fmt(base)}; outputs in {settings.out_dir}"
+              f"baseline J = {number_text(base)}; outputs in {settings.out_dir}"
               + (f" (preset {res.best_path})" if res.best_path else ""), flush=True)
         if res.interrupted:
             _err(f"interrupted: the running trials finished and the outputs are written in {settings.out_dir}")

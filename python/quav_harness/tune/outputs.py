@@ -12,7 +12,7 @@ from typing import Any
 
 from quav_harness.common.csv_rows import write_csv
 from quav_harness.common.jsonio import write_json
-from quav_harness.common.numbers import number_text
+from quav_harness.common.markdown import number_text, table
 from quav_harness.tune.flights import FlightDiverged, evaluate_gains
 from quav_harness.tune.objective import CONSTRAINTS, TERMS, UNITS, Objective, TrialEval
 from quav_harness.tune.space import (
@@ -29,10 +29,6 @@ __all__ = ['evaluation_markdown', 'write_outputs', 'pareto_front', 'plot_pareto'
 # --------------------------------------------------------------------------------------
 # Outputs
 # --------------------------------------------------------------------------------------
-
-
-def _fmt(v: Any, spec: str = ".4g") -> str:
-    return number_text(v, spec)
 
 
 def _targets_of(obj: Objective) -> dict[str, float]:
@@ -57,24 +53,23 @@ def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") ->
     lim = _limits_of(objective)
     names = [f.scenario for f in ev.flights]
     lines = [f"### {title}", ""] if title else []
-    lines += [f"Objective J = {_fmt(ev.objective)}; worst ratio {_fmt(ev.worst, '.3g')} ({ev.worst_term}), "
-              f"margin {_fmt(ev.margin, '+.3f')}; "
+    lines += [f"Objective J = {number_text(ev.objective)}; worst ratio {number_text(ev.worst, '.3g')} ({ev.worst_term}), "
+              f"margin {number_text(ev.margin, '+.3f')}; "
               + ("all constraints met" if ev.feasible else
-                 f"constraints violated (largest usage {ev.binding_constraint} x{_fmt(ev.max_usage, '.3g')})")
-              + f"; largest constraint usage {ev.binding_constraint} = {_fmt(ev.max_usage, '.3g')}.", ""]
+                 f"constraints violated (largest usage {ev.binding_constraint} x{number_text(ev.max_usage, '.3g')})")
+              + f"; largest constraint usage {ev.binding_constraint} = {number_text(ev.max_usage, '.3g')}.", ""]
     head = ["Term", "Target"] + names
-    lines.append("| " + " | ".join(head) + " |")
-    lines.append("|" + "---|" * len(head))
+    rows: list[list[str]] = []
     for k in TERMS:
         row = [f"{k} [{UNITS[k]}]", f"<= {tg[k]:g}" if k in objective.terms else f"({tg[k]:g}, not counted)"]
         for f in ev.flights:
             v = f.values.get(k)
             r = f.ratios.get(k)
-            row.append("-" if v is None else f"{_fmt(v)}" + ("" if r is None else (" ok" if r <= 1 else " MISSED")))
-        lines.append("| " + " | ".join(row) + " |")
+            row.append("-" if v is None else number_text(v) + ("" if r is None else (" ok" if r <= 1 else " MISSED")))
+        rows.append(row)
     floors = [f.details.get("mass_floor_kg") for f in ev.flights]
     if any(v is not None for v in floors):
-        lines.append("| (mass floor m max abs(Delta_z) / g [kg]) | - | " + " | ".join(_fmt(v) for v in floors) + " |")
+        rows.append(["(mass floor m max abs(Delta_z) / g [kg])", "-", *(number_text(v) for v in floors)])
     for k in CONSTRAINTS:
         if k.startswith("mc_") and all(k not in f.constraint_values for f in ev.flights):
             continue  # no Monte Carlo term in this objective
@@ -82,13 +77,14 @@ def evaluation_markdown(ev: TrialEval, objective: Objective, title: str = "") ->
         for f in ev.flights:
             v = f.constraint_values.get(k)
             u = f.usage.get(k)
-            row.append(f"{_fmt(v)}" + ("" if u is None else (" ok" if u <= 1 else " VIOLATED")))
-        lines.append("| " + " | ".join(row) + " |")
+            row.append(number_text(v) + ("" if u is None else (" ok" if u <= 1 else " VIOLATED")))
+        rows.append(row)
     peaks: list[list[float]] = [f.details["peak_torque_incl_start_Nm"] for f in ev.flights
                                 if f.details.get("peak_torque_incl_start_Nm") is not None]
     if len(peaks) == len(ev.flights):
-        lines.append("| (peak abs U2, U3, U4 including the first 50 ms [N m]) | - | "
-                     + " | ".join(", ".join(_fmt(v, ".3g") for v in pk) for pk in peaks) + " |")
+        rows.append(["(peak abs U2, U3, U4 including the first 50 ms [N m])", "-",
+                     *(", ".join(number_text(v, ".3g") for v in pk) for pk in peaks)])
+    lines += table(head, rows)
     lines.append("")
     return "\n".join(lines)
 
@@ -166,8 +162,8 @@ def write_outputs(study: Any, settings: TuneSettings, baseline: Mapping[str, Any
         except FlightDiverged as exc:  # pragma: no cover - a completed trial flies again identically
             md.append(f"Re-flying the best gains diverged: {exc}")
         if baseline and not baseline.get("diverged"):
-            md += [f"Baseline (the scenarios' own gains): J = {_fmt(baseline.get('objective'))}, worst "
-                   f"{baseline.get('worst_term')} x{_fmt(baseline.get('worst'), '.3g')}.", ""]
+            md += [f"Baseline (the scenarios' own gains): J = {number_text(baseline.get('objective'))}, worst "
+                   f"{baseline.get('worst_term')} x{number_text(baseline.get('worst'), '.3g')}.", ""]
         (out / "best.md").write_text("\n".join(md) + "\n", encoding="utf-8")
         try:
             plot_pareto(study, out / "pareto.png", settings.objective)

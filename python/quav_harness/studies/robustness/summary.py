@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.common.markdown import fixed, percent, table
 from quav_harness.scenario.schema import CONTROLLERS
 from .draws import RANGES, Sample
 from .outcome import FlightRecord
@@ -92,16 +93,15 @@ FACTORS: tuple[Factor, ...] = (
 def factor_table(records: Sequence[FlightRecord], controllers: Sequence[str]) -> list[str]:
     """Markdown rows: the flies count per controller in three bins of every drawn factor,
     then per mass-profile kind and per reference case."""
-    lines = ["| factor | bin | " + " | ".join(f"{c} flies" for c in controllers) + " |",
-             "|---|---|" + "---|" * len(controllers)]
+    rows: list[list[str]] = []
 
-    def cells(pred: Callable[[Sample], bool]) -> str:
+    def cells(pred: Callable[[Sample], bool]) -> list[str]:
         out = []
         for c in controllers:
             rs = [r for r in records if r.controller == c and pred(r.sample)]
             k = sum(1 for r in rs if r.outcome == "flies")
             out.append(f"{k}/{len(rs)}" + (f" ({100 * k / len(rs):.0f} %)" if rs else ""))
-        return " | ".join(out)
+        return out
 
     factors = list(FACTORS)
     taus = [r.sample.motor_tau for r in records if r.sample.motor_tau is not None]
@@ -118,22 +118,16 @@ def factor_table(records: Sequence[FlightRecord], controllers: Sequence[str]) ->
                 v = get(s)
                 return a <= v < b or (last and v == b)
 
-            lines.append(f"| {label} | [{a:.3g}, {b:.3g}{']' if last else ')'} | {cells(pred)} |")
+            rows.append([label, f"[{a:.3g}, {b:.3g}{']' if last else ')'}", *cells(pred)])
     def is_kind(kind: str) -> Callable[[Sample], bool]:
         return lambda s: s.mass_kind == kind
 
     def is_case(case: int) -> Callable[[Sample], bool]:
         return lambda s: s.case == case
 
-    for kind in RANGES["mass_kinds"]:
-        lines.append(f"| mass profile | {kind} | {cells(is_kind(kind))} |")
-    for case in RANGES["case"]:
-        lines.append(f"| reference | case {case} | {cells(is_case(case))} |")
-    return lines
-
-
-def _pct(x: float) -> str:
-    return "n/a" if not math.isfinite(x) else f"{100 * x:.0f} %"
+    rows += [["mass profile", kind, *cells(is_kind(kind))] for kind in RANGES["mass_kinds"]]
+    rows += [["reference", f"case {case}", *cells(is_case(case))] for case in RANGES["case"]]
+    return table(["factor", "bin", *(f"{c} flies" for c in controllers)], rows)
 
 
 def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRecord], settings: StudySettings
@@ -149,18 +143,17 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
         + ("" if settings.sensor_offset_max <= 0 else
            f" Sensor point: up to {100 * settings.sensor_offset_max:g} cm from the CoM, not told to the controller."),
         "",
-        "| controller | flies | degraded | diverges | saturates | flies when saturated | median / p90 max error "
-        "after 5 s [m] |",
-        "|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        def cell(name: str) -> str:
-            return (f"{r[name]}/{r['flights']} = {_pct(r[name + '_rate'])} "
-                    f"[{_pct(r[name + '_ci_lo'])}, {_pct(r[name + '_ci_hi'])}]")
-        lines.append(
-            f"| {r['controller']} | {cell('flies')} | {cell('degraded')} | {cell('diverges')} | "
-            f"{cell('saturates')} | {r['flies_given_saturated']}/{r['saturates']} | "
-            f"{r['median_max_err_m']:.3f} / {r['p90_max_err_m']:.3f} |")
+
+    def cell(r: dict[str, Any], name: str) -> str:
+        return (f"{r[name]}/{r['flights']} = {percent(r[name + '_rate'])} "
+                f"[{percent(r[name + '_ci_lo'])}, {percent(r[name + '_ci_hi'])}]")
+
+    lines += table(["controller", "flies", "degraded", "diverges", "saturates", "flies when saturated",
+                    "median / p90 max error after 5 s [m]"],
+                   [[r["controller"], cell(r, "flies"), cell(r, "degraded"), cell(r, "diverges"), cell(r, "saturates"),
+                     f"{r['flies_given_saturated']}/{r['saturates']}",
+                     f"{fixed(r['median_max_err_m'], 3)} / {fixed(r['p90_max_err_m'], 3)}"] for r in rows])
     lines += ["", "Saturation flags seen (flights): " + "; ".join(
         f"{r['controller']}: " + ", ".join(f"{f} {r['n_' + f]}" for f in
                                            ("SAT_U1", "SAT_U2", "SAT_U3", "SAT_U4", "TILT_LIMIT", "MOTOR_SAT"))
@@ -170,10 +163,10 @@ def summary_markdown(rows: Sequence[dict[str, Any]], records: Sequence[FlightRec
                                                                   for r in rows) + ".")
     lines += ["", f"Torque-limit duty (share of the controller steps with U2, U3, U4 limited or a motor saturated; "
               f"a flight that flies with its torques on their limits is a limit cycle): flies with a duty under "
-              f"{SMOOTH_DUTY:.0%} / median / p90 duty:", "",
-              "| controller | flies, duty < " + f"{SMOOTH_DUTY:.0%}" + " | median duty | p90 duty |", "|---|---|---|---|"]
-    lines += [f"| {r['controller']} | {r['flies_smooth']}/{r['flights']} | {_pct(r['median_torque_sat_share'])} | "
-              f"{_pct(r['p90_torque_sat_share'])} |" for r in rows]
+              f"{SMOOTH_DUTY:.0%} / median / p90 duty:", ""]
+    lines += table(["controller", f"flies, duty < {SMOOTH_DUTY:.0%}", "median duty", "p90 duty"],
+                   [[r["controller"], f"{r['flies_smooth']}/{r['flights']}", percent(r["median_torque_sat_share"]),
+                     percent(r["p90_torque_sat_share"])] for r in rows])
     ctls = [r["controller"] for r in rows]
     lines += ["", "Where the flights fail (flies per bin of each drawn factor):", ""]
     lines += factor_table(records, ctls)
