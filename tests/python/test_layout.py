@@ -81,7 +81,7 @@ ROOMS: dict[str, tuple[str, ...]] = {
     # realistic limits and the writer on top
     "scenario": ("schema", "validate", "files", "overlay", "relabel", "disturbances", "vehicle", "sim_config",
                  "vehicle_file", "vehicle_limits", "writer"),
-    # report.md: the markdown pieces and the inputs, then one module per section, the assembly on top
+    # report.md: the verdicts and the inputs, then one module per section, the assembly on top
     "reproduce": ("report_format", "report_inputs", "report_setup", "report_tables", "report_why",
                   "report_divergence", "report"),
     # the robustness study: settings, draws, a draw as a scenario, a flight's outcome, the flights
@@ -128,3 +128,18 @@ def test_no_harness_module_holds_more_than_about_600_lines() -> None:
     # every module stays one job in <= ~600 lines
     long = {p.relative_to(PKG).as_posix(): len(p.read_text().splitlines()) for p in PKG.rglob("*.py")}
     assert {k: n for k, n in long.items() if n > 620} == {}
+
+
+def _string_constants(path: Path) -> list[tuple[int, str]]:
+    """Every string literal of ``path`` (the literal parts of f-strings included), with its line."""
+    tree = ast.parse(path.read_text(), str(path))
+    return [(n.lineno, n.value) for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)]
+
+
+def test_every_markdown_table_is_the_reporting_modules() -> None:
+    # issue 26: one reporting layer; a table's alignment row is written by common/markdown.py only
+    # (a study passes its header and rows to common.markdown.table)
+    home = PKG / "common" / "markdown.py"
+    bad = [f"{p.relative_to(PKG)}:{line}" for p in sorted(PKG.rglob("*.py")) if p != home
+           for line, text in _string_constants(p) if "|---" in text or "---|" in text or ":---" in text]
+    assert bad == []
