@@ -42,6 +42,7 @@ from quav_harness.common.cli_args import (
     OneLineParser,
     exit_codes,
 )
+from quav_harness.common.errors import InputError
 from quav_harness.scenario.schema import ScenarioError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
@@ -120,9 +121,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     func: Callable[[argparse.Namespace], Any] = args.func
     try:
         return int(func(args))
-    except ScenarioError as exc:
-        text = str(exc).splitlines()[0] if str(exc) else "invalid scenario"
-        src = str(getattr(args, "scenario", "") or "")
+    except InputError as exc:  # every bad file or value (scenario, preset, vehicle, objective, space, tune)
+        text = str(exc).splitlines()[0] if str(exc) else f"invalid input ({type(exc).__name__})"
+        src = str(getattr(args, "scenario", "") or "") if isinstance(exc, ScenarioError) else ""
         if src and not text.startswith(src):
             text = f"{src}: {text}"
         _err(text)

@@ -1,6 +1,7 @@
 """Reading a TOML file the harness's way: one line naming the file for an unreadable, non-UTF-8 or
 malformed file (:class:`TomlFileError`); each kind of file (scenario, preset, objective, space)
-turns it into its own error class, so its command keeps its one-line message and exit status.
+turns it into its own error class, so its command keeps its one-line message and exit status; all
+of them are :class:`~quav_harness.common.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -8,6 +9,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 from typing import Any
+
+from quav_harness.common.errors import InputError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -17,7 +20,7 @@ else:  # pragma: no cover - Python 3.10
 __all__ = ["TomlFileError", "read_text", "parse_toml", "read_toml"]
 
 
-class TomlFileError(ValueError):
+class TomlFileError(InputError):
     """A TOML file cannot be read or parsed (one line, naming the file)."""
 
 

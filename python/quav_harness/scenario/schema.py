@@ -25,6 +25,8 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Union
 
+from quav_harness.common.errors import InputError
+
 __all__ = [
     "CONTROLLERS",
     "PRINTED_FORM_NAMES",
@@ -82,7 +84,7 @@ MAX_TERMS = 8  # SineSeries capacity in the simulator
 MAX_MASS_POINTS = 32  # MassProfile capacity in the simulator
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file is malformed or out of range.
 
     ``field`` is the dotted key path (e.g. ``controller.arsmc.phi.alpha``),
@@ -90,9 +92,7 @@ class ScenarioError(ValueError):
     """
 
     def __init__(self, field_path: str, message: str) -> None:
-        self.field = field_path
-        text = f"{field_path}: {message}" if field_path and field_path not in message else message
-        super().__init__(text)
+        super().__init__(message, field=field_path)
 
 
 # --------------------------------------------------------------------------------------

@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from quav_harness.common.errors import InputError
+
 if TYPE_CHECKING:
     from quav_harness.scenario.schema import VehicleSection
 
@@ -36,11 +38,11 @@ FloatArray = npt.NDArray[np.float64]
 PAPER_MASS_KG = 2.0
 
 
-class VehicleError(ValueError):
+class VehicleError(InputError):
     """A vehicle description that no rigid body has; ``field`` is the dotted key that is wrong."""
 
     def __init__(self, field: str, message: str) -> None:
-        super().__init__(message)
+        super().__init__(message)  # the message names the field in its own words
         self.field = field
 
 

@@ -26,10 +26,11 @@ from quav_harness.common.cli_args import (
     resolve_jobs,
 )
 from quav_harness.common.cluster import ClusterError, require_dask
+from quav_harness.common.errors import InputError
 from quav_harness.common.jsonio import write_json
 from quav_harness.scenario.files import load_partial, resolve_preset
 from quav_harness.scenario.overlay import apply_preset, overlay_scenario
-from quav_harness.scenario.schema import DISTURBANCE_KINDS, Scenario, ScenarioError
+from quav_harness.scenario.schema import DISTURBANCE_KINDS, Scenario
 from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.tune.flights import (
     CONTROLLER,
@@ -39,7 +40,7 @@ from quav_harness.tune.flights import (
     evaluate_gains,
     prepare_scenarios,
 )
-from quav_harness.tune.objective import Objective, ObjectiveError, for_vehicle, load_objective
+from quav_harness.tune.objective import Objective, for_vehicle, load_objective
 from quav_harness.common.markdown import number_text
 from quav_harness.tune.outputs import evaluation_markdown
 from quav_harness.tune.space import (
@@ -289,6 +290,6 @@ def run(args: argparse.Namespace) -> int:
             _err(f"interrupted: the running trials finished and the outputs are written in {settings.out_dir}")
             return EXIT_INTERRUPTED
         return EXIT_OK
-    except (TuneError, SpaceError, ObjectiveError, ScenarioError, ClusterError) as exc:
+    except (InputError, ClusterError) as exc:  # TuneError, SpaceError, ObjectiveError, ScenarioError
         _err(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
         return EXIT_USAGE

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.common.errors import InputError
 from quav_harness.scenario.files import builtin_scenario, load_scenario, resolve_scenario
 from quav_harness.scenario.overlay import overlay_scenario
 from quav_harness.scenario.schema import Scenario
@@ -40,7 +41,7 @@ CONTROLLER = "asmc-arsmc"
 
 
 
-class TuneError(ValueError):
+class TuneError(InputError):
     """Invalid tuning input (one line)."""
 
 

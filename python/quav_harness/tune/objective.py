@@ -58,6 +58,7 @@ from typing import Any
 
 import numpy as np
 
+from quav_harness.common.errors import InputError
 from quav_harness.common.toml_files import TomlFileError, read_toml
 from quav_harness.flight.flight_summary import summary_of_recording
 from quav_harness.flight.metrics import bang_bang_rise_time
@@ -94,7 +95,7 @@ UNITS: dict[str, str] = {"pos": "m", "att": "deg", "mass": "kg", "drop_z": "m/kg
                          "mc_flies": "share", "mc_diverges": "share"}
 
 
-class ObjectiveError(ValueError):
+class ObjectiveError(InputError):
     """An objective file is invalid (one line naming the key)."""
 
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from quav_harness.common.errors import InputError
 from quav_harness.common.toml_files import TomlFileError, read_toml
 from quav_harness.scenario.schema import Scenario, scenario_to_dict
 from quav_harness.scenario.writer import dumps_toml
@@ -64,7 +65,7 @@ _ALPHA = (1.0, 2.0, False, False)
 _UNIT = (0.0, 1.0, False, False)
 
 
-class SpaceError(ValueError):
+class SpaceError(InputError):
     """A search-space definition is invalid (one line, naming the parameter)."""
 
 
