@@ -134,19 +134,21 @@ def record_constraints(trial: Any, ev: TrialEval | None) -> None:
 
 
 def best_trial(study: Any) -> Any:
-    """The study's best trial, or None before any trial completes.
+    """The study's best trial, or None before any trial completes: the completed trial of lowest J
+    among those that meet every constraint (user attribute ``feasible``), the earlier one on a tie;
+    when no completed trial is feasible, the completed trial of lowest J (J carries the constraint
+    penalty).
 
-    Optuna's ``study.best_trial`` (with TPE: the lowest J among the feasible trials); when
-    no completed trial is feasible (Optuna raises "No feasible trials are completed yet"),
-    the completed trial of lowest J (J carries the constraint penalty).
+    The same rule for every sampler: Optuna's ``study.best_trial`` honours the constraints only
+    where they were recorded (``--sampler tpe``), so with CMA-ES it was the lowest J whether or not
+    the trial met the constraints. The progress line, best.toml, best.md and the last line all use it.
     """
     from optuna.trial import TrialState
 
-    try:
-        return study.best_trial
-    except ValueError:
-        complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) if t.value is not None]
-        return min(complete, key=lambda t: (t.value, t.number)) if complete else None
+    complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) if t.value is not None]
+    feasible = [t for t in complete if t.user_attrs.get("feasible", True)]
+    pool = feasible or complete
+    return min(pool, key=lambda t: (t.value, t.number)) if pool else None
 
 
 def best_text(study: Any) -> str:
