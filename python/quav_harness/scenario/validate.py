@@ -51,20 +51,13 @@ def _describe(value: Any) -> str:
     return repr(value)
 
 
+#: TOML's names of the Python types a TOML table holds, bool before int (a bool is an int).
+_TOML_TYPE_NAMES: tuple[tuple[type, str], ...] = (
+    (bool, "boolean"), (int, "integer"), (float, "number"), (str, "string"), (dict, "table"), (list, "array"))
+
+
 def _type_name(value: Any) -> str:
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, int):
-        return "integer"
-    if isinstance(value, float):
-        return "number"
-    if isinstance(value, str):
-        return "string"
-    if isinstance(value, dict):
-        return "table"
-    if isinstance(value, list):
-        return "array"
-    return type(value).__name__
+    return next((name for t, name in _TOML_TYPE_NAMES if isinstance(value, t)), type(value).__name__)
 
 
 def _wrong_type(path: str, value: Any, expected: str) -> ScenarioError:
