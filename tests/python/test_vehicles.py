@@ -161,6 +161,24 @@ def test_a_vehicle_file_holds_only_a_vehicle(tmp_path: Path) -> None:
     assert "paper-quad" in str(ei.value)  # the error lists the shipped ones
 
 
+@pytest.mark.parametrize("body, field", [("mass = -1.3", "vehicle.mass"), ("mass = 1.3\narm_length = 0", "vehicle.arm_length")])
+def test_a_vehicle_out_of_the_models_range_is_one_line_for_every_command(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                                      body: str, field: str) -> None:
+    from quav_harness import cli
+
+    # GIVEN a vehicle file whose mass or arm the model cannot take
+    f = tmp_path / "v.toml"
+    f.write_text(f"[vehicle]\n{body}\n")
+    # WHEN it is loaded, THEN the error names the file and the field (design used to say "math domain error")
+    with pytest.raises(ScenarioError) as ei:
+        load_vehicle(f)
+    assert ei.value.field == field and str(f) in str(ei.value) and "allowed range" in str(ei.value)
+    # AND design, which scales gains by it before anything flies, gives that one line and exit 2
+    rc = cli.main(["design", str(f), "--out", str(tmp_path / "out"), "--samples", "0", "-q"])
+    err = capsys.readouterr().err
+    assert rc == 2 and field in err and err.count("\n") == 1, err
+
+
 def test_apply_vehicle_scales_the_mass_profile_and_replaces_the_model() -> None:
     sc = builtin_scenario(1)  # 2 kg, sowing 2 -> 1 kg
     out, notes = apply_vehicle(sc, "user-quad-1300g")

@@ -33,6 +33,7 @@ from typing import Any
 from quav_harness.scenario.files import load_partial
 from quav_harness.scenario.overlay import overlay_scenario
 from quav_harness.scenario.schema import MassSection, Scenario, ScenarioError, VehicleSection
+from quav_harness.scenario.sim_config import vehicle_params
 
 __all__ = ["shipped_vehicles", "resolve_vehicle", "load_vehicle", "apply_vehicle", "Payload", "load_payload",
            "payload_mass_points"]
@@ -75,6 +76,10 @@ def load_vehicle(arg: str | Path) -> tuple[VehicleSection, Path]:
     if not isinstance(data.get("vehicle"), dict):
         raise ScenarioError("vehicle", f"{path}: a vehicle file needs a [vehicle] table")
     sc = overlay_scenario(Scenario(), {"vehicle": data["vehicle"]}, str(path))
+    try:  # the model's ranges (mass, inertia, arm, ...), as a flight would check them
+        vehicle_params(sc.vehicle)
+    except ScenarioError as exc:
+        raise ScenarioError(exc.field, f"{path}: {exc}") from None
     return sc.vehicle, path
 
 
