@@ -269,40 +269,48 @@ class Simulator {
     };
     const T dtc = T(c.control_every) * c.dt;
     Measurement<T> sensor(c.measurement, dtc);
-    CascadeOutput<T> out;
+    // the controller's output, read where the controller holds it (valid until its next
+    // step: no copy per control step); the PID's, converted, in pid_out
+    CascadeOutput<T> pid_out;
+    const CascadeOutput<T>* out = &pid_out;
     std::uint32_t flags_since_row = 0;  // the flags column is the OR since the last row
     for (long k = 0; k <= n_steps; ++k) {
       k_env = k;
       const T t = T(k) * c.dt;
       const Reference<T> ref = c.trajectory(t);
       if (k % c.control_every == 0) {
-        out = use_pid ? as_recorded(pid.step(sensor(x), ref, dtc), c.pid.model.gravity) : ctl.step(sensor(x), ref, dtc);
-        if (out.fault()) ++res.fault_steps;
+        if (use_pid) {
+          pid_out = as_recorded(pid.step(sensor(x), ref, dtc), c.pid.model.gravity);
+          out = &pid_out;
+        } else {
+          out = &ctl.step(sensor(x), ref, dtc);
+        }
+        if (out->fault()) ++res.fault_steps;
         ++res.control_steps;
-        if (out.flags & (flag::kSatU2 | flag::kSatU3 | flag::kSatU4 | flag::kMotorSat)) ++res.torque_sat_steps;
-        res.flags_seen |= out.flags;
-        flags_since_row |= out.flags;
+        if (out->flags & (flag::kSatU2 | flag::kSatU3 | flag::kSatU4 | flag::kMotorSat)) ++res.torque_sat_steps;
+        res.flags_seen |= out->flags;
+        flags_since_row |= out->flags;
       }
       const char* why = check(x, ref, c.limits);
       if (why) {
         res.diverged = true;
         res.divergence_time = t;
         res.divergence_reason = why;
-        record(row, t, x, ref, out, flags_since_row, c);
+        record(row, t, x, ref, *out, flags_since_row, c);
         sink(static_cast<const T*>(row));
         break;
       }
       if (k % rec_every == 0 || k == n_steps) {
-        record(row, t, x, ref, out, flags_since_row, c);
+        record(row, t, x, ref, *out, flags_since_row, c);
         sink(static_cast<const T*>(row));
         flags_since_row = 0;
       }
       if (k == n_steps) break;
       if (rigid) {
-        body.step(out.u, t, c.dt, env);
+        body.step(out->u, t, c.dt, env);
         x = body.euler_state();
       } else {
-        x = plant.rk4_step(x, out.u, t, c.dt, env);
+        x = plant.rk4_step(x, out->u, t, c.dt, env);
       }
       ++res.plant_steps;
     }
