@@ -65,7 +65,7 @@ def main() -> int:
     c0, w0 = time.process_time(), time.perf_counter()
     quavctl.simulate(quavctl.SimConfig())
     print(f"reference flight quavctl.simulate(SimConfig()) (30 s at dt = 1e-4): cpu {time.process_time() - c0:.2f} s, "
-          f"wall {time.perf_counter() - w0:.2f} s (README: 0.44 s on the idle machine)")
+          f"wall {time.perf_counter() - w0:.2f} s (README, Performance: BM_Flight30s)")
     kw: dict[str, Any] = {"summary": True} if args.mode == "summary" else {}
     rows = []
     for th in threads:
