@@ -90,14 +90,11 @@ struct ControllerReplay {
       ctl.reset();
     }
   }
+  /// step(), or with `Lean` step_lean(): the same step without copying the diagnostics.
+  template <bool Lean = false>
   T step() {
-    const T u1 = ctl.step(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0];
-    next();
-    return u1;
-  }
-  /// step_lean(): the same step without copying the diagnostics into the output.
-  T step_lean() {
-    const T u1 = ctl.step_lean(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0];
+    const T u1 = Lean ? ctl.step_lean(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0]
+                      : ctl.step(rec.x[i], rec.ref[i], Recording<T>::kDt).u[0];
     next();
     return u1;
   }
@@ -128,7 +125,7 @@ struct PlantReplay {
 };
 
 /// One default 30 s flight (paper case 1, dt = 1e-4, 1 ms recording), seconds of wall time.
-double flight_seconds() {
+[[maybe_unused]] double flight_seconds() {
   quavctl::sim::Simulator<double> sim;
   sim.configure(quavctl::sim::SimConfig<double>{});
   const auto t0 = std::chrono::steady_clock::now();
@@ -144,16 +141,11 @@ const char* scalar_name() {
 }
 
 // ---- fixed-count mode for callgrind ----
-template <class T>
+/// count_step<T, false>: step(); count_step<T, true>: step_lean().
+template <class T, bool Lean>
 __attribute__((noinline)) T count_step(ControllerReplay<T>& c, long n) {
   T s = T(0);
-  for (long k = 0; k < n; ++k) s += c.step();
-  return s;
-}
-template <class T>
-__attribute__((noinline)) T count_step_lean(ControllerReplay<T>& c, long n) {
-  T s = T(0);
-  for (long k = 0; k < n; ++k) s += c.step_lean();
+  for (long k = 0; k < n; ++k) s += c.template step<Lean>();
   return s;
 }
 template <class T>
@@ -176,10 +168,10 @@ void count(long n) {
   ControllerReplay<T> o;
   PlantReplay<T> p;
   o.output();  // warm-up outside the counted region
-  volatile T sink = count_step(c, n) + count_step_lean(l, n) + count_rk4(p, n) + count_output(o, n - 1);
+  volatile T sink = count_step<T, false>(c, n) + count_step<T, true>(l, n) + count_rk4(p, n) + count_output(o, n - 1);
   (void)sink;
-  std::printf("%s: %ld calls of count_step, count_step_lean and count_rk4, %ld of count_output\n", scalar_name<T>(), n,
-              n - 1);
+  std::printf("%s: %ld calls of count_step (step, step_lean) and count_rk4, %ld of count_output\n", scalar_name<T>(),
+              n, n - 1);
 }
 
 // ---- plain std::chrono harness ----
@@ -199,7 +191,7 @@ void run_chrono(long iters) {
   volatile T sink = T(0);
   ControllerReplay<T> l;
   const double step_ns = ns_per_call(iters, [&] { sink = sink + c.step(); });
-  const double lean_ns = ns_per_call(iters, [&] { sink = sink + l.step_lean(); });
+  const double lean_ns = ns_per_call(iters, [&] { sink = sink + l.template step<true>(); });
   const double out_ns = ns_per_call(iters, [&] { sink = sink + o.output(); });
   const double plant_ns = ns_per_call(iters, [&] { sink = sink + p.step()[2]; });
   std::printf("%-6s step %7.1f ns   step_lean %7.1f ns   output() %7.1f ns   rk4_step %7.1f ns\n", scalar_name<T>(),
@@ -213,25 +205,20 @@ void run_chrono(long iters) {
 
 namespace {
 
-template <class T>
+/// step() (`Lean` false) or step_lean().
+template <class T, bool Lean>
 void BM_CascadeStep(benchmark::State& st) {
   ControllerReplay<T> replay;
   for (auto _ : st) {
-    T u1 = replay.step();
+    T u1 = replay.template step<Lean>();
     benchmark::DoNotOptimize(u1);
   }
   st.SetItemsProcessed(st.iterations());
 }
-
 template <class T>
-void BM_CascadeStepLean(benchmark::State& st) {
-  ControllerReplay<T> replay;
-  for (auto _ : st) {
-    T u1 = replay.step_lean();
-    benchmark::DoNotOptimize(u1);
-  }
-  st.SetItemsProcessed(st.iterations());
-}
+void BM_CascadeStepFull(benchmark::State& st) { BM_CascadeStep<T, false>(st); }
+template <class T>
+void BM_CascadeStepLean(benchmark::State& st) { BM_CascadeStep<T, true>(st); }
 
 /// Command-ready latency: output() alone on a mid-flight controller.
 template <class T>
@@ -264,8 +251,8 @@ void BM_Flight30s(benchmark::State& st) {
   }
 }
 
-BENCHMARK_TEMPLATE(BM_CascadeStep, float);
-BENCHMARK_TEMPLATE(BM_CascadeStep, double);
+BENCHMARK_TEMPLATE(BM_CascadeStepFull, float);
+BENCHMARK_TEMPLATE(BM_CascadeStepFull, double);
 BENCHMARK_TEMPLATE(BM_CascadeStepLean, float);
 BENCHMARK_TEMPLATE(BM_CascadeStepLean, double);
 BENCHMARK_TEMPLATE(BM_CascadeOutput, float);
