@@ -79,6 +79,19 @@ LoopResult run_case1(const CascadeParams<T>& params, T dt, double tend) {
   return r;
 }
 
+/// The limits, the mixer, anti-windup and the yaw TD, with torque limits case 1 reaches (the
+/// yaw step needs more: U4 and its re-seat bind).
+template <class T>
+CascadeParams<T> limited_mixed_params() {
+  CascadeParams<T> p;
+  p.actuator.enabled = true;
+  p.actuator.torque_max << T(0.05), T(0.05), T(0.005);
+  p.mixer.enabled = true;
+  p.windup_scale = T(0.5);
+  p.td_on_yaw = true;
+  return p;
+}
+
 }  // namespace
 
 template <class T>
@@ -396,12 +409,7 @@ TYPED_TEST(CascadeTest, ArsmcOnlyCascadeFliesTheSameBitsAndStoresLess) {
   using T = TypeParam;
   static_assert(sizeof(ArsmcCascadeController<T>) + 2 * sizeof(AttitudeSmc<T>) <= sizeof(CascadeController<T>),
                 "the ARSMC-only cascade stores no comparison law");
-  CascadeParams<T> p;
-  p.actuator.enabled = true;
-  p.actuator.torque_max << T(0.05), T(0.05), T(0.005);  // the yaw step needs more: U4 and its re-seat bind
-  p.mixer.enabled = true;
-  p.windup_scale = T(0.5);
-  p.td_on_yaw = true;
+  const CascadeParams<T> p = limited_mixed_params<T>();
   CascadeController<T> all;
   ArsmcCascadeController<T> lean;
   ASSERT_TRUE(all.set_params(p).ok());
@@ -473,12 +481,7 @@ TYPED_TEST(CascadeTest, DefaultConstructedIsSetParamsOfTheDefaults) {
 TYPED_TEST(CascadeTest, LeanStepIsTheFullStepWithoutTheDiagnostics) {
   using T = TypeParam;
   // GIVEN two controllers with the limits, the mixer, anti-windup and the yaw TD
-  CascadeParams<T> p;
-  p.actuator.enabled = true;
-  p.actuator.torque_max << T(0.05), T(0.05), T(0.005);
-  p.mixer.enabled = true;
-  p.windup_scale = T(0.5);
-  p.td_on_yaw = true;
+  const CascadeParams<T> p = limited_mixed_params<T>();
   CascadeController<T> full, lean;
   ASSERT_TRUE(full.set_params(p).ok());
   ASSERT_TRUE(lean.set_params(p).ok());
