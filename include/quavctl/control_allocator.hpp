@@ -132,13 +132,16 @@ class ControlAllocator {
       yw[k] = p_(k, 3) * u[3];
     }
     std::uint32_t fl = 0;
-    // 1. roll/pitch: the largest s with an interval of collective that fits s rp
+    // 1. roll/pitch: the largest s with an interval of collective that fits s rp (over the
+    //    motor pairs; each motor's rp and limits in collective units divided once, not per pair)
+    T g[kMaxRotors];
+    for (int k = 0; k < n_; ++k) g[k] = rp[k] / p_(k, 0);
     T s = T(1);
     for (int i = 0; i < n_; ++i)
       for (int j = 0; j < n_; ++j) {
-        const T gi = rp[i] / p_(i, 0), gj = rp[j] / p_(j, 0);
+        const T gi = g[i], gj = g[j];
         if (gj > gi) {
-          const T room = hi_[j] / p_(j, 0) - lo_[i] / p_(i, 0);
+          const T room = hi_c_[j] - lo_c_[i];
           if (s * (gj - gi) > room) s = std::max(room, T(0)) / (gj - gi);
         }
       }
@@ -223,6 +226,10 @@ class ControlAllocator {
         for (int i = 0; i < 4; ++i) s += b_(i, k) * g(i, j);
         p_(k, j) = s;
       }
+    for (int k = 0; k < n_; ++k) {
+      lo_c_[k] = lo_[k] / p_(k, 0);
+      hi_c_[k] = hi_[k] / p_(k, 0);
+    }
     return true;
   }
 
@@ -231,6 +238,8 @@ class ControlAllocator {
   PseudoInverse p_;
   T lo_[kMaxRotors] = {};
   T hi_[kMaxRotors] = {};
+  T lo_c_[kMaxRotors] = {};  ///< f_min / P(k, 0): each motor's lower limit in collective units
+  T hi_c_[kMaxRotors] = {};  ///< f_max / P(k, 0)
   Eigen::Matrix<T, 4, 4> g_;  ///< (B B^T)^-1 of the layout in use
 };
 
