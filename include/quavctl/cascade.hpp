@@ -273,7 +273,6 @@ class CascadeController {
     std::uint32_t sat_flags = 0;
     if (p_.mixer.enabled) sat_flags |= mixer_.mix(c.u, c.motor_thrust);
     c.flags = po.flags | ao.flags | sat_flags | state_flags;
-    safe_ = false;
     if (!all_finite(c.u) || c.fault()) {
       c.flags |= flag::kNonFiniteOutput;
       return safe(c);
@@ -345,8 +344,7 @@ class CascadeController {
 
   /// Hover thrust from the current mass estimate, zero torques, through the same
   /// limits and mixer as a normal output.
-  LeanOutput<T>& safe(LeanOutput<T>& c) noexcept {
-    safe_ = true;
+  LeanOutput<T>& safe(LeanOutput<T>& c) const noexcept {
     c.u << hover_unlimited(), T(0), T(0), T(0);
     p_.actuator.apply(c.u);
     if (p_.mixer.enabled) mixer_.mix(c.u, c.motor_thrust);
@@ -354,13 +352,14 @@ class CascadeController {
   }
   /// The safe output's thrust before the limits: m_hat g [N].
   T hover_unlimited() const noexcept { return pos_.m_hat() * p_.model.gravity; }
-  /// The full output's command fields from the lean one (a safe output's U before its
-  /// limits is the hover thrust and zero torques).
+  /// The full output's command fields from the lean one. A faulted output is the safe one
+  /// (every path to safe() sets a fault bit, no other does), whose U before its limits is the
+  /// hover thrust and zero torques.
   void mirror(CascadeOutput<T>& out, const LeanOutput<T>& c) const noexcept {
     out.u = c.u;
     out.motor_thrust = c.motor_thrust;
     out.flags = c.flags;
-    if (safe_) {
+    if (c.fault()) {
       out.u_unlimited.setZero();
       out.u_unlimited[0] = hover_unlimited();
     }
@@ -375,7 +374,6 @@ class CascadeController {
   std::uint32_t pending_sat_ = 0;
   bool pending_ = false;
   bool input_fault_ = false;  ///< the last output rejected its inputs (its diagnostics are zero)
-  bool safe_ = false;         ///< the last output is the safe one
 };
 
 using LeanOutputd = LeanOutput<double>;

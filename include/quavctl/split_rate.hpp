@@ -390,20 +390,7 @@ class AttitudeTask {
   /// psi_dot and psi_ddot over the time it has been held (so a slower position task does not
   /// hand the yaw reference on as a staircase); a new command is taken as it is.
   const AttitudeTaskOutput<T>& output(const State& x, const AttitudeCommand<T>& cmd, T dt) noexcept {
-    return output(x, cmd, dt, !(has_last_ && same_command(cmd, last_)));
-  }
-
- private:
-  template <class, class>
-  friend class CascadeController;
-
-  static bool same_command(const AttitudeCommand<T>& a, const AttitudeCommand<T>& b) noexcept {
-    return a.phi_d == b.phi_d && a.theta_d == b.theta_d && a.u1 == b.u1 && a.psi == b.psi && a.psi_dot == b.psi_dot &&
-           a.psi_ddot == b.psi_ddot;
-  }
-
-  /// `fresh`: the command is new this step, else held.
-  const AttitudeTaskOutput<T>& output(const State& x, const AttitudeCommand<T>& cmd, T dt, bool fresh) noexcept {
+    const bool fresh = !(has_last_ && same_command(cmd, last_));
     accept(cmd);
     std::uint32_t in_flags = 0;
     if (!all_finite(x)) in_flags |= flag::kNonFiniteState;
@@ -416,6 +403,16 @@ class AttitudeTask {
     }
     return compute(x, cmd, dt, fresh);
   }
+
+ private:
+  template <class, class>
+  friend class CascadeController;
+
+  static bool same_command(const AttitudeCommand<T>& a, const AttitudeCommand<T>& b) noexcept {
+    return a.phi_d == b.phi_d && a.theta_d == b.theta_d && a.u1 == b.u1 && a.psi == b.psi && a.psi_dot == b.psi_dot &&
+           a.psi_ddot == b.psi_ddot;
+  }
+
   /// A new output() begins: nothing pending, and the command's hover thrust kept if finite.
   void accept(const AttitudeCommand<T>& cmd) noexcept {
     pending_ = false;
@@ -423,6 +420,7 @@ class AttitudeTask {
   }
   /// output() on inputs known to be valid: x and dt checked by the caller, and cmd finite
   /// (the cascade's position task checks all three, and hands on a finite command).
+  /// `fresh`: the command is new this step (the cascade's always is), else held.
   const AttitudeTaskOutput<T>& compute(const State& x, const AttitudeCommand<T>& cmd, T dt, bool fresh) noexcept {
     AttitudeTaskOutput<T>& out = out_;
     AttitudeReference<T>& ar = out.attitude_ref;
