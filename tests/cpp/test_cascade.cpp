@@ -525,8 +525,8 @@ TYPED_TEST(CascadeTest, LeanStepIsTheFullStepWithoutTheDiagnostics) {
   EXPECT_TRUE(seen & flag::kEulerSingular);
   EXPECT_EQ(full.m_hat(), lean.m_hat());
   EXPECT_EQ(full.delta_hat(), lean.delta_hat());
-  // it flew: within 2 cm of the reference at 3 s
-  EXPECT_LT(double((x.template segment<3>(idx::pos) - case1_reference(T(3)).p).norm()), 0.02);
+  // it flew: 0.0139 m from the reference at 3 s (float and double)
+  EXPECT_LT(double((x.template segment<3>(idx::pos) - case1_reference(T(3)).p).norm()), 0.016);
 }
 
 // output_lean() changes no state, as output() does: calling it twice before update() gives
