@@ -84,7 +84,9 @@ void bind_params(py::module_& m) {
         .field("adapt_dead_zone", [](ArsmcParams& s) -> auto& { return s.adapt_dead_zone; },
                "(20) frozen while |s_i| <= s_layer of axis i (False is the paper's law)")
         .field("sigma_max", [](ArsmcParams& s) -> auto& { return s.sigma_max; },
-               "projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; default 10; 0 unbounded, the paper's law)");
+               "projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; default 10; 0 unbounded, the paper's law)")
+        .field("rate_filter_tau", [](ArsmcParams& s) -> auto& { return s.rate_filter_tau; },
+               "first-order low-pass of the measured Euler rates [s] (>= 0; 0, the default, is the paper's law)");
     b.cls().def(
         "axis",
         [](ArsmcParams& s, int i) -> ArsmcAxisParams& {

@@ -35,7 +35,15 @@
 //    [-sigma_max, sigma_max] (kAdaptClamp when it binds; unbounded in the paper). The
 //    default 10 never binds in the paper's cases (their largest |sigma| is 5.24, the yaw
 //    seat pi/6 / omega_psi of (13)) and bounds the windup of an axis that cannot follow;
-//    0 selects the paper's unbounded integral.
+//    0 selects the paper's unbounded integral;
+//  - rate_filter_tau > 0: the first-order low-pass of low_pass.hpp on the measured Euler
+//    rates, w_f(t_0) = w(t_0); w_f replaces the measured rate everywhere the law reads it
+//    (e_dot of (8), the drag term of (18)). Why: e_dot enters (18), (19) through
+//    |e_dot|^(1-alpha), a gain that grows as e_dot shrinks, and sig^alpha(e_dot) of (9),
+//    so white rate noise becomes torque noise and, through the mixer, rotor-command
+//    variance; a rotor that lags its command delivers less mean thrust from it, which the
+//    mass adaptation reads as mass (docs/vehicles.md, "m_hat under the study's noise").
+//    The filter costs its phase lag atan(w tau) in the attitude loop.
 // sigma and b_hat integrate with forward Euler over the dt given to step();
 // compute() + integrate() split the step for the cascade's anti-windup.
 #pragma once
@@ -47,6 +55,7 @@
 
 #include "quavctl/attitude_types.hpp"
 #include "quavctl/flags.hpp"
+#include "quavctl/low_pass.hpp"
 #include "quavctl/math.hpp"
 #include "quavctl/state.hpp"
 #include "quavctl/printed_forms.hpp"
@@ -109,6 +118,7 @@ struct ArsmcParams {
   T sigma_max = T(10);      ///< projection of sigma of (12) into [-sigma_max, sigma_max] (>= 0; 0: unbounded, the paper's)
   // Robustifications (not in the paper; off by default).
   bool adapt_dead_zone = false;  ///< (20) frozen while |s_i| <= s_layer of axis i
+  T rate_filter_tau = T(0);      ///< first-order low-pass of the measured Euler rates [s] (>= 0; 0: off, the paper's law)
 
   /// Append the violated constraints to r (names "<prefix>.<axis>.<field>", "<prefix>.<field>").
   void validate_into(ValidationReport& r, const char* prefix = "arsmc") const noexcept {
@@ -122,6 +132,7 @@ struct ArsmcParams {
     r.positive(prefix, "b_hat_max", b_hat_max);
     r.nonnegative(prefix, "leak_b", leak_b);
     r.nonnegative(prefix, "sigma_max", sigma_max);
+    r.nonnegative(prefix, "rate_filter_tau", rate_filter_tau);
   }
   /// The violated constraints as a report of their own (names as validate_into()).
   ValidationReport validate(const char* prefix = "arsmc") const noexcept {
@@ -171,10 +182,13 @@ class AttitudeArsmc {
   /// The gains in use (those of the last set_params() that was applied).
   const ArsmcParams<T>& params() const noexcept { return p_; }
 
-  /// b_hat to zero; sigma is set by eq. (13) on the next step.
+  /// b_hat to zero; sigma is set by eq. (13) on the next step; the rate filter
+  /// (rate_filter_tau) starts again at the next measured rate.
   void reset() noexcept {
     sigma_.setZero();
     b_hat_.setZero();
+    rate_f_.setZero();
+    rate_f_started_ = false;
     initialized_ = false;
   }
   /// b_hat to the given values (rows phi, theta, psi; columns b0, b1, b2).
@@ -195,6 +209,8 @@ class AttitudeArsmc {
   const Vec3& sigma() const noexcept { return sigma_; }
   /// The adaptive bound estimates of (20) (rows phi, theta, psi; columns b0, b1, b2).
   const Mat3& b_hat() const noexcept { return b_hat_; }
+  /// The rate filter's state (rate_filter_tau) as of the last integrate(); zero before it starts.
+  const Vec3& filtered_rate() const noexcept { return rate_f_; }
 
   /// Rates of the internal states, from compute(), applied by integrate().
   struct Rates {
@@ -202,6 +218,8 @@ class AttitudeArsmc {
     Vec3 sigma_dot = Vec3::Zero();  ///< (12)
     Mat3 b_hat_dot = Mat3::Zero();  ///< (20), minus leakage
     Vec3 eps = Vec3::Zero();        ///< (9) at this step (for re-seating sigma)
+    Vec3 rate_filtered = Vec3::Zero();  ///< the rate filter's next state (rate_filter_tau) [rad/s]
+    bool rate_filter_step = false;      ///< integrate() commits rate_filtered
   };
 
   /// Torques U2..U4 for the measured state and the desired attitude; fills the rates.
@@ -221,6 +239,7 @@ class AttitudeArsmc {
     out.sigma = sigma_;
     out.b_hat = b_hat_;
     rates.sigma = sigma_;
+    rates.rate_filter_step = false;
     if (out.flags) {
       out.torque.setZero();
       out.e.setZero();
@@ -232,11 +251,17 @@ class AttitudeArsmc {
       rates.eps.setZero();
       return;
     }
+    const bool filtering = p_.rate_filter_tau > T(0);
+    rates.rate_filter_step = filtering;
 
     for (int i = 0; i < 3; ++i) {
       const ArsmcAxisParams<T>& a = p_.axis[i];
       const Axis& c = folded_[i];
-      const T rate = x[idx::rate + i];
+      T rate = x[idx::rate + i];
+      if (filtering) {
+        if (rate_f_started_) rate = low_pass_step(rate_f_[i], rate, dt, p_.rate_filter_tau);
+        rates.rate_filtered[i] = rate;
+      }
       T e = x[idx::att + i] - ref.angle[i];
       if (i == 2) e = wrap_pi(e);  // yaw error the short way round
       const T ed = rate - ref.rate[i];
@@ -299,6 +324,10 @@ class AttitudeArsmc {
   std::uint32_t integrate(const Rates& rates, T dt, const Vec3& adapt_scale = Vec3::Ones(),
                           std::uint32_t reseat = 0) noexcept {
     std::uint32_t fl = 0;
+    if (rates.rate_filter_step) {  // a measurement filter: advances whatever the anti-windup does
+      rate_f_ = rates.rate_filtered;
+      rate_f_started_ = true;
+    }
     sigma_ = rates.sigma + dt * rates.sigma_dot;
     for (int i = 0; i < 3; ++i)
       if (reseat & (1u << i)) sigma_[i] = -rates.eps[i] / p_.axis[i].omega;
@@ -371,6 +400,8 @@ class AttitudeArsmc {
   Axis folded_[3] = {};
   Vec3 sigma_ = Vec3::Zero();
   Mat3 b_hat_ = Mat3::Zero();
+  Vec3 rate_f_ = Vec3::Zero();    ///< rate filter state (rate_filter_tau)
+  bool rate_f_started_ = false;   ///< rate_f_ holds a filtered rate
   bool initialized_ = false;
 };
 

@@ -25,7 +25,7 @@
 // The proof (47) takes constant rates; with k the rates are positive and bounded by the
 // projection, and V_dot gains a term in k' that the proof does not cover.
 // Optional velocity low-pass (vel_filter_tau, per axis; 0, the default, is the paper's law):
-//   v_f(t_k) = v_f(t_{k-1}) + (1 - exp(-dt / tau)) (v(t_k) - v_f(t_{k-1})),  v_f(t_0) = v(t_0)
+//   v_f = the first-order low-pass of low_pass.hpp of the measured v, v_f(t_0) = v(t_0),
 // and v_f replaces the measured v everywhere the law reads it (e_dot, s, the drag term).
 // Why: an IMU d below the CoM, not told to the estimator, reads v_s = v + R (w x r): the
 // measured lateral motion per unit tilt is (g + d w^2) / w^2 instead of g / w^2, so the
@@ -43,6 +43,7 @@
 #include <utility>
 
 #include "quavctl/flags.hpp"
+#include "quavctl/low_pass.hpp"
 #include "quavctl/math.hpp"
 #include "quavctl/state.hpp"
 #include "quavctl/printed_forms.hpp"
@@ -261,7 +262,7 @@ class PositionAsmc {
     if (filtering_) {
       for (int i = 0; i < 3; ++i) {
         const T tau = p_.vel_filter_tau[i];
-        if (tau > T(0) && vel_f_started_) vel[i] = vel_f_[i] + (T(1) - std::exp(-dt / tau)) * (vel[i] - vel_f_[i]);
+        if (tau > T(0) && vel_f_started_) vel[i] = low_pass_step(vel_f_[i], vel[i], dt, tau);
       }
       rates.vel_filtered = vel;
     }

@@ -372,7 +372,7 @@ class ArsmcParams:
     Gains of the adaptive recursive sliding-mode attitude loop (Table 2).
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
-    _fields: typing.ClassVar[tuple[str, ...]] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b', 'adapt_dead_zone', 'sigma_max')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('phi', 'theta', 'psi', 'e_dot_floor', 'b_hat_max', 'leak_b', 'adapt_dead_zone', 'sigma_max', 'rate_filter_tau')
     def __copy__(self) -> ArsmcParams:
         ...
     def __deepcopy__(self, memo: dict[int, typing.Any]) -> ArsmcParams:
@@ -381,7 +381,7 @@ class ArsmcParams:
         ...
     def __getstate__(self) -> dict[str, typing.Any]:
         ...
-    def __init__(self, *, phi: ArsmcAxisParams = ..., theta: ArsmcAxisParams = ..., psi: ArsmcAxisParams = ..., e_dot_floor: typing.SupportsFloat | typing.SupportsIndex = ..., b_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., leak_b: typing.SupportsFloat | typing.SupportsIndex = ..., adapt_dead_zone: bool = ..., sigma_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+    def __init__(self, *, phi: ArsmcAxisParams = ..., theta: ArsmcAxisParams = ..., psi: ArsmcAxisParams = ..., e_dot_floor: typing.SupportsFloat | typing.SupportsIndex = ..., b_hat_max: typing.SupportsFloat | typing.SupportsIndex = ..., leak_b: typing.SupportsFloat | typing.SupportsIndex = ..., adapt_dead_zone: bool = ..., sigma_max: typing.SupportsFloat | typing.SupportsIndex = ..., rate_filter_tau: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
         Defaults of the C++ struct; keyword arguments set fields by name (each is validated).
         """
@@ -452,6 +452,14 @@ class ArsmcParams:
         """
     @psi.setter
     def psi(self, value: ArsmcAxisParams) -> None:
+        ...
+    @property
+    def rate_filter_tau(self) -> float:
+        """
+        first-order low-pass of the measured Euler rates [s] (>= 0; 0, the default, is the paper's law)
+        """
+    @rate_filter_tau.setter
+    def rate_filter_tau(self, value: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def sigma_max(self) -> float:

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "test_common.hpp"
 
@@ -677,4 +678,80 @@ TYPED_TEST(ArsmcTest, RobustOptionsAreValidatedByName) {
   ASSERT_TRUE(c.set_params(this->p, this->vp).ok());
   EXPECT_FALSE(c.set_params(q, this->vp).ok());
   EXPECT_EQ(c.params().axis[1].s_layer, T(0)) << "a rejected set keeps the old parameters";
+}
+
+// GIVEN the rate filter (rate_filter_tau = 20 ms) and the attitude on its reference WHEN the
+// measured roll rate steps from 0 to 1 rad/s THEN the law's e_dot follows 1 - exp(-t / tau)
+// exactly (low_pass.hpp), pitch and yaw see no rate; a step held by the cascade's freeze (dt 0
+// to integrate(), adapt scale 0) still advances the filter; a faulted step does not; reset()
+// restarts it at the next measurement.
+TYPED_TEST(ArsmcTest, RateFilterFiltersTheLawsRate) {
+  using T = TypeParam;
+  using Vec3 = typename TestFixture::Vec3;
+  ArsmcParams<T> q = this->p;
+  q.rate_filter_tau = T(0.02);
+  AttitudeArsmc<T> c;
+  ASSERT_TRUE(c.set_params(q, this->vp).ok());
+  auto x = TestFixture::attitude(T(0), T(0), T(0));
+  const AttitudeReference<T> ref;
+  const T dt = T(2e-3);
+  typename AttitudeArsmc<T>::Rates rates;
+  c.compute(x, ref, dt, rates);  // the first measurement (0) starts the filter
+  c.integrate(rates, dt);
+  x[idx::p] = T(1);
+  for (int k = 1; k <= 50; ++k) {
+    const AttitudeOutput<T> out = c.compute(x, ref, dt, rates);
+    ASSERT_FALSE(out.flags & flag::kFaultMask);
+    ASSERT_NEAR(out.e_dot[0], T(1) - std::exp(-T(k) * dt / T(0.02)), loose<T>()) << k;
+    ASSERT_EQ(out.e_dot[1], T(0));
+    ASSERT_EQ(out.e_dot[2], T(0));
+    if (k > 25)
+      c.integrate(rates, T(0), Vec3::Zero());  // frozen: sigma and b_hat held, the filter goes on
+    else
+      c.integrate(rates, dt);
+  }
+  const T held = c.filtered_rate()[0];
+  auto bad = x;
+  bad[idx::q] = quavctl_test::nan<T>();
+  EXPECT_TRUE(c.step(bad, ref, dt).flags & flag::kFaultMask);
+  EXPECT_EQ(c.filtered_rate()[0], held) << "a faulted step leaves the filter";
+  c.reset();
+  EXPECT_EQ(c.compute(x, ref, dt, rates).e_dot[0], T(1)) << "restarts at the measurement";
+}
+
+// GIVEN white noise of 0.1 rad/s on the measured rates at 500 Hz, the attitude on its reference
+// WHEN the law reads them unfiltered (the paper's law, rate_filter_tau = 0, the default) or
+// through the 10 ms filter THEN the torque's spread falls to about half: the filter passes
+// sqrt(a / (2 - a)) = 0.316 of white noise' sd (a = 1 - exp(-dt / tau)), and at zero error
+// the torque goes as sig^(2-alpha)(e_dot) of (18), so by 0.316^0.6 = 0.50.
+TYPED_TEST(ArsmcTest, RateFilterCutsTheTorqueNoiseOfRateNoise) {
+  using T = TypeParam;
+  EXPECT_EQ(ArsmcParams<T>{}.rate_filter_tau, T(0));
+  ArsmcParams<T> q = this->p;
+  q.rate_filter_tau = T(0.01);
+  AttitudeArsmc<T> plain, filtered;
+  ASSERT_TRUE(plain.set_params(this->p, this->vp).ok());
+  ASSERT_TRUE(filtered.set_params(q, this->vp).ok());
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  double sum_p = 0, sq_p = 0, sum_f = 0, sq_f = 0;
+  const int n = 5000;
+  for (int k = 0; k < n; ++k) {
+    auto x = TestFixture::attitude(T(0), T(0), T(0));
+    for (int i = 0; i < 3; ++i) x[idx::p + i] = T(noise(rng));
+    const double up = double(plain.step(x, AttitudeReference<T>{}, T(2e-3)).torque[0]);
+    const double uf = double(filtered.step(x, AttitudeReference<T>{}, T(2e-3)).torque[0]);
+    if (k < 500) continue;  // the filter's start
+    sum_p += up, sq_p += up * up, sum_f += uf, sq_f += uf * uf;
+  }
+  const double m = n - 500;
+  const double sd_p = std::sqrt(sq_p / m - (sum_p / m) * (sum_p / m));
+  const double sd_f = std::sqrt(sq_f / m - (sum_f / m) * (sum_f / m));
+  EXPECT_GT(sd_p, 0.0);
+  EXPECT_GT(sd_f, 0.45 * sd_p) << sd_f << " vs " << sd_p;
+  EXPECT_LT(sd_f, 0.58 * sd_p) << sd_f << " vs " << sd_p;
+  q.rate_filter_tau = T(-0.01);
+  const ValidationReport r = q.validate();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_STREQ(r[0].field, "arsmc.rate_filter_tau");
 }

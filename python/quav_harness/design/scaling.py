@@ -17,7 +17,8 @@ and (35)-(48) are unchanged when::
 
     ARSMC (axis i, k = k_i): lam x k^alpha, omega / k, k1 / k, k2 / k, eta0 / k^3, eta1 / k^3,
                              eta2 / k, leak_b / k; alpha, beta, nu, s_layer unchanged;
-                             e_dot_floor / k_rp, sigma_max x k_rp (k_rp = max(k_phi, k_theta))
+                             e_dot_floor / k_rp, sigma_max x k_rp, rate_filter_tau x k_rp
+                             (k_rp = max(k_phi, k_theta))
     TD:                      eps x k_rp
     ASMC (k = k_p):          c1 / k, r / k, leak_m / k, leak_delta / k;
                              beta1 x mu / k^2 (Delta_hat is a force: m / T^2);
@@ -197,6 +198,7 @@ def apply_scales(preset: Mapping[str, Any], ts: TimeScales) -> dict[str, Any]:
                 _mul(ax, key, k ** -3)
         _mul(ar, "e_dot_floor", 1.0 / ts.k_rp)
         _mul(ar, "sigma_max", ts.k_rp)
+        _mul(ar, "rate_filter_tau", ts.k_rp)
         _mul(ar, "leak_b", 1.0 / ts.k_rp)
     td = ctl.get("td")
     if isinstance(td, dict):

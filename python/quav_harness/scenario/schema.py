@@ -250,6 +250,7 @@ class ArsmcSection:
     leak_b: float | None = _f(None, unit="1/s", doc="sigma-modification of b_hat towards 0 (default 0)")
     adapt_dead_zone: bool | None = _f(None, doc="(20) frozen while |s| <= s_layer (default false)")
     sigma_max: float | None = _f(None, unit="", doc="bound on |sigma| of (12) (default 10, as-printed 0; 0: unbounded, the paper's)")
+    rate_filter_tau: float | None = _f(None, unit="s", doc="first-order low-pass of the measured Euler rates (default 0: off, the paper's law)")
 
 
 @dataclass(frozen=True)

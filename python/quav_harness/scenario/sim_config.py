@@ -303,7 +303,7 @@ def to_sim_config(sc: Scenario, controller: str) -> Any:
     put(cp.arsmc, "e_dot_floor", c.arsmc.e_dot_floor, "controller.arsmc.e_dot_floor")
     if c.variant == "as-printed":  # the paper's (12) is unbounded: no default bound on sigma
         put(cp.arsmc, "sigma_max", 0.0, "controller.arsmc.sigma_max")
-    for name in ("b_hat_max", "leak_b", "adapt_dead_zone", "sigma_max"):
+    for name in ("b_hat_max", "leak_b", "adapt_dead_zone", "sigma_max", "rate_filter_tau"):
         if getattr(c.arsmc, name) is not None:
             put(cp.arsmc, name, getattr(c.arsmc, name), f"controller.arsmc.{name}")
 
