@@ -15,7 +15,11 @@ issue 23, under which the vehicle flies as it is:
   rotors through the mixer, with desaturation, instead of commanding torques the plant clips;
 - control at ``rate_hz``, ``delay_s`` of measurement delay, the robustness study's noise
   standard deviations at level ``noise_level``, the sensor ``sensor_offset_m`` below the CoM
-  and not told to the controller.
+  and not told to the controller;
+- the case in the vehicle's own time when ``time_scale`` k > 1 (for a vehicle too slow for the
+  paper's trajectories): trajectory, mass profile and duration stretched by k
+  (``scenario.time_stretch``), the start transient judged over k x 5 s; the disturbance, the
+  noise, the delay and the 3 s m_hat is given after each mass change are not stretched.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from quav_harness.scenario.files import builtin_scenario
 from quav_harness.scenario.overlay import overlay_scenario
 from quav_harness.scenario.schema import Scenario
 from quav_harness.scenario.sim_config import to_sim_config
+from quav_harness.scenario.time_stretch import stretch_in_time
 from quav_harness.scenario.vehicle_file import apply_vehicle, load_payload, payload_mass_points
 from quav_harness.scenario.vehicle_limits import rotors_for, vehicle_limits
 
@@ -58,6 +63,12 @@ class Conditions:
     sensor_offset_m: float = 0.02
     duration: float = 30.0
     plant_dt: float = PLANT_DT_S
+    time_scale: float = 1.0  # > 1: the case in a slower vehicle's time (module docstring)
+
+    @property
+    def settle_s(self) -> float:
+        """The start transient the position error is not judged over: 5 s, in the vehicle's time."""
+        return SETTLE_S * self.time_scale
 
     @property
     def control_every(self) -> int:
@@ -88,7 +99,8 @@ def _base(name: str) -> Scenario:
 def flight_scenario(name: str, vehicle: str | Path, preset: Mapping[str, Any], cond: Conditions) -> Scenario:
     """One judged flight (:func:`flight_names`) of ``vehicle`` with ``preset`` under ``cond``."""
     sc, _ = apply_vehicle(_base(name), vehicle)
-    duration = cond.duration
+    sc = stretch_in_time(sc, cond.time_scale)
+    duration = cond.duration * cond.time_scale
     if name == "drain":
         payload = load_payload(vehicle)
         if payload is None:
@@ -114,7 +126,7 @@ def flight_scenario(name: str, vehicle: str | Path, preset: Mapping[str, Any], c
 class FlightScore:
     name: str
     diverged: bool
-    pos_err_m: float        # max ||p - p_d|| after SETTLE_S
+    pos_err_m: float        # max ||p - p_d|| after the settle time (SETTLE_S in the vehicle's time)
     mass_err_share: float   # max |m_hat - m| / m over the rows where m has been constant for MASS_WAIT_S
     torque_duty: float      # share of controller steps on a torque or motor limit
 
@@ -140,15 +152,16 @@ FLY_THRESHOLD_M = 0.5
 _COLUMNS = ["t", "x", "y", "z", "x_d", "y_d", "z_d", "m", "m_hat"]
 
 
-def score_columns(name: str, data: Any, diverged: bool, torque_duty: float) -> FlightScore:
-    """A flight's score from its recorded columns (:data:`_COLUMNS`, rows of the 10 ms grid)."""
+def score_columns(name: str, data: Any, diverged: bool, torque_duty: float, settle_s: float = SETTLE_S) -> FlightScore:
+    """A flight's score from its recorded columns (:data:`_COLUMNS`, rows of the 10 ms grid); the
+    position error is judged after ``settle_s``."""
     import numpy as np
 
     d = np.asarray(data, dtype=float)
     d = d[np.isfinite(d[:, 0])]
     t = d[:, 0]
     err = np.linalg.norm(d[:, 1:4] - d[:, 4:7], axis=1)
-    late = t >= SETTLE_S
+    late = t >= settle_s
     pos = float(err[late].max()) if late.any() else math.inf
     m, m_hat = d[:, 7], d[:, 8]
     changed = np.concatenate([[False], np.abs(np.diff(m)) > 1e-9])
@@ -159,8 +172,10 @@ def score_columns(name: str, data: Any, diverged: bool, torque_duty: float) -> F
                        mass_err_share=mass if not diverged else math.inf, torque_duty=torque_duty)
 
 
-def fly(scenarios: Sequence[Scenario], controller: str = "asmc-arsmc", threads: int = 1) -> list[FlightScore]:
-    """Fly the scenarios (``threads`` simulator threads, the columns only) and score them."""
+def fly(scenarios: Sequence[Scenario], controller: str = "asmc-arsmc", threads: int = 1,
+        settle_s: float = SETTLE_S) -> list[FlightScore]:
+    """Fly the scenarios (``threads`` simulator threads, the columns only) and score them
+    (the position error after ``settle_s``: ``Conditions.settle_s`` of the flights' conditions)."""
     import quavctl
 
     cfgs = [to_sim_config(sc, controller) for sc in scenarios]
@@ -169,5 +184,5 @@ def fly(scenarios: Sequence[Scenario], controller: str = "asmc-arsmc", threads: 
     for i, sc in enumerate(scenarios):
         rows = int(r["rows"][i])
         duty = float(r["torque_sat_steps"][i]) / max(1.0, float(r["control_steps"][i]))
-        out.append(score_columns(sc.name, r["data"][i][:rows], bool(r["diverged"][i]), duty))
+        out.append(score_columns(sc.name, r["data"][i][:rows], bool(r["diverged"][i]), duty, settle_s))
     return out
