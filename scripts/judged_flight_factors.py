@@ -2,13 +2,14 @@
 """Which test condition of the judged flights breaks a vehicle (docs/vehicles.md, "The shipped vehicles").
 
     python scripts/judged_flight_factors.py VEHICLE [--preset NAME|FILE] [--flight case1] [--rate 500]
-                                            [--motor-tau S]
+                                            [--motor-tau S] [--time-scale K]
 
 Flies one judged flight (``quav_harness.design.flights``) of VEHICLE with the preset (default: the
 law's scaled start, ``paper-vehicle-robust`` mapped to the vehicle and its rotor lag) under the
 full conditions, with each condition removed in turn (noise, sensor offset, delay), nominally, and
 with each noise channel alone; prints the worst error after 5 s, the worst m_hat error and the
-share of steps on a torque or motor limit. One thread.
+share of steps on a torque or motor limit. ``--time-scale K``: the flight in the vehicle's time
+(trajectory and mass profile stretched by K, the error judged after K x 5 s). One thread.
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ def main() -> int:
     ap.add_argument("--flight", default="case1")
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--motor-tau", type=float, default=0.02)
+    ap.add_argument("--time-scale", type=float, default=1.0)
     a = ap.parse_args()
     if a.preset is None:
         base = load_partial(resolve_preset("paper-vehicle-robust"))
@@ -39,7 +41,7 @@ def main() -> int:
                                               to_motor_tau=a.motor_tau)
     else:
         preset = load_partial(resolve_preset(a.preset))
-    full = Conditions(rate_hz=a.rate, motor_tau=a.motor_tau)
+    full = Conditions(rate_hz=a.rate, motor_tau=a.motor_tau, time_scale=a.time_scale)
     quiet = dataclasses.replace(full, sensor_offset_m=0.0, delay_s=0.0)
     rows: list[tuple[str, Conditions, dict[str, Any] | None]] = [
         ("full conditions", full, None),
@@ -50,13 +52,13 @@ def main() -> int:
     for i, ch in enumerate(CHANNELS):
         rows.append((f"only {ch} = {STUDY_NOISE[i]:g}", quiet,
                      {"measurement": {c: (STUDY_NOISE[i] if c == ch else 0.0) for c in CHANNELS}}))
-    print(f"| {a.vehicle}, {a.flight}, {a.rate:g} Hz | worst error after 5 s | worst m_hat error | on a limit |")
+    print(f"| {a.vehicle}, {a.flight}, {a.rate:g} Hz | worst error after {5 * a.time_scale:g} s | worst m_hat error | on a limit |")
     print("|---|---|---|---|")
     for label, cond, extra in rows:
         sc = flight_scenario(a.flight, a.vehicle, preset, cond)
         if extra is not None:
             sc = overlay_scenario(sc, extra, label)
-        s = fly([sc])[0]
+        s = fly([sc], settle_s=cond.settle_s)[0]
         cells = ("diverges", "-") if s.diverged else (f"{s.pos_err_m:.3f} m", f"{100 * s.mass_err_share:.1f} %")
         print(f"| {label} | {cells[0]} | {cells[1]} | {100 * s.torque_duty:.1f} % |", flush=True)
     return 0

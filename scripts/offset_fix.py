@@ -71,7 +71,7 @@ def main() -> int:
                 raise SystemExit(f"unknown variant part {part!r}")
         _TAU[0] = tau
         preset = candidate_preset(base, 1.0, stretch, 1.0) if stretch != 1.0 else base
-        c = evaluate(preset, a.vehicle, 1.0, stretch, 1.0, a.motor_tau, a.samples, a.seed)
+        c = evaluate(preset, a.vehicle, 1.0, stretch, a.motor_tau, a.samples, a.seed)
         cells = []
         for i, r in enumerate(RATES_HZ):
             cells.append(df.judged_cell(c.flights[r]))

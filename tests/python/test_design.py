@@ -378,3 +378,45 @@ def test_a_rates_judged_flights_read_as_one_cell() -> None:
     assert judged_cell([good, slow, lost]) == "1/3; 0.610 m; 4.0 %; 1 diverge"
     assert judged_cell([lost]) == "0/1; -; -; 1 diverge"
     assert judged_cell([good]) == "1/1; 0.120 m; 4.0 %"
+
+
+def test_the_rate_filter_moves_with_the_attitude_time_scale_and_reaches_the_controller() -> None:
+    from quav_harness.design.command import candidate_preset
+
+    # GIVEN the robust preset with a 5 ms rate filter, mapped to a vehicle k = 2 times slower (its lag)
+    k = 2.0
+    p = _preset()
+    p["controller"]["arsmc"]["rate_filter_tau"] = 0.005
+    out = scale_preset(p, _paper(), _paper(), from_motor_tau=0.02, to_motor_tau=0.02 * k)
+    # THEN the filter's time constant is a time: x k_rp
+    assert out["controller"]["arsmc"]["rate_filter_tau"] == pytest.approx(0.005 * k)
+    # AND a design candidate adds it to the start before stretching the attitude loop by k_att
+    cand = candidate_preset(_preset(), 0.8, 1.0, rate_filter_tau=0.01)
+    assert cand["controller"]["arsmc"]["rate_filter_tau"] == pytest.approx(0.008)
+    assert "rate_filter_tau" not in candidate_preset(_preset(), 0.8, 1.0)["controller"]["arsmc"]
+    assert "rate_filter_tau" not in _preset()["controller"]["arsmc"], "the start is left alone"
+    cfg = to_sim_config(flight_scenario("case1", "paper-quad", cand, Conditions()), "asmc-arsmc")
+    assert cfg.controller.arsmc.rate_filter_tau == pytest.approx(0.008)
+
+
+def test_the_rate_filter_takes_the_rate_noise_out_of_m_hat_on_the_h_quad() -> None:
+    # GIVEN the H quad's case 2 at 500 Hz with the law's scaled start (paper-vehicle-robust mapped to it, 30 ms of
+    # lag) and the study's rate noise alone (0.1 rad/s; no offset, no delay): the noise that moved its m_hat most
+    # (docs/vehicles.md, judged_flight_factors.py)
+    p = scale_preset(_preset(), _paper(), load_vehicle("quad-h-800g")[0], to_motor_tau=0.03)
+    cond = Conditions(rate_hz=500.0, motor_tau=0.03, sensor_offset_m=0.0, delay_s=0.0)
+
+    def worst(tau: float) -> tuple[float, float]:
+        q = dict(p, controller={**p["controller"], "arsmc": {**p["controller"]["arsmc"], "rate_filter_tau": tau}})
+        sc = overlay_scenario(flight_scenario("case2", "quad-h-800g", q, cond),
+                              {"measurement": {"pos_std": 0.0, "vel_std": 0.0, "att_std": 0.0}}, "rate noise only")
+        f = fly([sc])[0]
+        assert not f.diverged
+        return f.mass_err_share, f.pos_err_m
+
+    # WHEN it flies without and with the rate filter design tries (5 ms on the paper's quad x k_rp = 2.46)
+    m_plain, e_plain = worst(0.0)
+    m_filt, e_filt = worst(0.005 * 2.46)
+    # THEN m_hat's worst error falls from 13.9 % to 4.7 % and the worst position error from 0.354 to 0.309 m
+    assert m_plain > 0.12 and m_filt < 0.055
+    assert e_filt < 0.33 and e_plain < 0.37

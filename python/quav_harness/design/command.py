@@ -1,7 +1,8 @@
 """``quav-harness design VEHICLE``: a preset for a vehicle, from the paper's gains, and a report of what it reaches.
 
     quav-harness design VEHICLE.toml [--out DIR] [--budget-min N] [--preset NAME|FILE]
-                                     [--motor-tau S] [--samples N] [--seed S] [--jobs J]
+                                     [--motor-tau S] [--time-scale 1|own|K] [--samples N]
+                                     [--seed S] [--jobs J]
 
 1. **The scaled start**: the preset (default ``paper-vehicle-robust``, stated for the paper's
    quad with 20 ms of rotor lag) mapped to the vehicle by the scaling law
@@ -9,17 +10,20 @@
 2. **The robust search**: the law fixes the time scales up to how fast each loop is flown
    against them. The search flies a grid around the start: the attitude loop stretched by
    ``ATT_STRETCHES``, the position loop by k_pos^``POS_POWERS`` (both by the law's own table,
-   ``design.scaling.stretch``: every rate / s, lam x s^alpha, ...), the mass adaptation
-   beta2 by ``BETA2_FACTORS`` (the velocity noise reaches m_hat through it), and scores each
-   on the judged flights
+   ``design.scaling.stretch``: every rate / s, lam x s^alpha, ...), with and without the
+   ARSMC's rate filter (``RATE_FILTERS_S``, time constants on the paper's quad, moved to the
+   vehicle's attitude time scale k_rp like every other time: the rate noise reaches the torques,
+   the rotors and m_hat through e_dot), and scores each on the judged flights
    (``design.flights``: cases 1-3 and a 30 % payload drop, and the drain of the vehicle's
-   ``[payload]`` if its file has one, at 250 and 500 Hz, the vehicle's rotors and realistic limits
-   through its mixer, 5 ms delay,
+   ``[payload]`` if its file has one, at 250 and 500 Hz, in the vehicle's own time with
+   ``--time-scale`` (``own``: the law's k_pos; for a vehicle too slow for the paper's
+   trajectories), the vehicle's rotors and realistic limits through its mixer, 5 ms delay,
    the study's noise, a 2 cm sensor offset not told to the controller: claims-style terms,
    flies and m_hat within 5 %) and on ``--samples`` draws of the robustness study
    (``studies.robustness.draw_samples``/``fly_draws`` for the vehicle, its lag, the same 5 ms
-   delay and 2 cm offset; 15 s). The best has the fewest failures (``Candidate.rank``: no divergence first, then the share of judged flights
-   that fail plus the share of draws that do not fly). It stops starting candidates when
+   delay and 2 cm offset; 15 s). The best has the fewest failures (``Candidate.rank``: no divergence first,
+   then the share of judged flights not within 0.5 m plus the share of draws that do not fly, then how far
+   the judged flights are from the position and m_hat criteria). It stops starting candidates when
    ``--budget-min`` is spent.
    The tuner's own Monte Carlo term (``tune.study.fly_monte_carlo``) flies the paper
    vehicle's draws only (its settings carry no vehicle, rate or delay), so the search flies
@@ -33,6 +37,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -42,6 +47,8 @@ from typing import Any
 from quav_harness.common.cli_args import EXIT_OK, EXIT_USAGE, add_jobs, add_out, add_quiet, exit_codes, number, resolve_jobs
 from quav_harness.common.markdown import fixed, percent, table
 from quav_harness.design.flights import (
+    FLY_THRESHOLD_M,
+    MASS_TOL,
     Conditions,
     FlightScore,
     fly,
@@ -61,9 +68,12 @@ from quav_harness.studies.robustness import StudySettings, classify_summary, dra
 #: the attitude loop's stretch against the scaled start
 ATT_STRETCHES = (1.0, 0.8, 1.25)
 #: the position loop's stretch, as a power of the law's k_pos: 0 the scaled start, -1 the source preset's speed
-POS_POWERS = (0.0, -0.5)
-#: the mass adaptation beta2 against the scaled start (slower: less of the velocity noise in m_hat)
-BETA2_FACTORS = (1.0, 0.3)
+POS_POWERS = (0.0, -0.25, -0.5)
+#: the ARSMC's rate filter (ArsmcParams::rate_filter_tau) on the paper's quad [s], times the law's k_rp on
+#: the vehicle: 0 (off) and 5 ms (a 32 Hz corner, the class of PX4's 40 Hz IMU_GYRO_CUTOFF). The search
+#: flew beta2 x 1, x 0.3 in its place until the rate noise was found to be what moves m_hat (docs/vehicles.md,
+#: "m_hat under the study's noise"); x 0.3 was never chosen.
+RATE_FILTERS_S = (0.0, 0.005)
 RATES_HZ = (250.0, 500.0)
 DEFAULT_PRESET = "paper-vehicle-robust"
 CONTROLLER = "asmc-arsmc"
@@ -81,7 +91,7 @@ class McScore:
 class Candidate:
     k_att: float          # the attitude loop's stretch against the scaled start
     k_pos: float          # the position loop's
-    beta2: float          # the mass adaptation's factor
+    rate_filter_tau: float  # the ARSMC's rate filter in the candidate [s] (0: off)
     preset: dict[str, Any]
     flights: dict[float, list[FlightScore]]   # rate -> judged flights
     mc: list[McScore]
@@ -92,17 +102,22 @@ class Candidate:
 
     @property
     def label(self) -> str:
-        return f"att x{self.k_att:.3g}, pos x{self.k_pos:.3g}, beta2 x{self.beta2:.3g}"
+        filt = f"rate filter {1e3 * self.rate_filter_tau:.3g} ms" if self.rate_filter_tau > 0 else "no rate filter"
+        return f"att x{self.k_att:.3g}, pos x{self.k_pos:.3g}, {filt}"
 
     def rank(self) -> tuple[int, int, float, float, float]:
-        """Smaller is better: MC divergences, judged divergences, the share of judged flights that fail plus
-        the share of MC draws that do not fly, the worst judged error, the distance from the scaled start."""
+        """Smaller is better: MC divergences; judged divergences; the share of judged flights not within
+        0.5 m plus the share of MC draws that do not fly (the flying first); the judged flights' margin
+        (the mean over them of max(error / 0.5 m, m_hat error / 5 %), 1 at the criterion's edge: how far
+        from flying they are, position and mass alike); the distance from the scaled start."""
         flights = [f for fs in self.flights.values() for f in fs]
         n_mc = sum(m.n for m in self.mc)
-        share = self.judged_fail / max(1, len(flights)) + (sum(m.n - m.flies for m in self.mc) / n_mc if n_mc else 0.0)
-        worst = max((f.pos_err_m for f in flights), default=0.0)
-        return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, worst,
-                abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + abs(self.beta2 - 1.0))
+        far = sum(f.diverged or f.pos_err_m > FLY_THRESHOLD_M for f in flights)
+        share = far / max(1, len(flights)) + (sum(m.n - m.flies for m in self.mc) / n_mc if n_mc else 0.0)
+        margin = (sum(max(f.pos_err_m / FLY_THRESHOLD_M, f.mass_err_share / MASS_TOL) for f in flights)
+                  / max(1, len(flights)))
+        return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, margin,
+                abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + (self.rate_filter_tau > 0))
 
 
 def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, samples: int, seed: int,
@@ -132,8 +147,13 @@ def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, sampl
                    diverges=sum(r.outcome == "diverges" for r in recs))
 
 
-def candidate_preset(start: Mapping[str, Any], k_att: float, k_pos: float, beta2: float) -> dict[str, Any]:
-    """The scaled start with its attitude loop k_att and position loop k_pos times slower and beta2 x ``beta2``."""
+def candidate_preset(start: Mapping[str, Any], k_att: float, k_pos: float, beta2: float = 1.0,
+                     rate_filter_tau: float = 0.0) -> dict[str, Any]:
+    """The scaled start with the ARSMC's rate filter ``rate_filter_tau`` [s, in the start's time] when > 0,
+    then its attitude loop k_att and position loop k_pos times slower, and beta2 x ``beta2``."""
+    if rate_filter_tau > 0:
+        start = {**start, "controller": {**start["controller"], "arsmc": {
+            **start["controller"].get("arsmc", {}), "rate_filter_tau": rate_filter_tau}}}
     out = stretch(start, k_att, k_pos)
     asmc = out.get("controller", {}).get("asmc")
     if beta2 != 1.0 and isinstance(asmc, dict) and "beta2" in asmc:
@@ -141,24 +161,46 @@ def candidate_preset(start: Mapping[str, Any], k_att: float, k_pos: float, beta2
     return out
 
 
-def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float, beta2: float, motor_tau: float,
-             samples: int, seed: int, threads: int = 1) -> Candidate:
+def _rate_filter_tau(preset: Mapping[str, Any]) -> float:
+    ctl = preset.get("controller")
+    arsmc = ctl.get("arsmc") if isinstance(ctl, Mapping) else None
+    return float(arsmc.get("rate_filter_tau", 0.0)) if isinstance(arsmc, Mapping) else 0.0
+
+
+def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float, motor_tau: float,
+             samples: int, seed: int, threads: int = 1, time_scale: float = 1.0) -> Candidate:
     flights: dict[float, list[FlightScore]] = {}
     mc: list[McScore] = []
     for rate in RATES_HZ:
-        cond = Conditions(rate_hz=rate, motor_tau=motor_tau)
+        cond = Conditions(rate_hz=rate, motor_tau=motor_tau, time_scale=time_scale)
         flights[rate] = fly([flight_scenario(n, vehicle, preset, cond) for n in flight_names(vehicle)], CONTROLLER,
-                            threads)
-        if samples > 0:
-            mc.append(monte_carlo(preset, vehicle, dataclasses.replace(cond, duration=15.0), samples, seed, threads))
-    return Candidate(k_att=k_att, k_pos=k_pos, beta2=beta2, preset=dict(preset), flights=flights, mc=mc)
+                            threads, cond.settle_s)
+        if samples > 0:  # the robustness study's own draws, in the paper's time
+            mc.append(monte_carlo(preset, vehicle, Conditions(rate_hz=rate, motor_tau=motor_tau, duration=15.0),
+                                  samples, seed, threads))
+    return Candidate(k_att=k_att, k_pos=k_pos, rate_filter_tau=_rate_filter_tau(preset), preset=dict(preset),
+                     flights=flights, mc=mc)
+
+
+def resolve_time_scale(arg: str | float, ts: TimeScales) -> float:
+    """``--time-scale``: 1 (the paper's trajectories as printed), ``own`` (the law's k_pos) or a number >= 1."""
+    if arg == "own":
+        return max(1.0, ts.k_pos)
+    try:
+        k = float(arg)
+    except ValueError:
+        k = math.nan
+    if not k >= 1.0:
+        raise ValueError(f"--time-scale = {arg!r} is outside the allowed range [1, inf) or 'own'")
+    return k
 
 
 def design(vehicle: str, preset_arg: str = DEFAULT_PRESET, motor_tau: float = PRESET_MOTOR_TAU_S,
            budget_s: float = 1800.0, samples: int = 50, seed: int = 11, threads: int = 1,
-           log: Callable[[str], None] = lambda _m: None) -> tuple[dict[str, Any], list[Candidate], TimeScales, float]:
-    """The scaled start, then the search over :data:`STRETCHES` within ``budget_s``; returns
-    (start preset, candidates in the order flown, the law's ratios, wall time)."""
+           log: Callable[[str], None] = lambda _m: None,
+           time_scale: str | float = 1.0) -> tuple[dict[str, Any], list[Candidate], TimeScales, float]:
+    """The scaled start, then the search over the grid of the module docstring within ``budget_s``;
+    returns (start preset, candidates in the order flown, the law's ratios, wall time)."""
     t0 = time.monotonic()
     v, _ = load_vehicle(vehicle)
     paper, _ = load_vehicle("paper-quad")
@@ -168,15 +210,19 @@ def design(vehicle: str, preset_arg: str = DEFAULT_PRESET, motor_tau: float = PR
                      PRESET_MOTOR_TAU_S, motor_tau)
     log(f"design: {vehicle}: k_phi, k_theta, k_psi = {ts.k_axis[0]:.3g}, {ts.k_axis[1]:.3g}, {ts.k_axis[2]:.3g}; "
         f"k_pos = {ts.k_pos:.3g}; mass ratio {ts.mass_ratio:.3g}")
+    stretch_k = resolve_time_scale(time_scale, ts)
+    if stretch_k != 1.0:
+        log(f"design: the judged flights in the vehicle's time: trajectories and mass profiles x {stretch_k:.3g}")
     cands: list[Candidate] = []
     # each distinct candidate once (k_pos = 1 makes the position powers coincide)
-    grid = list(dict.fromkeys((a, ts.k_pos ** p, b) for b in BETA2_FACTORS for p in POS_POWERS for a in ATT_STRETCHES))
-    for k_att, k_pos, b2 in grid:
+    grid = list(dict.fromkeys((a, ts.k_pos ** p, f * ts.k_rp) for f in RATE_FILTERS_S for p in POS_POWERS
+                              for a in ATT_STRETCHES))
+    for k_att, k_pos, filt in grid:
         if cands and time.monotonic() - t0 > budget_s:
             log(f"design: budget spent; {len(grid) - len(cands)} candidates not flown")
             break
-        c = evaluate(candidate_preset(start, k_att, k_pos, b2), vehicle, k_att, k_pos, b2, motor_tau, samples, seed,
-                     threads)
+        c = evaluate(candidate_preset(start, k_att, k_pos, rate_filter_tau=filt), vehicle, k_att, k_pos,
+                     motor_tau, samples, seed, threads, stretch_k)
         cands.append(c)
         mc = ", ".join(f"{m.rate_hz:g} Hz {m.flies}/{m.n} fly, {m.diverges} diverge" for m in c.mc)
         log(f"design: {c.label}: {c.judged_fail} of {sum(len(f) for f in c.flights.values())} judged flights "
@@ -189,7 +235,7 @@ def best(cands: list[Candidate]) -> Candidate:
 
 
 def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: list[Candidate], chosen: Candidate,
-                    wall_s: float, command: str, samples: int, seed: int) -> str:
+                    wall_s: float, command: str, samples: int, seed: int, time_scale: float = 1.0) -> str:
     ts = start_ts
     names = [f.name for f in cands[0].flights[RATES_HZ[0]]] if cands else list(flight_names(vehicle))
     lines = [f"# Designed preset for `{vehicle}`", "", f"    {command}", "",
@@ -204,8 +250,10 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
              "(tilt 0.6 rad, the motor mixer allocating to those rotors; `scenario.vehicle_limits.vehicle_limits`), "
              "5 ms of measurement delay, the robustness study's noise standard deviations at level 1 "
              "(0.05 m, 0.1 m/s, 0.01 rad, 0.1 rad/s), the sensor 2 cm below the CoM and not told to the controller. "
-             "A judged flight *flies* when it stays bounded, within 0.5 m after 5 s, and m_hat is within 5 % of the "
-             "(smallest) true mass outside the 3 s after each change. "
+             + (f"The cases in the vehicle's own time: trajectories, mass profiles and durations stretched by "
+                f"{time_scale:.3g} (the disturbance, noise and delay as they are). " if time_scale != 1.0 else "")
+             + f"A judged flight *flies* when it stays bounded, within 0.5 m after {5.0 * time_scale:.3g} s, and m_hat "
+             "is within 5 % of the (smallest) true mass outside the 3 s after each change. "
              f"Monte Carlo: {samples} draws of the robustness study per rate (seed {seed}), masses relative to the "
              "vehicle, its realistic limits, 15 s; outcome as the study classifies it.", ""]
     rows: list[list[str]] = []
@@ -244,6 +292,9 @@ def setup_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--samples", type=number(int, 0), default=50, metavar="N",
                    help="Monte Carlo draws per rate and candidate (default 50; 0: none)")
     p.add_argument("--seed", type=number(int, 0), default=11, metavar="S", help="Monte Carlo seed (default 11)")
+    p.add_argument("--time-scale", default="1", metavar="1|own|K",
+                   help="judge the cases in the vehicle's time: trajectories and mass profiles stretched by K >= 1, or "
+                        "by the law's k_pos with 'own' (for a vehicle too slow for the paper's; default 1)")
     add_jobs(p, "simulator threads")
     add_quiet(p, "nothing")
     p.epilog = exit_codes("an unexpected failure of a flight")
@@ -254,7 +305,8 @@ def run(args: argparse.Namespace) -> int:
     log: Callable[[str], None] = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     try:
         start, cands, ts, wall = design(args.vehicle, args.preset, args.motor_tau, 60.0 * args.budget_min,
-                                        args.samples, args.seed, threads, log)
+                                        args.samples, args.seed, threads, log, args.time_scale)
+        stretch_k = resolve_time_scale(args.time_scale, ts)
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
             raise
@@ -268,11 +320,12 @@ def run(args: argparse.Namespace) -> int:
     (out / "preset.toml").write_text(dumps_toml(chosen.preset, [
         f"designed for {args.vehicle}: {args.preset} scaled by the law, then {chosen.label}", cmd]))
     (out / "report.md").write_text(report_markdown(args.vehicle, args.preset, ts, cands, chosen, wall, cmd,
-                                                   args.samples, args.seed))
+                                                   args.samples, args.seed, stretch_k))
     (out / "report.json").write_text(json.dumps({
-        "vehicle": args.vehicle, "preset": args.preset, "wall_s": wall, "chosen": {"k_att": chosen.k_att, "k_pos": chosen.k_pos, "beta2": chosen.beta2},
+        "vehicle": args.vehicle, "preset": args.preset, "wall_s": wall, "time_scale": stretch_k,
+        "chosen": {"k_att": chosen.k_att, "k_pos": chosen.k_pos, "rate_filter_tau": chosen.rate_filter_tau},
         "k_axis": ts.k_axis, "k_pos": ts.k_pos,
-        "candidates": [{"k_att": c.k_att, "k_pos": c.k_pos, "beta2": c.beta2,
+        "candidates": [{"k_att": c.k_att, "k_pos": c.k_pos, "rate_filter_tau": c.rate_filter_tau,
                         "flights": {str(r): [dataclasses.asdict(f) for f in fs] for r, fs in c.flights.items()},
                         "mc": [dataclasses.asdict(m) for m in c.mc]} for c in cands]}, indent=2))
     log(f"design: wrote {out / 'preset.toml'} and {out / 'report.md'} ({wall:.0f} s)")
