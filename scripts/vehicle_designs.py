@@ -10,7 +10,8 @@ the judged flights of ``quav_harness.design.flights`` (cases 1-3, a 30 % payload
 drain of the vehicle's ``[payload]`` where its file has one, on the rigid body with the vehicle's
 rotors and rotor lag, its realistic limits through the motor mixer, 5 ms delay, the study's
 noise, the sensor 2 cm below the CoM, not told) at 250 and 500 Hz, and on N draws of the
-robustness study per rate. The vehicles of ``OWN_TIME``, too slow for the paper's trajectories (the
+robustness study per rate (as ``design`` flies them: rotor lag up to 50 ms, the study's delay, the
+sensor up to 3 cm off; the ARSMC, and SMC and BSMC on the same position loop). The vehicles of ``OWN_TIME``, too slow for the paper's trajectories (the
 table's rows at x 1 show it), fly them a second time in their own time (x k_pos, the law's ratio:
 ``scenario.time_stretch``; their presets were designed so, ``design --time-scale own``); the draws are
 the study's own in both rows. Prints a markdown table. One thread, as on the shared machine.
@@ -41,7 +42,7 @@ def main() -> int:
     base = load_partial(builtin_preset_path(DEFAULT_PRESET))
     print("| vehicle | lag [ms] | authority r/p/y [rad/s^2] | k_phi, k_theta, k_psi; k_pos | preset | time | "
           + " | ".join(f"{r:g} Hz: judged flights that fly; worst error; worst m_hat" for r in RATES_HZ)
-          + " | " + " | ".join(f"{r:g} Hz MC flies / diverges" for r in RATES_HZ) + " |")
+          + " | " + " | ".join(f"{r:g} Hz draws: ARSMC flies / SMC or BSMC / ARSMC diverges" for r in RATES_HZ) + " |")
     print("|---|---|---|---|---|---|" + "---|" * (2 * len(RATES_HZ)))
     for name in shipped_vehicles():
         v = load_vehicle(name)[0]
@@ -56,7 +57,7 @@ def main() -> int:
         for k in (1.0, ts.k_pos) if name in OWN_TIME else (1.0,):
             c = evaluate(preset, name, 1.0, 1.0, tau, a.samples, a.seed, time_scale=k)
             cells = [judged_cell(c.flights[r]) for r in RATES_HZ]
-            mc = [f"{m.flies}/{m.n} / {m.diverges}" for m in c.mc]
+            mc = [f"{m.flies}/{m.n} / {m.others_flies} / {m.diverges}" for m in c.mc]
             print(f"| {name} | {1000 * tau:g} | {ts.authority_to[0]:.1f} / {ts.authority_to[1]:.1f} / "
                   f"{ts.authority_to[2]:.1f} | {ts.k_axis[0]:.2f}, {ts.k_axis[1]:.2f}, {ts.k_axis[2]:.2f}; {ts.k_pos:.2f} | "
                   f"{label} | x {k:.3g} | " + " | ".join(cells) + " | " + " | ".join(mc) + " |", flush=True)

@@ -19,11 +19,13 @@
    ``--time-scale`` (``own``: the law's k_pos; for a vehicle too slow for the paper's
    trajectories), the vehicle's rotors and realistic limits through its mixer, 5 ms delay,
    the study's noise, a 2 cm sensor offset not told to the controller: claims-style terms,
-   flies and m_hat within 5 %) and on ``--samples`` draws of the robustness study
-   (``studies.robustness.draw_samples``/``fly_draws`` for the vehicle, its lag, the same 5 ms
-   delay and 2 cm offset; 15 s). The best has the fewest failures (``Candidate.rank``: no divergence first,
-   then the share of judged flights not within 0.5 m plus the share of draws that do not fly, then how far
-   the judged flights are from the position and m_hat criteria). It stops starting candidates when
+   flies and m_hat within 5 %) and on ``--samples`` draws per rate of the robustness study as issue 23
+   judges a preset (``studies.robustness.draw_samples``/``draw_scenario`` for the vehicle: rotor lag up to
+   50 ms, the study's delay and noise, the sensor up to 3 cm off, 15 s; flown by the ARSMC and, with the
+   same position loop, by SMC and BSMC). The best has the fewest failures (``Candidate.rank``: no
+   divergence first, then the share of judged flights not within 0.5 m plus the share of draws the ARSMC
+   does not fly plus the draws the better of SMC and BSMC flies beyond it, then how far the judged flights
+   are from the position and m_hat criteria). It stops starting candidates when
    ``--budget-min`` is spent.
    The tuner's own Monte Carlo term (``tune.study.fly_monte_carlo``) flies the paper
    vehicle's draws only (its settings carry no vehicle, rate or delay), so the search flies
@@ -57,9 +59,7 @@ from quav_harness.design.flights import (
 )
 from quav_harness.design.scaling import PRESET_MOTOR_TAU_S, TimeScales, scale_preset, stretch, time_scales
 from quav_harness.scenario.files import load_partial, resolve_preset
-from quav_harness.scenario.overlay import overlay_scenario
 from quav_harness.scenario.schema import ScenarioError
-from quav_harness.scenario.vehicle_limits import rotors_for, vehicle_limits
 from quav_harness.scenario.sim_config import to_sim_config
 from quav_harness.scenario.vehicle_file import load_vehicle
 from quav_harness.scenario.writer import dumps_toml
@@ -83,8 +83,15 @@ CONTROLLER = "asmc-arsmc"
 class McScore:
     rate_hz: float
     n: int
-    flies: int
-    diverges: int
+    flies: int                 # the ARSMC's draws that fly
+    diverges: int              # the ARSMC's draws that diverge
+    others_flies: int = 0      # the most draws SMC or BSMC flies (the same position loop, the same draws)
+    any_flies: int = 0         # the draws any of the three flies
+
+    @property
+    def deficit(self) -> int:
+        """Draws the better comparison law flies beyond the ARSMC's (the robustness issue's criterion)."""
+        return max(0, self.others_flies - self.flies)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,44 +114,50 @@ class Candidate:
 
     def rank(self) -> tuple[int, int, float, float, float]:
         """Smaller is better: MC divergences; judged divergences; the share of judged flights not within
-        0.5 m plus the share of MC draws that do not fly (the flying first); the judged flights' margin
+        0.5 m plus the share of MC draws the ARSMC does not fly plus its deficit against the better of SMC
+        and BSMC on the same draws (the flying first); the judged flights' margin
         (the mean over them of max(error / 0.5 m, m_hat error / 5 %), 1 at the criterion's edge: how far
         from flying they are, position and mass alike); the distance from the scaled start."""
         flights = [f for fs in self.flights.values() for f in fs]
         n_mc = sum(m.n for m in self.mc)
         far = sum(f.diverged or f.pos_err_m > FLY_THRESHOLD_M for f in flights)
-        share = far / max(1, len(flights)) + (sum(m.n - m.flies for m in self.mc) / n_mc if n_mc else 0.0)
+        share = far / max(1, len(flights)) + (sum(m.n - m.flies + m.deficit for m in self.mc) / n_mc if n_mc else 0.0)
         margin = (sum(max(f.pos_err_m / FLY_THRESHOLD_M, f.mass_err_share / MASS_TOL) for f in flights)
                   / max(1, len(flights)))
         return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, margin,
                 abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + (self.rate_filter_tau > 0))
 
 
+#: the comparison laws of the robustness issue's criterion, flown on the same draws with the same position loop
+COMPARED = ("asmc-smc", "asmc-bsmc")
+#: the robustness study's draws as issue 23 judges a preset (``quav-harness robustness --vehicle V --preset P
+#: --motor-tau-max 0.05 --sensor-offset-max 0.03``): rotor lag, delay, noise, offset drawn per sample
+MC_MOTOR_TAU_MAX_S = 0.05
+MC_SENSOR_OFFSET_MAX_M = 0.03
+
+
 def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, samples: int, seed: int,
                 threads: int = 1) -> McScore:
-    """``samples`` draws of the robustness study for ``vehicle`` (masses relative to it, its realistic
-    limits), flown by the ARSMC with ``preset`` on its rigid body under ``cond`` (the delay and sensor
-    offset of ``cond`` replace the study's drawn delay). The limits are those of the judged flights
-    (``scenario.vehicle_limits.vehicle_limits``: the study's own for a vehicle without rotor description,
-    from its rotors' allocation for one with) and the rotors the vehicle's."""
+    """``samples`` draws of the robustness study for ``vehicle`` as issue 23 judges a preset (masses relative
+    to it, its realistic limits and rotors, rotor lag up to :data:`MC_MOTOR_TAU_MAX_S`, the study's delay and
+    noise, the sensor up to :data:`MC_SENSOR_OFFSET_MAX_M` off and not told), at ``cond``'s control rate,
+    flown by the ARSMC and by the comparison laws :data:`COMPARED` with ``preset``'s position loop."""
     import quavctl
 
-    st = StudySettings(samples=samples, seed=seed, controllers=(CONTROLLER,), dt=cond.plant_dt,
-                       control_every=cond.control_every, vehicle=vehicle)
+    laws = (CONTROLLER, *COMPARED)
+    st = StudySettings(samples=samples, seed=seed, controllers=laws, dt=cond.plant_dt,
+                       control_every=cond.control_every, duration=cond.duration, vehicle=vehicle,
+                       motor_tau_max=MC_MOTOR_TAU_MAX_S, sensor_offset_max=MC_SENSOR_OFFSET_MAX_M)
     draws = draw_samples(samples, seed, **st.draw_args())
-    cfgs = []
-    for smp in draws:
-        sc = draw_scenario(smp, st, preset)
-        sc = overlay_scenario(sc, vehicle_limits(sc.vehicle), "the vehicle's realistic limits")
-        sc = overlay_scenario(sc, {
-            "plant": {"model": "rigid_body", "motor_tau": cond.motor_tau, **rotors_for(sc.vehicle)},
-            "vehicle": {"sensor_offset": [0.0, 0.0, -cond.sensor_offset_m]},
-            "measurement": {"delay": 0, "delay_s": cond.delay_s}}, "design conditions")
-        cfgs.append(to_sim_config(sc, CONTROLLER))
+    scs = [draw_scenario(smp, st, preset) for smp in draws]
+    cfgs = [to_sim_config(sc, law) for law in laws for sc in scs]
     summ = quavctl.simulate_batch(cfgs, threads=max(1, threads), summary=quavctl.SummaryParams(settle_s=st.settle_s))
-    recs = [classify_summary(summ, i, smp, CONTROLLER, st) for i, smp in enumerate(draws)]
-    return McScore(rate_hz=cond.rate_hz, n=len(recs), flies=sum(r.outcome == "flies" for r in recs),
-                   diverges=sum(r.outcome == "diverges" for r in recs))
+    n = len(draws)
+    flies = [[classify_summary(summ, k * n + i, smp, law, st).outcome == "flies" for i, smp in enumerate(draws)]
+             for k, law in enumerate(laws)]
+    arsmc_div = sum(classify_summary(summ, i, smp, CONTROLLER, st).outcome == "diverges" for i, smp in enumerate(draws))
+    return McScore(rate_hz=cond.rate_hz, n=n, flies=sum(flies[0]), diverges=arsmc_div,
+                   others_flies=max(sum(f) for f in flies[1:]), any_flies=sum(any(col) for col in zip(*flies)))
 
 
 def candidate_preset(start: Mapping[str, Any], k_att: float, k_pos: float, beta2: float = 1.0,
@@ -224,7 +237,8 @@ def design(vehicle: str, preset_arg: str = DEFAULT_PRESET, motor_tau: float = PR
         c = evaluate(candidate_preset(start, k_att, k_pos, rate_filter_tau=filt), vehicle, k_att, k_pos,
                      motor_tau, samples, seed, threads, stretch_k)
         cands.append(c)
-        mc = ", ".join(f"{m.rate_hz:g} Hz {m.flies}/{m.n} fly, {m.diverges} diverge" for m in c.mc)
+        mc = ", ".join(f"{m.rate_hz:g} Hz {m.flies}/{m.n} fly (SMC/BSMC best {m.others_flies}), {m.diverges} diverge"
+                       for m in c.mc)
         log(f"design: {c.label}: {c.judged_fail} of {sum(len(f) for f in c.flights.values())} judged flights "
             f"fail; MC {mc}; {time.monotonic() - t0:.0f} s")
     return start, cands, ts, time.monotonic() - t0
@@ -255,7 +269,9 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
              + f"A judged flight *flies* when it stays bounded, within 0.5 m after {5.0 * time_scale:.3g} s, and m_hat "
              "is within 5 % of the (smallest) true mass outside the 3 s after each change. "
              f"Monte Carlo: {samples} draws of the robustness study per rate (seed {seed}), masses relative to the "
-             "vehicle, its realistic limits, 15 s; outcome as the study classifies it.", ""]
+             "vehicle, its realistic limits and rotors, rotor lag up to 50 ms, the study's delay and noise, the sensor "
+             "up to 3 cm off and not told, 15 s; outcome as the study classifies it; flown by the ARSMC and, with the "
+             "same position loop, by SMC and BSMC (the better of the two in its own column).", ""]
     rows: list[list[str]] = []
     for c in cands:
         for i, rate in enumerate(RATES_HZ):
@@ -267,10 +283,10 @@ def report_markdown(vehicle: str, preset_arg: str, start_ts: TimeScales, cands: 
                     cells.append(f"{fixed(f.pos_err_m, 3)} m, m_hat {percent(f.mass_err_share, 1)}"
                                  + ("" if f.flies else " (fails)"))
             mc = c.mc[i] if i < len(c.mc) else None
-            mcs = (f"{mc.flies}/{mc.n}", f"{mc.diverges}/{mc.n}") if mc else ("", "")
+            mcs = (f"{mc.flies}/{mc.n}", f"{mc.others_flies}/{mc.n}", f"{mc.diverges}/{mc.n}") if mc else ("", "", "")
             mark = " **chosen**" if c is chosen else ""
             rows.append([f"{c.label}{mark}", f"{rate:g}", *cells, *mcs])
-    lines += table(["candidate", "rate [Hz]", *names, "MC flies", "MC diverges"], rows)
+    lines += table(["candidate", "rate [Hz]", *names, "MC flies", "MC: SMC or BSMC flies", "MC diverges"], rows)
     lines += ["", f"Chosen: {chosen.label} ({'every judged flight flies' if chosen.judged_fail == 0 else f'{chosen.judged_fail} judged flights fail'}). "
               f"Wall time {wall_s:.0f} s ({wall_s / 60:.1f} min) for {len(cands)} candidates.", ""]
     return "\n".join(lines)
