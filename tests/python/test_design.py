@@ -420,3 +420,28 @@ def test_the_rate_filter_takes_the_rate_noise_out_of_m_hat_on_the_h_quad() -> No
     # THEN m_hat's worst error falls from 13.9 % to 4.7 % and the worst position error from 0.354 to 0.309 m
     assert m_plain > 0.12 and m_filt < 0.055
     assert e_filt < 0.33 and e_plain < 0.37
+
+
+def test_the_rank_puts_flying_and_the_comparison_laws_before_m_hat() -> None:
+    from quav_harness.design.command import Candidate, McScore
+    from quav_harness.design.flights import FlightScore
+
+    def cand(pos: float, mass: float, mc: McScore) -> Candidate:
+        f = FlightScore("case1", False, pos, mass, 0.0)
+        return Candidate(k_att=1.0, k_pos=1.0, rate_filter_tau=0.0, preset={}, flights={500.0: [f]}, mc=[mc])
+
+    # GIVEN a candidate whose judged flight meets m_hat but whose ARSMC flies 18 of 20 draws where SMC flies 20,
+    # and one whose judged flight misses m_hat (7 %) but whose ARSMC flies 19 where the comparison laws fly 17
+    near_mass = cand(0.2, 0.04, McScore(500.0, 20, 18, 0, others_flies=20, any_flies=20))
+    robust = cand(0.2, 0.07, McScore(500.0, 20, 19, 0, others_flies=17, any_flies=20))
+    # THEN the deficit against the better comparison law counts as failed draws, and flying comes before m_hat
+    assert near_mass.mc[0].deficit == 2 and robust.mc[0].deficit == 0
+    assert robust.rank() < near_mass.rank()
+    # AND among candidates that fly alike the one nearer the m_hat criterion wins (its margin: max(0.4, 1.4) < 1.8)
+    a = cand(0.2, 0.07, McScore(500.0, 20, 20, 0, others_flies=20, any_flies=20))
+    b = cand(0.2, 0.09, McScore(500.0, 20, 20, 0, others_flies=20, any_flies=20))
+    assert a.rank() < b.rank()
+    # AND a divergence in the draws outranks everything
+    c = cand(0.9, 0.5, McScore(500.0, 20, 10, 0, others_flies=20, any_flies=20))
+    d = cand(0.1, 0.01, McScore(500.0, 20, 20, 1, others_flies=20, any_flies=20))
+    assert c.rank() < d.rank()
