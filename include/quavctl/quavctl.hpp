@@ -5,6 +5,7 @@
 #include "quavctl/version.hpp"
 #include "quavctl/math.hpp"
 #include "quavctl/fast_cbrt.hpp"
+#include "quavctl/low_pass.hpp"
 #include "quavctl/validation.hpp"
 #include "quavctl/flags.hpp"
 #include "quavctl/in_place.hpp"

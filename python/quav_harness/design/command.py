@@ -11,9 +11,11 @@
    against them. The search flies a grid around the start: the attitude loop stretched by
    ``ATT_STRETCHES``, the position loop by k_pos^``POS_POWERS`` (both by the law's own table,
    ``design.scaling.stretch``: every rate / s, lam x s^alpha, ...), with and without the
-   ARSMC's rate filter (``RATE_FILTERS_S``, time constants on the paper's quad, moved to the
-   vehicle's attitude time scale k_rp like every other time: the rate noise reaches the torques,
-   the rotors and m_hat through e_dot), and scores each on the judged flights
+   ARSMC's rate filter and the mass adaptation beta2 in the combinations ``VARIANTS`` (the filter's
+   time constants on the paper's quad, moved to the vehicle's attitude time scale k_rp like every
+   other time: the rate noise reaches the torques, the rotors and m_hat through e_dot; with the
+   noise's bias gone, a slower beta2 takes the white noise's part out of m_hat), and scores each
+   on the judged flights
    (``design.flights``: cases 1-3 and a 30 % payload drop, and the drain of the vehicle's
    ``[payload]`` if its file has one, at 250 and 500 Hz, in the vehicle's own time with
    ``--time-scale`` (``own``: the law's k_pos; for a vehicle too slow for the paper's
@@ -69,11 +71,12 @@ from quav_harness.studies.robustness import StudySettings, classify_summary, dra
 ATT_STRETCHES = (1.0, 0.8, 1.25)
 #: the position loop's stretch, as a power of the law's k_pos: 0 the scaled start, -1 the source preset's speed
 POS_POWERS = (0.0, -0.25, -0.5)
-#: the ARSMC's rate filter (ArsmcParams::rate_filter_tau) on the paper's quad [s], times the law's k_rp on
-#: the vehicle: 0 (off) and 5 ms (a 32 Hz corner, the class of PX4's 40 Hz IMU_GYRO_CUTOFF). The search
-#: flew beta2 x 1, x 0.3 in its place until the rate noise was found to be what moves m_hat (docs/vehicles.md,
-#: "m_hat under the study's noise"); x 0.3 was never chosen.
-RATE_FILTERS_S = (0.0, 0.005)
+#: (the ARSMC's rate filter ArsmcParams::rate_filter_tau on the paper's quad [s], times the law's k_rp on the
+#: vehicle; beta2 against the scaled start): off and 5 ms (a 32 Hz corner, the class of PX4's IMU_GYRO_CUTOFF,
+#: whose default PX4 lowered to 30 Hz) at the scaled beta2, and 5 ms with beta2 x 0.3. Without the filter a
+#: slower beta2 does not help: the rate noise's bias, not the white noise, is what moves m_hat there
+#: (docs/vehicles.md, "m_hat under the study's noise"); with it, x 0.3 takes the rest.
+VARIANTS = ((0.0, 1.0), (0.005, 1.0), (0.005, 0.3))
 RATES_HZ = (250.0, 500.0)
 DEFAULT_PRESET = "paper-vehicle-robust"
 CONTROLLER = "asmc-arsmc"
@@ -102,6 +105,7 @@ class Candidate:
     preset: dict[str, Any]
     flights: dict[float, list[FlightScore]]   # rate -> judged flights
     mc: list[McScore]
+    beta2: float = 1.0      # the mass adaptation's factor against the scaled start
 
     @property
     def judged_fail(self) -> int:
@@ -110,7 +114,7 @@ class Candidate:
     @property
     def label(self) -> str:
         filt = f"rate filter {1e3 * self.rate_filter_tau:.3g} ms" if self.rate_filter_tau > 0 else "no rate filter"
-        return f"att x{self.k_att:.3g}, pos x{self.k_pos:.3g}, {filt}"
+        return f"att x{self.k_att:.3g}, pos x{self.k_pos:.3g}, {filt}" + (f", beta2 x{self.beta2:.3g}" if self.beta2 != 1.0 else "")
 
     def rank(self) -> tuple[int, int, float, float, float]:
         """Smaller is better: MC divergences; judged divergences; the share of judged flights not within
@@ -125,7 +129,7 @@ class Candidate:
         margin = (sum(max(f.pos_err_m / FLY_THRESHOLD_M, f.mass_err_share / MASS_TOL) for f in flights)
                   / max(1, len(flights)))
         return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, margin,
-                abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + (self.rate_filter_tau > 0))
+                abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + (self.rate_filter_tau > 0) + abs(self.beta2 - 1.0))
 
 
 #: the comparison laws of the robustness issue's criterion, flown on the same draws with the same position loop
@@ -181,7 +185,7 @@ def _rate_filter_tau(preset: Mapping[str, Any]) -> float:
 
 
 def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float, motor_tau: float,
-             samples: int, seed: int, threads: int = 1, time_scale: float = 1.0) -> Candidate:
+             samples: int, seed: int, threads: int = 1, time_scale: float = 1.0, beta2: float = 1.0) -> Candidate:
     flights: dict[float, list[FlightScore]] = {}
     mc: list[McScore] = []
     for rate in RATES_HZ:
@@ -191,8 +195,8 @@ def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float
         if samples > 0:  # the robustness study's own draws, in the paper's time
             mc.append(monte_carlo(preset, vehicle, Conditions(rate_hz=rate, motor_tau=motor_tau, duration=15.0),
                                   samples, seed, threads))
-    return Candidate(k_att=k_att, k_pos=k_pos, rate_filter_tau=_rate_filter_tau(preset), preset=dict(preset),
-                     flights=flights, mc=mc)
+    return Candidate(k_att=k_att, k_pos=k_pos, rate_filter_tau=_rate_filter_tau(preset), beta2=beta2,
+                     preset=dict(preset), flights=flights, mc=mc)
 
 
 def resolve_time_scale(arg: str | float, ts: TimeScales) -> float:
@@ -228,14 +232,14 @@ def design(vehicle: str, preset_arg: str = DEFAULT_PRESET, motor_tau: float = PR
         log(f"design: the judged flights in the vehicle's time: trajectories and mass profiles x {stretch_k:.3g}")
     cands: list[Candidate] = []
     # each distinct candidate once (k_pos = 1 makes the position powers coincide)
-    grid = list(dict.fromkeys((a, ts.k_pos ** p, f * ts.k_rp) for f in RATE_FILTERS_S for p in POS_POWERS
+    grid = list(dict.fromkeys((a, ts.k_pos ** p, f * ts.k_rp, b) for f, b in VARIANTS for p in POS_POWERS
                               for a in ATT_STRETCHES))
-    for k_att, k_pos, filt in grid:
+    for k_att, k_pos, filt, b2 in grid:
         if cands and time.monotonic() - t0 > budget_s:
             log(f"design: budget spent; {len(grid) - len(cands)} candidates not flown")
             break
-        c = evaluate(candidate_preset(start, k_att, k_pos, rate_filter_tau=filt), vehicle, k_att, k_pos,
-                     motor_tau, samples, seed, threads, stretch_k)
+        c = evaluate(candidate_preset(start, k_att, k_pos, b2, rate_filter_tau=filt), vehicle, k_att, k_pos,
+                     motor_tau, samples, seed, threads, stretch_k, b2)
         cands.append(c)
         mc = ", ".join(f"{m.rate_hz:g} Hz {m.flies}/{m.n} fly (SMC/BSMC best {m.others_flies}), {m.diverges} diverge"
                        for m in c.mc)
@@ -339,9 +343,10 @@ def run(args: argparse.Namespace) -> int:
                                                    args.samples, args.seed, stretch_k))
     (out / "report.json").write_text(json.dumps({
         "vehicle": args.vehicle, "preset": args.preset, "wall_s": wall, "time_scale": stretch_k,
-        "chosen": {"k_att": chosen.k_att, "k_pos": chosen.k_pos, "rate_filter_tau": chosen.rate_filter_tau},
+        "chosen": {"k_att": chosen.k_att, "k_pos": chosen.k_pos, "rate_filter_tau": chosen.rate_filter_tau,
+                   "beta2": chosen.beta2},
         "k_axis": ts.k_axis, "k_pos": ts.k_pos,
-        "candidates": [{"k_att": c.k_att, "k_pos": c.k_pos, "rate_filter_tau": c.rate_filter_tau,
+        "candidates": [{"k_att": c.k_att, "k_pos": c.k_pos, "rate_filter_tau": c.rate_filter_tau, "beta2": c.beta2,
                         "flights": {str(r): [dataclasses.asdict(f) for f in fs] for r, fs in c.flights.items()},
                         "mc": [dataclasses.asdict(m) for m in c.mc]} for c in cands]}, indent=2))
     log(f"design: wrote {out / 'preset.toml'} and {out / 'report.md'} ({wall:.0f} s)")
