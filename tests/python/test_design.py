@@ -422,26 +422,29 @@ def test_the_rate_filter_takes_the_rate_noise_out_of_m_hat_on_the_h_quad() -> No
     assert e_filt < 0.33 and e_plain < 0.37
 
 
-def test_the_rank_puts_flying_and_the_comparison_laws_before_m_hat() -> None:
+def test_the_rank_weighs_the_judged_flights_and_the_draws_against_the_comparison_laws() -> None:
     from quav_harness.design.command import Candidate, McScore
     from quav_harness.design.flights import FlightScore
 
-    def cand(pos: float, mass: float, mc: McScore) -> Candidate:
-        f = FlightScore("case1", False, pos, mass, 0.0)
-        return Candidate(k_att=1.0, k_pos=1.0, rate_filter_tau=0.0, preset={}, flights={500.0: [f]}, mc=[mc])
+    def cand(masses: list[float], mc: McScore, pos: float = 0.2) -> Candidate:
+        fs = [FlightScore(f"f{i}", False, pos, m, 0.0) for i, m in enumerate(masses)]
+        return Candidate(k_att=1.0, k_pos=1.0, rate_filter_tau=0.0, preset={}, flights={500.0: fs}, mc=[mc])
 
-    # GIVEN a candidate whose judged flight meets m_hat but whose ARSMC flies 18 of 20 draws where SMC flies 20,
-    # and one whose judged flight misses m_hat (7 %) but whose ARSMC flies 19 where the comparison laws fly 17
-    near_mass = cand(0.2, 0.04, McScore(500.0, 20, 18, 0, others_flies=20, any_flies=20))
-    robust = cand(0.2, 0.07, McScore(500.0, 20, 19, 0, others_flies=17, any_flies=20))
-    # THEN the deficit against the better comparison law counts as failed draws, and flying comes before m_hat
-    assert near_mass.mc[0].deficit == 2 and robust.mc[0].deficit == 0
-    assert robust.rank() < near_mass.rank()
-    # AND among candidates that fly alike the one nearer the m_hat criterion wins (its margin: max(0.4, 1.4) < 1.8)
-    a = cand(0.2, 0.07, McScore(500.0, 20, 20, 0, others_flies=20, any_flies=20))
-    b = cand(0.2, 0.09, McScore(500.0, 20, 20, 0, others_flies=20, any_flies=20))
+    # GIVEN a candidate whose four judged flights all fly but whose ARSMC flies 16 of 20 draws where SMC flies
+    # 20, and one with one judged flight over the m_hat criterion whose ARSMC flies 19 where the others fly 17
+    all_fly = cand([0.04] * 4, McScore(500.0, 20, 16, 0, others_flies=20, any_flies=20))
+    robust = cand([0.04, 0.04, 0.04, 0.07], McScore(500.0, 20, 19, 0, others_flies=17, any_flies=20))
+    # THEN the deficit against the better comparison law counts as failed draws: 4 + 4 of 20 (0.4) against
+    # one judged flight of four and 1 draw of 20 (0.3)
+    assert all_fly.mc[0].deficit == 4 and robust.mc[0].deficit == 0
+    assert robust.rank() < all_fly.rank()
+    # AND a judged flight that fails on m_hat counts as one that fails on position
+    assert cand([0.04] * 4, McScore(500.0, 20, 20, 0, 20, 20)).rank() < cand([0.06] * 4, McScore(500.0, 20, 20, 0, 20, 20)).rank()
+    # AND among candidates that fail alike the one nearer the criteria wins (its margin: 1.4 < 1.8)
+    a = cand([0.07] * 4, McScore(500.0, 20, 20, 0, 20, 20))
+    b = cand([0.09] * 4, McScore(500.0, 20, 20, 0, 20, 20))
     assert a.rank() < b.rank()
     # AND a divergence in the draws outranks everything
-    c = cand(0.9, 0.5, McScore(500.0, 20, 10, 0, others_flies=20, any_flies=20))
-    d = cand(0.1, 0.01, McScore(500.0, 20, 20, 1, others_flies=20, any_flies=20))
+    c = cand([0.5] * 4, McScore(500.0, 20, 10, 0, 20, 20), pos=0.9)
+    d = cand([0.01] * 4, McScore(500.0, 20, 20, 1, 20, 20), pos=0.1)
     assert c.rank() < d.rank()

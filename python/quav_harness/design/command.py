@@ -25,9 +25,11 @@
    judges a preset (``studies.robustness.draw_samples``/``draw_scenario`` for the vehicle: rotor lag up to
    50 ms, the study's delay and noise, the sensor up to 3 cm off, 15 s; flown by the ARSMC and, with the
    same position loop, by SMC and BSMC). The best has the fewest failures (``Candidate.rank``: no
-   divergence first, then the share of judged flights not within 0.5 m plus the share of draws the ARSMC
-   does not fly plus the draws the better of SMC and BSMC flies beyond it, then how far the judged flights
-   are from the position and m_hat criteria). It stops starting candidates when
+   divergence first, then the share of judged flights not within 0.5 m plus the share of draws the
+   ARSMC does not fly, then the share whose m_hat misses 5 %, then how far the judged flights are from
+   both criteria; SMC's and
+   BSMC's draws are reported beside it, not ranked on, since a deficit against them is smallest where
+   the position loop makes them fail too). It stops starting candidates when
    ``--budget-min`` is spent.
    The tuner's own Monte Carlo term (``tune.study.fly_monte_carlo``) flies the paper
    vehicle's draws only (its settings carry no vehicle, rate or delay), so the search flies
@@ -116,19 +118,21 @@ class Candidate:
         filt = f"rate filter {1e3 * self.rate_filter_tau:.3g} ms" if self.rate_filter_tau > 0 else "no rate filter"
         return f"att x{self.k_att:.3g}, pos x{self.k_pos:.3g}, {filt}" + (f", beta2 x{self.beta2:.3g}" if self.beta2 != 1.0 else "")
 
-    def rank(self) -> tuple[int, int, float, float, float]:
+    def rank(self) -> tuple[int, int, float, float, float, float]:
         """Smaller is better: MC divergences; judged divergences; the share of judged flights not within
-        0.5 m plus the share of MC draws the ARSMC does not fly plus its deficit against the better of SMC
-        and BSMC on the same draws (the flying first); the judged flights' margin
-        (the mean over them of max(error / 0.5 m, m_hat error / 5 %), 1 at the criterion's edge: how far
-        from flying they are, position and mass alike); the distance from the scaled start."""
+        0.5 m plus the share of MC draws the ARSMC does not fly (the flying first); the share of judged
+        flights whose m_hat misses 5 %; the judged flights' margin (the mean over them of max(error /
+        0.5 m, m_hat error / 5 %), 1 at the criterion's edge); the distance from the scaled start. The
+        comparison laws' draws are reported, not ranked on: a deficit against them is smallest where
+        the position loop makes them fail too."""
         flights = [f for fs in self.flights.values() for f in fs]
+        n = max(1, len(flights))
         n_mc = sum(m.n for m in self.mc)
         far = sum(f.diverged or f.pos_err_m > FLY_THRESHOLD_M for f in flights)
-        share = far / max(1, len(flights)) + (sum(m.n - m.flies + m.deficit for m in self.mc) / n_mc if n_mc else 0.0)
-        margin = (sum(max(f.pos_err_m / FLY_THRESHOLD_M, f.mass_err_share / MASS_TOL) for f in flights)
-                  / max(1, len(flights)))
-        return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, margin,
+        share = far / n + (sum(m.n - m.flies for m in self.mc) / n_mc if n_mc else 0.0)
+        mass = sum(f.diverged or f.mass_err_share > MASS_TOL for f in flights) / n
+        margin = sum(max(f.pos_err_m / FLY_THRESHOLD_M, f.mass_err_share / MASS_TOL) for f in flights) / n
+        return (sum(m.diverges for m in self.mc), sum(f.diverged for f in flights), share, mass, margin,
                 abs(self.k_att - 1.0) + abs(self.k_pos - 1.0) + (self.rate_filter_tau > 0) + abs(self.beta2 - 1.0))
 
 
