@@ -476,12 +476,16 @@ TYPED_TEST(CascadeTest, DefaultConstructedIsSetParamsOfTheDefaults) {
 
 // The lean step (step_lean: U1..U4, motor thrusts and flags, no copy of the diagnostics) is
 // the full step: the same bits every step, through limits, mixer, anti-windup, the
-// autopilot's status and every kind of rejected step; the diagnostics it does not copy are
-// the tasks' (position_task().last(), attitude_task().last()).
+// autopilot's status and every kind of rejected step, without and with the ARSMC's rate filter
+// (whose state a rejected step leaves and a frozen one advances); the diagnostics it does not
+// copy are the tasks' (position_task().last(), attitude_task().last()).
 TYPED_TEST(CascadeTest, LeanStepIsTheFullStepWithoutTheDiagnostics) {
   using T = TypeParam;
+  for (const T tau : {T(0), T(0.01)}) {
+  SCOPED_TRACE(testing::Message() << "rate_filter_tau " << double(tau));
   // GIVEN two controllers with the limits, the mixer, anti-windup and the yaw TD
-  const CascadeParams<T> p = limited_mixed_params<T>();
+  CascadeParams<T> p = limited_mixed_params<T>();
+  p.arsmc.rate_filter_tau = tau;
   CascadeController<T> full, lean;
   ASSERT_TRUE(full.set_params(p).ok());
   ASSERT_TRUE(lean.set_params(p).ok());
@@ -525,8 +529,9 @@ TYPED_TEST(CascadeTest, LeanStepIsTheFullStepWithoutTheDiagnostics) {
   EXPECT_TRUE(seen & flag::kEulerSingular);
   EXPECT_EQ(full.m_hat(), lean.m_hat());
   EXPECT_EQ(full.delta_hat(), lean.delta_hat());
-  // it flew: 0.0139 m from the reference at 3 s (float and double)
+  // it flew: 0.0139 m from the reference at 3 s, with and without the filter (float and double)
   EXPECT_LT(double((x.template segment<3>(idx::pos) - case1_reference(T(3)).p).norm()), 0.016);
+  }
 }
 
 // output_lean() changes no state, as output() does: calling it twice before update() gives
