@@ -54,10 +54,12 @@ def main() -> int:
             preset, label = load_partial(designed), f"{name}-designed"
         else:  # the paper's quad: the law maps the robust preset to itself
             preset, label = start, (DEFAULT_PRESET if start == base else "scaled start")
+        mc: list[str] = []
         for k in (1.0, ts.k_pos) if name in OWN_TIME else (1.0,):
-            c = evaluate(preset, name, 1.0, 1.0, tau, a.samples, a.seed, time_scale=k)
+            # the draws are the study's own, in the paper's time: flown once, in the first row
+            c = evaluate(preset, name, 1.0, 1.0, tau, a.samples if not mc else 0, a.seed, time_scale=k)
             cells = [judged_cell(c.flights[r]) for r in RATES_HZ]
-            mc = [f"{m.flies}/{m.n} / {m.others_flies} / {m.diverges}" for m in c.mc]
+            mc = mc or [f"{m.flies}/{m.n} / {m.others_flies} / {m.diverges}" for m in c.mc]
             print(f"| {name} | {1000 * tau:g} | {ts.authority_to[0]:.1f} / {ts.authority_to[1]:.1f} / "
                   f"{ts.authority_to[2]:.1f} | {ts.k_axis[0]:.2f}, {ts.k_axis[1]:.2f}, {ts.k_axis[2]:.2f}; {ts.k_pos:.2f} | "
                   f"{label} | x {k:.3g} | " + " | ".join(cells) + " | " + " | ".join(mc) + " |", flush=True)

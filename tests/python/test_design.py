@@ -422,7 +422,7 @@ def test_the_rate_filter_takes_the_rate_noise_out_of_m_hat_on_the_h_quad() -> No
     assert e_filt < 0.33 and e_plain < 0.37
 
 
-def test_the_rank_weighs_the_judged_flights_and_the_draws_against_the_comparison_laws() -> None:
+def test_the_rank_puts_flying_first_then_m_hat_and_not_the_comparison_laws() -> None:
     from quav_harness.design.command import Candidate, McScore
     from quav_harness.design.flights import FlightScore
 
@@ -430,16 +430,19 @@ def test_the_rank_weighs_the_judged_flights_and_the_draws_against_the_comparison
         fs = [FlightScore(f"f{i}", False, pos, m, 0.0) for i, m in enumerate(masses)]
         return Candidate(k_att=1.0, k_pos=1.0, rate_filter_tau=0.0, preset={}, flights={500.0: fs}, mc=[mc])
 
-    # GIVEN a candidate whose four judged flights all fly but whose ARSMC flies 16 of 20 draws where SMC flies
-    # 20, and one with one judged flight over the m_hat criterion whose ARSMC flies 19 where the others fly 17
+    # GIVEN a candidate whose four judged flights all fly but whose ARSMC flies 16 of 20 draws, and one with one
+    # judged flight over the m_hat criterion (within 0.5 m) whose ARSMC flies 19
     all_fly = cand([0.04] * 4, McScore(500.0, 20, 16, 0, others_flies=20, any_flies=20))
     robust = cand([0.04, 0.04, 0.04, 0.07], McScore(500.0, 20, 19, 0, others_flies=17, any_flies=20))
-    # THEN the deficit against the better comparison law counts as failed draws: 4 + 4 of 20 (0.4) against
-    # one judged flight of four and 1 draw of 20 (0.3)
-    assert all_fly.mc[0].deficit == 4 and robust.mc[0].deficit == 0
+    # THEN flying comes first: 4 of 20 draws that do not fly (0.2) against 1 of 20 (0.05), m_hat after
     assert robust.rank() < all_fly.rank()
-    # AND a judged flight that fails on m_hat counts as one that fails on position
+    # AND a judged flight not within 0.5 m counts like a draw that does not fly, one that misses m_hat does not
+    near = cand([0.04] * 4, McScore(500.0, 20, 20, 0, 20, 20), pos=0.6)
+    assert all_fly.rank() < near.rank()
     assert cand([0.04] * 4, McScore(500.0, 20, 20, 0, 20, 20)).rank() < cand([0.06] * 4, McScore(500.0, 20, 20, 0, 20, 20)).rank()
+    # AND the comparison laws are not ranked on: the same ARSMC draws rank alike whatever SMC and BSMC fly
+    assert (cand([0.04] * 4, McScore(500.0, 20, 18, 0, others_flies=20, any_flies=20)).rank()
+            == cand([0.04] * 4, McScore(500.0, 20, 18, 0, others_flies=5, any_flies=18)).rank())
     # AND among candidates that fail alike the one nearer the criteria wins (its margin: 1.4 < 1.8)
     a = cand([0.07] * 4, McScore(500.0, 20, 20, 0, 20, 20))
     b = cand([0.09] * 4, McScore(500.0, 20, 20, 0, 20, 20))

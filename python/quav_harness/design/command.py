@@ -93,11 +93,6 @@ class McScore:
     others_flies: int = 0      # the most draws SMC or BSMC flies (the same position loop, the same draws)
     any_flies: int = 0         # the draws any of the three flies
 
-    @property
-    def deficit(self) -> int:
-        """Draws the better comparison law flies beyond the ARSMC's (the robustness issue's criterion)."""
-        return max(0, self.others_flies - self.flies)
-
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
@@ -161,10 +156,10 @@ def monte_carlo(preset: Mapping[str, Any], vehicle: str, cond: Conditions, sampl
     cfgs = [to_sim_config(sc, law) for law in laws for sc in scs]
     summ = quavctl.simulate_batch(cfgs, threads=max(1, threads), summary=quavctl.SummaryParams(settle_s=st.settle_s))
     n = len(draws)
-    flies = [[classify_summary(summ, k * n + i, smp, law, st).outcome == "flies" for i, smp in enumerate(draws)]
-             for k, law in enumerate(laws)]
-    arsmc_div = sum(classify_summary(summ, i, smp, CONTROLLER, st).outcome == "diverges" for i, smp in enumerate(draws))
-    return McScore(rate_hz=cond.rate_hz, n=n, flies=sum(flies[0]), diverges=arsmc_div,
+    outcomes = [[classify_summary(summ, k * n + i, smp, law, st).outcome for i, smp in enumerate(draws)]
+                for k, law in enumerate(laws)]
+    flies = [[o == "flies" for o in row] for row in outcomes]
+    return McScore(rate_hz=cond.rate_hz, n=n, flies=sum(flies[0]), diverges=outcomes[0].count("diverges"),
                    others_flies=max(sum(f) for f in flies[1:]), any_flies=sum(any(col) for col in zip(*flies)))
 
 
@@ -197,8 +192,7 @@ def evaluate(preset: Mapping[str, Any], vehicle: str, k_att: float, k_pos: float
         flights[rate] = fly([flight_scenario(n, vehicle, preset, cond) for n in flight_names(vehicle)], CONTROLLER,
                             threads, cond.settle_s)
         if samples > 0:  # the robustness study's own draws, in the paper's time
-            mc.append(monte_carlo(preset, vehicle, Conditions(rate_hz=rate, motor_tau=motor_tau, duration=15.0),
-                                  samples, seed, threads))
+            mc.append(monte_carlo(preset, vehicle, Conditions(rate_hz=rate, duration=15.0), samples, seed, threads))
     return Candidate(k_att=k_att, k_pos=k_pos, rate_filter_tau=_rate_filter_tau(preset), beta2=beta2,
                      preset=dict(preset), flights=flights, mc=mc)
 
